@@ -1,0 +1,1 @@
+"""ROS-free core: numpy/scipy/cvxpy/ompl/pybullet only, no rclpy."""

@@ -1,0 +1,1 @@
+"""urts_control."""

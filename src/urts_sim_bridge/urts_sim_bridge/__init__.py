@@ -1,0 +1,1 @@
+"""urts_sim_bridge."""
