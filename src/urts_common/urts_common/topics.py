@@ -1,0 +1,98 @@
+"""Topic names, agent namespaces, frames and QoS profiles: defined here only.
+
+Agent ``agent_{i,j}`` of the paper (i-th agent of team j, i = 1 the UAV)
+lives in the namespace ``/team_<j>/uav`` or ``/team_<j>/biped_<i>``. Per-agent
+topics are relative names, so a node started in that namespace resolves them
+there; global topics are absolute.
+"""
+from __future__ import annotations
+
+import re
+
+# Global topics.
+CLOCK = "/clock"
+MAP = "/map"
+DETECTIONS = "/detections"
+TASKS = "/tasks"
+MISSION = "/mission"
+DIAGNOSTICS = "/diagnostics"
+AGENT_STATUS_ALL = "/agent_status"  # every agent's status, for the ground station
+
+# Per-agent topics (relative: resolved in the agent's namespace).
+ODOM = "odom"
+MEASUREMENT = "measurement"
+COMMAND = "command"
+TASK = "task"
+PLAN = "plan"
+BEHAVIOR = "behavior"
+STATUS = "status"
+REFERENCE = "reference"
+FAULT_ESTIMATE = "fault_estimate"
+CONTROLLER_STATUS = "controller_status"
+CONTACT = "contact"
+FOOTSTEPS = "footsteps"
+ZMP_REFERENCE = "zmp_reference"
+COM_PATH = "com_path"
+COMPUTE_PATH = "compute_path"  # urts_interfaces/action/ComputePathToPose
+REPLAN = "replan"  # std_msgs/Empty: the behaviour layer asks for a new plan
+
+# Services on the ground station.
+MANAGE_TASK = "/manage_task"  # urts_interfaces/srv/ManageTask
+
+# Frames (REP 105).
+MAP_FRAME = "map"
+ODOM_FRAME = "odom"
+
+
+def base_frame(namespace: str) -> str:
+    """The agent's base_link frame id, e.g. ``team_1/uav/base_link``."""
+    return f"{namespace.strip('/')}/base_link"
+
+
+def uav_namespace(team: int) -> str:
+    return f"/team_{team}/uav"
+
+
+def biped_namespace(team: int, index: int) -> str:
+    """Namespace of agent_{index,team}; index >= 2 (index 1 is the UAV)."""
+    if index < 2:
+        raise ValueError(f"biped index must be >= 2 (agent 1 of a team is its UAV), got {index}")
+    return f"/team_{team}/biped_{index}"
+
+
+_NS = re.compile(r"^/team_(\d+)/(uav|biped_(\d+))$")
+
+
+def parse_namespace(namespace: str):
+    """``/team_1/biped_2`` -> (team=1, index=2, kind='biped'); UAV index is 1."""
+    match = _NS.match(namespace)
+    if not match:
+        raise ValueError(f"not an agent namespace: {namespace!r} (expected /team_<j>/uav or /team_<j>/biped_<i>)")
+    team = int(match.group(1))
+    if match.group(2) == "uav":
+        return team, 1, "uav"
+    return team, int(match.group(3)), "biped"
+
+
+def qos_profiles():
+    """The QoS we chose, built lazily so this module imports without rclpy.
+
+    * ``map``: reliable, transient-local, depth 1 -- late joiners get the map.
+    * ``latched``: same, for task lists and mission state that late joiners need.
+    * ``sensor``: best-effort, keep-last 5 -- odom, contact and viewing streams.
+    * ``lockstep``: reliable, keep-last 10 -- measurement and command, where a
+      lost message costs a watchdog period.
+    * ``events``: reliable, keep-last 50 -- detections, status and plans.
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+    def make(depth, reliability, durability=DurabilityPolicy.VOLATILE):
+        return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability, durability=durability)
+
+    return {
+        "map": make(1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+        "latched": make(1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+        "sensor": make(5, ReliabilityPolicy.BEST_EFFORT),
+        "lockstep": make(10, ReliabilityPolicy.RELIABLE),
+        "events": make(50, ReliabilityPolicy.RELIABLE),
+    }
