@@ -1,0 +1,85 @@
+# URTS scenario: the built-in default. Copy this file, edit it, and run
+#   ./urts run my_scenario.yaml
+# Every field is shown with its meaning. Units are SI (m, s, rad unless the
+# name says deg); positions are in the map frame, origin at the area's
+# lower-left corner, x east, y north, z up (REP 103).
+# The whole file is validated before anything starts: a mistake exits with
+# code 2 and a message naming the file, the field and the reason.
+
+name: default            # free text, shown in logs
+seed: 7                  # integer >= 0: seeds wind gusts and every sampling planner
+duration: 120.0          # default mission length in sim seconds (./urts run --duration overrides)
+
+area:
+  size: [20.0, 20.0]     # x and y extent of the search-and-rescue area, m (both > 0)
+  map_resolution: 0.1    # /map cell size, m
+
+physics:
+  dt: 0.001              # physics step, s (1 kHz)
+  control_period: 0.01   # controller period, s; a whole multiple of dt
+  watchdog: 0.5          # wall-clock s the sim waits for every controller before holding the last command
+  gravity: 9.81          # m/s^2
+  solver_iterations: 50  # pybullet constraint-solver iterations (foot contact quality)
+
+wind:                    # force on each UAV, N, map frame: mean plus sinusoidal gusts
+  mean: [0.3, 0.0, 0.0]
+  gust_amplitude: [0.4, 0.4, 0.1]
+  gust_period: 4.0       # s
+
+control:
+  mode: ftc              # ftc (H-infinity observer-based FL-PID FTC) | baseline (no fault states) | none (zero commands)
+
+# Teams (paper Section II): each is one UAV (agent 1 of the team, namespace
+# /team_<j>/uav) and M-1 bipeds (agents 2..M, namespaces /team_<j>/biped_<i>,
+# numbered in the order listed). The area is split among the teams.
+teams:
+  - agents:
+      - type: uav              # uav | biped
+        spawn: [2.0, 2.0, 0.0] # x, y, yaw at start (on the ground)
+        model: default         # parameter preset: default (1.5 kg frame) | paper (m = 2 kg, J = diag(1.25, 1.25, 2.2))
+        params: {}             # overrides of single model fields, e.g. {mass: 1.8}
+        flight_altitude: 5.0   # m, cruise altitude of the search pattern
+        sensor:
+          half_angle_deg: 30.0 # downward camera cone half-angle
+          max_range: 15.0      # m, slant range
+      - type: biped
+        spawn: [3.0, 1.5, 0.0]
+        model: default         # the 23 kg 12-DOF biped of the paper's source [6]
+        params: {}
+        sensor:
+          range: 3.0           # m
+          fov_deg: 90.0        # horizontal field of view, centred on the heading
+      - type: biped
+        spawn: [1.5, 3.0, 1.5708]
+        model: default
+        params: {}
+        sensor: {range: 3.0, fov_deg: 90.0}
+
+# Obstacles: boxes (center x, y; size x, y, z; yaw) or convex polygons
+# extruded to a height. They must lie inside the area.
+obstacles:
+  - {type: box, center: [8.0, 6.0], size: [2.0, 1.0, 1.5], yaw: 0.0}
+  - {type: box, center: [13.0, 13.0], size: [1.0, 3.0, 2.0], yaw: 0.5}
+  - {type: polygon, vertices: [[4.0, 12.0], [6.0, 12.5], [5.0, 14.5]], height: 1.0}
+
+# Victims to find: an id and a position inside the area, outside obstacles.
+victims:
+  - {id: victim_1, position: [6.0, 4.0]}
+  - {id: victim_2, position: [15.0, 8.0]}
+  - {id: victim_3, position: [10.0, 17.0]}
+
+# Faults and disturbances injected by the sim bridge (paper eqs. (10)-(11)):
+#   agent    namespace of the agent
+#   target   sensor (added to the measurement channels), actuator (added to
+#            the command channels) or coupling (communication interference
+#            added to the command channels)
+#   channels indices into the measurement / command vector
+#            (UAV measurement: x y z roll pitch yaw; UAV command: thrust tau_x tau_y tau_z;
+#             biped: the 12 joints, left hip yaw .. right ankle roll)
+#   profile  kind sine | bias | ramp | square | attack | sum, with its parameters
+#            (see src/urts_common/urts_common/signals.py)
+faults:
+  - agent: /team_1/uav
+    target: sensor
+    channels: [0]
+    profile: {kind: attack, value: 0.5, start: 20.0, stop: 25.0, rise: 0.2}
