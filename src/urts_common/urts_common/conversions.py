@@ -1,0 +1,271 @@
+"""Message <-> numpy conversions shared by every node: the only place they live.
+
+Functions named ``make_*`` build messages from arrays; ``*_to_arrays`` /
+``*_to_array`` read them back. Times are float seconds of sim time; a stamp
+argument may be a float or a builtin_interfaces/Time.
+"""
+from __future__ import annotations
+
+import array
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import (Point, Pose, PoseStamped, Quaternion, Transform, Twist, Vector3)
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
+from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
+                                 MultiDOFJointTrajectoryPoint)
+
+from urts_common.frames import euler_from_quaternion, rotation_from_quaternion, yaw_quaternion
+from urts_common.topics import MAP_FRAME
+
+# ------------------------------------------------------------------ time
+
+
+def to_time(t: float) -> Time:
+    sec = int(np.floor(t))
+    return Time(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+
+
+def to_duration(t: float) -> Duration:
+    sec = int(np.floor(t))
+    return Duration(sec=sec, nanosec=min(int(round((t - sec) * 1e9)), 999_999_999))
+
+
+def seconds(stamp) -> float:
+    """Float seconds of a Time or Duration."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def make_header(stamp, frame_id: str = MAP_FRAME) -> Header:
+    return Header(stamp=stamp if isinstance(stamp, Time) else to_time(float(stamp)), frame_id=frame_id)
+
+
+# ------------------------------------------------------------------ geometry
+
+
+def make_point(p) -> Point:
+    p = np.asarray(p, dtype=float)
+    return Point(x=float(p[0]), y=float(p[1]), z=float(p[2]) if p.size > 2 else 0.0)
+
+
+def point_to_array(p) -> np.ndarray:
+    return np.array([p.x, p.y, p.z])
+
+
+def make_vector3(v) -> Vector3:
+    return Vector3(x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def vector3_to_array(v) -> np.ndarray:
+    return np.array([v.x, v.y, v.z])
+
+
+def make_quaternion(q) -> Quaternion:
+    return Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
+
+
+def quaternion_to_array(q) -> np.ndarray:
+    return np.array([q.x, q.y, q.z, q.w])
+
+
+def make_pose(position, orientation=(0.0, 0.0, 0.0, 1.0)) -> Pose:
+    return Pose(position=make_point(position), orientation=make_quaternion(orientation))
+
+
+def pose_to_arrays(pose: Pose) -> Tuple[np.ndarray, np.ndarray]:
+    """(position (3,), quaternion xyzw (4,))."""
+    return point_to_array(pose.position), quaternion_to_array(pose.orientation)
+
+
+def make_pose_stamped(stamp, position, yaw: float = 0.0, frame_id: str = MAP_FRAME) -> PoseStamped:
+    return PoseStamped(header=make_header(stamp, frame_id), pose=make_pose(position, yaw_quaternion(yaw)))
+
+
+# ------------------------------------------------------------------ odometry
+
+
+def make_odometry(stamp, position, orientation, linear_velocity, angular_velocity,
+                  frame_id: str = MAP_FRAME, child_frame_id: str = "base_link") -> Odometry:
+    """Odometry from world-frame velocities.
+
+    As nav_msgs/Odometry specifies, the pose is in ``frame_id`` and the twist
+    in ``child_frame_id`` (the body), so the velocities are rotated into the
+    body frame here and back in :func:`odometry_to_arrays`.
+    """
+    R = rotation_from_quaternion(orientation)
+    msg = Odometry(header=make_header(stamp, frame_id), child_frame_id=child_frame_id)
+    msg.pose.pose = make_pose(position, orientation)
+    msg.twist.twist = Twist(linear=make_vector3(R.T @ np.asarray(linear_velocity, dtype=float)),
+                            angular=make_vector3(R.T @ np.asarray(angular_velocity, dtype=float)))
+    return msg
+
+
+def odometry_to_arrays(msg: Odometry):
+    """(t, position (3,), quaternion (4,), world linear velocity (3,), world angular velocity (3,))."""
+    p, q = pose_to_arrays(msg.pose.pose)
+    R = rotation_from_quaternion(q)
+    return (seconds(msg.header.stamp), p, q, R @ vector3_to_array(msg.twist.twist.linear),
+            R @ vector3_to_array(msg.twist.twist.angular))
+
+
+def odometry_yaw(msg: Odometry) -> float:
+    return float(euler_from_quaternion(quaternion_to_array(msg.pose.pose.orientation))[2])
+
+
+# ------------------------------------------------------------------ paths
+
+
+def make_path(stamp, points, yaws: Optional[Sequence[float]] = None, frame_id: str = MAP_FRAME) -> Path:
+    """nav_msgs/Path from (N, 2) or (N, 3) points; orientation from ``yaws`` or the path heading."""
+    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    if pts.shape[1] == 2:
+        pts = np.column_stack([pts, np.zeros(len(pts))])
+    if yaws is None:
+        d = np.diff(pts[:, :2], axis=0)
+        yaws = np.arctan2(d[:, 1], d[:, 0]) if len(d) else np.zeros(0)
+        yaws = np.append(yaws, yaws[-1] if len(yaws) else 0.0)
+    header = make_header(stamp, frame_id)
+    return Path(header=header, poses=[PoseStamped(header=header, pose=make_pose(p, yaw_quaternion(y)))
+                                      for p, y in zip(pts, yaws)])
+
+
+def path_to_array(msg: Path) -> np.ndarray:
+    """(N, 3) positions."""
+    return np.array([point_to_array(ps.pose.position) for ps in msg.poses]).reshape(-1, 3)
+
+
+# ------------------------------------------------------------------ joints
+
+
+def make_joint_state(stamp, names, position=None, velocity=None, effort=None) -> JointState:
+    msg = JointState(header=make_header(stamp, ""), name=list(names))
+    for field, values in (("position", position), ("velocity", velocity), ("effort", effort)):
+        if values is not None:
+            setattr(msg, field, [float(v) for v in values])
+    return msg
+
+
+def joint_state_to_arrays(msg: JointState, names: Sequence[str]):
+    """(t, q, qd, effort) reordered to ``names``; missing fields come back as zeros.
+
+    Raises KeyError naming a joint the message lacks.
+    """
+    index = {n: i for i, n in enumerate(msg.name)}
+    try:
+        order = [index[n] for n in names]
+    except KeyError as exc:
+        raise KeyError(f"JointState lacks joint {exc.args[0]!r}") from None
+
+    def pick(values):
+        return np.array([values[i] for i in order]) if len(values) else np.zeros(len(names))
+
+    return seconds(msg.header.stamp), pick(msg.position), pick(msg.velocity), pick(msg.effort)
+
+
+def make_joint_trajectory(stamp, names, times, positions, velocities=None, accelerations=None) -> JointTrajectory:
+    """JointTrajectory whose ``time_from_start`` is relative to header.stamp."""
+    t0 = float(stamp) if not isinstance(stamp, Time) else seconds(stamp)
+    msg = JointTrajectory(header=make_header(stamp, ""), joint_names=list(names))
+    q = np.asarray(positions, dtype=float)
+    qd = None if velocities is None else np.asarray(velocities, dtype=float)
+    qdd = None if accelerations is None else np.asarray(accelerations, dtype=float)
+    for k, t in enumerate(np.asarray(times, dtype=float)):
+        point = JointTrajectoryPoint(positions=q[k].tolist(), time_from_start=to_duration(t - t0))
+        if qd is not None:
+            point.velocities = qd[k].tolist()
+        if qdd is not None:
+            point.accelerations = qdd[k].tolist()
+        msg.points.append(point)
+    return msg
+
+
+def joint_trajectory_to_arrays(msg: JointTrajectory):
+    """(absolute times (K,), q (K, n), qd (K, n), qdd (K, n)); absent derivatives are zeros."""
+    t0 = seconds(msg.header.stamp)
+    n = len(msg.joint_names)
+    times = np.array([t0 + seconds(p.time_from_start) for p in msg.points])
+
+    def stack(field):
+        rows = [getattr(p, field) for p in msg.points]
+        return np.array([r if len(r) else np.zeros(n) for r in rows], dtype=float).reshape(-1, n)
+
+    return times, stack("positions"), stack("velocities"), stack("accelerations")
+
+
+# ------------------------------------------------------------------ UAV trajectory
+
+
+def make_uav_trajectory(stamp, times, position, yaw, velocity, yaw_rate, acceleration, yaw_acceleration,
+                        frame_id: str = MAP_FRAME, joint_name: str = "base_link") -> MultiDOFJointTrajectory:
+    """The UAV reference r = [x, y, z, psi] with its first two derivatives (paper Section III.A)."""
+    t0 = float(stamp) if not isinstance(stamp, Time) else seconds(stamp)
+    msg = MultiDOFJointTrajectory(header=make_header(stamp, frame_id), joint_names=[joint_name])
+    for k, t in enumerate(np.asarray(times, dtype=float)):
+        msg.points.append(MultiDOFJointTrajectoryPoint(
+            transforms=[Transform(translation=make_vector3(position[k]),
+                                  rotation=make_quaternion(yaw_quaternion(yaw[k])))],
+            velocities=[Twist(linear=make_vector3(velocity[k]), angular=make_vector3([0.0, 0.0, yaw_rate[k]]))],
+            accelerations=[Twist(linear=make_vector3(acceleration[k]),
+                                 angular=make_vector3([0.0, 0.0, yaw_acceleration[k]]))],
+            time_from_start=to_duration(t - t0)))
+    return msg
+
+
+def uav_trajectory_to_arrays(msg: MultiDOFJointTrajectory):
+    """(times (K,), position (K,3), yaw (K,), velocity (K,3), yaw_rate (K,), acceleration (K,3), yaw_acc (K,))."""
+    t0 = seconds(msg.header.stamp)
+    times, pos, yaw, vel, yaw_rate, acc, yaw_acc = [], [], [], [], [], [], []
+    for p in msg.points:
+        times.append(t0 + seconds(p.time_from_start))
+        pos.append(vector3_to_array(p.transforms[0].translation))
+        yaw.append(euler_from_quaternion(quaternion_to_array(p.transforms[0].rotation))[2])
+        v = p.velocities[0] if p.velocities else Twist()
+        a = p.accelerations[0] if p.accelerations else Twist()
+        vel.append(vector3_to_array(v.linear))
+        yaw_rate.append(v.angular.z)
+        acc.append(vector3_to_array(a.linear))
+        yaw_acc.append(a.angular.z)
+    return (np.array(times), np.array(pos).reshape(-1, 3), np.array(yaw), np.array(vel).reshape(-1, 3),
+            np.array(yaw_rate), np.array(acc).reshape(-1, 3), np.array(yaw_acc))
+
+
+# ------------------------------------------------------------------ actuator commands
+
+
+def make_command(stamp, names, effort):
+    from urts_interfaces.msg import ActuatorCommand
+    return ActuatorCommand(header=make_header(stamp, ""), name=list(names), effort=[float(e) for e in effort])
+
+
+def command_to_array(msg, names: Sequence[str]) -> np.ndarray:
+    """Effort reordered to ``names``; raises KeyError naming a missing channel."""
+    index = {n: i for i, n in enumerate(msg.name)}
+    try:
+        return np.array([msg.effort[index[n]] for n in names])
+    except KeyError as exc:
+        raise KeyError(f"ActuatorCommand lacks channel {exc.args[0]!r}") from None
+
+
+# ------------------------------------------------------------------ occupancy grid
+
+
+def make_occupancy_grid(stamp, grid: np.ndarray, resolution: float, origin=(0.0, 0.0),
+                        frame_id: str = MAP_FRAME) -> OccupancyGrid:
+    """``grid[row, col]``: row = y index, col = x index, values -1 unknown, 0 free, 100 occupied."""
+    grid = np.asarray(grid, dtype=np.int8)
+    msg = OccupancyGrid(header=make_header(stamp, frame_id))
+    msg.info.resolution = float(resolution)
+    msg.info.height, msg.info.width = int(grid.shape[0]), int(grid.shape[1])
+    msg.info.origin = make_pose([origin[0], origin[1], 0.0])
+    msg.info.map_load_time = msg.header.stamp
+    msg.data = array.array("b", grid.tobytes())
+    return msg
+
+
+def occupancy_grid_to_array(msg: OccupancyGrid):
+    """(grid int8 (height, width), resolution, origin (x, y))."""
+    grid = np.array(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
+    return grid, msg.info.resolution, (msg.info.origin.position.x, msg.info.origin.position.y)
