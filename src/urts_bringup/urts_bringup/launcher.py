@@ -1,0 +1,175 @@
+"""``./urts run [SCENARIO.yaml] [--duration SIM_SECONDS]``: validate, start every node, supervise, stop cleanly.
+
+Exit codes: 0 a run that ended by --duration (or the scenario's duration);
+2 a bad scenario or bad arguments (nothing started); 1 a required child died;
+130 / 143 interrupted by SIGINT / SIGTERM.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import List, Optional
+
+from urts_bringup.node_plan import plan_nodes
+from urts_bringup.processes import Supervisor, exit_description, python_argv
+from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
+
+#: Wall seconds to wait for the sim's first /clock before calling the start failed.
+CLOCK_START_TIMEOUT = 90.0
+EXIT_BAD_INPUT = 2
+
+
+class Console:
+    """Child log lines above, one live progress line below (on a TTY only)."""
+
+    def __init__(self, stream=sys.stdout):
+        self.stream = stream
+        self.tty = stream.isatty()
+        self.lock = threading.Lock()
+        self.status = ""
+
+    def line(self, text: str) -> None:
+        with self.lock:
+            if self.tty and self.status:
+                self.stream.write("\r\033[K")
+            self.stream.write(text + "\n")
+            if self.tty and self.status:
+                self.stream.write(self.status)
+            self.stream.flush()
+
+    def progress(self, text: str) -> None:
+        with self.lock:
+            self.status = text
+            if self.tty:
+                self.stream.write("\r\033[K" + text)
+                self.stream.flush()
+
+    def clear(self) -> None:
+        with self.lock:
+            if self.tty and self.status:
+                self.stream.write("\r\033[K")
+                self.stream.flush()
+            self.status = ""
+
+
+def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="urts run", description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", help="scenario YAML (default: the built-in default scenario)")
+    parser.add_argument("--duration", type=float, help="sim seconds to run, then stop cleanly (default: the scenario's)")
+    parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID for every node (default: $ROS_DOMAIN_ID or 0)")
+    args = parser.parse_args(argv)
+    if args.duration is not None and not args.duration > 0:
+        parser.error(f"--duration must be positive, got {args.duration}")
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        parser.error(f"--domain-id must be in 0..232, got {args.domain_id}")
+    return args
+
+
+def child_env(domain_id: Optional[int]) -> dict:
+    env = dict(os.environ)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if domain_id is not None:
+        env["ROS_DOMAIN_ID"] = str(domain_id)
+    env.setdefault("ROS_DOMAIN_ID", "0")
+    env["PYTHONUNBUFFERED"] = "1"
+    env.setdefault("RCUTILS_CONSOLE_OUTPUT_FORMAT", "[{severity}] {message}")
+    return env
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    args = parse_args(argv)
+    path = str(Path(args.scenario).resolve()) if args.scenario else default_scenario_path()
+    try:
+        scenario = load_scenario(path)
+    except ScenarioError as exc:
+        print(f"urts run: invalid scenario, nothing started:\n{exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    duration = args.duration if args.duration is not None else scenario.duration
+
+    env = child_env(args.domain_id)
+    os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
+    nodes, missing = plan_nodes(scenario, path)
+    console = Console()
+    agents = scenario.agents()
+    console.line(f"[launcher] scenario {scenario.name!r} ({path}): {len(scenario.teams)} team(s), "
+                 f"{len(agents)} agents, {len(scenario.victims)} victims; duration {duration:g} sim s; "
+                 f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}")
+    if missing:
+        console.line(f"[launcher] not implemented yet, not started: {', '.join(missing)}")
+
+    stop_reason = {"signal": None}
+
+    def on_signal(signum, _frame):
+        stop_reason["signal"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+
+    from urts_bringup.monitor import Monitor  # rclpy import after validation: bad input fails fast
+    monitor = Monitor()
+    supervisor = Supervisor(env, console.line)
+    wall0 = time.monotonic()
+    code = 0
+    try:
+        for spec in nodes:
+            child = supervisor.start(spec.label, python_argv(spec.module, spec.ros_args()), spec.required)
+            console.line(f"[launcher] started {spec.label} (pid {child.pid})")
+        code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0)
+    finally:
+        console.clear()
+        report = supervisor.stop_all()
+        for line in report:
+            console.line(f"[launcher] {line}")
+        progress = monitor.progress
+        wall = time.monotonic() - wall0
+        console.line(summary(scenario, progress, wall))
+        monitor.close()
+    return code
+
+
+def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0) -> int:
+    last_report = 0.0
+    while True:
+        monitor.spin_once(0.1)
+        progress = monitor.progress
+        if stop_reason["signal"] is not None:
+            name = signal.Signals(stop_reason["signal"]).name
+            console.line(f"[launcher] {name} received, stopping every node")
+            return 128 + stop_reason["signal"]
+        dead = supervisor.first_exited()
+        if dead is not None:
+            console.line(f"[launcher] required node {dead.label} {exit_description(dead.poll())}; stopping the rest")
+            return 1
+        if progress.sim_time >= duration:
+            console.line(f"[launcher] reached {duration:g} sim s, stopping")
+            return 0
+        if progress.first_clock_wall is None and time.monotonic() - wall0 > CLOCK_START_TIMEOUT:
+            console.line(f"[launcher] no /clock from the sim bridge after {CLOCK_START_TIMEOUT:g} s; stopping")
+            return 1
+        status = (f"sim {progress.sim_time:7.2f} / {duration:g} s | RTF {progress.real_time_factor():5.2f}x | "
+                  f"agents {len(agents)} | victims found {len(progress.victims_found)}")
+        console.progress(status)
+        if not console.tty and progress.sim_time - last_report >= 10.0:
+            last_report = progress.sim_time
+            console.line(f"[launcher] {status}")
+
+
+def summary(scenario, progress, wall: float) -> str:
+    mission = progress.mission
+    lines = [f"[launcher] summary: {progress.sim_time:.2f} sim s in {wall:.1f} wall s "
+             f"(real-time factor {progress.real_time_factor():.2f}x)",
+             f"[launcher]   victims found: {len(progress.victims_found)}/{len(scenario.victims)}"
+             + (f" ({', '.join(sorted(progress.victims_found))})" if progress.victims_found else "")]
+    if mission is not None:
+        lines.append(f"[launcher]   tasks: {mission.tasks_done} done, {mission.tasks_active} active, "
+                     f"{mission.tasks_pending} pending; coverage {100 * mission.coverage:.0f}%")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

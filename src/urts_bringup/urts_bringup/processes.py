@@ -1,0 +1,124 @@
+"""Child-process supervision: start, prefix output, stop in escalating steps, never orphan.
+
+Each child gets its own process group (so the launcher decides the order of
+shutdown and a terminal Ctrl-C does not race it) and PR_SET_PDEATHSIG, so the
+kernel kills it even if the launcher itself is SIGKILLed.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from typing import Callable, List, Optional
+
+_PR_SET_PDEATHSIG = 1
+#: (signal, seconds to wait for exit after sending it)
+STOP_STEPS = ((signal.SIGINT, 2.0), (signal.SIGTERM, 1.5), (signal.SIGKILL, 1.0))
+
+
+def _die_with_parent() -> None:
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+
+
+@dataclass
+class Child:
+    label: str
+    argv: List[str]
+    required: bool
+    proc: Optional[subprocess.Popen] = None
+    reader: Optional[threading.Thread] = None
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid if self.proc else -1
+
+    def poll(self) -> Optional[int]:
+        return self.proc.poll() if self.proc else None
+
+
+class Supervisor:
+    """Owns every child; ``emit`` prints one line (the launcher keeps its progress line tidy)."""
+
+    def __init__(self, env: dict, emit: Callable[[str], None]):
+        self.env = env
+        self.emit = emit
+        self.children: List[Child] = []
+
+    def start(self, label: str, argv: List[str], required: bool = True) -> Child:
+        child = Child(label=label, argv=argv, required=required)
+        child.proc = subprocess.Popen(argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, start_new_session=True,
+                                      preexec_fn=_die_with_parent, bufsize=1, text=True, errors="replace")
+        child.reader = threading.Thread(target=self._pump, args=(child,), daemon=True)
+        child.reader.start()
+        self.children.append(child)
+        return child
+
+    def _pump(self, child: Child) -> None:
+        for line in child.proc.stdout:
+            line = line.rstrip("\n")
+            if _is_noise(line):
+                continue
+            self.emit(f"[{child.label}] {line}")
+
+    def first_exited(self) -> Optional[Child]:
+        """A required child that has exited, if any."""
+        for child in self.children:
+            if child.required and child.poll() is not None:
+                return child
+        return None
+
+    def stop_all(self) -> List[str]:
+        """SIGINT, then SIGTERM, then SIGKILL each child's process group; return what each step did."""
+        report = []
+        for sig, grace in STOP_STEPS:
+            alive = [c for c in self.children if c.poll() is None]
+            if not alive:
+                break
+            for c in alive:
+                _signal_group(c, sig)
+            deadline = time.monotonic() + grace
+            while time.monotonic() < deadline and any(c.poll() is None for c in alive):
+                time.sleep(0.05)
+            if sig != signal.SIGINT:
+                report.append(f"{signal.Signals(sig).name} sent to " + ", ".join(c.label for c in alive))
+        for c in self.children:
+            # Reap and also clean any grandchild left in the group.
+            _signal_group(c, signal.SIGKILL)
+            if c.proc:
+                c.proc.wait(timeout=5)
+            if c.reader:
+                c.reader.join(timeout=1)
+        return report
+
+
+def _signal_group(child: Child, sig: int) -> None:
+    try:
+        os.killpg(child.pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def _is_noise(line: str) -> bool:
+    """nanobind's leak report at interpreter exit is noise for users (see shared notes)."""
+    return line.startswith("nanobind: leaked") or line.startswith(" - leaked") or "nanobind" in line and "leak" in line
+
+
+def exit_description(code: int) -> str:
+    if code < 0:
+        try:
+            return f"killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"killed by signal {-code}"
+    return f"exited with code {code}"
+
+
+def python_argv(module: str, ros_args: List[str]) -> List[str]:
+    """Run ``module.main()`` in a fresh interpreter (works from src/ and from a colcon install)."""
+    return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())", *ros_args]
