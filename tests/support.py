@@ -13,3 +13,78 @@ def launcher_cmd(*args):
 
 def run_launcher(*args, env=None, timeout=60):
     return subprocess.run(launcher_cmd(*args), env=env, capture_output=True, text=True, timeout=timeout)
+
+
+class RosProbe:
+    """An rclpy node in its own context on a given domain, for looking at a running graph."""
+
+    def __init__(self, domain_id: int, name: str = "urts_test_probe"):
+        import rclpy
+        self.rclpy = rclpy
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node(name, context=self.context)
+        from rclpy.executors import SingleThreadedExecutor
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin(self, seconds: float) -> None:
+        import time
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def topic_types(self) -> dict:
+        return {name: types for name, types in self.node.get_topic_names_and_types()}
+
+    def wait_for_topics(self, expected: dict, timeout: float) -> dict:
+        """Spin until every ``name: type`` in ``expected`` is in the graph; return the graph seen."""
+        import time
+        end = time.monotonic() + timeout
+        graph = {}
+        while time.monotonic() < end:
+            graph = self.topic_types()
+            if all(t in graph.get(n, []) for n, t in expected.items()):
+                break
+            self.spin(0.2)
+        return graph
+
+    def wait_for_message(self, msg_type, topic: str, qos, timeout: float):
+        got = []
+        sub = self.node.create_subscription(msg_type, topic, got.append, qos)
+        import time
+        end = time.monotonic() + timeout
+        while not got and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+        self.node.destroy_subscription(sub)
+        return got[0] if got else None
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.rclpy.shutdown(context=self.context)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def child_pids(launcher_output: str) -> list:
+    """The pids the launcher reported as started ("started <label> (pid N)")."""
+    import re
+    return [int(p) for p in re.findall(r"started \S+ \(pid (\d+)\)", launcher_output)]
+
+
+def pid_alive(pid: int) -> bool:
+    import os
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split()[2] != "Z"
+    except FileNotFoundError:
+        return False
