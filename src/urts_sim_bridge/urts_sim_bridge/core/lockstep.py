@@ -1,0 +1,80 @@
+"""Lockstep bookkeeping between the sim and the controllers (no clock of its own).
+
+Period k starts when the measurements stamped t_k = k * control_period are
+published (:meth:`Lockstep.open`). Each controller answers with a command
+stamped t_k. The sim may step once every agent has answered for t_k, or
+once the wall-clock watchdog has expired; then the agents that did not
+answer are counted as missing one step (their last command is held by the
+world). Stamps are integer nanoseconds so equality is exact.
+
+Wall time is passed in by the caller, so this class is deterministic and
+testable without sleeping.
+"""
+from __future__ import annotations
+
+from typing import Dict, Iterable, Optional, Tuple
+
+
+class Lockstep:
+    def __init__(self, agents: Iterable[str], control_period_ns: int, watchdog_s: float):
+        if control_period_ns <= 0 or watchdog_s <= 0:
+            raise ValueError("control period and watchdog must be positive")
+        self.agents = tuple(agents)
+        self.control_period_ns = int(control_period_ns)
+        self.watchdog_s = float(watchdog_s)
+        self.step = 0
+        self.misses: Dict[str, int] = {a: 0 for a in self.agents}
+        self._answered: set = set()
+        self._opened_at: Optional[float] = None
+
+    @property
+    def stamp_ns(self) -> int:
+        """t_k of the period in progress, ns."""
+        return self.step * self.control_period_ns
+
+    @property
+    def is_open(self) -> bool:
+        return self._opened_at is not None
+
+    def open(self, wall_now: float) -> int:
+        """The measurements for t_k are out: start waiting (and the watchdog). Returns t_k in ns."""
+        self._opened_at = wall_now
+        self._answered.clear()
+        return self.stamp_ns
+
+    def answer(self, agent: str, stamp_ns: int) -> bool:
+        """Record a command; True only for a known agent answering the pending t_k."""
+        if not self.is_open or agent not in self.misses or stamp_ns != self.stamp_ns:
+            return False
+        self._answered.add(agent)
+        return True
+
+    def answered(self, agent: str) -> bool:
+        return agent in self._answered
+
+    @property
+    def complete(self) -> bool:
+        return len(self._answered) == len(self.agents)
+
+    def expired(self, wall_now: float) -> bool:
+        return self.is_open and wall_now - self._opened_at >= self.watchdog_s
+
+    def ready(self, wall_now: float) -> bool:
+        """May the sim step now?"""
+        return self.is_open and (self.complete or self.expired(wall_now))
+
+    def advance(self) -> Tuple[str, ...]:
+        """Close period k (the sim has stepped); count and return the agents that missed it."""
+        if not self.is_open:
+            raise RuntimeError("advance() without open(): publish the measurements first")
+        missed = tuple(a for a in self.agents if a not in self._answered)
+        for agent in missed:
+            self.misses[agent] += 1
+        self.step += 1
+        self._opened_at = None
+        self._answered.clear()
+        return missed
+
+    @property
+    def total_misses(self) -> int:
+        return sum(self.misses.values())

@@ -1,0 +1,64 @@
+"""Ground-truth state of a pybullet body and small rotation helpers."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet
+
+
+@dataclass(frozen=True)
+class BodyState:
+    """Ground truth of one agent's base, map (= pybullet world) frame.
+
+    ``orientation`` is a unit quaternion (x, y, z, w); ``linear_velocity`` and
+    ``angular_velocity`` are world-frame; :attr:`body_rates` is the angular
+    velocity in the body frame (p, q, r of eq. (3)).
+    """
+
+    position: np.ndarray
+    orientation: np.ndarray
+    linear_velocity: np.ndarray
+    angular_velocity: np.ndarray
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """Body-to-world rotation matrix R."""
+        return quaternion_matrix(self.orientation)
+
+    @property
+    def body_rates(self) -> np.ndarray:
+        return self.rotation.T @ self.angular_velocity
+
+    @property
+    def euler(self) -> np.ndarray:
+        """(roll, pitch, yaw) with R = Rz(yaw) Ry(pitch) Rx(roll), as in eq. (3)."""
+        return np.array(pybullet.getEulerFromQuaternion(self.orientation.tolist()))
+
+    @property
+    def tilt(self) -> float:
+        """Angle (rad) between the body z axis and the world z axis."""
+        return float(np.arccos(np.clip(self.rotation[2, 2], -1.0, 1.0)))
+
+
+def quaternion_matrix(q) -> np.ndarray:
+    """Rotation matrix of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = q
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def yaw_quaternion(yaw: float) -> np.ndarray:
+    return np.array([0.0, 0.0, np.sin(0.5 * yaw), np.cos(0.5 * yaw)])
+
+
+def read_base_state(client: int, body: int) -> BodyState:
+    """Base pose and velocities; the URDFs put the base frame at the base CoM."""
+    position, orientation = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
+    linear, angular = pybullet.getBaseVelocity(body, physicsClientId=client)
+    return BodyState(np.array(position), np.array(orientation), np.array(linear), np.array(angular))

@@ -1,0 +1,228 @@
+"""The search-and-rescue world: one simulator class built from a Scenario.
+
+In the spirit of gym-pybullet-drones: one class, its physics options in one
+place (:class:`PhysicsOptions`), and the control period decoupled from the
+physics step. :meth:`SarWorld.step` advances one control period of
+``steps_per_control`` physics steps of ``dt`` with every agent's command held
+(zero-order hold); faults on the command path and the wind are evaluated at
+every physics step.
+
+World contents (paper Section II): a ground plane over the area [0, size_x]
+x [0, size_y] (map frame = pybullet world frame, origin at the area's lower
+left corner), static obstacles, victims as small collision-free markers,
+and per team one quadrotor (agent 1, on the ground at its spawn) and M-1
+bipeds (standing in a crouch at their spawn). Box obstacles are pybullet
+boxes; polygon obstacles are the convex hull of their vertices extruded to
+their height (the scenario requires convex polygons; split concave ones).
+
+Until controllers exist every agent's command is zero: the UAVs sit on the
+ground and the bipeds, unpowered, sink to the ground.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+import pybullet
+
+from urts_common.robots import BIPED_JOINT_NAMES
+
+from .biped import BIPED_MEASUREMENT_NAMES, Biped, FootContact
+from .faults import AgentFaults, ChannelFault
+from .occupancy import OccupancyGrid, rasterize
+from .perception import ConeFootprint, Detection, SectorFootprint, VictimDetector
+from .quadrotor import UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES, Quadrotor
+from .rigid import BodyState
+from .wind import WindField
+
+VICTIM_MARKER_RADIUS = 0.15
+#: Collision-filter bit that only obstacles carry, so line-of-sight rays ignore agents and the ground.
+OBSTACLE_GROUP = 2
+GROUND_FRICTION = 1.0
+
+
+@dataclass(frozen=True)
+class PhysicsOptions:
+    dt: float = 0.001
+    steps_per_control: int = 10
+    gravity: float = 9.81
+    solver_iterations: int = 50
+
+    @property
+    def control_period(self) -> float:
+        return self.dt * self.steps_per_control
+
+
+class Agent:
+    """One agent of the world: its body, its faults and its held command."""
+
+    def __init__(self, spec, body, faults: AgentFaults, footprint):
+        self.spec = spec
+        self.body = body
+        self.faults = faults
+        self.footprint = footprint
+        self.is_uav = isinstance(body, Quadrotor)
+        self.command_names = UAV_COMMAND_NAMES if self.is_uav else tuple(BIPED_JOINT_NAMES)
+        self.measurement_names = UAV_MEASUREMENT_NAMES if self.is_uav else BIPED_MEASUREMENT_NAMES
+        self.command = np.zeros(len(self.command_names))
+
+    @property
+    def namespace(self) -> str:
+        return self.spec.namespace
+
+
+class SarWorld:
+    """pybullet DIRECT world of the scenario's area, obstacles, victims and teams."""
+
+    def __init__(self, scenario, options: Optional[PhysicsOptions] = None):
+        physics = scenario.physics
+        self.options = options or PhysicsOptions(
+            dt=physics.dt,
+            steps_per_control=physics.steps_per_control,
+            gravity=physics.gravity,
+            solver_iterations=physics.solver_iterations,
+        )
+        self.scenario = scenario
+        self.client = pybullet.connect(pybullet.DIRECT)
+        self._configure_physics()
+        self._obstacle_bodies = [self._add_obstacle(ob) for ob in scenario.obstacles]
+        for victim in scenario.victims:
+            self._add_victim_marker(victim.position)
+        self.agents: Dict[str, Agent] = {}
+        self._wind: Dict[str, WindField] = {}
+        for spec in scenario.agents():
+            self.agents[spec.namespace] = self._spawn(spec)
+            if spec.kind == "uav":
+                w = scenario.wind
+                self._wind[spec.namespace] = WindField(w.mean, w.gust_amplitude, w.gust_period, scenario.seed, spec.team)
+        self.detector = VictimDetector({v.id: v.position for v in scenario.victims}, self.line_of_sight)
+        self.step_index = 0
+        self._grid: Optional[OccupancyGrid] = None
+
+    # ------------------------------------------------------------- building
+
+    def _configure_physics(self) -> None:
+        o, c = self.options, self.client
+        pybullet.setGravity(0.0, 0.0, -o.gravity, physicsClientId=c)
+        pybullet.setPhysicsEngineParameter(
+            fixedTimeStep=o.dt, numSolverIterations=o.solver_iterations, numSubSteps=0, physicsClientId=c
+        )
+        plane = pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c)
+        self.ground = pybullet.createMultiBody(0.0, plane, physicsClientId=c)
+        pybullet.changeDynamics(self.ground, -1, lateralFriction=GROUND_FRICTION, physicsClientId=c)
+
+    def _add_obstacle(self, obstacle) -> int:
+        c = self.client
+        if obstacle.kind == "box":
+            half = [0.5 * obstacle.size[0], 0.5 * obstacle.size[1], 0.5 * obstacle.height]
+            shape = pybullet.createCollisionShape(pybullet.GEOM_BOX, halfExtents=half, physicsClientId=c)
+            position = [obstacle.center[0], obstacle.center[1], 0.5 * obstacle.height]
+            orientation = pybullet.getQuaternionFromEuler([0.0, 0.0, obstacle.yaw])
+        else:
+            ring = [[x, y, 0.0] for x, y in obstacle.vertices] + [[x, y, obstacle.height] for x, y in obstacle.vertices]
+            # A mesh given by vertices only is built as their convex hull: the extruded convex polygon.
+            shape = pybullet.createCollisionShape(pybullet.GEOM_MESH, vertices=ring, physicsClientId=c)
+            position, orientation = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]
+        body = pybullet.createMultiBody(0.0, shape, -1, position, orientation, physicsClientId=c)
+        pybullet.changeDynamics(body, -1, lateralFriction=GROUND_FRICTION, physicsClientId=c)
+        pybullet.setCollisionFilterGroupMask(body, -1, 1 | OBSTACLE_GROUP, -1, physicsClientId=c)
+        return body
+
+    def _add_victim_marker(self, position) -> None:
+        visual = pybullet.createVisualShape(
+            pybullet.GEOM_SPHERE, radius=VICTIM_MARKER_RADIUS, rgbaColor=[1, 0, 0, 1], physicsClientId=self.client
+        )
+        pybullet.createMultiBody(0.0, -1, visual, [position[0], position[1], VICTIM_MARKER_RADIUS], physicsClientId=self.client)
+
+    def _spawn(self, spec) -> Agent:
+        x, y, yaw = spec.spawn
+        if spec.kind == "uav":
+            body = Quadrotor(self.client, spec.params, [x, y, Quadrotor.resting_height() + 1e-3], yaw)
+            footprint = ConeFootprint(np.radians(spec.sensor.half_angle_deg), spec.sensor.max_range)
+            names = (UAV_MEASUREMENT_NAMES, UAV_COMMAND_NAMES)
+        else:
+            body = Biped(self.client, spec.params, (x, y), yaw)
+            footprint = SectorFootprint(spec.sensor.range, np.radians(spec.sensor.fov_deg))
+            names = (BIPED_MEASUREMENT_NAMES, tuple(BIPED_JOINT_NAMES))
+        faults = [ChannelFault(f.target, tuple(f.channels), f.profile) for f in self.scenario.faults_for(spec.namespace)]
+        return Agent(spec, body, AgentFaults(names[0], names[1], faults), footprint)
+
+    # ------------------------------------------------------------- stepping
+
+    @property
+    def time(self) -> float:
+        """Sim time t_k (s) at the start of the control period in progress."""
+        return self.step_index * self.options.control_period
+
+    def set_command(self, namespace: str, command: Sequence[float]) -> None:
+        """The command held over the coming control period(s), in the agent's command order."""
+        agent = self.agents[namespace]
+        command = np.asarray(command, dtype=float)
+        if command.shape != agent.command.shape:
+            raise ValueError(f"{namespace}: command needs {len(agent.command_names)} values ({', '.join(agent.command_names)})")
+        agent.command = command
+
+    def step(self) -> None:
+        """Advance one control period with the held commands."""
+        o = self.options
+        t0 = self.time
+        agents = list(self.agents.values())
+        for sub in range(o.steps_per_control):
+            t = t0 + sub * o.dt
+            for agent in agents:
+                u = agent.faults.command(t, agent.command) if agent.faults.affects_commands else agent.command
+                if agent.is_uav:
+                    agent.body.apply(u, self._wind[agent.namespace].force(t))
+                else:
+                    agent.body.apply(u)
+            pybullet.stepSimulation(physicsClientId=self.client)
+        self.step_index += 1
+
+    # ------------------------------------------------------------- sensing
+
+    def odom(self, namespace: str) -> BodyState:
+        """Ground truth of the agent's base (Assumption 2.1): never faulted."""
+        return self.agents[namespace].body.state()
+
+    def measurement(self, namespace: str) -> np.ndarray:
+        """Measurement vector y(t_k) for the controller, with sensor faults (eq. (10))."""
+        agent = self.agents[namespace]
+        return agent.faults.measurement(self.time, agent.body.measurement())
+
+    def contact(self, namespace: str) -> FootContact:
+        agent = self.agents[namespace]
+        if agent.is_uav:
+            raise ValueError(f"{namespace} is a UAV: it has no feet")
+        return agent.body.contact()
+
+    def detect(self) -> List[Detection]:
+        """Victims seen for the first time now, by any agent."""
+        found = []
+        for agent in self.agents.values():
+            s = agent.body.state()
+            found += self.detector.observe(self.time, agent.namespace, s.position, s.rotation, agent.footprint)
+        return found
+
+    def line_of_sight(self, a: np.ndarray, b: np.ndarray) -> bool:
+        """True when the segment a-b meets no obstacle (agents, markers and the ground do not block)."""
+        hit = pybullet.rayTest(a.tolist(), b.tolist(), collisionFilterMask=OBSTACLE_GROUP, physicsClientId=self.client)[0]
+        return hit[0] not in self._obstacle_bodies
+
+    def occupancy_grid(self) -> OccupancyGrid:
+        if self._grid is None:
+            area = self.scenario.area
+            footprints = [ob.footprint() for ob in self.scenario.obstacles]
+            self._grid = rasterize(area.size_x, area.size_y, area.map_resolution, footprints)
+        return self._grid
+
+    def close(self) -> None:
+        if self.client is not None and pybullet.isConnected(self.client):
+            pybullet.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
