@@ -1,0 +1,279 @@
+"""OMPL path planning on an occupancy grid (paper Section II.B).
+
+The black box of Section II.B: inputs q_start, q_goal and the configuration
+space C (the inflated grid); output the waypoint sequence (sigma_n) of
+eq. (1). Sampling-based roadmap planners from OMPL do the search (RRTConnect
+by default; RRT, RRTstar and PRM by name), in R2 (default: the footprint is a
+disc, so yaw never changes validity) or SE2. The solution is simplified by
+OMPL, checked again, and resampled at a fixed spacing.
+
+Failures come back as a ``PlanError`` in the result, never as an exception:
+checks that need no search (map, bounds, occupied start or goal, start and
+goal in different connected components of C_free) answer at once, and the
+search itself is bounded by ``timeout``.
+"""
+from __future__ import annotations
+
+import atexit
+import os
+import time
+from dataclasses import dataclass, field
+from typing import Dict, Optional, Sequence
+
+import numpy as np
+
+from .errors import PlanError
+from .occupancy import OccupancyGridMap
+from .paths import path_length, resample, with_headings
+from .validity import Disc, GridValidity
+
+PLANNER_IDS = ("RRTConnect", "RRT", "RRTstar", "PRM")
+SPACES = ("R2", "SE2")
+
+
+def _hide_nanobind_exit_report() -> None:
+    """nanobind lists 'leaked' OMPL objects on stderr at interpreter exit: noise, not an error.
+
+    atexit handlers run before that report, so pointing fd 2 at /dev/null
+    there keeps it out of user-facing output without touching stderr earlier.
+    """
+    def silence():
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 2)
+        except OSError:
+            pass
+
+    atexit.register(silence)
+
+
+def _import_ompl():
+    import ompl.base as ob
+    import ompl.geometric as og
+    import ompl.util as ou
+
+    ou.setLogLevel(ou.LOG_WARN)
+    return ob, og
+
+
+_hide_nanobind_exit_report()
+ob, og = _import_ompl()
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """What the path_planner node's parameters set."""
+
+    planner_id: str = "RRTConnect"
+    space: str = "R2"
+    timeout: float = 1.0  # s, budget of one OMPL solve (RRTstar uses all of it)
+    robot_radius: float = 0.25  # m, disc enclosing the footprint
+    path_resolution: float = 0.1  # m between output poses
+    simplify_time: float = 0.1  # s, budget of OMPL's path simplification
+    range: float = 0.0  # m, planner step (0: OMPL's default, a fifth of the map's extent)
+
+
+@dataclass
+class PlanResult:
+    """Poses (N, 3) = x, y, yaw in the map frame; empty on failure."""
+
+    error: PlanError
+    message: str = ""
+    poses: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    planning_time: float = 0.0
+    skipped: tuple = ()  # indices of route waypoints left out (plan_route only)
+
+    @property
+    def ok(self) -> bool:
+        return self.error == PlanError.NONE
+
+    @property
+    def length(self) -> float:
+        return path_length(self.poses)
+
+
+class _SegmentValidator(ob.MotionValidator):
+    """OMPL motion validator that checks a whole edge with one vectorised lookup."""
+
+    def __init__(self, si, validity: GridValidity):
+        super().__init__(si)
+        self._validity = validity
+
+    def checkMotion(self, a, b, *unused_last_valid):
+        return self._validity.segment_valid((a[0], a[1]), (b[0], b[1]))
+
+
+class _SE2SegmentValidator(_SegmentValidator):
+    def checkMotion(self, a, b, *unused_last_valid):
+        return self._validity.segment_valid((a.getX(), a.getY()), (b.getX(), b.getY()))
+
+
+class GridPlanner:
+    """One map, one robot: plans any number of queries (PRM keeps its roadmap between them)."""
+
+    def __init__(self, validity: GridValidity, config: PlannerConfig = PlannerConfig()):
+        if config.space not in SPACES:
+            raise ValueError(f"space must be one of {SPACES}, got {config.space!r}")
+        self.validity = validity
+        self.config = config
+        self._setups: Dict[str, object] = {}
+        self._keep_alive = []  # OMPL holds raw pointers to these Python objects
+
+    @classmethod
+    def for_map(cls, grid: OccupancyGridMap, config: PlannerConfig = PlannerConfig(),
+                discs: Sequence[Disc] = ()) -> "GridPlanner":
+        return cls(GridValidity(grid, config.robot_radius, discs), config)
+
+    # ----------------------------------------------------------------- OMPL
+    def _setup(self, planner_id: str):
+        if planner_id in self._setups:
+            return self._setups[planner_id]
+        x0, x1, y0, y1 = self.validity.grid.bounds
+        bounds = ob.RealVectorBounds(2)
+        bounds.setLow(0, x0)
+        bounds.setHigh(0, x1)
+        bounds.setLow(1, y0)
+        bounds.setHigh(1, y1)
+        if self.config.space == "SE2":
+            space = ob.SE2StateSpace()
+        else:
+            space = ob.RealVectorStateSpace(2)
+        space.setBounds(bounds)
+        ss = og.SimpleSetup(space)
+        si = ss.getSpaceInformation()
+        validity = self.validity
+        if self.config.space == "SE2":
+            ss.setStateValidityChecker(lambda s: validity.point_valid(s.getX(), s.getY()))
+        else:
+            ss.setStateValidityChecker(lambda s: validity.point_valid(s[0], s[1]))
+        motion = _SegmentValidator(si, validity) if self.config.space == "R2" else _SE2SegmentValidator(si, validity)
+        si.setMotionValidator(motion)
+        planner = getattr(og, planner_id)(si)
+        if self.config.range > 0 and hasattr(planner, "setRange"):
+            planner.setRange(self.config.range)
+        ss.setPlanner(planner)
+        self._keep_alive += [space, motion, planner]
+        self._setups[planner_id] = (ss, space, planner)
+        return self._setups[planner_id]
+
+    def _state(self, space, xy_yaw):
+        state = space.allocState()
+        if self.config.space == "SE2":
+            state.setX(float(xy_yaw[0]))
+            state.setY(float(xy_yaw[1]))
+            state.setYaw(float(xy_yaw[2]) if len(xy_yaw) > 2 else 0.0)
+        else:
+            state[0] = float(xy_yaw[0])
+            state[1] = float(xy_yaw[1])
+        return state
+
+    def _solution_points(self, ss) -> np.ndarray:
+        path = ss.getSolutionPath()
+        points = []
+        for i in range(path.getStateCount()):
+            s = path.getState(i)
+            points.append((s.getX(), s.getY()) if self.config.space == "SE2" else (s[0], s[1]))
+        return np.asarray(points, dtype=float)
+
+    # -------------------------------------------------------------- queries
+    def check_endpoints(self, start, goal) -> Optional[PlanResult]:
+        """The failures that need no search, or None if a search is worth starting."""
+        grid, validity = self.validity.grid, self.validity
+        if not grid.contains(np.asarray(start[:2], dtype=float)):
+            return PlanResult(PlanError.START_OUTSIDE_MAP, f"start {_fmt(start)} is outside the map {_fmt(grid.bounds)}")
+        if not grid.contains(np.asarray(goal[:2], dtype=float)):
+            return PlanResult(PlanError.GOAL_OUTSIDE_MAP, f"goal {_fmt(goal)} is outside the map {_fmt(grid.bounds)}")
+        if not validity.point_valid(start[0], start[1]):
+            return PlanResult(PlanError.START_OCCUPIED, f"start {_fmt(start)} is within {validity.robot_radius} m of an obstacle")
+        if not validity.point_valid(goal[0], goal[1]):
+            return PlanResult(PlanError.GOAL_OCCUPIED, f"goal {_fmt(goal)} is within {validity.robot_radius} m of an obstacle")
+        if validity.component_of(start) != validity.component_of(goal):
+            return PlanResult(PlanError.NO_VALID_PATH, f"no collision-free path joins start {_fmt(start)} and goal {_fmt(goal)}")
+        return None
+
+    def plan(self, start, goal, planner_id: str = "", timeout: Optional[float] = None) -> PlanResult:
+        """Plan from ``start`` (x, y[, yaw]) to ``goal`` (x, y[, yaw]); never raises."""
+        t0 = time.perf_counter()
+        try:
+            result = self._plan(start, goal, planner_id or self.config.planner_id,
+                                self.config.timeout if timeout is None else timeout)
+        except Exception as exc:  # OMPL or numpy failure: an error code, never a crash
+            result = PlanResult(PlanError.UNKNOWN, f"planner failed: {type(exc).__name__}: {exc}")
+        result.planning_time = time.perf_counter() - t0
+        return result
+
+    def _plan(self, start, goal, planner_id: str, timeout: float) -> PlanResult:
+        if planner_id not in PLANNER_IDS:
+            return PlanResult(PlanError.INVALID_PLANNER, f"unknown planner {planner_id!r}; choose one of {', '.join(PLANNER_IDS)}")
+        start = np.asarray(start, dtype=float)
+        goal = np.asarray(goal, dtype=float)
+        failure = self.check_endpoints(start, goal)
+        if failure is not None:
+            return failure
+        final_yaw = goal[2] if len(goal) > 2 else None
+        if self.validity.segment_valid(start, goal):
+            return PlanResult(PlanError.NONE, "straight line", self._finish(np.stack([start[:2], goal[:2]]), final_yaw))
+        ss, space, planner = self._setup(planner_id)
+        if planner_id == "PRM":
+            planner.clearQuery()  # keep the roadmap: PRM is the multi-query planner
+        else:
+            planner.clear()
+        ss.setStartAndGoalStates(self._state(space, start), self._state(space, goal))
+        status = ss.solve(max(timeout, 0.0))
+        if not ss.haveExactSolutionPath():
+            return PlanResult(PlanError.TIMEOUT, f"{planner_id} found no path within {timeout:.3f} s ({status})")
+        raw = self._solution_points(ss)
+        if self.config.simplify_time > 0:
+            ss.simplifySolution(self.config.simplify_time)
+            simplified = self._solution_points(ss)
+            if self.validity.polyline_valid(simplified).all():
+                raw = simplified
+        return PlanResult(PlanError.NONE, planner_id, self._finish(raw, final_yaw))
+
+    def _finish(self, points: np.ndarray, final_yaw) -> np.ndarray:
+        return with_headings(resample(points, self.config.path_resolution), final_yaw)
+
+    def plan_route(self, start, waypoints, planner_id: str = "", timeout: Optional[float] = None) -> PlanResult:
+        """One path from ``start`` through every reachable waypoint in order (a coverage route).
+
+        Straight legs are taken as they are; others are planned. A waypoint
+        that is occupied, off the map or unreachable is skipped and listed in
+        ``skipped``: a coverage route survives a map update. Fails only if no
+        waypoint at all can be reached.
+        """
+        t0 = time.perf_counter()
+        legs, skipped = [], []
+        here = np.asarray(start, dtype=float)[:2]
+        error, message = PlanError.NONE, ""
+        for i, waypoint in enumerate(np.asarray(waypoints, dtype=float)):
+            leg = self.plan(here, waypoint[:2], planner_id, timeout)
+            if leg.error in (PlanError.START_OUTSIDE_MAP, PlanError.START_OCCUPIED, PlanError.INVALID_PLANNER, PlanError.UNKNOWN):
+                return PlanResult(leg.error, leg.message, planning_time=time.perf_counter() - t0)
+            if not leg.ok:
+                skipped.append(i)
+                error, message = leg.error, leg.message
+                continue
+            legs.append(leg.poses[:, :2] if not legs else leg.poses[1:, :2])
+            here = waypoint[:2]
+        if not legs:
+            return PlanResult(error, f"no waypoint reachable: {message}", planning_time=time.perf_counter() - t0,
+                              skipped=tuple(skipped))
+        poses = with_headings(np.concatenate(legs))
+        note = f"{len(skipped)} waypoint(s) skipped" if skipped else "route"
+        return PlanResult(PlanError.NONE, note, poses, time.perf_counter() - t0, tuple(skipped))
+
+
+
+def plan_path(grid: Optional[OccupancyGridMap], start, goal, config: PlannerConfig = PlannerConfig(),
+              planner_id: str = "", discs: Sequence[Disc] = ()) -> PlanResult:
+    """One-shot planning; ``grid`` None gives NO_MAP."""
+    if grid is None:
+        return PlanResult(PlanError.NO_MAP, "no map received yet")
+    return GridPlanner.for_map(grid, config, discs).plan(start, goal, planner_id)
+
+
+def _fmt(values) -> str:
+    return "(" + ", ".join(f"{v:.2f}" for v in np.asarray(values, dtype=float).ravel()) + ")"
+
+
+__all__ = ["PLANNER_IDS", "SPACES", "PlannerConfig", "PlanResult", "GridPlanner", "plan_path"]
