@@ -76,7 +76,7 @@ class Biped:
     def __init__(self, client: int, params: BipedParams, position_xy, yaw: float = 0.0, knee_bend: float = SPAWN_KNEE_BEND):
         self.client = client
         self.params = params
-        height = standing_height(params, knee_bend) + 1e-3
+        height = standing_height(params, knee_bend) + 1e-4  # soles just clear of the ground
         self.body = pybullet.loadURDF(
             biped_urdf_file(params),
             [float(position_xy[0]), float(position_xy[1]), height],

@@ -1,0 +1,62 @@
+"""Lockstep bookkeeping: one period per full answer set, misses counted on watchdog expiry."""
+import pytest
+
+from urts_sim_bridge.core.lockstep import Lockstep
+
+PERIOD_NS = 10_000_000
+AGENTS = ("/team_1/uav", "/team_1/biped_2")
+
+
+def test_full_answer_set_advances_exactly_one_period():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5)
+    for k in range(3):
+        assert ls.open(wall_now=float(k)) == k * PERIOD_NS
+        assert ls.answer(AGENTS[0], k * PERIOD_NS)
+        assert not ls.ready(wall_now=float(k))  # one answer is not enough
+        assert ls.answer(AGENTS[1], k * PERIOD_NS)
+        assert ls.ready(wall_now=float(k))
+        assert ls.advance() == ()
+        assert ls.stamp_ns == (k + 1) * PERIOD_NS
+    assert ls.total_misses == 0
+
+
+def test_watchdog_expiry_counts_the_missing_agent_only():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5)
+    ls.open(wall_now=100.0)
+    ls.answer(AGENTS[0], 0)
+    assert not ls.ready(wall_now=100.49)
+    assert ls.ready(wall_now=100.5)
+    assert ls.advance() == (AGENTS[1],)
+    assert ls.misses == {AGENTS[0]: 0, AGENTS[1]: 1}
+    ls.open(wall_now=101.0)
+    assert ls.ready(wall_now=101.6)
+    assert ls.advance() == AGENTS
+    assert ls.misses == {AGENTS[0]: 1, AGENTS[1]: 2}
+    assert ls.step == 2
+
+
+def test_stale_unknown_and_early_answers_are_rejected():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5)
+    assert not ls.answer(AGENTS[0], 0)  # nothing published yet
+    ls.open(wall_now=0.0)
+    ls.answer(AGENTS[0], 0)
+    ls.answer(AGENTS[1], 0)
+    ls.advance()
+    ls.open(wall_now=1.0)
+    assert not ls.answer(AGENTS[0], 0)  # answers t_0, pending is t_1
+    assert not ls.answer("/team_9/uav", PERIOD_NS)
+    assert not ls.answered(AGENTS[0])
+    assert ls.answer(AGENTS[0], PERIOD_NS) and ls.answered(AGENTS[0])
+
+
+def test_duplicate_answers_do_not_complete_the_set():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5)
+    ls.open(wall_now=0.0)
+    ls.answer(AGENTS[0], 0)
+    ls.answer(AGENTS[0], 0)
+    assert not ls.complete
+
+
+def test_advance_without_open_is_an_error():
+    with pytest.raises(RuntimeError):
+        Lockstep(AGENTS, PERIOD_NS, 0.5).advance()

@@ -1,0 +1,58 @@
+"""Footprints and once-only victim reports."""
+import math
+
+import numpy as np
+
+from urts_sim_bridge.core.perception import ConeFootprint, SectorFootprint, VictimDetector, in_cone, in_sector
+from urts_sim_bridge.core.rigid import quaternion_matrix
+
+LEVEL = np.eye(3)
+CONE = ConeFootprint(half_angle=math.radians(30.0), max_range=15.0)
+SECTOR = SectorFootprint(range=3.0, fov=math.radians(90.0))
+
+
+def test_downward_cone_edges():
+    uav = np.array([0.0, 0.0, 5.0])
+    inside = np.array([5.0 * math.tan(math.radians(29.0)), 0.0, 0.0])
+    outside = np.array([5.0 * math.tan(math.radians(31.0)), 0.0, 0.0])
+    assert in_cone(uav, LEVEL, inside, CONE) == np.linalg.norm(inside - uav)
+    assert in_cone(uav, LEVEL, outside, CONE) is None
+    assert in_cone(np.array([0.0, 0.0, 16.0]), LEVEL, np.zeros(3), CONE) is None  # beyond max range
+
+
+def test_cone_tilts_with_the_body():
+    uav = np.array([0.0, 0.0, 5.0])
+    target = np.array([5.0 * math.tan(math.radians(40.0)), 0.0, 0.0])
+    assert in_cone(uav, LEVEL, target, CONE) is None
+    # Pitch by -20 deg (nose up in REP 103 is negative pitch): the camera looks toward +x.
+    pitched = quaternion_matrix([0.0, math.sin(math.radians(-10.0)), 0.0, math.cos(math.radians(-10.0))])
+    assert pitched[0, 2] < 0  # body z leans to -x, so -z looks toward +x
+    assert in_cone(uav, pitched, target, CONE) is not None
+
+
+def test_sector_range_and_field_of_view():
+    robot = np.array([1.0, 1.0, 0.3])
+    assert in_sector(robot, 0.0, np.array([3.0, 2.0, 0.0]), SECTOR) is not None  # 26.6 deg off heading
+    assert in_sector(robot, 0.0, np.array([2.0, 3.0, 0.0]), SECTOR) is None  # 63 deg off heading
+    assert in_sector(robot, math.pi / 2, np.array([1.5, 3.5, 0.0]), SECTOR) is not None
+    assert in_sector(robot, 0.0, np.array([4.5, 1.0, 0.0]), SECTOR) is None  # 3.5 m away
+    assert in_sector(robot, math.pi, np.array([-0.5, 1.0, 0.0]), SECTOR) is not None  # wraps at +-pi
+
+
+def test_each_victim_reported_once_to_the_first_agent():
+    detector = VictimDetector({"v1": (2.0, 0.0), "v2": (10.0, 10.0)})
+    first = detector.observe(0.0, "/team_1/biped_2", np.array([0.0, 0.0, 0.3]), LEVEL, SECTOR)
+    assert [(d.victim_id, d.agent) for d in first] == [("v1", "/team_1/biped_2")]
+    assert first[0].range == 2.0 and first[0].position == (2.0, 0.0, 0.0)
+    again = detector.observe(0.1, "/team_1/biped_2", np.array([0.0, 0.0, 0.3]), LEVEL, SECTOR)
+    other = detector.observe(0.1, "/team_1/uav", np.array([2.0, 0.0, 5.0]), LEVEL, CONE)
+    assert again == [] and other == []
+    late = detector.observe(0.2, "/team_1/uav", np.array([10.0, 10.0, 5.0]), LEVEL, CONE)
+    assert [d.victim_id for d in late] == ["v2"]
+    assert set(detector.reported) == {"v1", "v2"}
+
+
+def test_blocked_line_of_sight_hides_a_victim():
+    detector = VictimDetector({"v1": (2.0, 0.0)}, line_of_sight=lambda a, b: False)
+    assert detector.observe(0.0, "a", np.array([0.0, 0.0, 0.3]), LEVEL, SECTOR) == []
+    assert detector.reported == {}
