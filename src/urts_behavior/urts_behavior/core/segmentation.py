@@ -1,0 +1,172 @@
+"""Split the path (sigma_n) of eq. (1) into behaviour segments (beta_n) of eq. (2).
+
+The path planner treats the agent as a point; the behaviour layer decides how
+each stretch is covered. A biped walks the straight stretches, turns in place
+where the heading changes by more than ``turn_threshold``, climbs where the
+path is steeper than ``max_walk_slope`` and stops to look around at the search
+waypoints that lie on the path. A UAV (``turn_threshold=None``) flies the whole
+path as one segment: it is holonomic and the motion planner smooths corners.
+
+Corners are found on a Douglas-Peucker simplification of the path so that a
+sharp turn spread over several densely sampled points still counts as one
+turn, while each moving segment keeps the dense points of sigma_n it covers,
+with their indices (``start_index``..``end_index``) so beta_n stays aligned
+with sigma_n.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import List, Optional, Sequence
+
+import numpy as np
+
+from urts_behavior.core.behaviors import Behavior, Category, category_of
+from urts_common.frames import wrap_angle
+
+_SAME_POINT = 1e-6  # m: consecutive plan points closer than this are one point
+
+
+@dataclass(frozen=True)
+class SegmentationConfig:
+    #: rad; None: never turn in place (UAV).
+    turn_threshold: Optional[float] = np.pi / 3
+    #: m; Douglas-Peucker tolerance used to find corners.
+    simplify_tolerance: float = 0.05
+    #: |dz| / horizontal length above which an edge needs climbing; None: never.
+    max_walk_slope: Optional[float] = 0.15
+    #: m; a stop point this close to a path vertex becomes a look-around there.
+    stop_tolerance: float = 0.3
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One beta_n: a behaviour and the slice of sigma_n it covers.
+
+    ``points`` is (M, 3) for moving behaviours and empty for actions;
+    ``target_yaw`` is the heading to turn to (turning) or to hold (others);
+    ``stop_index`` names the stop point a look-around serves.
+    """
+
+    behavior: Behavior
+    points: np.ndarray
+    start_index: int
+    end_index: int
+    target_yaw: float = 0.0
+    stop_index: Optional[int] = None
+
+    @property
+    def end(self) -> Optional[np.ndarray]:
+        return self.points[-1] if len(self.points) else None
+
+    def length(self) -> float:
+        return float(np.sum(np.linalg.norm(np.diff(self.points, axis=0), axis=1))) if len(self.points) > 1 else 0.0
+
+
+def douglas_peucker(points: np.ndarray, tolerance: float) -> List[int]:
+    """Indices of the vertices kept by the Douglas-Peucker simplification (first and last always)."""
+    n = len(points)
+    if n <= 2:
+        return list(range(n))
+    keep = np.zeros(n, dtype=bool)
+    keep[0] = keep[-1] = True
+    stack = [(0, n - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        chord = points[b] - points[a]
+        rel = points[a + 1:b] - points[a]
+        norm = np.linalg.norm(chord)
+        if norm < _SAME_POINT:
+            dist = np.linalg.norm(rel, axis=1)
+        else:
+            # distance of each point from the chord line (works in 2D and 3D)
+            proj = rel @ chord / norm
+            dist = np.sqrt(np.maximum(np.sum(rel * rel, axis=1) - proj * proj, 0.0))
+        worst = int(np.argmax(dist))
+        if dist[worst] > tolerance:
+            k = a + 1 + worst
+            keep[k] = True
+            stack += [(a, k), (k, b)]
+    return [int(i) for i in np.flatnonzero(keep)]
+
+
+def _heading(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.arctan2(b[1] - a[1], b[0] - a[0]))
+
+
+def _is_steep(a: np.ndarray, b: np.ndarray, max_slope: Optional[float]) -> bool:
+    if max_slope is None:
+        return False
+    horizontal = float(np.linalg.norm(b[:2] - a[:2]))
+    rise = abs(float(b[2] - a[2]))
+    return rise > max_slope * horizontal
+
+
+def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
+                 config: SegmentationConfig = SegmentationConfig(), stops: Sequence = (),
+                 look_around: Behavior = Behavior.LOOK_AROUND) -> List[Segment]:
+    """beta_n for the path ``points`` (N, 3), eq. (2).
+
+    ``moving`` is the behaviour for ordinary stretches (WALKING, RUNNING or
+    FLYING); ``start_yaw`` the agent's heading now (a turn in place is
+    prepended when the path leaves in a direction more than
+    ``turn_threshold`` away); ``stops`` (K, 3) the points to look around at.
+    """
+    if category_of(moving) != Category.MOVING:
+        raise ValueError(f"{moving.name} is not a moving behaviour")
+    raw = np.asarray(points, dtype=float).reshape(-1, 3)
+    # Indices into sigma_n of the distinct consecutive points.
+    distinct = [i for i in range(len(raw)) if i == 0 or np.linalg.norm(raw[i] - raw[i - 1]) > _SAME_POINT]
+    if not distinct:
+        return []
+    pts = raw[distinct]
+    stop_at = _match_stops(pts, np.asarray(stops, dtype=float).reshape(-1, 3), config.stop_tolerance)
+    if len(pts) == 1:
+        return [Segment(look_around, np.zeros((0, 3)), distinct[0], distinct[0], start_yaw or 0.0, stop_at[0])] \
+            if 0 in stop_at else []
+
+    steep = [_is_steep(pts[i], pts[i + 1], config.max_walk_slope) for i in range(len(pts) - 1)]
+    turning = config.turn_threshold is not None
+    slope_changes = {k for k in range(1, len(steep)) if steep[k] != steep[k - 1]}
+    # Corners are a property of the ground track, so the simplification is 2D.
+    kept = douglas_peucker(pts[:, :2], config.simplify_tolerance) if turning else [0, len(pts) - 1]
+    kept = sorted(set(kept) | set(stop_at) | slope_changes)
+
+    def out_heading(k: int) -> float:
+        return _heading(pts[k], pts[kept[kept.index(k) + 1]])
+
+    def in_heading(k: int) -> float:
+        return _heading(pts[kept[kept.index(k) - 1]], pts[k])
+
+    corners = set()
+    if turning:
+        corners = {k for k in kept[1:-1] if abs(wrap_angle(out_heading(k) - in_heading(k))) > config.turn_threshold}
+    cuts = sorted({0, len(pts) - 1} | corners | set(stop_at) | slope_changes)
+
+    segments: List[Segment] = []
+    yaw = start_yaw if start_yaw is not None else out_heading(0)
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        if a in stop_at:
+            segments.append(Segment(look_around, np.zeros((0, 3)), distinct[a], distinct[a], yaw, stop_at[a]))
+        leave = out_heading(a)
+        if turning and (a in corners or (a == 0 and abs(wrap_angle(leave - yaw)) > config.turn_threshold)):
+            segments.append(Segment(Behavior.TURNING, np.zeros((0, 3)), distinct[a], distinct[a], leave))
+        behavior = Behavior.CLIMBING if steep[a] else moving
+        segments.append(Segment(behavior, pts[a:b + 1].copy(), distinct[a], distinct[b], in_heading(b)))
+        yaw = in_heading(b)
+    last = cuts[-1]
+    if last in stop_at:
+        segments.append(Segment(look_around, np.zeros((0, 3)), distinct[last], distinct[last], yaw, stop_at[last]))
+    return segments
+
+
+def _match_stops(pts: np.ndarray, stops: np.ndarray, tolerance: float) -> dict:
+    """{vertex index: stop index} for each stop within ``tolerance`` of its nearest vertex."""
+    matched = {}
+    for s, stop in enumerate(stops):
+        d = np.linalg.norm(pts - stop, axis=1)
+        k = int(np.argmin(d))
+        if d[k] <= tolerance and k not in matched:
+            matched[k] = s
+    return matched
