@@ -1,0 +1,181 @@
+"""pybullet closed loop for the walking checks: the biped tracks q_r[k] under joint PD.
+
+This is a test/bench harness, not the project's controller. The tracking
+controller (H-infinity, urts_control) is written in parallel; until it lands,
+the walk is closed here with a plain per-joint PD on the joint reference,
+tau = K_p (q_r - q) + K_d (q_r' - q') (torque control, motors' default
+velocity servos disabled), saturated at the URDF efforts. Physics runs at
+``physics_hz`` with the reference interpolated between pattern samples
+(cubic Hermite on q and q').
+
+What it measures, per physics step: base (pelvis) position and tilt, the
+measured ZMP as the centre of pressure of the foot-ground contact normal
+forces, which feet are in contact, and whether the ZMP lies inside the
+support polygon (the sole rectangles of the feet in contact).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from urts_common.robots import BIPED_JOINT_NAMES, GRAVITY, BipedParams
+from urts_common.urdf import biped_urdf_file
+
+#: PD gains per leg joint (hip yaw, roll, pitch, knee, ankle pitch, roll).
+KP = np.array([150.0, 300.0, 300.0, 300.0, 200.0, 150.0])
+KD = np.array([0.8, 1.5, 1.5, 1.5, 0.6, 0.4])
+IMPLICIT_KP, IMPLICIT_KD = 0.3, 1.0
+FOOT_LINKS = {"left": BIPED_JOINT_NAMES.index("l_ankle_roll"), "right": BIPED_JOINT_NAMES.index("r_ankle_roll")}
+
+
+@dataclass
+class WalkRecord:
+    t: np.ndarray
+    base: np.ndarray  # (T, 3)
+    tilt: np.ndarray  # (T,) rad, base z axis from vertical
+    zmp: np.ndarray  # (T, 2) measured centre of pressure (nan without contact)
+    contact: np.ndarray  # (T, 2) bool, left / right sole touching
+    zmp_inside: np.ndarray  # (T,) bool
+    zmp_margin: np.ndarray  # (T,) m, distance inside the support polygon (<0 outside)
+    q_error: np.ndarray  # (T,) max |q_r - q| over the joints
+    fell: bool
+
+    @property
+    def single_support(self) -> np.ndarray:
+        return self.contact.sum(axis=1) == 1
+
+    def zmp_inside_fraction(self) -> float:
+        ss = self.single_support
+        return float(self.zmp_inside[ss].mean()) if ss.any() else float("nan")
+
+
+def _sole_polygon(foot_pos, foot_rot, robot: BipedParams) -> np.ndarray:
+    hl, hw = robot.foot_length / 2, robot.foot_width / 2
+    local = np.array([[hl, hw, 0], [hl, -hw, 0], [-hl, -hw, 0], [-hl, hw, 0]]) + [robot.foot_x_offset, 0, -robot.ankle_to_sole]
+    return (foot_pos + local @ foot_rot.T)[:, :2]
+
+
+def _convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise hull (monotone chain)."""
+    pts = sorted(map(tuple, points))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and np.cross(np.subtract(out[-1], out[-2]), np.subtract(p, out[-2])) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(reversed(pts))
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _signed_distance_inside(poly: np.ndarray, point: np.ndarray) -> float:
+    """Distance from ``point`` to the edges of CCW ``poly``: > 0 inside."""
+    d = np.inf
+    for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+        e = b - a
+        n = np.array([-e[1], e[0]]) / np.linalg.norm(e)  # inward normal for CCW
+        d = min(d, float(np.dot(point - a, n)))
+    return d
+
+
+def _hermite(pattern, t):
+    """q_r and q_r' at time t by cubic Hermite between pattern samples."""
+    dt = pattern.dt
+    x = (t - pattern.t[0]) / dt
+    k = int(np.clip(np.floor(x), 0, len(pattern.t) - 2))
+    s = float(np.clip(x - k, 0.0, 1.0))
+    q0, q1, v0, v1 = pattern.q[k], pattern.q[k + 1], pattern.qd[k] * dt, pattern.qd[k + 1] * dt
+    h00, h10, h01, h11 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2
+    q = h00 * q0 + h10 * v0 + h01 * q1 + h11 * v1
+    dh00, dh10, dh01, dh11 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1, -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
+    qd = (dh00 * q0 + dh10 * v0 + dh01 * q1 + dh11 * v1) / dt
+    return q, qd
+
+
+def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float = 1000.0, extra_time: float = 0.5,
+                  min_base_height: float = 0.18, record_every: int = 1, gui: bool = False, gain_scale: float = 1.0, implicit: bool = False) -> WalkRecord:
+    """Run ``pattern`` (a walking.WalkingPattern) closed-loop; stop early on a fall."""
+    client = pb.connect(pb.GUI if gui else pb.DIRECT)
+    try:
+        pb.setGravity(0, 0, -GRAVITY, physicsClientId=client)
+        pb.setPhysicsEngineParameter(fixedTimeStep=1.0 / physics_hz, numSolverIterations=50, physicsClientId=client)
+        plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client), physicsClientId=client)
+        pb.changeDynamics(plane, -1, lateralFriction=robot.foot_friction, physicsClientId=client)
+        yaw0 = float(pattern.pelvis_yaw[0])
+        body = pb.loadURDF(biped_urdf_file(robot), pattern.pelvis[0].tolist(), pb.getQuaternionFromEuler([0, 0, yaw0]),
+                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        n = len(BIPED_JOINT_NAMES)
+        joints = list(range(n))
+        for j in joints:
+            pb.resetJointState(body, j, float(pattern.q[0, j]), 0.0, physicsClientId=client)
+        pb.setJointMotorControlArray(body, joints, pb.VELOCITY_CONTROL, forces=[0.0] * n, physicsClientId=client)
+        kp, kd = gain_scale * np.tile(KP, 2), gain_scale * np.tile(KD, 2)
+        effort = np.array(robot.joint_effort * 2)
+        dt = 1.0 / physics_hz
+        steps = int((pattern.duration + extra_time) / dt)
+        rec = {k: [] for k in ("t", "base", "tilt", "zmp", "contact", "inside", "margin", "qerr")}
+        fell = False
+        for i in range(steps):
+            t = pattern.t[0] + i * dt
+            q_ref, qd_ref = _hermite(pattern, min(t, pattern.t[-1]))
+            states = pb.getJointStates(body, joints, physicsClientId=client)
+            q = np.array([s[0] for s in states])
+            qd = np.array([s[1] for s in states])
+            if implicit:
+                pb.setJointMotorControlArray(body, joints, pb.POSITION_CONTROL, targetPositions=q_ref.tolist(), targetVelocities=qd_ref.tolist(),
+                                             positionGains=[IMPLICIT_KP] * n, velocityGains=[IMPLICIT_KD] * n, forces=effort.tolist(), physicsClientId=client)
+            else:
+                tau = np.clip(kp * (q_ref - q) + kd * (qd_ref - qd), -effort, effort)
+                pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+            pb.stepSimulation(physicsClientId=client)
+            if i % record_every:
+                continue
+            pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
+            z_axis = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)[:, 2]
+            tilt = float(np.arccos(np.clip(z_axis[2], -1.0, 1.0)))
+            zmp, contact, inside, margin = _measure_zmp(body, plane, robot, client)
+            for key, val in zip(rec, (t, pos, tilt, zmp, contact, inside, margin, float(np.max(np.abs(q_ref - q))))):
+                rec[key].append(val)
+            if pos[2] < min_base_height or tilt > np.radians(45):
+                fell = True
+                break
+        return WalkRecord(np.array(rec["t"]), np.array(rec["base"]), np.array(rec["tilt"]), np.array(rec["zmp"]),
+                          np.array(rec["contact"]), np.array(rec["inside"]), np.array(rec["margin"]), np.array(rec["qerr"]), fell)
+    finally:
+        pb.disconnect(client)
+
+
+def _measure_zmp(body, plane, robot: BipedParams, client):
+    """Centre of pressure of the sole contacts, the feet in contact, inside test and margin."""
+    forces, points = [], []
+    contact = {"left": False, "right": False}
+    for c in pb.getContactPoints(bodyA=body, bodyB=plane, physicsClientId=client):
+        link, point, fn = c[3], c[6], c[9]
+        for side, foot_link in FOOT_LINKS.items():
+            if link == foot_link and fn > 0:
+                contact[side] = True
+        if fn > 0:
+            forces.append(fn)
+            points.append(point[:2])
+    if not forces:
+        return np.array([np.nan, np.nan]), (False, False), False, -np.inf
+    w = np.array(forces)
+    zmp = (np.array(points) * w[:, None]).sum(axis=0) / w.sum()
+    polys = []
+    for side, foot_link in FOOT_LINKS.items():
+        if contact[side]:
+            state = pb.getLinkState(body, foot_link, computeForwardKinematics=True, physicsClientId=client)
+            rot = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+            polys.append(_sole_polygon(np.array(state[4]), rot, robot))
+    if not polys:
+        return zmp, (False, False), False, -np.inf
+    hull = _convex_hull(np.vstack(polys))
+    margin = _signed_distance_inside(hull, zmp)
+    return zmp, (contact["left"], contact["right"]), margin >= -1e-3, margin

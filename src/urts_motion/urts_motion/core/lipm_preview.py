@@ -1,0 +1,159 @@
+"""CoM from the ZMP reference: 3D-LIPM, its servo form and the LQ preview tracker.
+
+3D-LIPM, eq. (6): x'' = g / z_c (x - p_x), and the same in y. Eq. (7) makes
+the CoM jerk u the input of x_bar = [x, x', x''] with the ZMP as output,
+p_x = C x_bar, C = [1, 0, -z_c / g]. The system is discretised exactly
+(A is nilpotent, so zero-order hold gives a closed form) and the ZMP is made
+to track its reference with a discrete LQ tracker with integral action and
+preview (Katayama et al. 1985, the steady-state form of the finite-horizon
+discrete tracker of Lewis, "Optimal Control", Table 4.4-1, that the paper
+cites):
+
+    u[k] = -G_i sum_{i<=k} (p[i] - p_ref[i]) - G_x x_bar[k] - sum_{j=1}^{N} G_d[j] p_ref[k+j]
+
+with the gains from the discrete algebraic Riccati equation of the
+incremental system [e; dx] (weights Q_e on the tracking error, Q_x on the
+state increment, R on the jerk increment). x and y share the gains.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import solve_discrete_are
+
+from urts_common.robots import GRAVITY
+
+
+def servo_model(com_height: float, dt: float, gravity: float = GRAVITY):
+    """Eq. (7) discretised with zero-order hold: (A, B, C) with x[k+1] = A x + B u, p = C x."""
+    a = np.array([[1.0, dt, dt * dt / 2.0], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    b = np.array([[dt**3 / 6.0], [dt * dt / 2.0], [dt]])
+    c = np.array([[1.0, 0.0, -com_height / gravity]])
+    return a, b, c
+
+
+@dataclass(frozen=True)
+class PreviewParams:
+    """Preview-control design: horizon (s), sample time (s) and LQ weights."""
+
+    com_height: float
+    dt: float = 0.005
+    horizon: float = 1.6
+    q_error: float = 1.0
+    q_state: float = 0.0
+    r_input: float = 1e-6
+    gravity: float = GRAVITY
+
+    @property
+    def preview_steps(self) -> int:
+        return int(round(self.horizon / self.dt))
+
+
+@dataclass(frozen=True)
+class PreviewGains:
+    """Gains of the preview tracker and the model they were designed on."""
+
+    params: PreviewParams
+    a: np.ndarray
+    b: np.ndarray
+    c: np.ndarray
+    g_integral: float
+    g_state: np.ndarray  # (3,)
+    g_preview: np.ndarray  # (N,), G_d[1..N]
+    closed_loop: np.ndarray  # (4, 4) incremental closed-loop matrix A_c
+
+    @property
+    def spectral_radius(self) -> float:
+        return float(np.max(np.abs(np.linalg.eigvals(self.closed_loop))))
+
+
+def preview_gains(params: PreviewParams) -> PreviewGains:
+    """Solve the DARE of the incremental servo system and build G_i, G_x, G_d."""
+    a, b, c = servo_model(params.com_height, params.dt, params.gravity)
+    # Incremental system state [e[k]; x[k] - x[k-1]], input u[k] - u[k-1].
+    a_t = np.block([[np.eye(1), c @ a], [np.zeros((3, 1)), a]])
+    b_t = np.vstack([c @ b, b])
+    i_t = np.array([[1.0], [0.0], [0.0], [0.0]])
+    q_t = np.diag([params.q_error, params.q_state, params.q_state, params.q_state])
+    r = np.array([[params.r_input]])
+    p = solve_discrete_are(a_t, b_t, q_t, r)
+    inv = np.linalg.inv(r + b_t.T @ p @ b_t)
+    k = inv @ b_t.T @ p @ a_t
+    a_c = a_t - b_t @ k
+    n = params.preview_steps
+    g_d = np.empty(n)
+    x = -a_c.T @ p @ i_t
+    g_d[0] = -k[0, 0]
+    for j in range(1, n):
+        g_d[j] = (inv @ b_t.T @ x)[0, 0]
+        x = a_c.T @ x
+    return PreviewGains(params, a, b, c, float(k[0, 0]), k[0, 1:].copy(), g_d, a_c)
+
+
+@dataclass(frozen=True)
+class LipmState:
+    """Preview-tracker state for each axis: x_bar (3, n_axes) and the error sum (n_axes,)."""
+
+    x: np.ndarray
+    error_sum: np.ndarray
+
+    @staticmethod
+    def at_rest(position) -> "LipmState":
+        pos = np.atleast_1d(np.asarray(position, float))
+        x = np.zeros((3, pos.size))
+        x[0] = pos
+        return LipmState(x, np.zeros(pos.size))
+
+
+@dataclass(frozen=True)
+class CoMTrajectory:
+    """CoM samples (K, n_axes), k = 0..K-1, and the tracker state that produced them.
+
+    ``error_sum[k]`` is the integral state before sample k's update, so
+    ``state(k)`` resumes the tracker exactly at sample k (replanning).
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    zmp: np.ndarray  # cart-table ZMP C x_bar[k] of the produced CoM, eq. (7)
+    error_sum: np.ndarray
+    final: LipmState
+
+    def state(self, k: int) -> LipmState:
+        if k >= len(self.position):
+            return self.final
+        x = np.stack([self.position[k], self.velocity[k], self.acceleration[k]])
+        return LipmState(x, self.error_sum[k].copy())
+
+
+def track_zmp(gains: PreviewGains, zmp_ref, start: LipmState) -> CoMTrajectory:
+    """Run the preview tracker over ``zmp_ref`` (K, n_axes), starting at ``start``.
+
+    The reference is padded with its last value over the preview horizon
+    (the robot ends standing there). Sample k of the result is the state
+    *before* u[k] is applied, so sample 0 is ``start`` itself.
+    """
+    ref = np.asarray(zmp_ref, float).reshape(len(zmp_ref), -1)
+    k_total, n_axes = ref.shape
+    n = gains.params.preview_steps
+    padded = np.vstack([ref, np.repeat(ref[-1:], n, axis=0)])
+    # The preview term does not depend on the state: compute it for every k at once.
+    windows = np.lib.stride_tricks.sliding_window_view(padded[1:], n, axis=0)[:k_total]  # (K, n_axes, N)
+    preview = windows @ gains.g_preview  # (K, n_axes)
+    a, b, c = gains.a, gains.b[:, 0], gains.c[0]
+    g_x, g_i = gains.g_state, gains.g_integral
+    x = np.array(start.x, float)
+    err = np.array(start.error_sum, float)
+    history = np.empty((k_total, 3, n_axes))
+    error_sum = np.empty((k_total, n_axes))
+    for k in range(k_total):
+        history[k] = x
+        error_sum[k] = err
+        err = err + (c @ x - ref[k])
+        u = -g_i * err - g_x @ x - preview[k]
+        x = a @ x + np.outer(b, u)
+    pos, vel, acc = history[:, 0], history[:, 1], history[:, 2]
+    zmp = pos - gains.params.com_height / gains.params.gravity * acc
+    return CoMTrajectory(pos, vel, acc, zmp, error_sum, LipmState(x, err))

@@ -1,0 +1,249 @@
+"""Biped walking pattern (Section III.B, Fig. 4): path -> joint reference r[k] = q_r[k].
+
+The order is the paper's: smoothed path -> CoM frames and envelopes ->
+footholds -> ankle paths -> ZMP reference -> CoM by 3D-LIPM preview control
+-> pelvis pose -> IK -> q, q', q''.
+
+Decisions beyond the paper, each for a reason:
+
+* The LIPM CoM is the whole-body CoM. The pelvis position is solved for so
+  that the CoM of the full link model (mass_model) equals it at every
+  sample, a few fixed-point iterations on the pelvis xy (the legs carry 70 %
+  of the mass, so pelvis and CoM differ by centimetres during swing).
+* The pelvis height above the ground is fixed by a nominal knee bend, so the
+  knees never straighten (the straight-knee singularity of the notes); z_c
+  is the whole-body CoM height in that posture.
+* The pelvis (CO_n) yaw is the mean of the two foot yaws: it follows the path
+  heading through the footholds and keeps both hip yaws small.
+* q' and q'' come from central differences of the sampled q (np.gradient),
+  the same operator a consumer would use, so they are consistent with q by
+  construction and stay local (replanning changes only samples after the
+  splice and two before it).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import List, Optional
+
+import numpy as np
+
+from urts_common.robots import BipedParams
+
+from .footsteps import Foothold, FootstepParams, GroundHeight, flat_ground, make_foothold, plan_footholds, wrap_angle
+from .gait import GaitParams, GaitSamples, Timeline, build_timeline, sample_gait, sole_centre
+from .kinematics import IKSolution, biped_ik, rot_z
+from .lipm_preview import CoMTrajectory, LipmState, PreviewGains, PreviewParams, preview_gains, track_zmp
+from .mass_model import MassModel
+from .path_smoothing import SmoothPath, smooth_path
+
+
+@dataclass(frozen=True)
+class WalkingParams:
+    footsteps: FootstepParams = field(default_factory=FootstepParams)
+    gait: GaitParams = field(default_factory=GaitParams)
+    dt: float = 0.005  # pattern sample time (s)
+    preview_horizon: float = 1.6  # s
+    q_error: float = 1.0
+    q_state: float = 0.0
+    r_input: float = 1e-6
+    knee_bend: float = 0.6  # rad, nominal knee angle; sets the pelvis height
+    path_density: int = 10  # interpolation density D of the path post-processing
+    com_iterations: int = 4
+
+
+class WalkingModel:
+    """What a walk is planned with: robot, mass model, posture and preview gains.
+
+    Build it once (the Riccati solve and the URDF parse are the costly part);
+    every plan and replan reuses it.
+    """
+
+    def __init__(self, params: WalkingParams = WalkingParams(), robot: BipedParams = BipedParams(), ground: GroundHeight = flat_ground):
+        self.params = params
+        self.robot = robot
+        self.ground = ground
+        self.mass = MassModel.from_params(robot)
+        a, b = robot.thigh, robot.shank
+        hip_to_ankle = np.sqrt(a * a + b * b + 2 * a * b * np.cos(params.knee_bend))
+        self.pelvis_height = robot.ankle_to_sole + hip_to_ankle + robot.hip_drop
+        left, right = standing_feet(np.zeros(2), 0.0, params.footsteps.foot_spacing, flat_ground)
+        pelvis = np.array([0.0, 0.0, self.pelvis_height])
+        ik = self._ik(pelvis[None], np.zeros(1), {"left": _ankles(left, robot), "right": _ankles(right, robot)},
+                      {"left": left.rotation[None], "right": right.rotation[None]})
+        com = self.mass.com(pelvis[None], np.eye(3)[None], ik.q)[0]
+        self.com_height = float(com[2])
+        #: CoM minus pelvis position when standing, the start of the pelvis iteration.
+        self.com_offset = com - pelvis
+        self.gains: PreviewGains = preview_gains(
+            PreviewParams(self.com_height, params.dt, params.preview_horizon, params.q_error, params.q_state, params.r_input)
+        )
+
+    def _ik(self, pelvis_pos, pelvis_yaw, ankle, foot_rot) -> IKSolution:
+        return biped_ik(self.robot, pelvis_pos, rot_z(pelvis_yaw), ankle["left"], foot_rot["left"], ankle["right"], foot_rot["right"])
+
+    def body_from_com(self, com_xy, ground_z, pelvis_yaw, ankle, foot_rot):
+        """Pelvis positions (K, 3) whose whole-body CoM is ``com_xy``, and the IK there."""
+        pelvis = np.empty((len(com_xy), 3))
+        pelvis[:, :2] = com_xy - self.com_offset[:2]
+        pelvis[:, 2] = ground_z + self.pelvis_height
+        rot = rot_z(pelvis_yaw)
+        for _ in range(self.params.com_iterations):
+            ik = self._ik(pelvis, pelvis_yaw, ankle, foot_rot)
+            com = self.mass.com(pelvis, rot, ik.q)
+            pelvis[:, :2] += com_xy - com[:, :2]
+        return pelvis, self._ik(pelvis, pelvis_yaw, ankle, foot_rot)
+
+
+def _ankles(foot: Foothold, robot: BipedParams) -> np.ndarray:
+    return (foot.position + foot.rotation @ np.array([0.0, 0.0, robot.ankle_to_sole]))[None]
+
+
+def standing_feet(centre_xy, yaw: float, foot_spacing: float, ground: GroundHeight = flat_ground):
+    """(left, right) footholds of a robot standing at ``centre_xy`` facing ``yaw``."""
+    y_axis = np.array([-np.sin(yaw), np.cos(yaw)])
+    c = np.asarray(centre_xy, float)[:2]
+    return (
+        make_foothold("left", c + 0.5 * foot_spacing * y_axis, yaw, 0.0, ground),
+        make_foothold("right", c - 0.5 * foot_spacing * y_axis, yaw, 0.0, ground),
+    )
+
+
+@dataclass(frozen=True)
+class WalkingPattern:
+    """A planned walk sampled at t[k] = t0 + k dt.
+
+    ``q``, ``qd``, ``qdd`` (K, 12) in BIPED_JOINT_NAMES order are the
+    reference r[k]; the rest is what it was built from (for viewing, tests
+    and replanning).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    com: np.ndarray  # (K, 3) planned whole-body CoM
+    com_velocity: np.ndarray  # (K, 2)
+    com_acceleration: np.ndarray  # (K, 2)
+    zmp_ref: np.ndarray  # (K, 2)
+    zmp_cart_table: np.ndarray  # (K, 2): C x_bar of the planned CoM
+    pelvis: np.ndarray  # (K, 3)
+    pelvis_yaw: np.ndarray  # (K,)
+    gait: GaitSamples
+    ik: IKSolution
+    footholds: List[Foothold]
+    timeline: Timeline
+    lipm: CoMTrajectory
+    path: SmoothPath
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0]) if len(self.t) > 1 else 0.0
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1] - self.t[0])
+
+    def index_at(self, t: float) -> int:
+        return int(np.clip(np.ceil((t - self.t[0]) / self.dt - 1e-9), 0, len(self.t) - 1))
+
+    def window(self, t_from: float, duration: float) -> slice:
+        """Sample slice covering [t_from, t_from + duration] (the rolling window the node streams)."""
+        k0 = self.index_at(t_from)
+        k1 = min(len(self.t), k0 + int(np.ceil(duration / self.dt)) + 1)
+        return slice(k0, k1)
+
+
+def _differentiate(q: np.ndarray, dt: float):
+    qd = np.gradient(q, dt, axis=0)
+    return qd, np.gradient(qd, dt, axis=0)
+
+
+def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Timeline, t: np.ndarray, start: LipmState,
+                  keep: Optional[WalkingPattern] = None, k_keep: int = 0) -> WalkingPattern:
+    """Samples at ``t`` (the part after ``keep[:k_keep]``) and the joined pattern."""
+    robot, ground = model.robot, model.ground
+    gait = sample_gait(timeline, t, robot, model.params.gait, ground)
+    lipm = track_zmp(model.gains, gait.zmp_ref, start)
+    ground_z = ground(gait.zmp_ref[:, 0], gait.zmp_ref[:, 1])
+    yl, yr = gait.foot_yaw["left"], gait.foot_yaw["right"]
+    pelvis_yaw = yl + 0.5 * wrap_angle(yr - yl)
+    pelvis, ik = model.body_from_com(lipm.position, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
+    com = np.column_stack([lipm.position, ground_z + model.com_height])
+    if keep is not None and k_keep > 0:
+        ks = slice(0, k_keep)
+        join = lambda old, new: np.concatenate([old[ks], new])  # noqa: E731
+        t = join(keep.t, t)
+        q = join(keep.q, ik.q)
+        ik = IKSolution(q, join(keep.ik.outside_limits, ik.outside_limits), join(keep.ik.unreachable, ik.unreachable),
+                        join(keep.ik.near_straight_knee, ik.near_straight_knee))
+        gait = GaitSamples(t, join(keep.gait.zmp_ref, gait.zmp_ref),
+                           {s: join(keep.gait.ankle[s], gait.ankle[s]) for s in gait.ankle},
+                           {s: join(keep.gait.foot_rotation[s], gait.foot_rotation[s]) for s in gait.ankle},
+                           {s: join(keep.gait.foot_yaw[s], gait.foot_yaw[s]) for s in gait.ankle},
+                           join(keep.gait.support, gait.support), join(keep.gait.step_index, gait.step_index))
+        lipm = CoMTrajectory(join(keep.lipm.position, lipm.position), join(keep.lipm.velocity, lipm.velocity),
+                             join(keep.lipm.acceleration, lipm.acceleration), join(keep.lipm.zmp, lipm.zmp),
+                             join(keep.lipm.error_sum, lipm.error_sum), lipm.final)
+        pelvis, pelvis_yaw, com = join(keep.pelvis, pelvis), join(keep.pelvis_yaw, pelvis_yaw), join(keep.com, com)
+    qd, qdd = _differentiate(ik.q, model.params.dt)
+    return WalkingPattern(t, ik.q, qd, qdd, com, lipm.velocity, lipm.acceleration, gait.zmp_ref, lipm.zmp, pelvis,
+                          pelvis_yaw, gait, ik, list(footholds), timeline, lipm, path)
+
+
+def _times(t0: float, t_end: float, dt: float) -> np.ndarray:
+    return t0 + dt * np.arange(int(np.floor((t_end - t0) / dt + 1e-9)) + 1)
+
+
+def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0) -> WalkingPattern:
+    """Plan a walk along ``path_points`` (N, 2|3) from standing to standing.
+
+    ``start_feet`` = (left, right) current footholds; by default the robot
+    stands at the path's start facing along it.
+    """
+    p = model.params
+    path = path_points if isinstance(path_points, SmoothPath) else smooth_path(np.asarray(path_points, float)[:, :2], p.path_density)
+    if start_feet is None:
+        start_feet = standing_feet(path.point_at(0.0)[:2], float(path.heading_at(0.0)), p.footsteps.foot_spacing, model.ground)
+    left, right = start_feet
+    footholds = plan_footholds(path, left, right, p.footsteps, model.robot, model.ground, start_s=path.project(0.5 * (left.position + right.position)))
+    timeline = build_timeline(footholds, p.gait, t0)
+    t = _times(t0, timeline.duration, p.dt)
+    start = LipmState.at_rest(0.5 * (sole_centre(left, model.robot) + sole_centre(right, model.robot)))
+    return _pattern_from(model, path, footholds, timeline, t, start)
+
+
+def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_replan: float) -> WalkingPattern:
+    """Splice a walk along a new path onto ``pattern`` at ``t_replan`` without a jump.
+
+    Samples before ``t_replan`` are kept. The step in progress (or about to
+    start) is kept, new footholds start from the feet it leaves, and the
+    preview tracker resumes from its own state at the splice, so the CoM, and
+    with it q, stays continuous with continuous velocity and acceleration.
+    """
+    p = model.params
+    path = path_points if isinstance(path_points, SmoothPath) else smooth_path(np.asarray(path_points, float)[:, :2], p.path_density)
+    k_r = pattern.index_at(t_replan)
+    t_splice = float(pattern.t[k_r])
+    steps = pattern.timeline.steps
+    i = int(pattern.gait.step_index[k_r])
+    feet = {f.side: f for f in pattern.timeline.start_feet}
+    if i < len(steps):
+        committed = steps[: max(i, 0) + 1]
+        for step in committed:
+            feet[step.swing_to.side] = step.swing_to
+        last = committed[-1]
+        first_swing = "right" if last.swing_to.side == "left" else "left"
+        new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground, first_swing=first_swing,
+                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)))
+        tail = build_timeline(new, p.gait, last.t_land, first_transfer=p.gait.double_support)
+        timeline = Timeline(committed + tail.steps, pattern.timeline.start_feet, pattern.timeline.t0, tail.duration, tail.t_end_transfer)
+        footholds = pattern.footholds[: len(committed) + 2] + new[2:]
+    else:
+        for step in steps:
+            feet[step.swing_to.side] = step.swing_to
+        new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground,
+                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)))
+        timeline = build_timeline(new, p.gait, t_splice)
+        footholds = new
+    t = _times(t_splice, timeline.duration, p.dt)
+    return _pattern_from(model, path, footholds, timeline, t, pattern.lipm.state(k_r), keep=pattern, k_keep=k_r)
