@@ -1,0 +1,68 @@
+"""The initial search tasks of a mission: one route per agent over its team's area (Section II)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Dict, List, Sequence
+
+import numpy as np
+
+from .coverage import biped_route, lawnmower
+from .occupancy import OccupancyGridMap
+from .partition import Region, partition_teams, split_equal_free
+from .tasks import AgentType, Task, TaskType
+from .validity import GridValidity
+
+
+@dataclass(frozen=True)
+class SearchConfig:
+    uav_altitude: float = 10.0  # m
+    uav_fov: float = np.radians(60.0)  # rad, downward camera
+    biped_sensor_range: float = 2.0  # m
+    overlap: float = 0.2  # fraction of a footprint shared by neighbouring lanes
+    robot_radius: float = 0.25  # m, biped footprint disc
+    priority: float = 1.0
+
+
+@dataclass(frozen=True)
+class TeamPlan:
+    team: int
+    area: Region
+    sub_regions: tuple  # one per biped, in the order of the biped names
+
+
+def plan_teams(grid: OccupancyGridMap, bipeds_per_team: Dict[int, int]) -> List[TeamPlan]:
+    """Team areas (equal free area), each cut into one sub-region per biped."""
+    teams = sorted(bipeds_per_team)
+    areas = partition_teams(grid, len(teams))
+    plans = []
+    for team, area in zip(teams, areas):
+        axis = 1 if area.width >= area.height else 0  # strips along the long side
+        subs = split_equal_free(grid, area, max(bipeds_per_team[team], 1), axis) if bipeds_per_team[team] else []
+        plans.append(TeamPlan(team, area, tuple(subs)))
+    return plans
+
+
+def make_search_tasks(grid: OccupancyGridMap, team_agents: Dict[int, Sequence[str]],
+                      config: SearchConfig = SearchConfig(), validity: GridValidity = None) -> List[Task]:
+    """One SEARCH task per agent: the UAV's lawnmower over the team area, each biped's route over its strip.
+
+    ``team_agents`` maps a team number to its agents' namespaces; an agent
+    whose name ends in ``/uav`` is the UAV. Task ids are
+    ``search_<team>_<agent>``; the intended agent is only a hint (the
+    optimiser decides), so the task records the team and required type.
+    """
+    validity = validity or GridValidity(grid, config.robot_radius)
+    bipeds = {team: [a for a in agents if not a.endswith("/uav")] for team, agents in team_agents.items()}
+    tasks = []
+    for plan in plan_teams(grid, {team: len(b) for team, b in bipeds.items()}):
+        for name in team_agents[plan.team]:
+            if name.endswith("/uav"):
+                tasks.append(Task(f"search_{plan.team}_uav", TaskType.SEARCH,
+                                  waypoints=lawnmower(plan.area, config.uav_altitude, config.uav_fov, config.overlap),
+                                  priority=config.priority, required_type=AgentType.UAV, team=plan.team))
+        for name, sub in zip(bipeds[plan.team], plan.sub_regions):
+            route = biped_route(validity, sub, config.biped_sensor_range, config.overlap)
+            if len(route):
+                tasks.append(Task(f"search_{plan.team}_{name.rsplit('/', 1)[-1]}", TaskType.SEARCH, waypoints=route,
+                                  priority=config.priority, required_type=AgentType.BIPED, team=plan.team))
+    return tasks
