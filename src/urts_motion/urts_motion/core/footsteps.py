@@ -43,7 +43,7 @@ def wrap_angle(a):
 
 @dataclass(frozen=True)
 class FootstepParams:
-    step_length: float = 0.06
+    step_length: float = 0.09
     foot_spacing: float = 0.10  # L1, between the two envelopes (sole centre lines)
     max_yaw_open: float = 0.35  # rad, inner foot turning away from the stance foot
     max_yaw_close: float = 0.10  # rad, the other foot turning toward it

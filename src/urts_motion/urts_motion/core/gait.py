@@ -38,7 +38,7 @@ DOUBLE, LEFT_STANCE, RIGHT_STANCE = 0, 1, -1
 
 @dataclass(frozen=True)
 class GaitParams:
-    step_period: float = 0.4  # one double + one single support phase (s)
+    step_period: float = 0.36  # one double + one single support phase (s)
     double_support_ratio: float = 0.2
     step_height: float = 0.03  # swing apex above the higher foothold (m)
     start_hold: float = 1.0  # standing still before the first transfer (s)

@@ -15,6 +15,12 @@ Decisions beyond the paper, each for a reason:
   is the whole-body CoM height in that posture.
 * The pelvis (CO_n) yaw is the mean of the two foot yaws: it follows the path
   heading through the footholds and keeps both hip yaws small.
+* Dynamics filter: the cart-table model of eq. (6) ignores that the swing
+  leg (8 of 23 kg) accelerates; the multibody ZMP of eq. (5) of the first
+  pattern misses the reference by ~3 cm RMS at 0.25 m/s. Each pass feeds that
+  error through the same preview tracker and subtracts the resulting CoM
+  shift (Kajita et al., IROS 2003); two passes bring it to ~5 mm. Without
+  it the robot falls in pybullet above ~0.2 m/s.
 * q' and q'' come from central differences of the sampled q (np.gradient),
   the same operator a consumer would use, so they are consistent with q by
   construction and stay local (replanning changes only samples after the
@@ -33,7 +39,7 @@ from .footsteps import Foothold, FootstepParams, GroundHeight, flat_ground, make
 from .gait import GaitParams, GaitSamples, Timeline, build_timeline, sample_gait, sole_centre
 from .kinematics import IKSolution, biped_ik, rot_z
 from .lipm_preview import CoMTrajectory, LipmState, PreviewGains, PreviewParams, preview_gains, track_zmp
-from .mass_model import MassModel
+from .mass_model import MassModel, multibody_zmp
 from .path_smoothing import SmoothPath, smooth_path
 
 
@@ -46,9 +52,10 @@ class WalkingParams:
     q_error: float = 1.0
     q_state: float = 0.0
     r_input: float = 1e-6
-    knee_bend: float = 0.6  # rad, nominal knee angle; sets the pelvis height
+    knee_bend: float = 0.9  # rad, nominal knee angle; sets the pelvis height
     path_density: int = 10  # interpolation density D of the path post-processing
     com_iterations: int = 4
+    dynamics_filter_passes: int = 2
 
 
 class WalkingModel:
@@ -121,7 +128,7 @@ class WalkingPattern:
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
-    com: np.ndarray  # (K, 3) planned whole-body CoM
+    com: np.ndarray  # (K, 3) CoM of the 3D-LIPM, eq. (6) (before the dynamics filter)
     com_velocity: np.ndarray  # (K, 2)
     com_acceleration: np.ndarray  # (K, 2)
     zmp_ref: np.ndarray  # (K, 2)
@@ -133,6 +140,7 @@ class WalkingPattern:
     footholds: List[Foothold]
     timeline: Timeline
     lipm: CoMTrajectory
+    corrections: List[CoMTrajectory]  # dynamics-filter passes (CoM shifts subtracted from lipm)
     path: SmoothPath
 
     @property
@@ -158,36 +166,65 @@ def _differentiate(q: np.ndarray, dt: float):
     return qd, np.gradient(qd, dt, axis=0)
 
 
+def _join(old, new, k: int):
+    return np.concatenate([old[:k], new])
+
+
+def _join_lipm(old: CoMTrajectory, new: CoMTrajectory, k: int) -> CoMTrajectory:
+    return CoMTrajectory(_join(old.position, new.position, k), _join(old.velocity, new.velocity, k),
+                         _join(old.acceleration, new.acceleration, k), _join(old.zmp, new.zmp, k),
+                         _join(old.error_sum, new.error_sum, k), new.final)
+
+
 def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Timeline, t: np.ndarray, start: LipmState,
                   keep: Optional[WalkingPattern] = None, k_keep: int = 0) -> WalkingPattern:
-    """Samples at ``t`` (the part after ``keep[:k_keep]``) and the joined pattern."""
-    robot, ground = model.robot, model.ground
+    """Pattern samples at ``t``; with ``keep``, joined after ``keep``'s first ``k_keep`` samples.
+
+    Every tracker (the LIPM one and each dynamics-filter pass) resumes from
+    its own state at the splice, which is what keeps a replan continuous.
+    """
+    robot, ground, dt = model.robot, model.ground, model.params.dt
     gait = sample_gait(timeline, t, robot, model.params.gait, ground)
     lipm = track_zmp(model.gains, gait.zmp_ref, start)
     ground_z = ground(gait.zmp_ref[:, 0], gait.zmp_ref[:, 1])
     yl, yr = gait.foot_yaw["left"], gait.foot_yaw["right"]
     pelvis_yaw = yl + 0.5 * wrap_angle(yr - yl)
-    pelvis, ik = model.body_from_com(lipm.position, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
+    com_xy = lipm.position.copy()
+    pelvis, ik = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
+    # Dynamics filter: move the CoM by what the preview tracker makes of the
+    # multibody ZMP error, eq. (5) minus the reference (Kajita et al. 2003).
+    corrections = []
+    lead = min(k_keep, 2)  # kept samples before the splice, so the finite differences are centred
+    for j in range(model.params.dynamics_filter_passes):
+        if lead:
+            pp = np.concatenate([keep.pelvis[k_keep - lead:k_keep], pelvis])
+            yy = np.concatenate([keep.pelvis_yaw[k_keep - lead:k_keep], pelvis_yaw])
+            qq = np.concatenate([keep.q[k_keep - lead:k_keep], ik.q])
+            zmp_mb = multibody_zmp(model.mass, pp, rot_z(yy), qq, dt, model.gains.params.gravity)[lead:]
+        else:
+            zmp_mb = multibody_zmp(model.mass, pelvis, rot_z(pelvis_yaw), ik.q, dt, model.gains.params.gravity)
+        resume = keep.corrections[j].state(k_keep) if keep is not None else LipmState.at_rest(np.zeros(2))
+        corr = track_zmp(model.gains, zmp_mb - gait.zmp_ref, resume)
+        com_xy = com_xy - corr.position
+        pelvis, ik = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
+        corrections.append(corr)
     com = np.column_stack([lipm.position, ground_z + model.com_height])
     if keep is not None and k_keep > 0:
-        ks = slice(0, k_keep)
-        join = lambda old, new: np.concatenate([old[ks], new])  # noqa: E731
-        t = join(keep.t, t)
-        q = join(keep.q, ik.q)
-        ik = IKSolution(q, join(keep.ik.outside_limits, ik.outside_limits), join(keep.ik.unreachable, ik.unreachable),
-                        join(keep.ik.near_straight_knee, ik.near_straight_knee))
-        gait = GaitSamples(t, join(keep.gait.zmp_ref, gait.zmp_ref),
-                           {s: join(keep.gait.ankle[s], gait.ankle[s]) for s in gait.ankle},
-                           {s: join(keep.gait.foot_rotation[s], gait.foot_rotation[s]) for s in gait.ankle},
-                           {s: join(keep.gait.foot_yaw[s], gait.foot_yaw[s]) for s in gait.ankle},
-                           join(keep.gait.support, gait.support), join(keep.gait.step_index, gait.step_index))
-        lipm = CoMTrajectory(join(keep.lipm.position, lipm.position), join(keep.lipm.velocity, lipm.velocity),
-                             join(keep.lipm.acceleration, lipm.acceleration), join(keep.lipm.zmp, lipm.zmp),
-                             join(keep.lipm.error_sum, lipm.error_sum), lipm.final)
-        pelvis, pelvis_yaw, com = join(keep.pelvis, pelvis), join(keep.pelvis_yaw, pelvis_yaw), join(keep.com, com)
-    qd, qdd = _differentiate(ik.q, model.params.dt)
+        k = k_keep
+        t = _join(keep.t, t, k)
+        ik = IKSolution(_join(keep.q, ik.q, k), _join(keep.ik.outside_limits, ik.outside_limits, k),
+                        _join(keep.ik.unreachable, ik.unreachable, k), _join(keep.ik.near_straight_knee, ik.near_straight_knee, k))
+        gait = GaitSamples(t, _join(keep.gait.zmp_ref, gait.zmp_ref, k),
+                           {s: _join(keep.gait.ankle[s], gait.ankle[s], k) for s in gait.ankle},
+                           {s: _join(keep.gait.foot_rotation[s], gait.foot_rotation[s], k) for s in gait.ankle},
+                           {s: _join(keep.gait.foot_yaw[s], gait.foot_yaw[s], k) for s in gait.ankle},
+                           _join(keep.gait.support, gait.support, k), _join(keep.gait.step_index, gait.step_index, k))
+        lipm = _join_lipm(keep.lipm, lipm, k)
+        corrections = [_join_lipm(old, new, k) for old, new in zip(keep.corrections, corrections)]
+        pelvis, pelvis_yaw, com = _join(keep.pelvis, pelvis, k), _join(keep.pelvis_yaw, pelvis_yaw, k), _join(keep.com, com, k)
+    qd, qdd = _differentiate(ik.q, dt)
     return WalkingPattern(t, ik.q, qd, qdd, com, lipm.velocity, lipm.acceleration, gait.zmp_ref, lipm.zmp, pelvis,
-                          pelvis_yaw, gait, ik, list(footholds), timeline, lipm, path)
+                          pelvis_yaw, gait, ik, list(footholds), timeline, lipm, corrections, path)
 
 
 def _times(t0: float, t_end: float, dt: float) -> np.ndarray:
