@@ -1,0 +1,400 @@
+"""Per-agent tracking controller: observer (28), PID FTC law (18), feedback linearization (21).
+
+Modes (same structure, same weights, so a comparison isolates the fault model):
+
+* ``ftc`` -- the paper's controller: the augmented system (16) carries the
+  actuator fault F1 on every input and the sensor faults F2 on the chosen
+  measurement rows; u_fb = K xhat with K = [K_I K_P K_D K_F1 K_F2].
+* ``baseline`` -- the same observer-based PID computed-torque controller
+  without F1, F2 (a plain Luenberger observer of [int e; e; e']).
+
+Per control period (agent-agnostic part in :class:`ObserverPid`):
+
+1. e_m = x_m - r, e_m' = x_m' - r' from the measurement and the reference;
+   int e from :class:`~.observer.ErrorIntegrator`; y = (C0 (x) I_n) [int e; e; e'] (eq. (26));
+2. xhat from the discretized observer (28), u_fb = K xhat (eq. (18));
+3. u = M(x_e)(r'' + u_fb) + H(x_e, x_e') with x_e = r + e_hat (eq. (21)), or
+   M(r), H(r, r') when ``feedforward="reference"``;
+4. actuator limits; the u_fb that the saturated input realizes drives the
+   observer at the next period, and conditional integration stops windup.
+
+The UAV adds Section IV.C (see reference_generator): the force rows of u are
+turned into thrust and the roll/pitch references, which are command-filtered
+so that r, r', r'' of the attitude channels are consistent.
+
+Gains come from :func:`design_gains` (A1's synthesis, core/synthesis.py),
+cached on disk by a hash of the :class:`DesignSpec`.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from urts_common.frames import rotation_from_euler, wrap_angle
+
+from .agents import BipedModel, UavModel, feedback_linearization, realized_feedback
+from .augmented_system import AugmentedSystem, agent_error_system
+from .observer import DiscreteObserver, ErrorIntegrator, sampled_loop_spectral_radius, windup_mask
+from .reference_generator import AttitudeCommandFilter, ThrustGuard, thrust_and_attitude
+
+MODES = ("ftc", "baseline")
+FEEDFORWARDS = ("estimated", "reference")
+SYNTHESIS_METHODS = ("full", "decomposed")
+#: Bumped whenever the meaning of a cached design changes.
+DESIGN_CACHE_VERSION = 1
+
+
+# ------------------------------------------------------------------ gains
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """Everything that determines K and L; its hash keys the on-disk cache.
+
+    ``q1`` is the diagonal of Q1 on e = [int e (n); e (n); e' (n)] (3n
+    values), ``q2`` scales Q2 = q2 I on the estimation error, ``r`` the
+    diagonal of R (n values). ``rho`` None means minimise. Sensor faults are
+    named by measurement rows of C = C0 (x) I_n (row a*n + i: C0 row a, DOF i).
+    """
+
+    n_dof: int
+    mode: str = "ftc"
+    C0: tuple = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    p1: int = 3
+    p2: int = 3
+    h: float = 0.01
+    sensor_fault_rows: tuple = ()
+    q1: tuple = ()
+    q2: float = 1.0
+    r: tuple = ()
+    rho: float | None = None
+    method: str = "full"
+    solver: str = "CLARABEL"
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if self.method not in SYNTHESIS_METHODS:
+            raise ValueError(f"synthesis method must be one of {SYNTHESIS_METHODS}, got {self.method!r}")
+        if self.q1 and len(self.q1) != 3 * self.n_dof:
+            raise ValueError(f"q1 needs 3 n = {3 * self.n_dof} diagonal entries, got {len(self.q1)}")
+        if self.r and len(self.r) != self.n_dof:
+            raise ValueError(f"r needs n = {self.n_dof} diagonal entries, got {len(self.r)}")
+
+    def key(self) -> str:
+        text = json.dumps({"version": DESIGN_CACHE_VERSION, **asdict(self)}, sort_keys=True, default=float)
+        return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+    def error_system(self) -> AugmentedSystem:
+        """Eq. (16) for this spec (raises UnobservableError naming the mode)."""
+        ftc = self.mode == "ftc"
+        return agent_error_system(
+            self.n_dof, np.array(self.C0, dtype=float), p1=self.p1, p2=self.p2, h=self.h,
+            actuator_faults=ftc, sensor_fault_rows=self.sensor_fault_rows if ftc else (),
+        )
+
+
+@dataclass(frozen=True)
+class GainDesign:
+    aug: AugmentedSystem
+    K: np.ndarray
+    L: np.ndarray
+    rho: float
+    hinf_norm: float
+    synthesis_time_s: float
+    method: str
+    solver: str
+    from_cache: bool = False
+
+
+def default_cache_dir() -> Path:
+    """$URTS_CACHE_DIR/gains, else ~/.cache/urts/gains."""
+    root = os.environ.get("URTS_CACHE_DIR")
+    return (Path(root) if root else Path.home() / ".cache" / "urts") / "gains"
+
+
+def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cache: bool = True) -> GainDesign:
+    """K, L for ``spec`` by the H-infinity synthesis, from the cache when this spec was solved before.
+
+    Raises UnobservableError (Assumption 4.1) or InfeasibleSynthesisError
+    (ValueErrors with the cause in the message).
+    """
+    aug = spec.error_system()
+    path = Path(cache_dir or default_cache_dir()) / f"design_{spec.key()}.npz"
+    if use_cache and path.exists():
+        with np.load(path) as stored:
+            if stored["K"].shape == (aug.n_inputs, aug.n_states) and stored["L"].shape == (aug.n_states, aug.n_outputs):
+                return GainDesign(aug, stored["K"], stored["L"], float(stored["rho"]), float(stored["hinf_norm"]),
+                                  float(stored["synthesis_time_s"]), spec.method, str(stored["solver"]), True)
+    from .synthesis import synthesize  # cvxpy is imported only when a solve is needed
+
+    n = spec.n_dof
+    q1 = np.asarray(spec.q1 or np.ones(3 * n), dtype=float)
+    r = np.asarray(spec.r or np.ones(n), dtype=float)
+    rho = spec.rho
+    start = time.perf_counter()
+    if spec.method == "decomposed":
+        from .synthesis import synthesize_decomposed
+
+        result = synthesize_decomposed(
+            aug, Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)],
+            R_per_dof=[np.array([[r[i]]]) for i in range(n)],
+            rho_per_dof=None if rho is None else [rho] * n, solver=spec.solver,
+        )
+    else:
+        result = synthesize(aug, Q1=np.diag(q1), Q2=spec.q2 * np.eye(aug.n_states), R=np.diag(r), rho=rho,
+                            solver=spec.solver)
+    elapsed = time.perf_counter() - start
+    design = GainDesign(aug, result.K, result.L, float(result.rho), float(result.hinf_norm), elapsed,
+                        spec.method, str(result.solver))
+    if use_cache:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+        np.savez(tmp, K=design.K, L=design.L, rho=design.rho, hinf_norm=design.hinf_norm,
+                 synthesis_time_s=elapsed, solver=design.solver)
+        os.replace(tmp, path)  # atomic: a concurrent reader sees all of it or nothing
+    return design
+
+
+def check_sampled_loop(design: GainDesign, period: float, max_radius: float = 0.9999) -> float:
+    """Spectral radius of the sampled loop at ``period``; ValueError if it is not stable."""
+    aug = design.aug
+    exogenous = slice(aug.f1.start, aug.n_states)
+    radius = sampled_loop_spectral_radius(aug.A, aug.B, aug.C, design.K, design.L, period, exogenous)
+    if radius >= max_radius:
+        raise ValueError(
+            f"control period {period:g} s is too long for these gains: the sampled observer-controller loop has "
+            f"spectral radius {radius:.4f} >= 1; shorten the period or lower the weights"
+        )
+    return radius
+
+
+# ------------------------------------------------------------------ observer + PID (agent-agnostic)
+
+
+class ObserverPid:
+    """Eqs. (26), (28), (18) at the control period, in error coordinates, with anti-windup."""
+
+    def __init__(self, design: GainDesign, period: float):
+        aug = design.aug
+        n = aug.n_dof
+        self.design = design
+        self.n_dof = n
+        self.period = float(period)
+        self.observer = DiscreteObserver.from_continuous(aug.A, aug.B, aug.C, design.L, period)
+        self.K = np.asarray(design.K, dtype=float)
+        self.C = aug.C
+        self.measurement_map = aug.C[:, aug.plant]           # C0 (x) I_n
+        self._plant_pinv = np.linalg.pinv(self.measurement_map)
+        self._integral_gain = np.diag(self.K[:, :n]).copy()  # K_I,ii
+        self._f1_selector = aug.C1                             # f1 = C1 F1
+        self._f1 = aug.f1
+        self._f2 = slice(aug.f2.start, aug.f2.start + aug.n_sensor_faults)  # f2(t) is the window's first block
+        self.integrator = ErrorIntegrator(n, period)
+        self.reset()
+
+    def reset(self) -> None:
+        self.integrator.reset()
+        self.estimate = None
+        self.residual = 0.0
+        self._applied_feedback = np.zeros(self.n_dof)
+        self._last_sensor = None  # (int x, r) of the previous period, for a measured integral
+
+    def update(self, error: np.ndarray, error_rate: np.ndarray, state_integral=None, reference=None) -> np.ndarray:
+        """u_fb = K xhat_k (eq. (18)) after folding in the measurement of period k.
+
+        ``state_integral`` is int x from an integral sensor (eq. (9)); then the
+        integral row is int x - int r (eq. (26)) with int r integrated here from
+        ``reference``. Without it, the measured error is integrated.
+        """
+        n = self.n_dof
+        increment = None
+        if state_integral is not None:
+            state_integral = np.asarray(state_integral, dtype=float)
+            if self._last_sensor is not None:
+                last_integral, last_reference = self._last_sensor
+                increment = state_integral - last_integral - 0.5 * self.period * (reference + last_reference)
+            self._last_sensor = (state_integral, np.array(reference, dtype=float))
+        integral = self.integrator.update(error, increment)
+        y = self.measurement_map @ np.concatenate((integral, error, error_rate))
+        if self.estimate is None:  # first sample: plant error from y, faults unknown (zero)
+            self.estimate = np.zeros(self.K.shape[1])
+            self.estimate[: 3 * n] = self._plant_pinv @ y
+        else:
+            self.estimate = self.observer.step(self.estimate, self._applied_feedback, y)
+            frozen = self.integrator.frozen
+            if frozen.any():
+                self.estimate[:n][frozen] = integral[frozen]
+        self.residual = float(np.linalg.norm(y - self.C @ self.estimate))
+        return self.K @ self.estimate
+
+    def commit(self, commanded: np.ndarray, realized: np.ndarray, error: np.ndarray, clipped: np.ndarray) -> None:
+        """Record the u_fb the actuators delivered and decide which integrals freeze next period."""
+        self._applied_feedback = realized
+        self.integrator.frozen = windup_mask(commanded, realized, self._integral_gain * error) & clipped
+
+    @property
+    def error_estimate(self) -> np.ndarray:
+        return self.estimate[self.n_dof: 2 * self.n_dof]
+
+    @property
+    def error_rate_estimate(self) -> np.ndarray:
+        return self.estimate[2 * self.n_dof: 3 * self.n_dof]
+
+    @property
+    def actuator_fault(self) -> np.ndarray:
+        """f1 estimate in the linearized input channel (acceleration units, d3 of eq. (24))."""
+        if self._f1.stop == self._f1.start:
+            return np.zeros(self.n_dof)
+        return self._f1_selector @ self.estimate[self._f1]
+
+    @property
+    def sensor_fault(self) -> np.ndarray:
+        return self.estimate[self._f2].copy()
+
+
+# ------------------------------------------------------------------ agents
+
+
+@dataclass
+class ControlStep:
+    """One period's output. ``actuator_fault`` is d1 of eq. (10) in input units (-M f1_hat)."""
+
+    command: np.ndarray
+    virtual_input: np.ndarray
+    feedback: np.ndarray
+    reference: np.ndarray
+    reference_rate: np.ndarray
+    reference_acceleration: np.ndarray
+    state_estimate: np.ndarray
+    rate_estimate: np.ndarray
+    actuator_fault: np.ndarray
+    sensor_fault: np.ndarray
+    residual: float
+    saturated: np.ndarray
+    guarded: bool = False
+    extras: dict = field(default_factory=dict)
+
+
+def _check_choice(name, value, allowed):
+    if value not in allowed:
+        raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+
+
+class JointTrackingController:
+    """Fully actuated agent (the biped's joints): the reference generator is the identity."""
+
+    def __init__(self, model: BipedModel, design: GainDesign, period: float, effort_limit,
+                 feedforward: str = "estimated"):
+        _check_choice("feedforward", feedforward, FEEDFORWARDS)
+        self.model = model
+        self.pid = ObserverPid(design, period)
+        self.feedforward = feedforward
+        self.effort_limit = np.broadcast_to(np.asarray(effort_limit, dtype=float), (model.n_dof,)).copy()
+
+    def reset(self) -> None:
+        self.pid.reset()
+
+    def step(self, position, velocity, reference, reference_rate, reference_acceleration,
+             position_integral=None) -> ControlStep:
+        """``position_integral``: int q from an integral sensor (eq. (9)), if there is one."""
+        r, rd, rdd = (np.asarray(v, dtype=float) for v in (reference, reference_rate, reference_acceleration))
+        error = np.asarray(position, dtype=float) - r
+        error_rate = np.asarray(velocity, dtype=float) - rd
+        feedback = self.pid.update(error, error_rate, position_integral, r)
+        x_e = r + self.pid.error_estimate
+        xd_e = rd + self.pid.error_rate_estimate
+        at, at_rate = (x_e, xd_e) if self.feedforward == "estimated" else (r, rd)
+        mass, bias = self.model.mass_matrix(at), self.model.bias_forces(at, at_rate)
+        torque = feedback_linearization(mass, bias, rdd, feedback)
+        command = np.clip(torque, -self.effort_limit, self.effort_limit)
+        clipped = command != torque
+        realized = realized_feedback(mass, bias, rdd, command) if clipped.any() else feedback
+        self.pid.commit(feedback, realized, error, clipped)
+        return ControlStep(
+            command=command, virtual_input=torque, feedback=feedback, reference=r, reference_rate=rd,
+            reference_acceleration=rdd, state_estimate=x_e, rate_estimate=xd_e,
+            actuator_fault=-(mass @ self.pid.actuator_fault), sensor_fault=self.pid.sensor_fault,
+            residual=self.pid.residual, saturated=clipped,
+        )
+
+
+class UavTrackingController:
+    """Quadrotor: eq. (21) on x = [X; Theta], then Section IV.C to thrust and roll/pitch references.
+
+    DOFs [x y z roll pitch yaw]; the reference gives position and yaw with
+    their first two derivatives, roll and pitch come from the command filter.
+    Commands are [F, tau_x, tau_y, tau_z], clipped to QuadrotorParams limits.
+    """
+
+    def __init__(self, model: UavModel, design: GainDesign, period: float, feedforward: str = "estimated",
+                 attitude_bandwidth: float = 25.0, guard: ThrustGuard | None = None):
+        _check_choice("feedforward", feedforward, FEEDFORWARDS)
+        p = model.params
+        self.model = model
+        self.pid = ObserverPid(design, period)
+        self.feedforward = feedforward
+        self.guard = guard or ThrustGuard(min_lift=0.1 * p.mass * p.gravity)
+        self.attitude_filter = AttitudeCommandFilter(attitude_bandwidth, period)
+        self.lower = np.array([p.thrust_min, *(-np.asarray(p.torque_max))])
+        self.upper = np.array([p.thrust_max, *p.torque_max])
+        self._started = False
+
+    def reset(self) -> None:
+        self.pid.reset()
+        self._started = False
+
+    def step(self, pose, rates, position_ref, velocity_ref, acceleration_ref,
+             yaw_ref: float, yaw_rate_ref: float = 0.0, yaw_acceleration_ref: float = 0.0,
+             pose_integral=None) -> ControlStep:
+        """``pose`` = [x y z roll pitch yaw], ``rates`` = its time derivative (Euler rates, see UavModel.euler_rates).
+
+        ``pose_integral``: int of the (unwrapped) pose from an integral sensor (eq. (9)), if there is one.
+        """
+        pose = np.asarray(pose, dtype=float)
+        rates = np.asarray(rates, dtype=float)
+        if not self._started:
+            self.attitude_filter.reset(pose[3:5])  # start the tilt reference where the vehicle is
+            self._started = True
+        tilt, tilt_rate, _ = self.attitude_filter.output(self.attitude_filter.state[:, 0])
+        r = np.concatenate((position_ref, tilt, (yaw_ref,)))
+        rd = np.concatenate((velocity_ref, tilt_rate, (yaw_rate_ref,)))
+        error = pose - r
+        error[5] = wrap_angle(error[5])
+        error_rate = rates - rd
+        feedback = self.pid.update(error, error_rate, pose_integral, r)
+
+        x_e = r + self.pid.error_estimate
+        xd_e = rd + self.pid.error_rate_estimate
+        at, at_rate = (x_e, xd_e) if self.feedforward == "estimated" else (r, rd)
+        mass, bias = self.model.mass_matrix(at), self.model.bias_forces(at, at_rate)
+        force = mass[:3, :3] @ (np.asarray(acceleration_ref) + feedback[:3]) + bias[:3]
+        body_z = rotation_from_euler(x_e[3], x_e[4], x_e[5])[:, 2]
+        solved = thrust_and_attitude(force, yaw_ref, self.guard, body_z)
+        raw_tilt = (solved.roll, solved.pitch)
+        _, _, tilt_acceleration = self.attitude_filter.output(raw_tilt)
+        rdd = np.concatenate((acceleration_ref, tilt_acceleration, (yaw_acceleration_ref,)))
+        torque = mass[3:, 3:] @ (rdd[3:] + feedback[3:]) + bias[3:]
+        self.attitude_filter.advance(raw_tilt)
+
+        wanted = np.concatenate(((solved.thrust,), torque))
+        command = np.clip(wanted, self.lower, self.upper)
+        clipped_channels = command != wanted
+        realized_input = np.concatenate((body_z * command[0], command[1:]))
+        realized = realized_feedback(mass, bias, rdd, realized_input)
+        clipped = np.concatenate((np.repeat(clipped_channels[0] or solved.guarded, 3), clipped_channels[1:]))
+        self.pid.commit(feedback, realized, error, clipped)
+        return ControlStep(
+            command=command, virtual_input=np.concatenate((force, torque)), feedback=feedback, reference=r,
+            reference_rate=rd, reference_acceleration=rdd, state_estimate=x_e, rate_estimate=xd_e,
+            actuator_fault=-(mass @ self.pid.actuator_fault), sensor_fault=self.pid.sensor_fault,
+            residual=self.pid.residual, saturated=clipped_channels, guarded=solved.guarded,
+            extras={"raw_tilt": raw_tilt},
+        )

@@ -1,0 +1,600 @@
+"""Standalone tracking simulator (no ROS): ``python -m urts_control.simulate SPEC.yaml --out DIR``.
+
+Integrates the nonlinear agent model M_p(x) x'' + H_p(x, x') + d1(t) = u_p
+(eq. (10)) with solve_ivp between control instants, in closed loop with the
+discrete controller of core/controller.py (command held over each period),
+and writes ``metrics.json`` and PNG plots to DIR.
+
+The plant is the rigid body: for the UAV, u_p = [R(Theta) e3 F; tau] with the
+body-rate rotational dynamics (agents.UavModel "rigid_body"), whatever model
+reading the controller uses; for the biped, the fixed-base legs from the
+URDF. ``plant`` parameters may differ from the controller's ``model`` to
+add model error. Sensor faults f2(t) are added to the measured position or
+velocity (eq. (10), y = C x + d2); the measured yaw is wrapped to [-pi, pi).
+
+Spec (YAML; every field checked once, errors name the file and the field):
+
+    agent: uav | biped
+    duration: 10.0                      # s
+    model: {preset: default, overrides: {}}     # the controller's model (robots.py)
+    plant: {preset: default, overrides: {}}     # the simulated vehicle; default = model
+    controller:
+      mode: ftc | baseline
+      period: 0.01                      # control period (s)
+      feedforward: estimated | reference
+      rotational_model: rigid_body | paper       # UAV only
+      attitude_bandwidth: 25.0                   # UAV only (rad/s)
+      fault_model: {p1: 3, p2: 3, h: 0.01, C0: [[1,0,0],[0,1,0],[0,0,1]]}
+      synthesis: {method: full | decomposed, solver: CLARABEL, rho: minimise | <number>,
+                  Q1: {int_e: w|[w per DOF], e: .., de: ..}, Q2: w, R: w|[w per DOF]}
+    reference:                          # UAV
+      {kind: helix, center: [0,0,1], radius: 1.0, period: 10.0, climb_rate: 0.1, yaw0: 0.0, yaw_rate: 0.3}
+    reference:                          # biped
+      {kind: joint_sine, offset: [12], amplitude: a|[12], frequency: f|[12], phase: p|[12]}
+    disturbance: {<dof>: <profile>}     # d1 of eq. (10), input units (N, N m); profiles: urts_common.signals
+    sensor_faults: [{signal: position | velocity, dof: <dof>, profile: <profile>}]
+    integral_measurement: computed | sensor
+        # computed (default): the controller integrates the measured error, as the node must;
+        # sensor: a fault-free sensor measures int x, the paper's assumption in eq. (9)
+    initial_error: {position: {<dof>: value}, velocity: {<dof>: value}}
+    settling_band: {<dof>: value}       # |e| band for the settling time (default 0.05)
+    steady_after: 2.0                   # s; "steady" metrics use t >= steady_after
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import yaml
+from scipy.integrate import solve_ivp
+
+from urts_common.frames import rotation_from_euler, wrap_angle
+from urts_common.robots import BIPED_PRESETS, QUADROTOR_PRESETS, with_overrides
+from urts_common.signals import make_profile, validate_profile
+
+from .core.agents import BIPED_JOINT_NAMES, ROTATIONAL_MODELS, UAV_DOF_NAMES, BipedModel, UavModel
+from .core.controller import (
+    FEEDFORWARDS, MODES, SYNTHESIS_METHODS, DesignSpec, JointTrackingController, UavTrackingController,
+    check_sampled_loop, design_gains,
+)
+
+AGENTS = ("uav", "biped")
+SIGNALS = ("position", "velocity")
+INTEGRAL_MEASUREMENTS = ("computed", "sensor")
+
+
+class SpecError(ValueError):
+    """A spec problem: ``str()`` is 'file: field: reason'."""
+
+
+# ------------------------------------------------------------------ spec
+
+
+@dataclass
+class SimulationSpec:
+    agent: str
+    duration: float
+    model_params: object
+    plant_params: object
+    mode: str
+    period: float
+    feedforward: str
+    rotational_model: str
+    attitude_bandwidth: float
+    design: DesignSpec
+    reference: dict
+    disturbance: dict          # dof index -> profile spec
+    sensor_faults: list        # (signal, dof index, profile spec)
+    initial_position_error: np.ndarray
+    initial_velocity_error: np.ndarray
+    settling_band: np.ndarray
+    steady_after: float
+    integral_measurement: str = "computed"
+
+    @property
+    def dof_names(self) -> tuple:
+        return UAV_DOF_NAMES if self.agent == "uav" else BIPED_JOINT_NAMES
+
+
+def _field(source: str, where: str, reason: str) -> SpecError:
+    return SpecError(f"{source}: {where}: {reason}")
+
+
+def _number(raw, source, where, positive=False):
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
+        raise _field(source, where, f"must be a number, got {raw!r}")
+    if positive and raw <= 0:
+        raise _field(source, where, f"must be positive, got {raw!r}")
+    return float(raw)
+
+
+def _mapping(raw, source, where, allowed):
+    if raw is None:
+        return {}
+    if not isinstance(raw, dict):
+        raise _field(source, where, "must be a mapping")
+    for key in raw:
+        if key not in allowed:
+            raise _field(source, f"{where}.{key}", f"unknown field (allowed: {', '.join(allowed)})")
+    return raw
+
+
+def _choice(raw, source, where, allowed):
+    if raw not in allowed:
+        raise _field(source, where, f"must be one of {', '.join(allowed)}, got {raw!r}")
+    return raw
+
+
+def _per_dof(raw, n, source, where):
+    if isinstance(raw, list):
+        if len(raw) != n:
+            raise _field(source, where, f"needs {n} values (one per DOF), got {len(raw)}")
+        return [_number(v, source, f"{where}[{i}]") for i, v in enumerate(raw)]
+    return [_number(raw, source, where)] * n
+
+
+def _params(raw, presets, source, where):
+    raw = _mapping(raw, source, where, ("preset", "overrides"))
+    preset = raw.get("preset", "default")
+    if preset not in presets:
+        raise _field(source, f"{where}.preset", f"unknown preset {preset!r} (known: {', '.join(presets)})")
+    try:
+        return with_overrides(presets[preset], _mapping(raw.get("overrides"), source, f"{where}.overrides",
+                                                         [f for f in presets[preset].__dataclass_fields__]))
+    except (TypeError, ValueError) as exc:
+        raise _field(source, f"{where}.overrides", str(exc)) from exc
+
+
+def _dof_index(name, dofs, source, where):
+    if name not in dofs:
+        raise _field(source, where, f"unknown DOF {name!r} (DOFs: {', '.join(dofs)})")
+    return dofs.index(name)
+
+
+def _profile(raw, source, where):
+    try:
+        validate_profile(raw, where)
+    except ValueError as exc:
+        raise SpecError(f"{source}: {exc}") from exc
+    return raw
+
+
+def _reference(raw, agent, source):
+    if not isinstance(raw, dict) or "kind" not in raw:
+        raise _field(source, "reference", "must be a mapping with a 'kind'")
+    if agent == "uav":
+        defaults = {"kind": "helix", "center": [0.0, 0.0, 1.0], "radius": 1.0, "period": 10.0, "climb_rate": 0.1,
+                    "yaw0": 0.0, "yaw_rate": 0.3}
+        _mapping(raw, source, "reference", tuple(defaults))
+        _choice(raw["kind"], source, "reference.kind", ("helix",))
+        ref = {**defaults, **raw}
+        center = ref["center"]
+        if not isinstance(center, list) or len(center) != 3:
+            raise _field(source, "reference.center", "must be a list of 3 numbers")
+        ref["center"] = [_number(c, source, f"reference.center[{i}]") for i, c in enumerate(center)]
+        for key in ("radius", "climb_rate", "yaw0", "yaw_rate"):
+            ref[key] = _number(ref[key], source, f"reference.{key}")
+        ref["period"] = _number(ref["period"], source, "reference.period", positive=True)
+        return ref
+    defaults = {"kind": "joint_sine", "offset": 0.0, "amplitude": 0.2, "frequency": 0.5, "phase": 0.0}
+    _mapping(raw, source, "reference", tuple(defaults))
+    _choice(raw["kind"], source, "reference.kind", ("joint_sine",))
+    ref = {**defaults, **raw}
+    n = len(BIPED_JOINT_NAMES)
+    return {"kind": "joint_sine", **{k: _per_dof(ref[k], n, source, f"reference.{k}")
+                                     for k in ("offset", "amplitude", "frequency", "phase")}}
+
+
+def _weights(raw, n, source):
+    raw = _mapping(raw, source, "controller.synthesis.Q1", ("int_e", "e", "de"))
+    diagonal = []
+    for state, default in (("int_e", 1.0), ("e", 1.0), ("de", 1.0)):
+        diagonal += _per_dof(raw.get(state, default), n, source, f"controller.synthesis.Q1.{state}")
+    return tuple(diagonal)
+
+
+def _sensor_fault_rows(faults, C0, n, source):
+    rows = []
+    for index, (signal, dof, _) in enumerate(faults):
+        pattern = (0.0, 1.0, 0.0) if signal == "position" else (0.0, 0.0, 1.0)
+        matches = [a for a in range(len(C0)) if tuple(C0[a]) == pattern]
+        if not matches:
+            raise _field(source, f"sensor_faults[{index}].signal",
+                         f"C0 has no row that reads {signal} alone ({list(pattern)}), so a {signal} fault has no channel")
+        rows.append(matches[0] * n + dof)
+    if len(set(rows)) != len(rows):
+        raise _field(source, "sensor_faults", "two faults on the same measured signal; sum their profiles instead")
+    return tuple(rows)
+
+
+def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
+    top = ("agent", "duration", "model", "plant", "controller", "reference", "disturbance", "sensor_faults",
+           "initial_error", "settling_band", "steady_after", "integral_measurement")
+    raw = _mapping(raw, source, "spec", top)
+    agent = _choice(raw.get("agent"), source, "agent", AGENTS)
+    dofs = UAV_DOF_NAMES if agent == "uav" else BIPED_JOINT_NAMES
+    n = len(dofs)
+    presets = QUADROTOR_PRESETS if agent == "uav" else BIPED_PRESETS
+    model_params = _params(raw.get("model"), presets, source, "model")
+    plant_params = _params(raw["plant"], presets, source, "plant") if "plant" in raw else model_params
+
+    ctrl = _mapping(raw.get("controller"), source, "controller",
+                    ("mode", "period", "feedforward", "rotational_model", "attitude_bandwidth", "fault_model", "synthesis"))
+    mode = _choice(ctrl.get("mode", "ftc"), source, "controller.mode", MODES)
+    period = _number(ctrl.get("period", 0.01), source, "controller.period", positive=True)
+    feedforward = _choice(ctrl.get("feedforward", "estimated"), source, "controller.feedforward", FEEDFORWARDS)
+    rotational_model = _choice(ctrl.get("rotational_model", "rigid_body"), source, "controller.rotational_model",
+                               ROTATIONAL_MODELS)
+    attitude_bandwidth = _number(ctrl.get("attitude_bandwidth", 25.0), source, "controller.attitude_bandwidth", True)
+    fm = _mapping(ctrl.get("fault_model"), source, "controller.fault_model", ("p1", "p2", "h", "C0"))
+    C0 = fm.get("C0", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    if not (isinstance(C0, list) and C0 and all(isinstance(row, list) and len(row) == 3 for row in C0)):
+        raise _field(source, "controller.fault_model.C0", "must be a list of rows of 3 numbers")
+    C0 = tuple(tuple(_number(v, source, f"controller.fault_model.C0[{a}][{b}]") for b, v in enumerate(row))
+               for a, row in enumerate(C0))
+    windows = {}
+    for key in ("p1", "p2"):
+        value = fm.get(key, 3)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 2:
+            raise _field(source, f"controller.fault_model.{key}", f"window must be an integer >= 2, got {value!r}")
+        windows[key] = value
+    h = _number(fm.get("h", 0.01), source, "controller.fault_model.h", positive=True)
+    syn = _mapping(ctrl.get("synthesis"), source, "controller.synthesis", ("method", "solver", "rho", "Q1", "Q2", "R"))
+    method = _choice(syn.get("method", "full"), source, "controller.synthesis.method", SYNTHESIS_METHODS)
+    rho = syn.get("rho", "minimise")
+    rho = None if rho == "minimise" else _number(rho, source, "controller.synthesis.rho", positive=True)
+    solver = syn.get("solver", "CLARABEL")
+    if not isinstance(solver, str):
+        raise _field(source, "controller.synthesis.solver", "must be a cvxpy solver name")
+
+    disturbance = {}
+    for name, profile in _mapping(raw.get("disturbance"), source, "disturbance", dofs).items():
+        disturbance[dofs.index(name)] = _profile(profile, source, f"disturbance.{name}")
+    faults_raw = raw.get("sensor_faults") or []
+    if not isinstance(faults_raw, list):
+        raise _field(source, "sensor_faults", "must be a list")
+    faults = []
+    for i, item in enumerate(faults_raw):
+        item = _mapping(item, source, f"sensor_faults[{i}]", ("signal", "dof", "profile"))
+        signal = _choice(item.get("signal"), source, f"sensor_faults[{i}].signal", SIGNALS)
+        dof = _dof_index(item.get("dof"), dofs, source, f"sensor_faults[{i}].dof")
+        faults.append((signal, dof, _profile(item.get("profile"), source, f"sensor_faults[{i}].profile")))
+
+    design = DesignSpec(
+        n_dof=n, mode=mode, C0=C0, p1=windows["p1"], p2=windows["p2"], h=h,
+        sensor_fault_rows=_sensor_fault_rows(faults, C0, n, source), q1=_weights(syn.get("Q1"), n, source),
+        q2=_number(syn.get("Q2", 1.0), source, "controller.synthesis.Q2", positive=True),
+        r=tuple(_per_dof(syn.get("R", 1.0), n, source, "controller.synthesis.R")), rho=rho, method=method,
+        solver=solver,
+    )
+    initial = _mapping(raw.get("initial_error"), source, "initial_error", SIGNALS)
+    initial_error = {}
+    for signal in SIGNALS:
+        vector = np.zeros(n)
+        for name, value in _mapping(initial.get(signal), source, f"initial_error.{signal}", dofs).items():
+            vector[dofs.index(name)] = _number(value, source, f"initial_error.{signal}.{name}")
+        initial_error[signal] = vector
+    band = np.full(n, 0.05)
+    for name, value in _mapping(raw.get("settling_band"), source, "settling_band", dofs).items():
+        band[dofs.index(name)] = _number(value, source, f"settling_band.{name}", positive=True)
+    return SimulationSpec(
+        agent=agent, duration=_number(raw.get("duration", 10.0), source, "duration", positive=True),
+        model_params=model_params, plant_params=plant_params, mode=mode, period=period, feedforward=feedforward,
+        rotational_model=rotational_model, attitude_bandwidth=attitude_bandwidth, design=design,
+        reference=_reference(raw.get("reference"), agent, source), disturbance=disturbance, sensor_faults=faults,
+        initial_position_error=initial_error["position"], initial_velocity_error=initial_error["velocity"],
+        settling_band=band, steady_after=_number(raw.get("steady_after", 2.0), source, "steady_after"),
+        integral_measurement=_choice(raw.get("integral_measurement", "computed"), source, "integral_measurement",
+                                     INTEGRAL_MEASUREMENTS),
+    )
+
+
+def load_spec(path: str | Path, mode: str | None = None) -> SimulationSpec:
+    """Read and validate a YAML spec; ``mode`` overrides controller.mode (same faults, other controller)."""
+    source = str(path)
+    try:
+        raw = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise SpecError(f"{source}: cannot read YAML: {exc}") from exc
+    if mode is not None:
+        raw = {**raw, "controller": {**(raw.get("controller") or {}), "mode": mode}}
+    return parse_spec(raw, source)
+
+
+# ------------------------------------------------------------------ references
+
+
+def reference_at(spec: SimulationSpec, t: float):
+    """(r, r', r'') of the tracked DOFs: UAV [x y z yaw] (roll/pitch come from the controller), biped q."""
+    ref = spec.reference
+    if spec.agent == "uav":
+        w = 2.0 * math.pi / ref["period"]
+        radius, cx, cy, cz = ref["radius"], *ref["center"]
+        c, s = math.cos(w * t), math.sin(w * t)
+        position = np.array([cx + radius * c, cy + radius * s, cz + ref["climb_rate"] * t])
+        velocity = np.array([-radius * w * s, radius * w * c, ref["climb_rate"]])
+        acceleration = np.array([-radius * w * w * c, -radius * w * w * s, 0.0])
+        yaw = ref["yaw0"] + ref["yaw_rate"] * t
+        return position, velocity, acceleration, yaw, ref["yaw_rate"], 0.0
+    w = 2.0 * math.pi * np.asarray(ref["frequency"])
+    phase = w * t + np.asarray(ref["phase"])
+    amplitude = np.asarray(ref["amplitude"])
+    return (np.asarray(ref["offset"]) + amplitude * np.sin(phase), amplitude * w * np.cos(phase),
+            -amplitude * w * w * np.sin(phase))
+
+
+# ------------------------------------------------------------------ closed loop
+
+
+def build_controller(spec: SimulationSpec, use_cache: bool = True):
+    design = design_gains(spec.design, use_cache=use_cache)
+    radius = check_sampled_loop(design, spec.period)
+    if spec.agent == "uav":
+        model = UavModel(spec.model_params, spec.rotational_model)
+        controller = UavTrackingController(model, design, spec.period, spec.feedforward, spec.attitude_bandwidth)
+    else:
+        model = BipedModel(spec.model_params)
+        controller = JointTrackingController(model, design, spec.period, spec.model_params.joint_effort * 2,
+                                             spec.feedforward)
+    return controller, design, radius
+
+
+def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
+    """Run the closed loop; return the time histories (arrays) and the design."""
+    controller, design, radius = build_controller(spec, use_cache)
+    n = len(spec.dof_names)
+    if spec.agent == "uav":
+        plant = UavModel(spec.plant_params, "rigid_body")
+    else:
+        plant = BipedModel(spec.plant_params)
+    disturbance = {i: make_profile(p) for i, p in spec.disturbance.items()}
+    faults = [(signal, dof, make_profile(p)) for signal, dof, p in spec.sensor_faults]
+
+    def d1(t):
+        out = np.zeros(n)
+        for i, f in disturbance.items():
+            out[i] = f(t)
+        return out
+
+    def f2(t):
+        position, velocity = np.zeros(n), np.zeros(n)
+        for signal, dof, f in faults:
+            (position if signal == "position" else velocity)[dof] += f(t)
+        return position, velocity
+
+    def actuation(x, command):
+        if spec.agent == "uav":
+            return np.concatenate((rotation_from_euler(x[3], x[4], x[5])[:, 2] * command[0], command[1:]))
+        return command
+
+    def plant_acceleration(t, x, xd, command):
+        return np.linalg.solve(plant.mass_matrix(x), actuation(x, command) - plant.bias_forces(x, xd) - d1(t))
+
+    def dynamics(t, state, command):
+        x, xd = state[:n], state[n:2 * n]
+        return np.concatenate((xd, plant_acceleration(t, x, xd, command), x))  # the last block is int x
+
+    def lumped_disturbance(t, x, xd, command):
+        """d1 as the controller's model sees it: u - M_c x'' - H_c (injected d1 plus model error)."""
+        model = controller.model
+        xdd = plant_acceleration(t, x, xd, command)
+        return actuation(x, command) - model.mass_matrix(x) @ xdd - model.bias_forces(x, xd)
+
+    x0, xd0 = _initial_reference(spec)
+    state = np.concatenate((x0 + spec.initial_position_error, xd0 + spec.initial_velocity_error, np.zeros(n)))
+    sensed_integral = spec.integral_measurement == "sensor"
+    steps = int(round(spec.duration / spec.period))
+    log = {k: [] for k in ("t", "x", "xd", "r", "rd", "x_e", "command", "d1", "d1_lumped", "d1_hat", "f2", "f2_hat",
+                           "step_s", "saturated", "residual")}
+    for k in range(steps + 1):
+        t = k * spec.period
+        x, xd = state[:n], state[n:2 * n]
+        integral = state[2 * n:] if sensed_integral else None
+        fault_position, fault_velocity = f2(t)
+        x_m, xd_m = x + fault_position, xd + fault_velocity
+        started = time.perf_counter()
+        if spec.agent == "uav":
+            x_m = x_m.copy()
+            x_m[5] = wrap_angle(x_m[5])
+            position, velocity, acceleration, yaw, yaw_rate, yaw_acc = reference_at(spec, t)
+            out = controller.step(x_m, xd_m, position, velocity, acceleration, yaw, yaw_rate, yaw_acc, integral)
+        else:
+            out = controller.step(x_m, xd_m, *reference_at(spec, t), integral)
+        log["step_s"].append(time.perf_counter() - started)
+        true_fault = np.array([fault_position[dof] if signal == "position" else fault_velocity[dof]
+                               for signal, dof, _ in faults])
+        for key, value in (("t", t), ("x", x.copy()), ("xd", xd.copy()), ("r", out.reference),
+                           ("rd", out.reference_rate), ("x_e", out.state_estimate), ("command", out.command),
+                           ("d1", d1(t)), ("d1_lumped", lumped_disturbance(t, x, xd, out.command)),
+                           ("d1_hat", out.actuator_fault), ("f2", true_fault),
+                           ("f2_hat", out.sensor_fault), ("saturated", out.saturated), ("residual", out.residual)):
+            log[key].append(value)
+        if k == steps:
+            break
+        sol = solve_ivp(dynamics, (t, t + spec.period), state, args=(out.command,), rtol=1e-7, atol=1e-9)
+        if not sol.success:
+            raise RuntimeError(f"plant integration failed at t = {t:.3f}: {sol.message}")
+        state = sol.y[:, -1]
+        if not np.all(np.isfinite(state)) or np.max(np.abs(state[:n])) > 1e4:
+            raise RuntimeError(f"the closed loop diverged at t = {t:.3f} s")
+    history = {k: np.array(v) for k, v in log.items()}
+    history["design"], history["sampled_radius"] = design, radius
+    return history
+
+
+def _initial_reference(spec):
+    if spec.agent == "uav":
+        position, velocity, _, yaw, yaw_rate, _ = reference_at(spec, 0.0)
+        return np.array([*position, 0.0, 0.0, yaw]), np.array([*velocity, 0.0, 0.0, yaw_rate])
+    q, qd, _ = reference_at(spec, 0.0)
+    return q, qd
+
+
+# ------------------------------------------------------------------ metrics and plots
+
+
+def _rms(values, axis=0):
+    return np.sqrt(np.mean(np.square(values), axis=axis)) if len(values) else np.full(np.shape(values)[1:], np.nan)
+
+
+def metrics(spec: SimulationSpec, history: dict) -> dict:
+    t = history["t"]
+    error = history["x"] - history["r"]
+    if spec.agent == "uav":
+        error[:, 5] = wrap_angle(error[:, 5])
+    steady = t >= spec.steady_after
+    outside = np.abs(error) > spec.settling_band
+    settling = [float(t[np.flatnonzero(outside[:, i])[-1]] + spec.period) if outside[:, i].any() else 0.0
+                for i in range(error.shape[1])]
+    tracked = slice(0, 3) if spec.agent == "uav" else slice(None)
+    design = history["design"]
+    names = spec.dof_names
+    disturbed = sorted(set(range(len(names))) & set(spec.disturbance)) or list(range(len(names)))
+    step_ms = history["step_s"] * 1e3
+    result = {
+        "agent": spec.agent,
+        "mode": spec.mode,
+        "duration_s": spec.duration,
+        "period_s": spec.period,
+        "steady_after_s": spec.steady_after,
+        "tracked_dofs": list(names[tracked]),
+        "tracking_rms": float(_rms(np.linalg.norm(error[:, tracked], axis=1))),
+        "tracking_rms_steady": float(_rms(np.linalg.norm(error[steady][:, tracked], axis=1))),
+        "tracking_max_steady": float(np.max(np.linalg.norm(error[steady][:, tracked], axis=1))),
+        "settling_time_s": max(settling[i] for i in range(len(names))[tracked]),
+        "per_dof": {
+            name: {"rms": float(_rms(error[:, i])), "rms_steady": float(_rms(error[steady, i])),
+                   "max": float(np.max(np.abs(error[:, i]))), "max_steady": float(np.max(np.abs(error[steady, i]))),
+                   "settling_time_s": settling[i], "settling_band": float(spec.settling_band[i])}
+            for i, name in enumerate(names)
+        },
+        # against the lumped d1 (injected plus model error, what F1 models); the injected one alone for scale
+        "actuator_fault_estimation_rms_steady": {
+            names[i]: float(_rms(history["d1_lumped"][steady, i] - history["d1_hat"][steady, i])) for i in disturbed
+        } if spec.mode == "ftc" else {},
+        "actuator_fault_rms": {names[i]: float(_rms(history["d1"][steady, i])) for i in disturbed},
+        "lumped_actuator_fault_rms": {names[i]: float(_rms(history["d1_lumped"][steady, i])) for i in disturbed},
+        "sensor_fault_estimation_rms_steady": {
+            f"{signal}.{names[dof]}": float(_rms(history["f2"][steady, j] - history["f2_hat"][steady, j]))
+            for j, (signal, dof, _) in enumerate(spec.sensor_faults)
+        } if spec.mode == "ftc" else {},
+        "sensor_fault_rms": {f"{signal}.{names[dof]}": float(_rms(history["f2"][steady, j]))
+                             for j, (signal, dof, _) in enumerate(spec.sensor_faults)},
+        "control_effort_rms": [float(v) for v in _rms(history["command"])],
+        "saturated_fraction": float(np.mean(np.any(history["saturated"], axis=1))),
+        "rho": design.rho,
+        "verified_hinf_norm": design.hinf_norm,
+        "synthesis_time_s": design.synthesis_time_s,
+        "synthesis_method": design.method,
+        "solver": design.solver,
+        "gains_from_cache": design.from_cache,
+        "sampled_loop_spectral_radius": history["sampled_radius"],
+        "controller_step_ms": {"median": float(np.median(step_ms)), "p95": float(np.percentile(step_ms, 95))},
+    }
+    return result
+
+
+def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = spec.dof_names
+    t = history["t"]
+    written = []
+    n = len(names)
+    columns = 3 if spec.agent == "uav" else 4
+    rows = math.ceil(n / columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4 * columns, 2.4 * rows), sharex=True, squeeze=False)
+    for i, name in enumerate(names):
+        ax = axes.flat[i]
+        ax.plot(t, history["r"][:, i], "k--", lw=1, label="reference r")
+        ax.plot(t, history["x"][:, i], "C0", lw=1.2, label="state x")
+        ax.plot(t, history["x_e"][:, i], "C1", lw=0.8, alpha=0.8, label="estimate r + e_hat")
+        ax.set_title(name, fontsize=9)
+        ax.tick_params(labelsize=7)
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle(f"{spec.agent} {spec.mode}: reference vs state vs estimate", fontsize=10)
+    fig.tight_layout()
+    written.append(_save(fig, out / "tracking.png"))
+
+    channels = [(f"d1 {names[i]}", history["d1"][:, i], history["d1_lumped"][:, i], history["d1_hat"][:, i])
+                for i in sorted(spec.disturbance)]
+    channels += [(f"f2 {signal}.{names[dof]}", history["f2"][:, j], None, history["f2_hat"][:, j])
+                 for j, (signal, dof, _) in enumerate(spec.sensor_faults)]
+    if channels:
+        fig, axes = plt.subplots(len(channels), 1, figsize=(8, 2.2 * len(channels)), sharex=True, squeeze=False)
+        for ax, (label, true, lumped, estimate) in zip(axes.flat, channels):
+            ax.plot(t, true, "k", lw=1.2, label="injected")
+            if lumped is not None:
+                ax.plot(t, lumped, "C7", lw=1, label="lumped (injected + model error)")
+            if spec.mode == "ftc":
+                ax.plot(t, estimate, "C3--", lw=1, label="estimate")
+            ax.set_title(label, fontsize=9)
+            ax.tick_params(labelsize=7)
+        axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"{spec.agent} {spec.mode}: faults vs estimates", fontsize=10)
+        fig.tight_layout()
+        written.append(_save(fig, out / "faults.png"))
+
+    command = history["command"]
+    labels = ("thrust F (N)", "tau_x (N m)", "tau_y (N m)", "tau_z (N m)") if spec.agent == "uav" else names
+    columns = 2 if spec.agent == "uav" else 4
+    rows = math.ceil(command.shape[1] / columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4 * columns, 2.2 * rows), sharex=True, squeeze=False)
+    for i in range(command.shape[1]):
+        axes.flat[i].plot(t, command[:, i], "C2", lw=1)
+        axes.flat[i].set_title(labels[i], fontsize=9)
+        axes.flat[i].tick_params(labelsize=7)
+    fig.suptitle(f"{spec.agent} {spec.mode}: control inputs", fontsize=10)
+    fig.tight_layout()
+    written.append(_save(fig, out / "inputs.png"))
+    return written
+
+
+def _save(fig, path: Path) -> str:
+    import matplotlib.pyplot as plt
+
+    fig.savefig(path, dpi=72)
+    plt.close(fig)
+    return str(path)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m urts_control.simulate", description=__doc__.split("\n")[0])
+    parser.add_argument("spec", help="simulation spec (YAML)")
+    parser.add_argument("--out", required=True, help="output directory for metrics.json and plots")
+    parser.add_argument("--controller", choices=MODES, help="override controller.mode (same faults, other controller)")
+    parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--no-cache", action="store_true", help="synthesise even if cached gains exist")
+    args = parser.parse_args(argv)
+    try:
+        spec = load_spec(args.spec, args.controller)
+    except SpecError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    try:
+        history = simulate(spec, use_cache=not args.no_cache)
+    except ValueError as exc:  # unobservable spec, infeasible synthesis, too long a period
+        print(f"error: {args.spec}: controller: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    result = metrics(spec, history)
+    if not args.no_plots:
+        result["plots"] = write_plots(spec, history, out)
+    (out / "metrics.json").write_text(json.dumps(result, indent=2))
+    print(json.dumps({k: result[k] for k in ("mode", "tracking_rms", "tracking_rms_steady", "settling_time_s", "rho",
+                                             "verified_hinf_norm")}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
