@@ -525,9 +525,10 @@ def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
     fig.tight_layout()
     written.append(_save(fig, out / "tracking.png"))
 
-    channels = [(f"d1 {names[i]}", history["d1"][:, i], history["d1_lumped"][:, i], history["d1_hat"][:, i])
-                for i in sorted(spec.disturbance)]
-    channels += [(f"f2 {signal}.{names[dof]}", history["f2"][:, j], None, history["f2_hat"][:, j])
+    ftc = spec.mode == "ftc"
+    channels = [(f"d1 {names[i]}", history["d1"][:, i], history["d1_lumped"][:, i],
+                 history["d1_hat"][:, i] if ftc else None) for i in sorted(spec.disturbance)]
+    channels += [(f"f2 {signal}.{names[dof]}", history["f2"][:, j], None, history["f2_hat"][:, j] if ftc else None)
                  for j, (signal, dof, _) in enumerate(spec.sensor_faults)]
     if channels:
         fig, axes = plt.subplots(len(channels), 1, figsize=(8, 2.2 * len(channels)), sharex=True, squeeze=False)
@@ -535,7 +536,7 @@ def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
             ax.plot(t, true, "k", lw=1.2, label="injected")
             if lumped is not None:
                 ax.plot(t, lumped, "C7", lw=1, label="lumped (injected + model error)")
-            if spec.mode == "ftc":
+            if estimate is not None:
                 ax.plot(t, estimate, "C3--", lw=1, label="estimate")
             ax.set_title(label, fontsize=9)
             ax.tick_params(labelsize=7)
