@@ -16,6 +16,8 @@ from typing import Optional
 
 from urts_common.robots import BIPED_PRESETS
 
+_TIME_EPS = 1e-9  # s: stamps are sums of float periods; 0.2 must mean 0.2
+
 
 def nominal_biped_base_height() -> float:
     """Pelvis height with straight legs, from the one robot model (robots.py)."""
@@ -80,7 +82,7 @@ class FallDetector:
             return None
         if self._candidate_since is None:
             self._candidate_since = now
-        if now - self._candidate_since < self.thresholds.confirm_time:
+        if now - self._candidate_since < self.thresholds.confirm_time - _TIME_EPS:
             return None
         self.posture = Posture.FALLEN if self.posture == Posture.UPRIGHT else Posture.UPRIGHT
         self._candidate_since = None

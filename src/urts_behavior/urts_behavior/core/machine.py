@@ -595,7 +595,7 @@ class BehaviorMachine:
 
     def _update_progress(self) -> None:
         """Task progress for the ground station: path covered, monotone, 1 only when the task is done."""
-        if self.task is None or self._plan_length <= 0.0:
-            return
+        if self.task is None or self._plan is None or self._plan_length <= 0.0:
+            return  # no plan held: nothing measures progress, keep the last figure
         covered = 1.0 - self._remaining_length() / self._plan_length
         self._progress = max(self._progress, min(max(covered, 0.0), 0.95))
