@@ -12,13 +12,18 @@ from urts_sim_bridge.core.biped import Biped, crouch_pose, standing_height
 DT = 1e-3
 
 
-@pytest.fixture
-def client():
+def make_client(solver_iterations: int = 50) -> int:
     c = pybullet.connect(pybullet.DIRECT)
     pybullet.setGravity(0, 0, -GRAVITY, physicsClientId=c)
-    pybullet.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=50, physicsClientId=c)
+    pybullet.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=solver_iterations, physicsClientId=c)
     ground = pybullet.createMultiBody(0, pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c), physicsClientId=c)
     pybullet.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=c)
+    return c
+
+
+@pytest.fixture(params=[50])
+def client(request):
+    c = make_client(request.param)
     yield c
     pybullet.disconnect(c)
 
@@ -69,8 +74,12 @@ def test_torque_saturates_at_effort(client):
     np.testing.assert_allclose(robot.saturate(np.full(12, 1e4)), np.array(params.joint_effort * 2))
 
 
+@pytest.mark.parametrize("client", [50, 20], indirect=True, ids=["50_iterations", "20_iterations"])
 def test_stands_five_seconds_under_joint_pd(client):
-    """PD hold of the spawn crouch at a 5 ms control period (zero-order hold, 1 kHz physics)."""
+    """PD hold of the spawn crouch at a 5 ms control period (zero-order hold, 1 kHz physics).
+
+    Also at 20 solver iterations: the contact stays stable with the cheaper setting.
+    """
     params = BipedParams()
     robot = Biped(client, params, (0.0, 0.0))
     target = crouch_pose(Biped.SPAWN_KNEE_BEND)

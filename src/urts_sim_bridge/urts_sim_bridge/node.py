@@ -1,0 +1,238 @@
+"""sim_bridge: the rclpy shell around core.world.SarWorld, in lockstep with the controllers.
+
+Owns /clock. Each control period k it publishes, stamped t_k:
+/clock, per agent ``measurement`` (faulted) and ``odom`` (ground truth), per
+biped ``contact``, and /detections when a victim is seen for the first time;
+/map once (transient-local) and /diagnostics about once a wall second.
+
+Lockstep (``lockstep: true``): physics steps only once every agent's
+``command`` stamped t_k has arrived, or when the wall-clock watchdog of the
+scenario expires; then the late agents' last commands are held and each
+miss is counted (core.lockstep). ``lockstep: false`` free-runs with the
+commands held as they arrive (zero until a first one), for runs without
+controllers.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Dict
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import OccupancyGrid, Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from urts_common import conversions, topics
+from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
+from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
+from urts_interfaces.msg import ActuatorCommand, ContactState, TargetDetection, TargetDetectionArray
+from urts_sim_bridge.core.lockstep import Lockstep
+from urts_sim_bridge.core.world import SarWorld
+
+DIAGNOSTICS_PERIOD_S = 1.0
+_CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def _stamp(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _stamp_ns(stamp: Time) -> int:
+    return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+class SimBridge(Node):
+    def __init__(self):
+        super().__init__("sim_bridge")
+        scenario_file = self.declare_parameter(
+            "scenario_file",
+            "",
+            ParameterDescriptor(description="Scenario YAML to simulate; empty = the built-in default", read_only=True),
+        ).value or default_scenario_path()
+        self.lockstep_enabled = bool(
+            self.declare_parameter(
+                "lockstep",
+                False,
+                ParameterDescriptor(
+                    description="Wait each control period for every agent's command (true) or free-run with held commands (false)",
+                    read_only=True,
+                ),
+            ).value
+        )
+        self.scenario = load_scenario(scenario_file)
+        self.world = SarWorld(self.scenario)
+        physics = self.scenario.physics
+        self.period_ns = int(round(physics.control_period * 1e9))
+        self.lockstep = Lockstep(list(self.world.agents), self.period_ns, physics.watchdog_s)
+
+        qos = topics.qos_profiles()
+        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, _CLOCK_QOS)
+        self.map_pub = self.create_publisher(OccupancyGrid, topics.MAP, qos["map"])
+        self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["events"])
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
+        self.odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}
+        for ns, agent in self.world.agents.items():
+            self.odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM}", qos["sensor"])
+            kind = Odometry if agent.is_uav else JointState
+            self.measurement_pubs[ns] = self.create_publisher(kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"])
+            if not agent.is_uav:
+                self.contact_pubs[ns] = self.create_publisher(ContactState, f"{ns}/{topics.CONTACT}", qos["sensor"])
+            self.create_subscription(
+                ActuatorCommand, f"{ns}/{topics.COMMAND}", lambda msg, ns=ns: self._on_command(ns, msg), qos["lockstep"]
+            )
+        self._diag_wall = time.monotonic()
+        self._diag_sim = 0.0
+        self.get_logger().info(
+            f"scenario {self.scenario.name!r} ({scenario_file}): {len(self.world.agents)} agents, "
+            f"dt {physics.dt * 1e3:g} ms, control period {physics.control_period * 1e3:g} ms, "
+            f"{'lockstep, watchdog %g s' % physics.watchdog_s if self.lockstep_enabled else 'free-running (no lockstep)'}"
+        )
+
+    # ---------------------------------------------------------- commands
+
+    def _on_command(self, ns: str, msg: ActuatorCommand) -> None:
+        agent = self.world.agents[ns]
+        try:
+            command = conversions.command_to_array(msg, agent.command_names)
+        except KeyError as exc:
+            self.get_logger().warn(f"{ns}: command ignored: {exc.args[0]}", throttle_duration_sec=5.0)
+            return
+        if self.lockstep_enabled and not self.lockstep.answer(ns, _stamp_ns(msg.header.stamp)):
+            return  # stale (or early) answer: t_k has already been closed by the watchdog
+        self.world.set_command(ns, command)
+
+    # ---------------------------------------------------------- publishing
+
+    def _publish_period(self, stamp_ns: int) -> None:
+        """Everything the world shows at t_k."""
+        stamp = _stamp(stamp_ns)
+        world = self.world
+        self.clock_pub.publish(Clock(clock=stamp))
+        for ns, agent in world.agents.items():
+            s = world.odom(ns)
+            base = topics.base_frame(ns)
+            self.odom_pubs[ns].publish(
+                conversions.make_odometry(stamp, s.position, s.orientation, s.linear_velocity, s.angular_velocity, child_frame_id=base)
+            )
+            y = world.measurement(ns)
+            if agent.is_uav:
+                q = quaternion_from_euler(*y[3:6])
+                # make_odometry rotates world rates into the body: hand it the body rates y[9:12] in world axes.
+                rotation = rotation_from_quaternion(q)
+                msg = conversions.make_odometry(stamp, y[0:3], q, y[6:9], rotation @ y[9:12], child_frame_id=base)
+            else:
+                msg = conversions.make_joint_state(stamp, agent.command_names, position=y[:12], velocity=y[12:])
+            self.measurement_pubs[ns].publish(msg)
+            if not agent.is_uav:
+                c = world.contact(ns)
+                self.contact_pubs[ns].publish(
+                    ContactState(
+                        header=conversions.make_header(stamp),
+                        left_normal_force=float(c.left_normal_force),
+                        right_normal_force=float(c.right_normal_force),
+                        zmp=conversions.make_point(c.zmp if c.zmp_valid else np.zeros(3)),
+                        zmp_valid=bool(c.zmp_valid),
+                        left_contact=bool(c.left_contact),
+                        right_contact=bool(c.right_contact),
+                    )
+                )
+        found = world.detect()
+        if found:
+            header = conversions.make_header(stamp)
+            self.detections_pub.publish(
+                TargetDetectionArray(
+                    header=header,
+                    detections=[
+                        TargetDetection(header=header, victim_id=d.victim_id, position=conversions.make_point(d.position), agent=d.agent, range=float(d.range))
+                        for d in found
+                    ],
+                )
+            )
+            for d in found:
+                self.get_logger().info(f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m")
+
+    def publish_map(self) -> None:
+        grid = self.world.occupancy_grid()
+        self.map_pub.publish(conversions.make_occupancy_grid(_stamp(0), grid.data, grid.resolution, grid.origin))
+
+    def _maybe_publish_diagnostics(self, wall_now: float) -> None:
+        elapsed = wall_now - self._diag_wall
+        if elapsed < DIAGNOSTICS_PERIOD_S:
+            return
+        sim_now = self.world.time
+        rtf = (sim_now - self._diag_sim) / elapsed
+        self._diag_wall, self._diag_sim = wall_now, sim_now
+        misses = self.lockstep.misses
+        level = DiagnosticStatus.OK if self.lockstep.total_misses == 0 else DiagnosticStatus.WARN
+        values = [
+            KeyValue(key="sim_time", value=f"{sim_now:.3f}"),
+            KeyValue(key="step", value=str(self.world.step_index)),
+            KeyValue(key="real_time_factor", value=f"{rtf:.3f}"),
+            KeyValue(key="lockstep", value=str(self.lockstep_enabled).lower()),
+            KeyValue(key="missed_steps", value=str(self.lockstep.total_misses)),
+        ] + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()]
+        status = DiagnosticStatus(
+            level=level,
+            name="sim_bridge: lockstep",
+            hardware_id="urts_sim",
+            message=f"rtf {rtf:.2f}, {self.lockstep.total_misses} missed steps",
+            values=values,
+        )
+        self.diagnostics_pub.publish(DiagnosticArray(header=conversions.make_header(_stamp(self.world.step_index * self.period_ns), ""), status=[status]))
+
+    # ---------------------------------------------------------- main loop
+
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Publish t_k, wait for the answers (or the watchdog), step, repeat."""
+        self.publish_map()
+        while rclpy.ok(context=self.context):
+            stamp_ns = self.world.step_index * self.period_ns
+            self._publish_period(stamp_ns)
+            if self.lockstep_enabled:
+                self.lockstep.open(time.monotonic())
+                while not self.lockstep.ready(time.monotonic()) and rclpy.ok(context=self.context):
+                    executor.spin_once(timeout_sec=0.01)
+                    self._maybe_publish_diagnostics(time.monotonic())
+                missed = self.lockstep.advance()
+                if missed:
+                    self.get_logger().warn(f"t = {stamp_ns * 1e-9:.3f} s: no command from {', '.join(missed)}; holding the last one", throttle_duration_sec=5.0)
+            else:
+                executor.spin_once(timeout_sec=0.0)
+            self.world.step()
+            self._maybe_publish_diagnostics(time.monotonic())
+
+    def destroy_node(self):
+        self.world.close()
+        return super().destroy_node()
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = SimBridge()
+    except ScenarioError as exc:
+        print(f"sim_bridge: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        node.run(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
