@@ -100,7 +100,7 @@ class TaskAllocator:
         """Drop agents silent for ``status_timeout`` or fallen for ``fallen_timeout``; their names."""
         dropped = []
         for agent in self.agents.values():
-            if agent.dropped:
+            if agent.dropped or agent.last_seen is None:  # silence counts only after a first report
                 continue
             silent = now - agent.last_seen > self.config.status_timeout
             fallen = agent.fallen_since is not None and now - agent.fallen_since > self.config.fallen_timeout

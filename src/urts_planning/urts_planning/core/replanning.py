@@ -140,6 +140,34 @@ def hold_short(path, validity: GridValidity) -> np.ndarray:
     return path[: bad[0]] if len(bad) else path
 
 
+def detour_around(planner, route) -> Tuple[np.ndarray, bool]:
+    """(path, holding): ``route`` with each stretch that enters the planner's discs replaced by a detour.
+
+    ``planner`` is a GridPlanner whose validity holds the other agents'
+    discs. A stretch with no detour ends the path just before it and
+    ``holding`` is True: the agent waits there for the next decision step.
+    """
+    route = np.asarray(route, float)
+    validity = planner.validity
+    path = route[:1]
+    rest = route
+    while len(rest):
+        ok = validity.points_valid(rest[:, :2])
+        bad = np.flatnonzero(~ok)
+        if len(bad) == 0:
+            return np.vstack([path, rest[1:]]) if len(path) else rest, False
+        clear_after = np.flatnonzero(ok[bad[0]:])
+        if bad[0] == 0 or len(clear_after) == 0:
+            return np.vstack([path, rest[1:bad[0]]]) if bad[0] > 1 else path, True
+        rejoin = bad[0] + clear_after[0]
+        detour = planner.plan(rest[bad[0] - 1], rest[rejoin])
+        if not detour.ok:
+            return np.vstack([path, rest[1:bad[0]]]), True
+        path = np.vstack([path, rest[1:bad[0] - 1], detour.poses])
+        rest = rest[rejoin:]
+    return path, False
+
+
 @dataclass
 class ReplanLog:
     """The decision steps k_n and their reasons, for diagnostics and tests."""
@@ -158,5 +186,5 @@ class ReplanLog:
 
 __all__ = [
     "ReplanReason", "AgentPrediction", "goal_changed", "remaining_path", "path_blocked", "predict_along_path",
-    "prediction_times", "first_conflict", "conflict_discs", "hold_short", "ReplanLog",
+    "prediction_times", "first_conflict", "conflict_discs", "hold_short", "detour_around", "ReplanLog",
 ]

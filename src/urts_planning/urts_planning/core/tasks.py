@@ -125,7 +125,7 @@ class Agent:
     health: Health = Health.OK
     payload: int = 0
     team: int = 0
-    last_seen: float = 0.0  # s, sim time of the last status
+    last_seen: Optional[float] = None  # s, sim time of the last status; None: never heard from
     fallen_since: Optional[float] = None
     dropped: bool = False  # failed for good: its tasks went elsewhere
 

@@ -1,0 +1,248 @@
+"""task_allocator: the ground station (paper Section II.A, Remark 1).
+
+Subscribes /map (transient-local), /detections and /agent_status; publishes
+/tasks (every task and its state), each agent's current task on
+``<agent ns>/task`` (latched) and /mission; serves /manage_task (the
+commander's add / cancel / pin). The maths is in core.allocator,
+core.search_tasks and core.deconfliction.
+"""
+from __future__ import annotations
+
+import sys
+from typing import Dict, List
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from nav_msgs.msg import OccupancyGrid
+from urts_common import topics
+from urts_common.conversions import pose_to_arrays
+from urts_common.scenario import ScenarioError, load_scenario
+from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, Task as TaskMsg, TaskArray
+from urts_interfaces.srv import ManageTask
+
+from urts_planning import conversions
+from urts_planning.core.allocator import AllocatorConfig, TaskAllocator
+from urts_planning.core.deconfliction import altitude_layers, apply_layers
+from urts_planning.core.search_tasks import SearchConfig, make_search_tasks
+from urts_planning.core.tasks import Agent, AgentType, Health, TaskType
+
+
+def _describe(text: str) -> ParameterDescriptor:
+    return ParameterDescriptor(description=text)
+
+
+class TaskAllocatorNode(Node):
+    def __init__(self):
+        super().__init__("task_allocator")
+        p = self._declare_parameters()
+        self.allocator = TaskAllocator(AllocatorConfig(status_timeout=p["status_timeout"], fallen_timeout=p["fallen_timeout"]))
+        self.search = SearchConfig(uav_altitude=p["uav_altitude"], uav_fov=np.radians(p["uav_fov_deg"]),
+                                   biped_sensor_range=p["biped_sensor_range"], overlap=p["overlap"],
+                                   robot_radius=p["robot_radius"])
+        self.layer_spacing = p["uav_layer_spacing"]
+        self.uav_separation = p["uav_min_separation"]
+        self.teams: Dict[int, List[str]] = {}
+        for name, kind, position in self._agent_specs(p):
+            team, _, _ = topics.parse_namespace(name)
+            self.teams.setdefault(team, []).append(name)
+            speed = p["uav_speed"] if kind == AgentType.UAV else p["biped_speed"]
+            payload = 0 if kind == AgentType.UAV else p["biped_payload"]
+            self.allocator.add_agent(Agent(name, kind, position, speed=speed, payload=payload, team=team))
+        self.search_generated = False
+        self.dirty = False
+
+        qos = topics.qos_profiles()
+        self.tasks_pub = self.create_publisher(TaskArray, topics.TASKS, qos["latched"])
+        self.mission_pub = self.create_publisher(MissionStatus, topics.MISSION, qos["latched"])
+        self.task_pubs = {name: self.create_publisher(TaskMsg, f"{name}/{topics.TASK}", qos["latched"])
+                          for name in self.allocator.agents}
+        self.last_sent: Dict[str, tuple] = {}
+        self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
+        self.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["events"])
+        self.create_subscription(AgentStatus, topics.AGENT_STATUS_ALL, self._on_status, qos["events"])
+        self.create_service(ManageTask, topics.MANAGE_TASK, self._on_manage)
+        self.create_timer(p["period"], self._on_timer)
+        self.get_logger().info(f"ground station for {len(self.allocator.agents)} agents in {len(self.teams)} team(s)")
+
+    # ------------------------------------------------------------ set-up
+    def _declare_parameters(self) -> dict:
+        specs = {
+            "scenario_file": ("", "Scenario YAML: agents, spawn points, sensors, flight altitude (empty: use 'agents')"),
+            "agents": ([""], "Agent namespaces when no scenario is given, e.g. /team_1/uav, /team_1/biped_2"),
+            "uav_speed": (3.0, "UAV cruise speed for the cost estimate, m/s"),
+            "biped_speed": (0.15, "Biped walking speed for the cost estimate, m/s"),
+            "biped_payload": (1, "Supply units each biped starts with"),
+            "uav_altitude": (10.0, "Search altitude, m (the scenario's flight_altitude wins)"),
+            "uav_fov_deg": (60.0, "Downward camera full field of view, deg (the scenario's 2 x half_angle_deg wins)"),
+            "biped_sensor_range": (2.0, "Effective biped sensor radius, m (the scenario's range x sin(fov / 2) wins)"),
+            "overlap": (0.2, "Fraction of a footprint shared by neighbouring search lanes"),
+            "robot_radius": (0.25, "Biped footprint radius for the free-space routes, m"),
+            "uav_layer_spacing": (2.0, "Height between UAV altitude layers when routes cross, m"),
+            "uav_min_separation": (3.0, "UAV routes closer than this in the plane are deconflicted, m"),
+            "status_timeout": (3.0, "Sim seconds without a status before an agent counts as lost"),
+            "fallen_timeout": (5.0, "Sim seconds fallen before an agent counts as failed"),
+            "period": (0.25, "Allocation and publishing period, sim s"),
+        }
+        values = {}
+        for name, (default, text) in specs.items():
+            descriptor = _describe(text)
+            value = self.declare_parameter(name, default, descriptor).value
+            values[name] = [a for a in value if a] if name == "agents" else value
+        return values
+
+    def _agent_specs(self, p: dict):
+        """(namespace, type, spawn position) of every agent, from the scenario or the 'agents' list."""
+        if p["scenario_file"]:
+            scenario = load_scenario(p["scenario_file"])
+            for team in scenario.teams:
+                uav = team.uav
+                p["uav_altitude"] = uav.flight_altitude or p["uav_altitude"]
+                p["uav_fov_deg"] = 2.0 * uav.sensor.half_angle_deg
+                for biped in team.bipeds:
+                    half = np.radians(min(biped.sensor.fov_deg, 180.0)) / 2.0
+                    p["biped_sensor_range"] = biped.sensor.range * np.sin(half)
+            for team in scenario.teams:
+                for agent in team.agents:
+                    kind = AgentType.UAV if agent.kind == "uav" else AgentType.BIPED
+                    yield agent.namespace, kind, (agent.spawn[0], agent.spawn[1], 0.0)
+            return
+        for name in p["agents"]:
+            _, _, kind = topics.parse_namespace(name)
+            yield name, AgentType.UAV if kind == "uav" else AgentType.BIPED, (0.0, 0.0, 0.0)
+
+    # --------------------------------------------------------- callbacks
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        if self.search_generated:
+            return  # routes are made once per mission; the planners adapt them to later maps
+        try:
+            grid = conversions.grid_from_msg(msg)
+        except ValueError as exc:
+            self.get_logger().error(f"/map ignored: {exc}")
+            return
+        tasks = make_search_tasks(grid, self.teams, self.search)
+        for task in tasks:
+            self.allocator.add_task(task)
+        self.search_generated = True
+        self.get_logger().info(f"{len(tasks)} search tasks over {len(self.teams)} team area(s)")
+        self._reassign_and_publish()
+
+    def _on_detections(self, msg: TargetDetectionArray) -> None:
+        created = []
+        for detection in msg.detections:
+            p = detection.position
+            created += self.allocator.on_detection(detection.victim_id, (p.x, p.y, p.z), detection.agent)
+        if created:
+            self.get_logger().info(f"detection: new tasks {', '.join(created)}")
+            self._reassign_and_publish()
+
+    def _on_status(self, msg: AgentStatus) -> None:
+        if msg.agent not in self.allocator.agents:
+            return
+        position, _ = pose_to_arrays(msg.pose)
+        dirty = self.allocator.update_agent(msg.agent, self._now(), position=position, health=Health(msg.health),
+                                            payload=msg.payload, task_id=msg.task_id, progress=msg.task_progress)
+        if dirty and self.allocator.agents[msg.agent].dropped:
+            self.get_logger().warn(f"{msg.agent} is {Health(msg.health).name}: its tasks are reassigned")
+            self._reassign_and_publish()  # at once: the 2 s budget for reassignment starts now
+        elif dirty:
+            self.dirty = True
+
+    def _on_manage(self, request: ManageTask.Request, response: ManageTask.Response) -> ManageTask.Response:
+        task_id = request.task.id
+        if request.operation == ManageTask.Request.ADD:
+            try:
+                task_id = self.allocator.add_task(conversions.task_from_msg(request.task))
+                ok, text = True, f"task {task_id!r} added"
+                if request.task.pinned and request.task.agent:
+                    ok, text = self.allocator.pin(task_id, request.task.agent)
+            except ValueError as exc:
+                ok, text = False, str(exc)
+        elif request.operation == ManageTask.Request.CANCEL:
+            ok, text = self.allocator.cancel(task_id)
+        elif request.operation == ManageTask.Request.PIN:
+            ok, text = self.allocator.pin(task_id, request.task.agent)
+        else:
+            ok, text = False, f"unknown operation {request.operation}; use ADD=0, CANCEL=1 or PIN=2"
+        if ok:
+            self._reassign_and_publish()
+        response.success, response.message, response.task_id = ok, text, task_id
+        return response
+
+    def _on_timer(self) -> None:
+        dropped = self.allocator.check_timeouts(self._now())
+        for name in dropped:
+            self.get_logger().warn(f"{name} is {self.allocator.agents[name].health.name}: its tasks are reassigned")
+        if dropped or self.dirty:
+            self._reassign_and_publish()
+        else:
+            self._publish()
+
+    # ------------------------------------------------------------ output
+    def _reassign_and_publish(self) -> None:
+        self.allocator.reassign()
+        self.dirty = False
+        self._publish()
+
+    def _uav_routes(self) -> Dict[str, np.ndarray]:
+        """Each UAV's current route at search altitude, raised by its layer where routes cross."""
+        routes = {}
+        for name, agent in self.allocator.agents.items():
+            task = self.allocator.current_task(name)
+            if agent.type != AgentType.UAV or task is None:
+                continue
+            route = task.issued_waypoints() if len(task.waypoints) else np.vstack([task.goal])
+            route = np.array(route, dtype=float)
+            route[:, 2] = self.search.uav_altitude
+            routes[name] = np.vstack([np.append(agent.position[:2], self.search.uav_altitude), route])
+        layers = altitude_layers(routes, self.uav_separation)
+        return {name: route[1:] for name, route in apply_layers(routes, layers, self.layer_spacing).items()}
+
+    def _publish(self) -> None:
+        stamp = self._now()
+        self.tasks_pub.publish(conversions.task_array_msg(stamp, self.allocator.tasks.values()))
+        self.mission_pub.publish(conversions.mission_msg(stamp, self.allocator.summary(), self.allocator.agents))
+        uav_routes = self._uav_routes()
+        for name, publisher in self.task_pubs.items():
+            task = self.allocator.current_task(name)
+            if task is None:
+                msg = conversions.idle_task_msg(name)
+            elif name in uav_routes:
+                route = uav_routes[name]
+                goal = route[-1] if task.type != TaskType.SEARCH else task.goal
+                msg = conversions.task_to_msg(task, waypoints=route if len(task.waypoints) else np.zeros((0, 3)), goal=goal)
+            else:
+                msg = conversions.task_to_msg(task, waypoints=task.issued_waypoints())
+            key = (msg.id, msg.state, len(msg.waypoints), msg.goal.x, msg.goal.y, msg.goal.z,
+                   msg.waypoints[0].z if msg.waypoints else 0.0)
+            if self.last_sent.get(name) != key:  # latched: send changes only
+                publisher.publish(msg)
+                self.last_sent[name] = key
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = TaskAllocatorNode()
+    except (ScenarioError, ValueError) as exc:
+        print(f"task_allocator: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
