@@ -22,8 +22,9 @@ from scipy.interpolate import BSpline
 
 #: Spline degree: quintic so position is C4 (UAV yaw acceleration needs p''').
 DEGREE = 5
-#: Rows in the arc-length table used to invert s(u).
+#: Least rows in the arc-length table used to invert s(u), and its spacing (m).
 _ARC_TABLE = 4001
+_ARC_SPACING = 5e-4
 
 
 def drop_repeats(points, tol: float = 1e-9) -> np.ndarray:
@@ -124,7 +125,8 @@ def smooth_path(points, density: int = 10, degree: int = DEGREE) -> SmoothPath:
     inner = np.linspace(0.0, 1.0, n - k + 1)
     knots = np.concatenate([np.zeros(k), inner, np.ones(k)])
     spline = BSpline(knots, control, k)
-    u = np.linspace(0.0, 1.0, _ARC_TABLE)
+    polygon_length = float(np.linalg.norm(np.diff(control, axis=0), axis=1).sum())
+    u = np.linspace(0.0, 1.0, max(_ARC_TABLE, int(polygon_length / _ARC_SPACING) + 1))
     pts = spline(u)
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
     return SmoothPath(control, spline, u, s)

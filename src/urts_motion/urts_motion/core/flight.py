@@ -1,0 +1,152 @@
+"""UAV flying reference (Section III.A, Fig. 4): smoothed path -> r[k] = [x, y, z, psi].
+
+The position comes from (sigma'_n) (path_smoothing); phi_r = 0 and theta_r
+is left to the controller's reference generator, as the paper says. What the
+paper leaves open, decided here:
+
+* Time scaling. The curve is traversed with a speed profile s'(t) under the
+  configured maximum speed and acceleration: the speed is capped by
+  ``max_speed`` and by the curvature (centripetal acceleration at most
+  ``lateral_share`` of ``max_acceleration``), then forward/backward passes
+  limit the tangential acceleration to ``tangential_share`` of it, then the
+  speed s'(t) is smoothed in time by a moving average of ``smoothing_time``
+  (a full convolution: it keeps the path length, cannot raise the speed cap or
+  the tangential bound, and makes s'' continuous; near a curvature minimum of
+  the speed it can exceed the centripetal share slightly, which the shares'
+  headroom absorbs). In heading mode the
+  speed is also capped by ``max_yaw_rate`` / curvature. The shares leave room so that the total
+  |r''| stays within ``max_acceleration``; the test checks the final
+  numbers, not the construction.
+* Derivatives are analytic: r' = p_u u', r'' = p_uu u'^2 + p_u u'' with
+  u(t) the spline parameter, so r, r' and r'' are consistent exactly (the
+  feedback linearization uses r'').
+* Yaw: ``heading`` mode takes psi_r from the horizontal tangent (with its
+  rate and acceleration from the curve), ``fixed`` mode holds ``fixed_yaw``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import minimum_filter1d, uniform_filter1d
+
+from .path_smoothing import SmoothPath, smooth_path
+
+
+@dataclass(frozen=True)
+class FlightParams:
+    max_speed: float = 2.0  # m/s
+    max_acceleration: float = 1.5  # m/s^2, bound on |r''|
+    tangential_share: float = 0.6
+    lateral_share: float = 0.6
+    max_yaw_rate: float = 1.0  # rad/s, caps the speed where the path turns tightly
+    smoothing_time: float = 0.5  # s, window of the speed-profile smoothing
+    dt: float = 0.02  # reference sample time (s)
+    density: int = 10  # interpolation density D
+    yaw_mode: str = "heading"  # or "fixed"
+    fixed_yaw: float = 0.0
+
+
+@dataclass(frozen=True)
+class FlightReference:
+    """r[k] at t[k]: position, velocity, acceleration (K, 3) and yaw with its rates (K,)."""
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    yaw: np.ndarray
+    yaw_rate: np.ndarray
+    yaw_acceleration: np.ndarray
+
+    @property
+    def r(self) -> np.ndarray:
+        """r[k] = [x_r, y_r, z_r, psi_r] (K, 4), the paper's reference."""
+        return np.column_stack([self.position, self.yaw])
+
+
+def _speed_profile(path: SmoothPath, params: FlightParams, ds: float):
+    """Arc-length grid and the squared speed w(s) = s'^2 on it (see module doc)."""
+    s = np.linspace(0.0, path.length, max(3, int(np.ceil(path.length / ds)) + 1))
+    u = path.u_at(s)
+    d1 = path.spline.derivative(1)(u)
+    d2 = path.spline.derivative(2)(u)
+    speed_u = np.linalg.norm(d1, axis=1)
+    curvature = np.linalg.norm(np.cross(d1, d2), axis=1) / np.maximum(speed_u, 1e-12) ** 3
+    a_lat = params.lateral_share * params.max_acceleration
+    a_tan = params.tangential_share * params.max_acceleration
+    k = np.maximum(curvature, 1e-9)
+    v = np.minimum.reduce([np.full_like(s, params.max_speed), np.sqrt(a_lat / k), params.max_yaw_rate / k])
+    v[0] = v[-1] = 0.0
+    # Forward/backward passes: |d(v^2)/ds| <= 2 a_tan.
+    step = np.diff(s)
+    w = v**2
+    for i in range(1, len(s)):
+        w[i] = min(w[i], w[i - 1] + 2 * a_tan * step[i - 1])
+    for i in range(len(s) - 2, -1, -1):
+        w[i] = min(w[i], w[i + 1] + 2 * a_tan * step[i])
+    return s, np.sqrt(np.maximum(w, 0.0))
+
+
+def plan_flight(path_points, params: FlightParams = FlightParams(), start_yaw: float | None = None) -> FlightReference:
+    """Flying reference along ``path_points`` (N, 3), from hover to hover."""
+    pts = np.asarray(path_points, float)
+    path = path_points if isinstance(path_points, SmoothPath) else smooth_path(pts, params.density)
+    if path.spline is None or path.length < 1e-6:
+        p = path.control[0]
+        yaw0 = params.fixed_yaw if start_yaw is None else start_yaw
+        z = np.zeros((1, 3))
+        return FlightReference(np.zeros(1), p[None].copy(), z, z.copy(), np.array([yaw0]), np.zeros(1), np.zeros(1))
+    s_grid, v_grid = _speed_profile(path, params, ds=min(0.005, path.length / 200))
+    # Time law of the raw profile on a fine grid, dt_cell = ds / mean speed.
+    v_mid = 0.5 * (v_grid[1:] + v_grid[:-1])
+    t_grid = np.concatenate([[0.0], np.cumsum(np.diff(s_grid) / np.maximum(v_mid, 1e-3))])
+    fine = params.dt / 20.0
+    v_t = np.interp(np.interp(np.arange(0.0, t_grid[-1], fine), t_grid, s_grid), s_grid, v_grid)
+    # Moving average of s'(t) with zero padding (a full convolution): it keeps
+    # the area (the path length) exactly, cannot exceed the speed cap or the
+    # slope bound, and turns the piecewise-linear profile C1 (continuous s'').
+    width = max(1, int(round(params.smoothing_time / fine)))
+    v_t = np.convolve(v_t, np.full(width, 1.0 / width), mode="full")
+    s_t = np.concatenate([[0.0], np.cumsum(0.5 * (v_t[1:] + v_t[:-1]) * fine)])
+    s_t *= path.length / s_t[-1]  # trapezoid rounding only (relative 1e-6)
+    a_t = np.gradient(v_t, fine)
+    t_f = np.arange(len(s_t)) * fine
+    t = np.arange(0.0, t_f[-1] + 1e-9, params.dt)
+    s = np.interp(t, t_f, s_t)
+    sd = np.interp(t, t_f, v_t)
+    sdd = np.interp(t, t_f, a_t)
+    u = path.u_at(s)
+    p0, p1, p2, p3 = (path.spline.derivative(n)(u) if n else path.spline(u) for n in range(4))
+    speed_u = np.linalg.norm(p1, axis=1)
+    ud = sd / speed_u
+    udd = (sdd - np.sum(p1 * p2, axis=1) / speed_u * ud**2) / speed_u
+    vel = p1 * ud[:, None]
+    acc = p2 * (ud**2)[:, None] + p1 * udd[:, None]
+    if params.yaw_mode == "fixed":
+        yaw = np.full(len(t), params.fixed_yaw)
+        yaw_rate = np.zeros(len(t))
+        yaw_acc = np.zeros(len(t))
+    elif params.yaw_mode == "heading":
+        hx, hy = p1[:, 0], p1[:, 1]
+        h2 = np.maximum(hx**2 + hy**2, 1e-12)
+        yaw = np.unwrap(np.arctan2(hy, hx))
+        cross = hx * p2[:, 1] - hy * p2[:, 0]
+        dyaw_du = cross / h2
+        d2yaw_du2 = (hx * p3[:, 1] - hy * p3[:, 0]) / h2 - cross * 2.0 * (hx * p2[:, 0] + hy * p2[:, 1]) / h2**2
+        yaw_rate = dyaw_du * ud
+        yaw_acc = d2yaw_du2 * ud**2 + dyaw_du * udd
+    else:
+        raise ValueError(f"yaw_mode must be 'heading' or 'fixed', got {params.yaw_mode!r}")
+    return FlightReference(t, p0, vel, acc, yaw, yaw_rate, yaw_acc)
+
+
+def lawnmower(width: float, height: float, lanes: int, altitude: float, origin=(0.0, 0.0)) -> np.ndarray:
+    """Boustrophedon coverage waypoints: 2 per lane (``lanes`` = 8 gives 16 waypoints)."""
+    ox, oy = origin
+    pts = []
+    for i in range(lanes):
+        y = oy + height * i / max(lanes - 1, 1)
+        xs = (ox, ox + width) if i % 2 == 0 else (ox + width, ox)
+        pts += [(xs[0], y, altitude), (xs[1], y, altitude)]
+    return np.array(pts)
