@@ -61,6 +61,20 @@ def euler_rate_matrix_derivative(roll: float, pitch: float, roll_rate: float, pi
     ])
 
 
+def _gyroscopic(w, inertia_diag) -> np.ndarray:
+    """w x (J w) for a diagonal J (written out: np.cross costs more than the whole model)."""
+    jx, jy, jz = inertia_diag[0] * w[0], inertia_diag[1] * w[1], inertia_diag[2] * w[2]
+    return np.array([w[1] * jz - w[2] * jy, w[2] * jx - w[0] * jz, w[0] * jy - w[1] * jx])
+
+
+def thrust_axis(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R(Theta) e3, the body z axis in the world frame (third column of frames.rotation_from_euler)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array([cy * sp * cr + sy * sr, sy * sp * cr - cy * sr, cp * cr])
+
+
 class UavModel:
     """M(x), H(x, x') of the quadrotor, eq. (3); see the module docstring for the two rotational readings."""
 
@@ -94,12 +108,11 @@ class UavModel:
         euler_rates = xd[3:]
         if self.rotational_model == "paper":
             rates = euler_rates
-            bias[3:] = np.cross(rates, self._inertia_diag * rates) + self._drag_torque * rates
+            bias[3:] = _gyroscopic(rates, self._inertia_diag) + self._drag_torque * rates
             return bias
         rates = euler_rate_matrix(x[3], x[4]) @ euler_rates
         w_dot = euler_rate_matrix_derivative(x[3], x[4], euler_rates[0], euler_rates[1]) @ euler_rates
-        bias[3:] = (self._inertia_diag * w_dot + np.cross(rates, self._inertia_diag * rates)
-                    + self._drag_torque * rates)
+        bias[3:] = self._inertia_diag * w_dot + _gyroscopic(rates, self._inertia_diag) + self._drag_torque * rates
         return bias
 
     @staticmethod

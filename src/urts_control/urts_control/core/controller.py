@@ -37,9 +37,9 @@ from pathlib import Path
 
 import numpy as np
 
-from urts_common.frames import rotation_from_euler, wrap_angle
+from urts_common.frames import wrap_angle
 
-from .agents import BipedModel, UavModel, feedback_linearization, realized_feedback
+from .agents import BipedModel, UavModel, feedback_linearization, realized_feedback, thrust_axis
 from .augmented_system import AugmentedSystem, agent_error_system
 from .observer import DiscreteObserver, ErrorIntegrator, sampled_loop_spectral_radius, windup_mask
 from .reference_generator import AttitudeCommandFilter, ThrustGuard, thrust_and_attitude
@@ -182,7 +182,7 @@ def check_sampled_loop(design: GainDesign, period: float, max_radius: float = 0.
 class ObserverPid:
     """Eqs. (26), (28), (18) at the control period, in error coordinates, with anti-windup."""
 
-    def __init__(self, design: GainDesign, period: float):
+    def __init__(self, design: GainDesign, period: float, anti_windup: bool = True):
         aug = design.aug
         n = aug.n_dof
         self.design = design
@@ -198,6 +198,7 @@ class ObserverPid:
         self._f1 = aug.f1
         self._f2 = slice(aug.f2.start, aug.f2.start + aug.n_sensor_faults)  # f2(t) is the window's first block
         self.integrator = ErrorIntegrator(n, period)
+        self.anti_windup = anti_windup
         self.reset()
 
     def reset(self) -> None:
@@ -238,7 +239,8 @@ class ObserverPid:
     def commit(self, commanded: np.ndarray, realized: np.ndarray, error: np.ndarray, clipped: np.ndarray) -> None:
         """Record the u_fb the actuators delivered and decide which integrals freeze next period."""
         self._applied_feedback = realized
-        self.integrator.frozen = windup_mask(commanded, realized, self._integral_gain * error) & clipped
+        if self.anti_windup:
+            self.integrator.frozen = windup_mask(commanded, realized, self._integral_gain * error) & clipped
 
     @property
     def error_estimate(self) -> np.ndarray:
@@ -292,10 +294,10 @@ class JointTrackingController:
     """Fully actuated agent (the biped's joints): the reference generator is the identity."""
 
     def __init__(self, model: BipedModel, design: GainDesign, period: float, effort_limit,
-                 feedforward: str = "estimated"):
+                 feedforward: str = "estimated", anti_windup: bool = True):
         _check_choice("feedforward", feedforward, FEEDFORWARDS)
         self.model = model
-        self.pid = ObserverPid(design, period)
+        self.pid = ObserverPid(design, period, anti_windup)
         self.feedforward = feedforward
         self.effort_limit = np.broadcast_to(np.asarray(effort_limit, dtype=float), (model.n_dof,)).copy()
 
@@ -335,11 +337,11 @@ class UavTrackingController:
     """
 
     def __init__(self, model: UavModel, design: GainDesign, period: float, feedforward: str = "estimated",
-                 attitude_bandwidth: float = 25.0, guard: ThrustGuard | None = None):
+                 attitude_bandwidth: float = 25.0, guard: ThrustGuard | None = None, anti_windup: bool = True):
         _check_choice("feedforward", feedforward, FEEDFORWARDS)
         p = model.params
         self.model = model
-        self.pid = ObserverPid(design, period)
+        self.pid = ObserverPid(design, period, anti_windup)
         self.feedforward = feedforward
         self.guard = guard or ThrustGuard(min_lift=0.1 * p.mass * p.gravity)
         self.attitude_filter = AttitudeCommandFilter(attitude_bandwidth, period)
@@ -376,7 +378,7 @@ class UavTrackingController:
         at, at_rate = (x_e, xd_e) if self.feedforward == "estimated" else (r, rd)
         mass, bias = self.model.mass_matrix(at), self.model.bias_forces(at, at_rate)
         force = mass[:3, :3] @ (np.asarray(acceleration_ref) + feedback[:3]) + bias[:3]
-        body_z = rotation_from_euler(x_e[3], x_e[4], x_e[5])[:, 2]
+        body_z = thrust_axis(x_e[3], x_e[4], x_e[5])
         solved = thrust_and_attitude(force, yaw_ref, self.guard, body_z)
         raw_tilt = (solved.roll, solved.pitch)
         _, _, tilt_acceleration = self.attitude_filter.output(raw_tilt)
@@ -385,11 +387,16 @@ class UavTrackingController:
         self.attitude_filter.advance(raw_tilt)
 
         wanted = np.concatenate(((solved.thrust,), torque))
-        command = np.clip(wanted, self.lower, self.upper)
+        command = np.minimum(np.maximum(wanted, self.lower), self.upper)
         clipped_channels = command != wanted
-        realized_input = np.concatenate((body_z * command[0], command[1:]))
-        realized = realized_feedback(mass, bias, rdd, realized_input)
-        clipped = np.concatenate((np.repeat(clipped_channels[0] or solved.guarded, 3), clipped_channels[1:]))
+        # u_fb the actuators deliver (eq. (21) inverted): the force is the thrust along the current
+        # axis, so a tilt lag is known input, not fault; M is block diagonal
+        realized = feedback.copy()
+        realized[:3] = (body_z * command[0] - bias[:3]) / mass[0, 0] - rdd[:3]
+        if clipped_channels[1:].any():
+            realized[3:] = np.linalg.solve(mass[3:, 3:], command[1:] - bias[3:]) - rdd[3:]
+        position_clipped = bool(clipped_channels[0] or solved.guarded)
+        clipped = np.array([position_clipped] * 3 + list(clipped_channels[1:]))
         self.pid.commit(feedback, realized, error, clipped)
         return ControlStep(
             command=command, virtual_input=np.concatenate((force, torque)), feedback=feedback, reference=r,
