@@ -107,9 +107,11 @@ class Biped:
 
     def apply(self, torques) -> None:
         """Joint torques (N m, BIPED_JOINT_NAMES order) for the next physics step."""
-        pybullet.setJointMotorControlArray(
-            self.body, _JOINTS, pybullet.TORQUE_CONTROL, forces=self.saturate(torques).tolist(), physicsClientId=self.client
-        )
+        self.apply_saturated(self.saturate(torques).tolist())
+
+    def apply_saturated(self, torques) -> None:
+        """:meth:`apply` for torques already within the limits (a list: this runs every physics step)."""
+        pybullet.setJointMotorControlArray(self.body, _JOINTS, pybullet.TORQUE_CONTROL, forces=torques, physicsClientId=self.client)
 
     def joints(self):
         """(positions, velocities) in BIPED_JOINT_NAMES order."""

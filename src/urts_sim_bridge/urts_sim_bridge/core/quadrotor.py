@@ -48,8 +48,8 @@ class Quadrotor:
         pybullet.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
         self._lower = np.array([params.thrust_min, *(-np.asarray(params.torque_max))])
         self._upper = np.array([params.thrust_max, *params.torque_max])
-        self._drag_force = np.asarray(params.drag_force, dtype=float)
-        self._drag_torque = np.asarray(params.drag_torque, dtype=float)
+        self._drag_force = tuple(float(k) for k in params.drag_force)
+        self._drag_torque = tuple(float(k) for k in params.drag_torque)
 
     @staticmethod
     def resting_height() -> float:
@@ -63,20 +63,25 @@ class Quadrotor:
     def state(self) -> BodyState:
         return read_base_state(self.client, self.body)
 
-    def apply(self, command, wind_force=np.zeros(3)) -> None:
+    def apply(self, command, wind_force=(0.0, 0.0, 0.0)) -> None:
         """Apply eq. (3)'s thrust, torques, damping and wind for the next physics step."""
-        u = self.saturate(command)
-        s = self.state()
-        rotation = s.rotation
-        force = rotation[:, 2] * u[0] - self._drag_force * s.linear_velocity + wind_force
-        torque_body = u[1:] - self._drag_torque * (rotation.T @ s.angular_velocity)
-        pybullet.applyExternalForce(
-            self.body, -1, force.tolist(), s.position.tolist(), pybullet.WORLD_FRAME, physicsClientId=self.client
-        )
+        self.apply_saturated(self.saturate(command).tolist(), wind_force)
+
+    def apply_saturated(self, u, wind_force) -> None:
+        """:meth:`apply` for an input already within the limits (plain floats: this runs every physics step)."""
+        c = self.client
+        position, orientation = pybullet.getBasePositionAndOrientation(self.body, physicsClientId=c)
+        v, w = pybullet.getBaseVelocity(self.body, physicsClientId=c)
+        r = pybullet.getMatrixFromQuaternion(orientation)  # row-major R, body to world
+        kf, kt = self._drag_force, self._drag_torque
+        thrust = u[0]
+        force = [r[3 * i + 2] * thrust - kf[i] * v[i] + wind_force[i] for i in range(3)]
+        rates = [r[i] * w[0] + r[3 + i] * w[1] + r[6 + i] * w[2] for i in range(3)]  # omega_b = R^T omega
+        torque_body = [u[1 + i] - kt[i] * rates[i] for i in range(3)]
+        torque = [r[3 * i] * torque_body[0] + r[3 * i + 1] * torque_body[1] + r[3 * i + 2] * torque_body[2] for i in range(3)]
+        pybullet.applyExternalForce(self.body, -1, force, position, pybullet.WORLD_FRAME, physicsClientId=c)
         # World frame on purpose: LINK_FRAME torques on a multibody base are unreliable across pybullet versions.
-        pybullet.applyExternalTorque(
-            self.body, -1, (rotation @ torque_body).tolist(), pybullet.WORLD_FRAME, physicsClientId=self.client
-        )
+        pybullet.applyExternalTorque(self.body, -1, torque, pybullet.WORLD_FRAME, physicsClientId=c)
 
     def measurement(self) -> np.ndarray:
         """Vector in UAV_MEASUREMENT_NAMES order (true values; faults are added by the caller)."""

@@ -27,7 +27,9 @@ class WindField:
         self.gust_amplitude = np.asarray(gust_amplitude, dtype=float)
         self._omega = 2.0 * math.pi / float(gust_period)
         self.phase = np.random.default_rng([int(seed), int(stream)]).uniform(0.0, 2.0 * math.pi, size=3)
+        self._axes = tuple(zip(self.mean.tolist(), self.gust_amplitude.tolist(), self.phase.tolist()))
 
-    def force(self, t: float) -> np.ndarray:
-        """Map-frame wind force (N) at time t (s)."""
-        return self.mean + self.gust_amplitude * np.sin(self._omega * t + self.phase)
+    def force(self, t: float):
+        """Map-frame wind force (N) at time t (s), as a tuple (evaluated every physics step)."""
+        phase = self._omega * t
+        return tuple(m + a * math.sin(phase + p) for m, a, p in self._axes)

@@ -167,15 +167,19 @@ class SarWorld:
         """Advance one control period with the held commands."""
         o = self.options
         t0 = self.time
-        agents = list(self.agents.values())
+        # Without command faults the saturated input is constant over the period: compute it once.
+        held = {a.namespace: a.body.saturate(a.command).tolist() for a in self.agents.values() if not a.faults.affects_commands}
         for sub in range(o.steps_per_control):
             t = t0 + sub * o.dt
-            for agent in agents:
-                u = agent.faults.command(t, agent.command) if agent.faults.affects_commands else agent.command
+            for agent in self.agents.values():
+                ns = agent.namespace
+                u = held.get(ns)
+                if u is None:
+                    u = agent.body.saturate(agent.faults.command(t, agent.command)).tolist()
                 if agent.is_uav:
-                    agent.body.apply(u, self._wind[agent.namespace].force(t))
+                    agent.body.apply_saturated(u, self._wind[ns].force(t))
                 else:
-                    agent.body.apply(u)
+                    agent.body.apply_saturated(u)
             pybullet.stepSimulation(physicsClientId=self.client)
         self.step_index += 1
 
