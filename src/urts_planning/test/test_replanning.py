@@ -2,7 +2,7 @@
 import numpy as np
 
 from urts_planning.core.planner import GridPlanner, PlannerConfig
-from urts_planning.core.replanning import (AgentPrediction, ReplanLog, ReplanReason, conflict_discs, first_conflict,
+from urts_planning.core.replanning import (AgentPrediction, ReplanLog, ReplanReason, conflict_discs, detour_around, first_conflict,
                                            goal_changed, hold_short, path_blocked, predict_along_path)
 from urts_planning.core.validity import GridValidity
 
@@ -80,3 +80,33 @@ def test_own_prediction_and_segments_log():
     for stamp, reason in [(0.0, ReplanReason.NO_PLAN), (1.0, ReplanReason.NONE), (4.0, ReplanReason.MAP_CHANGED)]:
         log.record(stamp, reason)
     assert log.segments(9.0) == [(0.0, 4.0, ReplanReason.NO_PLAN), (4.0, 9.0, ReplanReason.MAP_CHANGED)]
+
+
+def test_detour_around_replaces_only_the_blocked_stretch_or_holds():
+    grid = empty_map(20.0, 10.0)
+    route = np.column_stack([np.linspace(1.0, 19.0, 181), np.full(181, 5.0), np.zeros(181)])
+    planner = GridPlanner(GridValidity(grid, 0.25, [(10.0, 5.0, 0.75)]), CONFIG)
+    path, holding = detour_around(planner, route)
+    assert not holding and np.allclose(path[0, :2], route[0, :2]) and np.allclose(path[-1, :2], route[-1, :2])
+    assert planner.validity.points_valid(densify(path)).all()
+    assert np.allclose(path[:50, :2], route[:50, :2])  # untouched before the disc
+    walled = GridPlanner(GridValidity(grid, 0.25, [(10.0, y, 0.75) for y in np.arange(0.0, 10.5, 0.5)]), CONFIG)
+    held, holding = detour_around(walled, route)
+    assert holding and held[-1, 0] < 10.0 - 1.0 + 1e-9 and walled.validity.points_valid(held).all()
+
+
+def test_a_path_just_planned_is_never_reported_blocked():
+    from urts_planning.core.occupancy import random_box_map
+
+    grid = random_box_map(20.0, 0.1, 0.12, np.random.default_rng(5), box_range_m=(0.5, 2.0))
+    planner = GridPlanner.for_map(grid, CONFIG)
+    rng = np.random.default_rng(6)
+    valid = np.argwhere(planner.validity.valid_mask)
+    planned = 0
+    for _ in range(20):
+        a, b = (valid[rng.integers(len(valid))][::-1] + 0.5) * 0.1, (valid[rng.integers(len(valid))][::-1] + 0.5) * 0.1
+        result = planner.plan(a, b)
+        if result.ok:
+            planned += 1
+            assert not path_blocked(planner.validity, result.poses, a)
+    assert planned >= 10

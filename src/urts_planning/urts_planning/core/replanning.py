@@ -70,15 +70,16 @@ def remaining_path(path, position) -> np.ndarray:
 
 
 def path_blocked(validity: GridValidity, path, position) -> bool:
-    """Whether the remaining path leaves C_free on the (new) map: a map change that matters.
+    """Whether the remaining path certainly leaves C_free on the (new) map: a map change that matters.
 
-    The path is checked every half cell, whatever its pose spacing.
+    The path is checked every half cell, whatever its pose spacing, with
+    ``points_surely_blocked`` so that a path just planned is never flagged.
     """
     rest = remaining_path(path, position)
     if len(rest) == 0:
         return False
     dense = resample(rest[:, :2], 0.5 * validity.grid.resolution) if len(rest) > 1 else rest[:, :2]
-    return not bool(validity.points_valid(dense).all())
+    return bool(validity.points_surely_blocked(dense).any())
 
 
 def predict_along_path(path, position, speed: float, times) -> np.ndarray:

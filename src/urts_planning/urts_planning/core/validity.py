@@ -77,6 +77,21 @@ class GridValidity:
             ok &= (xy[:, 0] - cx) ** 2 + (xy[:, 1] - cy) ** 2 > (r + self.robot_radius) ** 2
         return ok
 
+    def points_surely_blocked(self, xy) -> np.ndarray:
+        """True where a point is certainly closer than ``robot_radius`` to an obstacle (or off the map).
+
+        The clearance of a cell is within (sqrt(2) + 1 / sqrt(2)) res of the
+        true distance of any of its points, so this test never flags a point
+        the planner accepted: it decides "the map change hit the path"
+        without re-sampling artefacts.
+        """
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))[:, :2]
+        upper = self.grid.clearance_at(xy) + (np.sqrt(2.0) + np.sqrt(0.5)) * self.grid.resolution
+        blocked = upper < self.robot_radius
+        for cx, cy, r in self.discs:
+            blocked |= (xy[:, 0] - cx) ** 2 + (xy[:, 1] - cy) ** 2 < (r + self.robot_radius) ** 2
+        return blocked
+
     def point_valid(self, x: float, y: float) -> bool:
         """Scalar check for the OMPL state validity callback (a Python bool, not numpy's)."""
         g = self.grid
