@@ -14,14 +14,13 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Optional
 
-from urts_common.robots import BIPED_PRESETS
+from urts_common.robots import BIPED_PRESETS, BipedParams
 
 _TIME_EPS = 1e-9  # s: stamps are sums of float periods; 0.2 must mean 0.2
 
 
-def nominal_biped_base_height() -> float:
+def nominal_biped_base_height(biped: BipedParams = BIPED_PRESETS["default"]) -> float:
     """Pelvis height with straight legs, from the one robot model (robots.py)."""
-    biped = BIPED_PRESETS["default"]
     return biped.leg_length + biped.hip_drop
 
 
@@ -44,8 +43,9 @@ class FallThresholds:
             raise ValueError("confirm_time must be >= 0")
 
     @staticmethod
-    def biped() -> "FallThresholds":
-        h = nominal_biped_base_height()
+    def biped(nominal_height: Optional[float] = None) -> "FallThresholds":
+        """Half the straight-leg base height is down; three quarters is back up."""
+        h = nominal_biped_base_height() if nominal_height is None else nominal_height
         return FallThresholds(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=0.5 * h, upright_height=0.75 * h)
 
     @staticmethod

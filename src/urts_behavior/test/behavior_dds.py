@@ -1,0 +1,89 @@
+"""Run nodes as real processes over loopback DDS, with a sim clock and an agent's odom driven by the test."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+from nav_msgs.msg import Odometry
+from rosgraph_msgs.msg import Clock
+
+from support import RosProbe  # the project's shared probe (tests/support.py)
+from urts_common import topics
+from urts_common.conversions import make_odometry, to_time
+from urts_common.frames import quaternion_from_euler
+
+
+def free_domain_id() -> int:
+    """A domain id in 10..99 (ids above 101 collide with ephemeral ports), spread by pid and time."""
+    return 10 + (os.getpid() * 11 + int(time.monotonic() * 1000)) % 90
+
+
+def start_node(module: str, name: str, domain_id: int, namespace: str = "", params: dict = None) -> subprocess.Popen:
+    args = ["--ros-args", "-r", f"__node:={name}", "-p", "use_sim_time:=true"]
+    if namespace:
+        args += ["-r", f"__ns:={namespace}"]
+    for key, value in (params or {}).items():
+        args += ["-p", f"{key}:={('true' if value else 'false') if isinstance(value, bool) else value}"]
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id),
+               PYTHONUNBUFFERED="1")
+    code = f"import sys; from {module} import main; sys.exit(main())"
+    return subprocess.Popen([sys.executable, "-c", code, *args], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+
+
+def stop_node(proc: subprocess.Popen) -> str:
+    """SIGINT, then SIGKILL after 5 s; returns what the node printed."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.stdout.read() if proc.stdout else ""
+
+
+class AgentWorld(RosProbe):
+    """Owns /clock and one agent's odom: ``advance`` steps sim time and publishes the pose each step."""
+
+    def __init__(self, domain_id: int, namespace: str, position=(0.0, 0.0, 0.3), name="urts_behavior_probe"):
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        super().__init__(domain_id, name)
+        self.namespace = namespace
+        self.sim_time = 0.0
+        self.position = np.array(position, dtype=float)
+        self.yaw = 0.0
+        self.tilt = 0.0
+        self.odom_on = True
+        self.extra_step = None  # called each step with the sim time (e.g. to stream references)
+        qos = topics.qos_profiles()
+        self.clock_pub = self.node.create_publisher(Clock, topics.CLOCK, 10)
+        self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["sensor"])
+
+    def advance(self, seconds: float, step: float = 0.05) -> None:
+        end = self.sim_time + seconds
+        while self.sim_time < end - 1e-9:
+            self.sim_time += step
+            self.clock_pub.publish(Clock(clock=to_time(self.sim_time)))
+            if self.odom_on:
+                q = quaternion_from_euler(self.tilt, 0.0, self.yaw)
+                self.odom_pub.publish(make_odometry(self.sim_time, self.position, q, np.zeros(3), np.zeros(3),
+                                                    child_frame_id=topics.base_frame(self.namespace)))
+            if self.extra_step is not None:
+                self.extra_step(self.sim_time)
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def advance_until(self, predicate, limit: float, step: float = 0.05) -> float:
+        """Advance until ``predicate()``; the sim time it took, or inf."""
+        start = self.sim_time
+        while self.sim_time - start < limit:
+            self.advance(step, step)
+            if predicate():
+                return self.sim_time - start
+        return float("inf")
+
+    def wait_matched(self, publisher, timeout: float = 20.0) -> bool:
+        """Spin (sim time running) until ``publisher`` has a subscriber."""
+        return self.advance_until(lambda: publisher.get_subscription_count() > 0, timeout) < float("inf")

@@ -1,0 +1,91 @@
+"""The behavior node alone over real DDS: the test plays the sim (clock, odom), the ground station (task),
+the path planner (plan) and the motion planner (references), and checks behavior, status and replan topics."""
+import numpy as np
+import pytest
+
+from behavior_dds import AgentWorld, free_domain_id, start_node, stop_node
+from nav_msgs.msg import Path
+from std_msgs.msg import Empty
+from trajectory_msgs.msg import JointTrajectory
+
+from urts_common import topics
+from urts_common.conversions import make_path, make_point, path_to_array
+from urts_interfaces.msg import AgentStatus, BehaviorState, Task
+
+NS = "/team_1/biped_2"
+
+
+@pytest.fixture
+def world():
+    domain = free_domain_id()
+    proc = start_node("urts_behavior.node", "behavior", domain, NS)
+    w = AgentWorld(domain, NS)
+    qos = topics.qos_profiles()
+    w.states, w.status, w.status_all, w.replans = [], [], [], []
+    w.node.create_subscription(BehaviorState, f"{NS}/{topics.BEHAVIOR}", w.states.append, qos["latched"])
+    w.node.create_subscription(AgentStatus, f"{NS}/{topics.STATUS}", w.status.append, qos["events"])
+    w.node.create_subscription(AgentStatus, topics.AGENT_STATUS_ALL, w.status_all.append, qos["events"])
+    w.node.create_subscription(Empty, f"{NS}/{topics.REPLAN}", w.replans.append, qos["events"])
+    w.task_pub = w.node.create_publisher(Task, f"{NS}/{topics.TASK}", qos["latched"])
+    w.plan_pub = w.node.create_publisher(Path, f"{NS}/{topics.PLAN}", qos["events"])
+    reference_pub = w.node.create_publisher(JointTrajectory, f"{NS}/{topics.REFERENCE}", qos["sensor"])
+    w.extra_step = lambda t: reference_pub.publish(JointTrajectory())  # the motion planner's stream
+    yield w
+    w.close()
+    output = stop_node(proc)
+    assert "Traceback" not in output, output
+
+
+def names(w):
+    return [s.name for s in w.states]
+
+
+def latest(w, name):
+    return [s for s in w.states if s.name == name][-1]
+
+
+def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
+    w = world
+    assert w.advance_until(lambda: names(w), 30.0) < 30.0, "no behaviour from the node"
+    assert names(w)[0] == "STANDING"
+    assert w.wait_matched(w.plan_pub)
+
+    w.task_pub.publish(Task(id="r1", type=Task.TYPE_RESCUE, state=Task.STATE_ASSIGNED, agent=NS,
+                            goal=make_point([2.0, 2.0, 0.0])))
+    w.plan_pub.publish(make_path(w.sim_time, np.array([[0, 0], [1, 0], [2, 0], [2, 1], [2, 2]], float)))
+    assert w.advance_until(lambda: "WALKING" in names(w), 10.0) < 10.0, names(w)
+    walk = latest(w, "WALKING")
+    assert walk.category == BehaviorState.CATEGORY_MOVING and walk.supported
+    np.testing.assert_allclose(path_to_array(walk.segment)[-1], [2, 0, 0], atol=1e-9)
+
+    w.position[:2] = (2.0, 0.0)  # the agent walked to the corner
+    assert w.advance_until(lambda: "TURNING" in names(w), 5.0) < 5.0, names(w)
+    turn = latest(w, "TURNING")
+    assert turn.target_yaw == pytest.approx(np.pi / 2) and len(turn.segment.poses) == 0
+    w.yaw = np.pi / 2
+    assert w.advance_until(lambda: names(w).count("WALKING") == 2, 5.0) < 5.0, names(w)
+    np.testing.assert_allclose(path_to_array(latest(w, "WALKING").segment)[-1], [2, 2, 0], atol=1e-9)
+
+    w.position[:2] = (2.0, 1.95)
+    assert w.advance_until(lambda: "PUT_SUPPLIES" in names(w), 5.0) < 5.0, names(w)
+    assert latest(w, "PUT_SUPPLIES").category == BehaviorState.CATEGORY_ACTION
+    assert w.advance_until(lambda: names(w)[-1] == "STANDING", 6.0) < 6.0, names(w)
+    # (re-entering STANDING when the task arrives republishes it with the task id: collapse repeats)
+    sequence = [n for k, n in enumerate(names(w)) if k == 0 or n != names(w)[k - 1]]
+    assert sequence == ["STANDING", "WALKING", "TURNING", "WALKING", "PUT_SUPPLIES", "STANDING"]
+    w.advance(1.0)  # one more periodic status
+    done = w.status_all[-1]
+    assert (done.agent, done.behavior, done.task_id, done.payload) == (NS, "STANDING", "r1", 0)
+    assert done.task_progress == pytest.approx(1.0) and done.health == AgentStatus.HEALTH_OK
+    assert done.pose.position.x == pytest.approx(2.0) and w.status and w.status[-1].task_id == "r1"
+
+    w.task_pub.publish(Task(id="g1", type=Task.TYPE_GET_SUPPLIES, state=Task.STATE_ASSIGNED, agent=NS,
+                            goal=make_point([5.0, 5.0, 0.0])))
+    w.advance(0.5)
+    w.plan_pub.publish(make_path(w.sim_time, np.zeros((0, 2))))  # the planner found no path
+    assert w.advance_until(lambda: names(w)[-1] == "NO_PATH" and w.replans, 5.0) < 5.0, names(w)
+
+    w.odom_on = False  # measurements stop
+    assert w.advance_until(lambda: names(w)[-1] == "LOST_CONTROL", 3.0) < 3.0, names(w)
+    w.advance(0.6)
+    assert w.status_all[-1].health == AgentStatus.HEALTH_LOST

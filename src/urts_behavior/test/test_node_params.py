@@ -1,0 +1,74 @@
+"""The node's parameters: every machine setting is one, overrides reach the machine, bad input exits 2."""
+import os
+import subprocess
+import sys
+from dataclasses import fields
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from urts_behavior.core.behaviors import AgentKind  # noqa: E402
+from urts_behavior.core.fall_detection import FallThresholds  # noqa: E402
+from urts_behavior.core.machine import MachineConfig  # noqa: E402
+from urts_behavior.core.segmentation import SegmentationConfig  # noqa: E402
+from urts_behavior.node import FALL_DOCS, MACHINE_DOCS, SEGMENTATION_DOCS, BehaviorNode  # noqa: E402
+from urts_common.scenario import load_scenario  # noqa: E402
+
+SCENARIO = Path(__file__).resolve().parents[2] / "urts_bringup" / "scenarios" / "default.yaml"
+
+
+def make_node(namespace, *params):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=99)
+    args = ["--ros-args", "-r", f"__ns:={namespace}"]
+    for p in params:
+        args += ["-p", p]
+    node = BehaviorNode(context=context, cli_args=args)
+    return node, context
+
+
+def close(node, context):
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def test_every_machine_setting_is_a_documented_parameter():
+    assert set(MACHINE_DOCS) == {f.name for f in fields(MachineConfig)} - {"segmentation", "fall"}
+    assert {attr for _, attr in SEGMENTATION_DOCS.values()} == {f.name for f in fields(SegmentationConfig)}
+    assert set(FALL_DOCS) == {f.name for f in fields(FallThresholds)}
+
+
+def test_overrides_reach_the_machine_and_off_values_disable():
+    node, context = make_node("/team_1/biped_3", "look_around_s:=4.0", "turn_threshold:=0.0",
+                              "fall.fallen_height:=-1.0", "fall.upright_height:=-1.0", "max_recovery_attempts:=3")
+    try:
+        assert node.kind == AgentKind.BIPED
+        cfg = node.config
+        assert cfg.look_around_s == 4.0 and cfg.max_recovery_attempts == 3
+        assert cfg.segmentation.turn_threshold is None and cfg.fall.fallen_height is None
+        assert cfg.put_supplies_s == MachineConfig().put_supplies_s  # untouched keeps the default
+        assert node.describe_parameter("no_path_escalate_s").description
+    finally:
+        close(node, context)
+
+
+def test_uav_defaults_and_the_scenario_flight_altitude():
+    node, context = make_node("/team_1/uav", f"scenario_file:={SCENARIO}")
+    try:
+        altitude = load_scenario(SCENARIO).agent("/team_1/uav").flight_altitude
+        assert node.kind == AgentKind.UAV and node.config.plan_from_task
+        assert node.config.takeoff_altitude == pytest.approx(altitude)
+        assert node.config.segmentation.turn_threshold is None and node.config.fall.fallen_height is None
+    finally:
+        close(node, context)
+
+
+def test_a_namespace_that_is_no_agent_exits_2():
+    code = "import sys; from urts_behavior.node import main; sys.exit(main())"
+    run = subprocess.run([sys.executable, "-c", code, "--ros-args", "-r", "__ns:=/somewhere"],
+                         capture_output=True, text=True, timeout=60,
+                         env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+                              "ROS_DOMAIN_ID": "98"})
+    assert run.returncode == 2 and "not an agent namespace" in run.stderr

@@ -1,0 +1,238 @@
+"""behavior: the behaviour layer of one agent, in /team_<j>/uav or /team_<j>/biped_<i> (paper Section II.C).
+
+Subscribes ``task`` (urts_interfaces/Task), ``plan`` (nav_msgs/Path),
+``odom`` (nav_msgs/Odometry) and ``reference`` (trajectory_msgs/
+JointTrajectory for a biped, MultiDOFJointTrajectory for a UAV: only its
+arrival matters, to detect lost control). Publishes ``behavior``
+(urts_interfaces/BehaviorState with the segment beta_n, latched so a late
+motion planner gets the current one), ``status`` and /agent_status
+(urts_interfaces/AgentStatus for the ground station) and ``replan``
+(std_msgs/Empty) when the behaviour layer wants a new plan. All logic is in
+``core.machine.BehaviorMachine``; this node converts messages and keeps time.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import fields, replace
+from typing import List, Optional, Tuple
+
+import rclpy
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from std_msgs.msg import Empty
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+
+from urts_behavior.conversions import (ENDED_TASK_STATES, agent_status_msg, behavior_state_msg, pose_from_odometry,
+                                       task_from_msg)
+from urts_behavior.core.behaviors import AgentKind
+from urts_behavior.core.fall_detection import FallThresholds, nominal_biped_base_height
+from urts_behavior.core.machine import BehaviorMachine, MachineConfig, Step
+from urts_behavior.core.segmentation import SegmentationConfig
+from urts_common import topics
+from urts_common.conversions import path_to_array
+from urts_common.scenario import ScenarioError, load_scenario
+from urts_interfaces.msg import AgentStatus, BehaviorState, Task
+
+NODE_PARAMETERS = {
+    "scenario_file": ("", "Scenario YAML: the UAV's flight altitude and the biped's leg geometry (empty: defaults)"),
+    "tick_period": (0.05, "Period of the timers and watchdogs, sim s"),
+    "status_period": (0.5, "Period of the status report to the ground station, sim s"),
+}
+
+MACHINE_DOCS = {
+    "arrival_tolerance": "Distance to a segment's end that counts as arrived, m (horizontal for a biped)",
+    "goal_tolerance": "Horizontal distance to the task destination that counts as there, m (>= arrival_tolerance)",
+    "yaw_tolerance": "Heading error that ends a turn in place, rad",
+    "takeoff_altitude": "UAV take-off altitude when the route gives none, m (scenario: flight_altitude)",
+    "altitude_tolerance": "Altitude error that ends a take-off, m",
+    "landed_height": "Height above ground that counts as touched down, m",
+    "look_around_s": "Duration of a look-around, sim s",
+    "get_supplies_s": "Duration of getting supplies, sim s",
+    "put_supplies_s": "Duration of putting supplies down, sim s",
+    "plan_wait_s": "A task and no plan for this long counts as no path, sim s",
+    "replan_retry_s": "In no-path, ask for a replan this often, sim s",
+    "no_path_escalate_s": "In no-path this long: give the task back to the ground station, sim s",
+    "segment_margin_s": "Walking/turning segment budget = margin + length / min speed, sim s",
+    "min_walk_speed": "Slowest walking that still counts as progress, m/s",
+    "min_yaw_rate": "Slowest turning in place that still counts as progress, rad/s",
+    "fall_settle_s": "Time lying still after a fall before a recovery attempt, sim s",
+    "recovery_timeout_s": "A recovery attempt that does not end upright within this fails, sim s",
+    "max_recovery_attempts": "Recovery attempts before a fall is a permanent failure",
+    "measurement_timeout_s": "Odom silence that counts as lost control, sim s",
+    "reference_timeout_s": "Reference silence while moving that counts as lost control, sim s (0: not checked)",
+    "lost_control_fail_s": "Lost control this long is a permanent failure, sim s",
+    "land_after_idle_s": "A UAV hovering with nothing to do lands after this, sim s",
+    "initial_payload": "Supply units carried at start",
+    "payload_capacity": "Supply units after getting supplies",
+    "run_priority": "Tasks at least this urgent ask for running (not supported yet: reported, never walked)",
+    "look_around_at_search_waypoints": "Stop and look around at each search waypoint on the path",
+    "plan_from_task": "Follow the task's waypoints directly instead of a planner's plan (UAVs, Assumption 2.4)",
+}
+SEGMENTATION_DOCS = {
+    "turn_threshold": ("Heading change that needs a turn in place, rad (<= 0: never)", "turn_threshold"),
+    "simplify_tolerance": ("Douglas-Peucker tolerance for finding corners, m", "simplify_tolerance"),
+    "max_walk_slope": ("Steepest walkable slope |dz|/dxy; steeper is climbing (<= 0: never)", "max_walk_slope"),
+    "stop_tolerance": ("A search waypoint this close to the path is a look-around stop, m", "stop_tolerance"),
+}
+FALL_DOCS = {
+    "fallen_tilt": "Base tilt beyond which the agent has fallen, rad",
+    "upright_tilt": "Base tilt under which it is upright again, rad",
+    "fallen_height": "Base height under which a biped has fallen, m (< 0: height not used)",
+    "upright_height": "Base height over which a biped is upright again, m",
+    "confirm_time": "How long a posture change must hold, sim s",
+}
+
+
+class BehaviorNode(Node):
+    def __init__(self, **node_options):
+        super().__init__("behavior", **node_options)
+        self.agent = self.get_namespace()
+        _, _, kind_name = topics.parse_namespace(self.agent)
+        self.kind = AgentKind.UAV if kind_name == "uav" else AgentKind.BIPED
+        p = {name: self._declare(name, default, text) for name, (default, text) in NODE_PARAMETERS.items()}
+        self.config = self._machine_config(self._defaults(p["scenario_file"]))
+        self.machine: Optional[BehaviorMachine] = None
+        self._waiting: List[Tuple[str, object]] = []  # inputs that came before the clock started
+
+        qos = topics.qos_profiles()
+        self.behavior_pub = self.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])
+        self.status_pub = self.create_publisher(AgentStatus, topics.STATUS, qos["events"])
+        self.status_all_pub = self.create_publisher(AgentStatus, topics.AGENT_STATUS_ALL, qos["events"])
+        self.replan_pub = self.create_publisher(Empty, topics.REPLAN, qos["events"])
+        self.create_subscription(Task, topics.TASK, lambda m: self._input("task", m), qos["latched"])
+        self.create_subscription(Path, topics.PLAN, lambda m: self._input("plan", m), qos["events"])
+        self.create_subscription(Odometry, topics.ODOM, lambda m: self._input("odom", m), qos["sensor"])
+        reference_type = MultiDOFJointTrajectory if self.kind == AgentKind.UAV else JointTrajectory
+        # Best effort subscribes to reliable and best-effort publishers alike; only arrival times matter.
+        self.create_subscription(reference_type, topics.REFERENCE, lambda m: self._input("reference", m), qos["sensor"])
+        self.create_timer(p["tick_period"], lambda: self._input("tick", None))
+        self.create_timer(p["status_period"], self._publish_status)
+
+    # ---------------------------------------------------------- parameters
+    def _declare(self, name, default, text):
+        return self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
+
+    def _defaults(self, scenario_file: str) -> MachineConfig:
+        """The kind's defaults, with the scenario's flight altitude and leg geometry when given."""
+        config = MachineConfig.for_kind(self.kind)
+        if not scenario_file:
+            return config
+        spec = load_scenario(scenario_file).agent(self.agent)
+        if self.kind == AgentKind.UAV:
+            return replace(config, takeoff_altitude=spec.flight_altitude)
+        return replace(config, fall=FallThresholds.biped(nominal_biped_base_height(spec.params)))
+
+    def _machine_config(self, base: MachineConfig) -> MachineConfig:
+        values = {f.name: self._declare(f.name, getattr(base, f.name), MACHINE_DOCS[f.name])
+                  for f in fields(MachineConfig) if f.name in MACHINE_DOCS}
+        seg = base.segmentation
+        seg_values = {key: self._declare(key, _off_as(getattr(seg, attr), 0.0), text)
+                      for key, (text, attr) in SEGMENTATION_DOCS.items()}
+        fall = base.fall
+        fall_values = {key: self._declare(f"fall.{key}", _off_as(getattr(fall, key), -1.0), text)
+                       for key, text in FALL_DOCS.items()}
+        segmentation = SegmentationConfig(
+            turn_threshold=seg_values["turn_threshold"] if seg_values["turn_threshold"] > 0.0 else None,
+            simplify_tolerance=seg_values["simplify_tolerance"],
+            max_walk_slope=seg_values["max_walk_slope"] if seg_values["max_walk_slope"] > 0.0 else None,
+            stop_tolerance=seg_values["stop_tolerance"])
+        height_used = fall_values["fallen_height"] >= 0.0
+        thresholds = FallThresholds(
+            fallen_tilt=fall_values["fallen_tilt"], upright_tilt=fall_values["upright_tilt"],
+            fallen_height=fall_values["fallen_height"] if height_used else None,
+            upright_height=fall_values["upright_height"] if height_used else None,
+            confirm_time=fall_values["confirm_time"])
+        return MachineConfig(**values, segmentation=segmentation, fall=thresholds)
+
+    # -------------------------------------------------------------- inputs
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _input(self, what: str, msg) -> None:
+        now = self._now()
+        if now <= 0.0:  # sim time has not started: keep the latest task and plan for then
+            if what in ("task", "plan"):
+                self._waiting = [w for w in self._waiting if w[0] != what] + [(what, msg)]
+            return
+        if self.machine is None:
+            self.machine = BehaviorMachine(self.kind, now, self.config)
+            self._publish_behavior(self.machine.snapshot(), now)
+            for early, early_msg in self._waiting:
+                self._feed(early, early_msg, now)
+            self._waiting = []
+        self._feed(what, msg, now)
+
+    def _feed(self, what: str, msg, now: float) -> None:
+        m = self.machine
+        if what == "task":
+            step = self._on_task(msg, now)
+        elif what == "plan":
+            if msg.header.frame_id not in ("", topics.MAP_FRAME):
+                self.get_logger().warn(f"plan in frame '{msg.header.frame_id}' ignored: expected '{topics.MAP_FRAME}'")
+                return
+            step = m.on_plan(path_to_array(msg), now)
+        elif what == "odom":
+            step = m.on_odom(pose_from_odometry(msg), now)
+        elif what == "reference":
+            step = m.on_reference(now)
+        else:
+            step = m.tick(now)
+        self._publish_step(step, now)
+
+    def _on_task(self, msg: Task, now: float) -> Step:
+        if msg.agent and msg.agent != self.agent:
+            self.get_logger().warn(f"task {msg.id} is for {msg.agent}, not {self.agent}: ignored")
+            return Step()
+        if msg.id and msg.state in ENDED_TASK_STATES:
+            return self.machine.on_task_ended(msg.id, now)
+        return self.machine.on_task(task_from_msg(msg), now)
+
+    # ------------------------------------------------------------- outputs
+    def _publish_step(self, step: Step, now: float) -> None:
+        for snapshot in step.entered:
+            self._publish_behavior(snapshot, now)
+        if step.entered:
+            self.get_logger().info(f"{' -> '.join(s.behavior.name for s in step.entered)} ({', '.join(step.rows)})")
+        if step.replan_requested:
+            self.replan_pub.publish(Empty())
+        if step.entered or step.effects:
+            self._publish_status()
+
+    def _publish_behavior(self, snapshot, now: float) -> None:
+        self.behavior_pub.publish(behavior_state_msg(snapshot, now))
+
+    def _publish_status(self) -> None:
+        if self.machine is None:
+            return
+        msg = agent_status_msg(self.machine.status(), self._now(), self.agent, self.kind)
+        self.status_pub.publish(msg)
+        self.status_all_pub.publish(msg)
+
+
+def _off_as(value, off):
+    """A disabled (None) threshold as the parameter value that means "off"."""
+    return off if value is None else value
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    try:
+        node = BehaviorNode()
+    except (ScenarioError, ValueError, KeyError) as exc:
+        print(f"behavior: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        return 2
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
