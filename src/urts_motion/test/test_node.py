@@ -1,0 +1,83 @@
+"""motion_planner over real DDS (loopback, its own domain): behaviour in, rolling reference out."""
+import os
+import random
+import time
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+from nav_msgs.msg import Path  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
+
+from urts_common import conversions as cv  # noqa: E402
+from urts_common import topics  # noqa: E402
+from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
+
+
+@pytest.fixture
+def ros_context():
+    os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 200))
+    context = rclpy.context.Context()
+    yield context
+
+
+def _run(context, namespace, behavior, points, msg_type, until):
+    from rclpy.executors import SingleThreadedExecutor
+
+    from urts_interfaces.msg import BehaviorState
+    from urts_motion.node import MotionPlanner
+
+    rclpy.init(context=context)
+    try:
+        planner = MotionPlanner(context=context, namespace=namespace)
+        probe = rclpy.create_node("probe", namespace=namespace, context=context)
+        got = {"reference": [], "footsteps": []}
+        qos = topics.qos_profiles()
+        probe.create_subscription(msg_type, topics.REFERENCE, got["reference"].append, qos["lockstep"])
+        probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
+        pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["events"])
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(planner)
+        executor.add_node(probe)
+        msg = BehaviorState(behavior=behavior, name="test", supported=True, segment=cv.make_path(0.0, points))
+        deadline = time.monotonic() + 20.0
+        sent_at = None
+        while time.monotonic() < deadline and not until(got):
+            if pub.get_subscription_count() > 0 and (sent_at is None or time.monotonic() - sent_at > 2.0):
+                pub.publish(msg)
+                sent_at = time.monotonic()
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
+        planner.destroy_node()
+        probe.destroy_node()
+        return got
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_biped_streams_a_rolling_joint_reference(ros_context):
+    from urts_interfaces.msg import BehaviorState
+
+    got = _run(ros_context, "/team_1/biped_2", BehaviorState.WALKING, [[0.0, 0.0], [0.5, 0.0]], JointTrajectory,
+               lambda g: len(g["reference"]) >= 3 and g["footsteps"])
+    assert len(got["reference"]) >= 3
+    msg = got["reference"][-1]
+    times, q, qd, qdd = cv.joint_trajectory_to_arrays(msg)
+    assert list(msg.joint_names) == list(BIPED_JOINT_NAMES)
+    assert q.shape[1] == 12 and qd.shape == q.shape and qdd.shape == q.shape
+    assert 0.9 <= times[-1] - times[0] <= 1.1  # a window, not the whole walk
+    assert np.all(np.diff(times) > 0)
+    assert len(got["footsteps"][-1].poses) >= 4
+
+
+def test_uav_streams_a_flying_reference(ros_context):
+    from urts_interfaces.msg import BehaviorState
+
+    got = _run(ros_context, "/team_1/uav", BehaviorState.FLYING, [[0.0, 0.0, 2.0], [4.0, 0.0, 2.0], [4.0, 3.0, 2.0]],
+               MultiDOFJointTrajectory, lambda g: len(g["reference"]) >= 3)
+    assert len(got["reference"]) >= 3
+    times, pos, yaw, vel, yaw_rate, acc, yaw_acc = cv.uav_trajectory_to_arrays(got["reference"][-1])
+    assert len(times) > 10 and pos.shape == (len(times), 3)
+    assert np.all(np.linalg.norm(acc, axis=1) <= 1.5 + 1e-9)
