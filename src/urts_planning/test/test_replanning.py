@@ -88,7 +88,9 @@ def test_detour_around_replaces_only_the_blocked_stretch_or_holds():
     planner = GridPlanner(GridValidity(grid, 0.25, [(10.0, 5.0, 0.75)]), CONFIG)
     path, holding = detour_around(planner, route)
     assert not holding and np.allclose(path[0, :2], route[0, :2]) and np.allclose(path[-1, :2], route[-1, :2])
-    assert planner.validity.points_valid(densify(path)).all()
+    dense = densify(path)
+    assert np.hypot(dense[:, 0] - 10.0, dense[:, 1] - 5.0).min() > 0.75 + 0.25 - 1e-6  # clear of the disc
+    assert true_clearance(grid, dense).min() >= 0.25
     assert np.allclose(path[:50, :2], route[:50, :2])  # untouched before the disc
     walled = GridPlanner(GridValidity(grid, 0.25, [(10.0, y, 0.75) for y in np.arange(0.0, 10.5, 0.5)]), CONFIG)
     held, holding = detour_around(walled, route)
