@@ -29,25 +29,30 @@ SIDES = {"left": 1.0, "right": -1.0}
 STRAIGHT_KNEE_GUARD = 0.05
 
 
+def _rotation(angle, i: int, j: int, sign: float):
+    """Rotation about the axis not in (i, j); filled in place (np.stack is slow)."""
+    angle = np.asarray(angle, dtype=float)
+    c, s = np.cos(angle), np.sin(angle)
+    r = np.zeros(angle.shape + (3, 3))
+    k = 3 - i - j
+    r[..., k, k] = 1.0
+    r[..., i, i] = c
+    r[..., j, j] = c
+    r[..., i, j] = -sign * s
+    r[..., j, i] = sign * s
+    return r
+
+
 def rot_x(a):
-    a = np.asarray(a, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    z, o = np.zeros_like(a), np.ones_like(a)
-    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+    return _rotation(a, 1, 2, 1.0)
 
 
 def rot_y(a):
-    a = np.asarray(a, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    z, o = np.zeros_like(a), np.ones_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+    return _rotation(a, 0, 2, -1.0)
 
 
 def rot_z(a):
-    a = np.asarray(a, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    z, o = np.zeros_like(a), np.ones_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+    return _rotation(a, 0, 1, 1.0)
 
 
 def _wrap(angle):

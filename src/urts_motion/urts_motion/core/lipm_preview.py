@@ -142,18 +142,34 @@ def track_zmp(gains: PreviewGains, zmp_ref, start: LipmState) -> CoMTrajectory:
     # The preview term does not depend on the state: compute it for every k at once.
     windows = np.lib.stride_tricks.sliding_window_view(padded[1:], n, axis=0)[:k_total]  # (K, n_axes, N)
     preview = windows @ gains.g_preview  # (K, n_axes)
-    a, b, c = gains.a, gains.b[:, 0], gains.c[0]
-    g_x, g_i = gains.g_state, gains.g_integral
-    x = np.array(start.x, float)
-    err = np.array(start.error_sum, float)
+    # Closed loop written out in floats, one axis at a time: the recursion is
+    # the only sequential part, and numpy's per-call overhead would dominate it.
+    dt = gains.params.dt
+    b0, b1, b2 = gains.b[:, 0]
+    c2 = gains.c[0, 2]
+    gx0, gx1, gx2 = gains.g_state
+    g_i = gains.g_integral
     history = np.empty((k_total, 3, n_axes))
     error_sum = np.empty((k_total, n_axes))
-    for k in range(k_total):
-        history[k] = x
-        error_sum[k] = err
-        err = err + (c @ x - ref[k])
-        u = -g_i * err - g_x @ x - preview[k]
-        x = a @ x + np.outer(b, u)
+    final_x = np.empty((3, n_axes))
+    final_err = np.empty(n_axes)
+    for axis in range(n_axes):
+        x0, x1, x2 = (float(v) for v in start.x[:, axis])
+        err = float(start.error_sum[axis])
+        r_axis = ref[:, axis].tolist()
+        p_axis = preview[:, axis].tolist()
+        h = [None] * k_total
+        e_hist = [0.0] * k_total
+        for k in range(k_total):
+            h[k] = (x0, x1, x2)
+            e_hist[k] = err
+            err += x0 + c2 * x2 - r_axis[k]
+            u = -g_i * err - gx0 * x0 - gx1 * x1 - gx2 * x2 - p_axis[k]
+            x0, x1, x2 = x0 + dt * x1 + 0.5 * dt * dt * x2 + b0 * u, x1 + dt * x2 + b1 * u, x2 + b2 * u
+        history[:, :, axis] = h
+        error_sum[:, axis] = e_hist
+        final_x[:, axis] = (x0, x1, x2)
+        final_err[axis] = err
     pos, vel, acc = history[:, 0], history[:, 1], history[:, 2]
     zmp = pos - gains.params.com_height / gains.params.gravity * acc
-    return CoMTrajectory(pos, vel, acc, zmp, error_sum, LipmState(x, err))
+    return CoMTrajectory(pos, vel, acc, zmp, error_sum, LipmState(final_x, final_err))

@@ -88,13 +88,17 @@ class WalkingModel:
     def _ik(self, pelvis_pos, pelvis_yaw, ankle, foot_rot) -> IKSolution:
         return biped_ik(self.robot, pelvis_pos, rot_z(pelvis_yaw), ankle["left"], foot_rot["left"], ankle["right"], foot_rot["right"])
 
-    def body_from_com(self, com_xy, ground_z, pelvis_yaw, ankle, foot_rot):
-        """Pelvis positions (K, 3) whose whole-body CoM is ``com_xy``, and the IK there."""
+    def body_from_com(self, com_xy, ground_z, pelvis_yaw, ankle, foot_rot, guess=None, iterations=None):
+        """Pelvis positions (K, 3) whose whole-body CoM is ``com_xy``, and the IK there.
+
+        ``guess`` (K, 2) warm-starts the pelvis xy (the dynamics-filter passes
+        move the CoM by millimetres, so one or two iterations then suffice).
+        """
         pelvis = np.empty((len(com_xy), 3))
-        pelvis[:, :2] = com_xy - self.com_offset[:2]
+        pelvis[:, :2] = com_xy - self.com_offset[:2] if guess is None else guess
         pelvis[:, 2] = ground_z + self.pelvis_height
         rot = rot_z(pelvis_yaw)
-        for _ in range(self.params.com_iterations):
+        for _ in range(self.params.com_iterations if iterations is None else iterations):
             ik = self._ik(pelvis, pelvis_yaw, ankle, foot_rot)
             com = self.mass.com(pelvis, rot, ik.q)
             pelvis[:, :2] += com_xy - com[:, :2]
@@ -206,7 +210,8 @@ def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Ti
         resume = keep.corrections[j].state(k_keep) if keep is not None else LipmState.at_rest(np.zeros(2))
         corr = track_zmp(model.gains, zmp_mb - gait.zmp_ref, resume)
         com_xy = com_xy - corr.position
-        pelvis, ik = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
+        pelvis, ik = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation,
+                                         guess=pelvis[:, :2] - corr.position, iterations=2)
         corrections.append(corr)
     com = np.column_stack([lipm.position, ground_z + model.com_height])
     if keep is not None and k_keep > 0:
