@@ -95,7 +95,7 @@ class SmoothPath:
         t = self.tangent_at(s)
         return np.arctan2(t[..., 1], t[..., 0])
 
-    def sigma_prime(self, density: int | None = None) -> np.ndarray:
+    def sigma_prime(self) -> np.ndarray:
         """(sigma'_n): the smoothed path sampled at the control points' parameters."""
         if self.spline is None:
             return self.control.copy()
