@@ -15,9 +15,20 @@ from urts_common.conversions import make_odometry, to_time
 from urts_common.frames import quaternion_from_euler
 
 
-def free_domain_id() -> int:
-    """A domain id in 10..99 (ids above 101 collide with ephemeral ports), spread by pid and time."""
-    return 10 + (os.getpid() * 11 + int(time.monotonic() * 1000)) % 90
+def free_domain_id(attempt: int = 0) -> int:
+    """A domain id in 10..99 (ids above 101 collide with ephemeral ports), spread by pid, time and attempt."""
+    return 10 + (os.getpid() * 11 + int(time.monotonic() * 1000) + 37 * attempt) % 90
+
+
+def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwargs) -> "AgentWorld":
+    """An AgentWorld on a domain where nobody else is talking (other engineers' tests share 10..99)."""
+    for attempt in range(tries):
+        world = AgentWorld(free_domain_id(attempt), namespace, **kwargs)
+        world.spin(listen)
+        if [n for n in world.node.get_node_names() if n != world.node.get_name()] == []:
+            return world
+        world.close()
+    raise RuntimeError(f"no quiet ROS domain found in {tries} tries")
 
 
 def start_node(module: str, name: str, domain_id: int, namespace: str = "", params: dict = None) -> subprocess.Popen:
@@ -51,6 +62,7 @@ class AgentWorld(RosProbe):
     def __init__(self, domain_id: int, namespace: str, position=(0.0, 0.0, 0.3), name="urts_behavior_probe"):
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         super().__init__(domain_id, name)
+        self.domain_id = domain_id
         self.namespace = namespace
         self.sim_time = 0.0
         self.position = np.array(position, dtype=float)
@@ -58,13 +70,16 @@ class AgentWorld(RosProbe):
         self.tilt = 0.0
         self.odom_on = True
         self.extra_step = None  # called each step with the sim time (e.g. to stream references)
+        self.real_time_factor = None  # None: as fast as the nodes keep up
         qos = topics.qos_profiles()
         self.clock_pub = self.node.create_publisher(Clock, topics.CLOCK, 10)
         self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["sensor"])
 
     def advance(self, seconds: float, step: float = 0.05) -> None:
+        """Sim time forward; with ``real_time_factor`` set, no faster than that many sim s per wall s."""
         end = self.sim_time + seconds
         while self.sim_time < end - 1e-9:
+            paced = time.monotonic() + (step / self.real_time_factor if self.real_time_factor else 0.0)
             self.sim_time += step
             self.clock_pub.publish(Clock(clock=to_time(self.sim_time)))
             if self.odom_on:
@@ -74,6 +89,8 @@ class AgentWorld(RosProbe):
             if self.extra_step is not None:
                 self.extra_step(self.sim_time)
             self.executor.spin_once(timeout_sec=0.01)
+            while time.monotonic() < paced:
+                self.executor.spin_once(timeout_sec=max(paced - time.monotonic(), 0.0))
 
     def advance_until(self, predicate, limit: float, step: float = 0.05) -> float:
         """Advance until ``predicate()``; the sim time it took, or inf."""

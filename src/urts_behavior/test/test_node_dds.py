@@ -3,7 +3,7 @@ the path planner (plan) and the motion planner (references), and checks behavior
 import numpy as np
 import pytest
 
-from behavior_dds import AgentWorld, free_domain_id, start_node, stop_node
+from behavior_dds import open_quiet_world, start_node, stop_node
 from nav_msgs.msg import Path
 from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory
@@ -17,9 +17,8 @@ NS = "/team_1/biped_2"
 
 @pytest.fixture
 def world():
-    domain = free_domain_id()
-    proc = start_node("urts_behavior.node", "behavior", domain, NS)
-    w = AgentWorld(domain, NS)
+    w = open_quiet_world(NS)
+    proc = start_node("urts_behavior.node", "behavior", w.domain_id, NS)
     qos = topics.qos_profiles()
     w.states, w.status, w.status_all, w.replans = [], [], [], []
     w.node.create_subscription(BehaviorState, f"{NS}/{topics.BEHAVIOR}", w.states.append, qos["latched"])

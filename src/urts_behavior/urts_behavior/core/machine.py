@@ -51,7 +51,8 @@ class MachineConfig:
     recovery_timeout_s: float = 5.0
     max_recovery_attempts: int = 1
     measurement_timeout_s: float = 1.0  # odom silence -> lost control
-    reference_timeout_s: float = 2.0  # reference silence while moving -> lost control; 0: off
+    # The motion planner is not in lockstep: sim time runs on while it computes a new pattern.
+    reference_timeout_s: float = 3.0  # reference silence while moving -> lost control; 0: off
     lost_control_fail_s: float = 5.0
     land_after_idle_s: float = 30.0  # UAV hovering with nothing to do; inf: never
     initial_payload: int = 1
