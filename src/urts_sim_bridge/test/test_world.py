@@ -126,3 +126,37 @@ def test_wind_is_reproducible_from_the_seed(default_data):
     a, b, c = drift(3), drift(3), drift(4)
     np.testing.assert_array_equal(a, b)
     assert np.linalg.norm(a[:2] - c[:2]) > 1e-3
+
+
+def test_an_unpowered_biped_at_rest_sleeps_and_a_torque_wakes_it(default_data):
+    with make_world(default_data, faults=[]) as world:
+        for _ in range(500):  # 5 s: the unpowered bipeds sink and come to rest
+            world.step()
+        robot = world.agents[BIPED].body
+        q_rest, _ = robot.joints()
+        knee = 9  # r_knee
+        torque = np.zeros(12)
+        torque[knee] = -20.0
+        world.set_command(BIPED, torque)
+        for _ in range(20):
+            world.step()
+        q_moved, _ = robot.joints()
+        assert abs(q_moved[knee] - q_rest[knee]) > 0.1  # the command acted: the sim did not leave it asleep
+
+
+def test_a_powered_biped_never_sleeps(default_data):
+    """A PD hold keeps the robot nearly still for longer than the deactivation time; it must stay simulated."""
+    from urts_sim_bridge.core.biped import Biped, crouch_pose
+
+    with make_world(default_data, faults=[]) as world:
+        target = crouch_pose(Biped.SPAWN_KNEE_BEND)
+        robot = world.agents[BIPED].body
+        for k in range(350):
+            q, dq = robot.joints()
+            world.set_command(BIPED, 100.0 * (target - q) - 1.0 * dq)
+            world.step()
+        height = world.odom(BIPED).position[2]
+        world.set_command(BIPED, np.zeros(12))  # power off after 3.5 s of near-rest: it must fall now
+        for _ in range(100):
+            world.step()
+        assert world.odom(BIPED).position[2] < height - 0.1

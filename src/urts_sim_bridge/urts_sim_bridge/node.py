@@ -38,6 +38,9 @@ from urts_sim_bridge.core.lockstep import Lockstep
 from urts_sim_bridge.core.world import SarWorld
 
 DIAGNOSTICS_PERIOD_S = 1.0
+#: Free-running, commands and housekeeping (parameters, own clock) are served at most this often
+#: (wall s): an executor pass costs as much as publishing a whole period.
+FREE_RUN_SPIN_PERIOD_S = 0.005
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
@@ -193,6 +196,7 @@ class SimBridge(Node):
     def run(self, executor: SingleThreadedExecutor) -> None:
         """Publish t_k, wait for the answers (or the watchdog), step, repeat."""
         self.publish_map()
+        last_spin = 0.0
         while rclpy.ok(context=self.context):
             stamp_ns = self.world.step_index * self.period_ns
             self._publish_period(stamp_ns)
@@ -204,8 +208,9 @@ class SimBridge(Node):
                 missed = self.lockstep.advance()
                 if missed:
                     self.get_logger().warn(f"t = {stamp_ns * 1e-9:.3f} s: no command from {', '.join(missed)}; holding the last one", throttle_duration_sec=5.0)
-            else:
+            elif time.monotonic() - last_spin >= FREE_RUN_SPIN_PERIOD_S:
                 executor.spin_once(timeout_sec=0.0)
+                last_spin = time.monotonic()
             self.world.step()
             self._maybe_publish_diagnostics(time.monotonic())
 

@@ -73,7 +73,9 @@ class Biped:
     #: Knee bend (rad) of the spawn pose: away from the straight-knee IK singularity.
     SPAWN_KNEE_BEND = 0.6
 
-    def __init__(self, client: int, params: BipedParams, position_xy, yaw: float = 0.0, knee_bend: float = SPAWN_KNEE_BEND):
+    def __init__(
+        self, client: int, params: BipedParams, position_xy, yaw: float = 0.0, knee_bend: float = SPAWN_KNEE_BEND, may_sleep: bool = False
+    ):
         self.client = client
         self.params = params
         height = standing_height(params, knee_bend) + 1e-4  # soles just clear of the ground
@@ -91,6 +93,8 @@ class Biped:
         )
         # No Bullet velocity damping on the base: eq. (4) has only the joints' own damping.
         pybullet.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
+        if may_sleep:  # the owner must call wake_up() whenever it applies torque (see SarWorld.step)
+            pybullet.changeDynamics(self.body, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=client)
         self.left_foot, self.right_foot = 5, 11  # child links of the ankle-roll joints
         for foot in (self.left_foot, self.right_foot):
             pybullet.changeDynamics(self.body, foot, lateralFriction=params.foot_friction, physicsClientId=client)
@@ -112,6 +116,10 @@ class Biped:
     def apply_saturated(self, torques) -> None:
         """:meth:`apply` for torques already within the limits (a list: this runs every physics step)."""
         pybullet.setJointMotorControlArray(self.body, _JOINTS, pybullet.TORQUE_CONTROL, forces=torques, physicsClientId=self.client)
+
+    def wake_up(self) -> None:
+        """Keep the body awake for at least Bullet's deactivation time (2 s): torques act only on awake bodies."""
+        pybullet.changeDynamics(self.body, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
 
     def joints(self):
         """(positions, velocities) in BIPED_JOINT_NAMES order."""

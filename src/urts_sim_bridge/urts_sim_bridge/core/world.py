@@ -44,10 +44,20 @@ GROUND_FRICTION = 1.0
 
 @dataclass(frozen=True)
 class PhysicsOptions:
+    """Physics settings; the scenario's ``physics`` block fills the first four.
+
+    ``sleep_unpowered_bipeds``: a biped whose applied joint torques are all
+    zero may be put to sleep by Bullet once it has been at rest for 2 s
+    (Bullet's deactivation time); a sleeping body costs nothing per step.
+    Any non-zero input wakes it at the start of the next control period, and
+    a moving body touching it wakes it too, so powered robots never sleep.
+    """
+
     dt: float = 0.001
     steps_per_control: int = 10
     gravity: float = 9.81
     solver_iterations: int = 50
+    sleep_unpowered_bipeds: bool = True
 
     @property
     def control_period(self) -> float:
@@ -142,7 +152,7 @@ class SarWorld:
             footprint = ConeFootprint(np.radians(spec.sensor.half_angle_deg), spec.sensor.max_range)
             names = (UAV_MEASUREMENT_NAMES, UAV_COMMAND_NAMES)
         else:
-            body = Biped(self.client, spec.params, (x, y), yaw)
+            body = Biped(self.client, spec.params, (x, y), yaw, may_sleep=self.options.sleep_unpowered_bipeds)
             footprint = SectorFootprint(spec.sensor.range, np.radians(spec.sensor.fov_deg))
             names = (BIPED_MEASUREMENT_NAMES, tuple(BIPED_JOINT_NAMES))
         faults = [ChannelFault(f.target, tuple(f.channels), f.profile) for f in self.scenario.faults_for(spec.namespace)]
@@ -169,6 +179,10 @@ class SarWorld:
         t0 = self.time
         # Without command faults the saturated input is constant over the period: compute it once.
         held = {a.namespace: a.body.saturate(a.command).tolist() for a in self.agents.values() if not a.faults.affects_commands}
+        if o.sleep_unpowered_bipeds:
+            for agent in self.agents.values():
+                if not agent.is_uav and (agent.namespace not in held or any(held[agent.namespace])):
+                    agent.body.wake_up()
         for sub in range(o.steps_per_control):
             t = t0 + sub * o.dt
             for agent in self.agents.values():
