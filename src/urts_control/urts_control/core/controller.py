@@ -120,19 +120,44 @@ def default_cache_dir() -> Path:
     return (Path(root) if root else Path.home() / ".cache" / "urts") / "gains"
 
 
+def cached_design_path(spec: DesignSpec, cache_dir: Path | str | None = None) -> Path:
+    return Path(cache_dir or default_cache_dir()) / f"design_{spec.key()}.npz"
+
+
+def load_cached_design(spec: DesignSpec, cache_dir: Path | str | None = None) -> GainDesign | None:
+    """The cached design of ``spec``, or None when there is none (or it does not fit the spec's system)."""
+    path = cached_design_path(spec, cache_dir)
+    if not path.exists():
+        return None
+    aug = spec.error_system()
+    with np.load(path) as stored:
+        if stored["K"].shape != (aug.n_inputs, aug.n_states) or stored["L"].shape != (aug.n_states, aug.n_outputs):
+            return None
+        return GainDesign(aug, stored["K"], stored["L"], float(stored["rho"]), float(stored["hinf_norm"]),
+                          float(stored["synthesis_time_s"]), str(stored["method"]), str(stored["solver"]), True)
+
+
+def store_design(spec: DesignSpec, design: GainDesign, cache_dir: Path | str | None = None) -> Path:
+    path = cached_design_path(spec, cache_dir)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
+    np.savez(tmp, K=design.K, L=design.L, rho=design.rho, hinf_norm=design.hinf_norm,
+             synthesis_time_s=design.synthesis_time_s, method=design.method, solver=design.solver)
+    os.replace(tmp, path)  # atomic: a concurrent reader sees all of it or nothing
+    return path
+
+
 def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cache: bool = True) -> GainDesign:
     """K, L for ``spec`` by the H-infinity synthesis, from the cache when this spec was solved before.
 
     Raises UnobservableError (Assumption 4.1) or InfeasibleSynthesisError
     (ValueErrors with the cause in the message).
     """
+    if use_cache:
+        cached = load_cached_design(spec, cache_dir)
+        if cached is not None:
+            return cached
     aug = spec.error_system()
-    path = Path(cache_dir or default_cache_dir()) / f"design_{spec.key()}.npz"
-    if use_cache and path.exists():
-        with np.load(path) as stored:
-            if stored["K"].shape == (aug.n_inputs, aug.n_states) and stored["L"].shape == (aug.n_states, aug.n_outputs):
-                return GainDesign(aug, stored["K"], stored["L"], float(stored["rho"]), float(stored["hinf_norm"]),
-                                  float(stored["synthesis_time_s"]), spec.method, str(stored["solver"]), True)
     from .synthesis import synthesize  # cvxpy is imported only when a solve is needed
 
     n = spec.n_dof
@@ -151,15 +176,10 @@ def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cach
     else:
         result = synthesize(aug, Q1=np.diag(q1), Q2=spec.q2 * np.eye(aug.n_states), R=np.diag(r), rho=rho,
                             solver=spec.solver)
-    elapsed = time.perf_counter() - start
-    design = GainDesign(aug, result.K, result.L, float(result.rho), float(result.hinf_norm), elapsed,
-                        spec.method, str(result.solver))
+    design = GainDesign(aug, result.K, result.L, float(result.rho), float(result.hinf_norm),
+                        time.perf_counter() - start, spec.method, str(result.solver))
     if use_cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-        np.savez(tmp, K=design.K, L=design.L, rho=design.rho, hinf_norm=design.hinf_norm,
-                 synthesis_time_s=elapsed, solver=design.solver)
-        os.replace(tmp, path)  # atomic: a concurrent reader sees all of it or nothing
+        store_design(spec, design, cache_dir)
     return design
 
 
@@ -174,6 +194,27 @@ def check_sampled_loop(design: GainDesign, period: float, max_radius: float = 0.
             f"spectral radius {radius:.4f} >= 1; shorten the period or lower the weights"
         )
     return radius
+
+
+def sample_reference(times, values, rates, accelerations, t: float):
+    """(r, r', r'') at ``t`` from trajectory points (t_i, r_i, r'_i, r''_i).
+
+    The last point at or before t, advanced by its own derivatives
+    (r_i + r'_i dt + r''_i dt^2 / 2, r'_i + r''_i dt, r''_i), so the three stay
+    consistent between points; before the first point, the first point; after
+    the last, its value held at rest (a stale reference stops the agent, it
+    does not extrapolate it away).
+    """
+    times = np.asarray(times, dtype=float)
+    if times.size == 0:
+        raise ValueError("empty reference")
+    if t >= times[-1]:
+        return np.array(values[-1], dtype=float), np.zeros_like(values[-1], dtype=float), \
+            np.zeros_like(values[-1], dtype=float)
+    i = max(int(np.searchsorted(times, t, side="right")) - 1, 0)
+    dt = max(t - times[i], 0.0)
+    r, rd, rdd = (np.asarray(v[i], dtype=float) for v in (values, rates, accelerations))
+    return r + rd * dt + 0.5 * rdd * dt * dt, rd + rdd * dt, rdd
 
 
 # ------------------------------------------------------------------ observer + PID (agent-agnostic)

@@ -1,0 +1,133 @@
+"""Independent H-infinity norm of a stable LTI system G(s) = C (sI - A)^-1 B.
+
+Two methods that share no code with the LMI synthesis, so they can check it:
+
+* ``hinf_norm_hamiltonian``: bisection on gamma with the Hamiltonian test
+  (Boyd, Balakrishnan and Kabamba 1989). For D = 0, gamma > ||G||_inf iff
+      H(gamma) = [[A, B B' / gamma], [-C' C / gamma, -A']]
+  has no eigenvalue on the imaginary axis. A near-imaginary eigenvalue j w
+  counts as "gamma is below the norm" only when sigma_max(G(j w)) >= gamma is
+  confirmed by direct evaluation, so rounding cannot fake a lower bound.
+* ``peak_gain_sweep``: sigma_max(G(j w)) on a dense logarithmic grid around the
+  system's poles, refined near the peak. It is a lower bound on the norm.
+
+``hinf_norm`` runs both and checks they agree.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import hessenberg
+from scipy.optimize import minimize_scalar
+
+
+class UnstableSystemError(ValueError):
+    """The H-infinity norm is infinite: A has an eigenvalue in the closed right half-plane."""
+
+
+@dataclass(frozen=True)
+class HinfNorm:
+    value: float          # Hamiltonian-bisection upper bound (within rtol of the norm)
+    sweep_peak: float     # dense-sweep lower bound
+    peak_frequency: float  # rad/s where the sweep peaks
+
+
+def frequency_response_gain(A, B, C, omegas) -> np.ndarray:
+    """sigma_max(C (j w I - A)^-1 B) for each w, through one Hessenberg reduction of A."""
+    hess, unitary = hessenberg(A, calc_q=True)
+    b_h = unitary.conj().T @ B
+    c_h = C @ unitary
+    size = A.shape[0]
+    gains = np.empty(len(omegas))
+    chunk = max(1, int(2e6 // max(1, size * size)))
+    for start in range(0, len(omegas), chunk):
+        w = np.asarray(omegas[start:start + chunk])
+        pencils = 1j * w[:, None, None] * np.eye(size) - hess[None]
+        responses = c_h[None] @ np.linalg.solve(pencils, np.broadcast_to(b_h, (len(w),) + b_h.shape))
+        gains[start:start + len(w)] = np.linalg.norm(responses, ord=2, axis=(1, 2))
+    return gains
+
+
+def _require_stable(A) -> np.ndarray:
+    poles = np.linalg.eigvals(A)
+    if poles.size and np.max(poles.real) >= 0:
+        worst = poles[np.argmax(poles.real)]
+        raise UnstableSystemError(f"A is not Hurwitz (eigenvalue {worst:.4g}): the H-infinity norm is infinite")
+    return poles
+
+
+def peak_gain_sweep(A, B, C, n_points: int = 2000) -> tuple[float, float]:
+    """Dense-sweep lower bound (peak gain, its frequency) of ||C (sI - A)^-1 B||_inf."""
+    poles = _require_stable(A)
+    magnitudes = np.abs(poles[np.abs(poles) > 0])
+    low = 1e-3 * (magnitudes.min() if magnitudes.size else 1.0)
+    high = 1e3 * (magnitudes.max() if magnitudes.size else 1.0)
+    omegas = np.concatenate([[0.0], np.logspace(np.log10(low), np.log10(high), n_points)])
+    gains = frequency_response_gain(A, B, C, omegas)
+    best = int(np.argmax(gains))
+    if 0 < best < len(omegas) - 1:
+        refined = minimize_scalar(
+            lambda w: -frequency_response_gain(A, B, C, [w])[0],
+            bounds=(omegas[best - 1], omegas[best + 1]), method="bounded", options={"xatol": 1e-9 * omegas[best]},
+        )
+        if -refined.fun > gains[best]:
+            return float(-refined.fun), float(refined.x)
+    return float(gains[best]), float(omegas[best])
+
+
+def _below_norm(A, B, C, gamma: float, imag_tol: float) -> bool:
+    """True when gamma < ||G||_inf is certified by direct evaluation of the gain.
+
+    Eigenvalues of H(gamma) within imag_tol (relative to ||H||) of the imaginary
+    axis are candidates; sigma_max(G(j w)) is evaluated at their frequencies and
+    at the midpoints between consecutive ones (between two crossings the gain
+    exceeds gamma on a whole interval), and gamma is below the norm only if some
+    value reaches gamma. A loose imag_tol thus costs evaluations, never a wrong
+    lower bound.
+    """
+    hamiltonian = np.block([[A, B @ B.T / gamma], [-C.T @ C / gamma, -A.T]])
+    eigenvalues = np.linalg.eigvals(hamiltonian)
+    scale = max(1.0, np.linalg.norm(hamiltonian, 1))
+    candidates = eigenvalues[np.abs(eigenvalues.real) < imag_tol * scale]
+    omegas = np.unique(np.abs(candidates.imag))
+    if omegas.size == 0:
+        return False
+    probes = np.concatenate([omegas, 0.5 * (omegas[1:] + omegas[:-1])])
+    return bool(np.max(frequency_response_gain(A, B, C, probes)) >= gamma * (1 - 1e-12))
+
+
+def hinf_norm_hamiltonian(A, B, C, lower: float = 0.0, rtol: float = 1e-6, imag_tol: float = 1e-5) -> float:
+    """Upper bound within relative rtol of ||C (sI - A)^-1 B||_inf by Hamiltonian bisection."""
+    A, B, C = (np.asarray(m, dtype=float) for m in (A, B, C))
+    poles = _require_stable(A)
+    if B.size == 0 or C.size == 0:
+        return 0.0
+    seed_omegas = np.concatenate([[0.0], np.unique(np.abs(poles))])
+    lower = max(lower, float(np.max(frequency_response_gain(A, B, C, seed_omegas))))
+    if lower == 0.0:
+        return 0.0
+    upper = 2.0 * lower
+    while _below_norm(A, B, C, upper, imag_tol):
+        lower, upper = upper, 2.0 * upper
+    while upper - lower > rtol * lower:
+        middle = 0.5 * (lower + upper)
+        if _below_norm(A, B, C, middle, imag_tol):
+            lower = middle
+        else:
+            upper = middle
+    return float(upper)
+
+
+def hinf_norm(A, B, C, rtol: float = 1e-6, sweep_points: int = 2000) -> HinfNorm:
+    """H-infinity norm by Hamiltonian bisection, cross-checked by a dense frequency sweep.
+
+    Raises RuntimeError if the sweep's lower bound exceeds the bisection's upper
+    bound (beyond rtol), which would mean one of the two is wrong.
+    """
+    A, B, C = (np.asarray(m, dtype=float) for m in (A, B, C))
+    sweep, omega = peak_gain_sweep(A, B, C, sweep_points)
+    value = hinf_norm_hamiltonian(A, B, C, lower=0.0, rtol=rtol)
+    if sweep > value * (1 + 10 * rtol):
+        raise RuntimeError(f"H-infinity cross-check failed: sweep peak {sweep:.9g} > Hamiltonian bound {value:.9g}")
+    return HinfNorm(value=value, sweep_peak=sweep, peak_frequency=omega)
