@@ -108,6 +108,10 @@ def test_two_bipeds_on_crossing_routes_keep_the_minimum_separation(domain):
         gaps = []
 
         def walk(t, dt=0.05):  # a kinematic stand-in for the walking robots: follow the latest plan at `speed`
+            if not all(h.plans[n] for n in start):
+                for n in start:
+                    h.odom_pub[n].publish(odom(t, position[n]))
+                return  # nobody moves before both have a plan, so that they really meet
             for n in start:
                 plan = h.plans[n][-1] if h.plans[n] else np.zeros((0, 3))
                 step = np.zeros(2)
@@ -122,12 +126,13 @@ def test_two_bipeds_on_crossing_routes_keep_the_minimum_separation(domain):
                 velocity[n] = step / dt
                 position[n] = position[n] + step
                 h.odom_pub[n].publish(odom(t, position[n], velocity[n]))
-            if all(h.plans[n] for n in start):
-                gaps.append(np.linalg.norm(position[ME] - position[OTHER]))
+            gaps.append(np.linalg.norm(position[ME] - position[OTHER]))
 
         arrived = lambda: all(np.linalg.norm(position[n] - goal[n][:2]) < 0.2 for n in start)  # noqa: E731
         took = probe.advance_until(arrived, 80.0, on_step=walk)
-        assert took < 80.0, f"not both arrived: {position}"
+        if took >= 80.0:
+            logs = "\n".join(stop_node(p) for p in procs)
+            raise AssertionError(f"not both arrived: {position}\n{logs}")
         assert min(gaps) >= separation - 0.05, f"closest approach {min(gaps):.2f} m"
         # the route of the one that yielded (larger namespace) is not the straight line
         assert any(np.abs(p[:, 0] - 6.0).max() > 0.3 for p in h.plans[OTHER] if len(p)) or \

@@ -17,6 +17,8 @@ def test_goal_change_is_a_decision_only_beyond_tolerance():
     assert goal_changed((1.0, 2.0), (1.2, 2.0), tolerance=0.05)
     route = np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]])
     assert goal_changed(route, route[:1]) and not goal_changed(route, route.copy())
+    empty = np.zeros((0, 3))  # a task with no waypoints, sent twice (crashed the node once)
+    assert not goal_changed(empty, empty.copy()) and goal_changed(empty, route)
 
 
 def test_obstacle_appearing_mid_path_triggers_a_replan_around_it():
@@ -89,7 +91,9 @@ def test_detour_around_replaces_only_the_blocked_stretch_or_holds():
     path, holding = detour_around(planner, route)
     assert not holding and np.allclose(path[0, :2], route[0, :2]) and np.allclose(path[-1, :2], route[-1, :2])
     dense = densify(path)
-    assert np.hypot(dense[:, 0] - 10.0, dense[:, 1] - 5.0).min() > 0.75 + 0.25 - 1e-6  # clear of the disc
+    # Clear of the disc; OMPL checks motions at a finite resolution, so a chord
+    # between two checked states may graze it by a fraction of a millimetre.
+    assert np.hypot(dense[:, 0] - 10.0, dense[:, 1] - 5.0).min() > 0.75 + 0.25 - 1e-3
     assert true_clearance(grid, dense).min() >= 0.25
     assert np.allclose(path[:50, :2], route[:50, :2])  # untouched before the disc
     walled = GridPlanner(GridValidity(grid, 0.25, [(10.0, y, 0.75) for y in np.arange(0.0, 10.5, 0.5)]), CONFIG)

@@ -53,6 +53,7 @@ PARAMETERS = {
     "speed": (0.15, "Own walking speed for the prediction, m/s"),
     "waypoint_tolerance": (0.3, "A waypoint counts as reached within this distance, m"),
     "check_period": (0.5, "Period of the conflict check and of retries, sim s"),
+    "stale_after": (1.0, "Another agent's odom older than this (sim s) is predicted standing still"),
 }
 
 
@@ -66,6 +67,7 @@ class PathPlannerNode(Node):
         self.allow_unknown = p["allow_unknown"]
         self.min_separation, self.horizon, self.speed = p["min_separation"], p["horizon"], p["speed"]
         self.tolerance = p["waypoint_tolerance"]
+        self.stale_after = p["stale_after"]
         self.me = self.get_namespace()
         self.log = ReplanLog()
 
@@ -74,7 +76,7 @@ class PathPlannerNode(Node):
         self.next_target = 0
         self.task_id = ""
         self.position: Optional[np.ndarray] = None
-        self.others: Dict[str, AgentPrediction] = {}
+        self.others: Dict[str, tuple] = {}  # name -> (sim time received, AgentPrediction)
         self.path = np.zeros((0, 3))
         self.holding = False
         self.last_error = PlanError.NONE
@@ -134,7 +136,7 @@ class PathPlannerNode(Node):
 
     def _on_other_odom(self, name: str, msg: Odometry) -> None:
         _, position, _, velocity, _ = odometry_to_arrays(msg)
-        self.others[name] = AgentPrediction(name, tuple(position[:2]), tuple(velocity[:2]))
+        self.others[name] = (self._now(), AgentPrediction(name, tuple(position[:2]), tuple(velocity[:2])))
 
     def _on_timer(self) -> None:
         if self.planner is None or self.position is None or self.next_target >= len(self.targets):
@@ -147,8 +149,14 @@ class PathPlannerNode(Node):
             self.replan(ReplanReason.AGENT_CONFLICT)
 
     def _higher_priority(self) -> List[AgentPrediction]:
-        """Agents we yield to: smaller namespaces (the other agent keeps its path)."""
-        return [a for name, a in self.others.items() if name < self.me]
+        """Agents we yield to: smaller namespaces (the other agent keeps its path).
+
+        An agent not heard from for ``stale_after`` is predicted where it was
+        last seen, standing still, rather than sweeping on with an old velocity.
+        """
+        now = self._now()
+        return [a if now - seen <= self.stale_after else AgentPrediction(a.name, a.position)
+                for name, (seen, a) in self.others.items() if name < self.me]
 
     # ---------------------------------------------------------- planning
     def replan(self, reason: ReplanReason) -> None:

@@ -58,7 +58,11 @@ def goal_changed(old_goal, new_goal, tolerance: float = 0.05) -> bool:
     if new_goal is None:
         return True
     old_goal, new_goal = np.asarray(old_goal, float), np.asarray(new_goal, float)
-    return old_goal.shape != new_goal.shape or bool(np.max(np.linalg.norm(old_goal[..., :2] - new_goal[..., :2], axis=-1)) > tolerance)
+    if old_goal.shape != new_goal.shape:
+        return True
+    if old_goal.size == 0:  # two empty waypoint lists: nothing changed
+        return False
+    return bool(np.max(np.linalg.norm(old_goal[..., :2] - new_goal[..., :2], axis=-1)) > tolerance)
 
 
 def remaining_path(path, position) -> np.ndarray:
