@@ -64,3 +64,30 @@ def test_duration_ends_run_with_exit_0_and_summary(ros_env):
     assert result.returncode == 0, out
     assert "reached 10 sim s" in out and "summary:" in out
     assert not [p for p in child_pids(out) if pid_alive(p)]
+
+
+def test_a_required_child_dying_stops_the_rest_and_names_it(ros_env):
+    import os
+    import re
+
+    launcher = start_launcher(ros_env, "--duration", "600")
+    lines = []
+    victim = None
+    try:
+        deadline = time.monotonic() + 60
+        while victim is None and time.monotonic() < deadline:
+            line = launcher.stdout.readline()
+            lines.append(line)
+            if "/team_1/biped_3/behavior (pid" in line:
+                victim = int(re.search(r"\(pid (\d+)\)", line).group(1))
+        assert victim is not None, "".join(lines)
+        os.kill(victim, signal.SIGKILL)
+        rest, _ = launcher.communicate(timeout=30)
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+            launcher.wait()
+    out = "".join(lines) + rest
+    assert launcher.returncode == 1, out
+    assert "required node /team_1/biped_3/behavior killed by SIGKILL" in out, out
+    assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"
