@@ -57,13 +57,21 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
     assert not [p for p in pids if pid_alive(p)], "orphan child processes"
 
 
-def test_duration_ends_run_with_exit_0_and_summary(ros_env):
-    result = subprocess.run(launcher_cmd(DEFAULT_SCENARIO, "--duration", "10"), env=ros_env,
+def test_duration_ends_run_with_exit_0_summary_and_report(ros_env, tmp_path):
+    import json
+
+    result = subprocess.run(launcher_cmd(DEFAULT_SCENARIO, "--duration", "10", "--out", str(tmp_path)), env=ros_env,
                             capture_output=True, text=True, timeout=240)
     out = result.stdout + result.stderr
     assert result.returncode == 0, out
     assert "reached 10 sim s" in out and "summary:" in out
     assert not [p for p in child_pids(out) if pid_alive(p)]
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["exit_code"] == 0 and report["sim_time_s"] >= 10.0
+    assert sorted(report["agents"]) == sorted(AGENTS)
+    for ns, agent in report["agents"].items():  # odometry recorded all along, a behaviour for every agent
+        assert agent["final_position"] is not None and agent["behaviors"], (ns, agent)
+    assert (tmp_path / "mission.png").stat().st_size > 10_000
 
 
 def test_a_required_child_dying_stops_the_rest_and_names_it(ros_env):

@@ -17,6 +17,7 @@ from typing import List, Optional
 
 from urts_bringup.node_plan import plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
+from urts_bringup.run_report import write_report
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 
 #: Wall seconds to wait for the sim's first /clock before calling the start failed.
@@ -62,6 +63,8 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     parser.add_argument("scenario", nargs="?", help="scenario YAML (default: the built-in default scenario)")
     parser.add_argument("--duration", type=float, help="sim seconds to run, then stop cleanly (default: the scenario's)")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID for every node (default: $ROS_DOMAIN_ID or 0)")
+    parser.add_argument("--out", type=Path,
+                        help="folder for report.json and mission.png (default: out/run-<scenario>-<date-time>)")
     args = parser.parse_args(argv)
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration must be positive, got {args.duration}")
@@ -90,6 +93,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"urts run: invalid scenario, nothing started:\n{exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     duration = args.duration if args.duration is not None else scenario.duration
+    out_dir = args.out or Path("out") / f"run-{scenario.name}-{time.strftime('%Y%m%d-%H%M%S')}"
 
     env = child_env(args.domain_id)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
@@ -111,7 +115,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
 
     from urts_bringup.monitor import Monitor  # rclpy import after validation: bad input fails fast
-    monitor = Monitor()
+    monitor = Monitor([a.namespace for a in agents])
     supervisor = Supervisor(env, console.line)
     wall0 = time.monotonic()
     code = 0
@@ -128,6 +132,8 @@ def main(argv: Optional[List[str]] = None) -> int:
         progress = monitor.progress
         wall = time.monotonic() - wall0
         console.line(summary(scenario, progress, wall))
+        written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission)
+        console.line(f"[launcher] report: {', '.join(str(p) for p in written)}")
         monitor.close()
     return code
 

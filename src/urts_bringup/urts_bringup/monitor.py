@@ -1,4 +1,5 @@
-"""The launcher's own small rclpy node: watches /clock, /detections and /mission for progress and --duration."""
+"""The launcher's own small rclpy node: watches /clock, /detections and /mission for progress and --duration,
+and records each agent's odometry and behaviour for the run report."""
 from __future__ import annotations
 
 import time
@@ -11,7 +12,8 @@ from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 
 from urts_common import topics
-from urts_common.conversions import seconds
+from urts_common.conversions import odometry_to_arrays, point_to_array, seconds
+from urts_bringup.run_report import Recording
 
 
 @dataclass
@@ -30,15 +32,23 @@ class Progress:
 
 
 class Monitor:
-    def __init__(self):
-        from urts_interfaces.msg import MissionStatus, TargetDetectionArray
+    def __init__(self, agents=()):
+        """``agents``: the namespaces whose odom and behavior are recorded."""
+        from nav_msgs.msg import Odometry
+        from urts_interfaces.msg import BehaviorState, MissionStatus, TargetDetectionArray
         rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = Node("urts_launcher")
         self.progress = Progress()
+        self.recording = Recording()
         qos = topics.qos_profiles()
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos_profile_sensor_data)
         self.node.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["events"])
         self.node.create_subscription(MissionStatus, topics.MISSION, self._on_mission, qos["latched"])
+        for ns in agents:
+            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}",
+                                          lambda msg, ns=ns: self._on_odom(ns, msg), qos["sensor"])
+            self.node.create_subscription(BehaviorState, f"{ns}/{topics.BEHAVIOR}",
+                                          lambda msg, ns=ns: self._on_behavior(ns, msg), qos["latched"])
 
     def _on_clock(self, msg: Clock) -> None:
         t = seconds(msg.clock)
@@ -50,6 +60,14 @@ class Monitor:
     def _on_detections(self, msg) -> None:
         for d in msg.detections:
             self.progress.victims_found.add(d.victim_id)
+            self.recording.add_detection(self.progress.sim_time, d.victim_id, d.agent, point_to_array(d.position))
+
+    def _on_odom(self, namespace: str, msg) -> None:
+        t, position, *_ = odometry_to_arrays(msg)
+        self.recording.add_odom(namespace, t, position)
+
+    def _on_behavior(self, namespace: str, msg) -> None:
+        self.recording.add_behavior(namespace, self.progress.sim_time, msg.name)
 
     def _on_mission(self, msg) -> None:
         self.progress.mission = msg

@@ -1,0 +1,127 @@
+"""What a run leaves behind: ``report.json`` and ``mission.png`` in the run's output folder.
+
+ROS-free: it takes the scenario and what the launcher's monitor recorded
+(plain lists), so it can be tested and re-plotted without DDS.
+"""
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Dict, List, Tuple
+
+#: Odometry is kept every this many sim seconds per agent: enough for a plot of a 20 m area.
+TRACK_PERIOD = 0.1
+
+
+@dataclass
+class Recording:
+    """Per-agent tracks (t, x, y, z), behaviour changes (t, name) and detections."""
+
+    tracks: Dict[str, List[Tuple[float, float, float, float]]] = field(default_factory=dict)
+    behaviors: Dict[str, List[Tuple[float, str]]] = field(default_factory=dict)
+    detections: List[dict] = field(default_factory=list)
+
+    def add_odom(self, agent: str, t: float, position) -> None:
+        track = self.tracks.setdefault(agent, [])
+        if not track or t - track[-1][0] >= TRACK_PERIOD - 1e-9:  # stamps are floats: 0.3 - 0.2 < 0.1
+            track.append((t, float(position[0]), float(position[1]), float(position[2])))
+
+    def add_behavior(self, agent: str, t: float, name: str) -> None:
+        history = self.behaviors.setdefault(agent, [])
+        if not history or history[-1][1] != name:
+            history.append((t, name))
+
+    def add_detection(self, t: float, victim_id: str, agent: str, position) -> None:
+        if all(d["victim"] != victim_id for d in self.detections):
+            self.detections.append({"t": t, "victim": victim_id, "agent": agent,
+                                    "position": [float(v) for v in position]})
+
+
+def report_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, mission=None) -> dict:
+    agents = {}
+    for spec in scenario.agents():
+        track = recording.tracks.get(spec.namespace, [])
+        path_length = sum(((b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2 + (b[3] - a[3]) ** 2) ** 0.5
+                          for a, b in zip(track, track[1:]))
+        history = recording.behaviors.get(spec.namespace, [])
+        agents[spec.namespace] = {
+            "type": spec.kind,
+            "spawn": list(spec.spawn),
+            "final_position": list(track[-1][1:]) if track else None,
+            "distance_travelled_m": round(path_length, 3),
+            "behaviors": [{"t": round(t, 3), "behavior": name} for t, name in history],
+            "final_behavior": history[-1][1] if history else None,
+        }
+    report = {
+        "scenario": scenario.name,
+        "scenario_file": scenario.path,
+        "exit_code": exit_code,
+        "sim_time_s": round(sim_time, 3),
+        "wall_time_s": round(wall, 3),
+        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
+        "victims_total": len(scenario.victims),
+        "victims_found": len(recording.detections),
+        "detections": recording.detections,
+        "agents": agents,
+    }
+    if mission is not None:
+        report["mission"] = {"tasks_done": mission.tasks_done, "tasks_active": mission.tasks_active,
+                             "tasks_pending": mission.tasks_pending, "coverage": mission.coverage}
+    return report
+
+
+def plot_mission(scenario, recording: Recording, path: Path) -> None:
+    """Top view of the area: obstacles, victims (found or not), every agent's track and detections."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Polygon
+
+    fig, ax = plt.subplots(figsize=(7.5, 7.5))
+    ax.set_xlim(0.0, scenario.area.size_x)
+    ax.set_ylim(0.0, scenario.area.size_y)
+    ax.set_aspect("equal")
+    for obstacle in scenario.obstacles:
+        ax.add_patch(Polygon(obstacle.footprint(), closed=True, color="0.45"))
+    found = {d["victim"] for d in recording.detections}
+    for victim in scenario.victims:
+        hit = victim.id in found
+        ax.plot(*victim.position, marker="*", markersize=16, color="tab:green" if hit else "tab:red",
+                markeredgecolor="k", linestyle="none")
+        ax.annotate(f"{victim.id} ({'found' if hit else 'not found'})", victim.position,
+                    textcoords="offset points", xytext=(8, 6), fontsize=8)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for k, spec in enumerate(scenario.agents()):
+        color = colors[k % len(colors)]
+        ax.plot(spec.spawn[0], spec.spawn[1], marker="o", color=color, markeredgecolor="k", linestyle="none")
+        track = recording.tracks.get(spec.namespace, [])
+        history = recording.behaviors.get(spec.namespace, [])
+        last = f", ends {history[-1][1]}" if history else ""
+        if track:
+            xs, ys = [p[1] for p in track], [p[2] for p in track]
+            ax.plot(xs, ys, color=color, linewidth=1.5, label=f"{spec.namespace}{last}")
+            ax.plot(xs[-1], ys[-1], marker="s", color=color, markeredgecolor="k", linestyle="none")
+        else:
+            ax.plot([], [], color=color, label=f"{spec.namespace} (no odometry){last}")
+    for d in recording.detections:
+        ax.plot(d["position"][0], d["position"][1], marker="x", markersize=12, color="k", linestyle="none")
+    ax.set_xlabel("x (m, map frame)")
+    ax.set_ylabel("y (m, map frame)")
+    ax.set_title(f"{scenario.name}: tracks (o spawn, s end), victims (* green found), detections (x)", fontsize=9)
+    ax.legend(loc="upper right", fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_report(out_dir: Path, scenario, recording: Recording, sim_time: float, wall: float, exit_code: int,
+                 mission=None) -> List[Path]:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    report_path = out_dir / "report.json"
+    report_path.write_text(json.dumps(report_dict(scenario, recording, sim_time, wall, exit_code, mission), indent=2))
+    plot_path = out_dir / "mission.png"
+    plot_mission(scenario, recording, plot_path)
+    return [report_path, plot_path]

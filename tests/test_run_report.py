@@ -1,0 +1,37 @@
+"""The run report without DDS: what the monitor records becomes report.json and mission.png."""
+import json
+
+import pytest
+
+from support import DEFAULT_SCENARIO
+from urts_bringup.run_report import TRACK_PERIOD, Recording, write_report
+from urts_common.scenario import load_scenario
+
+
+def test_recording_subsamples_tracks_and_keeps_changes_only():
+    rec = Recording()
+    for k in range(101):  # 1 s of odometry at 100 Hz along x
+        rec.add_odom("/team_1/biped_2", 0.01 * k, (0.01 * k, 0.0, 0.3))
+    assert len(rec.tracks["/team_1/biped_2"]) == pytest.approx(1.0 / TRACK_PERIOD + 1, abs=1)
+    for t, name in [(0.0, "STANDING"), (0.5, "STANDING"), (1.0, "WALKING"), (2.0, "STANDING")]:
+        rec.add_behavior("/team_1/biped_2", t, name)
+    assert [n for _, n in rec.behaviors["/team_1/biped_2"]] == ["STANDING", "WALKING", "STANDING"]
+    rec.add_detection(3.0, "v1", "/team_1/uav", (5.0, 5.0, 0.0))
+    rec.add_detection(4.0, "v1", "/team_1/biped_2", (5.0, 5.0, 0.0))  # reported again by another agent
+    assert [d["agent"] for d in rec.detections] == ["/team_1/uav"]
+
+
+def test_report_json_and_plot(tmp_path):
+    scenario = load_scenario(DEFAULT_SCENARIO)
+    rec = Recording()
+    for k in range(50):
+        rec.add_odom("/team_1/biped_2", 0.1 * k, (1.0 + 0.02 * k, 2.0, 0.3))
+    rec.add_behavior("/team_1/biped_2", 0.0, "WALKING")
+    rec.add_detection(2.0, scenario.victims[0].id, "/team_1/uav", (*scenario.victims[0].position, 0.0))
+    written = write_report(tmp_path / "run", scenario, rec, sim_time=5.0, wall=10.0, exit_code=0)
+    report = json.loads(written[0].read_text())
+    biped = report["agents"]["/team_1/biped_2"]
+    assert biped["distance_travelled_m"] == pytest.approx(0.98, abs=1e-6)
+    assert biped["final_behavior"] == "WALKING" and report["agents"]["/team_1/uav"]["final_position"] is None
+    assert (report["victims_found"], report["victims_total"], report["real_time_factor"]) == (1, 3, 0.5)
+    assert written[1].name == "mission.png" and written[1].stat().st_size > 10_000
