@@ -21,13 +21,19 @@ from urts_motion.core.kinematics import biped_ik, rot_z  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
 
 
-def best_of(fn, repeats):
-    times = []
+def timed(fn, repeats):
+    """Median wall and median CPU (process) time of ``repeats`` calls, in s.
+
+    The dev box is shared: the CPU time shows what the code costs when other
+    jobs stretch the wall time.
+    """
+    wall, cpu = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        w0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), float(np.median(times))
+        wall.append(time.perf_counter() - w0)
+        cpu.append(time.process_time() - c0)
+    return float(np.median(wall)), float(np.median(cpu))
 
 
 def main():
@@ -40,9 +46,9 @@ def main():
     path = [[0.0, 0.0], [length, 0.0]]
     pattern = plan_walk(model, path)
     n_steps = len(pattern.timeline.steps)
-    best, median = best_of(lambda: plan_walk(model, path), 5)
+    wall, cpu = timed(lambda: plan_walk(model, path), 21)
     print(f"pattern generation, {n_steps} steps, {len(pattern.t)} samples at {model.params.dt * 1e3:.0f} ms: "
-          f"best {best * 1e3:.1f} ms, median {median * 1e3:.1f} ms")
+          f"median {wall * 1e3:.1f} ms wall, {cpu * 1e3:.1f} ms CPU (21 runs)")
     robot = model.robot
     rot = rot_z(pattern.pelvis_yaw)
     g = pattern.gait
@@ -51,8 +57,8 @@ def main():
     def batch():
         biped_ik(robot, pattern.pelvis, rot, g.ankle["left"], g.foot_rotation["left"], g.ankle["right"], g.foot_rotation["right"])
 
-    best, _ = best_of(batch, 10)
-    print(f"IK, vectorised over {k} samples: {best / k * 1e6:.2f} us per sample (both legs)")
+    wall, cpu = timed(batch, 21)
+    print(f"IK, vectorised over {k} samples: median {wall / k * 1e6:.2f} us wall, {cpu / k * 1e6:.2f} us CPU per sample (both legs)")
     idx = np.random.default_rng(0).integers(0, k, 2000)
 
     def single():
@@ -60,8 +66,9 @@ def main():
             biped_ik(robot, pattern.pelvis[i], rot[i], g.ankle["left"][i], g.foot_rotation["left"][i],
                      g.ankle["right"][i], g.foot_rotation["right"][i])
 
-    best, _ = best_of(single, 3)
-    print(f"IK, one sample per call: {best / len(idx) * 1e6:.1f} us per sample (both legs)")
+    wall, cpu = timed(single, 7)
+    print(f"IK, one sample per call: median {wall / len(idx) * 1e6:.1f} us wall, {cpu / len(idx) * 1e6:.1f} us CPU "
+          f"per sample (both legs, {len(idx)} calls x 7)")
     if args.walk:
         from walking_sim import simulate_walk
 

@@ -5,6 +5,7 @@ import pytest
 from urts_common.robots import BIPED_JOINT_NAMES, BipedParams
 from urts_common.urdf import biped_urdf_file
 from urts_motion.core.kinematics import biped_ik, joint_limits, leg_fk, leg_ik, rot_z
+from urts_motion.core.mass_model import MassModel, com_of_links, link_positions
 
 ROBOT = BipedParams()
 
@@ -77,5 +78,48 @@ def test_fk_matches_pybullet_link_frames():
                     rot = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
                     assert np.allclose(state[4], frames.positions[j], atol=1e-6)
                     assert np.allclose(rot, frames.rotations[j], atol=1e-6)
+    finally:
+        pb.disconnect(client)
+
+
+def test_single_sample_ik_matches_the_batched_form():
+    """biped_ik on one sample runs the formulas on floats: same answers and flags as the batch."""
+    q = np.concatenate([_workspace_samples(300, seed=5), _workspace_samples(300, seed=6)], axis=1)
+    q[::7, 0] = 1.3  # some hip yaws beyond their limit
+    pelvis_pos, pelvis_rot = np.array([0.3, 0.1, 0.4]), rot_z(-0.5)
+    fl = leg_fk(ROBOT, "left", q[:, :6], pelvis_pos, pelvis_rot)
+    fr = leg_fk(ROBOT, "right", q[:, 6:], pelvis_pos, pelvis_rot)
+    fl.ankle[::11] += [0.0, 0.0, -0.3]  # and some out of reach
+    batch = biped_ik(ROBOT, pelvis_pos, pelvis_rot, fl.ankle, fl.foot_rotation, fr.ankle, fr.foot_rotation)
+    assert batch.outside_limits.any() and batch.unreachable.any()
+    for i in range(len(q)):
+        one = biped_ik(ROBOT, pelvis_pos, pelvis_rot, fl.ankle[i], fl.foot_rotation[i], fr.ankle[i], fr.foot_rotation[i])
+        assert np.allclose(one.q, batch.q[i], atol=1e-12)
+        for flag in ("outside_limits", "unreachable", "near_straight_knee"):
+            assert (getattr(one, flag) == getattr(batch, flag)[i]).all(), flag
+
+
+def test_link_coms_match_pybullet():
+    """mass_model's link CoMs (and so the whole-body CoM the pelvis solve
+    matches) against pybullet's on the URDF the simulator loads."""
+    model = MassModel.from_params(ROBOT)
+    client = pb.connect(pb.DIRECT)
+    try:
+        pos, yaw = np.array([0.2, -0.1, 0.5]), 0.4
+        body = pb.loadURDF(biped_urdf_file(ROBOT), pos, pb.getQuaternionFromEuler([0, 0, yaw]),
+                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        q = np.concatenate([_workspace_samples(5, seed=7), _workspace_samples(5, seed=8)], axis=1)
+        links = link_positions(model, pos, rot_z(yaw), q)
+        base_com = np.array(pb.getBasePositionAndOrientation(body, physicsClientId=client)[0])
+        for k, row in enumerate(q):
+            for j, value in enumerate(row):
+                pb.resetJointState(body, j, float(value), physicsClientId=client)
+            leg_coms = [pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=client)[0] for j in range(12)]
+            assert np.allclose(links[k, -12:], leg_coms, atol=1e-9)
+            masses = [pb.getDynamicsInfo(body, j, physicsClientId=client)[0] for j in range(-1, pb.getNumJoints(body, physicsClientId=client))]
+            coms = [base_com] + [pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=client)[0]
+                                 for j in range(pb.getNumJoints(body, physicsClientId=client))]
+            whole = np.average(coms, axis=0, weights=masses)
+            assert np.allclose(com_of_links(model, links[k]), whole, atol=1e-9)
     finally:
         pb.disconnect(client)

@@ -46,6 +46,27 @@ def test_tracker_resumes_from_its_state():
     assert np.allclose(tail.position, whole.position[150:], atol=1e-12)
 
 
+def test_tracker_block_recursion_is_the_control_law():
+    """track_zmp runs the loop block by block; step the law of the module
+    docstring sample by sample from a moving start and compare."""
+    gains = preview_gains(PreviewParams(com_height=0.22))
+    rng = np.random.default_rng(4)
+    k_total = 300  # more than two blocks and a partial one
+    ref = np.cumsum(rng.normal(scale=2e-3, size=(k_total, 2)), axis=0)
+    start = LipmState(rng.normal(scale=0.01, size=(3, 2)), rng.normal(scale=0.01, size=2))
+    out = track_zmp(gains, ref, start)
+    n = gains.params.preview_steps
+    padded = np.vstack([ref, np.repeat(ref[-1:], n, axis=0)])
+    x, err = start.x.copy(), start.error_sum.copy()
+    for k in range(k_total):
+        assert np.allclose(x[0], out.position[k], atol=1e-12) and np.allclose(x[2], out.acceleration[k], atol=1e-10)
+        assert np.allclose(err, out.error_sum[k], atol=1e-12)
+        err = err + gains.c[0] @ x - ref[k]
+        u = -gains.g_integral * err - gains.g_state @ x - gains.g_preview @ padded[k + 1:k + 1 + n]
+        x = gains.a @ x + gains.b @ u[None]
+    assert np.allclose(x, out.final.x, atol=1e-10) and np.allclose(err, out.final.error_sum, atol=1e-12)
+
+
 def test_linear_interpolation_has_paper_length():
     pts = np.array([[0, 0], [1, 0], [1, 2], [3, 2]], float)
     dense = linear_interpolation(pts, 7)

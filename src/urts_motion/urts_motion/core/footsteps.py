@@ -112,15 +112,14 @@ def sole_corners(foot: Foothold, robot: BipedParams) -> np.ndarray:
 
 
 def polygon_gap(a: np.ndarray, b: np.ndarray) -> float:
-    """Separation of two convex polygons along their best separating axis (<0: overlap)."""
-    best = -np.inf
-    for poly in (a, b):
-        edges = np.roll(poly, -1, axis=0) - poly
-        for e in edges:
-            n = np.array([-e[1], e[0]]) / np.linalg.norm(e)
-            pa, pb = a @ n, b @ n
-            best = max(best, pb.min() - pa.max(), pa.min() - pb.max())
-    return float(best)
+    """Separation of two convex polygons along their best separating axis (<0: overlap).
+
+    The candidate axes are the edge normals of both polygons, all projected at once.
+    """
+    edges = np.vstack([np.roll(a, -1, axis=0) - a, np.roll(b, -1, axis=0) - b])
+    normals = np.column_stack([-edges[:, 1], edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+    pa, pb = a @ normals.T, b @ normals.T  # (corners, axes)
+    return float(np.max(np.maximum(pb.min(axis=0) - pa.max(axis=0), pa.min(axis=0) - pb.max(axis=0))))
 
 
 def relative_pose(stance: Foothold, foot: Foothold):

@@ -22,6 +22,7 @@ last double support that brings the ZMP back between the feet, and standing.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from typing import List
 
 import numpy as np
@@ -134,6 +135,16 @@ class GaitSamples:
     step_index: np.ndarray  # (K,) index into timeline.steps, -1 before, len(steps) after
 
 
+@lru_cache(maxsize=1)
+def _swing_basis():
+    """The swing-ankle spline's basis: the quintic through (0, a0), (0.5, apex),
+    (1, a1) with zero first and second derivatives at both ends is linear in
+    (a0, apex, a1), so it is this spline of the identity times those points
+    (one spline for every step instead of one fit per step)."""
+    zero = np.zeros(3)
+    return make_interp_spline([0.0, 0.5, 1.0], np.eye(3), k=5, bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))
+
+
 def sample_gait(timeline: Timeline, t: np.ndarray, robot: BipedParams, gait: GaitParams, ground: GroundHeight = flat_ground) -> GaitSamples:
     """ZMP reference, ankle poses and support state at times ``t``."""
     t = np.asarray(t, float)
@@ -173,12 +184,8 @@ def sample_gait(timeline: Timeline, t: np.ndarray, robot: BipedParams, gait: Gai
             a0, a1 = ankle_of(step.swing_from, robot), ankle_of(step.swing_to, robot)
             apex = 0.5 * (a0 + a1)
             apex[2] = max(a0[2], a1[2]) + gait.step_height
-            zero = np.zeros(3)
-            spline = make_interp_spline(
-                [0.0, 0.5, 1.0], np.vstack([a0, apex, a1]), k=5, bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)])
-            )
             tau = (t[ss] - step.t_lift) / (step.t_land - step.t_lift)
-            ankle[swing][ss] = spline(tau)
+            ankle[swing][ss] = _swing_basis()(tau) @ np.vstack([a0, apex, a1])
             dyaw = float(wrap_angle(step.swing_to.yaw - step.swing_from.yaw))
             yaw[swing][ss] = step.swing_from.yaw + dyaw * smoothstep5(tau)
         zmp_prev = target

@@ -10,10 +10,12 @@ distance, the ankle pitch and roll from that vector seen in the foot frame,
 and the hip angles from the remaining rotation.
 
 All functions broadcast over leading sample dimensions, so one call solves a
-whole walking pattern (the IK benchmark times both forms).
+whole walking pattern; ``biped_ik`` on a single sample runs the same IK
+formulas on Python floats instead (the IK benchmark times both forms).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,31 +30,21 @@ SIDES = {"left": 1.0, "right": -1.0}
 #: change in hip height.
 STRAIGHT_KNEE_GUARD = 0.05
 
+#: A joint counts as outside its limits only beyond this (rad): round-off at a limit is not a violation.
+LIMIT_TOLERANCE = 1e-9
 
-def _rotation(angle, i: int, j: int, sign: float):
-    """Rotation about the axis not in (i, j); filled in place (np.stack is slow)."""
+
+def rot_z(angle):
+    """Rotations about z, (..., 3, 3); filled in place (np.stack is slow)."""
     angle = np.asarray(angle, dtype=float)
     c, s = np.cos(angle), np.sin(angle)
     r = np.zeros(angle.shape + (3, 3))
-    k = 3 - i - j
-    r[..., k, k] = 1.0
-    r[..., i, i] = c
-    r[..., j, j] = c
-    r[..., i, j] = -sign * s
-    r[..., j, i] = sign * s
+    r[..., 2, 2] = 1.0
+    r[..., 0, 0] = c
+    r[..., 1, 1] = c
+    r[..., 0, 1] = -s
+    r[..., 1, 0] = s
     return r
-
-
-def rot_x(a):
-    return _rotation(a, 1, 2, 1.0)
-
-
-def rot_y(a):
-    return _rotation(a, 0, 2, -1.0)
-
-
-def rot_z(a):
-    return _rotation(a, 0, 1, 1.0)
 
 
 def _wrap(angle):
@@ -85,24 +77,127 @@ class LegFrames:
         return self.rotations[..., 5, :, :]
 
 
+def _post_rotate(rot, c, s, axis: int):
+    """``rot @ R_axis(angle)`` from its columns (an elementary rotation mixes two of them).
+
+    Batched 3x3 products are the cost of the FK; two scaled column sums are
+    several times cheaper than np.matmul on stacks of tiny matrices.
+    """
+    i, j = {0: (1, 2), 1: (2, 0), 2: (0, 1)}[axis]
+    out = np.empty(rot.shape)
+    ci, cj = rot[..., :, i], rot[..., :, j]
+    c, s = c[..., None], s[..., None]
+    out[..., :, axis] = rot[..., :, axis]
+    out[..., :, i] = c * ci + s * cj
+    out[..., :, j] = c * cj - s * ci
+    return out
+
+
 def leg_fk(params: BipedParams, side: str, q, pelvis_pos=None, pelvis_rot=None) -> LegFrames:
     """Forward kinematics of one leg; ``q[..., 6]`` in LEG_JOINTS order."""
     q = np.asarray(q, dtype=float)
     batch = q.shape[:-1]
     p0 = np.zeros(batch + (3,)) if pelvis_pos is None else np.broadcast_to(pelvis_pos, batch + (3,))
     r0 = np.broadcast_to(np.eye(3), batch + (3, 3)) if pelvis_rot is None else np.broadcast_to(pelvis_rot, batch + (3, 3))
-    hip = p0 + r0 @ hip_offset(params, side)
-    r_yaw = r0 @ rot_z(q[..., 0])
-    r_roll = r_yaw @ rot_x(q[..., 1])
-    r_thigh = r_roll @ rot_y(q[..., 2])
-    knee = hip + r_thigh @ np.array([0.0, 0.0, -params.thigh])
-    r_shank = r_thigh @ rot_y(q[..., 3])
-    ankle = knee + r_shank @ np.array([0.0, 0.0, -params.shank])
-    r_ankle_pitch = r_shank @ rot_y(q[..., 4])
-    r_foot = r_ankle_pitch @ rot_x(q[..., 5])
+    offset = hip_offset(params, side)
+    hip = p0 + r0[..., :, 1] * offset[1] + r0[..., :, 2] * offset[2]
+    # The three pitch joints share the y axis: thigh, shank and ankle-pitch
+    # link are the roll link turned by the running sums of their angles.
+    angles = np.concatenate([q[..., :2], np.cumsum(q[..., 2:5], axis=-1), q[..., 5:]], axis=-1)
+    c, s = np.cos(angles), np.sin(angles)
+    rotations = np.empty(batch + (6, 3, 3))
+    rotations[..., 0, :, :] = _post_rotate(r0, c[..., 0], s[..., 0], 2)
+    rotations[..., 1, :, :] = _post_rotate(rotations[..., 0, :, :], c[..., 1], s[..., 1], 0)
+    for j in (2, 3, 4):
+        rotations[..., j, :, :] = _post_rotate(rotations[..., 1, :, :], c[..., j], s[..., j], 1)
+    rotations[..., 5, :, :] = _post_rotate(rotations[..., 4, :, :], c[..., 5], s[..., 5], 0)
+    knee = hip - params.thigh * rotations[..., 2, :, 2]
+    ankle = knee - params.shank * rotations[..., 3, :, 2]
     positions = np.stack([hip, hip, hip, knee, ankle, ankle], axis=-2)
-    rotations = np.stack([r_yaw, r_roll, r_thigh, r_shank, r_ankle_pitch, r_foot], axis=-3)
     return LegFrames(positions, rotations)
+
+
+class _Vectorised:
+    """Element-wise maths over numpy arrays (a whole pattern per call)."""
+
+    sqrt, atan2, acos, cos, sin, hypot = np.sqrt, np.arctan2, np.arccos, np.cos, np.sin, np.hypot
+    minimum, select = np.minimum, np.where
+
+    @staticmethod
+    def clip(x, lo, hi):
+        return np.clip(x, lo, hi)
+
+
+class _Scalar:
+    """The same operations on Python floats (math module): one sample per call.
+
+    numpy's per-call overhead (~1 us an operation) makes a single-sample IK
+    through numpy 5-10 times slower than these.
+    """
+
+    sqrt, atan2, acos, cos, sin, hypot = math.sqrt, math.atan2, math.acos, math.cos, math.sin, math.hypot
+    minimum = min
+
+    @staticmethod
+    def select(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def clip(x, lo, hi):
+        return min(max(x, lo), hi)
+
+
+def _leg_ik_terms(xp, params: BipedParams, side: str, p, rot, ankle, foot):
+    """The analytic leg IK on components: ``p``, ``ankle`` 3-sequences and
+    ``rot``, ``foot`` 3x3 nested sequences (``rot[i][j]``) of floats or arrays,
+    evaluated with backend ``xp`` (_Scalar or _Vectorised).
+
+    Returns the six joint angles and the reachability flag.
+    """
+    a, b = params.thigh, params.shank
+    _, hip_y, hip_z = hip_offset(params, side)
+    # Hip centre seen from the ankle, in the foot frame: r = F^T (hip - ankle).
+    d = [p[i] + rot[i][1] * hip_y + rot[i][2] * hip_z - ankle[i] for i in range(3)]
+    r0, r1, r2 = (foot[0][j] * d[0] + foot[1][j] * d[1] + foot[2][j] * d[2] for j in range(3))
+    dist = xp.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    reach = a + b
+    reachable = dist <= reach * (1.0 + 1e-12)
+    dist_c = xp.minimum(dist, reach)
+    knee = xp.acos(xp.clip((dist_c * dist_c - a * a - b * b) / (2.0 * a * b), -1.0, 1.0))
+    # The ankle-hip vector lies in the ankle-pitch link's xz plane; the roll
+    # that puts it there is taken within +-90 deg (the joint's range), which
+    # fixes the sign of its z component there.
+    roll = xp.atan2(r1, r2)
+    roll = xp.select(roll > math.pi / 2, roll - math.pi, roll)
+    roll = xp.select(roll < -math.pi / 2, roll + math.pi, roll)
+    cr, sr = xp.cos(roll), xp.sin(roll)
+    in_plane_z = xp.select(r2 * cr >= 0.0, 1.0, -1.0) * xp.hypot(r1, r2)
+    # Direction of the hip from the ankle in the shank frame, minus the same
+    # direction in the ankle-pitch frame, is the ankle pitch.
+    shank_angle = xp.atan2(-a * xp.sin(knee), b + a * xp.cos(knee))
+    pitch = _wrap(shank_angle - xp.atan2(r0, in_plane_z))
+    # Remaining hip rotation Rz(q1) Rx(q2) Ry(q3) = R^T F Rx(roll)^T Ry(knee + pitch)^T:
+    # only five of its entries are needed.
+    m = [[rot[0][i] * foot[0][j] + rot[1][i] * foot[1][j] + rot[2][i] * foot[2][j] for j in range(3)] for i in range(3)]
+    n01 = cr * m[0][1] - sr * m[0][2]
+    n11 = cr * m[1][1] - sr * m[1][2]
+    n21 = cr * m[2][1] - sr * m[2][2]
+    n22 = sr * m[2][1] + cr * m[2][2]
+    ck, sk = xp.cos(knee + pitch), xp.sin(knee + pitch)
+    rest20 = ck * m[2][0] + sk * n22
+    rest22 = ck * n22 - sk * m[2][0]
+    hip_yaw = xp.atan2(-n01, n11)
+    hip_roll = xp.atan2(n21, -n01 * xp.sin(hip_yaw) + n11 * xp.cos(hip_yaw))
+    hip_pitch = xp.atan2(-rest20, rest22)
+    return (hip_yaw, hip_roll, hip_pitch, knee, pitch, roll), reachable
+
+
+def _components(x, shape):
+    """``x[..., i]`` (vectors) or ``x[..., i, j]`` (matrices) as nested lists of arrays."""
+    x = np.asarray(x, float)
+    if len(shape) == 1:
+        return [x[..., i] for i in range(3)]
+    return [[x[..., i, j] for j in range(3)] for i in range(3)]
 
 
 def leg_ik(params: BipedParams, side: str, pelvis_pos, pelvis_rot, ankle_pos, foot_rot):
@@ -113,42 +208,10 @@ def leg_ik(params: BipedParams, side: str, pelvis_pos, pelvis_rot, ankle_pos, fo
     comes out straight and ``reachable`` is False: the caller is told, the
     numbers are not silently bent.
     """
-    a, b = params.thigh, params.shank
-    hip = np.asarray(pelvis_pos, float) + np.asarray(pelvis_rot, float) @ hip_offset(params, side)
-    foot_rot = np.asarray(foot_rot, float)
-    # Hip centre seen from the ankle, in the foot frame.
-    r = np.einsum("...ji,...j->...i", foot_rot, hip - np.asarray(ankle_pos, float))
-    dist = np.linalg.norm(r, axis=-1)
-    reach = a + b
-    reachable = dist <= reach * (1.0 + 1e-12)
-    dist_c = np.minimum(dist, reach)
-    cos_knee = np.clip((dist_c**2 - a**2 - b**2) / (2.0 * a * b), -1.0, 1.0)
-    knee = np.arccos(cos_knee)
-    # The ankle-hip vector lies in the ankle-pitch link's xz plane; the roll
-    # that puts it there is taken within +-90 deg (the joint's range), which
-    # fixes the sign of its z component there.
-    ankle_roll = np.arctan2(r[..., 1], r[..., 2])
-    ankle_roll = np.where(ankle_roll > np.pi / 2, ankle_roll - np.pi, ankle_roll)
-    ankle_roll = np.where(ankle_roll < -np.pi / 2, ankle_roll + np.pi, ankle_roll)
-    in_plane_z = np.where(r[..., 2] * np.cos(ankle_roll) >= 0.0, 1.0, -1.0) * np.hypot(r[..., 1], r[..., 2])
-    # Direction of the hip from the ankle in the shank frame, minus the same
-    # direction in the ankle-pitch frame, is the ankle pitch.
-    shank_angle = np.arctan2(-a * np.sin(knee), b + a * np.cos(knee))
-    ankle_pitch = _wrap(shank_angle - np.arctan2(r[..., 0], in_plane_z))
-    # Remaining hip rotation Rz(q1) Rx(q2) Ry(q3).
-    rest = (
-        np.swapaxes(np.asarray(pelvis_rot, float), -1, -2)
-        @ foot_rot
-        @ np.swapaxes(rot_x(ankle_roll), -1, -2)
-        @ np.swapaxes(rot_y(knee + ankle_pitch), -1, -2)
-    )
-    hip_yaw = np.arctan2(-rest[..., 0, 1], rest[..., 1, 1])
-    hip_roll = np.arctan2(
-        rest[..., 2, 1], -rest[..., 0, 1] * np.sin(hip_yaw) + rest[..., 1, 1] * np.cos(hip_yaw)
-    )
-    hip_pitch = np.arctan2(-rest[..., 2, 0], rest[..., 2, 2])
-    q = np.stack([hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll], axis=-1)
-    return q, reachable
+    terms, reachable = _leg_ik_terms(_Vectorised, params, side, _components(pelvis_pos, (3,)), _components(pelvis_rot, (3, 3)),
+                                     _components(ankle_pos, (3,)), _components(foot_rot, (3, 3)))
+    q = np.stack(np.broadcast_arrays(*terms), axis=-1)
+    return q, np.broadcast_to(reachable, q.shape[:-1])
 
 
 @dataclass(frozen=True)
@@ -189,17 +252,40 @@ def joint_limits(params: BipedParams):
 
 
 def biped_ik(params: BipedParams, pelvis_pos, pelvis_rot, left_ankle, left_rot, right_ankle, right_rot) -> IKSolution:
-    """Both legs: pelvis pose and the two ankle poses to the 12 joint angles."""
+    """Both legs: pelvis pose and the two ankle poses to the 12 joint angles.
+
+    Batched inputs (leading sample dimensions) go through numpy; a single
+    sample (3-vectors and 3x3 matrices) goes through the same formulas on
+    Python floats, which is what a per-sample caller needs (see _Scalar).
+    """
+    inputs = [np.asarray(x, float) for x in (pelvis_pos, pelvis_rot, left_ankle, left_rot, right_ankle, right_rot)]
+    if [x.ndim for x in inputs] == [1, 2, 1, 2, 1, 2]:
+        return _biped_ik_single(params, *(x.tolist() for x in inputs))
+    pelvis_pos, pelvis_rot, left_ankle, left_rot, right_ankle, right_rot = inputs
     ql, ok_l = leg_ik(params, "left", pelvis_pos, pelvis_rot, left_ankle, left_rot)
     qr, ok_r = leg_ik(params, "right", pelvis_pos, pelvis_rot, right_ankle, right_rot)
-    q = np.concatenate([ql, qr], axis=-1)
+    q = np.concatenate(np.broadcast_arrays(ql, qr), axis=-1)
     lower, upper = joint_limits(params)
-    tol = 1e-9
-    outside = (q < lower - tol) | (q > upper + tol)
-    knees = np.stack([ql[..., 3], qr[..., 3]], axis=-1)
+    outside = (q < lower - LIMIT_TOLERANCE) | (q > upper + LIMIT_TOLERANCE)
+    knees = np.stack([q[..., 3], q[..., 9]], axis=-1)
     return IKSolution(
         q=q,
         outside_limits=outside,
-        unreachable=~np.stack([ok_l, ok_r], axis=-1),
+        unreachable=~np.stack(np.broadcast_arrays(ok_l, ok_r), axis=-1),
         near_straight_knee=knees < STRAIGHT_KNEE_GUARD,
+    )
+
+
+def _biped_ik_single(params: BipedParams, pelvis_pos, pelvis_rot, left_ankle, left_rot, right_ankle, right_rot) -> IKSolution:
+    """biped_ik for one sample, on Python floats (lists in, arrays of the batched shapes out)."""
+    ql, ok_l = _leg_ik_terms(_Scalar, params, "left", pelvis_pos, pelvis_rot, left_ankle, left_rot)
+    qr, ok_r = _leg_ik_terms(_Scalar, params, "right", pelvis_pos, pelvis_rot, right_ankle, right_rot)
+    q = ql + qr
+    outside = [v < lo - LIMIT_TOLERANCE or v > hi + LIMIT_TOLERANCE
+               for v, lo, hi in zip(q, params.joint_lower * 2, params.joint_upper * 2)]
+    return IKSolution(
+        q=np.array(q),
+        outside_limits=np.array(outside),
+        unreachable=np.array([not ok_l, not ok_r]),
+        near_straight_knee=np.array([q[3] < STRAIGHT_KNEE_GUARD, q[9] < STRAIGHT_KNEE_GUARD]),
     )

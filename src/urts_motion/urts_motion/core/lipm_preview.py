@@ -18,11 +18,15 @@ state increment, R on the jerk increment). x and y share the gains.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from urts_common.robots import GRAVITY
+
+#: Samples per block of the tracker's block recursion (track_zmp).
+TRACKER_BLOCK = 128
 
 
 def servo_model(com_height: float, dt: float, gravity: float = GRAVITY):
@@ -66,6 +70,44 @@ class PreviewGains:
     @property
     def spectral_radius(self) -> float:
         return float(np.max(np.abs(np.linalg.eigvals(self.closed_loop))))
+
+    @cached_property
+    def tracker_loop(self):
+        """(M, N) of the tracker's closed loop in z = [x_bar; e_sum] driven by [p_ref; preview]:
+
+        e_sum' = e_sum + C x_bar - p_ref, u = -G_i e_sum' - G_x x_bar - preview,
+        x_bar' = A x_bar + B u.
+        """
+        b, c = self.b[:, 0], self.c[0]
+        gain_x = -self.g_integral * c - self.g_state
+        m = np.zeros((4, 4))
+        m[:3, :3] = self.a + np.outer(b, gain_x)
+        m[:3, 3] = -self.g_integral * b
+        m[3, :3] = c
+        m[3, 3] = 1.0
+        n = np.zeros((4, 2))
+        n[:3, 0] = self.g_integral * b
+        n[3, 0] = -1.0
+        n[:3, 1] = -b
+        return m, n
+
+    @cached_property
+    def block_response(self):
+        """Block recursion of the tracker loop, B = TRACKER_BLOCK samples per block:
+        z[k0+i] = M^i z[k0] + sum_{j<i} M^(i-1-j) N v[k0+j] (v = [p_ref; preview]) for i = 0..B,
+        as two matrices acting on z[k0] and on the stacked v[k0..k0+B-1]:
+        powers (4(B+1), 4) and forced (4(B+1), 2B), rows z[k0+i] stacked."""
+        m, n = self.tracker_loop
+        block = TRACKER_BLOCK
+        powers = np.empty((block + 1, 4, 4))
+        powers[0] = np.eye(4)
+        for i in range(block):
+            powers[i + 1] = m @ powers[i]
+        impulse = powers[:block] @ n  # M^i N, (B, 4, 2)
+        forced = np.zeros((block + 1, 4, 2 * block))
+        for i in range(1, block + 1):
+            forced[i, :, : 2 * i] = np.moveaxis(impulse[i - 1::-1], 0, 1).reshape(4, 2 * i)
+        return powers.reshape(4 * (block + 1), 4), forced.reshape(4 * (block + 1), 2 * block)
 
 
 def preview_gains(params: PreviewParams) -> PreviewGains:
@@ -139,37 +181,28 @@ def track_zmp(gains: PreviewGains, zmp_ref, start: LipmState) -> CoMTrajectory:
     k_total, n_axes = ref.shape
     n = gains.params.preview_steps
     padded = np.vstack([ref, np.repeat(ref[-1:], n, axis=0)])
-    # The preview term does not depend on the state: compute it for every k at once.
-    windows = np.lib.stride_tricks.sliding_window_view(padded[1:], n, axis=0)[:k_total]  # (K, n_axes, N)
-    preview = windows @ gains.g_preview  # (K, n_axes)
-    # Closed loop written out in floats, one axis at a time: the recursion is
-    # the only sequential part, and numpy's per-call overhead would dominate it.
-    dt = gains.params.dt
-    b0, b1, b2 = gains.b[:, 0]
-    c2 = gains.c[0, 2]
-    gx0, gx1, gx2 = gains.g_state
-    g_i = gains.g_integral
-    history = np.empty((k_total, 3, n_axes))
-    error_sum = np.empty((k_total, n_axes))
-    final_x = np.empty((3, n_axes))
-    final_err = np.empty(n_axes)
-    for axis in range(n_axes):
-        x0, x1, x2 = (float(v) for v in start.x[:, axis])
-        err = float(start.error_sum[axis])
-        r_axis = ref[:, axis].tolist()
-        p_axis = preview[:, axis].tolist()
-        h = [None] * k_total
-        e_hist = [0.0] * k_total
-        for k in range(k_total):
-            h[k] = (x0, x1, x2)
-            e_hist[k] = err
-            err += x0 + c2 * x2 - r_axis[k]
-            u = -g_i * err - gx0 * x0 - gx1 * x1 - gx2 * x2 - p_axis[k]
-            x0, x1, x2 = x0 + dt * x1 + 0.5 * dt * dt * x2 + b0 * u, x1 + dt * x2 + b1 * u, x2 + b2 * u
-        history[:, :, axis] = h
-        error_sum[:, axis] = e_hist
-        final_x[:, axis] = (x0, x1, x2)
-        final_err[axis] = err
+    # The preview term does not depend on the state: compute it for every k at once,
+    # preview[k] = sum_j G_d[j] p_ref[k+1+j].
+    preview = np.column_stack([np.correlate(padded[1:, axis], gains.g_preview, "valid")[:k_total] for axis in range(n_axes)])
+    # The closed loop is linear and time-invariant in z = [x_bar; e_sum]:
+    # z[k+1] = M z[k] + N [p_ref[k]; preview[k]]. It runs block by block with
+    # precomputed powers of M (exact, no truncation), a few matrix products
+    # per block instead of a Python step per sample.
+    m_powers, forced = gains.block_response
+    block = TRACKER_BLOCK
+    z = np.vstack([start.x, start.error_sum[None]])  # (4, n_axes)
+    inputs = np.stack([ref, preview], axis=1).reshape(2 * k_total, n_axes)  # rows p_ref[k], preview[k]
+    states = np.empty((4 * (k_total + 1), n_axes))  # rows z[k] stacked
+    for k0 in range(0, k_total, block):
+        n_in = min(block, k_total - k0)
+        rows = 4 * (n_in + 1)
+        out = m_powers[:rows] @ z + forced[:rows, : 2 * n_in] @ inputs[2 * k0:2 * (k0 + n_in)]
+        states[4 * k0:4 * k0 + rows] = out
+        z = out[-4:]
+    states = states.reshape(k_total + 1, 4, n_axes)
+    history = states[:k_total, :3]
+    error_sum = states[:k_total, 3]
+    final = LipmState(states[k_total, :3].copy(), states[k_total, 3].copy())
     pos, vel, acc = history[:, 0], history[:, 1], history[:, 2]
     zmp = pos - gains.params.com_height / gains.params.gravity * acc
-    return CoMTrajectory(pos, vel, acc, zmp, error_sum, LipmState(final_x, final_err))
+    return CoMTrajectory(pos, vel, acc, zmp, error_sum, final)

@@ -16,6 +16,7 @@ rate derivatives are continuous.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.interpolate import BSpline
@@ -87,8 +88,13 @@ class SmoothPath:
             t = np.zeros(np.shape(s) + (self.dim,))
             t[..., 0] = 1.0
             return t
-        d = self.spline.derivative(1)(self.u_at(s))
+        d = self._derivative(self.u_at(s))
         return d / np.maximum(np.linalg.norm(d, axis=-1, keepdims=True), 1e-12)
+
+    @cached_property
+    def _derivative(self) -> BSpline:
+        """d sigma'/du, built once (footstep planning asks for tangents hundreds of times)."""
+        return self.spline.derivative(1)
 
     def heading_at(self, s) -> np.ndarray:
         """Yaw (wrapped to (-pi, pi]) of the horizontal tangent: the forward direction."""

@@ -8,8 +8,10 @@ Decisions beyond the paper, each for a reason:
 
 * The LIPM CoM is the whole-body CoM. The pelvis position is solved for so
   that the CoM of the full link model (mass_model) equals it at every
-  sample, a few fixed-point iterations on the pelvis xy (the legs carry 70 %
-  of the mass, so pelvis and CoM differ by centimetres during swing).
+  sample (the legs carry 70 % of the mass, so pelvis and CoM differ by
+  centimetres during swing): Newton steps on the pelvis xy with the
+  standing-pose Jacobian dCoM/dpelvis (~0.67 I; it varies by ~10 % over a
+  gait, so each step shrinks the error ~10 times).
 * The pelvis height above the ground is fixed by a nominal knee bend, so the
   knees never straighten (the straight-knee singularity of the notes); z_c
   is the whole-body CoM height in that posture.
@@ -39,7 +41,7 @@ from .footsteps import Foothold, FootstepParams, GroundHeight, flat_ground, make
 from .gait import GaitParams, GaitSamples, Timeline, build_timeline, sample_gait, sole_centre
 from .kinematics import IKSolution, biped_ik, rot_z
 from .lipm_preview import CoMTrajectory, LipmState, PreviewGains, PreviewParams, preview_gains, track_zmp
-from .mass_model import MassModel, multibody_zmp
+from .mass_model import MassModel, com_of_links, link_positions, multibody_zmp
 from .path_smoothing import SmoothPath, smooth_path
 
 
@@ -54,7 +56,8 @@ class WalkingParams:
     r_input: float = 1e-6
     knee_bend: float = 0.9  # rad, nominal knee angle; sets the pelvis height
     path_density: int = 10  # interpolation density D of the path post-processing
-    com_iterations: int = 4
+    pelvis_solve_updates: int = 2  # Newton updates of the pelvis xy in the first pelvis solve
+    filter_pass_updates: int = 1  # and in each dynamics-filter pass (warm-started)
     dynamics_filter_passes: int = 2
 
 
@@ -79,6 +82,11 @@ class WalkingModel:
                       {"left": left.rotation[None], "right": right.rotation[None]})
         com = self.mass.com(pelvis[None], np.eye(3)[None], ik.q)[0]
         self.com_height = float(com[2])
+        # dCoM_x/dpelvis_x with the feet fixed (the xy block is ~ this times I).
+        shifted = pelvis + np.array([1e-4, 0.0, 0.0])
+        ik_shifted = self._ik(shifted[None], np.zeros(1), {"left": _ankles(left, robot), "right": _ankles(right, robot)},
+                              {"left": left.rotation[None], "right": right.rotation[None]})
+        self.com_gain = float((self.mass.com(shifted[None], np.eye(3)[None], ik_shifted.q)[0, 0] - com[0]) / 1e-4)
         #: CoM minus pelvis position when standing, the start of the pelvis iteration.
         self.com_offset = com - pelvis
         self.gains: PreviewGains = preview_gains(
@@ -88,21 +96,27 @@ class WalkingModel:
     def _ik(self, pelvis_pos, pelvis_yaw, ankle, foot_rot) -> IKSolution:
         return biped_ik(self.robot, pelvis_pos, rot_z(pelvis_yaw), ankle["left"], foot_rot["left"], ankle["right"], foot_rot["right"])
 
-    def body_from_com(self, com_xy, ground_z, pelvis_yaw, ankle, foot_rot, guess=None, iterations=None):
-        """Pelvis positions (K, 3) whose whole-body CoM is ``com_xy``, and the IK there.
+    def body_from_com(self, com_xy, ground_z, pelvis_yaw, ankle, foot_rot, guess=None, updates=None, links_wanted=True):
+        """Pelvis positions (K, 3) whose whole-body CoM is ``com_xy``, the IK there and the link CoMs (K, L, 3).
 
         ``guess`` (K, 2) warm-starts the pelvis xy (the dynamics-filter passes
-        move the CoM by millimetres, so one or two iterations then suffice).
+        move the CoM by millimetres, so one update then suffices). The pose
+        returned is the last one evaluated, so its IK and links are exact;
+        without ``links_wanted`` the last link evaluation is skipped (None).
         """
         pelvis = np.empty((len(com_xy), 3))
         pelvis[:, :2] = com_xy - self.com_offset[:2] if guess is None else guess
         pelvis[:, 2] = ground_z + self.pelvis_height
         rot = rot_z(pelvis_yaw)
-        for _ in range(self.params.com_iterations if iterations is None else iterations):
+        updates = self.params.pelvis_solve_updates if updates is None else updates
+        for update in range(updates + 1):
             ik = self._ik(pelvis, pelvis_yaw, ankle, foot_rot)
-            com = self.mass.com(pelvis, rot, ik.q)
-            pelvis[:, :2] += com_xy - com[:, :2]
-        return pelvis, self._ik(pelvis, pelvis_yaw, ankle, foot_rot)
+            if update == updates and not links_wanted:
+                return pelvis, ik, None
+            links = link_positions(self.mass, pelvis, rot, ik.q)
+            if update == updates:
+                return pelvis, ik, links
+            pelvis[:, :2] += (com_xy - com_of_links(self.mass, links)[:, :2]) / self.com_gain
 
 
 def _ankles(foot: Foothold, robot: BipedParams) -> np.ndarray:
@@ -194,24 +208,26 @@ def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Ti
     yl, yr = gait.foot_yaw["left"], gait.foot_yaw["right"]
     pelvis_yaw = yl + 0.5 * wrap_angle(yr - yl)
     com_xy = lipm.position.copy()
-    pelvis, ik = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
+    pelvis, ik, links = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
     # Dynamics filter: move the CoM by what the preview tracker makes of the
     # multibody ZMP error, eq. (5) minus the reference (Kajita et al. 2003).
     corrections = []
     lead = min(k_keep, 2)  # kept samples before the splice, so the finite differences are centred
     for j in range(model.params.dynamics_filter_passes):
         if lead:
-            pp = np.concatenate([keep.pelvis[k_keep - lead:k_keep], pelvis])
-            yy = np.concatenate([keep.pelvis_yaw[k_keep - lead:k_keep], pelvis_yaw])
-            qq = np.concatenate([keep.q[k_keep - lead:k_keep], ik.q])
-            zmp_mb = multibody_zmp(model.mass, pp, rot_z(yy), qq, dt, model.gains.params.gravity)[lead:]
+            kept = slice(k_keep - lead, k_keep)
+            zmp_mb = multibody_zmp(model.mass, np.concatenate([
+                link_positions(model.mass, keep.pelvis[kept], rot_z(keep.pelvis_yaw[kept]), keep.q[kept]), links]),
+                dt, model.gains.params.gravity)[lead:]
         else:
-            zmp_mb = multibody_zmp(model.mass, pelvis, rot_z(pelvis_yaw), ik.q, dt, model.gains.params.gravity)
+            zmp_mb = multibody_zmp(model.mass, links, dt, model.gains.params.gravity)
         resume = keep.corrections[j].state(k_keep) if keep is not None else LipmState.at_rest(np.zeros(2))
         corr = track_zmp(model.gains, zmp_mb - gait.zmp_ref, resume)
         com_xy = com_xy - corr.position
-        pelvis, ik = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation,
-                                         guess=pelvis[:, :2] - corr.position, iterations=2)
+        last_pass = j == model.params.dynamics_filter_passes - 1
+        pelvis, ik, links = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation,
+                                                guess=pelvis[:, :2] - corr.position / model.com_gain,
+                                                updates=model.params.filter_pass_updates, links_wanted=not last_pass)
         corrections.append(corr)
     com = np.column_stack([lipm.position, ground_z + model.com_height])
     if keep is not None and k_keep > 0:
