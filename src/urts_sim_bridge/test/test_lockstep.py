@@ -60,3 +60,14 @@ def test_duplicate_answers_do_not_complete_the_set():
 def test_advance_without_open_is_an_error():
     with pytest.raises(RuntimeError):
         Lockstep(AGENTS, PERIOD_NS, 0.5).advance()
+
+
+def test_first_period_waits_for_the_start_up_timeout_then_the_watchdog_applies():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=60.0)
+    ls.open(0.0)
+    assert ls.starting and not ls.ready(59.9) and ls.ready(60.0)  # controllers still synthesising their gains
+    assert ls.advance() == tuple(AGENTS)
+    ls.open(100.0)
+    assert not ls.starting and ls.ready(100.5)
+    with pytest.raises(ValueError):
+        Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=0.1)

@@ -8,7 +8,10 @@ biped ``contact``, and /detections when a victim is seen for the first time;
 Lockstep (``lockstep: true``): physics steps only once every agent's
 ``command`` stamped t_k has arrived, or when the wall-clock watchdog of the
 scenario expires; then the late agents' last commands are held and each
-miss is counted (core.lockstep). ``lockstep: false`` free-runs with the
+miss is counted (core.lockstep). The first period waits up to
+``startup_timeout`` for every controller (they synthesise gains at start-up),
+re-publishing t_0 so that a controller that joins late still gets it.
+``lockstep: false`` free-runs with the
 commands held as they arrive (zero until a first one), for runs without
 controllers.
 """
@@ -42,6 +45,8 @@ DIAGNOSTICS_PERIOD_S = 1.0
 #: (wall s): an executor pass costs as much as publishing a whole period.
 FREE_RUN_SPIN_PERIOD_S = 0.005
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+#: While waiting for the first commands, t_0 is published again this often (wall s).
+STARTUP_REPUBLISH_PERIOD_S = 0.5
 
 
 def _stamp(ns: int) -> Time:
@@ -70,11 +75,22 @@ class SimBridge(Node):
                 ),
             ).value
         )
+        startup_timeout = float(
+            self.declare_parameter(
+                "startup_timeout",
+                300.0,
+                ParameterDescriptor(
+                    description="Wall s the first period (t_0) waits for every controller's first command before the watchdog applies",
+                    read_only=True,
+                ),
+            ).value
+        )
         self.scenario = load_scenario(scenario_file)
         self.world = SarWorld(self.scenario)
         physics = self.scenario.physics
         self.period_ns = int(round(physics.control_period * 1e9))
-        self.lockstep = Lockstep(list(self.world.agents), self.period_ns, physics.watchdog_s)
+        self.lockstep = Lockstep(list(self.world.agents), self.period_ns, physics.watchdog_s,
+                                 max(startup_timeout, physics.watchdog_s))
 
         qos = topics.qos_profiles()
         self.clock_pub = self.create_publisher(Clock, topics.CLOCK, _CLOCK_QOS)
@@ -202,9 +218,15 @@ class SimBridge(Node):
             self._publish_period(stamp_ns)
             if self.lockstep_enabled:
                 self.lockstep.open(time.monotonic())
+                last_publish = time.monotonic()
                 while not self.lockstep.ready(time.monotonic()) and rclpy.ok(context=self.context):
                     executor.spin_once(timeout_sec=0.01)
                     self._maybe_publish_diagnostics(time.monotonic())
+                    if self.lockstep.starting and time.monotonic() - last_publish >= STARTUP_REPUBLISH_PERIOD_S:
+                        self._publish_period(stamp_ns)
+                        last_publish = time.monotonic()
+                        self.get_logger().info(f"waiting for the first command from {', '.join(self.lockstep.missing())}",
+                                               throttle_duration_sec=10.0)
                 missed = self.lockstep.advance()
                 if missed:
                     self.get_logger().warn(f"t = {stamp_ns * 1e-9:.3f} s: no command from {', '.join(missed)}; holding the last one", throttle_duration_sec=5.0)

@@ -7,6 +7,11 @@ once the wall-clock watchdog has expired; then the agents that did not
 answer are counted as missing one step (their last command is held by the
 world). Stamps are integer nanoseconds so equality is exact.
 
+The first period (t_0) may wait longer, ``startup_timeout_s``: controllers
+synthesise their gains at start-up, and a run whose first seconds are
+watchdog steps with no controller (bipeds collapsing under zero torque)
+would depend on how fast the machine is.
+
 Wall time is passed in by the caller, so this class is deterministic and
 testable without sleeping.
 """
@@ -16,9 +21,13 @@ from typing import Dict, Iterable, Optional, Tuple
 
 
 class Lockstep:
-    def __init__(self, agents: Iterable[str], control_period_ns: int, watchdog_s: float):
+    def __init__(self, agents: Iterable[str], control_period_ns: int, watchdog_s: float,
+                 startup_timeout_s: Optional[float] = None):
         if control_period_ns <= 0 or watchdog_s <= 0:
             raise ValueError("control period and watchdog must be positive")
+        if startup_timeout_s is not None and startup_timeout_s < watchdog_s:
+            raise ValueError("the start-up timeout must be at least the watchdog")
+        self.startup_timeout_s = startup_timeout_s
         self.agents = tuple(agents)
         self.control_period_ns = int(control_period_ns)
         self.watchdog_s = float(watchdog_s)
@@ -56,8 +65,17 @@ class Lockstep:
     def complete(self) -> bool:
         return len(self._answered) == len(self.agents)
 
+    @property
+    def starting(self) -> bool:
+        """Waiting for the first answer set (t_0), under the start-up timeout."""
+        return self.step == 0 and self.startup_timeout_s is not None
+
+    def missing(self) -> Tuple[str, ...]:
+        return tuple(a for a in self.agents if a not in self._answered)
+
     def expired(self, wall_now: float) -> bool:
-        return self.is_open and wall_now - self._opened_at >= self.watchdog_s
+        limit = self.startup_timeout_s if self.starting else self.watchdog_s
+        return self.is_open and wall_now - self._opened_at >= limit
 
     def ready(self, wall_now: float) -> bool:
         """May the sim step now?"""
@@ -67,7 +85,7 @@ class Lockstep:
         """Close period k (the sim has stepped); count and return the agents that missed it."""
         if not self.is_open:
             raise RuntimeError("advance() without open(): publish the measurements first")
-        missed = tuple(a for a in self.agents if a not in self._answered)
+        missed = self.missing()
         for agent in missed:
             self.misses[agent] += 1
         self.step += 1
