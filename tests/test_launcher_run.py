@@ -3,7 +3,6 @@ import signal
 import subprocess
 import time
 
-import pytest
 
 from support import DEFAULT_SCENARIO, RosProbe, child_pids, launcher_cmd, pid_alive
 

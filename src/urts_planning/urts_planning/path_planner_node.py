@@ -16,19 +16,18 @@ import sys
 from typing import Dict, List, Optional
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Empty
 
 from urts_common import topics
+from urts_common.node_main import run_node
 from urts_common.conversions import make_header, odometry_to_arrays, point_to_array, to_duration
 from urts_common.frames import euler_from_quaternion
-from urts_common.scenario import ScenarioError, load_scenario
+from urts_common.scenario import load_scenario
 from urts_interfaces.action import ComputePathToPose
 from urts_interfaces.msg import Task as TaskMsg
 
@@ -236,21 +235,7 @@ def _pose_xy_yaw(pose) -> np.ndarray:
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = PathPlannerNode()
-    except (ScenarioError, ValueError) as exc:
-        print(f"path_planner: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PathPlannerNode, "path_planner", args)
 
 
 if __name__ == "__main__":

@@ -12,15 +12,14 @@ import sys
 from typing import Dict, List
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from nav_msgs.msg import OccupancyGrid
 from urts_common import topics
+from urts_common.node_main import run_node
 from urts_common.conversions import pose_to_arrays
-from urts_common.scenario import ScenarioError, load_scenario
+from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, Task as TaskMsg, TaskArray
 from urts_interfaces.srv import ManageTask
 
@@ -227,21 +226,7 @@ class TaskAllocatorNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = TaskAllocatorNode()
-    except (ScenarioError, ValueError) as exc:
-        print(f"task_allocator: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(TaskAllocatorNode, "task_allocator", args)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import Dict
 
 import numpy as np
 import rclpy
@@ -27,7 +26,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -35,7 +34,8 @@ from sensor_msgs.msg import JointState
 
 from urts_common import conversions, topics
 from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
-from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
+from urts_common.node_main import run_node
+from urts_common.scenario import default_scenario_path, load_scenario
 from urts_interfaces.msg import ActuatorCommand, ContactState, TargetDetection, TargetDetectionArray
 from urts_sim_bridge.core.lockstep import Lockstep
 from urts_sim_bridge.core.world import SarWorld
@@ -241,25 +241,18 @@ class SimBridge(Node):
         return super().destroy_node()
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = SimBridge()
-    except ScenarioError as exc:
-        print(f"sim_bridge: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
+def _spin_in_lockstep(node: SimBridge) -> None:
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
         node.run(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
     finally:
         executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
+
+
+def main(args=None) -> int:
+    return run_node(SimBridge, "sim_bridge", args, spin=_spin_in_lockstep)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
