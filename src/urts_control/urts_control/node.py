@@ -1,0 +1,324 @@
+"""controller: the per-agent tracking controller node (paper Section IV), a thin rclpy shell over core/.
+
+One per agent, in its namespace (/team_<j>/uav or /team_<j>/biped_<i>):
+
+* subscribes ``reference`` (UAV trajectory_msgs/MultiDOFJointTrajectory,
+  biped trajectory_msgs/JointTrajectory with q, q', q'') and ``measurement``
+  (UAV nav_msgs/Odometry, biped sensor_msgs/JointState; faulted by the sim);
+* answers every measurement at once with ``command``
+  (urts_interfaces/ActuatorCommand) whose header.stamp echoes the
+  measurement's stamp t_k -- the sim steps in lockstep when every controller
+  has answered -- plus ``fault_estimate`` and ``controller_status``.
+
+The agent's model parameters, the control period and the lockstep watchdog
+come from the scenario (parameter ``scenario_file``, the sim's own source),
+so the controller's feedback linearization uses the simulated robot's
+numbers. Gains are synthesised at start-up from the parameters and cached on
+disk by a hash of the design spec ($URTS_CACHE_DIR/gains, default
+~/.cache/urts/gains), so a restart is instant. A spec that cannot work
+(unobservable fault channels, infeasible LMIs, a control period too long for
+the gains, an agent the scenario does not have) is refused at start-up with
+the cause on stderr, exit code 2.
+
+Before the first reference (status mode "hold"): a UAV that is on the
+ground stays there with zero thrust and torques; one that is airborne hovers
+at its first measured position and yaw; a biped holds its first measured
+joint posture. See docs/control_node.md.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from urts_interfaces.msg import ActuatorCommand, ControllerStatus, FaultEstimate
+
+from urts_common import conversions as cv
+from urts_common import topics
+from urts_common.robots import BIPED_JOINT_NAMES
+from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
+from urts_common.urdf import QUAD_LANDING_HEIGHT
+
+from .conversions import make_controller_status, make_fault_estimate, uav_state_from_odometry
+from .core.agents import UAV_DOF_NAMES, BipedModel, UavModel
+from .core.controller import (
+    DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains, sample_reference,
+)
+
+UAV_COMMAND_NAMES = ("thrust", "torque_x", "torque_y", "torque_z")
+UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
+#: C0 rows (y = (C0 (x) I_n) [int e; e; e'], eq. (26)) that read one signal alone, for naming sensor-fault channels.
+SIGNAL_ROWS = {"integral": (1.0, 0.0, 0.0), "position": (0.0, 1.0, 0.0), "velocity": (0.0, 0.0, 1.0)}
+UAV_DEFAULT_SENSOR_FAULTS = ("position.x", "position.y", "position.z")
+#: A UAV whose measured CoM height is below this at start-up is landed (its CoM rests at QUAD_LANDING_HEIGHT).
+LANDED_HEIGHT = QUAD_LANDING_HEIGHT + 0.05
+
+
+def _range(low, high, integer=False):
+    if integer:
+        return {"integer_range": [IntegerRange(from_value=low, to_value=high, step=1)]}
+    return {"floating_point_range": [FloatingPointRange(from_value=low, to_value=high, step=0.0)]}
+
+
+#: Q1, R weights per agent kind, per DOF (UAV [x y z roll pitch yaw]: the attitude loop must be faster than the
+#: position loop); the values of the standalone runs, src/urts_control/specs/*.yaml.
+DEFAULT_WEIGHTS = {
+    "uav": {"q1_int_e": [1.0, 1.0, 1.0, 10.0, 10.0, 10.0], "q1_e": [10.0, 10.0, 10.0, 100.0, 100.0, 100.0],
+            "q1_de": [1.0], "r": [0.1]},
+    "biped": {"q1_int_e": [10.0], "q1_e": [100.0], "q1_de": [1.0], "r": [0.1]},
+}
+
+# name: (default, description, extra descriptor fields); None: the agent kind's DEFAULT_WEIGHTS.
+# All are read-only: they fix the gains at start-up.
+PARAMETERS = {
+    "scenario_file": ("", "scenario YAML the sim runs (model parameters, control period, watchdog); empty: the "
+                          "built-in default", {}),
+    "agent_kind": ("", "uav | biped; empty: from the namespace", {}),
+    "mode": ("ftc", "ftc (fault-tolerant, eqs. (16)-(18)) | baseline (same controller without F1, F2)", {}),
+    "feedforward": ("estimated", "M, H of eq. (21) at x_e = r + e_hat (estimated) or at r (reference)", {}),
+    "rotational_model": ("rigid_body", "UAV attitude dynamics for eq. (21): rigid_body | paper (eq. (3) literally)",
+                         {}),
+    "attitude_bandwidth": (25.0, "rad/s, UAV roll/pitch command filter (Section IV.C)", _range(1.0, 200.0)),
+    "p1": (3, "actuator fault smoothing window, eqs. (12)-(14)", _range(1, 8, integer=True)),
+    "p2": (3, "sensor fault smoothing window", _range(1, 8, integer=True)),
+    "h": (0.01, "s, finite-difference grid of the fault model, eq. (12)", _range(1e-4, 10.0)),
+    "sensor_faults": ([""], "measurement rows with a fault channel, <integral|position|velocity>.<dof>, e.g. "
+                            "position.z; ['none'] for none; [''] = the agent's default (UAV: position.x, position.y, "
+                            "position.z; biped: none)", {}),
+    "q1_int_e": (None, "Q1 weight on int e per DOF (one value: every DOF)", {}),
+    "q1_e": (None, "Q1 weight on e per DOF", {}),
+    "q1_de": (None, "Q1 weight on e' per DOF", {}),
+    "q2": (1.0, "Q2 = q2 I on the estimation error", _range(1e-9, 1e9)),
+    "r": (None, "R weight per input (one value: every input)", {}),
+    "rho": (0.0, "attenuation level of eq. (20); 0: minimise", _range(0.0, 1e9)),
+    "synthesis_method": ("decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the "
+                                       "whole system)", {}),
+    "solver": ("CLARABEL", "cvxpy SDP solver", {}),
+}
+
+
+class ControllerConfigError(ValueError):
+    """The parameters describe a controller that cannot work; the message names the parameter and the cause."""
+
+
+def design_spec(kind: str, parameters: dict):
+    """(DesignSpec, sensor-fault channel names in x_bar order) from the node's parameter values (no ROS needed)."""
+    dof_names = UAV_DOF_NAMES if kind == "uav" else BIPED_JOINT_NAMES
+    n = len(dof_names)
+
+    def per_dof(name):
+        values = [float(v) for v in parameters[name]]
+        if len(values) == 1:
+            return values * n
+        if len(values) != n:
+            raise ControllerConfigError(f"{name}: needs 1 or {n} values, got {len(values)}")
+        return values
+
+    faults = [f for f in parameters["sensor_faults"] if f and f != "none"]
+    if list(parameters["sensor_faults"]) == [""] and kind == "uav":
+        faults = list(UAV_DEFAULT_SENSOR_FAULTS)
+    mode = parameters["mode"]
+    C0 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+    rows = []
+    for label in faults:
+        signal, _, dof = label.partition(".")
+        if signal not in SIGNAL_ROWS or dof not in dof_names:
+            raise ControllerConfigError(f"sensor_faults: {label!r} is not <{'|'.join(SIGNAL_ROWS)}>.<dof> with dof "
+                                        f"in {', '.join(dof_names)}")
+        rows.append(C0.index(SIGNAL_ROWS[signal]) * n + dof_names.index(dof))
+    rho = float(parameters["rho"])
+    try:
+        spec = DesignSpec(
+            n_dof=n, mode=mode, C0=C0, p1=int(parameters["p1"]), p2=int(parameters["p2"]), h=float(parameters["h"]),
+            sensor_fault_rows=tuple(sorted(rows)) if mode == "ftc" else (),
+            q1=tuple(per_dof("q1_int_e") + per_dof("q1_e") + per_dof("q1_de")), q2=float(parameters["q2"]),
+            r=tuple(per_dof("r")), rho=rho if rho > 0 else None, method=parameters["synthesis_method"],
+            solver=parameters["solver"])
+    except ValueError as exc:
+        raise ControllerConfigError(str(exc)) from exc
+    channels = tuple(faults[i] for i in np.argsort(rows)) if mode == "ftc" else ()  # x_bar sorts the fault rows
+    return spec, channels
+
+
+def scenario_agent(scenario_file: str, namespace: str):
+    """(AgentSpec, Physics) of ``namespace`` in the scenario the sim runs."""
+    path = scenario_file or default_scenario_path()
+    try:
+        scenario = load_scenario(path)
+        return scenario.agent(namespace), scenario.physics
+    except ScenarioError as exc:
+        raise ControllerConfigError(f"scenario_file: {exc}") from exc
+    except (KeyError, ValueError) as exc:
+        raise ControllerConfigError(f"scenario_file: {path} has no agent {namespace!r}") from exc
+
+
+class ControllerNode(Node):
+    def __init__(self, **node_kwargs):
+        super().__init__("controller", **node_kwargs)
+        def declare(name, default=None):
+            text, limits = PARAMETERS[name][1:]
+            descriptor = ParameterDescriptor(description=text, read_only=True, **limits)
+            return self.declare_parameter(name, PARAMETERS[name][0] if default is None else default, descriptor).value
+
+        namespace = self.get_namespace()
+        kind = declare("agent_kind")
+        if not kind:
+            try:
+                kind = topics.parse_namespace(namespace)[2]
+            except ValueError as exc:
+                raise ControllerConfigError(f"agent_kind: empty and {exc}") from exc
+        if kind not in ("uav", "biped"):
+            raise ControllerConfigError(f"agent_kind: must be uav or biped, got {kind!r}")
+        values = {name: declare(name, DEFAULT_WEIGHTS[kind].get(name)) for name in PARAMETERS if name != "agent_kind"}
+        agent, physics = scenario_agent(values["scenario_file"], namespace)
+        if agent.kind != kind:
+            raise ControllerConfigError(f"agent_kind: {kind} controller for {namespace}, which the scenario has as a "
+                                        f"{agent.kind}")
+        self.kind = kind
+        self.period = physics.control_period
+        self.watchdog_s = physics.watchdog_s
+        self.mode = values["mode"]
+        spec, self.sensor_channels = design_spec(kind, values)
+        started = time.perf_counter()
+        try:
+            self.design = design_gains(spec)
+            check_sampled_loop(self.design, self.period)
+            if kind == "uav":
+                self.controller = UavTrackingController(
+                    UavModel(agent.params, values["rotational_model"]), self.design, self.period,
+                    values["feedforward"], float(values["attitude_bandwidth"]))
+            else:
+                self.controller = JointTrackingController(
+                    BipedModel(agent.params), self.design, self.period, agent.params.joint_effort * 2,
+                    values["feedforward"])
+        except ValueError as exc:
+            raise ControllerConfigError(f"{namespace}: controller design: {exc}") from exc
+        self.get_logger().info(
+            f"{kind} {self.mode} controller ready: N = {self.design.aug.n_states} states, rho = {self.design.rho:.4g}, "
+            f"verified H-inf norm {self.design.hinf_norm:.4g}, {self.design.method} gains "
+            f"{'from cache' if self.design.from_cache else 'synthesised'} in {time.perf_counter() - started:.2f} s, "
+            f"period {self.period * 1e3:g} ms")
+
+        self.reference = None      # (times, r, r', r'') from the latest reference message
+        self.hold = None           # what is held until a reference arrives (see the module docstring)
+        self.last_stamp = None
+        self.missed_steps = 0
+        qos = topics.qos_profiles()
+        if kind == "uav":
+            self.create_subscription(MultiDOFJointTrajectory, topics.REFERENCE, self._on_uav_reference, qos["lockstep"])
+            self.create_subscription(Odometry, topics.MEASUREMENT, self._on_uav_measurement, qos["lockstep"])
+        else:
+            self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
+            self.create_subscription(JointState, topics.MEASUREMENT, self._on_joint_measurement, qos["lockstep"])
+        self.command_pub = self.create_publisher(ActuatorCommand, topics.COMMAND, qos["lockstep"])
+        self.fault_pub = self.create_publisher(FaultEstimate, topics.FAULT_ESTIMATE, qos["sensor"])
+        self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
+
+    # ---------------------------------------------------------- references
+
+    def _on_uav_reference(self, msg: MultiDOFJointTrajectory) -> None:
+        if msg.points:
+            times, position, yaw, velocity, yaw_rate, acceleration, yaw_acc = cv.uav_trajectory_to_arrays(msg)
+            self.reference = (times, np.column_stack((position, np.unwrap(yaw))),
+                              np.column_stack((velocity, yaw_rate)), np.column_stack((acceleration, yaw_acc)))
+
+    def _on_joint_reference(self, msg: JointTrajectory) -> None:
+        if not msg.points:
+            return
+        try:
+            order = [list(msg.joint_names).index(name) for name in BIPED_JOINT_NAMES]
+        except ValueError:
+            self.get_logger().warn(f"reference ignored: joints {list(msg.joint_names)} are not the biped's",
+                                   throttle_duration_sec=5.0)
+            return
+        times, q, qd, qdd = cv.joint_trajectory_to_arrays(msg)
+        self.reference = (times, q[:, order], qd[:, order], qdd[:, order])
+
+    # ---------------------------------------------------------- measurements -> command
+
+    def _on_uav_measurement(self, msg: Odometry, info: dict) -> None:
+        started = time.perf_counter()
+        t, pose, rates = uav_state_from_odometry(msg)
+        if self.hold is None:
+            self.hold = ("landed", None) if pose[2] < LANDED_HEIGHT else ("hover", pose[[0, 1, 2, 5]])
+        if self.reference is None and self.hold[0] == "landed":
+            self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, np.zeros(4), info)
+            self._publish_status(msg.header.stamp, "hold", 0.0, np.zeros(4, dtype=bool), started)
+            return
+        if self.reference is None:
+            r, rd, rdd, mode = self.hold[1], np.zeros(4), np.zeros(4), "hold"
+        else:
+            (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
+        out = self.controller.step(pose, rates, r[:3], rd[:3], rdd[:3], r[3], rd[3], rdd[3])
+        self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, out.command, info)
+        self._publish_estimates(msg.header.stamp, UAV_ACTUATOR_CHANNELS, out, mode, started)
+
+    def _on_joint_measurement(self, msg: JointState, info: dict) -> None:
+        started = time.perf_counter()
+        try:
+            t, q, qd, _ = cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES)
+        except KeyError as exc:
+            self.get_logger().warn(f"measurement ignored: {exc.args[0]}", throttle_duration_sec=5.0)
+            return
+        if self.hold is None:
+            self.hold = ("posture", q.copy())
+        if self.reference is None:
+            r, rd, rdd, mode = self.hold[1], np.zeros(12), np.zeros(12), "hold"
+        else:
+            (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
+        out = self.controller.step(q, qd, r, rd, rdd)
+        self._answer(msg.header.stamp, t, BIPED_JOINT_NAMES, out.command, info)
+        self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
+
+    def _answer(self, stamp, t, names, command, info: dict) -> None:
+        """Publish the command for t_k and count the periods this controller did not answer in time.
+
+        ``info`` is rclpy's message info: its source_timestamp (wall ns at the sim's publish) tells whether
+        this answer comes after the sim's watchdog has already closed t_k.
+        """
+        self.command_pub.publish(cv.make_command(stamp, names, command))
+        if self.last_stamp is not None and t - self.last_stamp > 1.5 * self.period:
+            self.missed_steps += int(round((t - self.last_stamp) / self.period)) - 1  # measurements never seen
+        if time.time_ns() - info["source_timestamp"] > self.watchdog_s * 1e9:
+            self.missed_steps += 1  # answered after the sim's watchdog closed t_k
+        self.last_stamp = t
+
+    def _publish_estimates(self, stamp, actuator_channels, out, mode, started) -> None:
+        self.fault_pub.publish(make_fault_estimate(stamp, actuator_channels, out.actuator_fault,
+                                                   self.sensor_channels, out.sensor_fault))
+        self._publish_status(stamp, mode, out.residual, out.saturated, started)
+
+    def _publish_status(self, stamp, mode, residual, saturated, started) -> None:
+        estimate = self.controller.pid.estimate
+        tracking_error = 0.0 if estimate is None else float(np.linalg.norm(self.controller.pid.error_estimate))
+        self.status_pub.publish(make_controller_status(
+            stamp, mode, self.design.rho, self.design.hinf_norm, residual, tracking_error, saturated,
+            self.missed_steps, (time.perf_counter() - started) * 1e3))
+
+
+def main(args=None) -> None:
+    rclpy.init(args=args)
+    try:
+        node = ControllerNode()
+    except ControllerConfigError as exc:
+        print(f"controller: error: {exc}", file=sys.stderr)
+        rclpy.try_shutdown()
+        sys.exit(2)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()
