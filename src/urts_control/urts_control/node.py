@@ -101,7 +101,40 @@ PARAMETERS = {
     "synthesis_method": ("decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the "
                                        "whole system)", {}),
     "solver": ("CLARABEL", "cvxpy SDP solver", {}),
+    "integral_source": ("velocity", "the int x row of eq. (9): velocity (twice-integrated velocity measurement, "
+                                    "independent of position-sensor faults) | position (integrated measured position, "
+                                    "a constant position bias is then only seen while it changes)", {}),
 }
+INTEGRAL_SOURCES = ("velocity", "position")
+
+
+class VelocityIntegralSensor:
+    """int x of eq. (9) from the velocity measurement: x_v = x_0 + int x', then int x_v (trapezoids at the stamps).
+
+    The paper measures int x with its own sensor; the sim has none. Built from
+    the position measurement, int e carries the same bias as e, and a constant
+    position attack cannot be told from a true offset held by an actuator
+    fault (the estimate decays while the attack lasts). Built from the
+    velocity, it is independent of the position channel as eq. (9) assumes;
+    the start pose x_0 is the first measured one.
+    """
+
+    def __init__(self):
+        self._last = None  # (t, x_v, x'), value
+        self.value = None
+
+    def update(self, t: float, position, velocity) -> np.ndarray:
+        velocity = np.asarray(velocity, dtype=float)
+        if self._last is None:
+            self.value = np.zeros_like(velocity)
+            x_v = np.array(position, dtype=float)
+        else:
+            (t_last, x_last, v_last) = self._last
+            dt = t - t_last
+            x_v = x_last + 0.5 * dt * (v_last + velocity)
+            self.value = self.value + 0.5 * dt * (x_last + x_v)
+        self._last = (t, x_v, velocity)
+        return self.value
 
 
 class ControllerConfigError(ValueError):
@@ -185,6 +218,10 @@ class ControllerNode(Node):
         self.period = physics.control_period
         self.watchdog_s = physics.watchdog_s
         self.mode = values["mode"]
+        if values["integral_source"] not in INTEGRAL_SOURCES:
+            raise ControllerConfigError(f"integral_source: must be one of {INTEGRAL_SOURCES}, got "
+                                        f"{values['integral_source']!r}")
+        self.integral_sensor = VelocityIntegralSensor() if values["integral_source"] == "velocity" else None
         spec, self.sensor_channels = design_spec(kind, values)
         started = time.perf_counter()
         try:
@@ -256,7 +293,8 @@ class ControllerNode(Node):
             r, rd, rdd, mode = self.hold[1], np.zeros(4), np.zeros(4), "hold"
         else:
             (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
-        out = self.controller.step(pose, rates, r[:3], rd[:3], rdd[:3], r[3], rd[3], rdd[3])
+        out = self.controller.step(pose, rates, r[:3], rd[:3], rdd[:3], r[3], rd[3], rdd[3],
+                                   self._measured_integral(t, pose, rates))
         self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, out.command, info)
         self._publish_estimates(msg.header.stamp, UAV_ACTUATOR_CHANNELS, out, mode, started)
 
@@ -273,9 +311,13 @@ class ControllerNode(Node):
             r, rd, rdd, mode = self.hold[1], np.zeros(12), np.zeros(12), "hold"
         else:
             (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
-        out = self.controller.step(q, qd, r, rd, rdd)
+        out = self.controller.step(q, qd, r, rd, rdd, self._measured_integral(t, q, qd))
         self._answer(msg.header.stamp, t, BIPED_JOINT_NAMES, out.command, info)
         self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
+
+    def _measured_integral(self, t, position, velocity):
+        """int x for eq. (9), or None: the controller then integrates the measured position error."""
+        return None if self.integral_sensor is None else self.integral_sensor.update(t, position, velocity)
 
     def _answer(self, stamp, t, names, command, info: dict) -> None:
         """Publish the command for t_k and count the periods this controller did not answer in time.

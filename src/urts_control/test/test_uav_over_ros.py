@@ -1,0 +1,204 @@
+"""Acceptance over ROS (issue 3, "In pybullet over ROS"): the real sim_bridge and the real controller node.
+
+One UAV in pybullet, in lockstep with its controller over DDS, under wind
+gusts and a false-data-injection attack on its x position sensor. The test
+publishes a smooth waypoint reference (take off to 2 m, hover, three
+waypoints, hover; r, r', r'' from urts_motion.core.flight) and checks, from
+the sim's ground-truth odom and the node's fault_estimate: the UAV reaches
+the altitude, its RMS position error stays under a bound, the attack is
+estimated during its window (and not outside it), and the lockstep misses
+hardly any period. The figures are printed (run with -s) and recorded in
+docs/control_node.md.
+"""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+rclpy = pytest.importorskip("rclpy")
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+from nav_msgs.msg import Odometry  # noqa: E402
+from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
+
+from urts_common import conversions as cv  # noqa: E402
+from urts_common import topics  # noqa: E402
+from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
+from urts_control.core.controller import sample_reference  # noqa: E402
+from urts_interfaces.msg import FaultEstimate  # noqa: E402
+from urts_motion.core.flight import FlightParams, plan_flight  # noqa: E402
+
+UAV = "/team_1/uav"
+DOMAIN_ID = 150
+SPAWN = np.array([2.0, 2.0, QUAD_LANDING_HEIGHT])
+ALTITUDE = 2.0
+WAYPOINTS = [(2.0, 2.0, ALTITUDE), (4.0, 2.0, ALTITUDE), (4.0, 3.5, ALTITUDE), (2.5, 3.5, ALTITUDE)]
+HOVER_S = 2.0           # after the take-off, before the waypoints
+FINAL_HOVER_S = 1.0
+ATTACK = {"value": 0.5, "rise": 0.2}  # m on the x position measurement
+RMS_BOUND_M = 0.05      # 3D position, ground truth vs reference, whole flight (measured 0.015 m, see the docs)
+MAX_MISSES = 5          # lockstep periods the sim had to close on its watchdog (start-up discovery)
+
+
+def flight_reference():
+    """(times, r (K, 4), r' (K, 4), r'' (K, 4)), attack window (start, stop) and the end time, all absolute sim s."""
+    params = FlightParams(yaw_mode="fixed", fixed_yaw=0.0)
+    takeoff = plan_flight(np.array([SPAWN, WAYPOINTS[0]]), params)
+    tour = plan_flight(np.array(WAYPOINTS), params)
+    tour_start = takeoff.t[-1] + HOVER_S
+    segments = [(takeoff, 0.0), (tour, tour_start)]
+    times = np.concatenate([plan.t + t0 for plan, t0 in segments])
+    r = np.vstack([plan.r for plan, _ in segments])
+    rd = np.vstack([np.column_stack((plan.velocity, plan.yaw_rate)) for plan, _ in segments])
+    rdd = np.vstack([np.column_stack((plan.acceleration, plan.yaw_acceleration)) for plan, _ in segments])
+    # the attack covers the end of the hover and the first leg of the tour
+    attack = (takeoff.t[-1] + 0.5, tour_start + 2.0)
+    return (times, r, rd, rdd), attack, tour_start + tour.t[-1] + FINAL_HOVER_S
+
+
+def reference_message(reference):
+    times, r, rd, rdd = reference
+    return cv.make_uav_trajectory(cv.to_time(0.0), times, r[:, :3], r[:, 3], rd[:, :3], rd[:, 3], rdd[:, :3],
+                                  rdd[:, 3])
+
+
+def scenario(attack, duration):
+    return {
+        "name": "uav_over_ros", "seed": 3, "duration": float(duration),
+        "area": {"size": [8.0, 8.0], "map_resolution": 0.2},
+        "physics": {"dt": 0.001, "control_period": 0.01, "watchdog": 0.5},
+        "wind": {"mean": [0.3, 0.0, 0.0], "gust_amplitude": [0.4, 0.4, 0.1], "gust_period": 4.0},
+        "control": {"mode": "ftc"},
+        "teams": [{"agents": [{"type": "uav", "spawn": [float(SPAWN[0]), float(SPAWN[1]), 0.0],
+                               "flight_altitude": ALTITUDE}]}],
+        "faults": [{"agent": UAV, "target": "sensor", "channels": [0],
+                    "profile": {"kind": "attack", "value": ATTACK["value"], "start": float(attack[0]),
+                                "stop": float(attack[1]), "rise": ATTACK["rise"]}}],
+    }
+
+
+class Observer:
+    """The test's node: publishes the reference, records ground truth, fault estimates and the sim's diagnostics."""
+
+    def __init__(self):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=DOMAIN_ID)
+        self.node = rclpy.create_node("uav_acceptance", context=self.context)
+        qos = topics.qos_profiles()
+        self.reference_pub = self.node.create_publisher(MultiDOFJointTrajectory, f"{UAV}/{topics.REFERENCE}",
+                                                        qos["lockstep"])
+        self.odom, self.faults, self.diagnostics = [], [], []
+        self.node.create_subscription(Odometry, f"{UAV}/{topics.ODOM}", self._on_odom, qos["sensor"])
+        self.node.create_subscription(FaultEstimate, f"{UAV}/{topics.FAULT_ESTIMATE}", self._on_fault, qos["sensor"])
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, qos["events"])
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def _on_odom(self, msg):
+        t, position, *_ = cv.odometry_to_arrays(msg)
+        self.odom.append((t, *position))
+
+    def _on_fault(self, msg):
+        channel = list(msg.sensor_channels).index("position.x")
+        self.faults.append((cv.seconds(msg.header.stamp), msg.sensor[channel]))
+
+    def _on_diagnostics(self, msg):
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if "missed_steps" in values:
+                self.diagnostics.append((time.monotonic(), float(values["sim_time"]), int(values["missed_steps"])))
+
+    def spin_until(self, condition, timeout):
+        end = time.monotonic() + timeout
+        while not condition() and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.02)
+        return condition()
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.shutdown(context=self.context)
+
+
+def stop(proc):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        return proc.communicate(timeout=10)[0]
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        return proc.communicate()[0]
+
+
+def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_path):
+    reference, attack, end = flight_reference()
+    scenario_file = tmp_path / "uav_over_ros.yaml"
+    scenario_file.write_text(yaml.safe_dump(scenario(attack, end)))
+    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(DOMAIN_ID),
+               URTS_CACHE_DIR=str(tmp_path / "cache"))
+    ros_args = ["--ros-args", "-p", f"scenario_file:={scenario_file}", "-p", "use_sim_time:=true"]
+    wall_start = time.monotonic()
+    controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
+                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sim = None
+    probe = Observer()
+    try:
+        # The reference is in place (absolute times from t = 0) before the sim's first period.
+        assert probe.spin_until(lambda: probe.reference_pub.get_subscription_count() > 0, 60), \
+            f"controller never subscribed: {controller.poll()}"
+        probe.reference_pub.publish(reference_message(reference))
+        probe.spin_until(lambda: False, 0.3)
+        sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        assert probe.spin_until(lambda: probe.odom, 30), f"no odom from the sim: {sim.poll()}"
+        flight_wall = time.monotonic()
+        flight_sim = probe.odom[0][0]
+        finished = probe.spin_until(lambda: probe.odom[-1][0] >= end or sim.poll() is not None
+                                    or controller.poll() is not None, 60)
+        flight_wall = time.monotonic() - flight_wall
+        probe.spin_until(lambda: probe.diagnostics and probe.diagnostics[-1][1] >= end - 0.5, 3.0)
+        assert finished and probe.odom[-1][0] >= end, (stop(controller), stop(sim))
+    finally:
+        probe.close()
+        controller_log = stop(controller)
+        sim_log = stop(sim) if sim is not None else ""
+    total_wall = time.monotonic() - wall_start
+
+    odom = np.array(probe.odom)
+    flight = odom[odom[:, 0] <= end]
+    assert len(flight) > 0.5 * end / 0.01, f"only {len(flight)} odom samples"
+    wanted = np.array([sample_reference(*reference, t)[0][:3] for t in flight[:, 0]])
+    error = np.linalg.norm(flight[:, 1:4] - wanted, axis=1)
+    rms = float(np.sqrt(np.mean(error**2)))
+    takeoff_end = attack[0] - 0.5
+    hover = flight[(flight[:, 0] > takeoff_end + 0.3) & (flight[:, 0] < attack[0])]
+    faults = np.array(probe.faults)
+    edge = 3 * ATTACK["rise"]  # the attack's logistic edges are centred on start and stop
+    during = faults[(faults[:, 0] > attack[0] + edge + 0.5) & (faults[:, 0] < attack[1] - edge)][:, 1]
+    before = faults[(faults[:, 0] > 1.0) & (faults[:, 0] < attack[0] - edge)][:, 1]
+    after = faults[faults[:, 0] > attack[1] + edge + 1.0][:, 1]
+    in_window = (flight[:, 0] > attack[0]) & (flight[:, 0] < attack[1] + 1.0)
+    rms_attack = float(np.sqrt(np.mean(error[in_window] ** 2)))
+    misses = probe.diagnostics[-1][2] if probe.diagnostics else None
+    rtf = (probe.odom[-1][0] - flight_sim) / flight_wall
+    print(f"\nUAV over ROS: {end:.1f} sim s in {flight_wall:.1f} wall s (real-time factor {rtf:.2f}; "
+          f"test wall {total_wall:.1f} s); RMS 3D position error {rms:.3f} m (max {error.max():.3f} m; "
+          f"{rms_attack:.3f} m from the attack's start to 1 s after its end); "
+          f"hover altitude {hover[:, 3].mean():.3f} m; x-attack {ATTACK['value']} m estimated as "
+          f"{during.mean():.3f} +- {during.std():.3f} m in its window, |f2_x| before <= {np.abs(before).max():.3f}, "
+          f"after <= {np.abs(after).max() if len(after) else float('nan'):.3f}; lockstep misses {misses}")
+
+    assert abs(hover[:, 3].mean() - ALTITUDE) < 0.05 and flight[:, 3].max() > ALTITUDE - 0.05, "altitude not reached"
+    assert rms < RMS_BOUND_M, f"RMS position error {rms:.3f} m >= {RMS_BOUND_M} m"
+    assert rms_attack < RMS_BOUND_M, f"the attack moved the UAV: RMS {rms_attack:.3f} m"
+    assert len(during) > 20 and abs(during.mean() - ATTACK["value"]) < 0.1 * ATTACK["value"], \
+        f"attack estimate {during.mean():.3f} m, true {ATTACK['value']} m"
+    assert np.abs(during - ATTACK["value"]).max() < 0.3 * ATTACK["value"]
+    assert np.abs(before).max() < 0.1 * ATTACK["value"], "sensor fault estimated before the attack"
+    assert len(after) > 20 and np.abs(after).max() < 0.1 * ATTACK["value"], "estimate stays after the attack"
+    assert misses is not None and misses <= MAX_MISSES, f"{misses} lockstep misses\n{sim_log[-2000:]}"
+    assert "synthesised" in controller_log
