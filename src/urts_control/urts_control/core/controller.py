@@ -60,7 +60,10 @@ class DesignSpec:
 
     ``q1`` is the diagonal of Q1 on e = [int e (n); e (n); e' (n)] (3n
     values), ``q2`` scales Q2 = q2 I on the estimation error, ``r`` the
-    diagonal of R (n values). ``rho`` None means minimise. Sensor faults are
+    diagonal of R (n values). ``rho`` None means minimise. ``measurement_noise``
+    is the scale sigma of the noise channel y = C_bar x_bar + sigma eta that
+    bounds the observer gain (synthesis.noise_matrix); smaller gives faster
+    fault estimates and larger L. Sensor faults are
     named by measurement rows of C = C0 (x) I_n (row a*n + i: C0 row a, DOF i).
     """
 
@@ -77,6 +80,7 @@ class DesignSpec:
     rho: float | None = None
     method: str = "full"
     solver: str = "CLARABEL"
+    measurement_noise: float = 1e-2
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -170,12 +174,13 @@ def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cach
 
         result = synthesize_decomposed(
             aug, Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)],
-            R_per_dof=[np.array([[r[i]]]) for i in range(n)],
+            Q2_per_dof=[spec.q2] * n, R_per_dof=[np.array([[r[i]]]) for i in range(n)],
             rho_per_dof=None if rho is None else [rho] * n, solver=spec.solver,
+            measurement_noise=spec.measurement_noise,
         )
     else:
         result = synthesize(aug, Q1=np.diag(q1), Q2=spec.q2 * np.eye(aug.n_states), R=np.diag(r), rho=rho,
-                            solver=spec.solver)
+                            solver=spec.solver, measurement_noise=spec.measurement_noise)
     design = GainDesign(aug, result.K, result.L, float(result.rho), float(result.hinf_norm),
                         time.perf_counter() - start, spec.method, str(result.solver))
     if use_cache:
