@@ -1,7 +1,6 @@
 """Independent H-infinity norm: Hamiltonian bisection and dense sweep against closed forms and scipy."""
 import numpy as np
 import pytest
-from scipy.linalg import solve
 
 from urts_control.core.hinf import (
     UnstableSystemError, frequency_response_gain, hinf_norm, hinf_norm_hamiltonian, peak_gain_sweep,
@@ -42,7 +41,8 @@ def test_random_mimo_system_against_a_plain_dense_sweep():
     B, C = rng.standard_normal((8, 3)), rng.standard_normal((2, 8))
     omegas = np.concatenate([[0.0], np.logspace(-3, 3, 20000)])
     # sigma_max of G(jw) by a direct solve per frequency (no Hessenberg reduction, no shared code)
-    gains = np.array([np.linalg.norm(C @ solve(1j * w * np.eye(8) - A, B), 2) for w in omegas])
+    responses = C @ np.linalg.solve(1j * omegas[:, None, None] * np.eye(8) - A, np.broadcast_to(B, (len(omegas), 8, 3)))
+    gains = np.linalg.svd(responses, compute_uv=False)[:, 0]
     value = hinf_norm_hamiltonian(A, B, C, rtol=1e-8)
     assert np.max(gains) <= value * (1 + 1e-7)
     assert value == pytest.approx(np.max(gains), rel=1e-3)  # the grid comes within 0.1 % of the peak
