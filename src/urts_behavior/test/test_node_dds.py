@@ -6,7 +6,7 @@ import pytest
 from behavior_dds import open_quiet_world, start_node, stop_node
 from nav_msgs.msg import Path
 from std_msgs.msg import Empty
-from trajectory_msgs.msg import JointTrajectory
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_common import topics
 from urts_common.conversions import make_path, make_point, path_to_array
@@ -88,3 +88,42 @@ def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
     assert w.advance_until(lambda: names(w)[-1] == "LOST_CONTROL", 3.0) < 3.0, names(w)
     w.advance(0.6)
     assert w.status_all[-1].health == AgentStatus.HEALTH_LOST
+
+
+def test_uav_takes_off_flies_its_search_route_and_hovers():
+    ns = "/team_1/uav"
+    w = open_quiet_world(ns, position=(0.0, 0.0, 0.0))
+    proc = start_node("urts_behavior.node", "behavior", w.domain_id, ns)
+    try:
+        qos = topics.qos_profiles()
+        states, status = [], []
+        w.node.create_subscription(BehaviorState, f"{ns}/{topics.BEHAVIOR}", states.append, qos["latched"])
+        w.node.create_subscription(AgentStatus, topics.AGENT_STATUS_ALL, status.append, qos["events"])
+        task_pub = w.node.create_publisher(Task, f"{ns}/{topics.TASK}", qos["latched"])
+        reference_pub = w.node.create_publisher(MultiDOFJointTrajectory, f"{ns}/{topics.REFERENCE}", qos["sensor"])
+        w.extra_step = lambda t: reference_pub.publish(MultiDOFJointTrajectory())
+        seen = lambda: [s.name for s in states]  # noqa: E731
+        assert w.advance_until(lambda: seen() == ["LANDED"] and task_pub.get_subscription_count(), 30.0) < 30.0
+
+        route = [[0.0, 0.0, 3.0], [4.0, 0.0, 3.0], [4.0, 2.0, 3.0]]  # lawnmower leg at the search altitude
+        task_pub.publish(Task(id="s1", type=Task.TYPE_SEARCH, state=Task.STATE_ASSIGNED, agent=ns,
+                              waypoints=[make_point(p) for p in route]))
+        assert w.advance_until(lambda: "TAKE_OFF" in seen(), 5.0) < 5.0, seen()
+        climb = path_to_array(states[-1].segment)
+        np.testing.assert_allclose(climb, [[0, 0, 0], [0, 0, 3]], atol=1e-9)  # straight up to the route's altitude
+        w.position[2] = 3.0
+        assert w.advance_until(lambda: "FLYING" in seen(), 5.0) < 5.0, seen()
+        np.testing.assert_allclose(path_to_array(states[-1].segment)[-1], route[-1], atol=1e-9)
+        w.position[:] = route[1]
+        w.advance(0.5)
+        assert seen()[-1] == "FLYING"  # a waypoint on the way is not the end
+        w.position[:] = route[2]
+        assert w.advance_until(lambda: seen()[-1] == "HOVERING", 5.0) < 5.0, seen()
+        w.advance(1.0)
+        last = status[-1]
+        assert (last.agent_type, last.task_id, last.behavior) == (AgentStatus.TYPE_UAV, "s1", "HOVERING")
+        assert last.task_progress == pytest.approx(1.0)
+    finally:
+        w.close()
+        output = stop_node(proc)
+    assert "Traceback" not in output, output

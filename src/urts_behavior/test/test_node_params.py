@@ -21,7 +21,7 @@ SCENARIO = Path(__file__).resolve().parents[2] / "urts_bringup" / "scenarios" / 
 
 def make_node(namespace, *params):
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=99)
+    rclpy.init(context=context, domain_id=139)  # within this package's test range (behavior_dds.DOMAIN_IDS)
     args = ["--ros-args", "-r", f"__ns:={namespace}"]
     for p in params:
         args += ["-p", p]

@@ -162,6 +162,7 @@ class BehaviorMachine:
         self._airborne = False
         self._plan: Optional[np.ndarray] = None
         self._segments: List[Segment] = []
+        self._length_from = np.zeros(0)
         self._index = 0
         self._stop_waypoints: List[int] = []  # task waypoint index of each segmentation stop
         self._visited: set = set()
@@ -465,6 +466,8 @@ class BehaviorMachine:
                                       config=self.config.segmentation, stops=stops,
                                       look_around=B.UAV_LOOK_AROUND if self.kind == AgentKind.UAV else B.LOOK_AROUND)
         self._index = 0
+        lengths = [seg.length() for seg in self._segments]
+        self._length_from = np.cumsum(lengths[::-1])[::-1]  # path length from segment k to the end
         self._no_path = False
         self._plan_length = max(self._plan_length, self._remaining_length())
 
@@ -592,7 +595,7 @@ class BehaviorMachine:
         return self._plan[seg.start_index + nearest:]
 
     def _remaining_length(self) -> float:
-        return sum(s.length() for s in self._segments[self._index:])
+        return float(self._length_from[self._index]) if self._index < len(self._segments) else 0.0
 
     def _update_progress(self) -> None:
         """Task progress for the ground station: path covered, monotone, 1 only when the task is done."""

@@ -54,10 +54,6 @@ class Segment:
     target_yaw: float = 0.0
     stop_index: Optional[int] = None
 
-    @property
-    def end(self) -> Optional[np.ndarray]:
-        return self.points[-1] if len(self.points) else None
-
     def length(self) -> float:
         return float(np.sum(np.linalg.norm(np.diff(self.points, axis=0), axis=1))) if len(self.points) > 1 else 0.0
 
@@ -95,12 +91,12 @@ def _heading(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arctan2(b[1] - a[1], b[0] - a[0]))
 
 
-def _is_steep(a: np.ndarray, b: np.ndarray, max_slope: Optional[float]) -> bool:
+def _steep_edges(pts: np.ndarray, max_slope: Optional[float]) -> List[bool]:
+    """For each edge, whether |dz| / horizontal length exceeds ``max_slope``."""
+    d = np.diff(pts, axis=0)
     if max_slope is None:
-        return False
-    horizontal = float(np.linalg.norm(b[:2] - a[:2]))
-    rise = abs(float(b[2] - a[2]))
-    return rise > max_slope * horizontal
+        return [False] * len(d)
+    return list(np.abs(d[:, 2]) > max_slope * np.linalg.norm(d[:, :2], axis=1))
 
 
 def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
@@ -117,27 +113,30 @@ def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
         raise ValueError(f"{moving.name} is not a moving behaviour")
     raw = np.asarray(points, dtype=float).reshape(-1, 3)
     # Indices into sigma_n of the distinct consecutive points.
-    distinct = [i for i in range(len(raw)) if i == 0 or np.linalg.norm(raw[i] - raw[i - 1]) > _SAME_POINT]
-    if not distinct:
+    if not len(raw):
         return []
+    step = np.linalg.norm(np.diff(raw, axis=0), axis=1)
+    distinct = [0] + [int(i) + 1 for i in np.flatnonzero(step > _SAME_POINT)]
     pts = raw[distinct]
     stop_at = _match_stops(pts, np.asarray(stops, dtype=float).reshape(-1, 3), config.stop_tolerance)
     if len(pts) == 1:
         return [Segment(look_around, np.zeros((0, 3)), distinct[0], distinct[0], start_yaw or 0.0, stop_at[0])] \
             if 0 in stop_at else []
 
-    steep = [_is_steep(pts[i], pts[i + 1], config.max_walk_slope) for i in range(len(pts) - 1)]
+    steep = _steep_edges(pts, config.max_walk_slope)
     turning = config.turn_threshold is not None
     slope_changes = {k for k in range(1, len(steep)) if steep[k] != steep[k - 1]}
     # Corners are a property of the ground track, so the simplification is 2D.
     kept = douglas_peucker(pts[:, :2], config.simplify_tolerance) if turning else [0, len(pts) - 1]
     kept = sorted(set(kept) | set(stop_at) | slope_changes)
 
+    position = {k: n for n, k in enumerate(kept)}
+
     def out_heading(k: int) -> float:
-        return _heading(pts[k], pts[kept[kept.index(k) + 1]])
+        return _heading(pts[k], pts[kept[position[k] + 1]])
 
     def in_heading(k: int) -> float:
-        return _heading(pts[kept[kept.index(k) - 1]], pts[k])
+        return _heading(pts[kept[position[k] - 1]], pts[k])
 
     corners = set()
     if turning:
