@@ -20,6 +20,11 @@ MISSING = [module for module in NODES.values() if importlib.util.find_spec(modul
 pytestmark = pytest.mark.skipif(bool(MISSING), reason=f"node modules not written yet: {', '.join(MISSING)}")
 
 WALK_SPEED = 0.5  # m/s of the kinematic stand-in
+PUT_SUPPLIES_S = 1.0  # shorter than the default 3 s: the test is about the order, not the duration
+# The probe seeing every node does not mean the nodes see each other: a process that starts after another learns
+# of it at that one's next participant announcement (Fast DDS: every 3 s; up to 2.8 s measured here). A plan the
+# path planner publishes (volatile) before the behaviour matched it is lost, so the task waits this long.
+DISCOVERY_SETTLE_S = 4.0
 
 
 @pytest.fixture
@@ -31,7 +36,7 @@ def graph():
     from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 
     w = open_quiet_world(NS, position=(1.0, 1.0, 0.3))
-    procs = [start_node("urts_behavior.node", "behavior", w.domain_id, NS),
+    procs = [start_node("urts_behavior.node", "behavior", w.domain_id, NS, {"put_supplies_s": PUT_SUPPLIES_S}),
              start_node(NODES["path_planner"], "path_planner", w.domain_id, NS),
              start_node(NODES["motion_planner"], "motion_planner", w.domain_id, NS)]
     qos = topics.qos_profiles()
@@ -84,7 +89,7 @@ def test_task_walking_arrival_put_supplies_standing(graph):
                   and w.odom_pub.get_subscription_count() >= 3 and w.map_pub.get_subscription_count() >= 1
                   and w.node.count_publishers(plan_topic) >= 1 and w.node.count_subscribers(plan_topic) >= 1)
     assert w.advance_until(up, 40.0) < 40.0, "behavior, path_planner and motion_planner did not come up"
-    w.advance(1.0)  # the map and a few odom samples reach the planner
+    w.advance(DISCOVERY_SETTLE_S)  # the nodes find each other; the map and odom reach the planner
 
     step = 0.05
     w.extra_step = lambda t: walk_along_segment(w, step)

@@ -37,7 +37,7 @@ def _run(context, namespace, behavior, points, msg_type, until):
         qos = topics.qos_profiles()
         probe.create_subscription(msg_type, topics.REFERENCE, got["reference"].append, qos["lockstep"])
         probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
-        pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["events"])
+        pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])  # as the behavior node does
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(planner)
         executor.add_node(probe)

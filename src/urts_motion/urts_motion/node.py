@@ -41,7 +41,9 @@ class MotionPlanner(Node):
             kind = topics.parse_namespace(self.get_namespace())[2]
         self.kind = kind
         qos = topics.qos_profiles()
-        self.create_subscription(BehaviorState, topics.BEHAVIOR, self._on_behavior, qos["events"])
+        # Latched like its publisher: a motion planner that matches the behaviour layer late (discovery between
+        # processes takes seconds under load) still gets the current behaviour instead of never walking.
+        self.create_subscription(BehaviorState, topics.BEHAVIOR, self._on_behavior, qos["latched"])
         self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos["sensor"])
         msg_type = MultiDOFJointTrajectory if kind == "uav" else JointTrajectory
         self.reference_pub = self.create_publisher(msg_type, topics.REFERENCE, qos["lockstep"])
@@ -85,7 +87,7 @@ class MotionPlanner(Node):
             if self.odom is not None:
                 position = cv.odometry_to_arrays(self.odom)[1]
                 start = standing_feet(position[:2], cv.odometry_yaw(self.odom), self.walking.params.footsteps.foot_spacing)
-                points = np.vstack([position[:2], points])
+                points = _from_robot(position[:2], points)
             self.plan = plan_walk(self.walking, points, start_feet=start, t0=now)
         self._publish_views(now)
 
@@ -115,6 +117,18 @@ class MotionPlanner(Node):
             p = self.plan
             sl = p.window(now, window)
             self.reference_pub.publish(cv.make_joint_trajectory(float(p.t[sl][0]), BIPED_JOINT_NAMES, p.t[sl], p.q[sl], p.qd[sl], p.qdd[sl]))
+
+
+def _from_robot(position: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The walk for a robot at ``position``: the gap to the segment first if it is short of the segment's start.
+
+    A robot already past the start (its odom is newer than the segment) joins the segment where it stands
+    (plan_walk starts from the feet's projection on the path). Prepending its position there would make the path
+    double back, and a path that doubles back under the feet has no safe first foothold.
+    """
+    if len(points) > 1 and np.dot(position - points[0], points[1] - points[0]) >= 0.0:
+        return points
+    return np.vstack([position, points])
 
 
 def main(args=None):
