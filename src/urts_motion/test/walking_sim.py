@@ -1,12 +1,14 @@
 """pybullet closed loop for the walking checks: the biped tracks q_r[k] under joint PD.
 
-This is a test/bench harness, not the project's controller. The tracking
-controller (H-infinity, urts_control) is written in parallel; until it lands,
-the walk is closed here with a plain per-joint PD on the joint reference,
+This is a test/bench harness, not the project's controller. The walk is
+closed with a plain per-joint PD on the joint reference: pybullet's implicit
+position motors (``implicit=True``, what the tests use) or an explicit
 tau = K_p (q_r - q) + K_d (q_r' - q') (torque control, motors' default
-velocity servos disabled), saturated at the URDF efforts. Physics runs at
-``physics_hz`` with the reference interpolated between pattern samples
-(cubic Hermite on q and q').
+velocity servos disabled), saturated at the URDF efforts. With
+``controller`` (urts_control's JointTrackingController) the joints are
+torque-controlled by it instead; that does not walk yet (docs/motion.md,
+bench/motion/walk_hinf.py). Physics runs at ``physics_hz`` with the
+reference interpolated between pattern samples (cubic Hermite on q and q').
 
 What it measures, per physics step: base (pelvis) position and tilt, the
 measured ZMP as the centre of pressure of the foot-ground contact normal
@@ -85,6 +87,77 @@ def _signed_distance_inside(poly: np.ndarray, point: np.ndarray) -> float:
     return d
 
 
+class SupportAwareBipedModel:
+    """urts_control's fixed-base BipedModel plus the body carried by the stance leg(s).
+
+    The fixed-base model (pelvis held) knows only the legs' own weight; on the
+    ground a stance leg holds up the rest of the robot. Its joints then need
+    the gravity torque of the robot hanging from that foot: for joint j at p_j
+    with axis a_j, a_j . ((c - p_j) x M g) on top of the fixed-base term (the
+    proximal links' share = the whole robot's minus the distal links'), with
+    c the whole-body CoM (pelvis upright, as the pattern keeps it). In double
+    support the weight is split by where the ZMP reference lies between the
+    ankles. The mass matrix gets the matching point-mass inertia of the
+    robot about each stance joint's axis (diagonal only: a rough model, it is
+    what sets the stiffness the feedback linearization gives that joint).
+    ``support_from(pattern, t)`` is called by the harness every control
+    period (the planned support, not contact sensing).
+    """
+
+    def __init__(self, robot: BipedParams = BipedParams()):
+        from urts_control.core.agents import BipedModel
+        from urts_motion.core.mass_model import MassModel
+
+        self.fixed_base = BipedModel(robot)
+        self.mass = MassModel.from_params(robot)
+        self.robot = robot
+        self.n_dof = self.fixed_base.n_dof
+        self.weight_share = {"left": 0.5, "right": 0.5}
+
+    def support_from(self, pattern, t: float) -> None:
+        left, right = (_linear(pattern.t, pattern.gait.ankle[s][:, :2], t) for s in ("left", "right"))
+        zmp = _linear(pattern.t, pattern.zmp_ref, t)
+        d = left - right
+        share = float(np.clip(np.dot(zmp - right, d) / np.dot(d, d), 0.0, 1.0))
+        self.weight_share = {"left": share, "right": 1.0 - share}
+
+    def _stance_terms(self, q):
+        """Per joint: the weight's gravity torque and the whole robot's point-mass inertia about the axis,
+        each scaled by that leg's weight share."""
+        from urts_motion.core.kinematics import leg_fk
+
+        com = self.mass.com(np.zeros(3), np.eye(3), q)
+        total = self.mass.total_mass
+        weight = np.array([0.0, 0.0, -total * GRAVITY])
+        torque, inertia = np.zeros(self.n_dof), np.zeros(self.n_dof)
+        for side, offset in (("left", 0), ("right", 6)):
+            frames = leg_fk(self.robot, side, q[offset:offset + 6])
+            axes = frames.rotations[np.arange(6), :, [2, 0, 1, 1, 1, 0]]  # joint axes z x y y y x, world
+            arm = com - frames.positions
+            share = self.weight_share[side]
+            torque[offset:offset + 6] = share * np.einsum("ji,ji->j", axes, np.cross(arm, weight))
+            off_axis = arm - np.einsum("ji,ji->j", arm, axes)[:, None] * axes
+            inertia[offset:offset + 6] = share * total * np.einsum("ji,ji->j", off_axis, off_axis)
+        return torque, inertia
+
+    def mass_matrix(self, q) -> np.ndarray:
+        """Fixed-base M plus, on the diagonal, the body swung about each stance joint (couplings left out)."""
+        q = np.asarray(q, float)
+        return self.fixed_base.mass_matrix(q) + np.diag(self._stance_terms(q)[1])
+
+    def bias_forces(self, q, qd) -> np.ndarray:
+        q = np.asarray(q, float)
+        return self.fixed_base.bias_forces(q, qd) + self._stance_terms(q)[0]
+
+
+def _linear(times, values, t):
+    """values (K, n) linearly interpolated at t (times uniform)."""
+    x = (t - times[0]) / (times[1] - times[0])
+    k = int(np.clip(np.floor(x), 0, len(times) - 2))
+    s = float(np.clip(x - k, 0.0, 1.0))
+    return (1.0 - s) * values[k] + s * values[k + 1]
+
+
 def _hermite(pattern, t):
     """q_r and q_r' at time t by cubic Hermite between pattern samples."""
     dt = pattern.dt
@@ -100,8 +173,14 @@ def _hermite(pattern, t):
 
 
 def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float = 1000.0, extra_time: float = 0.5,
-                  min_base_height: float = 0.18, record_every: int = 1, gui: bool = False, gain_scale: float = 1.0, implicit: bool = False) -> WalkRecord:
-    """Run ``pattern`` (a walking.WalkingPattern) closed-loop; stop early on a fall."""
+                  min_base_height: float = 0.18, record_every: int = 1, gui: bool = False, gain_scale: float = 1.0, implicit: bool = False,
+                  controller=None, control_period: float = 0.01) -> WalkRecord:
+    """Run ``pattern`` (a walking.WalkingPattern) closed-loop; stop early on a fall.
+
+    With ``controller`` (an object with urts_control's JointTrackingController.step signature) the
+    joints are torque-controlled by it every ``control_period`` (command held in between) instead of
+    the harness PD.
+    """
     client = pb.connect(pb.GUI if gui else pb.DIRECT)
     try:
         pb.setGravity(0, 0, -GRAVITY, physicsClientId=client)
@@ -120,6 +199,8 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
         effort = np.array(robot.joint_effort * 2)
         dt = 1.0 / physics_hz
         steps = int((pattern.duration + extra_time) / dt)
+        per_control = max(1, int(round(control_period * physics_hz)))
+        tau = np.zeros(n)
         rec = {k: [] for k in ("t", "base", "tilt", "zmp", "contact", "inside", "margin", "qerr")}
         fell = False
         for i in range(steps):
@@ -128,7 +209,14 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
             states = pb.getJointStates(body, joints, physicsClientId=client)
             q = np.array([s[0] for s in states])
             qd = np.array([s[1] for s in states])
-            if implicit:
+            if controller is not None:
+                if i % per_control == 0:
+                    qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
+                    if hasattr(controller.model, "support_from"):
+                        controller.model.support_from(pattern, min(t, pattern.t[-1]))
+                    tau = controller.step(q, qd, q_ref, qd_ref, qdd_ref).command
+                pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+            elif implicit:
                 pb.setJointMotorControlArray(body, joints, pb.POSITION_CONTROL, targetPositions=q_ref.tolist(), targetVelocities=qd_ref.tolist(),
                                              positionGains=[IMPLICIT_KP] * n, velocityGains=[IMPLICIT_KD] * n, forces=effort.tolist(), physicsClientId=client)
             else:
