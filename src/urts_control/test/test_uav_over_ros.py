@@ -7,7 +7,12 @@ waypoints, hover; r, r', r'' from urts_motion.core.flight) and checks, from
 the sim's ground-truth odom and the node's fault_estimate: the UAV reaches
 the altitude, its RMS position error stays under a bound, the attack is
 estimated during its window (and not outside it), and the lockstep misses
-hardly any period. The figures are printed (run with -s) and recorded in
+hardly any period once the controller runs.
+
+Start order: the gains are synthesised into a fresh cache first, then the
+sim starts (it ticks on its watchdog, zero thrust on the ground) and this
+test sees its odom, then the controller (gains from the cache) - so none of
+the flight is lost to discovery. The reference starts at T_REFERENCE. The figures are printed (run with -s) and recorded in
 docs/control_node.md.
 """
 import os
@@ -28,8 +33,9 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
-from urts_control.core.controller import sample_reference  # noqa: E402
-from urts_interfaces.msg import FaultEstimate  # noqa: E402
+from urts_control.core.controller import design_gains, sample_reference  # noqa: E402
+from urts_control.node import default_parameters, design_spec  # noqa: E402
+from urts_interfaces.msg import ControllerStatus, FaultEstimate  # noqa: E402
 from urts_motion.core.flight import FlightParams, plan_flight  # noqa: E402
 
 UAV = "/team_1/uav"
@@ -39,6 +45,7 @@ ALTITUDE = 2.0
 WAYPOINTS = [(2.0, 2.0, ALTITUDE), (4.0, 2.0, ALTITUDE), (4.0, 3.5, ALTITUDE), (2.5, 3.5, ALTITUDE)]
 HOVER_S = 2.0           # after the take-off, before the waypoints
 FINAL_HOVER_S = 1.0
+T_REFERENCE = 1.0       # sim s: the take-off starts here, after the controller has come up
 ATTACK = {"value": 0.5, "rise": 0.2}  # m on the x position measurement
 RMS_BOUND_M = 0.05      # 3D position, ground truth vs reference, whole flight (measured 0.015 m, see the docs)
 MAX_MISSES = 5          # lockstep periods the sim had to close on its watchdog (start-up discovery)
@@ -50,13 +57,14 @@ def flight_reference():
     takeoff = plan_flight(np.array([SPAWN, WAYPOINTS[0]]), params)
     tour = plan_flight(np.array(WAYPOINTS), params)
     tour_start = takeoff.t[-1] + HOVER_S
-    segments = [(takeoff, 0.0), (tour, tour_start)]
+    tour_start += T_REFERENCE
+    segments = [(takeoff, T_REFERENCE), (tour, tour_start)]
     times = np.concatenate([plan.t + t0 for plan, t0 in segments])
     r = np.vstack([plan.r for plan, _ in segments])
     rd = np.vstack([np.column_stack((plan.velocity, plan.yaw_rate)) for plan, _ in segments])
     rdd = np.vstack([np.column_stack((plan.acceleration, plan.yaw_acceleration)) for plan, _ in segments])
     # the attack covers the end of the hover and the first leg of the tour
-    attack = (takeoff.t[-1] + 0.5, tour_start + 2.0)
+    attack = (T_REFERENCE + takeoff.t[-1] + 0.5, tour_start + 2.0)
     return (times, r, rd, rdd), attack, tour_start + tour.t[-1] + FINAL_HOVER_S
 
 
@@ -91,9 +99,11 @@ class Observer:
         qos = topics.qos_profiles()
         self.reference_pub = self.node.create_publisher(MultiDOFJointTrajectory, f"{UAV}/{topics.REFERENCE}",
                                                         qos["lockstep"])
-        self.odom, self.faults, self.diagnostics = [], [], []
+        self.odom, self.faults, self.diagnostics, self.status = [], [], [], []
         self.node.create_subscription(Odometry, f"{UAV}/{topics.ODOM}", self._on_odom, qos["sensor"])
         self.node.create_subscription(FaultEstimate, f"{UAV}/{topics.FAULT_ESTIMATE}", self._on_fault, qos["sensor"])
+        self.node.create_subscription(ControllerStatus, f"{UAV}/{topics.CONTROLLER_STATUS}",
+                                      lambda m: self.status.append((cv.seconds(m.header.stamp), m)), qos["sensor"])
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, qos["events"])
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
@@ -142,21 +152,21 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
                URTS_CACHE_DIR=str(tmp_path / "cache"))
     ros_args = ["--ros-args", "-p", f"scenario_file:={scenario_file}", "-p", "use_sim_time:=true"]
     wall_start = time.monotonic()
-    controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
-                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    sim = None
+    synthesis = design_gains(design_spec("uav", default_parameters("uav"))[0], tmp_path / "cache" / "gains")
+    sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    controller = None
     probe = Observer()
     try:
-        # The reference is in place (absolute times from t = 0) before the sim's first period.
+        assert probe.spin_until(lambda: probe.odom, 30), f"no odom from the sim: {sim.poll()}"
+        controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
+                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         assert probe.spin_until(lambda: probe.reference_pub.get_subscription_count() > 0, 60), \
             f"controller never subscribed: {controller.poll()}"
         probe.reference_pub.publish(reference_message(reference))
-        probe.spin_until(lambda: False, 0.3)
-        sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
-                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        assert probe.spin_until(lambda: probe.odom, 30), f"no odom from the sim: {sim.poll()}"
+        assert probe.spin_until(lambda: probe.status, 10), "no controller_status"
         flight_wall = time.monotonic()
-        flight_sim = probe.odom[0][0]
+        flight_sim = probe.odom[-1][0]
         finished = probe.spin_until(lambda: probe.odom[-1][0] >= end or sim.poll() is not None
                                     or controller.poll() is not None, 60)
         flight_wall = time.monotonic() - flight_wall
@@ -164,8 +174,8 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
         assert finished and probe.odom[-1][0] >= end, (stop(controller), stop(sim))
     finally:
         probe.close()
-        controller_log = stop(controller)
-        sim_log = stop(sim) if sim is not None else ""
+        controller_log = stop(controller) if controller is not None else ""
+        sim_log = stop(sim)
     total_wall = time.monotonic() - wall_start
 
     odom = np.array(probe.odom)
@@ -176,6 +186,7 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     rms = float(np.sqrt(np.mean(error**2)))
     takeoff_end = attack[0] - 0.5
     hover = flight[(flight[:, 0] > takeoff_end + 0.3) & (flight[:, 0] < attack[0])]
+    assert flight[0, 0] < T_REFERENCE, "the probe missed the take-off"
     faults = np.array(probe.faults)
     edge = 3 * ATTACK["rise"]  # the attack's logistic edges are centred on start and stop
     during = faults[(faults[:, 0] > attack[0] + edge + 0.5) & (faults[:, 0] < attack[1] - edge)][:, 1]
@@ -183,14 +194,17 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     after = faults[faults[:, 0] > attack[1] + edge + 1.0][:, 1]
     in_window = (flight[:, 0] > attack[0]) & (flight[:, 0] < attack[1] + 1.0)
     rms_attack = float(np.sqrt(np.mean(error[in_window] ** 2)))
-    misses = probe.diagnostics[-1][2] if probe.diagnostics else None
+    first_answer = probe.status[0][0]
+    # before the controller's first answer, the sim ticked on its watchdog: one miss per period, by design
+    misses = probe.diagnostics[-1][2] - round(first_answer / 0.01) if probe.diagnostics else None
     rtf = (probe.odom[-1][0] - flight_sim) / flight_wall
     print(f"\nUAV over ROS: {end:.1f} sim s in {flight_wall:.1f} wall s (real-time factor {rtf:.2f}; "
           f"test wall {total_wall:.1f} s); RMS 3D position error {rms:.3f} m (max {error.max():.3f} m; "
           f"{rms_attack:.3f} m from the attack's start to 1 s after its end); "
           f"hover altitude {hover[:, 3].mean():.3f} m; x-attack {ATTACK['value']} m estimated as "
           f"{during.mean():.3f} +- {during.std():.3f} m in its window, |f2_x| before <= {np.abs(before).max():.3f}, "
-          f"after <= {np.abs(after).max() if len(after) else float('nan'):.3f}; lockstep misses {misses}")
+          f"after <= {np.abs(after).max() if len(after) else float('nan'):.3f}; lockstep misses {misses} after the "
+          f"controller's first answer at {first_answer:.2f} s; gains synthesised in {synthesis.synthesis_time_s:.1f} s")
 
     assert abs(hover[:, 3].mean() - ALTITUDE) < 0.05 and flight[:, 3].max() > ALTITUDE - 0.05, "altitude not reached"
     assert rms < RMS_BOUND_M, f"RMS position error {rms:.3f} m >= {RMS_BOUND_M} m"
@@ -201,4 +215,5 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     assert np.abs(before).max() < 0.1 * ATTACK["value"], "sensor fault estimated before the attack"
     assert len(after) > 20 and np.abs(after).max() < 0.1 * ATTACK["value"], "estimate stays after the attack"
     assert misses is not None and misses <= MAX_MISSES, f"{misses} lockstep misses\n{sim_log[-2000:]}"
-    assert "synthesised" in controller_log
+    assert first_answer < T_REFERENCE - 0.3, "the controller came up after the take-off should have started"
+    assert "gains from cache" in controller_log

@@ -23,7 +23,9 @@ the cause on stderr, exit code 2.
 Before the first reference (status mode "hold"): a UAV that is on the
 ground stays there with zero thrust and torques; one that is airborne hovers
 at its first measured position and yaw; a biped holds its first measured
-joint posture. See docs/control_node.md.
+joint posture. A landed UAV whose reference rests on the ground (before its
+take-off, after its landing) also keeps its motors off. See
+docs/control_node.md.
 """
 from __future__ import annotations
 
@@ -141,6 +143,12 @@ class ControllerConfigError(ValueError):
     """The parameters describe a controller that cannot work; the message names the parameter and the cause."""
 
 
+def default_parameters(kind: str) -> dict:
+    """The node's parameter values when none is given, for ``kind`` (uav | biped)."""
+    return {name: DEFAULT_WEIGHTS[kind].get(name, default) if default is None else default
+            for name, (default, _, _) in PARAMETERS.items()}
+
+
 def design_spec(kind: str, parameters: dict):
     """(DesignSpec, sensor-fault channel names in x_bar order) from the node's parameter values (no ROS needed)."""
     dof_names = UAV_DOF_NAMES if kind == "uav" else BIPED_JOINT_NAMES
@@ -209,7 +217,8 @@ class ControllerNode(Node):
                 raise ControllerConfigError(f"agent_kind: empty and {exc}") from exc
         if kind not in ("uav", "biped"):
             raise ControllerConfigError(f"agent_kind: must be uav or biped, got {kind!r}")
-        values = {name: declare(name, DEFAULT_WEIGHTS[kind].get(name)) for name in PARAMETERS if name != "agent_kind"}
+        defaults = default_parameters(kind)
+        values = {name: declare(name, defaults[name]) for name in PARAMETERS if name != "agent_kind"}
         agent, physics = scenario_agent(values["scenario_file"], namespace)
         if agent.kind != kind:
             raise ControllerConfigError(f"agent_kind: {kind} controller for {namespace}, which the scenario has as a "
@@ -283,18 +292,24 @@ class ControllerNode(Node):
     def _on_uav_measurement(self, msg: Odometry, info: dict) -> None:
         started = time.perf_counter()
         t, pose, rates = uav_state_from_odometry(msg)
-        if self.hold is None:
-            self.hold = ("landed", None) if pose[2] < LANDED_HEIGHT else ("hover", pose[[0, 1, 2, 5]])
-        if self.reference is None and self.hold[0] == "landed":
+        integral = self._measured_integral(t, pose, rates)
+        landed = pose[2] < LANDED_HEIGHT
+        if self.reference is None:
+            if self.hold is None:
+                self.hold = ("landed", None) if landed else ("hover", pose[[0, 1, 2, 5]])
+            r, rd, rdd, mode = self.hold[1], np.zeros(4), np.zeros(4), "hold"
+            on_ground = self.hold[0] == "landed"
+        else:
+            (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
+            # before a take-off (or after a landing) the reference rests on the ground: motors off, so that
+            # the ground's support is not learnt as an actuator fault while the UAV sits there
+            on_ground = landed and r[2] < LANDED_HEIGHT and rd[2] <= 0.0
+        if on_ground:
+            self.controller.reset()
             self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, np.zeros(4), info)
             self._publish_status(msg.header.stamp, "hold", 0.0, np.zeros(4, dtype=bool), started)
             return
-        if self.reference is None:
-            r, rd, rdd, mode = self.hold[1], np.zeros(4), np.zeros(4), "hold"
-        else:
-            (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
-        out = self.controller.step(pose, rates, r[:3], rd[:3], rdd[:3], r[3], rd[3], rdd[3],
-                                   self._measured_integral(t, pose, rates))
+        out = self.controller.step(pose, rates, r[:3], rd[:3], rdd[:3], r[3], rd[3], rdd[3], integral)
         self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, out.command, info)
         self._publish_estimates(msg.header.stamp, UAV_ACTUATOR_CHANNELS, out, mode, started)
 
@@ -311,7 +326,8 @@ class ControllerNode(Node):
             r, rd, rdd, mode = self.hold[1], np.zeros(12), np.zeros(12), "hold"
         else:
             (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
-        out = self.controller.step(q, qd, r, rd, rdd, self._measured_integral(t, q, qd))
+        integral = self._measured_integral(t, q, qd)
+        out = self.controller.step(q, qd, r, rd, rdd, integral)
         self._answer(msg.header.stamp, t, BIPED_JOINT_NAMES, out.command, info)
         self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
 
