@@ -51,6 +51,8 @@ def test_path_round_trip_and_heading():
     np.testing.assert_allclose(cv.path_to_array(msg)[:, :2], pts)
     yaws = [euler_from_quaternion(cv.quaternion_to_array(p.pose.orientation))[2] for p in msg.poses]
     np.testing.assert_allclose(yaws, [0, np.pi / 2, np.pi / 2], atol=1e-12)
+    assert cv.path_to_array(cv.make_path(1.0, [])).shape == (0, 3)  # an action behaviour's empty segment
+    assert len(cv.make_path(1.0, [[2.0, 3.0, 4.0]]).poses) == 1
 
 
 def test_joint_state_reorders_by_name_and_names_missing_joint():

@@ -120,13 +120,14 @@ def odometry_yaw(msg: Odometry) -> float:
 
 def make_path(stamp, points, yaws: Optional[Sequence[float]] = None, frame_id: str = MAP_FRAME) -> Path:
     """nav_msgs/Path from (N, 2) or (N, 3) points; orientation from ``yaws`` or the path heading."""
-    pts = np.atleast_2d(np.asarray(points, dtype=float))
+    pts = np.asarray(points, dtype=float)
+    pts = pts.reshape(-1, pts.shape[-1] if pts.size else 3)  # [] is an empty path
     if pts.shape[1] == 2:
         pts = np.column_stack([pts, np.zeros(len(pts))])
     if yaws is None:
         d = np.diff(pts[:, :2], axis=0)
         yaws = np.arctan2(d[:, 1], d[:, 0]) if len(d) else np.zeros(0)
-        yaws = np.append(yaws, yaws[-1] if len(yaws) else 0.0)
+        yaws = np.append(yaws, yaws[-1] if len(yaws) else 0.0)[:len(pts)]
     header = make_header(stamp, frame_id)
     return Path(header=header, poses=[PoseStamped(header=header, pose=make_pose(p, yaw_quaternion(y)))
                                       for p, y in zip(pts, yaws)])

@@ -48,3 +48,17 @@ def test_fixed_yaw_mode():
     assert np.all(ref.yaw == 0.3) and not ref.yaw_rate.any()
     heading = plan_flight([[0, 0, 1], [3, 4, 1]])
     assert np.allclose(heading.yaw, np.arctan2(4, 3), atol=1e-6)
+
+
+def test_turn_in_place_is_smooth_and_bounded():
+    from urts_motion.core.flight import turn_in_place
+
+    params = FlightParams(max_yaw_rate=1.0)
+    ref = turn_in_place([1.0, 2.0, 3.0], 0.5, 2.0 * np.pi, params)
+    assert np.allclose(ref.position, [1.0, 2.0, 3.0]) and not ref.velocity.any()
+    assert ref.yaw[0] == 0.5 and ref.yaw[-1] == pytest.approx(0.5 + 2.0 * np.pi, abs=1e-6)
+    assert np.abs(ref.yaw_rate).max() == pytest.approx(1.0, rel=1e-3)
+    assert max(abs(ref.yaw_rate[0]), abs(ref.yaw_rate[-1]), abs(ref.yaw_acceleration[0])) < 1e-6  # rest to rest
+    dt = params.dt  # rate and acceleration are the derivatives of the yaw (central differences)
+    assert np.allclose(np.gradient(ref.yaw, dt)[1:-1], ref.yaw_rate[1:-1], atol=1e-3)
+    assert np.allclose(np.gradient(ref.yaw_rate, dt)[1:-1], ref.yaw_acceleration[1:-1], atol=1e-3)

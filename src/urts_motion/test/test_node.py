@@ -81,3 +81,21 @@ def test_uav_streams_a_flying_reference(ros_context):
     times, pos, yaw, vel, yaw_rate, acc, yaw_acc = cv.uav_trajectory_to_arrays(got["reference"][-1])
     assert len(times) > 10 and pos.shape == (len(times), 3)
     assert np.all(np.linalg.norm(acc, axis=1) <= 1.5 + 1e-9)
+
+
+def test_uav_take_off_climbs_in_place_and_look_around_turns_round(ros_context):
+    from urts_interfaces.msg import BehaviorState
+
+    climb = [[1.0, 2.0, 0.05], [1.0, 2.0, 3.0]]  # what the behaviour layer sends for TAKE_OFF
+    got = _run(ros_context, "/team_1/uav", BehaviorState.TAKE_OFF, climb, MultiDOFJointTrajectory,
+               lambda g: len(g["reference"]) >= 2)
+    first = got["reference"][0].points[0].transforms[0].translation
+    assert (first.x, first.y) == pytest.approx((1.0, 2.0)) and first.z == pytest.approx(0.05, abs=1e-3)
+    rising = [p.velocities[0].linear.z for msg in got["reference"] for p in msg.points]
+    assert max(rising) > 0.1 and min(rising) >= -1e-9  # straight up, never down
+
+    rclpy_context = rclpy.context.Context()
+    got = _run(rclpy_context, "/team_1/uav", BehaviorState.UAV_LOOK_AROUND, [], MultiDOFJointTrajectory,
+               lambda g: len(g["reference"]) >= 3)
+    rates = [p.velocities[0].angular.z for msg in got["reference"] for p in msg.points]
+    assert max(rates) > 0.1  # turning (from the yaw at start, without odom 0)

@@ -12,30 +12,44 @@ viewing.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
-import rclpy
 from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_common import conversions as cv
 from urts_common import topics
+from urts_common.node_main import run_node
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_interfaces.msg import BehaviorState
-from urts_motion.core.flight import FlightParams, plan_flight
+from urts_motion.core.flight import FlightParams, plan_flight, turn_in_place
 from urts_motion.core.walking import WalkingModel, plan_walk, replan_walk, standing_feet
 
 WALK_BEHAVIORS = (BehaviorState.WALKING, BehaviorState.TURNING)
+#: UAV behaviours that move straight up or down at the current heading.
+VERTICAL_BEHAVIORS = (BehaviorState.TAKE_OFF, BehaviorState.LANDING)
+#: A look-around turns once all the way round.
+LOOK_AROUND_TURN = 2.0 * np.pi
 
 
 class MotionPlanner(Node):
     def __init__(self, **node_kwargs):
         super().__init__("motion_planner", **node_kwargs)
-        self.declare_parameter("agent_kind", "")  # "uav" | "biped"; default from the namespace
-        self.declare_parameter("window", 1.0)  # s of reference per message
-        self.declare_parameter("publish_period", 0.1)  # s
-        self.declare_parameter("max_speed", FlightParams().max_speed)
-        self.declare_parameter("max_acceleration", FlightParams().max_acceleration)
+        defaults = FlightParams()
+        for name, default, text in (
+            ("agent_kind", "", "uav | biped; empty: from the namespace"),
+            ("window", 1.0, "Seconds of reference per published message (a rolling window)"),
+            ("publish_period", 0.1, "Period of the reference window, sim s"),
+            ("max_speed", defaults.max_speed, "UAV flight speed limit, m/s"),
+            ("max_acceleration", defaults.max_acceleration, "UAV bound on |r''|, m/s^2"),
+            ("max_yaw_rate", defaults.max_yaw_rate, "UAV yaw-rate limit (heading mode, look-around), rad/s"),
+            ("yaw_mode", "fixed", "UAV yaw while flying: fixed (hold the heading at the segment start: a downward "
+                                  "camera does not need to face the way) | heading (face the path tangent)"),
+        ):
+            self.declare_parameter(name, default, ParameterDescriptor(description=text))
         kind = self.get_parameter("agent_kind").value
         if not kind:
             kind = topics.parse_namespace(self.get_namespace())[2]
@@ -50,7 +64,11 @@ class MotionPlanner(Node):
         self.view_pubs = {name: self.create_publisher(Path, name, qos["latched"])
                           for name in (topics.FOOTSTEPS, topics.ZMP_REFERENCE, topics.COM_PATH)}
         self.flight_params = FlightParams(max_speed=float(self.get_parameter("max_speed").value),
-                                          max_acceleration=float(self.get_parameter("max_acceleration").value))
+                                          max_acceleration=float(self.get_parameter("max_acceleration").value),
+                                          max_yaw_rate=float(self.get_parameter("max_yaw_rate").value),
+                                          yaw_mode=str(self.get_parameter("yaw_mode").value))
+        if self.flight_params.yaw_mode not in ("fixed", "heading"):
+            raise ValueError(f"parameter yaw_mode: {self.flight_params.yaw_mode!r} is not fixed or heading")
         self.walking = WalkingModel() if kind == "biped" else None
         self.plan = None  # FlightReference or WalkingPattern, times absolute
         self.plan_t0 = 0.0
@@ -65,18 +83,50 @@ class MotionPlanner(Node):
 
     def _on_behavior(self, msg: BehaviorState):
         points = cv.path_to_array(msg.segment)
-        if not msg.supported or len(points) == 0:
+        if not msg.supported:
             return
         now = self._now()
         try:
-            if self.kind == "uav" and msg.behavior == BehaviorState.FLYING:
-                start = cv.odometry_to_arrays(self.odom)[1] if self.odom is not None else points[0]
-                self.plan = plan_flight(np.vstack([start, points]), self.flight_params)
-                self.plan_t0 = now
-            elif self.kind == "biped" and msg.behavior in WALK_BEHAVIORS:
+            if self.kind == "uav":
+                self._plan_uav(msg, points, now)
+            elif msg.behavior in WALK_BEHAVIORS and len(points):
                 self._plan_walk(points[:, :2], now)
         except (RuntimeError, ValueError) as exc:
             self.get_logger().error(f"no motion for behaviour {msg.name!r}: {exc}")
+
+    def _uav_pose(self, fallback):
+        """(position, yaw) from odom, or ``fallback`` at yaw 0 before the first odom."""
+        if self.odom is None:
+            return np.asarray(fallback, float), 0.0
+        return cv.odometry_to_arrays(self.odom)[1], cv.odometry_yaw(self.odom)
+
+    def _held_point(self):
+        """Where a UAV hovers: the end of the reference it was following, else where it is."""
+        if self.plan is not None:
+            return self.plan.position[-1], float(self.plan.yaw[-1])
+        return self._uav_pose(np.zeros(3))
+
+    def _plan_uav(self, msg: BehaviorState, points: np.ndarray, now: float):
+        """Fig. 2's UAV behaviours as references: fly the segment, climb or descend in place, hover, turn round."""
+        if msg.behavior == BehaviorState.FLYING and len(points):
+            start, yaw = self._uav_pose(points[0])
+            params = self.flight_params
+            if params.yaw_mode == "fixed":
+                params = replace(params, fixed_yaw=yaw)
+            self.plan = plan_flight(np.vstack([start, points]), params, start_yaw=yaw)
+        elif msg.behavior in VERTICAL_BEHAVIORS and len(points):
+            start, yaw = self._uav_pose(points[0])
+            params = replace(self.flight_params, yaw_mode="fixed", fixed_yaw=yaw)
+            self.plan = plan_flight(np.vstack([start, points[-1]]), params)
+        elif msg.behavior == BehaviorState.HOVERING:
+            position, yaw = self._held_point()
+            self.plan = turn_in_place(position, yaw, 0.0, self.flight_params)
+        elif msg.behavior == BehaviorState.UAV_LOOK_AROUND:
+            position, yaw = self._held_point()
+            self.plan = turn_in_place(position, yaw, LOOK_AROUND_TURN, self.flight_params)
+        else:
+            return  # LANDED and the exceptions: no reference; the controller holds
+        self.plan_t0 = now
 
     def _plan_walk(self, points: np.ndarray, now: float):
         walking = self.plan is not None and now < self.plan.t[-1]
@@ -131,14 +181,5 @@ def _from_robot(position: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.vstack([position, points])
 
 
-def main(args=None):
-    rclpy.init(args=args)
-    node = MotionPlanner()
-    try:
-        rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+def main(args=None) -> int:
+    return run_node(MotionPlanner, "motion_planner", args)

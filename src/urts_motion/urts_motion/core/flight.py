@@ -150,3 +150,23 @@ def lawnmower(width: float, height: float, lanes: int, altitude: float, origin=(
         xs = (ox, ox + width) if i % 2 == 0 else (ox + width, ox)
         pts += [(xs[0], y, altitude), (xs[1], y, altitude)]
     return np.array(pts)
+
+
+def turn_in_place(position, yaw0: float, turn: float, params: FlightParams = FlightParams()) -> FlightReference:
+    """Look-around (Fig. 2): hold ``position`` and turn the yaw by ``turn`` rad, from rest to rest.
+
+    psi_r(t) = psi_0 + turn s(t / T) with the quintic s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5:
+    rate and acceleration are zero at both ends (no jump when the turn starts or
+    stops), the peak rate 1.875 |turn| / T is ``max_yaw_rate``, and the
+    derivatives are analytic (the feedback linearization uses psi_r'').
+    """
+    p = np.asarray(position, float).reshape(3)
+    duration = 1.875 * abs(turn) / params.max_yaw_rate
+    t = np.arange(0.0, duration + 0.5 * params.dt, params.dt) if duration > 0 else np.zeros(1)
+    tau = np.clip(t / duration, 0.0, 1.0) if duration > 0 else np.ones(1)
+    scale = 1.0 / duration if duration > 0 else 0.0
+    yaw = yaw0 + turn * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+    yaw_rate = turn * scale * (30 * tau**2 - 60 * tau**3 + 30 * tau**4)
+    yaw_acc = turn * scale**2 * (60 * tau - 180 * tau**2 + 120 * tau**3)
+    z = np.zeros((len(t), 3))
+    return FlightReference(t, np.tile(p, (len(t), 1)), z, z.copy(), yaw, yaw_rate, yaw_acc)
