@@ -35,3 +35,13 @@ def test_report_json_and_plot(tmp_path):
     assert biped["final_behavior"] == "WALKING" and report["agents"]["/team_1/uav"]["final_position"] is None
     assert (report["victims_found"], report["victims_total"], report["real_time_factor"]) == (1, 3, 0.5)
     assert written[1].name == "mission.png" and written[1].stat().st_size > 10_000
+
+
+def test_a_diverged_simulation_gives_valid_json(tmp_path):
+    scenario = load_scenario(DEFAULT_SCENARIO)
+    rec = Recording()
+    rec.add_odom("/team_1/biped_2", 0.0, (1.0, 2.0, 0.3))
+    rec.add_odom("/team_1/biped_2", 0.2, (float("nan"), float("nan"), float("nan")))
+    report_path, _ = write_report(tmp_path, scenario, rec, sim_time=1.0, wall=1.0, exit_code=0)
+    biped = json.loads(report_path.read_text(), parse_constant=lambda c: pytest.fail(f"{c} in report.json"))
+    assert biped["agents"]["/team_1/biped_2"]["final_position"] is None

@@ -6,6 +6,7 @@ ROS-free: it takes the scenario and what the launcher's monitor recorded
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Tuple
@@ -38,6 +39,12 @@ class Recording:
                                     "position": [float(v) for v in position]})
 
 
+def _finite_or_none(values):
+    """JSON has no NaN: a diverged simulation shows as null, not as invalid JSON."""
+    values = [float(v) for v in values]
+    return values if all(math.isfinite(v) for v in values) else None
+
+
 def report_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, mission=None) -> dict:
     agents = {}
     for spec in scenario.agents():
@@ -48,8 +55,8 @@ def report_dict(scenario, recording: Recording, sim_time: float, wall: float, ex
         agents[spec.namespace] = {
             "type": spec.kind,
             "spawn": list(spec.spawn),
-            "final_position": list(track[-1][1:]) if track else None,
-            "distance_travelled_m": round(path_length, 3),
+            "final_position": _finite_or_none(track[-1][1:]) if track else None,
+            "distance_travelled_m": round(path_length, 3) if math.isfinite(path_length) else None,
             "behaviors": [{"t": round(t, 3), "behavior": name} for t, name in history],
             "final_behavior": history[-1][1] if history else None,
         }

@@ -107,6 +107,7 @@ class SimBridge(Node):
             self.create_subscription(
                 ActuatorCommand, f"{ns}/{topics.COMMAND}", lambda msg, ns=ns: self._on_command(ns, msg), qos["lockstep"]
             )
+        self.invalid_commands = {ns: 0 for ns in self.world.agents}
         self._diag_wall = time.monotonic()
         self._diag_sim = 0.0
         self.get_logger().info(
@@ -126,6 +127,12 @@ class SimBridge(Node):
             return
         if self.lockstep_enabled and not self.lockstep.answer(ns, _stamp_ns(msg.header.stamp)):
             return  # stale (or early) answer: t_k has already been closed by the watchdog
+        if not np.all(np.isfinite(command)):
+            # A diverged controller must not put NaN into the physics (it poisons every body in the world).
+            self.invalid_commands[ns] += 1
+            self.get_logger().error(f"{ns}: non-finite command ignored, holding the last one "
+                                    f"({self.invalid_commands[ns]} so far)", throttle_duration_sec=5.0)
+            return
         self.world.set_command(ns, command)
 
     # ---------------------------------------------------------- publishing
@@ -197,7 +204,8 @@ class SimBridge(Node):
             KeyValue(key="real_time_factor", value=f"{rtf:.3f}"),
             KeyValue(key="lockstep", value=str(self.lockstep_enabled).lower()),
             KeyValue(key="missed_steps", value=str(self.lockstep.total_misses)),
-        ] + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()]
+        ] + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()] \
+          + [KeyValue(key=f"invalid_commands{ns}", value=str(n)) for ns, n in self.invalid_commands.items() if n]
         status = DiagnosticStatus(
             level=level,
             name="sim_bridge: lockstep",
