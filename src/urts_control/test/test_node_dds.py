@@ -166,6 +166,13 @@ def test_uav_node_answers_lockstep_holds_tracks_and_restarts_from_cache(setup):
         thrust = [sim.exchange(k, hover)[0]["thrust"] for k in range(32, 52)]
         assert sim.status_at(51).mode == "ftc"
         assert thrust[-1] > 1.1 * WEIGHT
+
+        # A non-finite measurement gets a zero command and a reset controller, and the node keeps answering.
+        command, _ = sim.exchange(52, (2.0, float("nan"), 1.0))
+        assert list(command.values()) == [0.0, 0.0, 0.0, 0.0]
+        for k in range(53, 58):
+            command, _ = sim.exchange(k, hover)
+            assert all(np.isfinite(list(command.values()))) and command["thrust"] > WEIGHT
     finally:
         sim.close()
         out = stop(proc)

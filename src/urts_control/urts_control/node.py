@@ -310,7 +310,7 @@ class ControllerNode(Node):
             self._publish_status(msg.header.stamp, "hold", 0.0, np.zeros(4, dtype=bool), started)
             return
         out = self.controller.step(pose, rates, r[:3], rd[:3], rdd[:3], r[3], rd[3], rdd[3], integral)
-        self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, out.command, info)
+        self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, self._finite_command(out), info)
         self._publish_estimates(msg.header.stamp, UAV_ACTUATOR_CHANNELS, out, mode, started)
 
     def _on_joint_measurement(self, msg: JointState, info: dict) -> None:
@@ -328,8 +328,19 @@ class ControllerNode(Node):
             (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
         integral = self._measured_integral(t, q, qd)
         out = self.controller.step(q, qd, r, rd, rdd, integral)
-        self._answer(msg.header.stamp, t, BIPED_JOINT_NAMES, out.command, info)
+        self._answer(msg.header.stamp, t, BIPED_JOINT_NAMES, self._finite_command(out), info)
         self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
+
+    def _finite_command(self, out) -> np.ndarray:
+        """The command, or zeros and a reset controller when it is not finite (a NaN measurement, a divergence)."""
+        if np.isfinite(out.command).all():
+            return out.command
+        self.get_logger().error("non-finite command (non-finite measurement or diverged loop): controller reset, "
+                                "zero command", throttle_duration_sec=5.0)
+        self.controller.reset()
+        if self.integral_sensor is not None:
+            self.integral_sensor = VelocityIntegralSensor()  # restart int x from the next measured pose
+        return np.zeros_like(out.command)
 
     def _measured_integral(self, t, position, velocity):
         """int x for eq. (9), or None: the controller then integrates the measured position error."""
