@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -19,6 +20,10 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <!-- the node's DDS and over-ROS acceptance tests -->
+  <test_depend>urts_sim_bridge</test_depend>
+  <test_depend>urts_motion</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
