@@ -4,7 +4,10 @@ This is a test/bench harness, not the project's controller. The walk is
 closed with a plain per-joint PD on the joint reference: pybullet's implicit
 position motors (``implicit=True``, what the tests use) or an explicit
 tau = K_p (q_r - q) + K_d (q_r' - q') (torque control, motors' default
-velocity servos disabled), saturated at the URDF efforts. With
+velocity servos disabled), saturated at the URDF efforts. With ``servo``
+(a ``urts_motion.core.joint_servo.JointServo``) the joints get its PD +
+feedforward torques, computed only every ``control_period`` and held in
+between (zero-order hold, as the controller node drives the sim bridge). With
 ``controller`` (urts_control's JointTrackingController) the joints are
 torque-controlled by it instead; that does not walk yet (docs/motion.md,
 bench/motion/walk_hinf.py). Physics runs at ``physics_hz`` with the
@@ -174,12 +177,12 @@ def _hermite(pattern, t):
 
 def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float = 1000.0, extra_time: float = 0.5,
                   min_base_height: float = 0.18, record_every: int = 1, gui: bool = False, gain_scale: float = 1.0, implicit: bool = False,
-                  controller=None, control_period: float = 0.01) -> WalkRecord:
+                  controller=None, control_period: float = 0.01, servo=None) -> WalkRecord:
     """Run ``pattern`` (a walking.WalkingPattern) closed-loop; stop early on a fall.
 
     With ``controller`` (an object with urts_control's JointTrackingController.step signature) the
     joints are torque-controlled by it every ``control_period`` (command held in between) instead of
-    the harness PD.
+    the harness PD; with ``servo`` (a joint_servo.JointServo) likewise by its torques.
     """
     client = pb.connect(pb.GUI if gui else pb.DIRECT)
     try:
@@ -209,7 +212,12 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
             states = pb.getJointStates(body, joints, physicsClientId=client)
             q = np.array([s[0] for s in states])
             qd = np.array([s[1] for s in states])
-            if controller is not None:
+            if servo is not None:
+                if i % per_control == 0:
+                    qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
+                    tau = servo.torque(q, qd, q_ref, qd_ref, qdd_ref)
+                pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+            elif controller is not None:
                 if i % per_control == 0:
                     qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
                     if hasattr(controller.model, "support_from"):
