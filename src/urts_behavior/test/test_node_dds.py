@@ -26,7 +26,7 @@ def world():
     w.node.create_subscription(AgentStatus, topics.AGENT_STATUS_ALL, w.status_all.append, qos["events"])
     w.node.create_subscription(Empty, f"{NS}/{topics.REPLAN}", w.replans.append, qos["events"])
     w.task_pub = w.node.create_publisher(Task, f"{NS}/{topics.TASK}", qos["latched"])
-    w.plan_pub = w.node.create_publisher(Path, f"{NS}/{topics.PLAN}", qos["events"])
+    w.plan_pub = w.node.create_publisher(Path, f"{NS}/{topics.PLAN}", qos["latched"])
     reference_pub = w.node.create_publisher(JointTrajectory, f"{NS}/{topics.REFERENCE}", qos["sensor"])
     w.extra_step = lambda t: reference_pub.publish(JointTrajectory())  # the motion planner's stream
     yield w

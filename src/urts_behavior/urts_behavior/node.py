@@ -102,7 +102,7 @@ class BehaviorNode(Node):
         self.status_all_pub = self.create_publisher(AgentStatus, topics.AGENT_STATUS_ALL, qos["events"])
         self.replan_pub = self.create_publisher(Empty, topics.REPLAN, qos["events"])
         self.create_subscription(Task, topics.TASK, lambda m: self._input("task", m), qos["latched"])
-        self.create_subscription(Path, topics.PLAN, lambda m: self._input("plan", m), qos["events"])
+        self.create_subscription(Path, topics.PLAN, lambda m: self._input("plan", m), qos["latched"])
         self.create_subscription(Odometry, topics.ODOM, lambda m: self._input("odom", m), qos["sensor"])
         reference_type = MultiDOFJointTrajectory if self.kind == AgentKind.UAV else JointTrajectory
         # Best effort subscribes to reliable and best-effort publishers alike; only arrival times matter.

@@ -78,7 +78,7 @@ def qos_profiles():
     """The QoS we chose, built lazily so this module imports without rclpy.
 
     * ``map``: reliable, transient-local, depth 1 -- late joiners get the map.
-    * ``latched``: same, for task lists and mission state that late joiners need.
+    * ``latched``: same, for task lists, plans, behaviours and mission state that late joiners need.
     * ``sensor``: best-effort, keep-last 5 -- odom, contact and viewing streams.
     * ``lockstep``: reliable, keep-last 10 -- measurement and command, where a
       lost message costs a watchdog period.

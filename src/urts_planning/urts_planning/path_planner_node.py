@@ -81,7 +81,7 @@ class PathPlannerNode(Node):
         self.last_error = PlanError.NONE
 
         qos = topics.qos_profiles()
-        self.plan_pub = self.create_publisher(Path, topics.PLAN, qos["events"])
+        self.plan_pub = self.create_publisher(Path, topics.PLAN, qos["latched"])  # late-matching subscribers get the current plan
         self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
         self.create_subscription(TaskMsg, topics.TASK, self._on_task, qos["latched"])
