@@ -7,8 +7,6 @@ walking (a segment from the planner's plan, references from the motion
 planner) -> arrival -> put-supplies -> standing, with the status the ground
 station sees.
 """
-import importlib.util
-
 import numpy as np
 import pytest
 
@@ -16,14 +14,12 @@ from behavior_dds import open_quiet_world, start_node, stop_node
 
 NS = "/team_1/biped_2"
 NODES = {"path_planner": "urts_planning.path_planner_node", "motion_planner": "urts_motion.node"}
-MISSING = [module for module in NODES.values() if importlib.util.find_spec(module) is None]
-pytestmark = pytest.mark.skipif(bool(MISSING), reason=f"node modules not written yet: {', '.join(MISSING)}")
 
 WALK_SPEED = 0.5  # m/s of the kinematic stand-in
 PUT_SUPPLIES_S = 1.0  # shorter than the default 3 s: the test is about the order, not the duration
 # The probe seeing every node does not mean the nodes see each other: a process that starts after another learns
-# of it at that one's next participant announcement (Fast DDS: every 3 s; up to 2.8 s measured here). A plan the
-# path planner publishes (volatile) before the behaviour matched it is lost, so the task waits this long.
+# of it at that one's next participant announcement (Fast DDS: every 3 s; up to 2.8 s measured here). Task, plan
+# and behaviour are latched, so nothing is lost; the wait keeps the timed part of the test clear of discovery.
 DISCOVERY_SETTLE_S = 4.0
 
 
