@@ -1,4 +1,4 @@
-"""The controller node alone over real DDS: lockstep answers, hold behaviour, tracking, missed steps, gain cache, errors.
+"""The controller node alone over real DDS: lockstep answers, hold, tracking, missed steps, gain cache, errors.
 
 The node runs in its own process on a private domain (140-159) with a fresh
 gain cache ($URTS_CACHE_DIR); this test plays the sim: it publishes a UAV
@@ -52,8 +52,9 @@ def start_controller(scenario, env, domain_id, namespace=UAV, **params):
     args = ["--ros-args", "-r", f"__ns:={namespace}", "-p", f"scenario_file:={scenario}", "-p", "use_sim_time:=true"]
     for key, value in params.items():
         args += ["-p", f"{key}:={value}"]
-    return subprocess.Popen([sys.executable, "-m", "urts_control.node", *args], env=dict(env, ROS_DOMAIN_ID=str(domain_id)),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen([sys.executable, "-m", "urts_control.node", *args],
+                            env=dict(env, ROS_DOMAIN_ID=str(domain_id)), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
 
 
 def stop(proc):

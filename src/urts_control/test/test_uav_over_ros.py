@@ -13,8 +13,9 @@ Start order: the gains are synthesised into a fresh cache first, then the
 sim starts and this test sees its odom, then the controller (gains from the
 cache) - so none of the flight is lost to discovery. Periods the sim closes
 before the controller's first answer (watchdog ticks, if its start-up wait
-is shorter than the controller's start) are not counted as misses. The reference starts at T_REFERENCE. The figures are printed (run with -s) and recorded in
-docs/control_node.md.
+is shorter than the controller's start) are not counted as misses. The
+reference starts at T_REFERENCE. The figures are printed (run with -s) and
+recorded in docs/control_node.md.
 """
 import os
 import signal
@@ -206,7 +207,8 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
           f"hover altitude {hover[:, 3].mean():.3f} m; x-attack {ATTACK['value']} m estimated as "
           f"{during.mean():.3f} +- {during.std():.3f} m in its window, |f2_x| before <= {np.abs(before).max():.3f}, "
           f"after <= {np.abs(after).max() if len(after) else float('nan'):.3f}; lockstep misses {misses} after the "
-          f"controller's first answer at {first_answer:.2f} s; gains synthesised in {synthesis.synthesis_time_s:.1f} s; "
+          f"controller's first answer at {first_answer:.2f} s; "
+          f"gains synthesised in {synthesis.synthesis_time_s:.1f} s; "
           f"node callback {np.median(step_ms):.2f} ms median, {np.percentile(step_ms, 95):.2f} ms p95")
 
     assert abs(hover[:, 3].mean() - ALTITUDE) < 0.05 and flight[:, 3].max() > ALTITUDE - 0.05, "altitude not reached"

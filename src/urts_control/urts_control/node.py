@@ -203,6 +203,7 @@ def scenario_agent(scenario_file: str, namespace: str):
 class ControllerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("controller", **node_kwargs)
+
         def declare(name, default=None):
             text, limits = PARAMETERS[name][1:]
             descriptor = ParameterDescriptor(description=text, read_only=True, **limits)
@@ -244,7 +245,7 @@ class ControllerNode(Node):
                 self.controller = JointTrackingController(
                     BipedModel(agent.params), self.design, self.period, agent.params.joint_effort * 2,
                     values["feedforward"])
-        except ValueError as exc:
+        except (ValueError, RuntimeError) as exc:  # RuntimeError: core.synthesis.SynthesisVerificationError
             raise ControllerConfigError(f"{namespace}: controller design: {exc}") from exc
         self.get_logger().info(
             f"{kind} {self.mode} controller ready: N = {self.design.aug.n_states} states, rho = {self.design.rho:.4g}, "
