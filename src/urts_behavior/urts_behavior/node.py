@@ -152,16 +152,21 @@ class BehaviorNode(Node):
 
     def _input(self, what: str, msg) -> None:
         now = self._now()
-        if now <= 0.0:  # sim time has not started: keep the latest task and plan for then
+        # The machine starts with the first odometry after sim time has started: a task turned into
+        # motion before the agent's pose is known would start its segment at the origin. Until then
+        # the latest task and plan wait.
+        if now <= 0.0 or (self.machine is None and what != "odom"):
             if what in ("task", "plan"):
                 self._waiting = [w for w in self._waiting if w[0] != what] + [(what, msg)]
             return
         if self.machine is None:
             self.machine = BehaviorMachine(self.kind, now, self.config)
+            self._feed(what, msg, now)  # the odometry first: the pose every waiting input starts from
             self._publish_behavior(self.machine.snapshot(), now)
             for early, early_msg in self._waiting:
                 self._feed(early, early_msg, now)
             self._waiting = []
+            return
         self._feed(what, msg, now)
 
     def _feed(self, what: str, msg, now: float) -> None:

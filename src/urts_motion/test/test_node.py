@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
-from nav_msgs.msg import Path  # noqa: E402
+from nav_msgs.msg import Odometry, Path  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
 
 from urts_common import conversions as cv  # noqa: E402
@@ -23,7 +23,8 @@ def ros_context():
     yield context
 
 
-def _run(context, namespace, behavior, points, msg_type, until):
+def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0.0, 0.0)):
+    """Publish ``behavior`` (latched) and the agent's odometry at ``position`` until ``until(got)``."""
     from rclpy.executors import SingleThreadedExecutor
 
     from urts_interfaces.msg import BehaviorState
@@ -38,6 +39,8 @@ def _run(context, namespace, behavior, points, msg_type, until):
         probe.create_subscription(msg_type, topics.REFERENCE, got["reference"].append, qos["lockstep"])
         probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
         pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])  # as the behavior node does
+        odom_pub = probe.create_publisher(Odometry, topics.ODOM, qos["sensor"])
+        odom = cv.make_odometry(0.0, position, [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(planner)
         executor.add_node(probe)
@@ -48,6 +51,7 @@ def _run(context, namespace, behavior, points, msg_type, until):
             if pub.get_subscription_count() > 0 and (sent_at is None or time.monotonic() - sent_at > 2.0):
                 pub.publish(msg)
                 sent_at = time.monotonic()
+            odom_pub.publish(odom)  # the planner waits for the agent's pose before it plans
             executor.spin_once(timeout_sec=0.05)
         executor.shutdown()
         planner.destroy_node()
@@ -76,7 +80,7 @@ def test_uav_streams_a_flying_reference(ros_context):
     from urts_interfaces.msg import BehaviorState
 
     got = _run(ros_context, "/team_1/uav", BehaviorState.FLYING, [[0.0, 0.0, 2.0], [4.0, 0.0, 2.0], [4.0, 3.0, 2.0]],
-               MultiDOFJointTrajectory, lambda g: len(g["reference"]) >= 3)
+               MultiDOFJointTrajectory, lambda g: len(g["reference"]) >= 3, position=(0.0, 0.0, 2.0))
     assert len(got["reference"]) >= 3
     times, pos, yaw, vel, yaw_rate, acc, yaw_acc = cv.uav_trajectory_to_arrays(got["reference"][-1])
     assert len(times) > 10 and pos.shape == (len(times), 3)
@@ -88,7 +92,7 @@ def test_uav_take_off_climbs_in_place_and_look_around_turns_round(ros_context):
 
     climb = [[1.0, 2.0, 0.05], [1.0, 2.0, 3.0]]  # what the behaviour layer sends for TAKE_OFF
     got = _run(ros_context, "/team_1/uav", BehaviorState.TAKE_OFF, climb, MultiDOFJointTrajectory,
-               lambda g: len(g["reference"]) >= 2)
+               lambda g: len(g["reference"]) >= 2, position=climb[0])
     first = got["reference"][0].points[0].transforms[0].translation
     assert (first.x, first.y) == pytest.approx((1.0, 2.0)) and first.z == pytest.approx(0.05, abs=1e-3)
     rising = [p.velocities[0].linear.z for msg in got["reference"] for p in msg.points]

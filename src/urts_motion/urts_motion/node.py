@@ -73,18 +73,26 @@ class MotionPlanner(Node):
         self.plan = None  # FlightReference or WalkingPattern, times absolute
         self.plan_t0 = 0.0
         self.odom = None
+        self.pending = None  # a behaviour that arrived before the first odometry
         self.create_timer(float(self.get_parameter("publish_period").value), self._publish_window)
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_odom(self, msg: Odometry):
+        first = self.odom is None
         self.odom = msg
+        if first and self.pending is not None:
+            self._on_behavior(self.pending)
 
     def _on_behavior(self, msg: BehaviorState):
         points = cv.path_to_array(msg.segment)
         if not msg.supported:
             return
+        if self.odom is None:  # a reference must start where the agent is: wait for its first odometry
+            self.pending = msg
+            return
+        self.pending = None
         now = self._now()
         try:
             if self.kind == "uav":
@@ -94,28 +102,25 @@ class MotionPlanner(Node):
         except (RuntimeError, ValueError) as exc:
             self.get_logger().error(f"no motion for behaviour {msg.name!r}: {exc}")
 
-    def _uav_pose(self, fallback):
-        """(position, yaw) from odom, or ``fallback`` at yaw 0 before the first odom."""
-        if self.odom is None:
-            return np.asarray(fallback, float), 0.0
+    def _uav_pose(self):
         return cv.odometry_to_arrays(self.odom)[1], cv.odometry_yaw(self.odom)
 
     def _held_point(self):
         """Where a UAV hovers: the end of the reference it was following, else where it is."""
         if self.plan is not None:
             return self.plan.position[-1], float(self.plan.yaw[-1])
-        return self._uav_pose(np.zeros(3))
+        return self._uav_pose()
 
     def _plan_uav(self, msg: BehaviorState, points: np.ndarray, now: float):
         """Fig. 2's UAV behaviours as references: fly the segment, climb or descend in place, hover, turn round."""
         if msg.behavior == BehaviorState.FLYING and len(points):
-            start, yaw = self._uav_pose(points[0])
+            start, yaw = self._uav_pose()
             params = self.flight_params
             if params.yaw_mode == "fixed":
                 params = replace(params, fixed_yaw=yaw)
             self.plan = plan_flight(np.vstack([start, points]), params, start_yaw=yaw)
         elif msg.behavior in VERTICAL_BEHAVIORS and len(points):
-            start, yaw = self._uav_pose(points[0])
+            start, yaw = self._uav_pose()
             params = replace(self.flight_params, yaw_mode="fixed", fixed_yaw=yaw)
             self.plan = plan_flight(np.vstack([start, points[-1]]), params)
         elif msg.behavior == BehaviorState.HOVERING:
@@ -133,12 +138,9 @@ class MotionPlanner(Node):
         if walking:
             self.plan = replan_walk(self.walking, self.plan, points, now)
         else:
-            start = None
-            if self.odom is not None:
-                position = cv.odometry_to_arrays(self.odom)[1]
-                start = standing_feet(position[:2], cv.odometry_yaw(self.odom), self.walking.params.footsteps.foot_spacing)
-                points = _from_robot(position[:2], points)
-            self.plan = plan_walk(self.walking, points, start_feet=start, t0=now)
+            position = cv.odometry_to_arrays(self.odom)[1]
+            start = standing_feet(position[:2], cv.odometry_yaw(self.odom), self.walking.params.footsteps.foot_spacing)
+            self.plan = plan_walk(self.walking, _from_robot(position[:2], points), start_feet=start, t0=now)
         self._publish_views(now)
 
     def _publish_views(self, now: float):
