@@ -48,6 +48,8 @@ BAD_CASES = {
                     "unknown profile"),
     "unknown_model_param": (mutate(lambda d: d["teams"][0]["agents"][0]["params"].update(wingspan=2.0)),
                             "teams[0].agents[0].params.wingspan", "unknown uav model parameter"),
+    "unknown_biped_actuation": (mutate(lambda d: d["control"].update(biped_actuation="hydraulic")),
+                                "control.biped_actuation", "unknown value 'hydraulic'"),
     "two_uavs": (mutate(lambda d: d["teams"][0]["agents"][1].update(type="uav")), "teams[0].agents[1].type",
                  "exactly one UAV"),
 }
@@ -101,6 +103,15 @@ def test_default_scenario_is_the_documented_team():
     assert (s.area.size_x, s.area.size_y) == (20.0, 20.0)
     assert len(s.victims) == 3 and len(s.obstacles) >= 2
     assert s.physics.steps_per_control == 10
+    assert s.control.biped_actuation == "servo"
+
+
+def test_biped_actuation_defaults_to_servo_and_accepts_torque():
+    data = default_data()
+    data["control"].pop("biped_actuation")
+    assert parse_scenario(data).control.biped_actuation == "servo"
+    data["control"]["biped_actuation"] = "torque"
+    assert parse_scenario(data).control.biped_actuation == "torque"
 
 
 def test_multi_team_numbering():

@@ -28,6 +28,9 @@ wind:                    # force on each UAV, N, map frame: mean plus sinusoidal
 
 control:
   mode: ftc              # ftc (H-infinity observer-based FL-PID FTC) | baseline (no fault states) | none (zero commands)
+  biped_actuation: servo # servo: the biped controller sends joint position targets, tracked by position servos
+                         # at the physics rate (the bipeds walk) | torque: joint torques from the H-infinity
+                         # controller, held over the control period (the bipeds fall today); docs/sim.md
 
 # Teams (paper Section II): each is one UAV (agent 1 of the team, namespace
 # /team_<j>/uav) and M-1 bipeds (agents 2..M, namespaces /team_<j>/biped_<i>,

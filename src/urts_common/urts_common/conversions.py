@@ -236,16 +236,27 @@ def uav_trajectory_to_arrays(msg: MultiDOFJointTrajectory):
 # ------------------------------------------------------------------ actuator commands
 
 
-def make_command(stamp, names, effort):
+#: ActuatorCommand fields that carry one value per channel name: torque actuation, servo (position) actuation.
+COMMAND_FIELDS = ("effort", "positions")
+
+
+def make_command(stamp, names, effort=(), positions=()):
+    """ActuatorCommand with ``effort`` (torque actuation) or ``positions`` (servo actuation), in ``names`` order."""
     from urts_interfaces.msg import ActuatorCommand
-    return ActuatorCommand(header=make_header(stamp, ""), name=list(names), effort=[float(e) for e in effort])
+    return ActuatorCommand(header=make_header(stamp, ""), name=list(names), effort=[float(e) for e in effort],
+                           positions=[float(p) for p in positions])
 
 
-def command_to_array(msg, names: Sequence[str]) -> np.ndarray:
-    """Effort reordered to ``names``; raises KeyError naming a missing channel."""
+def command_to_array(msg, names: Sequence[str], field: str = "effort") -> np.ndarray:
+    """``field`` (effort | positions) reordered to ``names``; raises KeyError naming a missing channel or value."""
+    if field not in COMMAND_FIELDS:
+        raise ValueError(f"field must be one of {COMMAND_FIELDS}, got {field!r}")
+    values = getattr(msg, field)
+    if len(values) != len(msg.name):
+        raise KeyError(f"ActuatorCommand has {len(values)} {field} for {len(msg.name)} names")
     index = {n: i for i, n in enumerate(msg.name)}
     try:
-        return np.array([msg.effort[index[n]] for n in names])
+        return np.array([values[index[n]] for n in names])
     except KeyError as exc:
         raise KeyError(f"ActuatorCommand lacks channel {exc.args[0]!r}") from None
 

@@ -26,6 +26,9 @@ from urts_common.signals import validate_profile
 AGENT_KINDS = ("uav", "biped")
 FAULT_TARGETS = ("sensor", "actuator", "coupling")
 CONTROL_MODES = ("ftc", "baseline", "none")
+#: How a biped's joints are driven (docs/sim.md): servo = the controller sends joint position targets that
+#: position servos track at the physics rate; torque = it sends joint torques held over the control period.
+BIPED_ACTUATIONS = ("servo", "torque")
 #: Closest two spawn points may be (m): a biped's foot span plus margin.
 MIN_SPAWN_SEPARATION = 0.6
 
@@ -159,6 +162,7 @@ class FaultSpec:
 @dataclass(frozen=True)
 class Control:
     mode: str
+    biped_actuation: str = "servo"
 
 
 @dataclass(frozen=True)
@@ -361,8 +365,11 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     area = _area(r, top)
     physics = _physics(r, top)
     wind = _wind(r, top)
-    control = Control(mode=r.string(r.mapping(top.get("control", {}), "control", ("mode",)), "mode",
-                                    "control", default="ftc", choices=CONTROL_MODES) or "ftc")
+    control_node = r.mapping(top.get("control", {}), "control", ("mode", "biped_actuation"))
+    control = Control(
+        mode=r.string(control_node, "mode", "control", default="ftc", choices=CONTROL_MODES) or "ftc",
+        biped_actuation=r.string(control_node, "biped_actuation", "control", default="servo",
+                                 choices=BIPED_ACTUATIONS) or "servo")
     teams = _teams(r, top)
     obstacles = _obstacles(r, top)
     victims = _victims(r, top)
