@@ -35,6 +35,7 @@ SCENARIO = {
     "physics": {"dt": 0.001, "control_period": PERIOD_NS * 1e-9, "watchdog": WATCHDOG},
     "teams": [{"agents": [{"type": "uav", "spawn": [2.0, 2.0, 0.0]}, {"type": "biped", "spawn": [4.0, 2.0, 0.0]}]}],
     "obstacles": [{"type": "box", "center": [7.0, 7.0], "size": [1.0, 1.0, 1.0]}],
+    "control": {"biped_actuation": "torque"},  # the fake controllers answer with zero efforts
 }
 
 

@@ -128,8 +128,11 @@ def test_wind_is_reproducible_from_the_seed(default_data):
     assert np.linalg.norm(a[:2] - c[:2]) > 1e-3
 
 
+TORQUE_ACTUATION = {"mode": "ftc", "biped_actuation": "torque"}  # the default is servo (test_servo_actuation.py)
+
+
 def test_an_unpowered_biped_at_rest_sleeps_and_a_torque_wakes_it(default_data):
-    with make_world(default_data, faults=[]) as world:
+    with make_world(default_data, faults=[], control=TORQUE_ACTUATION) as world:
         for _ in range(500):  # 5 s: the unpowered bipeds sink and come to rest
             world.step()
         robot = world.agents[BIPED].body
@@ -148,7 +151,7 @@ def test_a_powered_biped_never_sleeps(default_data):
     """A PD hold keeps the robot nearly still for longer than the deactivation time; it must stay simulated."""
     from urts_sim_bridge.core.biped import Biped, crouch_pose
 
-    with make_world(default_data, faults=[]) as world:
+    with make_world(default_data, faults=[], control=TORQUE_ACTUATION) as world:
         target = crouch_pose(Biped.SPAWN_KNEE_BEND)
         robot = world.agents[BIPED].body
         for k in range(350):

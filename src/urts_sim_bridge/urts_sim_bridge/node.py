@@ -12,8 +12,13 @@ miss is counted (core.lockstep). The first period waits up to
 ``startup_timeout`` for every controller (they synthesise gains at start-up),
 re-publishing t_0 so that a controller that joins late still gets it.
 ``lockstep: false`` free-runs with the
-commands held as they arrive (zero until a first one), for runs without
-controllers.
+commands held as they arrive (zero until a first one; a servo-actuated biped
+holds its spawn posture), for runs without controllers.
+
+A command is ActuatorCommand ``effort`` for every UAV and torque-actuated
+biped, ``positions`` (joint targets) for a servo-actuated biped (scenario
+``control.biped_actuation``); one without the field its agent needs is
+ignored with a warning, the last command then held.
 """
 from __future__ import annotations
 
@@ -121,7 +126,8 @@ class SimBridge(Node):
     def _on_command(self, ns: str, msg: ActuatorCommand) -> None:
         agent = self.world.agents[ns]
         try:
-            command = conversions.command_to_array(msg, agent.command_names)
+            # a servo-actuated biped takes joint position targets, every other agent efforts (docs/sim.md)
+            command = conversions.command_to_array(msg, agent.command_names, agent.command_field)
         except KeyError as exc:
             self.get_logger().warn(f"{ns}: command ignored: {exc.args[0]}", throttle_duration_sec=5.0)
             return

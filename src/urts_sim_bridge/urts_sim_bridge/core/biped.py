@@ -1,12 +1,20 @@
-"""12-DOF biped in pybullet: torque-controlled joints, foot contact and measured ZMP.
+"""12-DOF biped in pybullet: torque- or servo-actuated joints, foot contact and measured ZMP.
 
 The robot obeys eq. (4), tau = M(q) qddot + C(q, qdot) qdot + G(q), as
-pybullet integrates it; we only choose the inputs. pybullet's default
-velocity motors (which would hold every joint still) are switched off with
-a zero-force VELOCITY_CONTROL call, and each physics step sets the joint
-torques with TORQUE_CONTROL, saturated at ``joint_effort`` (pybullet does not
-enforce the URDF effort limit for torque control, and applies a torque for
-one step only).
+pybullet integrates it; we only choose the inputs, in one of two actuation
+modes (scenario ``control.biped_actuation``, docs/sim.md):
+
+* ``torque``: pybullet's default velocity motors (which would hold every
+  joint still) are switched off with a zero-force VELOCITY_CONTROL call, and
+  each physics step sets the joint torques with TORQUE_CONTROL, saturated at
+  ``joint_effort`` (pybullet does not enforce the URDF effort limit for
+  torque control, and applies a torque for one step only).
+* ``servo``: like the position-controlled servos of small humanoids, each
+  joint's actuator tracks a position target itself: pybullet's implicit
+  POSITION_CONTROL motors with the gains of the walking harness
+  (src/urts_motion/test/walking_sim.py, ``implicit=True``) and their force
+  capped at ``joint_effort``. The target is set every physics step by the
+  owner (SarWorld ramps it between the controller's per-period targets).
 
 The measured ZMP is the centre of pressure of the foot contact points,
 p = sum_i f_i p_i / sum_i f_i over all contact points of both feet, f_i the
@@ -31,6 +39,12 @@ from .rigid import BodyState, read_base_state, yaw_quaternion
 BIPED_MEASUREMENT_NAMES = tuple(BIPED_JOINT_NAMES) + tuple(f"{n}_velocity" for n in BIPED_JOINT_NAMES)
 
 _JOINTS = list(range(len(BIPED_JOINT_NAMES)))  # urdf.py keeps pybullet joint i = BIPED_JOINT_NAMES[i]
+
+BIPED_ACTUATIONS = ("torque", "servo")
+#: pybullet POSITION_CONTROL gains of servo actuation, per joint: the walking harness's IMPLICIT_KP, IMPLICIT_KD
+#: (src/urts_motion/test/walking_sim.py), the gains with which the planned walk is verified in pybullet.
+SERVO_POSITION_GAIN = 0.3
+SERVO_VELOCITY_GAIN = 1.0
 
 
 def crouch_pose(knee_bend: float) -> np.ndarray:
@@ -68,16 +82,23 @@ class FootContact:
 
 
 class Biped:
-    """One biped: spawn in a crouch, apply saturated joint torques, read joints and contacts."""
+    """One biped: spawn in a crouch, drive the joints (torques or servo targets), read joints and contacts.
+
+    In ``servo`` actuation the servos hold the spawn posture until the owner sets other targets.
+    """
 
     #: Knee bend (rad) of the spawn pose: away from the straight-knee IK singularity.
     SPAWN_KNEE_BEND = 0.6
 
     def __init__(
-        self, client: int, params: BipedParams, position_xy, yaw: float = 0.0, knee_bend: float = SPAWN_KNEE_BEND, may_sleep: bool = False
+        self, client: int, params: BipedParams, position_xy, yaw: float = 0.0, knee_bend: float = SPAWN_KNEE_BEND, may_sleep: bool = False,
+        actuation: str = "torque",
     ):
+        if actuation not in BIPED_ACTUATIONS:
+            raise ValueError(f"actuation must be one of {BIPED_ACTUATIONS}, got {actuation!r}")
         self.client = client
         self.params = params
+        self.actuation = actuation
         height = standing_height(params, knee_bend) + 1e-4  # soles just clear of the ground
         self.body = pybullet.loadURDF(
             biped_urdf_file(params),
@@ -86,11 +107,19 @@ class Biped:
             flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
             physicsClientId=client,
         )
-        for joint, angle in zip(_JOINTS, crouch_pose(knee_bend)):
+        self.spawn_posture = crouch_pose(knee_bend)
+        for joint, angle in zip(_JOINTS, self.spawn_posture):
             pybullet.resetJointState(self.body, joint, float(angle), 0.0, physicsClientId=client)
-        pybullet.setJointMotorControlArray(
-            self.body, _JOINTS, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(_JOINTS), physicsClientId=client
-        )
+        self._effort = np.array(params.joint_effort * 2, dtype=float)
+        self._servo_forces = self._effort.tolist()
+        self._servo_position_gains = [SERVO_POSITION_GAIN] * len(_JOINTS)
+        self._servo_velocity_gains = [SERVO_VELOCITY_GAIN] * len(_JOINTS)
+        if actuation == "servo":
+            self.apply_servo_targets(self.spawn_posture, np.zeros(len(_JOINTS)))
+        else:
+            pybullet.setJointMotorControlArray(
+                self.body, _JOINTS, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(_JOINTS), physicsClientId=client
+            )
         # No Bullet velocity damping on the base: eq. (4) has only the joints' own damping.
         pybullet.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
         if may_sleep:  # the owner must call wake_up() whenever it applies torque (see SarWorld.step)
@@ -98,7 +127,6 @@ class Biped:
         self.left_foot, self.right_foot = 5, 11  # child links of the ankle-roll joints
         for foot in (self.left_foot, self.right_foot):
             pybullet.changeDynamics(self.body, foot, lateralFriction=params.foot_friction, physicsClientId=client)
-        self._effort = np.array(params.joint_effort * 2, dtype=float)
 
     @property
     def mass(self) -> float:
@@ -116,6 +144,18 @@ class Biped:
     def apply_saturated(self, torques) -> None:
         """:meth:`apply` for torques already within the limits (a list: this runs every physics step)."""
         pybullet.setJointMotorControlArray(self.body, _JOINTS, pybullet.TORQUE_CONTROL, forces=torques, physicsClientId=self.client)
+
+    def apply_servo_targets(self, positions, velocities) -> None:
+        """Servo actuation: joint position (rad) and velocity (rad/s) targets, BIPED_JOINT_NAMES order.
+
+        The motors track them from this physics step on, each with at most ``joint_effort``.
+        """
+        pybullet.setJointMotorControlArray(
+            self.body, _JOINTS, pybullet.POSITION_CONTROL,
+            targetPositions=[float(p) for p in positions], targetVelocities=[float(v) for v in velocities],
+            positionGains=self._servo_position_gains, velocityGains=self._servo_velocity_gains,
+            forces=self._servo_forces, physicsClientId=self.client,
+        )
 
     def wake_up(self) -> None:
         """Keep the body awake for at least Bullet's deactivation time (2 s): torques act only on awake bodies."""

@@ -15,8 +15,20 @@ bipeds (standing in a crouch at their spawn). Box obstacles are pybullet
 boxes; polygon obstacles are the convex hull of their vertices extruded to
 their height (the scenario requires convex polygons; split concave ones).
 
-Until controllers exist every agent's command is zero: the UAVs sit on the
-ground and the bipeds, unpowered, sink to the ground.
+Bipeds have one of two actuations (scenario ``control.biped_actuation``,
+docs/sim.md). ``torque``: the command is 12 joint torques, held over the
+period like the UAV's thrust and torques. ``servo``: the command is 12 joint
+position targets; the joints' position servos (core.biped) track, at every
+physics step, a target ramped linearly from the previous period's command to
+the new one over the period, with the ramp's slope as target velocity, and
+then held until the next command. (Measured with the walking harness: the
+walk falls with the targets stepped every 10, 5 or 2 ms; ramped, it walks,
+docs/decisions.md.) Command faults add to the torques, or to the position
+targets (rad) in servo actuation.
+
+Until controllers answer, every UAV's command is zero (it sits on the
+ground); a torque-actuated biped, unpowered, sinks to the ground, and a
+servo-actuated one holds its spawn posture.
 """
 from __future__ import annotations
 
@@ -65,7 +77,11 @@ class PhysicsOptions:
 
 
 class Agent:
-    """One agent of the world: its body, its faults and its held command."""
+    """One agent of the world: its body, its faults and its held command.
+
+    ``servo``: a servo-actuated biped; its command is joint position targets (ActuatorCommand.positions), the
+    spawn posture until a first one is set, and ``servo_reached`` is the target its ramp ended on last period.
+    """
 
     def __init__(self, spec, body, faults: AgentFaults, footprint):
         self.spec = spec
@@ -73,9 +89,12 @@ class Agent:
         self.faults = faults
         self.footprint = footprint
         self.is_uav = isinstance(body, Quadrotor)
+        self.servo = not self.is_uav and body.actuation == "servo"
         self.command_names = UAV_COMMAND_NAMES if self.is_uav else tuple(BIPED_JOINT_NAMES)
+        self.command_field = "positions" if self.servo else "effort"
         self.measurement_names = UAV_MEASUREMENT_NAMES if self.is_uav else BIPED_MEASUREMENT_NAMES
-        self.command = np.zeros(len(self.command_names))
+        self.command = body.spawn_posture.copy() if self.servo else np.zeros(len(self.command_names))
+        self.servo_reached = self.command.copy()
 
     @property
     def namespace(self) -> str:
@@ -152,7 +171,10 @@ class SarWorld:
             footprint = ConeFootprint(np.radians(spec.sensor.half_angle_deg), spec.sensor.max_range)
             names = (UAV_MEASUREMENT_NAMES, UAV_COMMAND_NAMES)
         else:
-            body = Biped(self.client, spec.params, (x, y), yaw, may_sleep=self.options.sleep_unpowered_bipeds)
+            actuation = self.scenario.control.biped_actuation
+            # a servo holds its posture with non-zero motor forces: it is never unpowered
+            may_sleep = self.options.sleep_unpowered_bipeds and actuation == "torque"
+            body = Biped(self.client, spec.params, (x, y), yaw, may_sleep=may_sleep, actuation=actuation)
             footprint = SectorFootprint(spec.sensor.range, np.radians(spec.sensor.fov_deg))
             names = (BIPED_MEASUREMENT_NAMES, tuple(BIPED_JOINT_NAMES))
         faults = [ChannelFault(f.target, tuple(f.channels), f.profile) for f in self.scenario.faults_for(spec.namespace)]
@@ -174,18 +196,28 @@ class SarWorld:
         agent.command = command
 
     def step(self) -> None:
-        """Advance one control period with the held commands."""
+        """Advance one control period with the held commands (servo bipeds: ramped targets, module docstring)."""
         o = self.options
         t0 = self.time
+        torque_driven = [a for a in self.agents.values() if not a.servo]
+        servo_driven = [a for a in self.agents.values() if a.servo]
         # Without command faults the saturated input is constant over the period: compute it once.
-        held = {a.namespace: a.body.saturate(a.command).tolist() for a in self.agents.values() if not a.faults.affects_commands}
+        held = {a.namespace: a.body.saturate(a.command).tolist() for a in torque_driven if not a.faults.affects_commands}
         if o.sleep_unpowered_bipeds:
-            for agent in self.agents.values():
+            for agent in torque_driven:
                 if not agent.is_uav and (agent.namespace not in held or any(held[agent.namespace])):
                     agent.body.wake_up()
+        ramps = {a.namespace: (a.servo_reached, a.command - a.servo_reached) for a in servo_driven}
         for sub in range(o.steps_per_control):
             t = t0 + sub * o.dt
-            for agent in self.agents.values():
+            fraction = (sub + 1) / o.steps_per_control
+            for agent in servo_driven:
+                start, change = ramps[agent.namespace]
+                target = start + fraction * change
+                if agent.faults.affects_commands:
+                    target = agent.faults.command(t, target)
+                agent.body.apply_servo_targets(target, change / o.control_period)
+            for agent in torque_driven:
                 ns = agent.namespace
                 u = held.get(ns)
                 if u is None:
@@ -195,6 +227,8 @@ class SarWorld:
                 else:
                     agent.body.apply_saturated(u)
             pybullet.stepSimulation(physicsClientId=self.client)
+        for agent in servo_driven:
+            agent.servo_reached = agent.command.copy()
         self.step_index += 1
 
     # ------------------------------------------------------------- sensing
