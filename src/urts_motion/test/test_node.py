@@ -103,3 +103,21 @@ def test_uav_take_off_climbs_in_place_and_look_around_turns_round(ros_context):
                lambda g: len(g["reference"]) >= 3)
     rates = [p.velocities[0].angular.z for msg in got["reference"] for p in msg.points]
     assert max(rates) > 0.1  # turning (from the yaw at start, without odom 0)
+
+
+def test_uav_yaw_stays_on_one_branch_after_a_look_around(ros_context):
+    from urts_interfaces.msg import BehaviorState
+    from urts_motion.core.flight import turn_in_place
+    from urts_motion.node import MotionPlanner
+
+    rclpy.init(context=ros_context)
+    try:
+        planner = MotionPlanner(context=ros_context, namespace="/team_1/uav")
+        planner.odom = cv.make_odometry(0.0, [1.0, 1.0, 5.0], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
+        planner.plan = turn_in_place([1.0, 1.0, 5.0], 0.0, 2.0 * np.pi)  # just turned round: reference yaw 2 pi
+        segment = cv.make_path(0.0, [[1.0, 1.0, 5.0], [6.0, 1.0, 5.0]])
+        planner._on_behavior(BehaviorState(behavior=BehaviorState.FLYING, name="FLYING", supported=True, segment=segment))
+        assert planner.plan.yaw[0] == pytest.approx(2.0 * np.pi)  # not 0: no 2 pi step for the yaw integral
+        planner.destroy_node()
+    finally:
+        rclpy.shutdown(context=ros_context)

@@ -103,7 +103,16 @@ class MotionPlanner(Node):
             self.get_logger().error(f"no motion for behaviour {msg.name!r}: {exc}")
 
     def _uav_pose(self):
-        return cv.odometry_to_arrays(self.odom)[1], cv.odometry_yaw(self.odom)
+        """(position, yaw) from odom, the yaw unwrapped to the branch of the reference it follows.
+
+        The controller integrates the yaw error (eq. (9)) against an unwrapped yaw, so a reference that
+        jumped by 2 pi after a look-around would wind that integral up.
+        """
+        yaw = cv.odometry_yaw(self.odom)
+        if self.plan is not None:
+            last = float(self.plan.yaw[-1])
+            yaw += 2.0 * np.pi * np.round((last - yaw) / (2.0 * np.pi))
+        return cv.odometry_to_arrays(self.odom)[1], yaw
 
     def _held_point(self):
         """Where a UAV hovers: the end of the reference it was following, else where it is."""
