@@ -18,12 +18,14 @@ import yaml
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
-from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
+from sensor_msgs.msg import JointState  # noqa: E402
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
 
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
-from urts_common.robots import QUADROTOR_PRESETS  # noqa: E402
+from urts_common.robots import BIPED_JOINT_NAMES, QUADROTOR_PRESETS  # noqa: E402
 from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
+from urts_control.core.controller import sample_reference  # noqa: E402
 from urts_interfaces.msg import ActuatorCommand, ControllerStatus, FaultEstimate  # noqa: E402
 
 UAV = "/team_1/uav"
@@ -214,3 +216,91 @@ def test_an_agent_the_scenario_lacks_exits_2(setup):
     proc = start_controller(scenario, env, next(DOMAINS), namespace="/team_2/uav")
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 2 and "has no agent '/team_2/uav'" in out, out
+
+
+BIPED = "/team_1/biped_2"
+SERVO_SCENARIO = dict(SCENARIO, name="controller_node_servo_test",
+                      teams=[{"agents": [{"type": "uav", "spawn": [2.0, 2.0, 0.0]},
+                                         {"type": "biped", "spawn": [4.0, 2.0, 0.0]}]}])  # control: servo by default
+
+
+class FakeBipedSim:
+    """Publishes a biped's joint measurement stamped t_k and waits for the command stamped t_k."""
+
+    def __init__(self, domain_id):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node("fake_biped_sim", context=self.context)
+        qos = topics.qos_profiles()
+        self.measurement_pub = self.node.create_publisher(JointState, f"{BIPED}/{topics.MEASUREMENT}", qos["lockstep"])
+        self.reference_pub = self.node.create_publisher(JointTrajectory, f"{BIPED}/{topics.REFERENCE}", qos["lockstep"])
+        self.commands, self.status, self.faults = {}, {}, []
+        self.command_sub = self.node.create_subscription(
+            ActuatorCommand, f"{BIPED}/{topics.COMMAND}",
+            lambda m: self.commands.__setitem__(stamp_ns(m.header.stamp), m), qos["lockstep"])
+        self.node.create_subscription(ControllerStatus, f"{BIPED}/{topics.CONTROLLER_STATUS}",
+                                      lambda m: self.status.__setitem__(stamp_ns(m.header.stamp), m), qos["sensor"])
+        self.node.create_subscription(FaultEstimate, f"{BIPED}/{topics.FAULT_ESTIMATE}", self.faults.append,
+                                      qos["sensor"])
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    spin_until = FakeSim.spin_until
+    status_at = FakeSim.status_at
+    close = FakeSim.close
+
+    def wait_for_controller(self, timeout):
+        return self.spin_until(lambda: self.measurement_pub.get_subscription_count() > 0
+                               and self.command_sub.get_publisher_count() > 0
+                               and self.reference_pub.get_subscription_count() > 0, timeout)
+
+    def exchange(self, k, q):
+        """Publish measurement k with joint positions q; return the ActuatorCommand answering it."""
+        t_ns = k * PERIOD_NS
+        self.measurement_pub.publish(cv.make_joint_state(cv.to_time(t_ns * 1e-9), BIPED_JOINT_NAMES, position=q,
+                                                         velocity=np.zeros(12)))
+        assert self.spin_until(lambda: t_ns in self.commands, 5.0), f"no command for t_k = {t_ns} ns"
+        return self.commands[t_ns]
+
+
+def test_servo_biped_node_answers_with_position_targets_from_the_reference_without_synthesis(setup, tmp_path):
+    _, env = setup
+    scenario = tmp_path / "servo.yaml"
+    scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
+    domain_id = next(DOMAINS)
+    started = time.monotonic()
+    proc = start_controller(scenario, env, domain_id, namespace=BIPED)
+    sim = FakeBipedSim(domain_id)
+    try:
+        assert sim.wait_for_controller(30), f"controller never showed up: {proc.poll()}"
+        ready_s = time.monotonic() - started
+        # No reference yet: the first measured posture is held, whatever is measured afterwards.
+        first = np.linspace(-0.3, 0.6, 12)
+        for k in range(5):
+            msg = sim.exchange(k, first + 0.01 * k)
+            assert list(msg.name) == list(BIPED_JOINT_NAMES) and list(msg.effort) == []
+            np.testing.assert_allclose(msg.positions, first, atol=1e-12)
+        status = sim.status_at(4)
+        assert status is not None and status.mode == "servo" and status.missed_steps == 0
+        assert status.tracking_error == pytest.approx(np.linalg.norm(0.04 * np.ones(12)), rel=1e-6)
+
+        # A reference (joints listed in another order): targets q_r(t_k) sampled from it, at and between points.
+        times = 0.05 + 0.02 * np.arange(4)
+        rng = np.random.default_rng(3)
+        q, qd, qdd = (rng.normal(scale=0.2, size=(4, 12)) for _ in range(3))
+        order = list(reversed(range(12)))
+        sim.reference_pub.publish(cv.make_joint_trajectory(
+            cv.to_time(0.0), [BIPED_JOINT_NAMES[i] for i in order], times, q[:, order], qd[:, order], qdd[:, order]))
+        sim.spin_until(lambda: False, 0.3)  # let the reliable reference arrive before t_5
+        for k in range(5, 14):
+            msg = sim.exchange(k, first)
+            want = sample_reference(times, q, qd, qdd, k * PERIOD_NS * 1e-9)[0]
+            np.testing.assert_allclose(msg.positions, want, atol=1e-9, err_msg=f"k = {k}")
+        assert not np.allclose(sim.commands[13 * PERIOD_NS].positions, first)
+        assert sim.status_at(13).mode == "servo"
+        assert not sim.faults, "servo actuation has no observer: no fault_estimate"
+    finally:
+        sim.close()
+        out = stop(proc)
+    assert "biped servo actuation" in out and "synthesised" not in out and "from cache" not in out, out
+    assert ready_s < 15.0, f"servo controller took {ready_s:.1f} s to come up"

@@ -26,6 +26,16 @@ at its first measured position and yaw; a biped holds its first measured
 joint posture. A landed UAV whose reference rests on the ground (before its
 take-off, after its landing) also keeps its motors off. See
 docs/control_node.md.
+
+Biped actuation (scenario ``control.biped_actuation``, docs/sim.md): with
+``torque`` the biped runs the H-infinity controller like the UAV and answers
+with joint torques (``effort``). With ``servo`` (the default) nothing is
+synthesised and the H-infinity design is not in the biped's loop: each
+measurement t_k is answered with the joint position targets q_r(t_k) sampled
+from the latest reference (``positions``; before any reference, the first
+measured posture), which the joints' position servos in the sim track; status
+mode "servo" (no observer, no fault estimate). The UAV always runs the
+H-infinity controller.
 """
 from __future__ import annotations
 
@@ -189,11 +199,11 @@ def design_spec(kind: str, parameters: dict):
 
 
 def scenario_agent(scenario_file: str, namespace: str):
-    """(AgentSpec, Physics) of ``namespace`` in the scenario the sim runs."""
+    """(AgentSpec, Physics, Control) of ``namespace`` in the scenario the sim runs."""
     path = scenario_file or default_scenario_path()
     try:
         scenario = load_scenario(path)
-        return scenario.agent(namespace), scenario.physics
+        return scenario.agent(namespace), scenario.physics, scenario.control
     except ScenarioError as exc:
         raise ControllerConfigError(f"scenario_file: {exc}") from exc
     except (KeyError, ValueError) as exc:
@@ -220,7 +230,7 @@ class ControllerNode(Node):
             raise ControllerConfigError(f"agent_kind: must be uav or biped, got {kind!r}")
         defaults = default_parameters(kind)
         values = {name: declare(name, defaults[name]) for name in PARAMETERS if name != "agent_kind"}
-        agent, physics = scenario_agent(values["scenario_file"], namespace)
+        agent, physics, control = scenario_agent(values["scenario_file"], namespace)
         if agent.kind != kind:
             raise ControllerConfigError(f"agent_kind: {kind} controller for {namespace}, which the scenario has as a "
                                         f"{agent.kind}")
@@ -228,6 +238,20 @@ class ControllerNode(Node):
         self.period = physics.control_period
         self.watchdog_s = physics.watchdog_s
         self.mode = values["mode"]
+        self.servo = kind == "biped" and control.biped_actuation == "servo"
+        self.reference = None      # (times, r, r', r'') from the latest reference message
+        self.hold = None           # what is held until a reference arrives (see the module docstring)
+        self.last_stamp = None
+        self.missed_steps = 0
+        qos = topics.qos_profiles()
+        self.command_pub = self.create_publisher(ActuatorCommand, topics.COMMAND, qos["lockstep"])
+        self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
+        if self.servo:
+            self.get_logger().info(f"biped servo actuation: joint position targets q_r(t_k) from the reference, no "
+                                   f"H-infinity synthesis, period {self.period * 1e3:g} ms")
+            self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
+            self.create_subscription(JointState, topics.MEASUREMENT, self._on_servo_measurement, qos["lockstep"])
+            return
         if values["integral_source"] not in INTEGRAL_SOURCES:
             raise ControllerConfigError(f"integral_source: must be one of {INTEGRAL_SOURCES}, got "
                                         f"{values['integral_source']!r}")
@@ -253,20 +277,13 @@ class ControllerNode(Node):
             f"{'from cache' if self.design.from_cache else 'synthesised'} in {time.perf_counter() - started:.2f} s, "
             f"period {self.period * 1e3:g} ms")
 
-        self.reference = None      # (times, r, r', r'') from the latest reference message
-        self.hold = None           # what is held until a reference arrives (see the module docstring)
-        self.last_stamp = None
-        self.missed_steps = 0
-        qos = topics.qos_profiles()
         if kind == "uav":
             self.create_subscription(MultiDOFJointTrajectory, topics.REFERENCE, self._on_uav_reference, qos["lockstep"])
             self.create_subscription(Odometry, topics.MEASUREMENT, self._on_uav_measurement, qos["lockstep"])
         else:
             self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
             self.create_subscription(JointState, topics.MEASUREMENT, self._on_joint_measurement, qos["lockstep"])
-        self.command_pub = self.create_publisher(ActuatorCommand, topics.COMMAND, qos["lockstep"])
         self.fault_pub = self.create_publisher(FaultEstimate, topics.FAULT_ESTIMATE, qos["sensor"])
-        self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
 
     # ---------------------------------------------------------- references
 
@@ -332,6 +349,35 @@ class ControllerNode(Node):
         self._answer(msg.header.stamp, t, BIPED_JOINT_NAMES, self._finite_command(out), info)
         self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
 
+    def _on_servo_measurement(self, msg: JointState, info: dict) -> None:
+        """Servo actuation: answer t_k with the position targets q_r(t_k) (the first measured posture before any
+        reference); a non-finite measurement or reference is not passed on, the last targets are sent again."""
+        started = time.perf_counter()
+        try:
+            t, q, _, _ = cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES)
+        except KeyError as exc:
+            self.get_logger().warn(f"measurement ignored: {exc.args[0]}", throttle_duration_sec=5.0)
+            return
+        if self.hold is None:
+            if not np.isfinite(q).all():
+                self.get_logger().error("non-finite first measurement: no posture to hold yet, no answer",
+                                        throttle_duration_sec=5.0)
+                return
+            self.hold = ("posture", q.copy())
+            self.servo_targets = self.hold[1]
+        target = self.hold[1] if self.reference is None else sample_reference(*self.reference, t)[0]
+        if not np.isfinite(target).all():
+            self.get_logger().error("non-finite reference: holding the last targets", throttle_duration_sec=5.0)
+            target = self.servo_targets
+        self.servo_targets = target
+        self.command_pub.publish(cv.make_command(msg.header.stamp, BIPED_JOINT_NAMES, positions=target))
+        self._count_missed(t, info)
+        error = target - q
+        self.status_pub.publish(make_controller_status(
+            msg.header.stamp, "servo", float("nan"), float("nan"), float("nan"),
+            float(np.linalg.norm(error)) if np.isfinite(error).all() else float("nan"), np.zeros(12, dtype=bool),
+            self.missed_steps, (time.perf_counter() - started) * 1e3))
+
     def _finite_command(self, out) -> np.ndarray:
         """The command, or zeros and a reset controller when it is not finite (a NaN measurement, a divergence)."""
         if np.isfinite(out.command).all():
@@ -353,7 +399,11 @@ class ControllerNode(Node):
         ``info`` is rclpy's message info: its source_timestamp (wall ns at the sim's publish) tells whether
         this answer comes after the sim's watchdog has already closed t_k.
         """
-        self.command_pub.publish(cv.make_command(stamp, names, command))
+        self.command_pub.publish(cv.make_command(stamp, names, effort=command))
+        self._count_missed(t, info)
+
+    def _count_missed(self, t, info: dict) -> None:
+        """Count the periods this controller did not answer in time (see :meth:`_answer`)."""
         if self.last_stamp is not None and t - self.last_stamp > 1.5 * self.period:
             self.missed_steps += int(round((t - self.last_stamp) / self.period)) - 1  # measurements never seen
         if time.time_ns() - info["source_timestamp"] > self.watchdog_s * 1e9:
