@@ -71,7 +71,7 @@ def test_biped_streams_a_rolling_joint_reference(ros_context):
     times, q, qd, qdd = cv.joint_trajectory_to_arrays(msg)
     assert list(msg.joint_names) == list(BIPED_JOINT_NAMES)
     assert q.shape[1] == 12 and qd.shape == q.shape and qdd.shape == q.shape
-    assert 0.9 <= times[-1] - times[0] <= 1.1  # a window, not the whole walk
+    assert 1.4 <= times[-1] - times[0] <= 1.6  # a window (the biped default), not the whole walk
     assert np.all(np.diff(times) > 0)
     assert len(got["footsteps"][-1].poses) >= 4
 

@@ -31,6 +31,12 @@ from urts_motion.core.walking import WalkingModel, plan_walk, replan_walk, stand
 WALK_BEHAVIORS = (BehaviorState.WALKING, BehaviorState.TURNING)
 #: UAV behaviours that move straight up or down at the current heading.
 VERTICAL_BEHAVIORS = (BehaviorState.TAKE_OFF, BehaviorState.LANDING)
+#: Reference ahead of "now" per message. The motion planner is not in the lockstep: when planning
+#: keeps its executor busy (a long flight takes about 0.3 s wall to plan, more under load) the sim and
+#: the controller run on, and a window shorter than that lag runs dry and stops the agent abruptly
+#: (seen: a UAV at 2 m/s crashed). A UAV window is small (20 ms samples, 4 DOF); the biped's
+#: 12-joint window at 5 ms costs more to build and send.
+DEFAULT_WINDOW_S = {"uav": 4.0, "biped": 1.5}
 #: A look-around turns once all the way round.
 LOOK_AROUND_TURN = 2.0 * np.pi
 
@@ -41,7 +47,8 @@ class MotionPlanner(Node):
         defaults = FlightParams()
         for name, default, text in (
             ("agent_kind", "", "uav | biped; empty: from the namespace"),
-            ("window", 1.0, "Seconds of reference per published message (a rolling window)"),
+            ("window", 0.0, "Seconds of reference per published message (a rolling window); 0: the agent kind's "
+                            "default (UAV 4 s, biped 1.5 s)"),
             ("publish_period", 0.1, "Period of the reference window, sim s"),
             ("max_speed", defaults.max_speed, "UAV flight speed limit, m/s"),
             ("max_acceleration", defaults.max_acceleration, "UAV bound on |r''|, m/s^2"),
@@ -164,7 +171,7 @@ class MotionPlanner(Node):
         if self.plan is None:
             return
         now = self._now()
-        window = float(self.get_parameter("window").value)
+        window = float(self.get_parameter("window").value) or DEFAULT_WINDOW_S[self.kind]
         if self.kind == "uav":
             ref = self.plan
             t = ref.t + self.plan_t0
