@@ -10,10 +10,15 @@ plant: {preset: default, overrides: {joint_damping: 0.15}}   # 3x the damping th
 controller:
   mode: ftc
   period: 0.01
-  feedforward: estimated
+  # M(r), H(r, r') (eq. (21) with the reference). KNOWN FAILURE (docs/BENCHMARKS.md, urts_control): with the
+  # estimated state x_e = r + e_hat the loop diverges even without faults (0.7 rad within 0.5 s); with the
+  # reference it tracks without faults (0.002 rad) but these disturbances still drive it unstable. The light
+  # foot links give M a smallest eigenvalue of 2.3e-4 kg m^2, so the model mismatch d3 of eq. (24) is far
+  # stiffer than these PID gains.
+  feedforward: reference
   fault_model: {p1: 3, p2: 3, h: 0.01}
   synthesis:
-    method: full
+    method: decomposed   # eq. (29); "full" solves one LMI pair on all DOFs (see bench/control)
     solver: CLARABEL
     rho: minimise
     Q1: {int_e: 10, e: 100, de: 1}

@@ -14,12 +14,15 @@ controller:
   attitude_bandwidth: 25.0
   fault_model: {p1: 3, p2: 3, h: 0.01}
   synthesis:
-    method: full
+    method: decomposed   # eq. (29); "full" solves one LMI pair on all DOFs (see bench/control)
     solver: CLARABEL
     rho: minimise
     # per DOF [x y z roll pitch yaw]: the attitude loop must be faster than the position loop
     Q1: {int_e: [1, 1, 1, 10, 10, 10], e: [10, 10, 10, 100, 100, 100], de: [1, 1, 1, 1, 1, 1]}
     Q2: 1.0
+    # sigma of the noise channel that bounds L: 0.01 gives slow, overshooting fault estimates
+    # (steady RMS 0.054 m), 0.0005 settles in 0.7 s; 0.0003 diverges at the 100 Hz period (docs/BENCHMARKS.md)
+    measurement_noise: 0.0005
     R: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
 reference: {kind: helix, center: [0.0, 0.0, 1.0], radius: 1.0, period: 10.0, climb_rate: 0.1, yaw0: 0.0, yaw_rate: 0.3}
 disturbance:

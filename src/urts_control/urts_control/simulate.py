@@ -447,6 +447,11 @@ def _rms(values, axis=0):
     return np.sqrt(np.mean(np.square(values), axis=axis)) if len(values) else np.full(np.shape(values)[1:], np.nan)
 
 
+def _max(values) -> float:
+    """Largest value, NaN for an empty window (a run shorter than steady_after)."""
+    return float(np.max(values)) if len(values) else float("nan")
+
+
 def metrics(spec: SimulationSpec, history: dict) -> dict:
     t = history["t"]
     error = history["x"] - history["r"]
@@ -470,11 +475,11 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
         "tracked_dofs": list(names[tracked]),
         "tracking_rms": float(_rms(np.linalg.norm(error[:, tracked], axis=1))),
         "tracking_rms_steady": float(_rms(np.linalg.norm(error[steady][:, tracked], axis=1))),
-        "tracking_max_steady": float(np.max(np.linalg.norm(error[steady][:, tracked], axis=1))),
+        "tracking_max_steady": _max(np.linalg.norm(error[steady][:, tracked], axis=1)),
         "settling_time_s": max(settling[i] for i in range(len(names))[tracked]),
         "per_dof": {
             name: {"rms": float(_rms(error[:, i])), "rms_steady": float(_rms(error[steady, i])),
-                   "max": float(np.max(np.abs(error[:, i]))), "max_steady": float(np.max(np.abs(error[steady, i]))),
+                   "max": float(np.max(np.abs(error[:, i]))), "max_steady": _max(np.abs(error[steady, i])),
                    "settling_time_s": settling[i], "settling_band": float(spec.settling_band[i])}
             for i, name in enumerate(names)
         },

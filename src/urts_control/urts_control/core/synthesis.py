@@ -598,19 +598,32 @@ def synthesize_decomposed(
     rhos = per_dof(rho_per_dof, "rho_per_dof", lambda b: None)
     noise = np.broadcast_to(np.asarray(measurement_noise, dtype=float), (aug.n_outputs,))
 
-    solved, results, solves = {}, [], 0
-    for i, block in enumerate(blocks):
-        sub = block.subsystem
-        key = (sub.sensor_fault_rows, Q1s[i].tobytes(), Q2s[i].tobytes(), Rs[i].tobytes(), rhos[i],
-               noise[block.outputs].tobytes())
-        if not (reuse_identical and key in solved):
-            try:
-                solved[key] = synthesize(sub, Q1s[i], Q2s[i], Rs[i], rhos[i], solver, noise[block.outputs],
-                                         coupling_weight, observer_pole_radius, margin, verify)
-            except InfeasibleSynthesisError as exc:
-                raise InfeasibleSynthesisError(f"DOF {i} subsystem (29): {exc}") from exc
-            solves += 1
-        results.append(solved[key])
+    solved = {}
+
+    def solve_all(levels):
+        results = []
+        for i, block in enumerate(blocks):
+            sub = block.subsystem
+            key = (sub.sensor_fault_rows, Q1s[i].tobytes(), Q2s[i].tobytes(), Rs[i].tobytes(), levels[i],
+                   noise[block.outputs].tobytes())
+            if not (reuse_identical and key in solved):
+                try:
+                    solved[key] = synthesize(sub, Q1s[i], Q2s[i], Rs[i], levels[i], solver, noise[block.outputs],
+                                             coupling_weight, observer_pole_radius, margin, verify)
+                except InfeasibleSynthesisError as exc:
+                    raise InfeasibleSynthesisError(f"DOF {i} subsystem (29): {exc}") from exc
+            results.append(solved[key])
+        return results
+
+    results = solve_all(rhos)
+    if rho_per_dof is None and any(np.any(b.subsystem.E[b.subsystem.plant] != 0) for b in blocks):
+        # "Minimise rho" means the agent's rho, as in the full synthesis. Where step 1 depends on rho (a
+        # disturbance on the plant block, the baseline), a DOF bisected to its own smaller rho_i gets a K at the
+        # edge of feasibility, far more aggressive than the full design's (for the UAV, a position loop faster
+        # than the attitude loop). Those DOFs are re-solved at the common level max_i rho_i.
+        common = float(max(r.rho for r in results))
+        results = solve_all([common if r.rho < common * (1 - 1e-9) else None for r in results])
+    solves = len(solved)
 
     N, m, l = aug.n_states, aug.n_inputs, aug.n_outputs
     plant_of = lambda b: b.states[:3]  # noqa: E731 -- index helpers for the reassembly

@@ -1,0 +1,84 @@
+"""Standalone tracking simulator: a short UAV helix run, FTC vs baseline under the same faults, and the CLI."""
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from urts_control.simulate import SpecError, main, metrics, parse_spec, simulate
+
+SPECS = Path(__file__).resolve().parents[1] / "specs"
+
+
+def _uav_spec(duration, mode):
+    raw = yaml.safe_load((SPECS / "uav_helix.yaml").read_text())
+    raw["duration"] = duration
+    raw["controller"]["mode"] = mode
+    return parse_spec(raw, "uav_helix.yaml (shortened)")
+
+
+@pytest.fixture(scope="module")
+def short_runs(tmp_path_factory):
+    """4 s of the shipped UAV spec (helix, sinusoidal d1, smoothed-square altitude-sensor fault), both controllers."""
+    cache = tmp_path_factory.mktemp("gains")
+    runs = {}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("URTS_CACHE_DIR", str(cache))
+        for mode in ("ftc", "baseline"):
+            spec = _uav_spec(4.0, mode)
+            runs[mode] = (spec, metrics(spec, simulate(spec)))
+    return runs
+
+
+def test_ftc_settles_within_two_seconds_and_estimates_the_faults(short_runs):
+    spec, m = short_runs["ftc"]
+    print(json.dumps({k: m[k] for k in ("tracking_rms_steady", "settling_time_s", "actuator_fault_estimation_rms_steady",
+                                         "sensor_fault_estimation_rms_steady")}, indent=1))
+    assert m["settling_time_s"] <= 2.0
+    assert m["verified_hinf_norm"] <= m["rho"] * (1 + 1e-4)
+    # the estimates follow: error RMS well below the fault's own RMS
+    for name, error in m["sensor_fault_estimation_rms_steady"].items():
+        assert error < 0.25 * m["sensor_fault_rms"][name]
+    # in 2-4 s the x estimate still rings (docs/BENCHMARKS.md); z carries the large disturbance and must follow
+    actuator = m["actuator_fault_estimation_rms_steady"]
+    assert actuator["z"] < 0.5 * m["lumped_actuator_fault_rms"]["z"]
+    for name, error in actuator.items():
+        assert error < 0.8 * m["lumped_actuator_fault_rms"][name]
+
+
+def test_ftc_tracking_rms_is_several_times_smaller_than_the_baseline(short_runs):
+    """Over 2-4 s the ratio is about 3.5 (the FTC's early ringing is inside the window); the issue's 5x is met on
+    the full 12 s spec (8.9x, docs/BENCHMARKS.md), which is too long for a unit test."""
+    ftc, baseline = short_runs["ftc"][1], short_runs["baseline"][1]
+    ratio = baseline["tracking_rms_steady"] / ftc["tracking_rms_steady"]
+    print(f"steady tracking RMS: ftc {ftc['tracking_rms_steady']:.4f} m, baseline {baseline['tracking_rms_steady']:.4f} m, "
+          f"ratio {ratio:.2f}")
+    assert ratio >= 3.0
+
+
+def test_spec_errors_name_the_file_and_the_field():
+    raw = yaml.safe_load((SPECS / "uav_helix.yaml").read_text())
+    raw["controller"]["synthesis"]["Q3"] = 1.0
+    with pytest.raises(SpecError, match=r"my.yaml: controller.synthesis.Q3: unknown field"):
+        parse_spec(raw, "my.yaml")
+    raw = yaml.safe_load((SPECS / "biped_joints.yaml").read_text())
+    raw["sensor_faults"][0]["dof"] = "l_elbow"
+    with pytest.raises(SpecError, match="sensor_faults\\[0\\].dof: unknown DOF 'l_elbow'"):
+        parse_spec(raw, "b.yaml")
+
+
+def test_cli_writes_metrics_and_plots(tmp_path, monkeypatch):
+    monkeypatch.setenv("URTS_CACHE_DIR", str(tmp_path / "gains"))
+    raw = yaml.safe_load((SPECS / "uav_helix.yaml").read_text())
+    raw["duration"] = 0.5
+    spec_path = tmp_path / "short.yaml"
+    spec_path.write_text(yaml.safe_dump(raw))
+    assert main([str(spec_path), "--out", str(tmp_path / "out")]) == 0
+    written = json.loads((tmp_path / "out" / "metrics.json").read_text())
+    for key in ("per_dof", "settling_time_s", "sensor_fault_estimation_rms_steady", "control_effort_rms", "rho",
+                "verified_hinf_norm", "synthesis_time_s"):
+        assert key in written
+    assert sorted(Path(p).name for p in written["plots"]) == ["faults.png", "inputs.png", "tracking.png"]
+    assert all((tmp_path / "out" / name).stat().st_size > 1000 for name in ("faults.png", "inputs.png", "tracking.png"))
+    assert np.isfinite(written["tracking_rms"])
