@@ -25,6 +25,7 @@ class Drive:
     def __init__(self, kind=AgentKind.BIPED, **config):
         config.setdefault("measurement_timeout_s", 1e6)  # streams are tested on their own
         config.setdefault("reference_timeout_s", 0.0)
+        config.setdefault("first_reference_timeout_s", 0.0)  # the start-up allowance has its own test
         self.kind = kind
         self.t = 0.0
         z = BIPED_Z if kind == AgentKind.BIPED else 0.0
@@ -477,6 +478,16 @@ def _():
     assert d.state == B.WALKING
     fired(d.wait(0.2), "biped.lost_control")  # odom keeps coming, references stopped
     assert d.state == B.LOST_CONTROL
+
+
+def test_the_first_reference_gets_the_start_up_allowance():
+    d = walking(reference_timeout_s=1.0, first_reference_timeout_s=5.0)
+    d.wait(4.9)
+    assert d.state == B.WALKING  # no reference yet: the motion planner may still be discovering us
+    fired(d.wait(0.2), "biped.lost_control")
+    d = walking(reference_timeout_s=1.0, first_reference_timeout_s=5.0)
+    d.reference()
+    fired(d.wait(1.1), "biped.lost_control")  # once references flowed, the normal timeout applies
 
 
 @scenario("biped.control_restored")

@@ -62,6 +62,7 @@ MACHINE_DOCS = {
     "max_recovery_attempts": "Recovery attempts before a fall is a permanent failure",
     "measurement_timeout_s": "Odom silence that counts as lost control, sim s",
     "reference_timeout_s": "Reference silence while moving that counts as lost control, sim s (0: not checked)",
+    "first_reference_timeout_s": "The same before the first reference ever arrives (start-up discovery), sim s",
     "lost_control_fail_s": "Lost control this long is a permanent failure, sim s",
     "land_after_idle_s": "A UAV hovering with nothing to do lands after this, sim s",
     "initial_payload": "Supply units carried at start",

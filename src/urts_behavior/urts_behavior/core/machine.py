@@ -53,6 +53,9 @@ class MachineConfig:
     measurement_timeout_s: float = 1.0  # odom silence -> lost control
     # The motion planner is not in lockstep: sim time runs on while it computes a new pattern.
     reference_timeout_s: float = 3.0  # reference silence while moving -> lost control; 0: off
+    # Before the very first reference: the motion planner may still be discovering us (DDS discovery takes
+    # up to 3 s wall, which is 7 sim s at a real-time factor of 2.5).
+    first_reference_timeout_s: float = 10.0
     lost_control_fail_s: float = 5.0
     land_after_idle_s: float = 30.0  # UAV hovering with nothing to do; inf: never
     initial_payload: int = 1
@@ -497,7 +500,9 @@ class BehaviorMachine:
             if self._now - self._last_odom > cfg.measurement_timeout_s:
                 self._loss = StreamLoss.MEASUREMENT
                 events.append(Event.STREAM_LOST)
-            elif self._needs_reference() and self._now - max(self._last_reference, self._entered_at) > cfg.reference_timeout_s:
+            elif self._needs_reference() and self._now - max(self._last_reference, self._entered_at) > (
+                    cfg.reference_timeout_s if self._last_reference > -math.inf
+                    else max(cfg.reference_timeout_s, cfg.first_reference_timeout_s)):
                 self._loss = StreamLoss.REFERENCE
                 events.append(Event.STREAM_LOST)
         if state in TIMED:
