@@ -54,6 +54,7 @@ from urts_interfaces.msg import ActuatorCommand, ControllerStatus, FaultEstimate
 
 from urts_common import conversions as cv
 from urts_common import topics
+from urts_common.frames import wrap_angle
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.urdf import QUAD_LANDING_HEIGHT
@@ -241,6 +242,7 @@ class ControllerNode(Node):
         self.servo = kind == "biped" and control.biped_actuation == "servo"
         self.reference = None      # (times, r, r', r'') from the latest reference message
         self.hold = None           # what is held until a reference arrives (see the module docstring)
+        self.measured_yaw = None   # UAV: the measured yaw, unwrapped along the run
         self.last_stamp = None
         self.missed_steps = 0
         qos = topics.qos_profiles()
@@ -290,7 +292,13 @@ class ControllerNode(Node):
     def _on_uav_reference(self, msg: MultiDOFJointTrajectory) -> None:
         if msg.points:
             times, position, yaw, velocity, yaw_rate, acceleration, yaw_acc = cv.uav_trajectory_to_arrays(msg)
-            self.reference = (times, np.column_stack((position, np.unwrap(yaw))),
+            # The message carries yaw as a quaternion, i.e. wrapped. The integral of the yaw error (eq. (9))
+            # runs on the unwrapped measured yaw, so each window goes on the branch the vehicle is on:
+            # otherwise a window that starts past +-pi (a look-around) is off by 2 pi and winds the integral up.
+            yaw = np.unwrap(yaw)
+            if self.measured_yaw is not None:
+                yaw = yaw + 2.0 * np.pi * np.round((self.measured_yaw - yaw[0]) / (2.0 * np.pi))
+            self.reference = (times, np.column_stack((position, yaw)),
                               np.column_stack((velocity, yaw_rate)), np.column_stack((acceleration, yaw_acc)))
 
     def _on_joint_reference(self, msg: JointTrajectory) -> None:
@@ -310,6 +318,8 @@ class ControllerNode(Node):
     def _on_uav_measurement(self, msg: Odometry, info: dict) -> None:
         started = time.perf_counter()
         t, pose, rates = uav_state_from_odometry(msg)
+        self.measured_yaw = pose[5] if self.measured_yaw is None else \
+            self.measured_yaw + float(wrap_angle(pose[5] - self.measured_yaw))
         integral = self._measured_integral(t, pose, rates)
         landed = pose[2] < LANDED_HEIGHT
         if self.reference is None:
@@ -387,6 +397,7 @@ class ControllerNode(Node):
         self.controller.reset()
         if self.integral_sensor is not None:
             self.integral_sensor = VelocityIntegralSensor()  # restart int x from the next measured pose
+            self.measured_yaw = None  # and the yaw branch with it
         return np.zeros_like(out.command)
 
     def _measured_integral(self, t, position, velocity):
