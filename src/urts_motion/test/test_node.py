@@ -12,6 +12,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa
 
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
+from urts_common.frames import euler_from_quaternion  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
 
 
@@ -23,7 +24,7 @@ def ros_context():
     yield context
 
 
-def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0.0, 0.0)):
+def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0.0, 0.0), target_yaw=0.0):
     """Publish ``behavior`` (latched) and the agent's odometry at ``position`` until ``until(got)``."""
     from rclpy.executors import SingleThreadedExecutor
 
@@ -44,7 +45,8 @@ def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(planner)
         executor.add_node(probe)
-        msg = BehaviorState(behavior=behavior, name="test", supported=True, segment=cv.make_path(0.0, points))
+        msg = BehaviorState(behavior=behavior, name="test", supported=True, segment=cv.make_path(0.0, points),
+                            target_yaw=target_yaw)
         deadline = time.monotonic() + 20.0
         sent_at = None
         while time.monotonic() < deadline and not until(got):
@@ -121,3 +123,16 @@ def test_uav_yaw_stays_on_one_branch_after_a_look_around(ros_context):
         planner.destroy_node()
     finally:
         rclpy.shutdown(context=ros_context)
+
+
+def test_biped_turning_in_place_gets_a_stepping_reference(ros_context):
+    from urts_interfaces.msg import BehaviorState
+
+    msg_points = []  # TURNING carries no path, only the heading to turn to
+    got = _run(ros_context, "/team_1/biped_2", BehaviorState.TURNING, msg_points, JointTrajectory,
+               lambda g: len(g["reference"]) >= 2 and g["footsteps"], position=(1.0, 1.0, 0.3), target_yaw=np.pi / 2)
+    footsteps = got["footsteps"][-1]
+    feet = cv.path_to_array(footsteps)
+    assert len(feet) >= 6 and np.abs(feet[:, :2] - [1.0, 1.0]).max() < 0.2  # stepping on the spot
+    last_yaw = euler_from_quaternion(cv.quaternion_to_array(footsteps.poses[-1].pose.orientation))[2]
+    assert last_yaw == pytest.approx(np.pi / 2, abs=0.05)  # and ending turned to the target heading

@@ -38,3 +38,22 @@ def test_biped_walks_the_path_in_pybullet(walking_model, name):
     assert inside >= 0.99
     assert error < 0.2
     assert speed >= 0.1
+
+
+def test_biped_turns_in_place_then_walks_when_the_path_starts_sideways(walking_model):
+    """The behaviour layer hands over segments that start at any heading (a TURNING segment has no path)."""
+    from urts_motion.core.walking import standing_feet
+
+    path = np.array([[0.0, 0.0], [0.0, 1.2]])  # the robot faces +x, the path goes +y
+    feet = standing_feet(path[0], 0.0, walking_model.params.footsteps.foot_spacing)
+    pattern = plan_walk(walking_model, path, start_feet=feet)
+    assert pattern.ik.ok, pattern.ik.problems()
+    rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True)
+    error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
+    print(f"sideways start: final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
+          f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} %")
+    assert not rec.fell
+    assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 20.0
+    assert rec.zmp_inside_fraction() >= 0.99
+    assert error < 0.2
+    assert abs(pattern.footholds[-1].yaw - np.pi / 2) < 0.05  # it ends facing along the path

@@ -28,7 +28,9 @@ from urts_interfaces.msg import BehaviorState
 from urts_motion.core.flight import FlightParams, plan_flight, turn_in_place
 from urts_motion.core.walking import WalkingModel, plan_walk, replan_walk, standing_feet
 
-WALK_BEHAVIORS = (BehaviorState.WALKING, BehaviorState.TURNING)
+#: A biped turns in place by stepping onto a path this long (m) in the target heading: the footstep
+#: planner turns the feet before it advances, and the walk ends standing, facing that way.
+TURN_IN_PLACE_PATH = 0.05
 #: UAV behaviours that move straight up or down at the current heading.
 VERTICAL_BEHAVIORS = (BehaviorState.TAKE_OFF, BehaviorState.LANDING)
 #: Reference ahead of "now" per message. The motion planner is not in the lockstep: when planning
@@ -104,8 +106,12 @@ class MotionPlanner(Node):
         try:
             if self.kind == "uav":
                 self._plan_uav(msg, points, now)
-            elif msg.behavior in WALK_BEHAVIORS and len(points):
+            elif msg.behavior == BehaviorState.WALKING and len(points):
                 self._plan_walk(points[:, :2], now)
+            elif msg.behavior == BehaviorState.TURNING:
+                here = cv.odometry_to_arrays(self.odom)[1][:2]
+                heading = np.array([np.cos(msg.target_yaw), np.sin(msg.target_yaw)])
+                self._plan_walk(np.array([here, here + TURN_IN_PLACE_PATH * heading]), now)
         except (RuntimeError, ValueError) as exc:
             self.get_logger().error(f"no motion for behaviour {msg.name!r}: {exc}")
 

@@ -137,6 +137,10 @@ def step_is_safe(stance: Foothold, foot: Foothold, params: FootstepParams, robot
     return polygon_gap(sole_corners(stance, robot), sole_corners(foot, robot)) >= params.min_gap
 
 
+#: Below this advance (m) a step that does not fit turns less instead of stepping shorter.
+MIN_ADVANCE = 0.01
+
+
 def _other(side: str) -> str:
     return "right" if side == "left" else "left"
 
@@ -195,10 +199,11 @@ def plan_footholds(
             s_next = s_cur
         sign = SIDES[swing]
         foot = None
+        yaw_scale = 1.0
         for _shrink in range(12):
             desired = float(path.heading_at(s_next)) if length > 0 else final_yaw
             rel = sign * float(wrap_angle(desired - stance.yaw))
-            rel = np.clip(rel, -params.max_yaw_close, params.max_yaw_open)
+            rel = yaw_scale * np.clip(rel, -params.max_yaw_close, params.max_yaw_open)
             yaw = stance.yaw + sign * rel
             centre = path.point_at(s_next)[:2]
             y_axis = np.array([-np.sin(yaw), np.cos(yaw)])
@@ -206,7 +211,13 @@ def plan_footholds(
             if step_is_safe(stance, candidate, params, robot):
                 foot = candidate
                 break
-            s_next = s_cur + 0.5 * (s_next - s_cur)
+            if s_next - s_cur > MIN_ADVANCE:
+                s_next = s_cur + 0.5 * (s_next - s_cur)
+            else:
+                # Turning in place (a start facing away from the path): a sole rotated about the body
+                # centre sweeps its corners toward the stance sole, so the step turns less instead.
+                s_next = s_cur
+                yaw_scale *= 0.5
         if foot is None:
             raise RuntimeError(f"no safe foothold for the {swing} foot at s = {s_cur:.3f} m")
         placed.append(foot)
