@@ -178,7 +178,8 @@ def plan_footholds(
     placed = [feet[_other(swing)], feet[swing]]
     s_cur = start_s
     final_yaw = float(path.heading_at(length)) if length > 0 else 0.5 * (start_left.yaw + start_right.yaw)
-    for _ in range(params.max_steps):
+    # A long path needs more steps than the cap allows: length / step length, plus turning.
+    for _ in range(max(params.max_steps, int(3 * length / params.step_length))):
         stance = feet[_other(swing)]
         done = (
             s_cur >= length
@@ -224,4 +225,4 @@ def plan_footholds(
         feet[swing] = foot
         s_cur = s_next
         swing = _other(swing)
-    raise RuntimeError(f"footstep plan did not reach the end of the path in {params.max_steps} steps")
+    raise RuntimeError(f"footstep plan did not reach the end of the {length:.1f} m path in {len(placed) - 2} steps")
