@@ -83,6 +83,8 @@ class MotionPlanner(Node):
         self.plan_t0 = 0.0
         self.odom = None
         self.pending = None  # a behaviour that arrived before the first odometry
+        self.deferred = None  # a biped behaviour waiting for the running pattern to end
+        self.plan_is_turn = False
         self.create_timer(float(self.get_parameter("publish_period").value), self._publish_window)
 
     def _now(self) -> float:
@@ -106,12 +108,8 @@ class MotionPlanner(Node):
         try:
             if self.kind == "uav":
                 self._plan_uav(msg, points, now)
-            elif msg.behavior == BehaviorState.WALKING and len(points):
-                self._plan_walk(points[:, :2], now)
-            elif msg.behavior == BehaviorState.TURNING:
-                here = cv.odometry_to_arrays(self.odom)[1][:2]
-                heading = np.array([np.cos(msg.target_yaw), np.sin(msg.target_yaw)])
-                self._plan_walk(np.array([here, here + TURN_IN_PLACE_PATH * heading]), now)
+            elif msg.behavior in (BehaviorState.WALKING, BehaviorState.TURNING):
+                self._plan_biped(msg, points, now)
         except (RuntimeError, ValueError) as exc:
             self.get_logger().error(f"no motion for behaviour {msg.name!r}: {exc}")
 
@@ -155,6 +153,24 @@ class MotionPlanner(Node):
             return  # LANDED and the exceptions: no reference; the controller holds
         self.plan_t0 = now
 
+    def _plan_biped(self, msg: BehaviorState, points: np.ndarray, now: float):
+        """WALKING splices onto a running walk (a replanned path, no jump in the reference); a turn in place, and the
+        walk after it, start from standing once the running pattern has ended: spliced onto the last steps of
+        a walk, the 5 cm turning path made the pattern step across itself and the robot fell (integrated run)."""
+        turning = msg.behavior == BehaviorState.TURNING
+        running = self.plan is not None and now < self.plan.t[-1]
+        if running and (turning or self.plan_is_turn):
+            self.deferred = msg
+            return
+        self.deferred = None
+        if turning:
+            here = cv.odometry_to_arrays(self.odom)[1][:2]
+            heading = np.array([np.cos(msg.target_yaw), np.sin(msg.target_yaw)])
+            self._plan_walk(np.array([here, here + TURN_IN_PLACE_PATH * heading]), now)
+        elif len(points):
+            self._plan_walk(points[:, :2], now)
+        self.plan_is_turn = turning
+
     def _plan_walk(self, points: np.ndarray, now: float):
         walking = self.plan is not None and now < self.plan.t[-1]
         if walking:
@@ -177,6 +193,8 @@ class MotionPlanner(Node):
         if self.plan is None:
             return
         now = self._now()
+        if self.deferred is not None and now >= self.plan.t[-1]:
+            self._on_behavior(self.deferred)
         window = float(self.get_parameter("window").value) or DEFAULT_WINDOW_S[self.kind]
         if self.kind == "uav":
             ref = self.plan
