@@ -39,6 +39,11 @@ VERTICAL_BEHAVIORS = (BehaviorState.TAKE_OFF, BehaviorState.LANDING)
 #: (seen: a UAV at 2 m/s crashed). A UAV window is small (20 ms samples, 4 DOF); the biped's
 #: 12-joint window at 5 ms costs more to build and send.
 DEFAULT_WINDOW_S = {"uav": 4.0, "biped": 1.5}
+#: A replanned walk takes over this long (sim s) after the planner's "now": planning takes wall time
+#: while the sim runs on (0.5-3 s wall for 5-35 m, 0.2-1.2 sim s at the integrated run's real-time
+#: factor), and a splice at "now" would already lie in the past when the window arrives, the robot
+#: having walked on along the old pattern: a jump in the reference.
+SPLICE_LEAD_S = 1.0
 #: A look-around turns once all the way round.
 LOOK_AROUND_TURN = 2.0 * np.pi
 
@@ -172,9 +177,9 @@ class MotionPlanner(Node):
         self.plan_is_turn = turning
 
     def _plan_walk(self, points: np.ndarray, now: float):
-        walking = self.plan is not None and now < self.plan.t[-1]
-        if walking:
-            self.plan = replan_walk(self.walking, self.plan, points, now)
+        splice_at = now + SPLICE_LEAD_S
+        if self.plan is not None and splice_at < self.plan.t[-1]:
+            self.plan = replan_walk(self.walking, self.plan, points, splice_at)
         else:
             position = cv.odometry_to_arrays(self.odom)[1]
             start = standing_feet(position[:2], cv.odometry_yaw(self.odom), self.walking.params.footsteps.foot_spacing)
