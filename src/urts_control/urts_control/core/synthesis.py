@@ -598,7 +598,7 @@ def synthesize_decomposed(
     rhos = per_dof(rho_per_dof, "rho_per_dof", lambda b: None)
     noise = np.broadcast_to(np.asarray(measurement_noise, dtype=float), (aug.n_outputs,))
 
-    solved = {}
+    solved, solve_count = {}, [0]
 
     def solve_all(levels):
         results = []
@@ -612,6 +612,7 @@ def synthesize_decomposed(
                                              coupling_weight, observer_pole_radius, margin, verify)
                 except InfeasibleSynthesisError as exc:
                     raise InfeasibleSynthesisError(f"DOF {i} subsystem (29): {exc}") from exc
+                solve_count[0] += 1
             results.append(solved[key])
         return results
 
@@ -623,7 +624,7 @@ def synthesize_decomposed(
         # than the attitude loop). Those DOFs are re-solved at the common level max_i rho_i.
         common = float(max(r.rho for r in results))
         results = solve_all([common if r.rho < common * (1 - 1e-9) else None for r in results])
-    solves = len(solved)
+    solves = solve_count[0]
 
     N, m, l = aug.n_states, aug.n_inputs, aug.n_outputs
     plant_of = lambda b: b.states[:3]  # noqa: E731 -- index helpers for the reassembly
