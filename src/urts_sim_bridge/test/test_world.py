@@ -163,3 +163,20 @@ def test_a_powered_biped_never_sleeps(default_data):
         for _ in range(100):
             world.step()
         assert world.odom(BIPED).position[2] < height - 0.1
+
+
+def test_a_servo_biped_holding_still_sleeps_and_a_new_target_wakes_it(default_data):
+    with make_world(default_data, faults=[]) as world:  # default: servo actuation
+        robot = world.agents[BIPED].body
+        for _ in range(500):  # 5 s holding the spawn posture: at rest, it may sleep (costs nothing per step)
+            world.step()
+        q_rest, _ = robot.joints()
+        target = q_rest.copy()
+        knee = 9  # r_knee
+        target[knee] += 0.3
+        world.set_command(BIPED, target)
+        for _ in range(30):
+            world.step()
+        q_moved, _ = robot.joints()
+        assert abs(q_moved[knee] - q_rest[knee]) > 0.1  # the new target acted: it did not stay asleep
+        assert world.odom(BIPED).position[2] > 0.25  # and it is still standing

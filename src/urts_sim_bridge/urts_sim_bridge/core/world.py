@@ -59,10 +59,11 @@ class PhysicsOptions:
     """Physics settings; the scenario's ``physics`` block fills the first four.
 
     ``sleep_unpowered_bipeds``: a biped whose applied joint torques are all
-    zero may be put to sleep by Bullet once it has been at rest for 2 s
-    (Bullet's deactivation time); a sleeping body costs nothing per step.
-    Any non-zero input wakes it at the start of the next control period, and
-    a moving body touching it wakes it too, so powered robots never sleep.
+    zero, or whose servo targets do not change, may be put to sleep by Bullet
+    once it has been at rest for 2 s (Bullet's deactivation time); a sleeping
+    body costs nothing per step. Any non-zero torque or changed target wakes
+    it at the start of the next control period, and a moving body touching it
+    wakes it too, so moving robots never sleep.
     """
 
     dt: float = 0.001
@@ -172,8 +173,9 @@ class SarWorld:
             names = (UAV_MEASUREMENT_NAMES, UAV_COMMAND_NAMES)
         else:
             actuation = self.scenario.control.biped_actuation
-            # a servo holds its posture with non-zero motor forces: it is never unpowered
-            may_sleep = self.options.sleep_unpowered_bipeds and actuation == "torque"
+            # A servo holding an unchanged target on a body at rest changes nothing either: it may sleep too,
+            # and any change of target wakes it (SarWorld.step).
+            may_sleep = self.options.sleep_unpowered_bipeds
             body = Biped(self.client, spec.params, (x, y), yaw, may_sleep=may_sleep, actuation=actuation)
             footprint = SectorFootprint(spec.sensor.range, np.radians(spec.sensor.fov_deg))
             names = (BIPED_MEASUREMENT_NAMES, tuple(BIPED_JOINT_NAMES))
@@ -208,6 +210,10 @@ class SarWorld:
                 if not agent.is_uav and (agent.namespace not in held or any(held[agent.namespace])):
                     agent.body.wake_up()
         ramps = {a.namespace: (a.servo_reached, a.command - a.servo_reached) for a in servo_driven}
+        if o.sleep_unpowered_bipeds:
+            for agent in servo_driven:
+                if ramps[agent.namespace][1].any() or agent.faults.affects_commands:
+                    agent.body.wake_up()
         for sub in range(o.steps_per_control):
             t = t0 + sub * o.dt
             fraction = (sub + 1) / o.steps_per_control
