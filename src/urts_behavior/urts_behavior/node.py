@@ -16,10 +16,8 @@ import sys
 from dataclasses import fields, replace
 from typing import List, Optional, Tuple
 
-import rclpy
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -31,8 +29,9 @@ from urts_behavior.core.fall_detection import FallThresholds, nominal_biped_base
 from urts_behavior.core.machine import BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.segmentation import SegmentationConfig
 from urts_common import topics
+from urts_common.node_main import run_node
 from urts_common.conversions import path_to_array
-from urts_common.scenario import ScenarioError, load_scenario
+from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 
 NODE_PARAMETERS = {
@@ -223,21 +222,7 @@ def _off_as(value, off):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = BehaviorNode()
-    except (ScenarioError, ValueError, KeyError) as exc:
-        print(f"behavior: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(BehaviorNode, "behavior", args)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,7 @@
 """The one ``main`` of every URTS node process: build the node, spin it, shut down quietly.
 
 A node whose parameters or scenario cannot work raises at construction; the
-process then prints the cause and exits with code 2 (bad input, as the
+process then prints ``<program>: error: <cause>`` and exits with code 2 (bad input, as the
 launcher does), before it has published anything. Ctrl-C and the launcher's
 SIGINT / SIGTERM end the spin without a traceback.
 """
@@ -29,7 +29,7 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
     try:
         node = factory()
     except config_errors as exc:
-        print(f"{program}: {exc}", file=sys.stderr)
+        print(f"{program}: error: {exc}", file=sys.stderr)
         rclpy.try_shutdown()
         return EXIT_BAD_INPUT
     try:

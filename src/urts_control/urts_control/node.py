@@ -43,10 +43,8 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -54,6 +52,7 @@ from urts_interfaces.msg import ActuatorCommand, ControllerStatus, FaultEstimate
 
 from urts_common import conversions as cv
 from urts_common import topics
+from urts_common.node_main import run_node
 from urts_common.frames import wrap_angle
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
@@ -434,22 +433,9 @@ class ControllerNode(Node):
             self.missed_steps, (time.perf_counter() - started) * 1e3))
 
 
-def main(args=None) -> None:
-    rclpy.init(args=args)
-    try:
-        node = ControllerNode()
-    except ControllerConfigError as exc:
-        print(f"controller: error: {exc}", file=sys.stderr)
-        rclpy.try_shutdown()
-        sys.exit(2)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+def main(args=None) -> int:
+    return run_node(ControllerNode, "controller", args)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
