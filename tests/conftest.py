@@ -1,16 +1,14 @@
 """Shared fixtures for the system tests: real processes, real DDS on loopback, a domain id per test."""
-import itertools
 import os
 
 import pytest
 
-_counter = itertools.count()
+from support import free_domain_id
 
 
 @pytest.fixture
 def domain_id():
-    """A ROS_DOMAIN_ID in 10..99 that no other test of this run uses (ids above 101 collide with ephemeral ports)."""
-    return 10 + (os.getpid() + next(_counter)) % 90
+    return free_domain_id()
 
 
 @pytest.fixture

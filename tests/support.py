@@ -1,10 +1,23 @@
 """Helpers for the system tests (importable: pytest.ini puts tests/ on the path)."""
+import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "src" / "urts_bringup" / "scenarios" / "default.yaml"
+
+
+def free_domain_id(attempt: int = 0) -> int:
+    """The ROS_DOMAIN_ID for one DDS test: 10..99, spread by process, time and ``attempt``.
+
+    Every DDS test of the project takes its domain here. Ids above 101 put Fast DDS's ports in Linux's
+    ephemeral range; spreading keeps two test runs on one machine (two sessions, CI and a developer)
+    apart in most cases, and tests that must be alone also check that the domain is quiet.
+    """
+    spread = os.getpid() * 11 + int(time.monotonic() * 1000) + 7 * attempt
+    return 10 + spread % 90
 
 
 def launcher_cmd(*args):

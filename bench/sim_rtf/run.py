@@ -44,7 +44,6 @@ def physics_only_rtf(scenario_path: Path, sim_seconds: float, hold_bipeds: bool)
     loaded): the physics load of a run with controllers, without their cost.
     Otherwise every command is zero, as in a run without controllers.
     """
-    import numpy as np
 
     from urts_common.scenario import load_scenario
     from urts_sim_bridge.core.biped import Biped, crouch_pose

@@ -9,24 +9,14 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
-from support import RosProbe  # the project's shared probe (tests/support.py)
+from support import RosProbe, free_domain_id  # the project's shared probe and domain ids (tests/support.py)
 from urts_common import topics
 from urts_common.conversions import make_odometry, to_time
 from urts_common.frames import quaternion_from_euler
 
 
-# The domain ids this package's DDS tests may use (other engineers' tests share the machine with their own ranges).
-DOMAIN_IDS = range(120, 140)
-
-
-def free_domain_id(attempt: int = 0) -> int:
-    """A domain id in DOMAIN_IDS, spread by pid, time and attempt."""
-    spread = os.getpid() * 11 + int(time.monotonic() * 1000) + 7 * attempt
-    return DOMAIN_IDS[spread % len(DOMAIN_IDS)]
-
-
 def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwargs) -> "AgentWorld":
-    """An AgentWorld on a domain where nobody else is talking (other tests may share DOMAIN_IDS)."""
+    """An AgentWorld on a domain where nobody else is talking (another test run may share it)."""
     for attempt in range(tries):
         world = AgentWorld(free_domain_id(attempt), namespace, **kwargs)
         world.spin(listen)

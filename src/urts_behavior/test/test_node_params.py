@@ -9,6 +9,7 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 
+from support import free_domain_id  # noqa: E402
 from urts_behavior.core.behaviors import AgentKind  # noqa: E402
 from urts_behavior.core.fall_detection import FallThresholds  # noqa: E402
 from urts_behavior.core.machine import MachineConfig  # noqa: E402
@@ -21,7 +22,7 @@ SCENARIO = Path(__file__).resolve().parents[2] / "urts_bringup" / "scenarios" / 
 
 def make_node(namespace, *params):
     context = rclpy.Context()
-    rclpy.init(context=context, domain_id=139)  # within this package's test range (behavior_dds.DOMAIN_IDS)
+    rclpy.init(context=context, domain_id=free_domain_id())
     args = ["--ros-args", "-r", f"__ns:={namespace}"]
     for p in params:
         args += ["-p", p]
@@ -70,5 +71,5 @@ def test_a_namespace_that_is_no_agent_exits_2():
     run = subprocess.run([sys.executable, "-c", code, "--ros-args", "-r", "__ns:=/somewhere"],
                          capture_output=True, text=True, timeout=60,
                          env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                              "ROS_DOMAIN_ID": "98"})
+                              "ROS_DOMAIN_ID": str(free_domain_id())})
     assert run.returncode == 2 and "not an agent namespace" in run.stderr

@@ -1,5 +1,4 @@
 """Agent models of eq. (8) and the feedback linearization (21)."""
-import math
 
 import numpy as np
 import pybullet

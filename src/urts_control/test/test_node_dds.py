@@ -21,6 +21,7 @@ from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
 
+from support import free_domain_id  # noqa: E402
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES, QUADROTOR_PRESETS  # noqa: E402
@@ -37,7 +38,6 @@ SCENARIO = {
     "physics": {"dt": 0.001, "control_period": PERIOD_NS * 1e-9, "watchdog": 0.5},
     "teams": [{"agents": [{"type": "uav", "spawn": [2.0, 2.0, 0.0]}]}],
 }
-DOMAINS = iter(range(140, 150))
 
 
 @pytest.fixture(scope="module")
@@ -135,7 +135,7 @@ def climb_reference(t0, position):
 
 def test_uav_node_answers_lockstep_holds_tracks_and_restarts_from_cache(setup):
     scenario, env = setup
-    domain_id = next(DOMAINS)
+    domain_id = free_domain_id()
     proc = start_controller(scenario, env, domain_id)
     sim = FakeSim(domain_id)
     try:
@@ -182,7 +182,7 @@ def test_uav_node_answers_lockstep_holds_tracks_and_restarts_from_cache(setup):
     assert re.search(r"synthesised in [\d.]+ s", out), out
 
     # Restart with the same spec: the gains come from the cache, and a landed UAV without a reference stays down.
-    domain_id = next(DOMAINS)
+    domain_id = free_domain_id()
     proc = start_controller(scenario, env, domain_id)
     sim = FakeSim(domain_id)
     try:
@@ -205,7 +205,7 @@ def test_uav_node_answers_lockstep_holds_tracks_and_restarts_from_cache(setup):
 ], ids=["unobservable", "infeasible", "bad-mode"])
 def test_a_spec_that_cannot_work_exits_2_naming_the_cause(setup, params, cause):
     scenario, env = setup
-    proc = start_controller(scenario, env, next(DOMAINS), **params)
+    proc = start_controller(scenario, env, free_domain_id(), **params)
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 2, out
     assert "controller: error:" in out and cause in out, out
@@ -213,7 +213,7 @@ def test_a_spec_that_cannot_work_exits_2_naming_the_cause(setup, params, cause):
 
 def test_an_agent_the_scenario_lacks_exits_2(setup):
     scenario, env = setup
-    proc = start_controller(scenario, env, next(DOMAINS), namespace="/team_2/uav")
+    proc = start_controller(scenario, env, free_domain_id(), namespace="/team_2/uav")
     out, _ = proc.communicate(timeout=30)
     assert proc.returncode == 2 and "has no agent '/team_2/uav'" in out, out
 
@@ -267,7 +267,7 @@ def test_servo_biped_node_answers_with_position_targets_from_the_reference_witho
     _, env = setup
     scenario = tmp_path / "servo.yaml"
     scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
-    domain_id = next(DOMAINS)
+    domain_id = free_domain_id()
     started = time.monotonic()
     proc = start_controller(scenario, env, domain_id, namespace=BIPED)
     sim = FakeBipedSim(domain_id)

@@ -32,6 +32,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
+from support import free_domain_id  # noqa: E402
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
@@ -41,7 +42,7 @@ from urts_interfaces.msg import ControllerStatus, FaultEstimate  # noqa: E402
 from urts_motion.core.flight import FlightParams, plan_flight  # noqa: E402
 
 UAV = "/team_1/uav"
-DOMAIN_ID = 150
+DOMAIN_ID = free_domain_id()
 SPAWN = np.array([2.0, 2.0, QUAD_LANDING_HEIGHT])
 ALTITUDE = 2.0
 WAYPOINTS = [(2.0, 2.0, ALTITUDE), (4.0, 2.0, ALTITUDE), (4.0, 3.5, ALTITUDE), (2.5, 3.5, ALTITUDE)]

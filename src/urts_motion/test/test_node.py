@@ -1,6 +1,5 @@
 """motion_planner over real DDS (loopback, its own domain): behaviour in, rolling reference out."""
 import os
-import random
 import time
 
 import numpy as np
@@ -10,6 +9,7 @@ rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry, Path  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
 
+from support import free_domain_id  # noqa: E402
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.frames import euler_from_quaternion  # noqa: E402
@@ -19,7 +19,7 @@ from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
 @pytest.fixture
 def ros_context():
     os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 200))
+    os.environ["ROS_DOMAIN_ID"] = str(free_domain_id())
     context = rclpy.context.Context()
     yield context
 

@@ -3,17 +3,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 from rosgraph_msgs.msg import Clock
 
 from support import RosProbe  # the project's shared probe (tests/support.py)
 from urts_common.conversions import to_time
-
-
-def free_domain_id() -> int:
-    """A domain id in 10..99 (above 101 collides with ephemeral ports), spread by pid."""
-    return 10 + (os.getpid() * 7 + int(time.monotonic() * 1000)) % 90
 
 
 def node_env(domain_id: int) -> dict:

@@ -10,7 +10,8 @@ from urts_common.conversions import make_occupancy_grid, make_odometry, make_poi
 from urts_interfaces.action import ComputePathToPose
 from urts_interfaces.msg import Task
 
-from planning_dds import SimClockProbe, free_domain_id, start_node, stop_node
+from planning_dds import SimClockProbe, start_node, stop_node
+from support import free_domain_id
 from planning_maps import densify, true_clearance
 from urts_planning.core.occupancy import OccupancyGridMap
 

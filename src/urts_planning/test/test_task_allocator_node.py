@@ -7,7 +7,8 @@ from urts_common.conversions import make_occupancy_grid, make_pose
 from urts_interfaces.msg import AgentStatus, TargetDetection, TargetDetectionArray, Task, TaskArray
 from urts_interfaces.srv import ManageTask
 
-from planning_dds import SimClockProbe, free_domain_id, start_node, stop_node
+from planning_dds import SimClockProbe, start_node, stop_node
+from support import free_domain_id
 
 AGENTS = ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3", "/team_2/uav", "/team_2/biped_2"]
 

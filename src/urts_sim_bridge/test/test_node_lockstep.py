@@ -5,7 +5,6 @@ domain; this test is the "controllers": it answers each measurement with a
 command echoing its stamp, then stops answering (all agents, then one).
 """
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -20,6 +19,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
+from support import free_domain_id  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
 from urts_interfaces.msg import ActuatorCommand, ContactState  # noqa: E402
@@ -114,7 +114,7 @@ class FakeControllers:
 
 @pytest.fixture
 def sim_and_controllers(tmp_path):
-    domain_id = random.SystemRandom().randint(10, 99)
+    domain_id = free_domain_id()
     scenario = tmp_path / "lockstep.yaml"
     scenario.write_text(yaml.safe_dump(SCENARIO))
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")

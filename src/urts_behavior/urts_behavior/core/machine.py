@@ -21,7 +21,7 @@ from urts_behavior.core.fall_detection import FallDetector, FallThresholds, Post
 from urts_behavior.core.segmentation import Segment, SegmentationConfig, segment_plan
 from urts_behavior.core.task import TaskSpec, final_action
 from urts_behavior.core.transitions import (EXCEPTIONS, ON_ENTRY, TIMED, Effect, Event, Guard, Target,
-                                            Transition, find_transition)
+                                            find_transition)
 from urts_common.frames import wrap_angle
 
 B = Behavior

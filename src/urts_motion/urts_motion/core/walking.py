@@ -30,7 +30,7 @@ Decisions beyond the paper, each for a reason:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import List, Optional
 
 import numpy as np
