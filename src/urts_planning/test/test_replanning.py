@@ -96,6 +96,7 @@ def test_detour_around_replaces_only_the_blocked_stretch_or_holds():
     assert np.hypot(dense[:, 0] - 10.0, dense[:, 1] - 5.0).min() > 0.75 + 0.25 - 1e-3
     assert true_clearance(grid, dense).min() >= 0.25
     assert np.allclose(path[:50, :2], route[:50, :2])  # untouched before the disc
+    assert np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).min() > 1e-6  # no repeated vertex at the joins
     walled = GridPlanner(GridValidity(grid, 0.25, [(10.0, y, 0.75) for y in np.arange(0.0, 10.5, 0.5)]), CONFIG)
     held, holding = detour_around(walled, route)
     assert holding and held[-1, 0] < 10.0 - 1.0 + 1e-9 and walled.validity.points_valid(held).all()

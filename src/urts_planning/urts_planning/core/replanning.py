@@ -145,6 +145,16 @@ def hold_short(path, validity: GridValidity) -> np.ndarray:
     return path[: bad[0]] if len(bad) else path
 
 
+def without_repeats(path, tolerance: float = 1e-6) -> np.ndarray:
+    """``path`` without consecutive poses closer than ``tolerance`` (a follower reads a zero-length
+    step as "go back to that vertex": spliced stretches repeat their joint vertex)."""
+    path = np.asarray(path, float)
+    if len(path) < 2:
+        return path
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1) > tolerance])
+    return path[keep]
+
+
 def detour_around(planner, route) -> Tuple[np.ndarray, bool]:
     """(path, holding): ``route`` with each stretch that enters the planner's discs replaced by a detour.
 
@@ -152,7 +162,11 @@ def detour_around(planner, route) -> Tuple[np.ndarray, bool]:
     discs. A stretch with no detour ends the path just before it and
     ``holding`` is True: the agent waits there for the next decision step.
     """
-    route = np.asarray(route, float)
+    path, holding = _detour_around(planner, np.asarray(route, float))
+    return without_repeats(path), holding
+
+
+def _detour_around(planner, route) -> Tuple[np.ndarray, bool]:
     validity = planner.validity
     path = route[:1]
     rest = route
