@@ -126,3 +126,13 @@ def test_footholds_through_a_90_degree_turn():
         assert abs(abs(lateral) - params.foot_spacing) < 0.15 * params.foot_spacing
     assert abs(wrap_angle(steps[-1].yaw - np.pi / 2)) < 1e-6
     assert np.allclose(0.5 * (steps[-1].position + steps[-2].position)[:2], [1, 1], atol=1e-6)
+
+
+def test_a_path_longer_than_the_default_step_cap_is_planned_to_its_end():
+    params = FootstepParams()
+    length = 1.2 * params.max_steps * params.step_length  # about 43 m: more steps than the fixed cap
+    path = smooth_path(np.array([[0.0, 0.0], [length, 0.0]]), 10)
+    left, right = standing_feet(np.zeros(2), 0.0, params.foot_spacing)
+    steps = plan_footholds(path, left, right, params, ROBOT)
+    assert len(steps) > params.max_steps
+    assert steps[-1].position[0] == pytest.approx(length, abs=1e-6)
