@@ -156,3 +156,14 @@ def test_design_is_cached_on_disk(tmp_path):
     np.testing.assert_array_equal(first.L, again.L)
     assert again.hinf_norm <= again.rho * (1 + 1e-4)
     assert len(list(tmp_path.glob("design_*.npz"))) == 1
+
+
+def test_reference_yaw_goes_on_the_branch_of_the_measured_yaw():
+    from urts_control.core.controller import yaw_on_branch
+
+    turned = 2.0 * np.pi + 0.3  # the vehicle has turned once round (velocity-integrated yaw, eq. (9))
+    window = np.array([0.3, 0.5, np.pi - 0.05, -np.pi + 0.05])  # wrapped, as a quaternion gives it
+    on_branch = yaw_on_branch(window, turned)
+    np.testing.assert_allclose(on_branch[:2], [turned, turned + 0.2])
+    assert np.all(np.diff(on_branch) > 0)  # still continuous across +-pi
+    assert yaw_on_branch([3.0], -3.1)[0] == pytest.approx(3.0 - 2.0 * np.pi)  # nearest branch, either way

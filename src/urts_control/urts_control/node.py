@@ -62,6 +62,7 @@ from .conversions import make_controller_status, make_fault_estimate, uav_state_
 from .core.agents import UAV_DOF_NAMES, BipedModel, UavModel
 from .core.controller import (
     DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains, sample_reference,
+    yaw_on_branch,
 )
 
 UAV_COMMAND_NAMES = ("thrust", "torque_x", "torque_y", "torque_z")
@@ -294,9 +295,7 @@ class ControllerNode(Node):
             # The message carries yaw as a quaternion, i.e. wrapped. The integral of the yaw error (eq. (9))
             # runs on the unwrapped measured yaw, so each window goes on the branch the vehicle is on:
             # otherwise a window that starts past +-pi (a look-around) is off by 2 pi and winds the integral up.
-            yaw = np.unwrap(yaw)
-            if self.measured_yaw is not None:
-                yaw = yaw + 2.0 * np.pi * np.round((self.measured_yaw - yaw[0]) / (2.0 * np.pi))
+            yaw = np.unwrap(yaw) if self.measured_yaw is None else yaw_on_branch(yaw, self.measured_yaw)
             self.reference = (times, np.column_stack((position, yaw)),
                               np.column_stack((velocity, yaw_rate)), np.column_stack((acceleration, yaw_acc)))
 

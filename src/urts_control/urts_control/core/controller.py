@@ -200,6 +200,14 @@ def check_sampled_loop(design: GainDesign, period: float, max_radius: float = 0.
     return radius
 
 
+def yaw_on_branch(yaw, near: float) -> np.ndarray:
+    """Wrapped yaw samples (a quaternion's) unwrapped, then moved by a multiple of 2 pi so the first
+    lies within pi of ``near``: the unwrapped measured yaw, on which the yaw error's integral of
+    eq. (9) runs."""
+    yaw = np.unwrap(np.asarray(yaw, dtype=float))
+    return yaw + 2.0 * np.pi * np.round((near - yaw[0]) / (2.0 * np.pi))
+
+
 def sample_reference(times, values, rates, accelerations, t: float):
     """(r, r', r'') at ``t`` from trajectory points (t_i, r_i, r'_i, r''_i).
 
