@@ -257,10 +257,14 @@ class FakeBipedSim:
     def exchange(self, k, q):
         """Publish measurement k with joint positions q; return the ActuatorCommand answering it."""
         t_ns = k * PERIOD_NS
-        self.measurement_pub.publish(cv.make_joint_state(cv.to_time(t_ns * 1e-9), BIPED_JOINT_NAMES, position=q,
-                                                         velocity=np.zeros(12)))
-        assert self.spin_until(lambda: t_ns in self.commands, 5.0), f"no command for t_k = {t_ns} ns"
-        return self.commands[t_ns]
+        msg = cv.make_joint_state(cv.to_time(t_ns * 1e-9), BIPED_JOINT_NAMES, position=q, velocity=np.zeros(12))
+        # Sent again until answered, as the sim does for t_0: matched on this side does not mean matched on
+        # the controller's side yet, and a measurement sent before that is lost.
+        for _ in range(10):
+            self.measurement_pub.publish(msg)
+            if self.spin_until(lambda: t_ns in self.commands, 0.5):
+                return self.commands[t_ns]
+        raise AssertionError(f"no command for t_k = {t_ns} ns")
 
 
 def test_servo_biped_node_answers_with_position_targets_from_the_reference_without_synthesis(setup, tmp_path):
