@@ -4,7 +4,7 @@ import pytest
 
 from urts_common import conversions as cv
 from urts_common.frames import (euler_from_quaternion, quaternion_from_euler, rotation_from_euler,
-                                rotation_from_quaternion, tilt_angle, wrap_angle)
+                                rotation_from_quaternion, tilt_angle, wrap_angle, nearest_branch)
 
 RNG = np.random.default_rng(3)
 
@@ -23,6 +23,8 @@ def test_euler_quaternion_rotation_agree():
     assert tilt_angle(quaternion_from_euler(0.3, 0.0, 2.0)) == pytest.approx(0.3)
     assert wrap_angle(2.5 * np.pi) == pytest.approx(0.5 * np.pi)
     assert wrap_angle(-2.5 * np.pi) == pytest.approx(-0.5 * np.pi)
+    assert nearest_branch(0.1, 2.0 * np.pi) == pytest.approx(2.0 * np.pi + 0.1)  # a turn round later
+    assert nearest_branch(3.1, -3.1) == pytest.approx(3.1 - 2.0 * np.pi)
 
 
 def test_time_round_trip():

@@ -67,3 +67,8 @@ def tilt_angle(q) -> float:
 def wrap_angle(a):
     """Wrap to [-pi, pi)."""
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+def nearest_branch(a, near):
+    """``a`` moved by a multiple of 2 pi to within pi of ``near``: an angle on the branch of an unwrapped one."""
+    return near + wrap_angle(np.asarray(a) - near)

@@ -53,7 +53,7 @@ from urts_interfaces.msg import ActuatorCommand, ControllerStatus, FaultEstimate
 from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.node_main import run_node
-from urts_common.frames import wrap_angle
+from urts_common.frames import nearest_branch
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.urdf import QUAD_LANDING_HEIGHT
@@ -316,8 +316,7 @@ class ControllerNode(Node):
     def _on_uav_measurement(self, msg: Odometry, info: dict) -> None:
         started = time.perf_counter()
         t, pose, rates = uav_state_from_odometry(msg)
-        self.measured_yaw = pose[5] if self.measured_yaw is None else \
-            self.measured_yaw + float(wrap_angle(pose[5] - self.measured_yaw))
+        self.measured_yaw = pose[5] if self.measured_yaw is None else float(nearest_branch(pose[5], self.measured_yaw))
         integral = self._measured_integral(t, pose, rates)
         landed = pose[2] < LANDED_HEIGHT
         if self.reference is None:
@@ -339,13 +338,20 @@ class ControllerNode(Node):
         self._answer(msg.header.stamp, t, UAV_COMMAND_NAMES, self._finite_command(out), info)
         self._publish_estimates(msg.header.stamp, UAV_ACTUATOR_CHANNELS, out, mode, started)
 
-    def _on_joint_measurement(self, msg: JointState, info: dict) -> None:
-        started = time.perf_counter()
+    def _joint_state(self, msg: JointState):
+        """(t, q, q') in BIPED_JOINT_NAMES order, or None (logged) for a message that lacks a joint."""
         try:
-            t, q, qd, _ = cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES)
+            return cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES)[:3]
         except KeyError as exc:
             self.get_logger().warn(f"measurement ignored: {exc.args[0]}", throttle_duration_sec=5.0)
+            return None
+
+    def _on_joint_measurement(self, msg: JointState, info: dict) -> None:
+        started = time.perf_counter()
+        state = self._joint_state(msg)
+        if state is None:
             return
+        t, q, qd = state
         if self.hold is None:
             self.hold = ("posture", q.copy())
         if self.reference is None:
@@ -361,11 +367,10 @@ class ControllerNode(Node):
         """Servo actuation: answer t_k with the position targets q_r(t_k) (the first measured posture before any
         reference); a non-finite measurement or reference is not passed on, the last targets are sent again."""
         started = time.perf_counter()
-        try:
-            t, q, _, _ = cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES)
-        except KeyError as exc:
-            self.get_logger().warn(f"measurement ignored: {exc.args[0]}", throttle_duration_sec=5.0)
+        state = self._joint_state(msg)
+        if state is None:
             return
+        t, q, _ = state
         if self.hold is None:
             if not np.isfinite(q).all():
                 self.get_logger().error("non-finite first measurement: no posture to hold yet, no answer",

@@ -22,6 +22,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_common import conversions as cv
 from urts_common import topics
+from urts_common.frames import nearest_branch
 from urts_common.node_main import run_node
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_interfaces.msg import BehaviorState
@@ -126,8 +127,7 @@ class MotionPlanner(Node):
         """
         yaw = cv.odometry_yaw(self.odom)
         if self.plan is not None:
-            last = float(self.plan.yaw[-1])
-            yaw += 2.0 * np.pi * np.round((last - yaw) / (2.0 * np.pi))
+            yaw = float(nearest_branch(yaw, self.plan.yaw[-1]))
         return cv.odometry_to_arrays(self.odom)[1], yaw
 
     def _held_point(self):

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from urts_common.frames import wrap_angle
+from urts_common.frames import nearest_branch, wrap_angle
 
 from .agents import BipedModel, UavModel, feedback_linearization, realized_feedback, thrust_axis
 from .augmented_system import AugmentedSystem, agent_error_system
@@ -205,7 +205,7 @@ def yaw_on_branch(yaw, near: float) -> np.ndarray:
     lies within pi of ``near``: the unwrapped measured yaw, on which the yaw error's integral of
     eq. (9) runs."""
     yaw = np.unwrap(np.asarray(yaw, dtype=float))
-    return yaw + 2.0 * np.pi * np.round((near - yaw[0]) / (2.0 * np.pi))
+    return yaw - yaw[0] + nearest_branch(yaw[0], near)
 
 
 def sample_reference(times, values, rates, accelerations, t: float):
