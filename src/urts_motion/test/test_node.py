@@ -136,3 +136,23 @@ def test_biped_turning_in_place_gets_a_stepping_reference(ros_context):
     assert len(feet) >= 6 and np.abs(feet[:, :2] - [1.0, 1.0]).max() < 0.2  # stepping on the spot
     last_yaw = euler_from_quaternion(cv.quaternion_to_array(footsteps.poses[-1].pose.orientation))[2]
     assert last_yaw == pytest.approx(np.pi / 2, abs=0.05)  # and ending turned to the target heading
+
+
+def test_a_new_walk_waits_when_the_running_one_ends_before_the_splice_point(ros_context):
+    from urts_interfaces.msg import BehaviorState
+    from urts_motion.node import SPLICE_LEAD_S, MotionPlanner
+
+    rclpy.init(context=ros_context)
+    try:
+        planner = MotionPlanner(context=ros_context, namespace="/team_1/biped_2")
+        planner.odom = cv.make_odometry(0.0, [0.0, 0.0, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
+        walk = BehaviorState(behavior=BehaviorState.WALKING, name="WALKING", supported=True,
+                             segment=cv.make_path(0.0, [[0.0, 0.0], [0.5, 0.0]]))
+        planner._plan_biped(walk, cv.path_to_array(walk.segment), 0.0)
+        first = planner.plan
+        late = first.t[-1] - 0.5 * SPLICE_LEAD_S  # still stepping, but done before a splice could take over
+        planner._plan_biped(walk, cv.path_to_array(walk.segment), late)
+        assert planner.plan is first and planner.deferred is walk  # planned from standing once it has ended
+        planner.destroy_node()
+    finally:
+        rclpy.shutdown(context=ros_context)

@@ -159,12 +159,15 @@ class MotionPlanner(Node):
         self.plan_t0 = now
 
     def _plan_biped(self, msg: BehaviorState, points: np.ndarray, now: float):
-        """WALKING splices onto a running walk (a replanned path, no jump in the reference); a turn in place, and the
-        walk after it, start from standing once the running pattern has ended: spliced onto the last steps of
-        a walk, the 5 cm turning path made the pattern step across itself and the robot fell (integrated run)."""
+        """WALKING splices onto a running walk (a replanned path, no jump in the reference); a turn in place, the
+        walk after it, and a walk whose running pattern ends before the splice point start from standing once the
+        running pattern has ended: spliced onto the last steps of a walk, the 5 cm turning path made the pattern
+        step across itself and the robot fell (integrated run), and standing feet taken from odometry mid-step
+        would not be where the feet are."""
         turning = msg.behavior == BehaviorState.TURNING
         running = self.plan is not None and now < self.plan.t[-1]
-        if running and (turning or self.plan_is_turn):
+        ends_before_splice = running and now + SPLICE_LEAD_S >= self.plan.t[-1]
+        if running and (turning or self.plan_is_turn or ends_before_splice):
             self.deferred = msg
             return
         self.deferred = None
@@ -177,9 +180,8 @@ class MotionPlanner(Node):
         self.plan_is_turn = turning
 
     def _plan_walk(self, points: np.ndarray, now: float):
-        splice_at = now + SPLICE_LEAD_S
-        if self.plan is not None and splice_at < self.plan.t[-1]:
-            self.plan = replan_walk(self.walking, self.plan, points, splice_at)
+        if self.plan is not None and now < self.plan.t[-1]:  # _plan_biped: the splice point lies in the pattern
+            self.plan = replan_walk(self.walking, self.plan, points, now + SPLICE_LEAD_S)
         else:
             position = cv.odometry_to_arrays(self.odom)[1]
             start = standing_feet(position[:2], cv.odometry_yaw(self.odom), self.walking.params.footsteps.foot_spacing)
