@@ -48,6 +48,8 @@ BAD_CASES = {
                     "unknown profile"),
     "unknown_model_param": (mutate(lambda d: d["teams"][0]["agents"][0]["params"].update(wingspan=2.0)),
                             "teams[0].agents[0].params.wingspan", "unknown uav model parameter"),
+    "biped_armature": (mutate(lambda d: d["teams"][0]["agents"][1].setdefault("params", {}).update(joint_armature=0.01)),
+                       "teams[0].agents[1].params.joint_armature", "no rotor-inertia model"),
     "unknown_biped_actuation": (mutate(lambda d: d["control"].update(biped_actuation="hydraulic")),
                                 "control.biped_actuation", "unknown value 'hydraulic'"),
     "two_uavs": (mutate(lambda d: d["teams"][0]["agents"][1].update(type="uav")), "teams[0].agents[1].type",

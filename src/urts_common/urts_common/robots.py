@@ -108,6 +108,9 @@ class BipedParams:
     joint_effort: Tuple[float, ...] = (50.0, 100.0, 100.0, 100.0, 100.0, 50.0)
     joint_velocity: float = 10.0
     joint_damping: float = 0.05
+    #: Reflected rotor inertia of each joint's drive (kg m^2), added to the diagonal of M(q) by the
+    #: control models. pybullet has no such term, so the simulator refuses a non-zero value.
+    joint_armature: float = 0.0
     foot_friction: float = 1.0
 
     @property

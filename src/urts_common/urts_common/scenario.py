@@ -424,6 +424,10 @@ def _model(r: _Reader, node: Optional[dict], field: str, kind: str):
     if not isinstance(overrides, dict):
         r.problem(f"{field}.params", f"must be a mapping of model parameters, got {_kind(overrides)}")
         return None
+    if kind == "biped" and "joint_armature" in overrides:
+        r.problem(f"{field}.params.joint_armature", "pybullet has no rotor-inertia model, so the simulator cannot "
+                  "honour it (it is a parameter of the standalone control simulator only)")
+        return None
     try:
         params = with_overrides(presets[preset], overrides)
     except KeyError as exc:

@@ -5,17 +5,16 @@
 #   python -m urts_control.simulate src/urts_control/specs/biped_joints.yaml --out DIR [--controller baseline]
 agent: biped
 duration: 8.0
-model: {preset: default}
-plant: {preset: default, overrides: {joint_damping: 0.15}}   # 3x the damping the controller assumes
+# Joint drives with reflected rotor inertia (armature) 0.01 kg m^2, in the model and the plant alike: without
+# it the light foot links give M(q) a smallest eigenvalue of 2.3e-4 kg m^2, and the lumped fault of eq. (24)
+# then carries M^-1 dH/dx terms (up to 400 1/s on the ankles) that no 100 Hz observer can follow
+# (docs/control.md, "Biped joint tracking").
+model: {preset: default, overrides: {joint_armature: 0.01}}
+plant: {preset: default, overrides: {joint_armature: 0.01, joint_damping: 0.15}}   # 3x the damping the model assumes
 controller:
   mode: ftc
   period: 0.01
-  # M(r), H(r, r') (eq. (21) with the reference). KNOWN FAILURE (docs/BENCHMARKS.md, urts_control): with the
-  # estimated state x_e = r + e_hat the loop diverges even without faults (0.7 rad within 0.5 s); with the
-  # reference it tracks without faults (0.002 rad) but these disturbances still drive it unstable. The light
-  # foot links give M a smallest eigenvalue of 2.3e-4 kg m^2, so the model mismatch d3 of eq. (24) is far
-  # stiffer than these PID gains.
-  feedforward: reference
+  feedforward: estimated   # M(x_e), H(x_e, x_e') of eq. (21)
   fault_model: {p1: 3, p2: 3, h: 0.01}
   synthesis:
     method: decomposed   # eq. (29); "full" solves one LMI pair on all DOFs (see bench/control)
@@ -23,7 +22,12 @@ controller:
     rho: minimise
     Q1: {int_e: 10, e: 100, de: 1}
     Q2: 1.0
-    R: 0.1
+    # R 0.001 gives K_P about 335 1/s^2, above the legs' gravity stiffness M^-1 dG/dq (up to 86 1/s^2)
+    R: 0.001
+    measurement_noise: 0.0005
+    # the H-infinity objective alone leaves the fault estimate's poles at 1-4 rad/s, too slow for the
+    # 0.4-0.7 Hz disturbances; every observer pole is asked to lie left of -10 1/s
+    observer_decay_rate: 10.0
 reference:
   kind: joint_sine
   # l_/r_ hip_yaw, hip_roll, hip_pitch, knee, ankle_pitch, ankle_roll

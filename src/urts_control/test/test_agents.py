@@ -140,6 +140,14 @@ def test_biped_free_motion_conserves_energy(undamped_biped):
     assert np.max(np.abs(sol.y[:12, -1] - q0)) > 0.05  # it really moved
 
 
+def test_biped_armature_adds_to_the_diagonal_of_the_mass_matrix_only():
+    q = np.linspace(-0.3, 0.3, 12)
+    q[[3, 9]] = 0.8
+    rigid, driven = BipedModel(BipedParams()), BipedModel(BipedParams(joint_armature=0.01))
+    np.testing.assert_allclose(driven.mass_matrix(q) - rigid.mass_matrix(q), 0.01 * np.eye(12), atol=1e-12)
+    np.testing.assert_allclose(driven.bias_forces(q, np.ones(12)), rigid.bias_forces(q, np.ones(12)), atol=1e-12)
+
+
 def test_biped_bias_includes_joint_damping():
     damped, undamped = BipedModel(BipedParams(joint_damping=0.5)), BipedModel(BipedParams(joint_damping=0.0))
     q, qd = np.full(12, 0.1), RNG.normal(size=12)

@@ -57,6 +57,38 @@ def test_ftc_tracking_rms_is_several_times_smaller_than_the_baseline(short_runs)
     assert ratio >= 3.0
 
 
+@pytest.fixture(scope="module")
+def biped_runs(tmp_path_factory):
+    """4 s of the shipped 12-joint fixed-base biped spec (joint sines, knee and hip torque sines, knee encoder
+    fault, 3x joint damping in the plant), both controllers."""
+    cache = tmp_path_factory.mktemp("gains")
+    raw = yaml.safe_load((SPECS / "biped_joints.yaml").read_text())
+    raw["duration"] = 4.0
+    runs = {}
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("URTS_CACHE_DIR", str(cache))
+        for mode in ("ftc", "baseline"):
+            raw["controller"]["mode"] = mode
+            spec = parse_spec(raw, "biped_joints.yaml (shortened)")
+            runs[mode] = metrics(spec, simulate(spec))
+    return runs
+
+
+def test_biped_ftc_settles_estimates_the_faults_and_beats_the_baseline_fivefold(biped_runs):
+    ftc, baseline = biped_runs["ftc"], biped_runs["baseline"]
+    ratio = baseline["tracking_rms_steady"] / ftc["tracking_rms_steady"]
+    print(f"biped steady joint RMS: ftc {ftc['tracking_rms_steady']:.4f} rad, baseline "
+          f"{baseline['tracking_rms_steady']:.4f} rad, ratio {ratio:.1f}; settling {ftc['settling_time_s']} s")
+    assert ftc["settling_time_s"] <= 2.0
+    assert baseline["settling_time_s"] > 2.0
+    assert ratio >= 5.0
+    assert ftc["verified_hinf_norm"] <= ftc["rho"] * (1 + 1e-4)
+    for name, error in ftc["actuator_fault_estimation_rms_steady"].items():
+        assert error < 0.2 * ftc["lumped_actuator_fault_rms"][name]
+    for name, error in ftc["sensor_fault_estimation_rms_steady"].items():
+        assert error < 0.25 * ftc["sensor_fault_rms"][name]
+
+
 def test_spec_errors_name_the_file_and_the_field():
     raw = yaml.safe_load((SPECS / "uav_helix.yaml").read_text())
     raw["controller"]["synthesis"]["Q3"] = 1.0

@@ -113,3 +113,14 @@ def test_baseline_without_fault_states_bisects_rho_and_verifies():
     assert np.max(r.closed_loop_eigs.real) < 0
     with pytest.raises(InfeasibleSynthesisError):
         synthesize(aug, Q1=Q1, R=R, rho=0.9 * r.rho)
+
+
+def test_observer_decay_rate_moves_every_observer_pole_left_of_minus_beta(ftc_system, ftc_result):
+    slowest_free = np.max(np.linalg.eigvals(ftc_system.A - ftc_result.L @ ftc_system.C).real)
+    beta = 10.0
+    assert slowest_free > -beta  # without the bound the H-infinity objective leaves a slow fault-estimate pole
+    r = synthesize(ftc_system, Q1=np.diag([10.0, 100.0, 1.0]), R=np.array([[1e-3]]), measurement_noise=2e-3,
+                   observer_pole_radius=1000.0, observer_decay_rate=beta)
+    assert r.status == "verified" and r.observer_decay_rate == beta
+    assert np.max(np.linalg.eigvals(ftc_system.A - r.L @ ftc_system.C).real) <= -beta * (1 - 1e-6)
+    assert r.hinf_norm <= r.rho * (1 + 1e-4)

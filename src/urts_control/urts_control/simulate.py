@@ -27,7 +27,8 @@ Spec (YAML; every field checked once, errors name the file and the field):
       fault_model: {p1: 3, p2: 3, h: 0.01, C0: [[1,0,0],[0,1,0],[0,0,1]]}
       synthesis: {method: full | decomposed, solver: CLARABEL, rho: minimise | <number>,
                   Q1: {int_e: w|[w per DOF], e: .., de: ..}, Q2: w, R: w|[w per DOF],
-                  measurement_noise: 0.01}       # sigma of the noise channel that bounds L
+                  measurement_noise: 0.01,       # sigma of the noise channel that bounds L
+                  observer_decay_rate: 0}        # beta: every observer pole left of -beta (0: no bound)
     reference:                          # UAV
       {kind: helix, center: [0,0,1], radius: 1.0, period: 10.0, climb_rate: 0.1, yaw0: 0.0, yaw_rate: 0.3}
     reference:                          # biped
@@ -247,7 +248,7 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         windows[key] = value
     h = _number(fm.get("h", 0.01), source, "controller.fault_model.h", positive=True)
     syn = _mapping(ctrl.get("synthesis"), source, "controller.synthesis", ("method", "solver", "rho", "Q1", "Q2", "R",
-                                                                       "measurement_noise"))
+                                                                       "measurement_noise", "observer_decay_rate"))
     method = _choice(syn.get("method", "full"), source, "controller.synthesis.method", SYNTHESIS_METHODS)
     rho = syn.get("rho", "minimise")
     rho = None if rho == "minimise" else _number(rho, source, "controller.synthesis.rho", positive=True)
@@ -276,6 +277,8 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         solver=solver,
         measurement_noise=_number(syn.get("measurement_noise", 1e-2), source, "controller.synthesis.measurement_noise",
                                   positive=True),
+        observer_decay_rate=_number(syn.get("observer_decay_rate", 0.0), source,
+                                    "controller.synthesis.observer_decay_rate"),
     )
     initial = _mapping(raw.get("initial_error"), source, "initial_error", SIGNALS)
     initial_error = {}

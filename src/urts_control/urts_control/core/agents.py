@@ -134,7 +134,9 @@ class BipedModel:
     with the base held). What is loop-invariant is set up once: the client,
     the body, gravity and the zero-acceleration vector of the bias-force
     query. Joint damping from BipedParams is added to H because pybullet's
-    inverse dynamics leaves it out while its forward simulation applies it.
+    inverse dynamics leaves it out while its forward simulation applies it;
+    the drives' reflected rotor inertia (``joint_armature``) is added to the
+    diagonal of M, which pybullet does not model at all.
     """
 
     dof_names = BIPED_JOINT_NAMES
@@ -160,9 +162,11 @@ class BipedModel:
             raise ValueError(f"URDF joints {movable} are not BIPED_JOINT_NAMES in order")
         self._zero_acceleration = [0.0] * self.n_dof
         self._damping = float(params.joint_damping)
+        self._armature = float(params.joint_armature) * np.eye(self.n_dof)
 
     def mass_matrix(self, q) -> np.ndarray:
-        return np.array(self._pb.calculateMassMatrix(self._body, list(map(float, q)), physicsClientId=self._client))
+        rigid = np.array(self._pb.calculateMassMatrix(self._body, list(map(float, q)), physicsClientId=self._client))
+        return rigid + self._armature
 
     def bias_forces(self, q, qd) -> np.ndarray:
         torques = self._pb.calculateInverseDynamics(

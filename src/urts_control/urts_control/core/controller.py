@@ -62,7 +62,8 @@ class DesignSpec:
     diagonal of R (n values). ``rho`` None means minimise. ``measurement_noise``
     is the scale sigma of the noise channel y = C_bar x_bar + sigma eta that
     bounds the observer gain (synthesis.noise_matrix); smaller gives faster
-    fault estimates and larger L. Sensor faults are
+    fault estimates and larger L. ``observer_decay_rate`` > 0 bounds every
+    observer pole's real part by its negative. Sensor faults are
     named by measurement rows of C = C0 (x) I_n (row a*n + i: C0 row a, DOF i).
     """
 
@@ -80,6 +81,7 @@ class DesignSpec:
     method: str = "full"
     solver: str = "CLARABEL"
     measurement_noise: float = 1e-2
+    observer_decay_rate: float = 0.0
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -88,6 +90,8 @@ class DesignSpec:
             raise ValueError(f"synthesis method must be one of {SYNTHESIS_METHODS}, got {self.method!r}")
         if self.q1 and len(self.q1) != 3 * self.n_dof:
             raise ValueError(f"q1 needs 3 n = {3 * self.n_dof} diagonal entries, got {len(self.q1)}")
+        if self.observer_decay_rate < 0:
+            raise ValueError(f"observer_decay_rate must be >= 0, got {self.observer_decay_rate}")
         if self.r and len(self.r) != self.n_dof:
             raise ValueError(f"r needs n = {self.n_dof} diagonal entries, got {len(self.r)}")
 
@@ -175,11 +179,12 @@ def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cach
             aug, Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)],
             Q2_per_dof=[spec.q2] * n, R_per_dof=[np.array([[r[i]]]) for i in range(n)],
             rho_per_dof=None if rho is None else [rho] * n, solver=spec.solver,
-            measurement_noise=spec.measurement_noise,
+            measurement_noise=spec.measurement_noise, observer_decay_rate=spec.observer_decay_rate,
         )
     else:
         result = synthesize(aug, Q1=np.diag(q1), Q2=spec.q2 * np.eye(aug.n_states), R=np.diag(r), rho=rho,
-                            solver=spec.solver, measurement_noise=spec.measurement_noise)
+                            solver=spec.solver, measurement_noise=spec.measurement_noise,
+                            observer_decay_rate=spec.observer_decay_rate)
     design = GainDesign(aug, result.K, result.L, float(result.rho), float(result.hinf_norm),
                         time.perf_counter() - start, spec.method, str(result.solver))
     if use_cache:

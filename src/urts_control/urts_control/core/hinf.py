@@ -11,7 +11,13 @@ Two methods that share no code with the LMI synthesis, so they can check it:
 * ``peak_gain_sweep``: sigma_max(G(j w)) on a dense logarithmic grid around the
   system's poles, refined near the peak. It is a lower bound on the norm.
 
-``hinf_norm`` runs both and checks they agree.
+``hinf_norm`` runs both and checks they agree. It first splits the system into
+the decoupled parts its matrices show (``decoupled_parts``: connected components
+of the graph of non-zero entries of A, B and C, found from the matrices, not
+from how they were built). After a permutation G(s) is then block diagonal, and
+sigma_max of a block-diagonal matrix is the largest block's, so the norm is the
+largest part's: an identity, not an approximation. Parts with identical matrices
+are computed once.
 """
 from __future__ import annotations
 
@@ -20,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import hessenberg
 from scipy.optimize import minimize_scalar
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 
 class UnstableSystemError(ValueError):
@@ -119,15 +127,54 @@ def hinf_norm_hamiltonian(A, B, C, lower: float = 0.0, rtol: float = 1e-6, imag_
     return float(upper)
 
 
-def hinf_norm(A, B, C, rtol: float = 1e-6, sweep_points: int = 2000) -> HinfNorm:
-    """H-infinity norm by Hamiltonian bisection, cross-checked by a dense frequency sweep.
+def decoupled_parts(A, B, C) -> list:
+    """(states, inputs, outputs) index arrays of the parts of x' = A x + B v, z = C x that share nothing.
 
-    Raises RuntimeError if the sweep's lower bound exceeds the bisection's upper
-    bound (beyond rtol), which would mean one of the two is wrong.
+    Nodes are the states, inputs and outputs; an edge joins states i and j when
+    A[i, j] or A[j, i] is non-zero, state i and input k when B[i, k] is, output k
+    and state i when C[k, i] is. Any non-zero entry couples, however small, so a
+    part is never split where the matrices couple it. Parts without an input or
+    an output are dropped (their transfer function is zero).
+    """
+    n, m, p = A.shape[0], B.shape[1], C.shape[0]
+    rows, cols = [], []
+    for matrix, row_offset, col_offset in ((A, 0, 0), (B, 0, n), (C, n + m, 0)):
+        r, c = np.nonzero(matrix)
+        rows.append(r + row_offset)
+        cols.append(c + col_offset)
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    size = n + m + p
+    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(size, size))
+    _, labels = connected_components(graph, directed=False)
+    parts = []
+    for label in np.unique(labels):
+        nodes = np.flatnonzero(labels == label)
+        states, inputs, outputs = nodes[nodes < n], nodes[(nodes >= n) & (nodes < n + m)] - n, nodes[nodes >= n + m] - n - m
+        if states.size and inputs.size and outputs.size:
+            parts.append((states, inputs, outputs))
+    return parts
+
+
+def hinf_norm(A, B, C, rtol: float = 1e-6, sweep_points: int = 2000) -> HinfNorm:
+    """H-infinity norm by Hamiltonian bisection, cross-checked by a dense frequency sweep, part by part.
+
+    Stability is checked on the whole A. Raises RuntimeError if a part's sweep
+    lower bound exceeds its bisection upper bound (beyond rtol), which would
+    mean one of the two is wrong.
     """
     A, B, C = (np.asarray(m, dtype=float) for m in (A, B, C))
-    sweep, omega = peak_gain_sweep(A, B, C, sweep_points)
-    value = hinf_norm_hamiltonian(A, B, C, lower=0.0, rtol=rtol)
-    if sweep > value * (1 + 10 * rtol):
-        raise RuntimeError(f"H-infinity cross-check failed: sweep peak {sweep:.9g} > Hamiltonian bound {value:.9g}")
-    return HinfNorm(value=value, sweep_peak=sweep, peak_frequency=omega)
+    _require_stable(A)
+    best, computed = HinfNorm(value=0.0, sweep_peak=0.0, peak_frequency=0.0), {}
+    for states, inputs, outputs in decoupled_parts(A, B, C):
+        a, b, c = A[np.ix_(states, states)], B[np.ix_(states, inputs)], C[np.ix_(outputs, states)]
+        key = (a.shape, b.shape, c.shape, a.tobytes(), b.tobytes(), c.tobytes())
+        if key not in computed:
+            sweep, omega = peak_gain_sweep(a, b, c, sweep_points)
+            value = hinf_norm_hamiltonian(a, b, c, lower=0.0, rtol=rtol)
+            if sweep > value * (1 + 10 * rtol):
+                raise RuntimeError(
+                    f"H-infinity cross-check failed: sweep peak {sweep:.9g} > Hamiltonian bound {value:.9g}")
+            computed[key] = HinfNorm(value=value, sweep_peak=sweep, peak_frequency=omega)
+        if computed[key].value > best.value:
+            best = computed[key]
+    return best

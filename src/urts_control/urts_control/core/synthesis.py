@@ -91,6 +91,7 @@ class SynthesisResult:
     margin: float = MARGIN
     measurement_noise: np.ndarray = None
     observer_pole_radius: float = DEFAULT_OBSERVER_POLE_RADIUS
+    observer_decay_rate: float = 0.0
     rho_per_dof: np.ndarray = None          # set by synthesize_decomposed
     details: dict = field(default_factory=dict)
 
@@ -275,14 +276,17 @@ def _controller_lmi(A, B, G1, Q1, R, alpha, inv_rho2, solver, margin):
     return Y1.value @ np.linalg.inv(W1_value), np.linalg.inv(W1_value), used, seconds
 
 
-def _observer_lmi(model, K, coupling, Q2, R, D, alpha, young_factor, rho2_bound, pole_radius, solver, margin):
+def _observer_lmi(model, K, coupling, Q2, R, D, alpha, young_factor, rho2_bound, pole_radius, decay_rate, solver,
+                  margin):
     """Step 2: L from the LMI in P2, Y2 = P2 L with K fixed.
 
     P2 A_bar - Y2 C_bar + (.)' + Q2 + K'RK + S'S/alpha
         + c [P2 E, -Y2 D][P2 E, -Y2 D]' / rho^2 <= -margin I,
     with S = -(P1 B K + K_e' R K) the off-diagonal block, and the disk
     [[-r P2, P2 A_bar - Y2 C_bar], [*, -r P2]] <= 0 placing every observer pole
-    within radius r (quadratic D-stability with the same P2).
+    within radius r (quadratic D-stability with the same P2), and, when
+    ``decay_rate`` beta > 0, P2 (A_bar - L C_bar) + (.)' + 2 beta P2 <= 0, which
+    puts them left of -beta (Chilali and Gahinet's half-plane region).
     Minimises rho^2, subject to rho^2 <= rho2_bound when one is given.
     """
     N, l = model.A.shape[0], model.C.shape[0]
@@ -299,6 +303,8 @@ def _observer_lmi(model, K, coupling, Q2, R, D, alpha, young_factor, rho2_bound,
     ])
     disk = cp.bmat([[-pole_radius * P2, injected], [injected.T, -pole_radius * P2]])
     constraints = [_sym(lmi) << 0, _sym(disk) << 0, P2 >> margin * np.eye(N)]
+    if decay_rate > 0:
+        constraints.append(_sym(injected + injected.T + 2.0 * decay_rate * P2) << 0)
     if rho2_bound is not None:
         constraints.append(gamma <= rho2_bound)
     problem = cp.Problem(cp.Minimize(gamma), constraints)
@@ -347,6 +353,7 @@ def synthesize(
     observer_pole_radius: float = DEFAULT_OBSERVER_POLE_RADIUS,
     margin: float = MARGIN,
     verify: bool = True,
+    observer_decay_rate: float = 0.0,
 ) -> SynthesisResult:
     """Gains K, L meeting performance (20) on closed loop (19) at level rho (None: minimise rho).
 
@@ -354,7 +361,10 @@ def synthesize(
     blocks are zero), Q2 (N x N, on e_hat in window coordinates) and R (m x m, on
     u_net) default to identities. ``measurement_noise`` (scalar or one per row
     of C) scales the noise channel y = C_bar x_bar + D eta that keeps the
-    observer gain finite. ``solver`` is the cvxpy SDP solver (CLARABEL; SCS is
+    observer gain finite. ``observer_decay_rate`` beta > 0 asks every observer
+    pole to have real part <= -beta: the H-infinity objective alone leaves the
+    fault estimate's poles at a few rad/s, too slow for faults that change
+    faster (docs/control.md). ``solver`` is the cvxpy SDP solver (CLARABEL; SCS is
     tried if it fails).
 
     Raises InfeasibleSynthesisError when the LMIs have no solution (e.g. the
@@ -385,7 +395,8 @@ def synthesize(
 
     def observer(K, coupling, rho2_bound):
         L_model, P2, rho2, used, seconds = _observer_lmi(
-            model, K, coupling, Q2_model, R, D, alpha, young_factor, rho2_bound, observer_pole_radius, solver, margin)
+            model, K, coupling, Q2_model, R, D, alpha, young_factor, rho2_bound, observer_pole_radius,
+            observer_decay_rate, solver, margin)
         timing["solve"] += seconds
         solvers.append(used)
         return L_model, P2, rho2
@@ -417,6 +428,7 @@ def synthesize(
         lmi_residual=float("nan"), solver="+".join(sorted(set(solvers))), solve_time_s=timing["solve"],
         status="solved", P1=P1, P2=P2, Q1=Q1, Q2=Q2, R=R, coupling_weight=alpha, margin=margin,
         measurement_noise=np.diag(D).copy(), observer_pole_radius=float(observer_pole_radius),
+        observer_decay_rate=float(observer_decay_rate),
     )
     result.details["L_derivative_coordinates"] = L_model
     if verify:
@@ -467,6 +479,11 @@ def verify_result(aug: AugmentedSystem, result: SynthesisResult) -> SynthesisRes
         failures.append(f"closed loop not Hurwitz (max real part {np.max(result.closed_loop_eigs.real):.3g})")
     if min(np.min(np.linalg.eigvalsh(result.P1)), np.min(np.linalg.eigvalsh(result.P2))) <= 0:
         failures.append("P1 or P2 not positive definite")
+    if result.observer_decay_rate > 0:
+        slowest = np.max(np.linalg.eigvals(aug.A - result.L @ aug.C).real)
+        if slowest > -result.observer_decay_rate * (1 - 1e-6):
+            failures.append(f"an observer pole has real part {slowest:.4g} > -{result.observer_decay_rate:g} "
+                            "(the asked decay rate)")
     if result.lmi_residual >= 0:
         failures.append(f"Riccati-like inequality violated at the solution (max eigenvalue {result.lmi_residual:.3g})")
     if not failures:
@@ -565,6 +582,7 @@ def synthesize_decomposed(
     margin: float = MARGIN,
     reuse_identical: bool = True,
     verify: bool = True,
+    observer_decay_rate: float = 0.0,
 ) -> SynthesisResult:
     """Eq. (29) / Remark 5: n small syntheses, one per DOF, reassembled into K, L of the full system.
 
@@ -609,7 +627,8 @@ def synthesize_decomposed(
             if not (reuse_identical and key in solved):
                 try:
                     solved[key] = synthesize(sub, Q1s[i], Q2s[i], Rs[i], levels[i], solver, noise[block.outputs],
-                                             coupling_weight, observer_pole_radius, margin, verify)
+                                             coupling_weight, observer_pole_radius, margin, verify,
+                                             observer_decay_rate)
                 except InfeasibleSynthesisError as exc:
                     raise InfeasibleSynthesisError(f"DOF {i} subsystem (29): {exc}") from exc
                 solve_count[0] += 1
@@ -644,7 +663,8 @@ def synthesize_decomposed(
         lmi_residual=float("nan"), solver="+".join(sorted({r.solver for r in results})),
         solve_time_s=float(sum(r.solve_time_s for r in solved.values())), status="solved", P1=P1, P2=P2,
         Q1=Q1, Q2=Q2, R=R, coupling_weight=coupling_weight, margin=margin, measurement_noise=noise.copy(),
-        observer_pole_radius=float(observer_pole_radius), rho_per_dof=rho_i,
+        observer_pole_radius=float(observer_pole_radius), observer_decay_rate=float(observer_decay_rate),
+        rho_per_dof=rho_i,
     )
     result.details.update(L_derivative_coordinates=L_model, subproblems_solved=solves,
                           per_dof_hinf_norm=np.array([r.hinf_norm for r in results]))
