@@ -111,6 +111,10 @@ PARAMETERS = {
     "q2": (1.0, "Q2 = q2 I on the estimation error", _range(1e-9, 1e9)),
     "r": (None, "R weight per input (one value: every input)", {}),
     "rho": (0.0, "attenuation level of eq. (20); 0: minimise", _range(0.0, 1e9)),
+    "measurement_noise": (0.01, "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
+                                "smaller: faster fault estimates, larger L", _range(1e-6, 1.0)),
+    "observer_decay_rate": (0.0, "1/s, every observer pole left of -this (an LMI region); 0: no bound",
+                            _range(0.0, 1e3)),
     "synthesis_method": ("decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the "
                                        "whole system)", {}),
     "solver": ("CLARABEL", "cvxpy SDP solver", {}),
@@ -192,7 +196,8 @@ def design_spec(kind: str, parameters: dict):
             sensor_fault_rows=tuple(sorted(rows)) if mode == "ftc" else (),
             q1=tuple(per_dof("q1_int_e") + per_dof("q1_e") + per_dof("q1_de")), q2=float(parameters["q2"]),
             r=tuple(per_dof("r")), rho=rho if rho > 0 else None, method=parameters["synthesis_method"],
-            solver=parameters["solver"])
+            solver=parameters["solver"], measurement_noise=float(parameters["measurement_noise"]),
+            observer_decay_rate=float(parameters["observer_decay_rate"]))
     except ValueError as exc:
         raise ControllerConfigError(str(exc)) from exc
     channels = tuple(faults[i] for i in np.argsort(rows)) if mode == "ftc" else ()  # x_bar sorts the fault rows

@@ -222,6 +222,10 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
                     qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
                     if hasattr(controller.model, "support_from"):
                         controller.model.support_from(pattern, min(t, pattern.t[-1]))
+                    if hasattr(controller.model, "observe_base"):  # e.g. an IMU's pelvis orientation
+                        controller.model.observe_base(pb.getBasePositionAndOrientation(body, physicsClientId=client)[1])
+                    if hasattr(controller.model, "observe_contacts") and rec["contact"]:  # foot contact switches
+                        controller.model.observe_contacts(rec["contact"][-1])
                     tau = controller.step(q, qd, q_ref, qd_ref, qdd_ref).command
                 pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
             elif implicit:
