@@ -4,6 +4,7 @@ The node runs in its own process (lockstep on, watchdog 0.3 s) on a private
 domain; this test is the "controllers": it answers each measurement with a
 command echoing its stamp, then stops answering (all agents, then one).
 """
+import math
 import os
 import signal
 import subprocess
@@ -52,6 +53,8 @@ class FakeControllers:
         self.node = rclpy.create_node("fake_controllers", context=self.context)
         qos = topics.qos_profiles()
         self.answering = set()
+        self.effort = 0.0  # what every answer carries in each effort
+        self.last_odom = {}
         self.stamps = {UAV: [], BIPED: []}  # (wall, t_k ns) per measurement received
         self.diagnostics = []  # (wall, step, {agent: misses})
         self.clock, self.odom, self.contact, self.maps = [], {UAV: 0, BIPED: 0}, [], []
@@ -59,7 +62,7 @@ class FakeControllers:
         self.pubs = {ns: self.node.create_publisher(ActuatorCommand, f"{ns}/{topics.COMMAND}", qos["lockstep"]) for ns in self.names}
         for ns, kind in ((UAV, Odometry), (BIPED, JointState)):
             self.node.create_subscription(kind, f"{ns}/{topics.MEASUREMENT}", lambda m, ns=ns: self._on_measurement(ns, m), qos["lockstep"])
-            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}", lambda m, ns=ns: self.odom.__setitem__(ns, self.odom[ns] + 1), qos["sensor"])
+            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}", lambda m, ns=ns: self._on_odom(ns, m), qos["sensor"])
         self.node.create_subscription(ContactState, f"{BIPED}/{topics.CONTACT}", self.contact.append, qos["sensor"])
         self.node.create_subscription(Clock, topics.CLOCK, lambda m: self.clock.append(ns_of(m.clock)), qos["sensor"])
         self.node.create_subscription(OccupancyGrid, topics.MAP, self.maps.append, qos["map"])
@@ -67,13 +70,17 @@ class FakeControllers:
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
+    def _on_odom(self, ns, msg):
+        self.odom[ns] += 1
+        self.last_odom[ns] = msg
+
     def _on_measurement(self, ns, msg):
         self.stamps[ns].append((time.monotonic(), ns_of(msg.header.stamp)))
         if ns in self.answering:
             self.answer(ns, msg.header.stamp)
 
     def answer(self, ns, stamp):
-        msg = ActuatorCommand(name=self.names[ns], effort=[0.0] * len(self.names[ns]))
+        msg = ActuatorCommand(name=self.names[ns], effort=[self.effort] * len(self.names[ns]))
         msg.header.stamp = stamp
         self.pubs[ns].publish(msg)
 
@@ -192,3 +199,28 @@ def test_lockstep_answers_and_watchdog(sim_and_controllers):
     assert ctl.odom[UAV] > 10 and ctl.odom[BIPED] > 10 and ctl.contact
     assert ctl.maps and ctl.maps[0].info.width == 100 and any(v == 100 for v in ctl.maps[0].data)
     assert proc.poll() is None, "sim_bridge died"
+
+
+def test_non_finite_commands_are_answers_but_never_reach_the_physics(sim_and_controllers):
+    proc, ctl = sim_and_controllers
+    assert ctl.spin_until(
+        lambda: all(ctl.stamps[ns] for ns in ctl.names) and all(p.get_subscription_count() > 0 for p in ctl.pubs.values()),
+        timeout=60,
+    ), "sim_bridge never showed up"
+    ctl.effort = float("nan")
+    ctl.start_answering([UAV, BIPED])
+    start = time.monotonic()
+    ctl.spin(2.0)
+    seen = [t for w, t in ctl.stamps[UAV] if w >= start]
+    assert len(seen) > 30 and consecutive(seen), "a NaN answer must still close the period (it is an answer)"
+    misses = [d[2] for d in ctl.diagnostics if d[0] >= start + 0.3]
+    assert misses and misses[-1] == misses[0], "NaN answers were counted as misses"
+    count = ctl.odom[UAV]
+    assert ctl.spin_until(lambda: ctl.odom[UAV] > count, timeout=5)
+    for ns in (UAV, BIPED):
+        pose = ctl.last_odom[ns].pose.pose
+        values = [pose.position.x, pose.position.y, pose.position.z, pose.orientation.w]
+        assert all(math.isfinite(v) for v in values), f"{ns}: NaN reached the physics: {values}"
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=10)
+    assert "non-finite command ignored" in out
