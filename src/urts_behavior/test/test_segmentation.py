@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from urts_behavior.core.behaviors import Behavior, Category, category_of
-from urts_behavior.core.segmentation import SegmentationConfig, douglas_peucker, segment_plan
+from urts_behavior.core.segmentation import SegmentationConfig, douglas_peucker, length_ahead, segment_plan
 
 W, T, L = Behavior.WALKING, Behavior.TURNING, Behavior.LOOK_AROUND
 
@@ -117,3 +117,12 @@ def test_moving_segments_tile_the_path_in_order(points, yaw):
     for a, b in zip(segs[:-1], segs[1:]):
         assert not (a.behavior == T and b.behavior == T)
     assert all(len(s.points) == 0 for s in segs if category_of(s.behavior) != Category.MOVING)
+
+
+def test_length_ahead_projects_onto_the_edges():
+    route = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [10.0, 5.0, 0.0]])
+    assert length_ahead(route, np.array([0.0, 0.0, 0.0])) == pytest.approx(15.0)
+    assert length_ahead(route, np.array([4.0, 0.3, 0.0])) == pytest.approx(11.0)  # beside the first edge
+    assert length_ahead(route, np.array([10.2, 2.0, 0.0])) == pytest.approx(3.0)
+    assert length_ahead(route, np.array([12.0, 9.0, 0.0])) == pytest.approx(0.0)  # past the end
+    assert length_ahead(route[:1], np.zeros(3)) == 0.0

@@ -801,3 +801,16 @@ def test_moving_behaviours_carry_their_segment_and_actions_carry_none():
     d.odom(xy=(2.0, 0.0))
     snap = d.m.snapshot()
     assert snap.category == Category.ACTION and len(snap.segment) == 0 and snap.task_id == "t1"
+
+
+def test_task_progress_grows_along_a_segment_not_only_at_its_end():
+    """A survey lane is one long segment: progress must move while it is walked (the ground station's coverage)."""
+    d = Drive()
+    d.task(goal=(10, 0, 0))
+    d.plan((0, 0, 0), (10, 0, 0))
+    assert d.state == B.WALKING
+    seen = []
+    for x in (2.5, 5.0, 7.5):
+        d.odom(xy=(x, 0.0))
+        seen.append(d.m.status().task_progress)
+    np.testing.assert_allclose(seen, [0.25, 0.5, 0.75], atol=0.02)

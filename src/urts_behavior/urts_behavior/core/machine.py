@@ -18,7 +18,7 @@ import numpy as np
 from urts_behavior.core.behaviors import (AgentKind, Behavior, Category, Health, TaskKind, behaviors_of,
                                           category_of, health_of, is_supported)
 from urts_behavior.core.fall_detection import FallDetector, FallThresholds, Posture
-from urts_behavior.core.segmentation import Segment, SegmentationConfig, segment_plan
+from urts_behavior.core.segmentation import Segment, SegmentationConfig, length_ahead, segment_plan
 from urts_behavior.core.task import TaskSpec, final_action
 from urts_behavior.core.transitions import (EXCEPTIONS, ON_ENTRY, TIMED, Effect, Event, Guard, Target,
                                             find_transition)
@@ -600,7 +600,11 @@ class BehaviorMachine:
         return self._plan[seg.start_index + nearest:]
 
     def _remaining_length(self) -> float:
-        return float(self._length_from[self._index]) if self._index < len(self._segments) else 0.0
+        """Path length from the agent's place on the current segment to the plan's end."""
+        if self._index >= len(self._segments):
+            return 0.0
+        later = float(self._length_from[self._index + 1]) if self._index + 1 < len(self._segments) else 0.0
+        return later + length_ahead(self._segments[self._index].points, self.pose.position)
 
     def _update_progress(self) -> None:
         """Task progress for the ground station: path covered, monotone, 1 only when the task is done."""

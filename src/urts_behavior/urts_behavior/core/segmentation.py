@@ -58,6 +58,24 @@ class Segment:
         return float(np.sum(np.linalg.norm(np.diff(self.points, axis=0), axis=1))) if len(self.points) > 1 else 0.0
 
 
+def length_ahead(points: np.ndarray, position: np.ndarray) -> float:
+    """Length of the polyline ``points`` from the point on it nearest to ``position`` to its end.
+
+    The projection is onto the edges, not the vertices, so it grows smoothly
+    along a long straight edge (a 20 m survey lane has only its two ends).
+    """
+    points = np.asarray(points, dtype=float)
+    if len(points) < 2:
+        return 0.0
+    starts, edges = points[:-1], np.diff(points, axis=0)
+    edge_lengths = np.linalg.norm(edges, axis=1)
+    squared = np.maximum(edge_lengths ** 2, 1e-18)
+    t = np.clip(np.einsum("ij,ij->i", np.asarray(position, dtype=float) - starts, edges) / squared, 0.0, 1.0)
+    nearest = starts + t[:, None] * edges
+    k = int(np.argmin(np.linalg.norm(nearest - position, axis=1)))
+    return float((1.0 - t[k]) * edge_lengths[k] + edge_lengths[k + 1:].sum())
+
+
 def douglas_peucker(points: np.ndarray, tolerance: float) -> List[int]:
     """Indices of the vertices kept by the Douglas-Peucker simplification (first and last always)."""
     n = len(points)
