@@ -123,8 +123,10 @@ class CopLimitedController:
     inertia gives, and the foot rolls onto its edge at lift-off.
     """
 
-    def __init__(self, inner: JointTrackingController, robot: BipedParams, cop_margin: float, floor: float = 0.2):
+    def __init__(self, inner: JointTrackingController, robot: BipedParams, cop_margin: float, floor: float = 0.2,
+                 consistent: bool = False):
         self.inner, self.model, self.robot = inner, inner.model, robot
+        self.consistent = consistent
         self.margin, self.floor = cop_margin, floor
         self.effort = np.array(robot.joint_effort * 2, float)
         self.weight = robot.total_mass * 9.81
@@ -140,13 +142,18 @@ class CopLimitedController:
                     limits[offset + 4:offset + 6] = np.minimum(limits[offset + 4:offset + 6],
                                                                self.floor + self.margin * self.arm * fz)
         self.inner.effort_limit = limits
+        if self.consistent and all(self.model.contact.values()):  # double support: closed-chain reference
+            q, qd, q_ref, qd_ref = args[:4]
+            q_ref, qd_ref = self.model.consistent_reference(q, q_ref, qd, qd_ref)
+            args = (q, qd, q_ref, qd_ref) + tuple(args[4:])
         return self.inner.step(*args, **kwargs)
 
 
-def run(pattern, points, design, period, robot, label, support="planned", cop_margin=0.0, **model_kwargs):
+def run(pattern, points, design, period, robot, label, support="planned", cop_margin=0.0, consistent=False,
+        **model_kwargs):
     model = PlannedSupportModel(robot, support, **model_kwargs)
     controller = JointTrackingController(model, design, period, robot.joint_effort * 2, "estimated")
-    controller = CopLimitedController(controller, robot, cop_margin)
+    controller = CopLimitedController(controller, robot, cop_margin, consistent=consistent)
     wall = time.perf_counter()
     calls = [0]
     inner_step = controller.step
@@ -192,6 +199,8 @@ def main():
     ap.add_argument("--weights", nargs="+", default=["stiff"],
                     help="stiff (biped_joints.yaml), stiff,r=..,beta=..,noise=.. (the same, changed), default (the node's)")
     ap.add_argument("--moment-length", type=float, default=0.05)
+    ap.add_argument("--consistent", type=int, nargs="+", default=[0], choices=[0, 1],
+                    help="1: in double support, move the joint reference onto the measured closed chain")
     ap.add_argument("--support", nargs="+", default=["measured"], choices=["planned", "measured"])
     ap.add_argument("--cop-margin", type=float, nargs="+", default=[0.7],
                     help="loaded ankles' effort limit as a fraction of the sole's CoP bound (0: URDF efforts only)")
@@ -213,10 +222,12 @@ def main():
                 radius = check_sampled_loop(design, period)
                 for support in args.support:
                     for margin in args.cop_margin:
-                        run(pattern, points, design, period, robot,
-                            f"{name}, {weights} weights, period {period * 1e3:g} ms (sampled loop radius {radius:.4f}), "
-                            f"{support} support, CoP margin {margin:g}", support=support, cop_margin=margin,
-                            moment_length=args.moment_length)
+                        for consistent in args.consistent:
+                            run(pattern, points, design, period, robot,
+                                f"{name}, {weights} weights, period {period * 1e3:g} ms (sampled loop radius "
+                                f"{radius:.4f}), {support} support, CoP margin {margin:g}, consistent DS reference "
+                                f"{bool(consistent)}", support=support, cop_margin=margin, consistent=bool(consistent),
+                                moment_length=args.moment_length)
 
 
 def _cut(pattern, duration):

@@ -291,6 +291,43 @@ class ContactConsistentBipedModel:
         sides = [s for s in SIDES if self.contact[s]]
         return {side: lam[6 * k:6 * k + 6] for k, side in enumerate(sides)}
 
+    def _feet_relative(self, q):
+        """Right sole pose relative to the left one in the pelvis frame: (position difference, R_L R_R^T),
+        and its Jacobian in the joints (6x12: [v_L - v_R; w_L - w_R])."""
+        q_full = np.concatenate((np.zeros(N_BASE), np.asarray(q, float)))
+        for j, value in enumerate(q_full):
+            self._pb.resetJointState(self._body, j, float(value), 0.0, physicsClientId=self._client)
+        poses = []
+        for side in SIDES:
+            state = self._pb.getLinkState(self._body, self._foot_link[side], computeForwardKinematics=True,
+                                          physicsClientId=self._client)
+            rot = np.array(self._pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+            sole = np.array([self.params.foot_x_offset, 0.0, -self.params.ankle_to_sole])
+            poses.append((np.array(state[4]) + rot @ sole, rot))
+        jac = self._jacobian("left", q_full) - self._jacobian("right", q_full)
+        return poses[0][0] - poses[1][0], poses[0][1] @ poses[1][1].T, jac[:, N_BASE:]
+
+    def consistent_reference(self, q, q_ref, qd, qd_ref):
+        """(q_ref, qd_ref) moved, least-norm, so that their relative pose of the two feet is the measured one.
+
+        In double support the two feet and the legs form a closed chain: only 6 of the 12 joint
+        directions can move. A joint reference planned for footholds that differ slightly from
+        where the feet actually are asks for an error in the other 6 that no torque can remove;
+        the FTC's integral and fault estimate then wind up there (the plant cannot respond),
+        changing the internal force between the feet until the next lift-off releases it as a
+        kick. Correcting the reference by J_rel^+ (rel(q) - rel(q_ref)) (and the rates by the
+        projector J_rel^+ J_rel) leaves the achievable part of the error untouched.
+        """
+        d_act, r_act, _ = self._feet_relative(q)
+        d_ref, r_ref, jac = self._feet_relative(q_ref)
+        skew = r_act @ r_ref.T
+        angle = 0.5 * np.array([skew[2, 1] - skew[1, 2], skew[0, 2] - skew[2, 0], skew[1, 0] - skew[0, 1]])
+        pinv = np.linalg.pinv(jac)
+        q_new = np.asarray(q_ref, float) + pinv @ np.concatenate((d_act - d_ref, angle))
+        qd_new = np.asarray(qd_ref, float) + pinv @ (jac @ (np.asarray(qd, float) - np.asarray(qd_ref, float)))
+        self._cache_key = None
+        return q_new, qd_new
+
     def close(self) -> None:
         if self._client is not None and self._pb.isConnected(self._client):
             self._pb.disconnect(self._client)
