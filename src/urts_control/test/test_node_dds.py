@@ -267,13 +267,13 @@ class FakeBipedSim:
         raise AssertionError(f"no command for t_k = {t_ns} ns")
 
 
-def test_servo_biped_node_answers_with_position_targets_from_the_reference_without_synthesis(setup, tmp_path):
+def test_servo_biped_node_without_outer_loop_answers_with_the_reference_ahead_and_no_synthesis(setup, tmp_path):
     _, env = setup
     scenario = tmp_path / "servo.yaml"
     scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
     domain_id = free_domain_id()
     started = time.monotonic()
-    proc = start_controller(scenario, env, domain_id, namespace=BIPED)
+    proc = start_controller(scenario, env, domain_id, namespace=BIPED, servo_outer_loop="false")
     sim = FakeBipedSim(domain_id)
     try:
         assert sim.wait_for_controller(30), f"controller never showed up: {proc.poll()}"
@@ -288,8 +288,9 @@ def test_servo_biped_node_answers_with_position_targets_from_the_reference_witho
         assert status is not None and status.mode == "servo" and status.missed_steps == 0
         assert status.tracking_error == pytest.approx(np.linalg.norm(0.04 * np.ones(12)), rel=1e-6)
 
-        # A reference (joints listed in another order): targets q_r(t_k) sampled from it, at and between points.
-        times = 0.05 + 0.02 * np.arange(4)
+        # A reference (joints listed in another order): targets q_r(t_k + T) sampled from it (the sim ramps the
+        # servo target to the command over the period that starts at t_k); its points lie between periods.
+        times = 0.055 + 0.02 * np.arange(4)
         rng = np.random.default_rng(3)
         q, qd, qdd = (rng.normal(scale=0.2, size=(4, 12)) for _ in range(3))
         order = list(reversed(range(12)))
@@ -298,7 +299,7 @@ def test_servo_biped_node_answers_with_position_targets_from_the_reference_witho
         sim.spin_until(lambda: False, 0.3)  # let the reliable reference arrive before t_5
         for k in range(5, 14):
             msg = sim.exchange(k, first)
-            want = sample_reference(times, q, qd, qdd, k * PERIOD_NS * 1e-9)[0]
+            want = sample_reference(times, q, qd, qdd, (k + 1) * PERIOD_NS * 1e-9)[0]
             np.testing.assert_allclose(msg.positions, want, atol=1e-9, err_msg=f"k = {k}")
         assert not np.allclose(sim.commands[13 * PERIOD_NS].positions, first)
         assert sim.status_at(13).mode == "servo"
@@ -308,3 +309,35 @@ def test_servo_biped_node_answers_with_position_targets_from_the_reference_witho
         out = stop(proc)
     assert "biped servo actuation" in out and "synthesised" not in out and "from cache" not in out, out
     assert ready_s < 15.0, f"servo controller took {ready_s:.1f} s to come up"
+
+
+def test_servo_biped_node_runs_the_ftc_as_the_servos_outer_loop_and_takes_up_a_sag(setup, tmp_path):
+    """Default servo actuation: the H-infinity FTC corrects the servo targets. A joint that sags 0.02 rad below
+    its target (a weak servo under load) gets a target raised until the measured joint meets the reference."""
+    _, env = setup
+    scenario = tmp_path / "servo.yaml"
+    scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
+    domain_id = free_domain_id()
+    proc = start_controller(scenario, env, domain_id, namespace=BIPED)
+    sim = FakeBipedSim(domain_id)
+    try:
+        assert sim.wait_for_controller(90), f"controller never showed up: {proc.poll()}"
+        posture = np.linspace(-0.3, 0.6, 12)
+        sag = np.zeros(12)
+        sag[3] = -0.02  # the left knee
+        target = posture.copy()
+        k = 0
+        for k in range(300):  # 3 s: the measured joints are the last targets, from t_5 on plus the sag
+            msg = sim.exchange(k, target + (sag if k >= 5 else 0.0))
+            target = np.array(msg.positions)
+        status = sim.status_at(k)
+        assert status is not None and status.mode == "hold"  # no reference yet: the posture is the reference
+        assert np.isfinite(status.attenuation_level) and status.verified_hinf_norm <= status.attenuation_level * 1.001
+        np.testing.assert_allclose(target + sag, posture, atol=2e-3)  # the knee meets its posture
+        assert target[3] - posture[3] > 0.015  # because its target was raised by about the sag
+        np.testing.assert_allclose(np.delete(target, 3), np.delete(posture, 3), atol=2e-3)
+        assert sim.faults, "the outer loop publishes its fault estimates"
+    finally:
+        sim.close()
+        out = stop(proc)
+    assert "outer loop of the joint servos" in out, out

@@ -29,13 +29,15 @@ docs/control_node.md.
 
 Biped actuation (scenario ``control.biped_actuation``, docs/sim.md): with
 ``torque`` the biped runs the H-infinity controller like the UAV and answers
-with joint torques (``effort``). With ``servo`` (the default) nothing is
-synthesised and the H-infinity design is not in the biped's loop: each
-measurement t_k is answered with the joint position targets q_r(t_k) sampled
-from the latest reference (``positions``; before any reference, the first
-measured posture), which the joints' position servos in the sim track; status
-mode "servo" (no observer, no fault estimate). The UAV always runs the
-H-infinity controller.
+with joint torques (``effort``). With ``servo`` (the default) each
+measurement t_k is answered with joint position targets for t_k+1
+(``positions``), which the joints' position servos in the sim track: the
+reference q_r(t_k+1) plus the correction of the H-infinity FTC running as the
+servos' outer loop (core.servo_outer_loop: eq. (21) with M = I, H = 0, y =
+[int e; e]; status mode ``mode``, fault estimates in rad/s^2), or the
+reference alone with ``servo_outer_loop:=false`` (status mode "servo", no
+synthesis, no fault estimate). Before any reference, the first measured
+posture. The UAV always runs the H-infinity controller.
 """
 from __future__ import annotations
 
@@ -64,6 +66,7 @@ from .core.controller import (
     DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains, sample_reference,
     yaw_on_branch,
 )
+from .core.servo_outer_loop import ServoOuterLoop
 
 UAV_COMMAND_NAMES = ("thrust", "torque_x", "torque_y", "torque_z")
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
@@ -118,6 +121,8 @@ PARAMETERS = {
     "synthesis_method": ("decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the "
                                        "whole system)", {}),
     "solver": ("CLARABEL", "cvxpy SDP solver", {}),
+    "servo_outer_loop": (True, "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
+                               "servos (core.servo_outer_loop); false: send the reference itself", {}),
     "integral_source": ("velocity", "the int x row of eq. (9): velocity (twice-integrated velocity measurement, "
                                     "independent of position-sensor faults) | position (integrated measured position, "
                                     "a constant position bias is then only seen while it changes)", {}),
@@ -164,8 +169,17 @@ def default_parameters(kind: str) -> dict:
             for name, (default, _, _) in PARAMETERS.items()}
 
 
-def design_spec(kind: str, parameters: dict):
-    """(DesignSpec, sensor-fault channel names in x_bar order) from the node's parameter values (no ROS needed)."""
+#: y = [int e; e] without e': the servoed joints' measured velocities jump at every foot contact, and an
+#: observer that trusts them drives the outer loop's correction with them (bench/motion/walk_servo_ftc.py).
+SERVO_MEASUREMENTS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+ALL_MEASUREMENTS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+def design_spec(kind: str, parameters: dict, C0=ALL_MEASUREMENTS):
+    """(DesignSpec, sensor-fault channel names in x_bar order) from the node's parameter values (no ROS needed).
+
+    ``C0``: the measured rows of [int e; e; e'] (eq. (26)).
+    """
     dof_names = UAV_DOF_NAMES if kind == "uav" else BIPED_JOINT_NAMES
     n = len(dof_names)
 
@@ -181,13 +195,14 @@ def design_spec(kind: str, parameters: dict):
     if list(parameters["sensor_faults"]) == [""] and kind == "uav":
         faults = list(UAV_DEFAULT_SENSOR_FAULTS)
     mode = parameters["mode"]
-    C0 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
     rows = []
     for label in faults:
         signal, _, dof = label.partition(".")
         if signal not in SIGNAL_ROWS or dof not in dof_names:
             raise ControllerConfigError(f"sensor_faults: {label!r} is not <{'|'.join(SIGNAL_ROWS)}>.<dof> with dof "
                                         f"in {', '.join(dof_names)}")
+        if SIGNAL_ROWS[signal] not in C0:
+            raise ControllerConfigError(f"sensor_faults: {label!r}: this controller does not measure {signal}")
         rows.append(C0.index(SIGNAL_ROWS[signal]) * n + dof_names.index(dof))
     rho = float(parameters["rho"])
     try:
@@ -253,8 +268,9 @@ class ControllerNode(Node):
         qos = topics.qos_profiles()
         self.command_pub = self.create_publisher(ActuatorCommand, topics.COMMAND, qos["lockstep"])
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
-        if self.servo:
-            self.get_logger().info(f"biped servo actuation: joint position targets q_r(t_k) from the reference, no "
+        self.outer_loop = None     # servo actuation: the FTC over the joint servos (core.servo_outer_loop)
+        if self.servo and not values["servo_outer_loop"]:
+            self.get_logger().info(f"biped servo actuation: joint position targets q_r from the reference, no "
                                    f"H-infinity synthesis, period {self.period * 1e3:g} ms")
             self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
             self.create_subscription(JointState, topics.MEASUREMENT, self._on_servo_measurement, qos["lockstep"])
@@ -263,7 +279,7 @@ class ControllerNode(Node):
             raise ControllerConfigError(f"integral_source: must be one of {INTEGRAL_SOURCES}, got "
                                         f"{values['integral_source']!r}")
         self.integral_sensor = VelocityIntegralSensor() if values["integral_source"] == "velocity" else None
-        spec, self.sensor_channels = design_spec(kind, values)
+        spec, self.sensor_channels = design_spec(kind, values, SERVO_MEASUREMENTS if self.servo else ALL_MEASUREMENTS)
         started = time.perf_counter()
         try:
             self.design = design_gains(spec)
@@ -272,6 +288,9 @@ class ControllerNode(Node):
                 self.controller = UavTrackingController(
                     UavModel(agent.params, values["rotational_model"]), self.design, self.period,
                     values["feedforward"], float(values["attitude_bandwidth"]))
+            elif self.servo:
+                self.outer_loop = ServoOuterLoop(self.design, self.period)
+                self.controller = self.outer_loop.controller
             else:
                 self.controller = JointTrackingController(
                     BipedModel(agent.params), self.design, self.period, agent.params.joint_effort * 2,
@@ -282,14 +301,16 @@ class ControllerNode(Node):
             f"{kind} {self.mode} controller ready: N = {self.design.aug.n_states} states, rho = {self.design.rho:.4g}, "
             f"verified H-inf norm {self.design.hinf_norm:.4g}, {self.design.method} gains "
             f"{'from cache' if self.design.from_cache else 'synthesised'} in {time.perf_counter() - started:.2f} s, "
-            f"period {self.period * 1e3:g} ms")
+            f"period {self.period * 1e3:g} ms{', outer loop of the joint servos' if self.servo else ''}")
 
         if kind == "uav":
             self.create_subscription(MultiDOFJointTrajectory, topics.REFERENCE, self._on_uav_reference, qos["lockstep"])
             self.create_subscription(Odometry, topics.MEASUREMENT, self._on_uav_measurement, qos["lockstep"])
         else:
             self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
-            self.create_subscription(JointState, topics.MEASUREMENT, self._on_joint_measurement, qos["lockstep"])
+            self.create_subscription(JointState, topics.MEASUREMENT,
+                                     self._on_servo_measurement if self.servo else self._on_joint_measurement,
+                                     qos["lockstep"])
         self.fault_pub = self.create_publisher(FaultEstimate, topics.FAULT_ESTIMATE, qos["sensor"])
 
     # ---------------------------------------------------------- references
@@ -369,13 +390,20 @@ class ControllerNode(Node):
         self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
 
     def _on_servo_measurement(self, msg: JointState, info: dict) -> None:
-        """Servo actuation: answer t_k with the position targets q_r(t_k) (the first measured posture before any
-        reference); a non-finite measurement or reference is not passed on, the last targets are sent again."""
+        """Servo actuation: answer t_k with the joint position targets for t_k+1.
+
+        The sim ramps each servo's target from the last command to this one over
+        the period, so this command is where the target must be at its end:
+        q_r(t_k + T), plus the outer loop's correction c(t_k + T) when the FTC
+        runs (before any reference: the first measured posture). A non-finite
+        measurement or reference is not passed on: the last targets are sent
+        again and the outer loop restarts.
+        """
         started = time.perf_counter()
         state = self._joint_state(msg)
         if state is None:
             return
-        t, q, _ = state
+        t, q, qd = state
         if self.hold is None:
             if not np.isfinite(q).all():
                 self.get_logger().error("non-finite first measurement: no posture to hold yet, no answer",
@@ -383,13 +411,32 @@ class ControllerNode(Node):
                 return
             self.hold = ("posture", q.copy())
             self.servo_targets = self.hold[1]
-        target = self.hold[1] if self.reference is None else sample_reference(*self.reference, t)[0]
+            self.outer_loop_running = False
+        if self.reference is None:
+            (r, rd, rdd), ahead, mode = (self.hold[1], np.zeros(12), np.zeros(12)), self.hold[1], "hold"
+        else:
+            (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
+            ahead = sample_reference(*self.reference, t + self.period)[0]
+        out, target = None, ahead
+        if self.outer_loop is not None and np.isfinite(np.concatenate((q, qd, r, rd, rdd))).all():
+            if self.outer_loop_running:
+                self.outer_loop.advance()
+            out = self.outer_loop.step(q, qd, r, rd, rdd)
+            self.outer_loop_running = True
+            target = ahead + self.outer_loop.correction_at(self.period)[0]
         if not np.isfinite(target).all():
-            self.get_logger().error("non-finite reference: holding the last targets", throttle_duration_sec=5.0)
-            target = self.servo_targets
+            self.get_logger().error("non-finite measurement or reference: holding the last targets",
+                                    throttle_duration_sec=5.0)
+            target, out = self.servo_targets, None
+            if self.outer_loop is not None:
+                self.outer_loop.reset()
+                self.outer_loop_running = False
         self.servo_targets = target
         self.command_pub.publish(cv.make_command(msg.header.stamp, BIPED_JOINT_NAMES, positions=target))
         self._count_missed(t, info)
+        if out is not None:
+            self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
+            return
         error = target - q
         self.status_pub.publish(make_controller_status(
             msg.header.stamp, "servo", float("nan"), float("nan"), float("nan"),

@@ -177,12 +177,14 @@ def _hermite(pattern, t):
 
 def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float = 1000.0, extra_time: float = 0.5,
                   min_base_height: float = 0.18, record_every: int = 1, gui: bool = False, gain_scale: float = 1.0, implicit: bool = False,
-                  controller=None, control_period: float = 0.01, servo=None) -> WalkRecord:
+                  controller=None, control_period: float = 0.01, servo=None, outer_loop=None) -> WalkRecord:
     """Run ``pattern`` (a walking.WalkingPattern) closed-loop; stop early on a fall.
 
     With ``controller`` (an object with urts_control's JointTrackingController.step signature) the
     joints are torque-controlled by it every ``control_period`` (command held in between) instead of
-    the harness PD; with ``servo`` (a joint_servo.JointServo) likewise by its torques.
+    the harness PD; with ``servo`` (a joint_servo.JointServo) likewise by its torques. With
+    ``outer_loop`` (urts_control's ServoOuterLoop) the joints keep the position servos of
+    ``implicit=True``, and their targets are the reference plus the outer loop's correction.
     """
     client = pb.connect(pb.GUI if gui else pb.DIRECT)
     try:
@@ -228,6 +230,16 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
                         controller.model.observe_contacts(rec["contact"][-1])
                     tau = controller.step(q, qd, q_ref, qd_ref, qdd_ref).command
                 pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+            elif outer_loop is not None:
+                if i % per_control == 0:
+                    if i:
+                        outer_loop.advance()
+                    qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
+                    outer_loop.step(q, qd, q_ref, qd_ref, qdd_ref)
+                c, c_rate = outer_loop.correction_at((i % per_control) * dt)
+                pb.setJointMotorControlArray(body, joints, pb.POSITION_CONTROL, targetPositions=(q_ref + c).tolist(),
+                                             targetVelocities=(qd_ref + c_rate).tolist(), positionGains=[IMPLICIT_KP] * n,
+                                             velocityGains=[IMPLICIT_KD] * n, forces=effort.tolist(), physicsClientId=client)
             elif implicit:
                 pb.setJointMotorControlArray(body, joints, pb.POSITION_CONTROL, targetPositions=q_ref.tolist(), targetVelocities=qd_ref.tolist(),
                                              positionGains=[IMPLICIT_KP] * n, velocityGains=[IMPLICIT_KD] * n, forces=effort.tolist(), physicsClientId=client)
