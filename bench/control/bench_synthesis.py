@@ -23,6 +23,7 @@ import argparse
 import json
 import multiprocessing
 import os
+import queue as queue_module
 import time
 from pathlib import Path
 
@@ -62,16 +63,27 @@ def _full_child(aug, weights, queue):
 
 
 def run_full(aug, weights, cap_s):
-    """Full synthesis in a child process; None when it exceeds cap_s (then it is terminated)."""
-    queue = multiprocessing.get_context("fork").Queue()
-    child = multiprocessing.get_context("fork").Process(target=_full_child, args=(aug, weights, queue))
+    """Full synthesis in a child process; None when it exceeds cap_s (then it is terminated).
+
+    The child is spawned, not forked: a child forked after the decomposed solves inherits a held lock of the
+    solver stack and waits on it forever at 0 % CPU (seen on 2026-12-15; the "> 400 s (stopped)"
+    figures of the day before may have been such a child).
+    """
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    child = context.Process(target=_full_child, args=(aug, weights, queue))
     child.start()
+    started = time.perf_counter()
     child.join(cap_s)
     if child.is_alive():
         child.terminate()
         child.join()
         return None
-    return queue.get() if not queue.empty() else None
+    try:
+        return queue.get(timeout=10.0)
+    except queue_module.Empty:
+        raise RuntimeError(f"the full synthesis child exited ({child.exitcode}) after "
+                           f"{time.perf_counter() - started:.0f} s without a result") from None
 
 
 def run_decomposed(aug, weights, reuse_identical=True):
