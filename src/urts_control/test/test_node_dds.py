@@ -273,7 +273,7 @@ def test_servo_biped_node_without_outer_loop_answers_with_the_reference_ahead_an
     scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
     domain_id = free_domain_id()
     started = time.monotonic()
-    proc = start_controller(scenario, env, domain_id, namespace=BIPED, servo_outer_loop="false")
+    proc = start_controller(scenario, env, domain_id, namespace=BIPED)  # servo_outer_loop false by default
     sim = FakeBipedSim(domain_id)
     try:
         assert sim.wait_for_controller(30), f"controller never showed up: {proc.poll()}"
@@ -312,13 +312,13 @@ def test_servo_biped_node_without_outer_loop_answers_with_the_reference_ahead_an
 
 
 def test_servo_biped_node_runs_the_ftc_as_the_servos_outer_loop_and_takes_up_a_sag(setup, tmp_path):
-    """Default servo actuation: the H-infinity FTC corrects the servo targets. A joint that sags 0.02 rad below
+    """servo_outer_loop:=true: the H-infinity FTC corrects the servo targets. A joint that sags 0.02 rad below
     its target (a weak servo under load) gets a target raised until the measured joint meets the reference."""
     _, env = setup
     scenario = tmp_path / "servo.yaml"
     scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
     domain_id = free_domain_id()
-    proc = start_controller(scenario, env, domain_id, namespace=BIPED)
+    proc = start_controller(scenario, env, domain_id, namespace=BIPED, servo_outer_loop="true")
     sim = FakeBipedSim(domain_id)
     try:
         assert sim.wait_for_controller(90), f"controller never showed up: {proc.poll()}"

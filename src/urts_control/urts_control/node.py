@@ -32,12 +32,11 @@ Biped actuation (scenario ``control.biped_actuation``, docs/sim.md): with
 with joint torques (``effort``). With ``servo`` (the default) each
 measurement t_k is answered with joint position targets for t_k+1
 (``positions``), which the joints' position servos in the sim track: the
-reference q_r(t_k+1) plus the correction of the H-infinity FTC running as the
-servos' outer loop (core.servo_outer_loop: eq. (21) with M = I, H = 0, y =
-[int e; e]; status mode ``mode``, fault estimates in rad/s^2), or the
-reference alone with ``servo_outer_loop:=false`` (status mode "servo", no
-synthesis, no fault estimate). Before any reference, the first measured
-posture. The UAV always runs the H-infinity controller.
+reference q_r(t_k+1) (status mode "servo", no synthesis, no fault
+estimate), or with ``servo_outer_loop:=true`` that plus the correction of
+the H-infinity FTC running as the servos' outer loop (core.servo_outer_loop:
+eq. (21) with M = I, H = 0, y = [int e; e]; status mode ``mode``, fault
+estimates in rad/s^2). Before any reference, the first measured posture. The UAV always runs the H-infinity controller.
 """
 from __future__ import annotations
 
@@ -121,8 +120,9 @@ PARAMETERS = {
     "synthesis_method": ("decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the "
                                        "whole system)", {}),
     "solver": ("CLARABEL", "cvxpy SDP solver", {}),
-    "servo_outer_loop": (True, "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
-                               "servos (core.servo_outer_loop); false: send the reference itself", {}),
+    "servo_outer_loop": (False, "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
+                                "servos (core.servo_outer_loop); false: send the reference itself (the default: "
+                                "with the loop the bipeds fell in the integrated run, docs/decisions.md)", {}),
     "integral_source": ("velocity", "the int x row of eq. (9): velocity (twice-integrated velocity measurement, "
                                     "independent of position-sensor faults) | position (integrated measured position, "
                                     "a constant position bias is then only seen while it changes)", {}),

@@ -1,7 +1,7 @@
-"""Closed-loop walking in pybullet (1 kHz physics) under the harness's joint PD.
+"""Closed-loop walking in pybullet (1 kHz physics) under the joints' position servos, alone and with
+urts_control's H-infinity FTC as their outer loop (core.servo_outer_loop, every 10 ms).
 
-The PD is a stand-in until the H-infinity controller of urts_control lands:
-see walking_sim.py. Thresholds: base (pelvis) height stays above 0.25 m
+Thresholds: base (pelvis) height stays above 0.25 m
 (nominal 0.292 m), tilt under 20 deg, measured ZMP inside the support polygon
 for >= 99 % of single-support samples, final error < 0.2 m, and walking
 speed >= 0.1 m/s.
@@ -19,17 +19,31 @@ PATHS = {
 }
 
 
+@pytest.fixture(scope="module")
+def servo_ftc_design(tmp_path_factory):
+    """The controller node's biped design for servo actuation: default weights, y = [int e; e]."""
+    from urts_control.core.controller import design_gains
+    from urts_control.node import SERVO_MEASUREMENTS, default_parameters, design_spec
+
+    spec, _ = design_spec("biped", default_parameters("biped"), SERVO_MEASUREMENTS)
+    return design_gains(spec, cache_dir=tmp_path_factory.mktemp("gains"))
+
+
+@pytest.mark.parametrize("controller", ["servo", "hinf_outer_loop"])
 @pytest.mark.parametrize("name", sorted(PATHS))
-def test_biped_walks_the_path_in_pybullet(walking_model, name):
+def test_biped_walks_the_path_in_pybullet(walking_model, servo_ftc_design, name, controller):
+    from urts_control.core.servo_outer_loop import ServoOuterLoop
+
     path = np.array(PATHS[name])
     pattern = plan_walk(walking_model, path)
     assert pattern.ik.ok, pattern.ik.problems()
-    rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True)
+    loop = ServoOuterLoop(servo_ftc_design, 0.01) if controller == "hinf_outer_loop" else None
+    rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True, outer_loop=loop, control_period=0.01)
     steps = pattern.timeline.steps
     speed = pattern.path.length / (steps[-1].t_land - steps[0].t_start)
     error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
     inside = rec.zmp_inside_fraction()
-    print(f"{name}: speed {speed:.3f} m/s, final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
+    print(f"{name} ({controller}): speed {speed:.3f} m/s, final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
           f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * inside:.2f} % of {rec.single_support.sum()} SS samples")
     assert not rec.fell
     assert rec.base[:, 2].min() > MIN_BASE_HEIGHT
