@@ -43,11 +43,11 @@ def _problem(design):
     n = design.n_dof
     q1 = np.asarray(design.q1 or np.ones(3 * n), dtype=float)
     r = np.asarray(design.r or np.ones(n), dtype=float)
+    common = dict(measurement_noise=design.measurement_noise, solver=design.solver,
+                  observer_decay_rate=design.observer_decay_rate)
     per_dof = dict(Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)], Q2_per_dof=[design.q2] * n,
-                   R_per_dof=[np.array([[r[i]]]) for i in range(n)], measurement_noise=design.measurement_noise,
-                   solver=design.solver)
-    full = dict(Q1=np.diag(q1), Q2=design.q2 * np.eye(aug.n_states), R=np.diag(r),
-                measurement_noise=design.measurement_noise, solver=design.solver)
+                   R_per_dof=[np.array([[r[i]]]) for i in range(n)], **common)
+    full = dict(Q1=np.diag(q1), Q2=design.q2 * np.eye(aug.n_states), R=np.diag(r), **common)
     return aug, per_dof, full
 
 
