@@ -117,7 +117,10 @@ class MotionPlanner(Node):
             elif msg.behavior in (BehaviorState.WALKING, BehaviorState.TURNING):
                 self._plan_biped(msg, points, now)
         except (RuntimeError, ValueError) as exc:
-            self.get_logger().error(f"no motion for behaviour {msg.name!r}: {exc}")
+            here = cv.odometry_to_arrays(self.odom)[1]
+            self.get_logger().error(
+                f"no motion for behaviour {msg.name!r}: {exc} (robot at {np.round(here[:2], 3).tolist()}, yaw "
+                f"{cv.odometry_yaw(self.odom):.3f}; segment {np.round(points[:, :2], 3).tolist() if len(points) else []})")
 
     def _uav_pose(self):
         """(position, yaw) from odom, the yaw unwrapped to the branch of the reference it follows.
