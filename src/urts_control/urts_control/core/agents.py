@@ -125,7 +125,22 @@ class UavModel:
         return euler_rate_matrix(angles[0], angles[1]) @ euler_rates
 
 
-class BipedModel:
+class OwnsPybulletClient:
+    """A dynamics model with its own pybullet DIRECT client (``_pb``, ``_client``), let go on close or collection."""
+
+    def close(self) -> None:
+        if self._client is not None and self._pb.isConnected(self._client):
+            self._pb.disconnect(self._client)
+        self._client = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # interpreter shutdown: pybullet may already be gone
+            pass
+
+
+class BipedModel(OwnsPybulletClient):
     """M(q) and C(q, q') q' + G(q) + damping q' of the fixed-base 12-DOF biped (eq. (4)).
 
     Loads ``urts_common.urdf.biped_urdf_file(params)`` into its own pybullet
@@ -175,13 +190,3 @@ class BipedModel:
         )
         return np.asarray(torques) + self._damping * np.asarray(qd)
 
-    def close(self) -> None:
-        if self._client is not None and self._pb.isConnected(self._client):
-            self._pb.disconnect(self._client)
-        self._client = None
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass

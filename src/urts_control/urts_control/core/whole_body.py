@@ -62,6 +62,8 @@ import numpy as np
 
 from urts_common.robots import BIPED_JOINT_NAMES, GRAVITY, BipedParams
 
+from .agents import OwnsPybulletClient
+
 #: Virtual base joints, in chain order: world x, y, z, then ZYX Euler yaw, pitch, roll.
 VIRTUAL_JOINTS = (("base_x", "prismatic", "1 0 0"), ("base_y", "prismatic", "0 1 0"), ("base_z", "prismatic", "0 0 1"),
                   ("base_yaw", "continuous", "0 0 1"), ("base_pitch", "continuous", "0 1 0"),
@@ -108,7 +110,7 @@ def euler_zyx(rotation: np.ndarray) -> np.ndarray:
     return np.array([np.arctan2(r[1, 0], r[0, 0]), np.arcsin(np.clip(-r[2, 0], -1.0, 1.0)), np.arctan2(r[2, 1], r[2, 2])])
 
 
-class ContactConsistentBipedModel:
+class ContactConsistentBipedModel(OwnsPybulletClient):
     """M_c(q), H_c(q, q') of the 12 joints with the feet in contact held (see the module docstring).
 
     Has the interface JointTrackingController expects (``n_dof``, ``mass_matrix(q)``,
@@ -327,14 +329,3 @@ class ContactConsistentBipedModel:
         qd_new = np.asarray(qd_ref, float) + pinv @ (jac @ (np.asarray(qd, float) - np.asarray(qd_ref, float)))
         self._cache_key = None
         return q_new, qd_new
-
-    def close(self) -> None:
-        if self._client is not None and self._pb.isConnected(self._client):
-            self._pb.disconnect(self._client)
-        self._client = None
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: pybullet may already be gone
-            pass
