@@ -156,3 +156,28 @@ def test_a_new_walk_waits_when_the_running_one_ends_before_the_splice_point(ros_
         planner.destroy_node()
     finally:
         rclpy.shutdown(context=ros_context)
+
+
+def test_a_turn_cuts_a_long_running_walk_short_instead_of_waiting_for_its_end(ros_context):
+    from urts_interfaces.msg import BehaviorState
+    from urts_motion.node import SPLICE_LEAD_S, MotionPlanner
+
+    rclpy.init(context=ros_context)
+    try:
+        planner = MotionPlanner(context=ros_context, namespace="/team_1/biped_2")
+        planner.odom = cv.make_odometry(0.0, [0.0, 0.0, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
+        walk = BehaviorState(behavior=BehaviorState.WALKING, name="WALKING", supported=True,
+                             segment=cv.make_path(0.0, [[0.0, 0.0], [6.0, 0.0]]))
+        planner._plan_biped(walk, cv.path_to_array(walk.segment), 0.0)
+        first = planner.plan
+        turn = BehaviorState(behavior=BehaviorState.TURNING, name="TURNING", supported=True,
+                             segment=cv.make_path(0.0, []), target_yaw=np.pi / 2)
+        planner._plan_biped(turn, [], 5.0)
+        stopped = planner.plan
+        assert planner.deferred is turn and not planner.plan_is_turn  # the turn itself starts from standing
+        assert stopped.t[-1] < 5.0 + SPLICE_LEAD_S + 3.0 < first.t[-1]  # a few steps, not the rest of the 6 m
+        k = stopped.index_at(5.0)
+        np.testing.assert_allclose(stopped.q[:k], first.q[:k])  # spliced: what was streamed stays as it was
+        planner.destroy_node()
+    finally:
+        rclpy.shutdown(context=ros_context)

@@ -71,3 +71,29 @@ def test_biped_turns_in_place_then_walks_when_the_path_starts_sideways(walking_m
     assert rec.zmp_inside_fraction() >= 0.99
     assert error < 0.2
     assert abs(pattern.footholds[-1].yaw - np.pi / 2) < 0.05  # it ends facing along the path
+
+
+
+@pytest.mark.parametrize("change", ["same_path", "stop"])
+def test_a_walk_spliced_mid_step_keeps_walking_in_pybullet(walking_model, change):
+    """replan_walk along the very same path, or stop_walk, at 5.21 s (mid-step) of the 3 m walk. The same-path
+    replan used to fall within 2 s: the dynamics filter put the final pass's kept samples in front of an
+    earlier pass's links, and the finite differences spiked at the splice."""
+    from urts_motion.core.walking import replan_walk, stop_walk
+
+    path = np.array(PATHS["straight_3m"])
+    walk = plan_walk(walking_model, path)
+    if change == "same_path":
+        spliced = replan_walk(walking_model, walk, path, 5.21)
+    else:
+        spliced = stop_walk(walking_model, walk, 5.21)
+        assert spliced.t[-1] < 8.0 < walk.t[-1]  # standing within a few steps
+    assert spliced.ik.ok, spliced.ik.problems()
+    rec = simulate_walk(spliced, physics_hz=1000.0, implicit=True)
+    print(f"{change}: min base z {rec.base[:, 2].min():.3f} m, max tilt {np.degrees(rec.tilt.max()):.2f} deg, "
+          f"ZMP inside {100 * rec.zmp_inside_fraction():.2f} %, final x {rec.base[-1, 0]:.3f} m")
+    assert not rec.fell
+    assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 5.0
+    assert rec.zmp_inside_fraction() >= 0.99
+    if change == "same_path":
+        assert np.linalg.norm(rec.base[-1, :2] - path[-1]) < 0.2

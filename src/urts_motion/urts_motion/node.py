@@ -27,7 +27,7 @@ from urts_common.node_main import run_node
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_interfaces.msg import BehaviorState
 from urts_motion.core.flight import FlightParams, plan_flight, turn_in_place
-from urts_motion.core.walking import WalkingModel, plan_walk, replan_walk, standing_feet
+from urts_motion.core.walking import WalkingModel, plan_walk, replan_walk, standing_feet, stop_walk
 
 #: A biped turns in place by stepping onto a path this long (m) in the target heading: the footstep
 #: planner turns the feet before it advances, and the walk ends standing, facing that way.
@@ -162,7 +162,8 @@ class MotionPlanner(Node):
         self.plan_t0 = now
 
     def _plan_biped(self, msg: BehaviorState, points: np.ndarray, now: float):
-        """WALKING splices onto a running walk (a replanned path, no jump in the reference); a turn in place, the
+        """WALKING splices onto a running walk (a replanned path, no jump in the reference); a turn in place (which
+        first cuts a running walk short with core.walking.stop_walk), the
         walk after it, and a walk whose running pattern ends before the splice point start from standing once the
         running pattern has ended: spliced onto the last steps of a walk, the 5 cm turning path made the pattern
         step across itself and the robot fell (integrated run), and standing feet taken from odometry mid-step
@@ -171,6 +172,10 @@ class MotionPlanner(Node):
         running = self.plan is not None and now < self.plan.t[-1]
         ends_before_splice = running and now + SPLICE_LEAD_S >= self.plan.t[-1]
         if running and (turning or self.plan_is_turn or ends_before_splice):
+            if turning and not self.plan_is_turn and not ends_before_splice:
+                # a turn waits for the running walk to end: end it in a few steps, not at the old route's end
+                self.plan = stop_walk(self.walking, self.plan, now + SPLICE_LEAD_S)
+                self._publish_views(now)
             self.deferred = msg
             return
         self.deferred = None

@@ -211,16 +211,13 @@ def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Ti
     pelvis, ik, links = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation)
     # Dynamics filter: move the CoM by what the preview tracker makes of the
     # multibody ZMP error, eq. (5) minus the reference (Kajita et al. 2003).
+    # The multibody ZMP of the new samples comes from their own links only (one-sided differences at the
+    # splice). The kept samples are the final pass's: put in front of an earlier pass's links they made the
+    # finite-difference accelerations at the splice spike by (correction) / dt^2, the corrections jump, and
+    # a replan along the very same path fell in pybullet within 2 s.
     corrections = []
-    lead = min(k_keep, 2)  # kept samples before the splice, so the finite differences are centred
     for j in range(model.params.dynamics_filter_passes):
-        if lead:
-            kept = slice(k_keep - lead, k_keep)
-            zmp_mb = multibody_zmp(model.mass, np.concatenate([
-                link_positions(model.mass, keep.pelvis[kept], rot_z(keep.pelvis_yaw[kept]), keep.q[kept]), links]),
-                dt, model.gains.params.gravity)[lead:]
-        else:
-            zmp_mb = multibody_zmp(model.mass, links, dt, model.gains.params.gravity)
+        zmp_mb = multibody_zmp(model.mass, links, dt, model.gains.params.gravity)
         resume = keep.corrections[j].state(k_keep) if keep is not None else LipmState.at_rest(np.zeros(2))
         corr = track_zmp(model.gains, zmp_mb - gait.zmp_ref, resume)
         com_xy = com_xy - corr.position
@@ -270,6 +267,37 @@ def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0
     return _pattern_from(model, path, footholds, timeline, t, start)
 
 
+def _feet_after_commit(pattern: WalkingPattern, k: int):
+    """({side: Foothold}, committed steps): where the feet will be once the step in progress at sample k (or
+    about to start) has landed; every step when k lies past the last one."""
+    steps = pattern.timeline.steps
+    i = int(pattern.gait.step_index[k])
+    committed = steps[: max(i, 0) + 1] if i < len(steps) else steps
+    feet = {f.side: f for f in pattern.timeline.start_feet}
+    for step in committed:
+        feet[step.swing_to.side] = step.swing_to
+    return feet, committed
+
+
+#: A walk stopped early ends on a path this long (m), from between the feet it has committed to.
+STOP_PATH = 0.02
+
+
+def stop_walk(model: WalkingModel, pattern: WalkingPattern, t_stop: float) -> WalkingPattern:
+    """End ``pattern`` early, standing, with the fewest steps: spliced at ``t_stop`` (as replan_walk) onto a
+    STOP_PATH path that starts between the feet left by the step in progress and points their way.
+
+    Starting from the feet, not the CoM (which lags them), keeps every new foothold ahead of the stance
+    foot, so the stop never steps back.
+    """
+    feet, _ = _feet_after_commit(pattern, pattern.index_at(t_stop))
+    left, right = feet["left"], feet["right"]
+    middle = 0.5 * (left.position[:2] + right.position[:2])
+    yaw = float(left.yaw + 0.5 * wrap_angle(right.yaw - left.yaw))
+    return replan_walk(model, pattern, np.array([middle, middle + STOP_PATH * np.array([np.cos(yaw), np.sin(yaw)])]),
+                       t_stop)
+
+
 def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_replan: float) -> WalkingPattern:
     """Splice a walk along a new path onto ``pattern`` at ``t_replan`` without a jump.
 
@@ -284,11 +312,8 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
     t_splice = float(pattern.t[k_r])
     steps = pattern.timeline.steps
     i = int(pattern.gait.step_index[k_r])
-    feet = {f.side: f for f in pattern.timeline.start_feet}
+    feet, committed = _feet_after_commit(pattern, k_r)
     if i < len(steps):
-        committed = steps[: max(i, 0) + 1]
-        for step in committed:
-            feet[step.swing_to.side] = step.swing_to
         last = committed[-1]
         first_swing = "right" if last.swing_to.side == "left" else "left"
         new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground, first_swing=first_swing,
@@ -297,8 +322,6 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
         timeline = Timeline(committed + tail.steps, pattern.timeline.start_feet, pattern.timeline.t0, tail.duration, tail.t_end_transfer)
         footholds = pattern.footholds[: len(committed) + 2] + new[2:]
     else:
-        for step in steps:
-            feet[step.swing_to.side] = step.swing_to
         new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground,
                              start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)))
         timeline = build_timeline(new, p.gait, t_splice)
