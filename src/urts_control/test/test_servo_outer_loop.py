@@ -33,8 +33,6 @@ def test_a_sagging_servo_is_corrected_and_the_sag_shows_as_an_actuator_fault(des
         t = k * period
         r = np.array([0.2 * np.sin(t), 0.0])
         rd, rdd = np.array([0.2 * np.cos(t), 0.0]), np.array([-0.2 * np.sin(t), 0.0])
-        if k:
-            loop.advance()
         out = loop.step(q, qd, r, rd, rdd)
         c, _ = loop.correction_at(period)
         target = np.array([0.2 * np.sin(t + period), 0.0]) + c

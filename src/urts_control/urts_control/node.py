@@ -372,6 +372,12 @@ class ControllerNode(Node):
             self.get_logger().warn(f"measurement ignored: {exc.args[0]}", throttle_duration_sec=5.0)
             return None
 
+    def _joint_reference(self, t: float):
+        """((r, r', r'') at t, status mode): the latest joint reference, or the held posture at rest before one."""
+        if self.reference is None:
+            return (self.hold[1], np.zeros(12), np.zeros(12)), "hold"
+        return sample_reference(*self.reference, t), self.mode
+
     def _on_joint_measurement(self, msg: JointState, info: dict) -> None:
         started = time.perf_counter()
         state = self._joint_state(msg)
@@ -380,10 +386,7 @@ class ControllerNode(Node):
         t, q, qd = state
         if self.hold is None:
             self.hold = ("posture", q.copy())
-        if self.reference is None:
-            r, rd, rdd, mode = self.hold[1], np.zeros(12), np.zeros(12), "hold"
-        else:
-            (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
+        (r, rd, rdd), mode = self._joint_reference(t)
         integral = self._measured_integral(t, q, qd)
         out = self.controller.step(q, qd, r, rd, rdd, integral)
         self._answer(msg.header.stamp, t, BIPED_JOINT_NAMES, self._finite_command(out), info)
@@ -411,18 +414,11 @@ class ControllerNode(Node):
                 return
             self.hold = ("posture", q.copy())
             self.servo_targets = self.hold[1]
-            self.outer_loop_running = False
-        if self.reference is None:
-            (r, rd, rdd), ahead, mode = (self.hold[1], np.zeros(12), np.zeros(12)), self.hold[1], "hold"
-        else:
-            (r, rd, rdd), mode = sample_reference(*self.reference, t), self.mode
-            ahead = sample_reference(*self.reference, t + self.period)[0]
+        (r, rd, rdd), mode = self._joint_reference(t)
+        ahead = self._joint_reference(t + self.period)[0][0]
         out, target = None, ahead
         if self.outer_loop is not None and np.isfinite(np.concatenate((q, qd, r, rd, rdd))).all():
-            if self.outer_loop_running:
-                self.outer_loop.advance()
             out = self.outer_loop.step(q, qd, r, rd, rdd)
-            self.outer_loop_running = True
             target = ahead + self.outer_loop.correction_at(self.period)[0]
         if not np.isfinite(target).all():
             self.get_logger().error("non-finite measurement or reference: holding the last targets",
@@ -430,7 +426,6 @@ class ControllerNode(Node):
             target, out = self.servo_targets, None
             if self.outer_loop is not None:
                 self.outer_loop.reset()
-                self.outer_loop_running = False
         self.servo_targets = target
         self.command_pub.publish(cv.make_command(msg.header.stamp, BIPED_JOINT_NAMES, positions=target))
         self._count_missed(t, info)

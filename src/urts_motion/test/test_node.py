@@ -1,6 +1,7 @@
 """motion_planner over real DDS (loopback, its own domain): behaviour in, rolling reference out."""
 import os
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -138,37 +139,40 @@ def test_biped_turning_in_place_gets_a_stepping_reference(ros_context):
     assert last_yaw == pytest.approx(np.pi / 2, abs=0.05)  # and ending turned to the target heading
 
 
-def test_a_new_walk_waits_when_the_running_one_ends_before_the_splice_point(ros_context):
+@contextmanager
+def _planner_walking(context, path):
+    """A biped motion_planner (not spun) that has planned a walk along ``path`` from standing at t = 0."""
     from urts_interfaces.msg import BehaviorState
-    from urts_motion.node import SPLICE_LEAD_S, MotionPlanner
+    from urts_motion.node import MotionPlanner
 
-    rclpy.init(context=ros_context)
+    rclpy.init(context=context)
     try:
-        planner = MotionPlanner(context=ros_context, namespace="/team_1/biped_2")
+        planner = MotionPlanner(context=context, namespace="/team_1/biped_2")
         planner.odom = cv.make_odometry(0.0, [0.0, 0.0, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
         walk = BehaviorState(behavior=BehaviorState.WALKING, name="WALKING", supported=True,
-                             segment=cv.make_path(0.0, [[0.0, 0.0], [0.5, 0.0]]))
+                             segment=cv.make_path(0.0, path))
         planner._plan_biped(walk, cv.path_to_array(walk.segment), 0.0)
+        yield planner, walk
+        planner.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def test_a_new_walk_waits_when_the_running_one_ends_before_the_splice_point(ros_context):
+    from urts_motion.node import SPLICE_LEAD_S
+
+    with _planner_walking(ros_context, [[0.0, 0.0], [0.5, 0.0]]) as (planner, walk):
         first = planner.plan
         late = first.t[-1] - 0.5 * SPLICE_LEAD_S  # still stepping, but done before a splice could take over
         planner._plan_biped(walk, cv.path_to_array(walk.segment), late)
         assert planner.plan is first and planner.deferred is walk  # planned from standing once it has ended
-        planner.destroy_node()
-    finally:
-        rclpy.shutdown(context=ros_context)
 
 
 def test_a_turn_cuts_a_long_running_walk_short_instead_of_waiting_for_its_end(ros_context):
     from urts_interfaces.msg import BehaviorState
-    from urts_motion.node import SPLICE_LEAD_S, MotionPlanner
+    from urts_motion.node import SPLICE_LEAD_S
 
-    rclpy.init(context=ros_context)
-    try:
-        planner = MotionPlanner(context=ros_context, namespace="/team_1/biped_2")
-        planner.odom = cv.make_odometry(0.0, [0.0, 0.0, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
-        walk = BehaviorState(behavior=BehaviorState.WALKING, name="WALKING", supported=True,
-                             segment=cv.make_path(0.0, [[0.0, 0.0], [6.0, 0.0]]))
-        planner._plan_biped(walk, cv.path_to_array(walk.segment), 0.0)
+    with _planner_walking(ros_context, [[0.0, 0.0], [6.0, 0.0]]) as (planner, _):
         first = planner.plan
         turn = BehaviorState(behavior=BehaviorState.TURNING, name="TURNING", supported=True,
                              segment=cv.make_path(0.0, []), target_yaw=np.pi / 2)
@@ -178,6 +182,3 @@ def test_a_turn_cuts_a_long_running_walk_short_instead_of_waiting_for_its_end(ro
         assert stopped.t[-1] < 5.0 + SPLICE_LEAD_S + 3.0 < first.t[-1]  # a few steps, not the rest of the 6 m
         k = stopped.index_at(5.0)
         np.testing.assert_allclose(stopped.q[:k], first.q[:k])  # spliced: what was streamed stays as it was
-        planner.destroy_node()
-    finally:
-        rclpy.shutdown(context=ros_context)

@@ -232,8 +232,6 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
                 pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
             elif outer_loop is not None:
                 if i % per_control == 0:
-                    if i:
-                        outer_loop.advance()
                     qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
                     outer_loop.step(q, qd, q_ref, qd_ref, qdd_ref)
                 c, c_rate = outer_loop.correction_at((i % per_control) * dt)

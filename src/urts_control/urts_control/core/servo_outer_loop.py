@@ -54,30 +54,27 @@ class ServoOuterLoop:
         self.correction_limit = float(correction_limit)
         self.correction = np.zeros(n)
         self.correction_rate = np.zeros(n)
-        self._feedback = np.zeros(n)
-        self.last: ControlStep | None = None
+        self._feedback = None  # u_fb of the last period; None until the first step (and after a reset)
 
     def reset(self) -> None:
         self.controller.reset()
         self.correction[:] = 0.0
         self.correction_rate[:] = 0.0
-        self._feedback[:] = 0.0
-        self.last = None
+        self._feedback = None
 
     def step(self, position, velocity, reference, reference_rate, reference_acceleration) -> ControlStep:
-        """Fold in the measurement of period k; the correction then runs with this u_fb until the next call."""
-        self.last = self.controller.step(position, velocity, reference, reference_rate, reference_acceleration)
+        """Period k: move c, c' on by the period just ended, then fold in the measurement; the correction
+        then runs with this period's u_fb until the next call."""
+        if self._feedback is not None:
+            self.correction, self.correction_rate = self.correction_at(self.period)
+        out = self.controller.step(position, velocity, reference, reference_rate, reference_acceleration)
         # the realised u_fb (after the acceleration limit) is what the target gets
-        self._feedback = self.last.command - np.asarray(reference_acceleration, dtype=float)
-        return self.last
+        self._feedback = out.command - np.asarray(reference_acceleration, dtype=float)
+        return out
 
     def correction_at(self, elapsed: float) -> tuple[np.ndarray, np.ndarray]:
         """(c, c') ``elapsed`` seconds after the last step, under its constant u_fb."""
         tau = float(np.clip(elapsed, 0.0, self.period))
-        c = self.correction + self.correction_rate * tau + 0.5 * self._feedback * tau * tau
-        return np.clip(c, -self.correction_limit, self.correction_limit), self.correction_rate + self._feedback * tau
-
-    def advance(self) -> None:
-        """End of the period: c, c' move on by one period."""
-        c, rate = self.correction_at(self.period)
-        self.correction, self.correction_rate = c, rate
+        feedback = 0.0 if self._feedback is None else self._feedback
+        c = self.correction + self.correction_rate * tau + 0.5 * feedback * tau * tau
+        return np.clip(c, -self.correction_limit, self.correction_limit), self.correction_rate + feedback * tau
