@@ -11,8 +11,9 @@ from rosgraph_msgs.msg import Clock
 
 from support import RosProbe, free_domain_id  # the project's shared probe and domain ids (tests/support.py)
 from urts_common import topics
-from urts_common.conversions import make_odometry, to_time
+from urts_common.conversions import make_joint_state, make_odometry, to_time
 from urts_common.frames import quaternion_from_euler
+from urts_common.robots import BIPED_JOINT_NAMES
 
 
 def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwargs) -> "AgentWorld":
@@ -68,7 +69,14 @@ class AgentWorld(RosProbe):
         self.real_time_factor = None  # None: as fast as the nodes keep up
         qos = topics.qos_profiles()
         self.clock_pub = self.node.create_publisher(Clock, topics.CLOCK, 10)
-        self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["sensor"])
+        # as the sim publishes them: reliable odom, and a biped's joints (its motion planner stands up from them)
+        self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["lockstep"])
+        self.joints_pub = None
+        if topics.parse_namespace(namespace)[2] == "biped":
+            from sensor_msgs.msg import JointState
+
+            self.joints_pub = self.node.create_publisher(JointState, f"{namespace}/{topics.MEASUREMENT}",
+                                                         qos["lockstep"])
 
     def advance(self, seconds: float, step: float = 0.05) -> None:
         """Sim time forward; with ``real_time_factor`` set, no faster than that many sim s per wall s."""
@@ -81,6 +89,9 @@ class AgentWorld(RosProbe):
                 q = quaternion_from_euler(self.tilt, 0.0, self.yaw)
                 self.odom_pub.publish(make_odometry(self.sim_time, self.position, q, np.zeros(3), np.zeros(3),
                                                     child_frame_id=topics.base_frame(self.namespace)))
+            if self.joints_pub is not None:
+                self.joints_pub.publish(make_joint_state(self.sim_time, BIPED_JOINT_NAMES,
+                                                         position=np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)))
             if self.extra_step is not None:
                 self.extra_step(self.sim_time)
             self.executor.spin_once(timeout_sec=0.01)

@@ -17,7 +17,7 @@ area:
 physics:
   dt: 0.001              # physics step, s (1 kHz)
   control_period: 0.01   # controller period, s; a whole multiple of dt
-  watchdog: 0.5          # wall-clock s the sim waits for every controller before holding the last command
+  watchdog: 5.0          # wall-clock s the sim waits for every controller before holding the last command
   gravity: 9.81          # m/s^2
   solver_iterations: 50  # pybullet constraint-solver iterations (foot contact quality)
 

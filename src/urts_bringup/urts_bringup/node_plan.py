@@ -62,7 +62,10 @@ def plan_nodes(scenario: Scenario, scenario_file: str) -> Tuple[List[NodeSpec], 
         want.append(NodeSpec("behavior", "urts_behavior.node", ns, dict(common)))
         want.append(NodeSpec("motion_planner", "urts_motion.node", ns, dict(common)))
         if scenario.control.mode != "none":
-            want.append(NodeSpec("controller", "urts_control.node", ns, {**common, "mode": scenario.control.mode}))
+            control = {**common, "mode": scenario.control.mode}
+            if agent.kind == "biped":
+                control["reference_lockstep"] = True  # the biped's motion planner hands out final windows
+            want.append(NodeSpec("controller", "urts_control.node", ns, control))
     have = [n for n in want if module_available(n.module)]
     missing = [n.label for n in want if n not in have]
     controllers = any(n.name == "controller" for n in have)

@@ -29,6 +29,10 @@ CONTROL_MODES = ("ftc", "baseline", "none")
 #: How a biped's joints are driven (docs/sim.md): servo = the controller sends joint position targets that
 #: position servos track at the physics rate; torque = it sends joint torques held over the control period.
 BIPED_ACTUATIONS = ("servo", "torque")
+#: Wall s the lockstep waits for a controller before it holds the last command. Long enough for a biped's
+#: motion planner to plan a long walk under load (the controller waits for its reference, the sim for the
+#: controller: urts_motion.core.walk_sequencer); a controller that is gone for good stalls the run either way.
+WATCHDOG_S = 5.0
 #: Closest two spawn points may be (m): a biped's foot span plus margin.
 MIN_SPAWN_SEPARATION = 0.6
 
@@ -402,7 +406,7 @@ def _physics(r: _Reader, top: dict) -> Physics:
     if node is not None and abs(period / dt - round(period / dt)) > 1e-6:
         r.problem("physics.control_period", f"must be a whole multiple of physics.dt ({dt})")
     return Physics(dt=dt, control_period=period,
-                   watchdog_s=r.number(node, "watchdog", "physics", default=0.5, positive=True) or 0.5,
+                   watchdog_s=r.number(node, "watchdog", "physics", default=WATCHDOG_S, positive=True) or WATCHDOG_S,
                    gravity=r.number(node, "gravity", "physics", default=9.81, positive=True) or 9.81,
                    solver_iterations=r.integer(node, "solver_iterations", "physics", default=50, minimum=1) or 50)
 

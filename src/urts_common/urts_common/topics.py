@@ -85,6 +85,8 @@ def qos_profiles():
       lost message costs a watchdog period, and the sim's odom and contact (the
       biped controller's stabilizer answers t_k only with both of t_k).
     * ``events``: reliable, keep-last 50 -- detections, status and plans.
+    * ``decisions``: ``latched`` with a reader queue of 10 -- the motion planner's behaviour input: every
+      decision in order even while it plans, the latest one to a late joiner.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -97,4 +99,5 @@ def qos_profiles():
         "sensor": make(5, ReliabilityPolicy.BEST_EFFORT),
         "lockstep": make(10, ReliabilityPolicy.RELIABLE),
         "events": make(50, ReliabilityPolicy.RELIABLE),
+        "decisions": make(10, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
     }

@@ -413,3 +413,41 @@ def test_servo_biped_node_stabilizes_the_reference_from_odom_and_contact_of_the_
         sim.close()
         out = stop(proc)
     assert "through the balance stabilizer" in out, out
+
+
+def test_servo_biped_node_in_reference_lockstep_answers_t_k_only_once_the_reference_reaches_t_k_plus_t(setup, tmp_path):
+    """reference_lockstep:=true: no answer to t_k (at start-up included) until the latest reference reaches
+    t_k + T; the reference that arrives then is answered at once, and the targets are sampled from it."""
+    _, env = setup
+    scenario = tmp_path / "servo.yaml"
+    scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
+    domain_id = free_domain_id()
+    proc = start_controller(scenario, env, domain_id, namespace=BIPED, servo_outer_loop="false", stabilizer="false",
+                            reference_lockstep="true")
+    sim = FakeBipedSim(domain_id)
+    posture = np.linspace(-0.3, 0.6, 12)
+    try:
+        assert sim.wait_for_controller(30), f"controller never showed up: {proc.poll()}"
+        sim.spin_until(lambda: False, 0.5)  # matched both ways
+        measurement = cv.make_joint_state(cv.to_time(0.0), BIPED_JOINT_NAMES, position=posture, velocity=np.zeros(12))
+        sim.measurement_pub.publish(measurement)
+        assert not sim.spin_until(lambda: 0 in sim.commands, 1.0), "answered t_0 without a reference"
+
+        def window(t0, t1, value):
+            times = np.arange(t0, t1 + 1e-9, 0.005)
+            q = np.tile(posture + value, (len(times), 1))
+            return cv.make_joint_trajectory(cv.to_time(t0), BIPED_JOINT_NAMES, times, q, 0 * q, 0 * q)
+
+        sim.reference_pub.publish(window(0.0, 0.005, 0.1))  # short of t_0 + T
+        assert not sim.spin_until(lambda: 0 in sim.commands, 1.0), "answered t_0 with a reference short of t_0 + T"
+        sim.reference_pub.publish(window(0.0, 0.03, 0.2))
+        assert sim.spin_until(lambda: 0 in sim.commands, 5.0), "no answer once the reference reached t_0 + T"
+        np.testing.assert_allclose(sim.commands[0].positions, posture + 0.2, atol=1e-9)
+        for k in (1, 2):
+            np.testing.assert_allclose(sim.exchange(k, posture).positions, posture + 0.2, atol=1e-9)
+        sim.measurement_pub.publish(cv.make_joint_state(cv.to_time(0.03), BIPED_JOINT_NAMES, position=posture,
+                                                        velocity=np.zeros(12)))
+        assert not sim.spin_until(lambda: 3 * PERIOD_NS in sim.commands, 1.0), "answered past the reference's end"
+    finally:
+        sim.close()
+        stop(proc)

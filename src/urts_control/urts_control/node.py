@@ -127,6 +127,10 @@ PARAMETERS = {
     "stabilizer": (True, "servo-actuated biped: balance stabilizer (urts_motion.core.stabilizer: DCM tracking with "
                          "ZMP feedback on the stance ankle) on the reference, from the measured joints, pelvis "
                          "attitude (odom) and centre of pressure (contact)", {}),
+    "reference_lockstep": (False, "servo-actuated biped: answer t_k only once the latest reference reaches t_k + T. "
+                                  "With a motion planner whose windows are final (urts_motion.core.walk_sequencer; "
+                                  "the launcher sets this) the sim never runs past a reference still being planned",
+                           {}),
     "integral_source": ("velocity", "the int x row of eq. (9): velocity (twice-integrated velocity measurement, "
                                     "independent of position-sensor faults) | position (integrated measured position, "
                                     "a constant position bias is then only seen while it changes)", {}),
@@ -274,6 +278,8 @@ class ControllerNode(Node):
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
         self.outer_loop = None     # servo actuation: the FTC over the joint servos (core.servo_outer_loop)
         self.balance = None        # servo actuation: the balance stabilizer on the reference (urts_motion)
+        self.reference_lockstep = self.servo and values["reference_lockstep"]
+        self.waiting = None        # reference lockstep: the inputs of a period the reference does not reach yet
         if self.servo:
             self._servo_inputs(agent.params, values["stabilizer"], qos)
         if self.servo and not values["servo_outer_loop"]:
@@ -338,9 +344,21 @@ class ControllerNode(Node):
 
     def _on_servo_input(self, stream: str, msg, info) -> None:
         inputs = self.servo_sync.add(stream, cv.stamp_ns(msg.header.stamp), (msg, info))
-        if inputs is not None:
-            self._on_servo_measurement(*inputs["joints"], inputs.get("odom", (None,))[0],
-                                       inputs.get("contact", (None,))[0])
+        if inputs is None:
+            return
+        self.waiting = inputs
+        self._answer_when_referenced()
+
+    def _answer_when_referenced(self) -> None:
+        """Answer the waiting period, unless the reference lockstep wants a reference that reaches t_k + T."""
+        if self.waiting is None:
+            return
+        if self.reference_lockstep:
+            t = cv.stamp_ns(self.waiting["joints"][0].header.stamp) * 1e-9
+            if self.reference is None or self.reference[0][-1] < t + self.period - 1e-9:
+                return
+        inputs, self.waiting = self.waiting, None
+        self._on_servo_measurement(*inputs["joints"], inputs.get("odom", (None,))[0], inputs.get("contact", (None,))[0])
 
     # ---------------------------------------------------------- references
 
@@ -365,6 +383,8 @@ class ControllerNode(Node):
             return
         times, q, qd, qdd = cv.joint_trajectory_to_arrays(msg)
         self.reference = (times, q[:, order], qd[:, order], qdd[:, order])
+        if self.servo:
+            self._answer_when_referenced()
 
     # ---------------------------------------------------------- measurements -> command
 

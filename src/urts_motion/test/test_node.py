@@ -1,7 +1,6 @@
 """motion_planner over real DDS (loopback, its own domain): behaviour in, rolling reference out."""
 import os
 import time
-from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -15,6 +14,7 @@ from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.frames import euler_from_quaternion  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
+from urts_interfaces.msg import BehaviorState  # noqa: E402
 
 
 @pytest.fixture
@@ -64,19 +64,102 @@ def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0
         rclpy.shutdown(context=context)
 
 
-def test_biped_streams_a_rolling_joint_reference(ros_context):
+def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0, seed=0):
+    """A biped motion_planner in a fake lockstep: joints and odometry of t_k go out, and t_k+1 only once the latest
+    reference reaches t_k+1 (as the controller's reference_lockstep holds the sim). ``decisions``: (stamp,
+    BehaviorState), each published once the clock reaches its stamp, ``jitter_s`` of random wall sleep before each
+    period. Returns what the probe got and the last stamp."""
+    from rclpy.executors import SingleThreadedExecutor
+    from sensor_msgs.msg import JointState
+
+    from urts_motion.node import MotionPlanner
+
+    rng = np.random.default_rng(seed)
+    rclpy.init(context=context)
+    try:
+        planner = MotionPlanner(context=context, namespace="/team_1/biped_2")
+        probe = rclpy.create_node("probe", namespace="/team_1/biped_2", context=context)
+        got = {"reference": [], "footsteps": []}
+        qos = topics.qos_profiles()
+        probe.create_subscription(JointTrajectory, topics.REFERENCE, got["reference"].append, qos["lockstep"])
+        probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
+        behavior_pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])
+        odom_pub = probe.create_publisher(Odometry, topics.ODOM, qos["lockstep"])
+        joints_pub = probe.create_publisher(JointState, topics.MEASUREMENT, qos["lockstep"])
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(planner)
+        executor.add_node(probe)
+        deadline = time.monotonic() + 60.0
+        while (behavior_pub.get_subscription_count() == 0 or odom_pub.get_subscription_count() == 0) \
+                and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        queue = sorted(decisions, key=lambda d: d[0])
+        k, sent = 0, -1
+        crouch = np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)
+        while k * 0.01 <= until + 1e-9 and time.monotonic() < deadline:
+            t = k * 0.01
+            if sent < k:
+                while queue and queue[0][0] <= t + 1e-9:
+                    stamp, msg = queue.pop(0)
+                    msg.header.stamp = cv.make_header(stamp, "map").stamp
+                    behavior_pub.publish(msg)
+                if jitter_s:
+                    time.sleep(rng.uniform(0.0, jitter_s))
+                joints_pub.publish(cv.make_joint_state(t, BIPED_JOINT_NAMES, position=crouch))
+                odom_pub.publish(cv.make_odometry(t, [*position, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3)))
+                sent = k
+            executor.spin_once(timeout_sec=0.05)
+            if got["reference"] and got["reference"][-1].points and \
+                    cv.joint_trajectory_to_arrays(got["reference"][-1])[0][-1] >= t + 0.01 - 1e-9:
+                k += 1
+        executor.shutdown()
+        planner.destroy_node()
+        probe.destroy_node()
+        return got, k * 0.01
+    finally:
+        rclpy.shutdown(context=context)
+
+
+def _walk(points, behavior=None, target_yaw=0.0):
     from urts_interfaces.msg import BehaviorState
 
-    got = _run(ros_context, "/team_1/biped_2", BehaviorState.WALKING, [[0.0, 0.0], [0.5, 0.0]], JointTrajectory,
-               lambda g: len(g["reference"]) >= 3 and g["footsteps"])
-    assert len(got["reference"]) >= 3
+    return BehaviorState(behavior=BehaviorState.WALKING if behavior is None else behavior, name="test", supported=True,
+                         segment=cv.make_path(0.0, points), target_yaw=target_yaw)
+
+
+def _samples(references):
+    """{5 ms grid index: q} over every window; asserts that no sample changed once it was sent."""
+    seen = {}
+    for msg in references:
+        times, q, _, _ = cv.joint_trajectory_to_arrays(msg)
+        for t, row in zip(times, q):
+            key = int(round(t / 0.005))
+            assert key not in seen or np.array_equal(seen[key], row), f"the reference at {t:.3f} s changed"
+            seen[key] = row
+    return seen
+
+
+def test_biped_streams_final_windows_of_a_walk_in_lockstep(ros_context):
+    got, reached = _lockstep_biped(ros_context, [(0.3, _walk([[0.0, 0.0], [0.5, 0.0]]))], until=3.0)
+    assert reached >= 3.0, "the lockstep stalled: the reference did not keep ahead of the clock"
     msg = got["reference"][-1]
     times, q, qd, qdd = cv.joint_trajectory_to_arrays(msg)
     assert list(msg.joint_names) == list(BIPED_JOINT_NAMES)
     assert q.shape[1] == 12 and qd.shape == q.shape and qdd.shape == q.shape
-    assert 1.4 <= times[-1] - times[0] <= 1.6  # a window (the biped default), not the whole walk
-    assert np.all(np.diff(times) > 0)
+    assert times[-1] - times[0] <= 0.31  # a window, not the whole walk
+    first = cv.joint_trajectory_to_arrays(got["reference"][0])[1][0]
+    np.testing.assert_allclose(first, np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2))  # the stand-up starts crouched
+    _samples(got["reference"])
     assert len(got["footsteps"][-1].poses) >= 4
+
+
+def test_biped_reference_is_the_same_however_late_the_inputs_come(ros_context):
+    decisions = lambda: [(0.5, _walk([[0.0, 0.0], [0.6, 0.2]])), (2.2, _walk([[0.2, 0.0], [0.9, -0.3]]))]  # noqa: E731
+    prompt, _ = _lockstep_biped(ros_context, decisions(), until=4.0)
+    os.environ["ROS_DOMAIN_ID"] = str(free_domain_id())
+    slow, _ = _lockstep_biped(rclpy.context.Context(), decisions(), until=4.0, jitter_s=0.02, seed=3)
+    a, b = _samples(prompt["reference"]), _samples(slow["reference"])
+    assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
 
 
 def test_uav_streams_a_flying_reference(ros_context):
@@ -129,56 +212,10 @@ def test_uav_yaw_stays_on_one_branch_after_a_look_around(ros_context):
 def test_biped_turning_in_place_gets_a_stepping_reference(ros_context):
     from urts_interfaces.msg import BehaviorState
 
-    msg_points = []  # TURNING carries no path, only the heading to turn to
-    got = _run(ros_context, "/team_1/biped_2", BehaviorState.TURNING, msg_points, JointTrajectory,
-               lambda g: len(g["reference"]) >= 2 and g["footsteps"], position=(1.0, 1.0, 0.3), target_yaw=np.pi / 2)
+    turn = _walk([], BehaviorState.TURNING, target_yaw=np.pi / 2)  # TURNING carries no path, only the heading
+    got, _ = _lockstep_biped(ros_context, [(1.0, turn)], until=1.8, position=(1.0, 1.0))
     footsteps = got["footsteps"][-1]
     feet = cv.path_to_array(footsteps)
     assert len(feet) >= 6 and np.abs(feet[:, :2] - [1.0, 1.0]).max() < 0.2  # stepping on the spot
     last_yaw = euler_from_quaternion(cv.quaternion_to_array(footsteps.poses[-1].pose.orientation))[2]
     assert last_yaw == pytest.approx(np.pi / 2, abs=0.05)  # and ending turned to the target heading
-
-
-@contextmanager
-def _planner_walking(context, path):
-    """A biped motion_planner (not spun) that has planned a walk along ``path`` from standing at t = 0."""
-    from urts_interfaces.msg import BehaviorState
-    from urts_motion.node import MotionPlanner
-
-    rclpy.init(context=context)
-    try:
-        planner = MotionPlanner(context=context, namespace="/team_1/biped_2")
-        planner.odom = cv.make_odometry(0.0, [0.0, 0.0, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
-        walk = BehaviorState(behavior=BehaviorState.WALKING, name="WALKING", supported=True,
-                             segment=cv.make_path(0.0, path))
-        planner._plan_biped(walk, cv.path_to_array(walk.segment), 0.0)
-        yield planner, walk
-        planner.destroy_node()
-    finally:
-        rclpy.shutdown(context=context)
-
-
-def test_a_new_walk_waits_when_the_running_one_ends_before_the_splice_point(ros_context):
-    from urts_motion.node import SPLICE_LEAD_S
-
-    with _planner_walking(ros_context, [[0.0, 0.0], [0.5, 0.0]]) as (planner, walk):
-        first = planner.plan
-        late = first.t[-1] - 0.5 * SPLICE_LEAD_S  # still stepping, but done before a splice could take over
-        planner._plan_biped(walk, cv.path_to_array(walk.segment), late)
-        assert planner.plan is first and planner.deferred is walk  # planned from standing once it has ended
-
-
-def test_a_turn_cuts_a_long_running_walk_short_instead_of_waiting_for_its_end(ros_context):
-    from urts_interfaces.msg import BehaviorState
-    from urts_motion.node import SPLICE_LEAD_S
-
-    with _planner_walking(ros_context, [[0.0, 0.0], [6.0, 0.0]]) as (planner, _):
-        first = planner.plan
-        turn = BehaviorState(behavior=BehaviorState.TURNING, name="TURNING", supported=True,
-                             segment=cv.make_path(0.0, []), target_yaw=np.pi / 2)
-        planner._plan_biped(turn, [], 5.0)
-        stopped = planner.plan
-        assert planner.deferred is turn and not planner.plan_is_turn  # the turn itself starts from standing
-        assert stopped.t[-1] < 5.0 + SPLICE_LEAD_S + 3.0 < first.t[-1]  # a few steps, not the rest of the 6 m
-        k = stopped.index_at(5.0)
-        np.testing.assert_allclose(stopped.q[:k], first.q[:k])  # spliced: what was streamed stays as it was

@@ -90,9 +90,18 @@ class WalkingModel:
         self.com_gain = float((self.mass.com(shifted[None], np.eye(3)[None], ik_shifted.q)[0, 0] - com[0]) / 1e-4)
         #: CoM minus pelvis position when standing, the start of the pelvis iteration.
         self.com_offset = com - pelvis
+        #: The joints of a standing walk (the CoM over the middle of the soles), where every pattern starts and ends.
+        self.standing_q = self._standing_posture(left, right)
         self.gains: PreviewGains = preview_gains(
             PreviewParams(self.com_height, params.dt, params.preview_horizon, params.q_error, params.q_state, params.r_input)
         )
+
+    def _standing_posture(self, left: Foothold, right: Foothold) -> np.ndarray:
+        middle = 0.5 * (sole_centre(left, self.robot) + sole_centre(right, self.robot))
+        ankle = {"left": _ankles(left, self.robot), "right": _ankles(right, self.robot)}
+        rotation = {"left": left.rotation[None], "right": right.rotation[None]}
+        _, ik, _ = self.body_from_com(middle[None, :2], np.zeros(1), np.zeros(1), ankle, rotation, links_wanted=False)
+        return ik.q[0]
 
     def _ik(self, pelvis_pos, pelvis_yaw, ankle, foot_rot) -> IKSolution:
         return biped_ik(self.robot, pelvis_pos, rot_z(pelvis_yaw), ankle["left"], foot_rot["left"], ankle["right"], foot_rot["right"])

@@ -1,0 +1,105 @@
+"""core.walk_sequencer: final windows, take-over times from the decisions' stamps, deferral, late decisions."""
+import numpy as np
+import pytest
+
+from urts_motion.core.walk_sequencer import TURN, WALK, Decision, SequencerParams, WalkSequencer, stand_up
+from urts_motion.core.walking import WalkingModel
+
+PERIOD = 0.01  # the control period: odometry stamps
+CROUCH = np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)  # the sim's spawn posture
+
+
+@pytest.fixture(scope="module")
+def model():
+    return WalkingModel()
+
+
+def run(model, decisions, until, arrive_after=0.0, params=SequencerParams()):
+    """Step a lockstep: odometry every period at a standing pose, each decision handed in ``arrive_after`` s (sim)
+    after its stamp, and the sim advances only while the latest window reaches t + PERIOD (as the controller node's
+    reference_lockstep). Returns (sequencer, windows, logs)."""
+    logs = []
+    seq = WalkSequencer(model, params, lambda level, text: logs.append((level, text)))
+    seq.start(0.0, CROUCH)
+    windows, queue = [], sorted(decisions, key=lambda d: d.stamp)
+    for k in range(int(round(until / PERIOD)) + 1):
+        t = k * PERIOD
+        while queue and queue[0].stamp + arrive_after <= t + 1e-9:
+            seq.decide(queue.pop(0))
+        seq.add_odometry(t, [0.0, 0.0], 0.0)
+        window = seq.window(t)
+        if window is not None:
+            windows.append(window)
+        assert windows and windows[-1].t[-1] >= t + PERIOD - 1e-9, f"the reference does not reach {t + PERIOD:.2f} s"
+    return seq, windows, logs
+
+
+def samples(windows):
+    """{time (5 ms grid index): q} over every window, checking that windows agree where they overlap."""
+    seen = {}
+    for w in windows:
+        for t, q in zip(w.t, w.q):
+            key = int(round(t / 0.005))
+            if key in seen:
+                assert np.allclose(seen[key], q, atol=1e-12), f"the sample at {t:.3f} s changed after it was handed out"
+            seen[key] = q
+    return seen
+
+
+def test_stand_up_blends_from_the_measured_posture_to_the_walking_posture_at_rest(model):
+    p = stand_up(CROUCH, model.standing_q, 2.0, 1.0, 0.005)
+    assert p.t[0] == 2.0 and p.t[-1] == pytest.approx(3.0)
+    assert np.allclose(p.q[0], CROUCH) and np.allclose(p.q[-1], model.standing_q)
+    assert np.allclose(p.qd[[0, -1]], 0.0) and np.allclose(p.qdd[[0, -1]], 0.0)
+    assert np.allclose(np.gradient(p.q, 0.005, axis=0)[5:-5], p.qd[5:-5], atol=1e-3)
+
+
+def test_a_walk_takes_over_at_its_stamp_plus_the_lead_and_windows_are_never_changed(model):
+    path = np.array([[0.0, 0.0], [0.8, 0.0]])
+    splice = np.array([[0.0, 0.0], [0.5, 0.3]])
+    seq, windows, logs = run(model, [Decision(1.2, WALK, path, name="walk"), Decision(3.3, WALK, splice, name="turn left")],
+                             until=6.0)
+    got = samples(windows)
+    lead = SequencerParams().decision_lead
+    plans = [text for level, text in logs if text.startswith("walk of")]
+    assert len(plans) == 2 and "from standing" in plans[0] and f"spliced at {3.3 + lead:.2f} s" in plans[1]
+    assert seq.plan.t[0] == pytest.approx(1.2 + lead)
+    assert np.allclose(got[int(round(1.0 / 0.005))], model.standing_q, atol=1e-9)  # stood up by 1 s
+    assert max(got) * 0.005 >= 6.0
+    assert not [text for level, text in logs if level != "info"]
+
+
+def test_the_reference_depends_on_the_stamps_not_on_when_the_decisions_arrive(model):
+    decisions = [Decision(0.5, WALK, np.array([[0.0, 0.0], [0.6, 0.2]]), name="a"),
+                 Decision(2.6, WALK, np.array([[0.2, 0.0], [0.9, -0.2]]), name="b")]
+    prompt = samples(run(model, decisions, until=5.0)[1])
+    slow = samples(run(model, decisions, until=5.0, arrive_after=0.15)[1])  # within decision_lead - window
+    assert prompt.keys() == slow.keys()
+    assert max(np.abs(prompt[k] - slow[k]).max() for k in prompt) == 0.0
+
+
+def test_a_late_decision_is_reported_and_taken_over_where_the_reference_ends(model):
+    seq, windows, logs = run(model, [Decision(1.0, WALK, np.array([[0.0, 0.0], [0.5, 0.0]]), name="late")], until=3.0,
+                             arrive_after=0.4)
+    samples(windows)  # still final
+    warnings = [text for level, text in logs if level == "warn"]
+    assert len(warnings) == 1 and "no longer reproducible" in warnings[0]
+    assert seq.plan.t[0] > 1.0 + SequencerParams().decision_lead
+
+
+def test_a_turn_stops_the_running_walk_and_starts_from_standing_at_its_end(model):
+    walk = Decision(0.5, WALK, np.array([[0.0, 0.0], [3.0, 0.0]]), name="walk")
+    turn = Decision(3.0, TURN, np.zeros((0, 2)), target_yaw=1.2, name="turn")
+    seq, windows, logs = run(model, [walk, turn], until=9.0)
+    samples(windows)
+    texts = [text for _, text in logs]
+    stopped = [t for t in texts if "stopped" in t]
+    assert len(stopped) == 1 and "walk stopped at 3.50 s" in stopped[0]
+    assert "from standing" in texts[-1] and seq.plan.path.length < 0.1  # the turn's 5 cm path
+    feet_yaw = [f.yaw for f in seq.plan.footholds]
+    assert feet_yaw[-1] == pytest.approx(1.2, abs=0.05)
+
+
+def test_a_lead_shorter_than_the_window_is_refused():
+    with pytest.raises(ValueError, match="decision_lead"):
+        SequencerParams(window=0.5, decision_lead=0.4)

@@ -1,0 +1,334 @@
+"""The biped's reference over time: which walk runs when, and the rolling window that is streamed of it.
+
+The behaviour layer decides (walk this segment, turn to that heading) at its
+own sim time; the walking pattern (core.walking) turns each decision into
+joints over time. This module sequences the decisions and makes the stream
+*final*: a window of reference, once handed out, is never changed by a later
+plan. Together with a controller that answers period t_k only when its latest
+window reaches t_k + T (the controller node's ``reference_lockstep``), the
+simulation never runs past a reference that is still being planned, however
+long planning takes in wall time, and the reference depends only on the
+decisions, their stamps and the measured state at those stamps:
+
+* A decision stamped t_d takes over at t_d + ``decision_lead``. Windows reach
+  at most ``window`` past the latest odometry, and ``decision_lead`` exceeds
+  ``window``, so a decision that arrives while the clock is less than
+  ``decision_lead - window`` past its stamp is never late. A late one (the
+  clock already past that) takes over at the end of the committed stream and
+  is reported: it stays safe, though no longer reproducible.
+* A walk from standing starts from the feet at the odometry of t_d (the latest
+  odometry at or before t_d, once odometry of t_d or later has arrived).
+* A turn, or a walk after a turn, waits for the running pattern to end (a
+  running walk is first cut short by core.walking.stop_walk) and then plans
+  from standing at that end, taking over ``handover_lead`` later.
+* The first reference is a stand-up from the first measured posture to the
+  walking posture, so the robot starts every walk from the posture the
+  pattern assumes (the sim spawns it in a lower crouch).
+
+Windows stop ``commit_margin`` short of the next take-over: a splice
+recomputes q', q'' of the two samples before it (central differences).
+"""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable, Deque, List, Optional, Tuple
+
+import numpy as np
+
+from .footsteps import FootstepErrorCode, FootstepPlanningError
+from .gait import smoothstep5
+from .walking import WalkingModel, WalkingPattern, plan_walk, replan_walk, standing_feet, stop_walk
+
+WALK, TURN, POSTURE = "walk", "turn", "posture"
+
+
+@dataclass(frozen=True)
+class SequencerParams:
+    """Timing of the sequenced reference (sim s)."""
+
+    window: float = field(default=0.3, metadata={"doc": "Reference handed out past the latest odometry, final once "
+                                                        "handed out, sim s"})
+    publish_every: float = field(default=0.1, metadata={"doc": "A new window once the stream can grow this much "
+                                                               "(or reaches a take-over), sim s"})
+    decision_lead: float = field(default=0.5, metadata={"doc": "From a behaviour's stamp to its plan taking over, "
+                                                               "sim s; more than window + commit_margin"})
+    handover_lead: float = field(default=0.05, metadata={"doc": "From the end of a pattern to the plan that waited "
+                                                                "for it taking over, sim s"})
+    commit_margin: float = 0.02  # windows end this far before a take-over (a splice recomputes q', q'' before it)
+    splice_margin: float = field(default=0.3, metadata={"doc": "A walk spliced less than this before the running "
+                                                               "pattern's end waits for the end, sim s"})
+    turn_path: float = field(default=0.05, metadata={"doc": "A turn in place steps onto a path this long in the "
+                                                           "target heading, m"})
+    stand_up: float = field(default=1.0, metadata={"doc": "From the first measured posture to the walking posture, "
+                                                         "sim s"})
+
+    def __post_init__(self):
+        if not self.decision_lead > self.window + self.commit_margin:
+            raise ValueError(f"decision_lead ({self.decision_lead} s) must exceed window + commit_margin "
+                             f"({self.window + self.commit_margin} s): a decision would be late on arrival")
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A behaviour-layer decision: walk along ``points`` (N, 2), or turn in place to ``target_yaw``."""
+
+    stamp: float
+    kind: str
+    points: np.ndarray
+    target_yaw: float = 0.0
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Posture:
+    """A joint reference that is not a walk (the stand-up): samples t, q, q', q''."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+@dataclass(frozen=True)
+class Window:
+    """Joint reference samples (t, q, q', q'') handed out; final."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+
+
+@dataclass
+class _Pending:
+    decision: Decision
+    effect: float  # when its plan takes over
+    decided_at: float  # the state it plans from: odometry at this time
+    deferred: bool = False
+
+
+def stand_up(q_from, q_to, t0: float, duration: float, dt: float) -> Posture:
+    """A quintic blend (zero rate and acceleration at both ends) from ``q_from`` to ``q_to``."""
+    t = t0 + dt * np.arange(int(round(duration / dt)) + 1)
+    tau = (t - t0) / duration
+    s, ds, dds = smoothstep5(tau), _smoothstep5_rate(tau) / duration, _smoothstep5_acc(tau) / duration**2
+    delta = np.asarray(q_to, float) - np.asarray(q_from, float)
+    return Posture(t, q_from + s[:, None] * delta, ds[:, None] * delta, dds[:, None] * delta)
+
+
+def _smoothstep5_rate(tau):
+    return 30 * tau**2 * (1 - tau) ** 2
+
+
+def _smoothstep5_acc(tau):
+    return 60 * tau * (1 - tau) * (1 - 2 * tau)
+
+
+class WalkSequencer:
+    """Decisions and odometry in, final reference windows out (see the module docstring).
+
+    ``log(level, text)`` gets one line per plan, deferral, failure and late decision.
+    """
+
+    def __init__(self, model: WalkingModel, params: SequencerParams = SequencerParams(),
+                 log: Callable[[str, str], None] = lambda level, text: None):
+        self.model = model
+        self.params = params
+        self.log = log
+        #: References in time order (Posture or WalkingPattern, absolute times); each runs until the next starts.
+        self.segments: List = []
+        self.plan_kind = None  # of the last segment: WALK, TURN or POSTURE
+        self.committed_end = -np.inf
+        self.last_effect = -np.inf
+        self.pending: Deque[_Pending] = deque()
+        self.odometry: Deque[Tuple[float, np.ndarray, float]] = deque(maxlen=400)
+        self.new_plans: List[WalkingPattern] = []  # planned since the last take_new_plans()
+
+    # ------------------------------------------------------------------ inputs
+    def start(self, t: float, q_measured) -> None:
+        """Stand up from the first measured posture (call once, with the measurement of the first period)."""
+        if not self.segments:
+            self.segments.append(stand_up(np.asarray(q_measured, float), self.model.standing_q, t,
+                                          self.params.stand_up, self.model.params.dt))
+            self.plan_kind = POSTURE
+
+    def add_odometry(self, t: float, position_xy, yaw: float) -> None:
+        self.odometry.append((t, np.asarray(position_xy, float)[:2], float(yaw)))
+        self._process()
+
+    def decide(self, decision: Decision) -> None:
+        """Queue a decision; it takes over ``decision_lead`` after its stamp (or, late, at the committed end)."""
+        effect = self._on_grid(decision.stamp + self.params.decision_lead)
+        floor = self._on_grid(self.committed_end + self.params.commit_margin)
+        if effect < floor:
+            self.log("warn", f"{decision.name}: decided at {decision.stamp:.3f} s, received after the reference was "
+                             f"committed to {self.committed_end:.3f} s: it takes over at {floor:.3f} s instead of "
+                             f"{effect:.3f} s (this run is no longer reproducible)")
+            effect = floor
+        self.pending.append(_Pending(decision, effect, decision.stamp))
+        self._process()
+
+    # ------------------------------------------------------------------ output
+    def window(self, t: float) -> Optional[Window]:
+        """The reference from ``t`` (the latest odometry) on, or None when the committed stream need not grow."""
+        if self.plan is None:
+            return None
+        end = t + self.params.window
+        if self.pending:
+            end = min(end, self.pending[0].effect - self.params.commit_margin)
+        if end <= self.committed_end + 1e-9:
+            return None
+        limited = bool(self.pending) and end < t + self.params.window
+        if end - self.committed_end < self.params.publish_every - 1e-9 and not limited and np.isfinite(self.committed_end):
+            return None
+        window = self._samples(t, end)
+        self.committed_end = max(self.committed_end, float(window.t[-1]))
+        return window
+
+    @property
+    def plan(self):
+        """The latest reference (None before start())."""
+        return self.segments[-1] if self.segments else None
+
+    def take_new_plans(self) -> List[WalkingPattern]:
+        plans, self.new_plans = self.new_plans, []
+        return plans
+
+    # ------------------------------------------------------------------ internals
+    def _on_grid(self, t: float) -> float:
+        dt = self.model.params.dt
+        return float(np.ceil(t / dt - 1e-6) * dt)
+
+    def _samples(self, t: float, end: float) -> Window:
+        """The reference on [t, end]: each segment until the next one starts."""
+        while len(self.segments) > 1 and self.segments[1].t[0] <= t:
+            self.segments.pop(0)
+        pieces = []
+        for i, ref in enumerate(self.segments):
+            a = max(t, float(ref.t[0])) if i else t
+            b = end if i + 1 == len(self.segments) else \
+                min(end, float(self.segments[i + 1].t[0]) - 0.5 * self.model.params.dt)
+            if a <= b:
+                pieces.append(_piece(ref, a, b, self.model.params.dt, b == end))
+        return Window(*(np.concatenate([piece[j] for piece in pieces]) for j in range(4)))
+
+    def _odometry_at(self, t: float):
+        """(xy, yaw) of the latest odometry at or before ``t``, or None until odometry of ``t`` or later is in."""
+        if not self.odometry or self.odometry[-1][0] < t - 1e-9:
+            return None
+        before = [o for o in self.odometry if o[0] <= t + 1e-9]
+        return (before[-1] if before else self.odometry[0])[1:]
+
+    def _process(self) -> None:
+        while self.pending:
+            item = self.pending[0]
+            # take-overs keep the decisions' order: one never starts before the one decided before it
+            item.effect = max(item.effect, self.last_effect)
+            if not self._running(item.effect) and self._odometry_at(item.decided_at) is None:
+                return  # from standing: the sim reaches decided_at before this take-over (windows stop short of it)
+            self.pending.popleft()
+            self.last_effect = item.effect
+            try:
+                self._apply(item)
+            except (RuntimeError, ValueError) as exc:
+                self.log("error", f"no motion for behaviour {item.decision.name!r}: {exc} (decided at "
+                                  f"{item.decided_at:.3f} s, robot at {self._pose_text(item.decided_at)}; segment "
+                                  f"{np.round(item.decision.points, 3).tolist()})")
+
+    def _pose_text(self, t: float) -> str:
+        pose = self._odometry_at(t) or (self.odometry[-1][1:] if self.odometry else None)
+        return "unknown" if pose is None else f"{np.round(pose[0], 3).tolist()}, yaw {pose[1]:.3f}"
+
+    def _running(self, effect: float) -> bool:
+        return self.plan is not None and effect < float(self.plan.t[-1])
+
+    def _ends_soon(self, effect: float) -> bool:
+        return effect + self.params.splice_margin >= float(self.plan.t[-1])
+
+    def _must_wait(self, item: _Pending) -> bool:
+        """A turn, anything during a turn or the stand-up, and a walk whose splice would fall in the running
+        pattern's last ``splice_margin``, start from standing once the running pattern has ended: spliced onto the
+        last steps of a walk, the 5 cm turning path made the pattern step across itself (integrated run)."""
+        if not self._running(item.effect):
+            return False
+        return item.decision.kind == TURN or self.plan_kind != WALK or self._ends_soon(item.effect)
+
+    def _defer(self, item: _Pending) -> None:
+        end = float(self.plan.t[-1])
+        self.pending.appendleft(_Pending(item.decision, self._on_grid(end + self.params.handover_lead), end, True))
+
+    def _stop(self, effect: float) -> None:
+        self.segments[-1] = stop_walk(self.model, self.plan, effect)
+        self.new_plans.append(self.plan)
+
+    def _apply(self, item: _Pending) -> None:
+        d = item.decision
+        if self._must_wait(item):
+            if d.kind == TURN and self.plan_kind == WALK and not self._ends_soon(item.effect):
+                self._stop(item.effect)  # a turn waits for the walk to end: end it in a few steps
+                self.log("info", f"{d.name}: walk stopped at {item.effect:.2f} s for a turn, standing at "
+                                 f"{self.plan.t[-1]:.2f} s")
+            self._defer(item)
+            return
+        if self._running(item.effect):  # a walk spliced onto the running walk
+            try:
+                self.segments[-1] = replan_walk(self.model, self.plan, d.points, item.effect)
+                self._planned(WALK, f"spliced at {item.effect:.2f} s")
+            except FootstepPlanningError as exc:
+                if exc.code != FootstepErrorCode.NO_SAFE_FOOTHOLD:
+                    raise
+                # The running pattern's feet are farther from the new path than a step absorbs (the robot has
+                # drifted from its pattern: 2.4 m in an integrated run): stop, then plan from standing.
+                self.log("warn", f"{d.name}: the running walk cannot be spliced onto the new path ({exc}); stopping "
+                                 f"it and planning from standing")
+                self._stop(item.effect)
+                self._defer(item)
+            return
+        position, yaw = self._odometry_at(item.decided_at)
+        if d.kind == TURN:
+            heading = np.array([np.cos(d.target_yaw), np.sin(d.target_yaw)])
+            points = np.array([position, position + self.params.turn_path * heading])
+        else:
+            points = _from_robot(position, d.points)
+        start = standing_feet(position, yaw, self.model.params.footsteps.foot_spacing)
+        self.segments.append(plan_walk(self.model, points, start_feet=start, t0=item.effect))
+        self._planned(d.kind, f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
+                                        f"(odometry of {item.decided_at:.3f} s)")
+
+    def _planned(self, kind: str, how: str) -> None:
+        self.plan_kind, pattern = kind, self.plan
+        self.new_plans.append(pattern)
+        # one line per plan: the integrated runs' falls are diagnosed from these
+        self.log("info", f"walk of {len(pattern.timeline.steps)} steps over {pattern.path.length:.2f} m, {how}, ends "
+                         f"at {pattern.t[-1]:.2f} s")
+
+
+def _piece(ref, a: float, b: float, dt: float, window_end: bool):
+    """(t, q, q', q'') of ``ref`` on [a, b]: from its sample at or before ``a``; past its end, its last posture at
+    rest one sample after the end (and at ``b`` when the window ends there), so that a consumer that extrapolates
+    by the rates holds still."""
+    k0 = max(int(np.searchsorted(ref.t, a + 1e-9, side="right")) - 1, 0)
+    k1 = int(np.searchsorted(ref.t, b + 1e-9, side="right"))
+    t, q, qd, qdd = (np.asarray(x[k0:k1]) for x in (ref.t, ref.q, ref.qd, ref.qdd))
+    t_rest = float(ref.t[-1]) + dt
+    rest = [max(a, t_rest)] if t_rest <= b + 1e-9 else []
+    if window_end and b > max(a, t_rest) + 1e-9:
+        rest.append(b)
+    if rest:
+        zeros = np.zeros((len(rest), ref.q.shape[1]))
+        t, q = np.concatenate([t, rest]), np.vstack([q, np.repeat(ref.q[-1][None], len(rest), axis=0)])
+        qd, qdd = np.vstack([qd, zeros]), np.vstack([qdd, zeros])
+    return t, q, qd, qdd
+
+
+def _from_robot(position: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The walk for a robot at ``position``: the gap to the segment first if it is short of the segment's start.
+
+    A robot already past the start (its odom is newer than the segment) joins the segment where it stands
+    (plan_walk starts from the feet's projection on the path). Prepending its position there would make the path
+    double back, and a path that doubles back under the feet has no safe first foothold.
+    """
+    if len(points) > 1 and np.dot(position - points[0], points[1] - points[0]) >= 0.0:
+        return points
+    return np.vstack([position, points])
