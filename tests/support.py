@@ -1,5 +1,6 @@
 """Helpers for the system tests (importable: pytest.ini puts tests/ on the path)."""
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -18,6 +19,38 @@ def free_domain_id(attempt: int = 0) -> int:
     """
     spread = os.getpid() * 11 + int(time.monotonic() * 1000) + 7 * attempt
     return 10 + spread % 90
+
+
+def node_env(domain_id: int) -> dict:
+    """The environment of a node process on ``domain_id``, DDS on loopback."""
+    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id),
+                PYTHONUNBUFFERED="1")
+
+
+def start_node(module: str, name: str, domain_id: int, namespace: str = "", params: dict = None) -> subprocess.Popen:
+    """``module``'s main() as a node process on sim time, output captured (read it with stop_node)."""
+    args = ["--ros-args", "-r", f"__node:={name}", "-p", "use_sim_time:=true"]
+    if namespace:
+        args += ["-r", f"__ns:={namespace}"]
+    for key, value in (params or {}).items():
+        text = ("true" if value else "false") if isinstance(value, bool) else (
+            "[" + ",".join(f"'{v}'" for v in value) + "]" if isinstance(value, list) else str(value))
+        args += ["-p", f"{key}:={text}"]
+    code = f"import sys; from {module} import main; sys.exit(main())"
+    return subprocess.Popen([sys.executable, "-c", code, *args], env=node_env(domain_id),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def stop_node(proc: subprocess.Popen) -> str:
+    """SIGINT, then SIGKILL after 5 s; returns what the node printed."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    return proc.stdout.read() if proc.stdout else ""
 
 
 def launcher_cmd(*args):

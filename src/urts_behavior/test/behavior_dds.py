@@ -1,15 +1,12 @@
 """Run nodes as real processes over loopback DDS, with a sim clock and an agent's odom driven by the test."""
 import os
-import signal
-import subprocess
-import sys
 import time
 
 import numpy as np
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
-from support import RosProbe, free_domain_id  # the project's shared probe and domain ids (tests/support.py)
+from support import RosProbe, free_domain_id, start_node, stop_node  # noqa: F401  (shared: tests/support.py)
 from urts_common import topics
 from urts_common.conversions import make_joint_state, make_odometry, to_time
 from urts_common.frames import quaternion_from_euler
@@ -25,31 +22,6 @@ def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwar
             return world
         world.close()
     raise RuntimeError(f"no quiet ROS domain found in {tries} tries")
-
-
-def start_node(module: str, name: str, domain_id: int, namespace: str = "", params: dict = None) -> subprocess.Popen:
-    args = ["--ros-args", "-r", f"__node:={name}", "-p", "use_sim_time:=true"]
-    if namespace:
-        args += ["-r", f"__ns:={namespace}"]
-    for key, value in (params or {}).items():
-        args += ["-p", f"{key}:={('true' if value else 'false') if isinstance(value, bool) else value}"]
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id),
-               PYTHONUNBUFFERED="1")
-    code = f"import sys; from {module} import main; sys.exit(main())"
-    return subprocess.Popen([sys.executable, "-c", code, *args], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
-
-
-def stop_node(proc: subprocess.Popen) -> str:
-    """SIGINT, then SIGKILL after 5 s; returns what the node printed."""
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.stdout.read() if proc.stdout else ""
 
 
 class AgentWorld(RosProbe):

@@ -63,8 +63,8 @@ from urts_common.urdf import QUAD_LANDING_HEIGHT
 from .conversions import make_controller_status, make_fault_estimate, uav_state_from_odometry
 from .core.agents import UAV_DOF_NAMES, BipedModel, UavModel
 from .core.controller import (
-    DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains, sample_reference,
-    yaw_on_branch,
+    SAME_INSTANT_S, DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains,
+    sample_reference, yaw_on_branch,
 )
 from .core.servo_outer_loop import ServoOuterLoop
 
@@ -272,6 +272,7 @@ class ControllerNode(Node):
         self.hold = None           # what is held until a reference arrives (see the module docstring)
         self.measured_yaw = None   # UAV: the measured yaw, unwrapped along the run
         self.last_stamp = None
+        self.last_command = None
         self.missed_steps = 0
         qos = topics.qos_profiles()
         self.command_pub = self.create_publisher(ActuatorCommand, topics.COMMAND, qos["lockstep"])
@@ -355,9 +356,11 @@ class ControllerNode(Node):
             return
         if self.reference_lockstep:
             t = cv.stamp_ns(self.waiting["joints"][0].header.stamp) * 1e-9
-            if self.reference is None or self.reference[0][-1] < t + self.period - 1e-9:
+            if self.reference is None or self.reference[0][-1] < t + self.period - SAME_INSTANT_S:
                 return
         inputs, self.waiting = self.waiting, None
+        if self._answered_before(inputs["joints"][0]):
+            return
         self._on_servo_measurement(*inputs["joints"], inputs.get("odom", (None,))[0], inputs.get("contact", (None,))[0])
 
     # ---------------------------------------------------------- references
@@ -389,6 +392,8 @@ class ControllerNode(Node):
     # ---------------------------------------------------------- measurements -> command
 
     def _on_uav_measurement(self, msg: Odometry, info: dict) -> None:
+        if self._answered_before(msg):
+            return
         started = time.perf_counter()
         t, pose, rates = uav_state_from_odometry(msg)
         self.measured_yaw = pose[5] if self.measured_yaw is None else float(nearest_branch(pose[5], self.measured_yaw))
@@ -428,6 +433,8 @@ class ControllerNode(Node):
         return sample_reference(*self.reference, t), self.mode
 
     def _on_joint_measurement(self, msg: JointState, info: dict) -> None:
+        if self._answered_before(msg):
+            return
         started = time.perf_counter()
         state = self._joint_state(msg)
         if state is None:
@@ -482,7 +489,7 @@ class ControllerNode(Node):
             if self.balance is not None:
                 self.balance.reset()
         self.servo_targets = target
-        self.command_pub.publish(cv.make_command(msg.header.stamp, BIPED_JOINT_NAMES, positions=target))
+        self._publish_command(cv.make_command(msg.header.stamp, BIPED_JOINT_NAMES, positions=target))
         self._count_missed(t, info)
         if out is not None:
             self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
@@ -524,8 +531,21 @@ class ControllerNode(Node):
         ``info`` is rclpy's message info: its source_timestamp (wall ns at the sim's publish) tells whether
         this answer comes after the sim's watchdog has already closed t_k.
         """
-        self.command_pub.publish(cv.make_command(stamp, names, effort=command))
+        self._publish_command(cv.make_command(stamp, names, effort=command))
         self._count_missed(t, info)
+
+    def _publish_command(self, command: ActuatorCommand) -> None:
+        self.last_command = command
+        self.command_pub.publish(command)
+
+    def _answered_before(self, msg) -> bool:
+        """A measurement of a period already answered (the sim re-publishes t_0 until every controller has
+        answered): the same answer again, and no second step of the controller's state, so that how long the
+        others took to start does not change the run."""
+        if self.last_command is None or self.last_command.header.stamp != msg.header.stamp:
+            return False
+        self.command_pub.publish(self.last_command)
+        return True
 
     def _count_missed(self, t, info: dict) -> None:
         """Count the periods this controller did not answer in time (see :meth:`_answer`)."""

@@ -103,7 +103,14 @@ class MotionPlanner(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _log(self, level: str, text: str) -> None:
-        getattr(self.get_logger(), level)(text)
+        # one call site per severity: rclpy refuses a call site whose severity changes between calls
+        logger = self.get_logger()
+        if level == "error":
+            logger.error(text)
+        elif level == "warn":
+            logger.warning(text)
+        else:
+            logger.info(text)
 
     def _on_behavior(self, msg: BehaviorState):
         if not msg.supported:

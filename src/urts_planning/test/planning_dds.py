@@ -1,46 +1,10 @@
 """Run urts_planning nodes as real processes over loopback DDS, with a sim clock driven by the test."""
 import os
-import signal
-import subprocess
-import sys
 
 from rosgraph_msgs.msg import Clock
 
-from support import RosProbe  # the project's shared probe (tests/support.py)
+from support import RosProbe, start_node, stop_node  # noqa: F401  (shared: tests/support.py)
 from urts_common.conversions import to_time
-
-
-def node_env(domain_id: int) -> dict:
-    env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    env["ROS_DOMAIN_ID"] = str(domain_id)
-    env["PYTHONUNBUFFERED"] = "1"
-    return env
-
-
-def start_node(module: str, name: str, domain_id: int, namespace: str = "", params: dict = None) -> subprocess.Popen:
-    args = ["--ros-args", "-r", f"__node:={name}", "-p", "use_sim_time:=true"]
-    if namespace:
-        args += ["-r", f"__ns:={namespace}"]
-    for key, value in (params or {}).items():
-        text = ("true" if value else "false") if isinstance(value, bool) else (
-            "[" + ",".join(f"'{v}'" for v in value) + "]" if isinstance(value, list) else str(value))
-        args += ["-p", f"{key}:={text}"]
-    code = f"import sys; from {module} import main; sys.exit(main())"
-    return subprocess.Popen([sys.executable, "-c", code, *args], env=node_env(domain_id),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-
-
-def stop_node(proc: subprocess.Popen) -> str:
-    """SIGINT, then SIGKILL after 5 s; returns what the node printed."""
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=5)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.stdout.read() if proc.stdout else ""
 
 
 class SimClockProbe(RosProbe):

@@ -213,6 +213,10 @@ def yaw_on_branch(yaw, near: float) -> np.ndarray:
     return yaw - yaw[0] + nearest_branch(yaw[0], near)
 
 
+#: Points this close (s) to a sampling instant count as at it (sample_reference).
+SAME_INSTANT_S = 1e-6
+
+
 def sample_reference(times, values, rates, accelerations, t: float):
     """(r, r', r'') at ``t`` from trajectory points (t_i, r_i, r'_i, r''_i).
 
@@ -220,15 +224,19 @@ def sample_reference(times, values, rates, accelerations, t: float):
     (r_i + r'_i dt + r''_i dt^2 / 2, r'_i + r''_i dt, r''_i), so the three stay
     consistent between points; before the first point, the first point; after
     the last, its value held at rest (a stale reference stops the agent, it
-    does not extrapolate it away).
+    does not extrapolate it away). A point within ``SAME_INSTANT_S`` of t
+    counts as at t: message times carry nanoseconds, and the same sample
+    rebuilt from two windows with different header stamps differs in the
+    last bits, which would otherwise pick the point before it (extrapolated)
+    in one window and the point itself in the other.
     """
     times = np.asarray(times, dtype=float)
     if times.size == 0:
         raise ValueError("empty reference")
-    if t >= times[-1]:
+    if t >= times[-1] - SAME_INSTANT_S:
         return np.array(values[-1], dtype=float), np.zeros_like(values[-1], dtype=float), \
             np.zeros_like(values[-1], dtype=float)
-    i = max(int(np.searchsorted(times, t, side="right")) - 1, 0)
+    i = max(int(np.searchsorted(times, t + SAME_INSTANT_S, side="right")) - 1, 0)
     dt = max(t - times[i], 0.0)
     r, rd, rdd = (np.asarray(v[i], dtype=float) for v in (values, rates, accelerations))
     return r + rd * dt + 0.5 * rdd * dt * dt, rd + rdd * dt, rdd
