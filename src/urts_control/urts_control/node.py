@@ -453,8 +453,9 @@ class ControllerNode(Node):
 
         The sim ramps each servo's target from the last command to this one over
         the period, so this command is where the target must be at its end:
-        q_r(t_k + T) through the balance stabilizer (which shifts the reference
-        of both instants alike), plus the outer loop's correction c(t_k + T)
+        q_r(t_k + T) shifted by the balance stabilizer (computed at t_k, from
+        the measurement and q_r(t_k); it shifts the reference of both instants
+        alike), plus the outer loop's correction c(t_k + T)
         when the FTC runs (before any reference: the first measured posture). A
         non-finite measurement or reference is not passed on: the last targets
         are sent again and the outer loop and the stabilizer restart.
@@ -473,8 +474,11 @@ class ControllerNode(Node):
             self.servo_targets = self.hold[1]
         (r, rd, rdd), mode = self._joint_reference(t)
         ahead = self._joint_reference(t + self.period)[0][0]
-        if self.balance is not None and mode != "hold" and np.isfinite(np.concatenate((q, ahead))).all():
-            shift = self._balance(ahead, q, odom, contact) - ahead
+        if self.balance is not None and mode != "hold" and np.isfinite(np.concatenate((q, r, ahead))).all():
+            # the stabilizer compares the measured body of t_k with the reference of t_k: given q_r(t_k + T)
+            # instead, it read the next 10 ms of planned motion as an error, and the walk's heading wandered by
+            # 25 deg in 4 m (docs/decisions.md)
+            shift = self._balance(r, q, odom, contact) - r
             ahead, r = ahead + shift, r + shift
         out, target = None, ahead
         if self.outer_loop is not None and np.isfinite(np.concatenate((q, qd, r, rd, rdd))).all():

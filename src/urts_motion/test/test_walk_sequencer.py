@@ -2,8 +2,9 @@
 import numpy as np
 import pytest
 
-from urts_motion.core.walk_sequencer import TURN, WALK, Decision, SequencerParams, WalkSequencer, stand_up
-from urts_motion.core.walking import WalkingModel
+from urts_motion.core.walk_sequencer import (TURN, WALK, Decision, SequencerParams, WalkSequencer, from_frame, stand_up,
+                                            to_frame)
+from urts_motion.core.walking import WalkingModel, WalkingPattern
 
 PERIOD = 0.01  # the control period: odometry stamps
 CROUCH = np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)  # the sim's spawn posture
@@ -14,10 +15,21 @@ def model():
     return WalkingModel()
 
 
-def run(model, decisions, until, arrive_after=0.0, params=SequencerParams()):
-    """Step a lockstep: odometry every period at a standing pose, each decision handed in ``arrive_after`` s (sim)
-    after its stamp, and the sim advances only while the latest window reaches t + PERIOD (as the controller node's
-    reference_lockstep). Returns (sequencer, windows, logs)."""
+def pelvis_of(seq, t, drift=(0.0, 0.0, 0.0)):
+    """Odometry of a robot that follows its reference's pelvis exactly, in a world ``drift`` (x, y, yaw) off the
+    pattern's frame of the last plan from standing; at the origin before the first walk."""
+    plan = seq.plan
+    if not isinstance(plan, WalkingPattern):
+        return np.zeros(2), 0.0
+    k = plan.index_at(t)
+    return from_frame(np.asarray(drift), plan.pelvis[k:k + 1, :2])[0], float(plan.pelvis_yaw[k] + drift[2])
+
+
+def run(model, decisions, until, arrive_after=0.0, params=SequencerParams(), odometry=pelvis_of):
+    """Step a lockstep: odometry every period (``odometry(seq, t)``: by default the pelvis of the reference,
+    tracked exactly), each decision handed in ``arrive_after`` s (sim) after its stamp, and the sim advances only
+    while the latest window reaches t + PERIOD (as the controller node's reference_lockstep). Returns (sequencer,
+    windows, logs)."""
     logs = []
     seq = WalkSequencer(model, params, lambda level, text: logs.append((level, text)))
     seq.start(0.0, CROUCH)
@@ -26,7 +38,7 @@ def run(model, decisions, until, arrive_after=0.0, params=SequencerParams()):
         t = k * PERIOD
         while queue and queue[0].stamp + arrive_after <= t + 1e-9:
             seq.decide(queue.pop(0))
-        seq.add_odometry(t, [0.0, 0.0], 0.0)
+        seq.add_odometry(t, *odometry(seq, t))
         window = seq.window(t)
         if window is not None:
             windows.append(window)
@@ -103,3 +115,34 @@ def test_a_turn_stops_the_running_walk_and_starts_from_standing_at_its_end(model
 def test_a_lead_shorter_than_the_window_is_refused():
     with pytest.raises(ValueError, match="decision_lead"):
         SequencerParams(window=0.5, decision_lead=0.4)
+
+
+def test_frames_map_points_there_and_back():
+    frame = np.array([0.4, -0.2, 0.3])
+    points = np.array([[1.0, 2.0], [-0.5, 0.1]])
+    np.testing.assert_allclose(to_frame(frame, from_frame(frame, points)), points, atol=1e-12)
+    np.testing.assert_allclose(from_frame(frame, [[0.0, 0.0]]), [[0.4, -0.2]])
+
+
+def test_a_walk_whose_robot_drifts_is_spliced_back_onto_its_route(model):
+    """The robot walks its pattern turned by 4 deg about the start (its heading drifted): the sequencer splices
+    the same route again, in the frame that puts the pattern where the robot is, and the new pattern leads the
+    robot back to the route's end."""
+    drift = np.array([0.0, 0.0, np.radians(4.0)])
+    route = np.array([[0.0, 0.0], [2.0, 0.0]])
+    frames = {}
+
+    def drifting(seq, t):
+        # the drift applies to the first walk from standing; each correction's frame undoes it from there on
+        plan = seq.plan
+        if isinstance(plan, WalkingPattern):
+            frames.setdefault("first", plan)
+        return pelvis_of(seq, t, drift if "first" in frames else (0.0, 0.0, 0.0))
+
+    seq, windows, logs = run(model, [Decision(1.0, WALK, route, name="walk")], until=6.0, odometry=drifting)
+    samples(windows)
+    corrections = [text for level, text in logs if "spliced" in text and "pattern frame" in text]
+    assert corrections, logs
+    np.testing.assert_allclose(seq.frame[2], drift[2], atol=0.01)  # the frame found is the drift
+    end = from_frame(seq.frame, seq.plan.pelvis[-1:, :2])[0]  # where the robot ends, in the world
+    assert np.linalg.norm(end - route[-1]) < 0.05

@@ -140,6 +140,24 @@ def test_a_walk_spliced_mid_step_keeps_walking_in_pybullet(walking_model, change
         assert np.linalg.norm(rec.base[-1, :2] - path[-1]) < 0.2
 
 
+def test_a_walk_spliced_onto_a_turned_path_keeps_walking_in_pybullet(walking_model, design):
+    """A 4 m walk spliced at 4.1 s onto a path turned by 30 deg that starts where the pelvis was 0.5 s earlier
+    (a behaviour's new segment from its odometry). It fell before FootstepParams.max_lateral: a foot stepped out
+    0.166 m beside the other and the trailing ankle went out of reach (docs/motion.md, "Drift correction")."""
+    from urts_motion.core.walking import replan_walk
+
+    walk = plan_walk(walking_model, np.array([[0.0, 0.0], [4.0, 0.0]]))
+    here = walk.pelvis[walk.index_at(3.6), :2]
+    turned = np.array([here, here + 2.5 * np.array([np.cos(np.radians(30)), np.sin(np.radians(30))])])
+    spliced = replan_walk(walking_model, walk, turned, 4.1)
+    assert spliced.ik.ok, spliced.ik.problems()
+    rec = stabilized_hinf_walk(walking_model, design, spliced)
+    error = float(np.linalg.norm(rec.base[-1, :2] - turned[-1]))
+    print(f"30 deg splice: final error {error * 100:.1f} cm, max tilt {np.degrees(rec.tilt.max()):.2f} deg")
+    assert not rec.fell and np.degrees(rec.tilt.max()) < 5.0
+    assert error < 0.2
+
+
 #: Push recovery: 6 N s on the pelvis, about 0.26 m/s on the 23 kg robot, spread over 0.1 s.
 PUSH_IMPULSE = 6.0
 PUSH_DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}

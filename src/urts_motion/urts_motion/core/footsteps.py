@@ -63,6 +63,10 @@ class FootstepParams:
     max_steps: int = 400
     max_stride: float = 0.12  # m, swing sole ahead of / behind the stance sole (nominal walks: <= 0.092)
     max_lateral_push: float = 0.10  # m, the most a foot is set outward of its envelope to clear the stance foot
+    #: m, the swing sole at most this far beside the stance sole (in its frame). Farther, the trailing leg cannot
+    #: reach its foot once the CoM is over the other one: a splice onto a path shifted sideways put the feet
+    #: 0.166 m apart, the IK found the trailing foot out of reach at lift-off and the robot fell in pybullet.
+    max_lateral: float = 0.14
 
 
 @dataclass(frozen=True)
@@ -151,12 +155,13 @@ def step_is_safe(stance: Foothold, foot: Foothold, params: FootstepParams, robot
 
 
 def within_stride(stance: Foothold, foot: Foothold, params: FootstepParams) -> bool:
-    """Swing sole within ``max_stride`` ahead of or behind the stance sole: what the legs reach.
+    """Swing sole within ``max_stride`` ahead of or behind the stance sole and at most ``max_lateral`` beside it:
+    what the legs reach.
 
     Shortening the advance is what brings a start from feet that stand behind the path's start back within it.
     """
-    dx, _, _ = relative_pose(stance, foot)
-    return abs(dx) <= params.max_stride
+    dx, dy, _ = relative_pose(stance, foot)
+    return abs(dx) <= params.max_stride and SIDES[foot.side] * dy <= params.max_lateral + 1e-9
 
 
 class FootstepErrorCode(IntEnum):
@@ -274,6 +279,17 @@ def _pushed_beside(stance: Foothold, foot: Foothold, params: FootstepParams, rob
     return None
 
 
+def _drawn_in(stance: Foothold, foot: Foothold, params: FootstepParams, ground: GroundHeight) -> Foothold:
+    """``foot`` moved toward the stance foot, along its lateral axis, to ``max_lateral`` beside it if it is
+    farther: the feet come over to a path that lies sideways of them in steps the legs reach."""
+    _, dy, _ = relative_pose(stance, foot)
+    excess = SIDES[foot.side] * dy - params.max_lateral
+    if excess <= 0.0:
+        return foot
+    inward = -SIDES[foot.side] * np.array([-np.sin(stance.yaw), np.cos(stance.yaw)])
+    return make_foothold(foot.side, foot.position[:2] + excess * inward, foot.yaw, foot.path_s, ground)
+
+
 def _next_foothold(path: SmoothPath, stance: Foothold, swing: str, s_from: float, s_next: float, final_yaw: float,
                    params: FootstepParams, robot: BipedParams, ground: GroundHeight):
     """(foothold, its arc length) of the next step, or (None, s_from) if no candidate fits.
@@ -286,7 +302,8 @@ def _next_foothold(path: SmoothPath, stance: Foothold, swing: str, s_from: float
     for push in (False, True):
         s, yaw_scale = s_next, 1.0
         for _shrink in range(SHRINKS):
-            foot = _envelope_foothold(path, stance, swing, s, yaw_scale, final_yaw, params, ground)
+            foot = _drawn_in(stance, _envelope_foothold(path, stance, swing, s, yaw_scale, final_yaw, params, ground),
+                             params, ground)
             if push:
                 foot = _pushed_beside(stance, foot, params, robot, ground)
                 if foot is not None:

@@ -36,7 +36,7 @@ from typing import Callable, Deque, List, Optional, Tuple
 
 import numpy as np
 
-from .footsteps import FootstepErrorCode, FootstepPlanningError
+from .footsteps import FootstepPlanningError, wrap_angle
 from .gait import smoothstep5
 from .walking import WalkingModel, WalkingPattern, plan_walk, replan_walk, standing_feet, stop_walk
 
@@ -62,6 +62,12 @@ class SequencerParams:
                                                            "target heading, m"})
     stand_up: float = field(default=1.0, metadata={"doc": "From the first measured posture to the walking posture, "
                                                          "sim s"})
+    drift_check_every: float = field(default=1.0, metadata={"doc": "While walking, how often the measured pelvis "
+                                                                   "pose is compared with the pattern's, sim s; 0: never"})
+    drift_tolerance: float = field(default=0.03, metadata={"doc": "Pelvis position off its pattern that starts a "
+                                                                  "drift correction, m"})
+    drift_yaw_tolerance: float = field(default=0.03, metadata={"doc": "Pelvis yaw off its pattern that starts a "
+                                                                      "drift correction, rad"})
 
     def __post_init__(self):
         if not self.decision_lead > self.window + self.commit_margin:
@@ -78,6 +84,9 @@ class Decision:
     points: np.ndarray
     target_yaw: float = 0.0
     name: str = ""
+    #: a drift correction (the running walk's route again, in a new pattern frame): dropped rather than
+    #: waited for, and a failed one leaves the walk as it is
+    correction: bool = False
 
 
 @dataclass(frozen=True)
@@ -144,6 +153,9 @@ class WalkSequencer:
         self.pending: Deque[_Pending] = deque()
         self.odometry: Deque[Tuple[float, np.ndarray, float]] = deque(maxlen=400)
         self.new_plans: List[WalkingPattern] = []  # planned since the last take_new_plans()
+        #: The running walk's route (world xy) and its pattern frame: world = frame(pattern), (x, y, yaw).
+        self.route: Optional[np.ndarray] = None
+        self.frame = np.zeros(3)
 
     # ------------------------------------------------------------------ inputs
     def start(self, t: float, q_measured) -> None:
@@ -155,6 +167,7 @@ class WalkSequencer:
 
     def add_odometry(self, t: float, position_xy, yaw: float) -> None:
         self.odometry.append((t, np.asarray(position_xy, float)[:2], float(yaw)))
+        self._check_drift(t)
         self._process()
 
     def decide(self, decision: Decision) -> None:
@@ -225,8 +238,8 @@ class WalkSequencer:
             item = self.pending[0]
             # take-overs keep the decisions' order: one never starts before the one decided before it
             item.effect = max(item.effect, self.last_effect)
-            if not self._running(item.effect) and self._odometry_at(item.decided_at) is None:
-                return  # from standing: the sim reaches decided_at before this take-over (windows stop short of it)
+            if self._odometry_at(item.decided_at) is None:
+                return  # the sim reaches decided_at before this take-over (windows stop short of it)
             self.pending.popleft()
             self.last_effect = item.effect
             try:
@@ -265,22 +278,25 @@ class WalkSequencer:
     def _apply(self, item: _Pending) -> None:
         d = item.decision
         if self._must_wait(item):
+            if d.correction:
+                return  # the walk ends soon, or something else runs: nothing to correct
             if d.kind == TURN and self.plan_kind == WALK and not self._ends_soon(item.effect):
                 self._stop(item.effect)  # a turn waits for the walk to end: end it in a few steps
                 self.log("info", f"{d.name}: walk stopped at {item.effect:.2f} s for a turn, standing at "
                                  f"{self.plan.t[-1]:.2f} s")
             self._defer(item)
             return
-        if self._running(item.effect):  # a walk spliced onto the running walk
-            try:
-                self.segments[-1] = replan_walk(self.model, self.plan, d.points, item.effect)
-                self._planned(WALK, f"spliced at {item.effect:.2f} s")
-            except FootstepPlanningError as exc:
-                if exc.code != FootstepErrorCode.NO_SAFE_FOOTHOLD:
-                    raise
-                # The running pattern's feet are farther from the new path than a step absorbs (the robot has
-                # drifted from its pattern: 2.4 m in an integrated run): stop, then plan from standing.
-                self.log("warn", f"{d.name}: the running walk cannot be spliced onto the new path ({exc}); stopping "
+        if self._running(item.effect):  # a walk spliced onto the running walk, its route in the pattern's frame
+            frame = self._frame_at(item.decided_at)
+            pattern, why = self._splice(to_frame(frame, d.points), item.effect)
+            if pattern is not None:
+                self.segments[-1], self.route, self.frame = pattern, d.points, frame
+                drift = f"pattern frame {np.round(frame[:2], 3).tolist()}, {np.degrees(frame[2]):.1f} deg"
+                self._planned(WALK, f"spliced at {item.effect:.2f} s for {d.name} along {_brief(d.points)} ({drift})")
+            elif d.correction:
+                self.log("warn", f"{d.name} at {item.effect:.2f} s left out: {why}")
+            else:
+                self.log("warn", f"{d.name}: the running walk cannot be spliced onto the new path ({why}); stopping "
                                  f"it and planning from standing")
                 self._stop(item.effect)
                 self._defer(item)
@@ -293,8 +309,56 @@ class WalkSequencer:
             points = _from_robot(position, d.points)
         start = standing_feet(position, yaw, self.model.params.footsteps.foot_spacing)
         self.segments.append(plan_walk(self.model, points, start_feet=start, t0=item.effect))
+        self.route, self.frame = (points if d.kind == WALK else None), np.zeros(3)
         self._planned(d.kind, f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
-                                        f"(odometry of {item.decided_at:.3f} s)")
+                              f"(odometry of {item.decided_at:.3f} s) along {_brief(points)}")
+
+    def _splice(self, points: np.ndarray, effect: float):
+        """(the running walk spliced onto ``points`` at ``effect``, None) or (None, why not): no footholds, or
+        joints the legs do not reach (a pattern that would make the robot fall)."""
+        try:
+            pattern = replan_walk(self.model, self.plan, points, effect)
+        except FootstepPlanningError as exc:
+            return None, str(exc)
+        if not pattern.ik.ok:
+            return None, f"the legs do not reach the new footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})"
+        return pattern, ""
+
+    def _frame_at(self, t: float) -> np.ndarray:
+        """The pattern frame (x, y, yaw) that puts the running walk's pelvis where the odometry measures it, over
+        the gait cycle up to ``t`` (the walk is played open loop in the world: its feet slip, its heading drifts).
+
+        Averaged over a cycle (two steps), because the pelvis sways and yaws with every step, and not exactly as
+        planned: from a single instant, the heading found swung by several degrees from one check to the next,
+        and the corrections drove a mission's walk 16 deg off within 10 s.
+        """
+        if self.plan_kind != WALK:
+            return np.zeros(3)
+        cycle = 2.0 * self.model.params.gait.step_period
+        recent = [o for o in self.odometry if t - cycle < o[0] <= t + 1e-9 and o[0] >= float(self.plan.t[0])]
+        if not recent:
+            return self.frame
+        k = np.array([self.plan.index_at(o[0]) for o in recent])
+        measured_xy = np.array([o[1] for o in recent])
+        turn = wrap_angle(np.array([o[2] for o in recent]) - self.plan.pelvis_yaw[k])
+        yaw = float(np.arctan2(np.sin(turn).mean(), np.cos(turn).mean()))
+        return np.array([*(measured_xy.mean(axis=0) - _rotation(yaw) @ self.plan.pelvis[k, :2].mean(axis=0)), yaw])
+
+    def _check_drift(self, t: float) -> None:
+        """Every ``drift_check_every`` of a walk: a correction when the pelvis is off its pattern, in the frame of
+        its last plan, by more than the tolerances (decided at ``t``, so it is reproducible)."""
+        period = self.params.drift_check_every
+        if (period <= 0 or self.plan_kind != WALK or self.route is None or self.pending
+                or abs(t / period - round(t / period)) > 1e-6 or not self._running(t) or t < float(self.plan.t[0])):
+            return
+        frame = self._frame_at(t)
+        k = self.plan.index_at(t)
+        off = np.linalg.norm(from_frame(frame, self.plan.pelvis[k:k + 1, :2]) -
+                             from_frame(self.frame, self.plan.pelvis[k:k + 1, :2]))
+        turn = abs(float(wrap_angle(frame[2] - self.frame[2])))
+        if off > self.params.drift_tolerance or turn > self.params.drift_yaw_tolerance:
+            self.decide(Decision(t, WALK, self.route, name=f"drift correction ({100 * off:.1f} cm, "
+                                                         f"{np.degrees(turn):.1f} deg)", correction=True))
 
     def _planned(self, kind: str, how: str) -> None:
         self.plan_kind, pattern = kind, self.plan
@@ -322,13 +386,38 @@ def _piece(ref, a: float, b: float, dt: float, window_end: bool):
     return t, q, qd, qdd
 
 
-def _from_robot(position: np.ndarray, points: np.ndarray) -> np.ndarray:
+def _rotation(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s], [s, c]])
+
+
+def from_frame(frame, points: np.ndarray) -> np.ndarray:
+    """Points (N, 2) given in ``frame`` (x, y, yaw) in the coordinates the frame is given in."""
+    return np.asarray(points, float) @ _rotation(frame[2]).T + frame[:2]
+
+
+def to_frame(frame, points: np.ndarray) -> np.ndarray:
+    """The inverse of from_frame."""
+    return (np.asarray(points, float)[:, :2] - frame[:2]) @ _rotation(frame[2])
+
+
+def _brief(points: np.ndarray, most: int = 9) -> list:
+    """Up to ``most`` of a path's points (first and last included), to the cm: enough to replay a walk from a log."""
+    index = np.unique(np.linspace(0, len(points) - 1, min(most, len(points))).round().astype(int))
+    return np.round(points[index], 2).tolist()
+
+
+def _from_robot(position: np.ndarray, points: np.ndarray, near: float = 0.1) -> np.ndarray:
     """The walk for a robot at ``position``: the gap to the segment first if it is short of the segment's start.
 
     A robot already past the start (its odom is newer than the segment) joins the segment where it stands
     (plan_walk starts from the feet's projection on the path). Prepending its position there would make the path
-    double back, and a path that doubles back under the feet has no safe first foothold.
+    double back, and a path that doubles back under the feet has no safe first foothold. Nor is a robot within
+    ``near`` of the start joined to it: a 1 cm first leg sets the smoothed path's first heading (seen: 90 deg off
+    the segment), and the feet turned to it and back before they walked; the footstep planner starts from feet a
+    few cm off the path anyway.
     """
-    if len(points) > 1 and np.dot(position - points[0], points[1] - points[0]) >= 0.0:
+    if len(points) > 1 and (np.dot(position - points[0], points[1] - points[0]) >= 0.0
+                            or np.linalg.norm(position - points[0]) < near):
         return points
     return np.vstack([position, points])
