@@ -174,11 +174,14 @@ class WalkSequencer:
         """Queue a decision; it takes over ``decision_lead`` after its stamp (or, late, at the committed end)."""
         effect = self._on_grid(decision.stamp + self.params.decision_lead)
         floor = self._on_grid(self.committed_end + self.params.commit_margin)
-        if effect < floor:
+        # late, it takes over where the committed stream ends; unless it waits for the stand-up or a turn to end
+        # anyway, that depends on when it came
+        waits_anyway = self.plan_kind in (POSTURE, TURN) and floor < float(self.plan.t[-1])
+        if effect < floor and not waits_anyway:
             self.log("warn", f"{decision.name}: decided at {decision.stamp:.3f} s, received after the reference was "
                              f"committed to {self.committed_end:.3f} s: it takes over at {floor:.3f} s instead of "
                              f"{effect:.3f} s (this run is no longer reproducible)")
-            effect = floor
+        effect = max(effect, floor)
         self.pending.append(_Pending(decision, effect, decision.stamp))
         self._process()
 
