@@ -24,6 +24,12 @@ decisions, their stamps and the measured state at those stamps:
 * The first reference is a stand-up from the first measured posture to the
   walking posture, so the robot starts every walk from the posture the
   pattern assumes (the sim spawns it in a lower crouch).
+* Drift: the pattern is played open loop in the world. Every
+  ``drift_check_every`` of a walk, the frame that puts the pattern's pelvis
+  where the odometry measures it (over the last gait cycle) is compared with
+  the frame the walk was planned in; past the tolerances, the walk's route is
+  spliced again in the new frame (a decision stamped at that odometry), and
+  so is every new path of the behaviour layer.
 
 Windows stop ``commit_margin`` short of the next take-over: a splice
 recomputes q', q'' of the two samples before it (central differences).
@@ -284,9 +290,14 @@ class WalkSequencer:
             if d.correction:
                 return  # the walk ends soon, or something else runs: nothing to correct
             if d.kind == TURN and self.plan_kind == WALK and not self._ends_soon(item.effect):
-                self._stop(item.effect)  # a turn waits for the walk to end: end it in a few steps
-                self.log("info", f"{d.name}: walk stopped at {item.effect:.2f} s for a turn, standing at "
-                                 f"{self.plan.t[-1]:.2f} s")
+                # a turn waits for the walk to end: end it in a few steps, unless the walk ends sooner by itself
+                # (a stop splice in a walk's last steps only added steps: seen before a fall, seed 3)
+                stopped = stop_walk(self.model, self.plan, item.effect)
+                if stopped.t[-1] < self.plan.t[-1]:
+                    self.segments[-1] = stopped
+                    self.new_plans.append(stopped)
+                    self.log("info", f"{d.name}: walk stopped at {item.effect:.2f} s for a turn, standing at "
+                                     f"{self.plan.t[-1]:.2f} s")
             self._defer(item)
             return
         if self._running(item.effect):  # a walk spliced onto the running walk, its route in the pattern's frame
