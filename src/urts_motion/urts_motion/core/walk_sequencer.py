@@ -266,7 +266,12 @@ class WalkSequencer:
         return self.plan is not None and effect < float(self.plan.t[-1])
 
     def _ends_soon(self, effect: float) -> bool:
-        return effect + self.params.splice_margin >= float(self.plan.t[-1])
+        """Whether the running pattern ends within ``splice_margin`` of ``effect``, or has taken its last step
+        by then: a splice in the final double support starts a new walk's timeline while the CoM is still on its
+        way between the feet (two integrated falls followed stops spliced there, seeds 3 and 4)."""
+        steps = getattr(getattr(self.plan, "timeline", None), "steps", None)
+        last_landing = float(steps[-1].t_land) if steps else -np.inf
+        return effect + self.params.splice_margin >= float(self.plan.t[-1]) or effect >= last_landing
 
     def _must_wait(self, item: _Pending) -> bool:
         """A turn, anything during a turn or the stand-up, and a walk whose splice would fall in the running
