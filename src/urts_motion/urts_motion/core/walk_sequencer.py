@@ -44,6 +44,7 @@ import numpy as np
 
 from .footsteps import FootstepPlanningError, wrap_angle
 from .gait import smoothstep5
+from .kinematics import rot_z
 from .walking import WalkingModel, WalkingPattern, plan_walk, replan_walk, standing_feet, stop_walk
 
 WALK, TURN, POSTURE = "walk", "turn", "posture"
@@ -285,9 +286,15 @@ class WalkSequencer:
         end = float(self.plan.t[-1])
         self.pending.appendleft(_Pending(item.decision, self._on_grid(end + self.params.handover_lead), end, True))
 
-    def _stop(self, effect: float) -> None:
-        self.segments[-1] = stop_walk(self.model, self.plan, effect)
-        self.new_plans.append(self.plan)
+    def _stop(self, effect: float, only_if_sooner: bool = False) -> bool:
+        """Cut the running walk short at ``effect`` (core.walking.stop_walk); with ``only_if_sooner``, only if the
+        stop ends before the walk would. Whether it was cut."""
+        stopped = stop_walk(self.model, self.plan, effect)
+        if only_if_sooner and stopped.t[-1] >= self.plan.t[-1]:
+            return False
+        self.segments[-1] = stopped
+        self.new_plans.append(stopped)
+        return True
 
     def _apply(self, item: _Pending) -> None:
         d = item.decision
@@ -297,10 +304,7 @@ class WalkSequencer:
             if d.kind == TURN and self.plan_kind == WALK and not self._ends_soon(item.effect):
                 # a turn waits for the walk to end: end it in a few steps, unless the walk ends sooner by itself
                 # (a stop splice in a walk's last steps only added steps: seen before a fall, seed 3)
-                stopped = stop_walk(self.model, self.plan, item.effect)
-                if stopped.t[-1] < self.plan.t[-1]:
-                    self.segments[-1] = stopped
-                    self.new_plans.append(stopped)
+                if self._stop(item.effect, only_if_sooner=True):
                     self.log("info", f"{d.name}: walk stopped at {item.effect:.2f} s for a turn, standing at "
                                      f"{self.plan.t[-1]:.2f} s")
             self._defer(item)
@@ -406,8 +410,7 @@ def _piece(ref, a: float, b: float, dt: float, window_end: bool):
 
 
 def _rotation(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s], [s, c]])
+    return rot_z(yaw)[:2, :2]
 
 
 def from_frame(frame, points: np.ndarray) -> np.ndarray:
