@@ -10,10 +10,11 @@ estimated during its window (and not outside it), and the lockstep misses
 hardly any period once the controller runs.
 
 Start order: the gains are synthesised into a fresh cache first, then the
-sim starts and this test sees its odom, then the controller (gains from the
-cache) - so none of the flight is lost to discovery. Periods the sim closes
-before the controller's first answer (watchdog ticks, if its start-up wait
-is shorter than the controller's start) are not counted as misses. The
+controller starts (gains from the cache), this test and the controller see
+each other and the reference goes out, and only then the sim starts - so
+sim time cannot run past the take-off while discovery is still going on.
+Periods the sim closes before the controller's first answer (watchdog
+ticks while they discover each other) are not counted as misses. The
 reference starts at T_REFERENCE. The figures are printed (run with -s) and
 recorded in docs/control_node.md.
 """
@@ -100,6 +101,8 @@ class Observer:
         rclpy.init(context=self.context, domain_id=DOMAIN_ID)
         self.node = rclpy.create_node("uav_acceptance", context=self.context)
         qos = topics.qos_profiles()
+        # best-effort as published, but a deep reader queue: a probe slowed by a busy CI machine drops nothing
+        qos["sensor"].depth = 1000
         self.reference_pub = self.node.create_publisher(MultiDOFJointTrajectory, f"{UAV}/{topics.REFERENCE}",
                                                         qos["lockstep"])
         self.odom, self.faults, self.diagnostics, self.status = [], [], [], []
@@ -158,22 +161,23 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     ros_args = ["--ros-args", "-p", f"scenario_file:={scenario_file}", "-p", "use_sim_time:=true"]
     wall_start = time.monotonic()
     synthesis = design_gains(design_spec("uav", default_parameters("uav"))[0], tmp_path / "cache" / "gains")
-    sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
-                           env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    controller = None
+    controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
+                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    sim = None
     probe = Observer()
     try:
-        assert probe.spin_until(lambda: probe.odom, 30), f"no odom from the sim: {sim.poll()}"
-        controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
-                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        assert probe.spin_until(lambda: probe.reference_pub.get_subscription_count() > 0, 60), \
-            f"controller never subscribed: {controller.poll()}"
-        # The controller seeing the probe's reference does not mean the probe sees the controller's best-effort
-        # streams yet; a fresh clone's run lost every fault estimate before the attack that way.
-        assert probe.spin_until(lambda: probe.fault_sub.get_publisher_count() > 0
-                                and probe.status_sub.get_publisher_count() > 0, 30), "controller streams not seen"
+        # Everything between the probe and the controller is matched, and the reference is in, before the sim
+        # starts: sim time then only runs once the probe can see it. (Started after the sim, the controller
+        # answered its hold while the probe still waited for discovery, and one CI run's sim was past the
+        # take-off before the reference went out.)
+        assert probe.spin_until(lambda: probe.reference_pub.get_subscription_count() > 0
+                                and probe.fault_sub.get_publisher_count() > 0
+                                and probe.status_sub.get_publisher_count() > 0, 60), \
+            f"controller and probe never matched: {controller.poll()}"
         probe.reference_pub.publish(reference_message(reference))
-        assert probe.spin_until(lambda: probe.status, 10), "no controller_status"
+        sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
+                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        assert probe.spin_until(lambda: probe.odom and probe.status, 30), f"no odom or status: {sim.poll()}"
         flight_wall = time.monotonic()
         flight_sim = probe.odom[-1][0]
         finished = probe.spin_until(lambda: probe.odom[-1][0] >= end or sim.poll() is not None
@@ -183,8 +187,8 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
         assert finished and probe.odom[-1][0] >= end, (stop(controller), stop(sim))
     finally:
         probe.close()
-        controller_log = stop(controller) if controller is not None else ""
-        sim_log = stop(sim)
+        controller_log = stop(controller)
+        sim_log = stop(sim) if sim is not None else ""
     total_wall = time.monotonic() - wall_start
 
     odom = np.array(probe.odom)
@@ -203,6 +207,8 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     after = faults[faults[:, 0] > attack[1] + edge + 1.0][:, 1]
     in_window = (flight[:, 0] > attack[0]) & (flight[:, 0] < attack[1] + 1.0)
     rms_attack = float(np.sqrt(np.mean(error[in_window] ** 2)))
+    assert len(before) > 20 and len(during) > 20 and len(after) > 20, \
+        f"fault estimates missing: {len(before)} before, {len(during)} during, {len(after)} after the attack"
     first_answer = probe.status[0][0]
     step_ms = np.array([m.step_time_ms for _, m in probe.status if m.mode != "hold"])
     # before the controller's first answer, the sim ticked on its watchdog: one miss per period, by design
@@ -213,7 +219,7 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
           f"{rms_attack:.3f} m from the attack's start to 1 s after its end); "
           f"hover altitude {hover[:, 3].mean():.3f} m; x-attack {ATTACK['value']} m estimated as "
           f"{during.mean():.3f} +- {during.std():.3f} m in its window, |f2_x| before <= {np.abs(before).max():.3f}, "
-          f"after <= {np.abs(after).max() if len(after) else float('nan'):.3f}; lockstep misses {misses} after the "
+          f"after <= {np.abs(after).max():.3f}; lockstep misses {misses} after the "
           f"controller's first answer at {first_answer:.2f} s; "
           f"gains synthesised in {synthesis.synthesis_time_s:.1f} s; "
           f"node callback {np.median(step_ms):.2f} ms median, {np.percentile(step_ms, 95):.2f} ms p95")
@@ -221,11 +227,11 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     assert abs(hover[:, 3].mean() - ALTITUDE) < 0.05 and flight[:, 3].max() > ALTITUDE - 0.05, "altitude not reached"
     assert rms < RMS_BOUND_M, f"RMS position error {rms:.3f} m >= {RMS_BOUND_M} m"
     assert rms_attack < RMS_BOUND_M, f"the attack moved the UAV: RMS {rms_attack:.3f} m"
-    assert len(during) > 20 and abs(during.mean() - ATTACK["value"]) < 0.1 * ATTACK["value"], \
+    assert abs(during.mean() - ATTACK["value"]) < 0.1 * ATTACK["value"], \
         f"attack estimate {during.mean():.3f} m, true {ATTACK['value']} m"
     assert np.abs(during - ATTACK["value"]).max() < 0.3 * ATTACK["value"]
     assert np.abs(before).max() < 0.1 * ATTACK["value"], "sensor fault estimated before the attack"
-    assert len(after) > 20 and np.abs(after).max() < 0.1 * ATTACK["value"], "estimate stays after the attack"
+    assert np.abs(after).max() < 0.1 * ATTACK["value"], "estimate stays after the attack"
     assert misses is not None and misses <= MAX_MISSES, f"{misses} lockstep misses\n{sim_log[-2000:]}"
     assert first_answer < T_REFERENCE - 0.3, "the controller came up after the take-off should have started"
     assert "gains from cache" in controller_log
