@@ -50,8 +50,9 @@ def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
     assert w.wait_matched(w.plan_pub)
 
     w.task_pub.publish(Task(id="r1", type=Task.TYPE_RESCUE, state=Task.STATE_ASSIGNED, agent=NS,
-                            goal=make_point([2.0, 2.0, 0.0])))
-    w.plan_pub.publish(make_path(w.sim_time, np.array([[0, 0], [1, 0], [2, 0], [2, 1], [2, 2]], float)))
+                            goal=make_point([1.0, 1.0, 0.0])))
+    # a 135 deg corner at (2, 0): beyond the 120 deg a walk turns through
+    w.plan_pub.publish(make_path(w.sim_time, np.array([[0, 0], [1, 0], [2, 0], [1.5, 0.5], [1, 1]], float)))
     assert w.advance_until(lambda: "WALKING" in names(w), 10.0) < 10.0, names(w)
     walk = latest(w, "WALKING")
     assert walk.category == BehaviorState.CATEGORY_MOVING and walk.supported
@@ -60,12 +61,12 @@ def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
     w.position[:2] = (2.0, 0.0)  # the agent walked to the corner
     assert w.advance_until(lambda: "TURNING" in names(w), 5.0) < 5.0, names(w)
     turn = latest(w, "TURNING")
-    assert turn.target_yaw == pytest.approx(np.pi / 2) and len(turn.segment.poses) == 0
-    w.yaw = np.pi / 2
+    assert turn.target_yaw == pytest.approx(3 * np.pi / 4) and len(turn.segment.poses) == 0
+    w.yaw = 3 * np.pi / 4
     assert w.advance_until(lambda: names(w).count("WALKING") == 2, 5.0) < 5.0, names(w)
-    np.testing.assert_allclose(path_to_array(latest(w, "WALKING").segment)[-1], [2, 2, 0], atol=1e-9)
+    np.testing.assert_allclose(path_to_array(latest(w, "WALKING").segment)[-1], [1, 1, 0], atol=1e-9)
 
-    w.position[:2] = (2.0, 1.95)
+    w.position[:2] = (1.03, 0.97)
     assert w.advance_until(lambda: "PUT_SUPPLIES" in names(w), 5.0) < 5.0, names(w)
     assert latest(w, "PUT_SUPPLIES").category == BehaviorState.CATEGORY_ACTION
     assert w.advance_until(lambda: names(w)[-1] == "STANDING", 6.0) < 6.0, names(w)
@@ -76,7 +77,7 @@ def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
     done = w.status_all[-1]
     assert (done.agent, done.behavior, done.task_id, done.payload) == (NS, "STANDING", "r1", 0)
     assert done.task_progress == pytest.approx(1.0) and done.health == AgentStatus.HEALTH_OK
-    assert done.pose.position.x == pytest.approx(2.0) and w.status and w.status[-1].task_id == "r1"
+    assert done.pose.position.x == pytest.approx(1.03) and w.status and w.status[-1].task_id == "r1"
 
     w.task_pub.publish(Task(id="g1", type=Task.TYPE_GET_SUPPLIES, state=Task.STATE_ASSIGNED, agent=NS,
                             goal=make_point([5.0, 5.0, 0.0])))

@@ -33,22 +33,30 @@ def test_straight_path_is_one_walking_segment_covering_all_of_it():
 
 
 def test_sharp_corner_gets_a_turn_in_place_with_the_new_heading():
-    path = dense((0, 0, 0), (2, 0, 0), (2, 2, 0))
+    path = dense((0, 0, 0), (2, 0, 0), (2 - np.sqrt(2), np.sqrt(2), 0))  # 135 deg
     segs = segment_plan(path, moving=W, start_yaw=0.0)
     assert kinds(segs) == [W, T, W]
     corner = int(np.argmin(np.linalg.norm(path - [2, 0, 0], axis=1)))
     assert segs[0].end_index == segs[1].start_index == segs[2].start_index == corner
-    assert segs[1].target_yaw == pytest.approx(np.pi / 2)
+    assert segs[1].target_yaw == pytest.approx(3 * np.pi / 4)
     assert len(segs[1].points) == 0  # an action carries no path
+
+
+def test_corners_up_to_120_deg_are_walked_through():
+    """The footstep planner turns while it walks (shorter steps through the corner): no stop, no turn in place."""
+    for degrees in (30, 90, 119):
+        heading = np.radians(degrees)
+        path = dense((0, 0, 0), (2, 0, 0), (2 + 2 * np.cos(heading), 2 * np.sin(heading), 0))
+        assert kinds(segment_plan(path, moving=W, start_yaw=0.0)) == [W], degrees
 
 
 def test_gentle_bend_is_walked_and_a_rounded_sharp_corner_is_still_one_turn():
     gentle = dense((0, 0, 0), (2, 0, 0), (4, 2 * np.tan(np.radians(30)), 0))
     assert kinds(segment_plan(gentle, moving=W, start_yaw=0.0)) == [W]
-    # A 90-degree corner cut into three 30-degree kinks, each under the threshold on its own.
+    # A 90-degree corner cut into three 30-degree kinks, each under a 60 deg threshold on its own.
     rounded = dense((0, 0, 0), (2, 0, 0), (2.1, 0.0268, 0), (2.1732, 0.1, 0), (2.2, 0.2, 0), (2.2, 2, 0))
-    assert kinds(segment_plan(rounded, moving=W, start_yaw=0.0, config=SegmentationConfig(simplify_tolerance=0.1))) \
-        == [W, T, W]
+    config = SegmentationConfig(turn_threshold=np.pi / 3, simplify_tolerance=0.1)
+    assert kinds(segment_plan(rounded, moving=W, start_yaw=0.0, config=config)) == [W, T, W]
 
 
 def test_leaving_against_the_current_heading_starts_with_a_turn():
@@ -56,6 +64,8 @@ def test_leaving_against_the_current_heading_starts_with_a_turn():
     assert kinds(segs) == [T, W]
     assert segs[0].target_yaw == pytest.approx(-np.pi / 2)
     assert kinds(segment_plan(dense((0, 0, 0), (0, -2, 0)), moving=W, start_yaw=-np.pi / 2)) == [W]
+    # up to 120 deg off, the walk itself turns on the spot first
+    assert kinds(segment_plan(dense((0, 0, 0), (0, -2, 0)), moving=W, start_yaw=np.radians(20))) == [W]
 
 
 def test_search_waypoints_on_the_path_become_look_arounds_there():

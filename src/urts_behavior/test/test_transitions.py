@@ -99,8 +99,8 @@ def walking(**config) -> Drive:
 
 def turning() -> Drive:
     d = Drive()
-    d.task(goal=(0, 2, 0))
-    d.plan((0, 0, 0), (0, 2, 0))  # leaves at +90 deg while the biped faces 0
+    d.task(goal=(-2, 0, 0))
+    d.plan((0, 0, 0), (-2, 0, 0))  # leaves at 180 deg while the biped faces 0 (beyond the 120 deg walked)
     assert d.state == B.TURNING
     return d
 
@@ -287,7 +287,7 @@ def _():
 def _():
     d = turning()
     assert d.odom(yaw=1.0).rows == []
-    fired(d.odom(yaw=np.pi / 2 - 0.05), "biped.turned")
+    fired(d.odom(yaw=np.pi - 0.05), "biped.turned")
     assert d.state == B.WALKING
 
 
@@ -332,11 +332,11 @@ def _():
 @scenario("biped.action.plan")
 def _():
     d = looking_around()
-    fired(d.plan((1, 0, 0), (1, 1, 0)), "biped.action.plan")
+    fired(d.plan((1, 0, 0), (0, 0, 0)), "biped.action.plan")
     assert d.state == B.LOOK_AROUND
     d.wait(8.1)
-    assert d.state == B.TURNING  # the replanned path leaves at +90 deg
-    assert d.m.segments[-1].points[-1][1] == pytest.approx(1.0)
+    assert d.state == B.TURNING  # the replanned path leaves at 180 deg
+    assert d.m.segments[-1].points[-1][0] == pytest.approx(0.0)
 
 
 @scenario("biped.action.plan_empty")

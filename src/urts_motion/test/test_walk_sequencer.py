@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from urts_motion.core.walk_sequencer import (TURN, WALK, Decision, SequencerParams, WalkSequencer, from_frame, stand_up,
-                                            to_frame)
+from urts_motion.core.walk_sequencer import (TURN, WALK, Decision, SequencerParams, WalkSequencer, from_frame,
+                                            heading_near, stand_up, to_frame)
 from urts_motion.core.walking import WalkingModel, WalkingPattern
 
 PERIOD = 0.01  # the control period: odometry stamps
@@ -67,8 +67,8 @@ def test_stand_up_blends_from_the_measured_posture_to_the_walking_posture_at_res
 
 
 def test_a_walk_takes_over_at_its_stamp_plus_the_lead_and_windows_are_never_changed(model):
-    path = np.array([[0.0, 0.0], [0.8, 0.0]])
-    splice = np.array([[0.0, 0.0], [0.5, 0.3]])
+    path = np.array([[0.0, 0.0], [1.5, 0.0]])
+    splice = np.array([[0.3, 0.0], [1.3, 0.55]])  # from about where the robot is at its stamp, 29 deg to the left
     seq, windows, logs = run(model, [Decision(1.2, WALK, path, name="walk"), Decision(3.3, WALK, splice, name="turn left")],
                              until=6.0)
     got = samples(windows)
@@ -106,10 +106,29 @@ def test_a_turn_stops_the_running_walk_and_starts_from_standing_at_its_end(model
     samples(windows)
     texts = [text for _, text in logs]
     stopped = [t for t in texts if "stopped" in t]
-    assert len(stopped) == 1 and "walk stopped at 3.50 s" in stopped[0]
+    assert len(stopped) == 1 and f"walk stopped at {3.0 + SequencerParams().decision_lead:.2f} s" in stopped[0]
     assert "from standing" in texts[-1] and seq.plan.path.length < 0.1  # the turn's 5 cm path
     feet_yaw = [f.yaw for f in seq.plan.footholds]
     assert feet_yaw[-1] == pytest.approx(1.2, abs=0.05)
+
+
+def test_a_path_that_leaves_far_off_the_walks_heading_stops_the_walk_and_is_walked_from_standing(model):
+    """No separate turn: the walk from standing turns on the spot in its first steps."""
+    walk = Decision(0.5, WALK, np.array([[0.0, 0.0], [3.0, 0.0]]), name="walk")
+    away = Decision(3.0, WALK, np.array([[0.6, 0.0], [0.6, 1.5]]), name="left")  # 90 deg off
+    seq, windows, logs = run(model, [walk, away], until=10.0)
+    samples(windows)
+    texts = [text for _, text in logs]
+    assert any("leaves 90 deg off" in t for t in texts), texts
+    assert "from standing" in texts[-1] and not [text for level, text in logs if level != "info"]
+    assert seq.plan.footholds[-1].yaw == pytest.approx(np.pi / 2, abs=0.05)
+
+
+def test_heading_near_follows_the_path_from_the_nearest_point():
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    assert heading_near(path, [0.2, 0.1]) == pytest.approx(0.0)
+    assert heading_near(path, [1.1, 0.5]) == pytest.approx(np.pi / 2)
+    assert heading_near(path, [0.9, -0.1], ahead=0.3) == pytest.approx(np.arctan2(0.2, 0.1))
 
 
 def test_a_lead_shorter_than_the_window_is_refused():

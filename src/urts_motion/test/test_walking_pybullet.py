@@ -7,8 +7,9 @@ and the result fails verification; docs/control.md.)
 
 Thresholds: base (pelvis) height stays above 0.25 m
 (nominal 0.292 m), tilt under 20 deg, measured ZMP inside the support polygon
-for >= 99 % of single-support samples, final error < 0.2 m, and walking
-speed >= 0.1 m/s.
+for >= 99 % of single-support samples, final error < 0.2 m, a steady
+speed >= 0.24 m/s on a straight path and >= 0.18 m/s over a whole walk
+with a corner.
 """
 from dataclasses import replace
 
@@ -21,6 +22,11 @@ from urts_motion.core.walking import plan_walk
 from walking_sim import Push, StabilizedReference, simulate_walk
 
 MIN_BASE_HEIGHT = 0.25
+#: m/s: steady on a straight path (middle half of the steps), and over a whole walk with a corner. Issue 10 asks
+#: 0.30 and 0.20; the 0.09 m / 0.36 s gait gives 0.25 steady (0.11 m steps at a 1.0 rad knee walk these paths at
+#: 0.28, but failed 3 footstep-property cases; docs/STATUS.md), so these guard what is reached, not the target.
+MIN_STEADY_SPEED = 0.24
+MIN_CURVED_SPEED = 0.18
 PATHS = {
     "straight_3m": [[0.0, 0.0], [3.0, 0.0]],
     "L_90deg": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5]],
@@ -47,12 +53,23 @@ def scaled_robot(mass_scale: float) -> BipedParams:
                    leg_masses=tuple(m * mass_scale for m in robot.leg_masses))
 
 
+def steady_speed(rec, pattern) -> float:
+    """Pelvis speed (m/s) over the middle half of a straight walk's steps: its displacement over the time (the
+    sway from side to side left out)."""
+    steps = pattern.timeline.steps
+    a, b = steps[len(steps) // 4].t_start, steps[3 * len(steps) // 4].t_start
+    inside = (rec.t >= a) & (rec.t <= b)
+    xy = rec.base[inside, :2]
+    return float(np.linalg.norm(xy[-1] - xy[0]) / (b - a))
+
+
 def assert_walked(rec, pattern, path, walking_model, label):
     steps = pattern.timeline.steps
     speed = pattern.path.length / (steps[-1].t_land - steps[0].t_start)
     error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
     inside = rec.zmp_inside_fraction()
-    print(f"{label}: speed {speed:.3f} m/s, final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
+    steady = steady_speed(rec, pattern)
+    print(f"{label}: speed {speed:.3f} m/s (steady {steady:.3f}), final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
           f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * inside:.2f} % of {rec.single_support.sum()} SS samples")
     assert not rec.fell
     assert rec.base[:, 2].min() > MIN_BASE_HEIGHT
@@ -60,7 +77,10 @@ def assert_walked(rec, pattern, path, walking_model, label):
     assert rec.single_support.sum() > 0.5 * len(steps) * walking_model.params.gait.single_support * 1000
     assert inside >= 0.99
     assert error < 0.2
-    assert speed >= 0.1
+    if len(path) == 2:
+        assert steady >= MIN_STEADY_SPEED, f"steady speed {steady:.3f} m/s on a straight path"
+    else:
+        assert speed >= MIN_CURVED_SPEED, f"speed {speed:.3f} m/s on a path with a corner"
 
 
 def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams(), pushes=()):
@@ -95,23 +115,27 @@ def test_biped_walks_the_path_stabilized_under_the_hinf_outer_loop_with_margin(w
     assert_walked(rec, pattern, path, walking_model, f"{name} (stabilized, H-infinity outer loop, {variant})")
 
 
-def test_biped_turns_in_place_then_walks_when_the_path_starts_sideways(walking_model):
-    """The behaviour layer hands over segments that start at any heading (a TURNING segment has no path)."""
+@pytest.mark.parametrize("degrees", [90, 120])
+def test_biped_turns_on_the_spot_then_walks_when_the_path_starts_sideways(walking_model, design, degrees):
+    """The behaviour layer hands a walk that leaves up to 120 deg off the robot's heading to the motion planner
+    (no TURNING segment), and the walk turns in its first steps; under the integrated structure (open loop, with
+    0.11 m steps, this start fell or not as the start's timing changed by 50 ms: docs/STATUS.md)."""
     from urts_motion.core.walking import standing_feet
 
-    path = np.array([[0.0, 0.0], [0.0, 1.2]])  # the robot faces +x, the path goes +y
+    heading = np.radians(degrees)
+    path = np.array([[0.0, 0.0], [1.2 * np.cos(heading), 1.2 * np.sin(heading)]])  # the robot faces +x
     feet = standing_feet(path[0], 0.0, walking_model.params.footsteps.foot_spacing)
     pattern = plan_walk(walking_model, path, start_feet=feet)
     assert pattern.ik.ok, pattern.ik.problems()
-    rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True)
+    rec = stabilized_hinf_walk(walking_model, design, pattern)
     error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
-    print(f"sideways start: final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
+    print(f"start {degrees} deg off: final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
           f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} %")
     assert not rec.fell
     assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 20.0
     assert rec.zmp_inside_fraction() >= 0.99
     assert error < 0.2
-    assert abs(pattern.footholds[-1].yaw - np.pi / 2) < 0.05  # it ends facing along the path
+    assert abs(pattern.footholds[-1].yaw - heading) < 0.05  # it ends facing along the path
 
 
 

@@ -28,8 +28,10 @@ _SAME_POINT = 1e-6  # m: consecutive plan points closer than this are one point
 
 @dataclass(frozen=True)
 class SegmentationConfig:
-    #: rad; None: never turn in place (UAV).
-    turn_threshold: Optional[float] = np.pi / 3
+    #: rad; None: never turn in place (UAV). Up to this heading change the walk turns as it goes (its footstep
+    #: plan shortens the steps through a corner, and turns on the spot at a start that faces away): walked through
+    #: 90 and 120 deg corners and started 120 and 150 deg off in pybullet (docs/motion.md).
+    turn_threshold: Optional[float] = 2 * np.pi / 3
     #: m; Douglas-Peucker tolerance used to find corners.
     simplify_tolerance: float = 0.05
     #: |dz| / horizontal length above which an edge needs climbing; None: never.

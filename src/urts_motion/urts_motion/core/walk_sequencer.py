@@ -65,6 +65,9 @@ class SequencerParams:
     commit_margin: float = 0.02  # windows end this far before a take-over (a splice recomputes q', q'' before it)
     splice_margin: float = field(default=0.3, metadata={"doc": "A walk spliced less than this before the running "
                                                                "pattern's end waits for the end, sim s"})
+    splice_turn: float = field(default=np.pi / 4, metadata={"doc": "A new path that leaves more than this off the "
+                                                                   "running walk's heading stops the walk and is "
+                                                                   "walked from standing, rad"})
     turn_path: float = field(default=0.05, metadata={"doc": "A turn in place steps onto a path this long in the "
                                                            "target heading, m"})
     stand_up: float = field(default=1.0, metadata={"doc": "From the first measured posture to the walking posture, "
@@ -311,6 +314,13 @@ class WalkSequencer:
             return
         if self._running(item.effect):  # a walk spliced onto the running walk, its route in the pattern's frame
             frame = self._frame_at(item.decided_at)
+            turn = self._turn_onto(to_frame(frame, d.points), item.effect)
+            if not d.correction and turn > self.params.splice_turn:
+                self.log("info", f"{d.name}: the new path leaves {np.degrees(turn):.0f} deg off the walk's heading; "
+                                 f"stopping the walk at {item.effect:.2f} s and walking it from standing")
+                self._stop(item.effect)
+                self._defer(item)
+                return
             pattern, why = self._splice(to_frame(frame, d.points), item.effect)
             if pattern is not None:
                 self.segments[-1], self.route, self.frame = pattern, d.points, frame
@@ -335,6 +345,14 @@ class WalkSequencer:
         self.route, self.frame = (points if d.kind == WALK else None), np.zeros(3)
         self._planned(d.kind, f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
                               f"(odometry of {item.decided_at:.3f} s) along {_brief(points)}")
+
+    def _turn_onto(self, points: np.ndarray, effect: float) -> float:
+        """|heading change| (rad) from the running walk's pelvis at ``effect`` to ``points`` (pattern frame) where
+        the pelvis meets them. Splices onto paths turned by 60 deg and more had no safe first foothold in the
+        harness (the path runs off sideways faster than a step brings the feet over), turned by 30 deg they walk."""
+        k = self.plan.index_at(effect)
+        heading = heading_near(points, self.plan.pelvis[k, :2])
+        return abs(float(wrap_angle(heading - self.plan.pelvis_yaw[k])))
 
     def _splice(self, points: np.ndarray, effect: float):
         """(the running walk spliced onto ``points`` at ``effect``, None) or (None, why not): no footholds, or
@@ -421,6 +439,27 @@ def from_frame(frame, points: np.ndarray) -> np.ndarray:
 def to_frame(frame, points: np.ndarray) -> np.ndarray:
     """The inverse of from_frame."""
     return (np.asarray(points, float)[:, :2] - frame[:2]) @ _rotation(frame[2])
+
+
+def heading_near(points: np.ndarray, position, ahead: float = 0.3) -> float:
+    """Heading (rad) of the polyline ``points`` (N, 2) from the point nearest to ``position`` to the point ``ahead``
+    further along it (or its end)."""
+    points = np.asarray(points, float)[:, :2]
+    edges = np.diff(points, axis=0)
+    lengths = np.linalg.norm(edges, axis=1)
+    if len(points) < 2 or lengths.sum() <= 0.0:
+        return 0.0
+    along = np.clip(np.einsum("ij,ij->i", np.asarray(position, float)[:2] - points[:-1], edges)
+                    / np.maximum(lengths**2, 1e-18), 0.0, 1.0)
+    nearest = points[:-1] + along[:, None] * edges
+    k = int(np.argmin(np.linalg.norm(nearest - np.asarray(position, float)[:2], axis=1)))
+    s = np.concatenate([[0.0], np.cumsum(lengths)])
+    s_near = s[k] + along[k] * lengths[k]
+    target = np.array([np.interp(min(s_near + ahead, s[-1]), s, points[:, j]) for j in range(2)])
+    direction = target - nearest[k]
+    if np.linalg.norm(direction) < 1e-9:
+        direction = edges[np.flatnonzero(lengths > 0)[-1]]
+    return float(np.arctan2(direction[1], direction[0]))
 
 
 def _brief(points: np.ndarray, most: int = 9) -> list:
