@@ -1,9 +1,10 @@
 """Closed-loop walking in pybullet (1 kHz physics): open loop under the joints' position servos, and the
 integrated structure -- the balance stabilizer (core.stabilizer) on the reference with urts_control's
 H-infinity FTC as the servos' outer loop (core.servo_outer_loop), every 10 ms -- with margin: the FTC
-gains scaled by 0.8 and 1.2 and the simulated robot 10 % lighter and heavier than the model. (A second SDP
-solver is not among them: SCS, and CVXOPT, return the observer LMI of this design only "optimal_inaccurate",
-and the result fails verification; docs/control.md.)
+gains scaled by 0.8 and 1.2 and the simulated robot 10 % lighter and heavier than the model, and the design
+solved by a second SDP solver: SDPA's gains (verified like CLARABEL's, rho 0.4395 vs 0.4402;
+urts_control/test/test_second_solver.py) walk the straight path (SCS reaches only "optimal_inaccurate" on this
+design's observer LMI; docs/control.md, "Solver").
 
 Thresholds: base (pelvis) height stays above 0.25 m
 (nominal 0.292 m), tilt under 20 deg, measured ZMP inside the support polygon
@@ -45,6 +46,18 @@ def servo_ftc_design(cache_dir):
 @pytest.fixture(scope="module")
 def design(tmp_path_factory):
     return servo_ftc_design(tmp_path_factory.mktemp("gains"))
+
+
+@pytest.fixture(scope="module")
+def second_solver_design(tmp_path_factory):
+    """The same design solved by SDPA instead of CLARABEL (urts_control/test/test_second_solver.py verifies it)."""
+    from urts_control.core.controller import design_gains
+    from urts_control.node import SERVO_MEASUREMENTS, default_parameters, design_spec
+
+    spec, _ = design_spec("biped", default_parameters("biped"), SERVO_MEASUREMENTS)
+    design = design_gains(replace(spec, solver="SDPA"), cache_dir=tmp_path_factory.mktemp("gains_sdpa"))
+    assert design.solver == "SDPA"  # no fallback to another solver
+    return design
 
 
 def scaled_robot(mass_scale: float) -> BipedParams:
@@ -113,6 +126,15 @@ def test_biped_walks_the_path_stabilized_under_the_hinf_outer_loop_with_margin(w
         robot = scaled_robot(float(value[1:]))
     rec = stabilized_hinf_walk(walking_model, design, pattern, robot)
     assert_walked(rec, pattern, path, walking_model, f"{name} (stabilized, H-infinity outer loop, {variant})")
+
+
+def test_biped_walks_straight_stabilized_under_the_hinf_outer_loop_with_the_second_solvers_gains(
+        walking_model, second_solver_design):
+    path = np.array(PATHS["straight_3m"])
+    pattern = plan_walk(walking_model, path)
+    rec = stabilized_hinf_walk(walking_model, second_solver_design, pattern)
+    assert_walked(rec, pattern, path, walking_model,
+                  f"straight_3m (stabilized, H-infinity outer loop, SDPA gains: rho {second_solver_design.rho:.4f})")
 
 
 @pytest.mark.parametrize("degrees", [90, 120])

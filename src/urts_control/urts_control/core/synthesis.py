@@ -48,6 +48,17 @@ MARGIN = 1e-4
 HINF_RTOL = 1e-4
 #: Solvers tried, in order, after the requested one.
 FALLBACK_SOLVERS = ("SCS",)
+#: Settings per cvxpy solver (others run at their defaults). SCS: its tightest practical accuracy. SDPA
+#: (sdpa-python): lambdaStar is the initial point lambda* I; at the default 1e2, far below these solutions'
+#: scale (P2 and Y2 = P2 L reach 1e3), SDPA declares the biped observer LMI infeasible. 1e4 is SDPA's own
+#: "stable" preset. epsilonStar is SDPA's optimality test only, |objP - objD| / max(1, mean |obj|) <=
+#: epsilonStar (the feasibility tolerance epsilonDash stays 1e-7): at the default 1e-7 the Cholesky
+#: factorisation of the Schur complement breaks down one iteration short of it (relative gap 2e-7) and the
+#: status is optimal_inaccurate. One thread: the problems are tiny. docs/control.md, "Solver".
+SOLVER_OPTIONS = {
+    "SCS": {"eps": 1e-9, "max_iters": 200000},
+    "SDPA": {"lambdaStar": 1e4, "epsilonStar": 1e-5, "numThreads": 1},
+}
 #: Young weight alpha splitting the off-diagonal block (docs/control.md).
 DEFAULT_COUPLING_WEIGHT = 1.0
 #: Radius (rad/s) of the disk that must hold every observer pole. Without it the
@@ -238,8 +249,7 @@ def _solve(problem: cp.Problem, solver: str, step: str) -> tuple[str, float]:
     start = time.perf_counter()
     for name in (solver,) + tuple(s for s in FALLBACK_SOLVERS if s != solver):
         try:
-            options = {"eps": 1e-9, "max_iters": 200000} if name == "SCS" else {}
-            problem.solve(solver=name, **options)
+            problem.solve(solver=name, **SOLVER_OPTIONS.get(name, {}))
         except cp.error.SolverError as exc:
             errors.append(f"{name}: {exc}")
             continue
