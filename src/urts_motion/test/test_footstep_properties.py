@@ -198,7 +198,11 @@ def test_the_cases_cover_edges_obstacles_corners_and_short_paths(cases):
 
 def test_plan_walk_and_replan_walk_on_a_subset(cases, walking_model):
     """plan_walk from the odometry feet on every fifth case; on every fourth of those, replan_walk mid-walk onto
-    a second OMPL path from where the CoM is then (as the behaviour layer plans it) to another goal."""
+    a second OMPL path from where the CoM is then (as the behaviour layer plans it) to another goal. A path that
+    leaves more than the sequencer's ``splice_turn`` off the walk's heading is never spliced in a run (the walk is
+    stopped and the path walked from standing), so there a typed refusal is as good as a plan."""
+    from urts_motion.core.walk_sequencer import SequencerParams, heading_near
+
     failed, replans = {}, 0
     for i, case in enumerate(cases[::5]):
         try:
@@ -213,9 +217,15 @@ def test_plan_walk_and_replan_walk_on_a_subset(cases, walking_model):
                 goal = _cell(case.planner, rng, "any", here)
                 result = case.planner.plan(here, goal) if goal is not None else None
                 if result is not None and result.ok and len(result.poses) > 1:
-                    new = replan_walk(walking_model, walk, result.poses[:, :2], t)
-                    problems += [f"replan: {p}" for p in plan_problems(new.path, new.footholds)]
+                    k = walk.index_at(t)
+                    turn = abs(wrap_angle(heading_near(result.poses[:, :2], walk.pelvis[k, :2]) - walk.pelvis_yaw[k]))
                     replans += 1
+                    try:
+                        new = replan_walk(walking_model, walk, result.poses[:, :2], t)
+                        problems += [f"replan: {p}" for p in plan_problems(new.path, new.footholds)]
+                    except FootstepPlanningError:
+                        if turn <= SequencerParams().splice_turn:
+                            raise
         except FootstepPlanningError as exc:
             problems = [f"{exc.code.name}: {exc}"]
         if problems:
@@ -248,15 +258,16 @@ def test_feet_standing_beside_the_path_start_get_a_first_step(east, along, dyaw)
     assert not plan_problems(path, placed)
 
 
-@pytest.mark.parametrize("length", [0.9, 2.7, 8.1, 9.9])
-def test_a_path_a_whole_number_of_steps_long_is_finished(length):
+@pytest.mark.parametrize("steps", [10, 30, 90, 110])
+def test_a_path_a_whole_number_of_steps_long_is_finished(steps):
     """'did not reach the end of the ... path in 400 steps', cause 2: 10 steps of 0.09 m sum to 1e-16 m short of
     a 0.9 m path, and an advance below 0.1 mm was dropped (taken for "turn first"), so the last 1e-16 m was never
     walked and the same two footholds repeated until the cap (any start from which the path is a whole number
     of steps long, in about half the cases by float rounding)."""
+    length = round(steps * PARAMS.step_length, 9)  # as written in decimal, like 0.9
     path, placed = _footholds([[0.0, 0.0], [length, 0.0]], [0.0, 0.0], 0.0)
     assert not plan_problems(path, placed)
-    assert len(placed) - 2 == round(length / PARAMS.step_length) + 1
+    assert len(placed) - 2 == steps + 1
 
 
 @pytest.mark.parametrize("back", [[0.0, 0.0], [0.2, 0.1], [0.5, 0.02]])

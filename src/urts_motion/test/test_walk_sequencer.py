@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from urts_motion.core.walk_sequencer import (TURN, WALK, Decision, SequencerParams, WalkSequencer, from_frame,
-                                            heading_near, stand_up, to_frame)
+from urts_motion.core.walk_sequencer import (TURN, WALK, Decision, SequencerParams, WalkSequencer, from_frame, stand_up,
+                                            to_frame)
 from urts_motion.core.walking import WalkingModel, WalkingPattern
 
 PERIOD = 0.01  # the control period: odometry stamps
@@ -122,13 +122,6 @@ def test_a_path_that_leaves_far_off_the_walks_heading_stops_the_walk_and_is_walk
     assert any("leaves 90 deg off" in t for t in texts), texts
     assert "from standing" in texts[-1] and not [text for level, text in logs if level != "info"]
     assert seq.plan.footholds[-1].yaw == pytest.approx(np.pi / 2, abs=0.05)
-
-
-def test_heading_near_follows_the_path_from_the_nearest_point():
-    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
-    assert heading_near(path, [0.2, 0.1]) == pytest.approx(0.0)
-    assert heading_near(path, [1.1, 0.5]) == pytest.approx(np.pi / 2)
-    assert heading_near(path, [0.9, -0.1], ahead=0.3) == pytest.approx(np.arctan2(0.2, 0.1))
 
 
 def test_a_lead_shorter_than_the_window_is_refused():

@@ -3,7 +3,7 @@ import pytest
 
 from urts_motion.core.gait import DOUBLE, sole_centre
 from urts_motion.core.kinematics import rot_z
-from urts_motion.core.walking import plan_walk, replan_walk
+from urts_motion.core.walking import heading_near, joined_path, plan_walk, replan_walk
 
 L_PATH = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]]
 
@@ -77,3 +77,20 @@ def test_window_slices_the_rolling_reference(l_walk):
     w = l_walk.window(2.0, 0.5)
     assert l_walk.t[w][0] >= 2.0 - 1e-9 and l_walk.t[w][-1] >= 2.5 - 1e-9
     assert len(l_walk.t[w]) == int(round(0.5 / l_walk.dt)) + 1
+
+
+def test_heading_near_follows_the_path_from_the_nearest_point():
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    assert heading_near(path, [0.2, 0.1]) == pytest.approx(0.0)
+    assert heading_near(path, [1.1, 0.5]) == pytest.approx(np.pi / 2)
+    assert heading_near(path, [0.9, -0.1], ahead=0.3) == pytest.approx(np.arctan2(0.2, 0.1))
+
+
+def test_feet_beside_a_path_join_it_by_a_leg_and_feet_short_of_it_walk_the_gap():
+    segment = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    np.testing.assert_allclose(joined_path(segment, np.array([0.5, 0.05])), segment)  # on it: as it is
+    np.testing.assert_allclose(joined_path(segment, np.array([-0.5, 0.0]))[:2], [[-0.5, 0.0], [0.0, 0.0]])  # short
+    # 0.16 m beside it (a segment planned from an older pose; the integrated run's "no safe foothold at s = 0"):
+    # a leg onto it 0.3 m past the nearest point, then the rest
+    joined = joined_path(segment, np.array([0.0, 0.16]))
+    np.testing.assert_allclose(joined, [[0.0, 0.16], [0.3, 0.0], [1.0, 0.0], [2.0, 0.0]], atol=1e-12)

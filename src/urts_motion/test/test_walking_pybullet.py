@@ -9,7 +9,7 @@ design's observer LMI; docs/control.md, "Solver").
 Thresholds: base (pelvis) height stays above 0.25 m
 (nominal 0.292 m), tilt under 20 deg, measured ZMP inside the support polygon
 for >= 99 % of single-support samples, final error < 0.2 m, a steady
-speed >= 0.24 m/s on a straight path and >= 0.18 m/s over a whole walk
+speed >= 0.30 m/s on a straight path and >= 0.20 m/s over a whole walk
 with a corner.
 """
 from dataclasses import replace
@@ -23,11 +23,10 @@ from urts_motion.core.walking import plan_walk
 from walking_sim import Push, StabilizedReference, simulate_walk
 
 MIN_BASE_HEIGHT = 0.25
-#: m/s: steady on a straight path (middle half of the steps), and over a whole walk with a corner. Issue 10 asks
-#: 0.30 and 0.20; the 0.09 m / 0.36 s gait gives 0.25 steady (0.11 m steps at a 1.0 rad knee walk these paths at
-#: 0.28, but failed 3 footstep-property cases; docs/STATUS.md), so these guard what is reached, not the target.
-MIN_STEADY_SPEED = 0.24
-MIN_CURVED_SPEED = 0.18
+#: m/s, issue 10: steady on a straight path (middle half of the steps), and over a whole walk with a corner
+#: (0.11 m steps every 0.36 s: 0.306 m/s nominal)
+MIN_STEADY_SPEED = 0.30
+MIN_CURVED_SPEED = 0.20
 PATHS = {
     "straight_3m": [[0.0, 0.0], [3.0, 0.0]],
     "L_90deg": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5]],
@@ -141,7 +140,7 @@ def test_biped_walks_straight_stabilized_under_the_hinf_outer_loop_with_the_seco
 def test_biped_turns_on_the_spot_then_walks_when_the_path_starts_sideways(walking_model, design, degrees):
     """The behaviour layer hands a walk that leaves up to 120 deg off the robot's heading to the motion planner
     (no TURNING segment), and the walk turns in its first steps; under the integrated structure (open loop, with
-    0.11 m steps, this start fell or not as the start's timing changed by 50 ms: docs/STATUS.md)."""
+    0.11 m steps and a start shortened to 0.5 s, it fell or not as the start's timing changed by 50 ms: docs/motion.md)."""
     from urts_motion.core.walking import standing_feet
 
     heading = np.radians(degrees)

@@ -45,7 +45,7 @@ import numpy as np
 from .footsteps import FootstepPlanningError, wrap_angle
 from .gait import smoothstep5
 from .kinematics import rot_z
-from .walking import WalkingModel, WalkingPattern, plan_walk, replan_walk, standing_feet, stop_walk
+from .walking import WalkingModel, WalkingPattern, heading_near, plan_walk, replan_walk, standing_feet, stop_walk
 
 WALK, TURN, POSTURE = "walk", "turn", "posture"
 
@@ -339,7 +339,7 @@ class WalkSequencer:
             heading = np.array([np.cos(d.target_yaw), np.sin(d.target_yaw)])
             points = np.array([position, position + self.params.turn_path * heading])
         else:
-            points = _from_robot(position, d.points)
+            points = d.points  # plan_walk joins it from the feet (walking.joined_path)
         start = standing_feet(position, yaw, self.model.params.footsteps.foot_spacing)
         self.segments.append(plan_walk(self.model, points, start_feet=start, t0=item.effect))
         self.route, self.frame = (points if d.kind == WALK else None), np.zeros(3)
@@ -441,44 +441,7 @@ def to_frame(frame, points: np.ndarray) -> np.ndarray:
     return (np.asarray(points, float)[:, :2] - frame[:2]) @ _rotation(frame[2])
 
 
-def heading_near(points: np.ndarray, position, ahead: float = 0.3) -> float:
-    """Heading (rad) of the polyline ``points`` (N, 2) from the point nearest to ``position`` to the point ``ahead``
-    further along it (or its end)."""
-    points = np.asarray(points, float)[:, :2]
-    edges = np.diff(points, axis=0)
-    lengths = np.linalg.norm(edges, axis=1)
-    if len(points) < 2 or lengths.sum() <= 0.0:
-        return 0.0
-    along = np.clip(np.einsum("ij,ij->i", np.asarray(position, float)[:2] - points[:-1], edges)
-                    / np.maximum(lengths**2, 1e-18), 0.0, 1.0)
-    nearest = points[:-1] + along[:, None] * edges
-    k = int(np.argmin(np.linalg.norm(nearest - np.asarray(position, float)[:2], axis=1)))
-    s = np.concatenate([[0.0], np.cumsum(lengths)])
-    s_near = s[k] + along[k] * lengths[k]
-    target = np.array([np.interp(min(s_near + ahead, s[-1]), s, points[:, j]) for j in range(2)])
-    direction = target - nearest[k]
-    if np.linalg.norm(direction) < 1e-9:
-        direction = edges[np.flatnonzero(lengths > 0)[-1]]
-    return float(np.arctan2(direction[1], direction[0]))
-
-
 def _brief(points: np.ndarray, most: int = 9) -> list:
     """Up to ``most`` of a path's points (first and last included), to the cm: enough to replay a walk from a log."""
     index = np.unique(np.linspace(0, len(points) - 1, min(most, len(points))).round().astype(int))
     return np.round(points[index], 2).tolist()
-
-
-def _from_robot(position: np.ndarray, points: np.ndarray, near: float = 0.1) -> np.ndarray:
-    """The walk for a robot at ``position``: the gap to the segment first if it is short of the segment's start.
-
-    A robot already past the start (its odom is newer than the segment) joins the segment where it stands
-    (plan_walk starts from the feet's projection on the path). Prepending its position there would make the path
-    double back, and a path that doubles back under the feet has no safe first foothold. Nor is a robot within
-    ``near`` of the start joined to it: a 1 cm first leg sets the smoothed path's first heading (seen: 90 deg off
-    the segment), and the feet turned to it and back before they walked; the footstep planner starts from feet a
-    few cm off the path anyway.
-    """
-    if len(points) > 1 and (np.dot(position - points[0], points[1] - points[0]) >= 0.0
-                            or np.linalg.norm(position - points[0]) < near):
-        return points
-    return np.vstack([position, points])

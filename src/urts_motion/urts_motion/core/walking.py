@@ -55,7 +55,7 @@ class WalkingParams:
     q_error: float = 1.0
     q_state: float = 0.0
     r_input: float = 1e-6
-    knee_bend: float = 0.9  # rad, nominal knee angle; sets the pelvis height
+    knee_bend: float = 1.0  # rad, nominal knee angle; sets the pelvis height and the legs' reach (0.11 m steps)
     path_density: int = 10  # interpolation density D of the path post-processing
     pelvis_solve_updates: int = 2  # Newton updates of the pelvis xy in the first pelvis solve
     filter_pass_updates: int = 1  # and in each dynamics-filter pass (warm-started)
@@ -270,16 +270,81 @@ def _walk_path(model: WalkingModel, path_points) -> SmoothPath:
     return smooth_path(points[:, :2], model.params.path_density)
 
 
+#: m: feet that stand farther than this beside a walk's path join it by a leg first (joined_path)
+JOIN_BESIDE = 0.1
+#: m: that leg meets the path this far past the path's point nearest to the feet
+JOIN_AHEAD = 0.3
+
+
+def _nearest_on(points: np.ndarray, position: np.ndarray):
+    """(arc length, distance) of the point of the polyline ``points`` (N, 2) nearest to ``position``, and the
+    polyline's cumulative arc length (N,)."""
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    edges = np.diff(points, axis=0)
+    lengths = np.diff(s)
+    along = np.clip(np.einsum("ij,ij->i", position - points[:-1], edges) / np.maximum(lengths**2, 1e-18), 0.0, 1.0)
+    distance = np.linalg.norm(points[:-1] + along[:, None] * edges - position, axis=1)
+    k = int(np.argmin(distance))
+    return float(s[k] + along[k] * lengths[k]), float(distance[k]), s
+
+
+def joined_path(path_points, position, beside: float = JOIN_BESIDE, ahead: float = JOIN_AHEAD) -> np.ndarray:
+    """The xy path (M, 2) for feet centred at ``position``: ``path_points`` as they are when the feet stand within
+    ``beside`` of them; the gap to the start first when the feet stand short of the start; else a leg onto the
+    path ``ahead`` past its point nearest to the feet.
+
+    A few cm off, the footstep planner absorbs the offset (it sets a foot outward or draws it in). Farther beside
+    the path, its first foothold is out of the feet's reach: a mission's biped stood 0.16 m beside a segment
+    planned from an older pose, and a walk spliced onto a path turned by 30 deg at 0.30 m/s had its feet 0.16 m
+    off it. A 1 cm gap to the start is not joined either: that leg sets the smoothed path's first heading (seen:
+    90 deg off the segment), and a robot past the start that joined it would double back under its feet.
+    """
+    if isinstance(path_points, SmoothPath):
+        return path_points
+    points, position = np.asarray(path_points, float), np.asarray(position, float)[:2]
+    if points.size == 0 or not (np.isfinite(points).all() and np.isfinite(position).all()):
+        return path_points  # the footstep planner refuses it with its code (INVALID_INPUT)
+    points = np.atleast_2d(points)[:, :2]
+    if len(points) < 2:
+        return points
+    s_near, off, s = _nearest_on(points, position)
+    if off < beside:
+        return points
+    if np.dot(position - points[0], points[1] - points[0]) < 0.0:
+        return np.vstack([position, points])
+    join = min(s_near + ahead, float(s[-1]))
+    at_join = np.array([np.interp(join, s, points[:, j]) for j in range(2)])
+    return np.vstack([position, at_join, points[s > join + 1e-9]])
+
+
+def heading_near(path_points, position, ahead: float = 0.3) -> float:
+    """Heading (rad) of the polyline ``path_points`` (N, 2|3) from its point nearest to ``position`` to the point
+    ``ahead`` further along it (or its end)."""
+    points = np.atleast_2d(np.asarray(path_points, float))[:, :2]
+    if len(points) < 2:
+        return 0.0
+    s_near, _, s = _nearest_on(points, np.asarray(position, float)[:2])
+    if s[-1] <= 0.0:
+        return 0.0
+    at = [np.array([np.interp(x, s, points[:, j]) for j in range(2)]) for x in (s_near, min(s_near + ahead, s[-1]))]
+    direction = at[1] - at[0]
+    if np.linalg.norm(direction) < 1e-9:  # nearest at the end: the last edge's heading
+        direction = points[-1] - points[np.flatnonzero(np.diff(s) > 0)[-1]]
+    return float(np.arctan2(direction[1], direction[0]))
+
+
 def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0) -> WalkingPattern:
     """Plan a walk along ``path_points`` (N, 2|3) from standing to standing.
 
     ``start_feet`` = (left, right) current footholds (from odometry they may
     stand a few cm off the path's start and face any way); by default the
-    robot stands at the path's start facing along it. Raises
-    ``FootstepPlanningError`` (a RuntimeError with a ``code``) when no walk
-    can be planned.
+    robot stands at the path's start facing along it; feet beside the path
+    join it first (joined_path). Raises ``FootstepPlanningError`` (a
+    RuntimeError with a ``code``) when no walk can be planned.
     """
     p = model.params
+    if start_feet is not None:
+        path_points = joined_path(path_points, 0.5 * (start_feet[0].position + start_feet[1].position))
     path = _walk_path(model, path_points)
     if start_feet is None:
         start_feet = standing_feet(path.point_at(0.0)[:2], float(path.heading_at(0.0)), p.footsteps.foot_spacing, model.ground)
@@ -329,15 +394,16 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
     start) is kept, new footholds start from the feet it leaves, and the
     preview tracker resumes from its own state at the splice, so the CoM, and
     with it q, stays continuous with continuous velocity and acceleration.
-    Raises ``FootstepPlanningError`` as plan_walk does.
+    Feet beside the new path join it first (joined_path). Raises
+    ``FootstepPlanningError`` as plan_walk does.
     """
     p = model.params
-    path = _walk_path(model, path_points)
     k_r = pattern.index_at(t_replan)
     t_splice = float(pattern.t[k_r])
     steps = pattern.timeline.steps
     i = int(pattern.gait.step_index[k_r])
     feet, committed = _feet_after_commit(pattern, k_r)
+    path = _walk_path(model, joined_path(path_points, 0.5 * (feet["left"].position + feet["right"].position)))
     if i < len(steps):
         last = committed[-1]
         first_swing = "right" if last.swing_to.side == "left" else "left"
