@@ -49,7 +49,10 @@ ALTITUDE = 2.0
 WAYPOINTS = [(2.0, 2.0, ALTITUDE), (4.0, 2.0, ALTITUDE), (4.0, 3.5, ALTITUDE), (2.5, 3.5, ALTITUDE)]
 HOVER_S = 2.0           # after the take-off, before the waypoints
 FINAL_HOVER_S = 1.0
-T_REFERENCE = 1.0       # sim s: the take-off starts here, after the controller has come up
+#: sim s: the take-off starts here. The sim starts last and runs in lockstep with the controller from its first
+#: answer; this is the probe's slack to discover the sim's odom (one loaded run saw it first at 5.6 s, with
+#: T_REFERENCE 1.0 and four other jobs on the 2 cores).
+T_REFERENCE = 3.0
 ATTACK = {"value": 0.5, "rise": 0.2}  # m on the x position measurement
 RMS_BOUND_M = 0.05      # 3D position, ground truth vs reference, whole flight (measured 0.015 m, see the docs)
 MAX_MISSES = 5          # lockstep periods the sim had to close on its watchdog (start-up discovery)
@@ -199,11 +202,11 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     rms = float(np.sqrt(np.mean(error**2)))
     takeoff_end = attack[0] - 0.5
     hover = flight[(flight[:, 0] > takeoff_end + 0.3) & (flight[:, 0] < attack[0])]
-    assert flight[0, 0] < T_REFERENCE, "the probe missed the take-off"
+    assert flight[0, 0] < T_REFERENCE, f"the probe missed the take-off: first odom at {flight[0, 0]:.2f} s"
     faults = np.array(probe.faults)
     edge = 3 * ATTACK["rise"]  # the attack's logistic edges are centred on start and stop
     during = faults[(faults[:, 0] > attack[0] + edge + 0.5) & (faults[:, 0] < attack[1] - edge)][:, 1]
-    before = faults[(faults[:, 0] > 1.0) & (faults[:, 0] < attack[0] - edge)][:, 1]
+    before = faults[(faults[:, 0] > T_REFERENCE) & (faults[:, 0] < attack[0] - edge)][:, 1]
     after = faults[faults[:, 0] > attack[1] + edge + 1.0][:, 1]
     in_window = (flight[:, 0] > attack[0]) & (flight[:, 0] < attack[1] + 1.0)
     rms_attack = float(np.sqrt(np.mean(error[in_window] ** 2)))
