@@ -54,16 +54,16 @@ def wrap_angle(a):
 
 @dataclass(frozen=True)
 class FootstepParams:
-    step_length: float = 0.11
+    #: m. 0.11 m (with knee_bend 1.0 rad, max_stride 0.115 m) walks the pybullet tests at 0.305 m/s, but one of
+    #: five default missions lost a biped to it (docs/decisions.md, session 6), so the default stays 0.25 m/s.
+    step_length: float = 0.09
     foot_spacing: float = 0.10  # L1, between the two envelopes (sole centre lines)
     max_yaw_open: float = 0.35  # rad, inner foot turning away from the stance foot
     max_yaw_close: float = 0.10  # rad, the other foot turning toward it
     min_lateral: float = 0.07  # sole centre beside the stance foot, in its frame
     min_gap: float = 0.01  # clearance between the two sole rectangles
     max_steps: int = 400
-    #: m, swing sole ahead of / behind the stance sole (nominal walks: the step length). At 0.12 a first step
-    #: from feet behind the path's start, 0.119 m ahead and turned 18 deg, was out of the ankle's reach.
-    max_stride: float = 0.115
+    max_stride: float = 0.12  # m, swing sole ahead of / behind the stance sole (nominal walks: <= 0.092)
     max_lateral_push: float = 0.10  # m, the most a foot is set outward of its envelope to clear the stance foot
     #: m, the swing sole at most this far beside the stance sole (in its frame). Farther, the trailing leg cannot
     #: reach its foot once the CoM is over the other one: a splice onto a path shifted sideways put the feet
