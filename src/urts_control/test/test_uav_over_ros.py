@@ -10,11 +10,12 @@ estimated during its window (and not outside it), and the lockstep misses
 hardly any period once the controller runs.
 
 Start order: the gains are synthesised into a fresh cache first, then the
-controller starts (gains from the cache), this test and the controller see
-each other and the reference goes out, and only then the sim starts - so
-sim time cannot run past the take-off while discovery is still going on.
-Periods the sim closes before the controller's first answer (watchdog
-ticks while they discover each other) are not counted as misses. The
+sim starts (it holds t_0 until the controller's first answer) and this test
+sees its odom, then the controller (gains from the cache); the reference
+goes out as soon as the controller subscribes. Started the other way round
+(the sim last), a loaded run's probe first saw the sim's odom 3.5-5.6 sim s
+in, after the take-off. Every period the sim closes on its watchdog
+counts as a miss. The
 reference starts at T_REFERENCE. The figures are printed (run with -s) and
 recorded in docs/control_node.md.
 """
@@ -49,9 +50,8 @@ ALTITUDE = 2.0
 WAYPOINTS = [(2.0, 2.0, ALTITUDE), (4.0, 2.0, ALTITUDE), (4.0, 3.5, ALTITUDE), (2.5, 3.5, ALTITUDE)]
 HOVER_S = 2.0           # after the take-off, before the waypoints
 FINAL_HOVER_S = 1.0
-#: sim s: the take-off starts here. The sim starts last and runs in lockstep with the controller from its first
-#: answer; this is the probe's slack to discover the sim's odom (one loaded run saw it first at 5.6 s, with
-#: T_REFERENCE 1.0 and four other jobs on the 2 cores).
+#: sim s: the take-off starts here: the probe's slack to match the controller's streams once the sim runs (at
+#: 1.0 s one CI run lost them; the sim runs slower on a loaded machine, so the slack grows with the load).
 T_REFERENCE = 3.0
 ATTACK = {"value": 0.5, "rise": 0.2}  # m on the x position measurement
 RMS_BOUND_M = 0.05      # 3D position, ground truth vs reference, whole flight (measured 0.015 m, see the docs)
@@ -164,23 +164,24 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     ros_args = ["--ros-args", "-p", f"scenario_file:={scenario_file}", "-p", "use_sim_time:=true"]
     wall_start = time.monotonic()
     synthesis = design_gains(design_spec("uav", default_parameters("uav"))[0], tmp_path / "cache" / "gains")
-    controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
-                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    sim = None
+    sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    controller = None
     probe = Observer()
     try:
-        # Everything between the probe and the controller is matched, and the reference is in, before the sim
-        # starts: sim time then only runs once the probe can see it. (Started after the sim, the controller
-        # answered its hold while the probe still waited for discovery, and one CI run's sim was past the
-        # take-off before the reference went out.)
-        assert probe.spin_until(lambda: probe.reference_pub.get_subscription_count() > 0
-                                and probe.fault_sub.get_publisher_count() > 0
-                                and probe.status_sub.get_publisher_count() > 0, 60), \
-            f"controller and probe never matched: {controller.poll()}"
+        # The sim holds t_0 until the controller's first answer (its start-up wait), so the probe sees the odom
+        # from the start. From that answer on the sim runs: the reference goes out the moment the controller
+        # subscribes, and the take-off at T_REFERENCE leaves the probe time to match the controller's streams
+        # (waiting for them before sending the reference let one CI run's sim pass the take-off first).
+        assert probe.spin_until(lambda: probe.odom, 30), f"no odom from the sim: {sim.poll()}"
+        controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
+                                      env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        assert probe.spin_until(lambda: probe.reference_pub.get_subscription_count() > 0, 60), \
+            f"controller never subscribed: {controller.poll()}"
         probe.reference_pub.publish(reference_message(reference))
-        sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
-                               env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        assert probe.spin_until(lambda: probe.odom and probe.status, 30), f"no odom or status: {sim.poll()}"
+        assert probe.spin_until(lambda: probe.fault_sub.get_publisher_count() > 0
+                                and probe.status_sub.get_publisher_count() > 0 and probe.status, 30), \
+            "controller streams not seen"
         flight_wall = time.monotonic()
         flight_sim = probe.odom[-1][0]
         finished = probe.spin_until(lambda: probe.odom[-1][0] >= end or sim.poll() is not None
@@ -190,8 +191,8 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
         assert finished and probe.odom[-1][0] >= end, (stop(controller), stop(sim))
     finally:
         probe.close()
-        controller_log = stop(controller)
-        sim_log = stop(sim) if sim is not None else ""
+        controller_log = stop(controller) if controller is not None else ""
+        sim_log = stop(sim)
     total_wall = time.monotonic() - wall_start
 
     odom = np.array(probe.odom)
@@ -212,18 +213,19 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     rms_attack = float(np.sqrt(np.mean(error[in_window] ** 2)))
     assert len(before) > 20 and len(during) > 20 and len(after) > 20, \
         f"fault estimates missing: {len(before)} before, {len(during)} during, {len(after)} after the attack"
-    first_answer = probe.status[0][0]
+    first_status = probe.status[0][0]  # as the probe saw it: its best-effort stream may match after t_0
     step_ms = np.array([m.step_time_ms for _, m in probe.status if m.mode != "hold"])
     # before the controller's first answer, the sim ticked on its watchdog: one miss per period, by design
-    misses = probe.diagnostics[-1][2] - round(first_answer / 0.01) if probe.diagnostics else None
+    # the sim holds t_0 until the controller's first answer, so every period it closed on its watchdog counts
+    misses = probe.diagnostics[-1][2] if probe.diagnostics else None
     rtf = (probe.odom[-1][0] - flight_sim) / flight_wall
     print(f"\nUAV over ROS: {end:.1f} sim s in {flight_wall:.1f} wall s (real-time factor {rtf:.2f}; "
           f"test wall {total_wall:.1f} s); RMS 3D position error {rms:.3f} m (max {error.max():.3f} m; "
           f"{rms_attack:.3f} m from the attack's start to 1 s after its end); "
           f"hover altitude {hover[:, 3].mean():.3f} m; x-attack {ATTACK['value']} m estimated as "
           f"{during.mean():.3f} +- {during.std():.3f} m in its window, |f2_x| before <= {np.abs(before).max():.3f}, "
-          f"after <= {np.abs(after).max():.3f}; lockstep misses {misses} after the "
-          f"controller's first answer at {first_answer:.2f} s; "
+          f"after <= {np.abs(after).max():.3f}; lockstep misses {misses}; first status seen at "
+          f"{first_status:.2f} s; "
           f"gains synthesised in {synthesis.synthesis_time_s:.1f} s; "
           f"node callback {np.median(step_ms):.2f} ms median, {np.percentile(step_ms, 95):.2f} ms p95")
 
@@ -236,5 +238,4 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     assert np.abs(before).max() < 0.1 * ATTACK["value"], "sensor fault estimated before the attack"
     assert np.abs(after).max() < 0.1 * ATTACK["value"], "estimate stays after the attack"
     assert misses is not None and misses <= MAX_MISSES, f"{misses} lockstep misses\n{sim_log[-2000:]}"
-    assert first_answer < T_REFERENCE - 0.3, "the controller came up after the take-off should have started"
     assert "gains from cache" in controller_log
