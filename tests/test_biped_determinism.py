@@ -19,11 +19,10 @@ from biped_lockstep import run_biped, scenario  # noqa: E402
 from urts_interfaces.msg import BehaviorState  # noqa: E402
 
 #: (sim s, behaviour, path, target yaw): a walk, a new path 3 s into it (spliced), a turn once it has gone on.
-#: The first comes 4.2 s in: at 2.2 s a fresh clone's first run delivered it late (the stand-in's discovery).
-DECISIONS = [(4.2, BehaviorState.WALKING, [[2.0, 2.0], [3.5, 2.0]], 0.0),
-             (7.2, BehaviorState.WALKING, [[1.9, 2.0], [3.4, 2.4]], 0.0),
-             (9.5, BehaviorState.TURNING, [], 1.5)]
-POSE_AT = 12.0  # sim s: the pelvis pose compared
+DECISIONS = [(2.2, BehaviorState.WALKING, [[2.0, 2.0], [3.5, 2.0]], 0.0),
+             (5.2, BehaviorState.WALKING, [[1.9, 2.0], [3.4, 2.4]], 0.0),
+             (7.5, BehaviorState.TURNING, [], 1.5)]
+POSE_AT = 10.0  # sim s: the pelvis pose compared
 TOLERANCE_M = 1e-3
 
 
