@@ -314,14 +314,15 @@ class WalkSequencer:
             return
         if self._running(item.effect):  # a walk spliced onto the running walk, its route in the pattern's frame
             frame = self._frame_at(item.decided_at)
-            turn = self._turn_onto(to_frame(frame, d.points), item.effect)
+            in_frame = to_frame(frame, d.points)
+            turn = self._turn_onto(in_frame, item.effect)
             if not d.correction and turn > self.params.splice_turn:
                 self.log("info", f"{d.name}: the new path leaves {np.degrees(turn):.0f} deg off the walk's heading; "
                                  f"stopping the walk at {item.effect:.2f} s and walking it from standing")
                 self._stop(item.effect)
                 self._defer(item)
                 return
-            pattern, why = self._splice(to_frame(frame, d.points), item.effect)
+            pattern, why = self._splice(in_frame, item.effect)
             if pattern is not None:
                 self.segments[-1], self.route, self.frame = pattern, d.points, frame
                 drift = f"pattern frame {np.round(frame[:2], 3).tolist()}, {np.degrees(frame[2]):.1f} deg"
