@@ -5,8 +5,10 @@ lockstep) and motion planner, and the team's UAV controller (the sim's lockstep 
 processes over DDS. The test plays the behaviour layer: it publishes a walk, a new path mid-walk (a splice)
 and a turn, each stamped with the sim time it is decided at (and sent once the clock reaches it), as the
 behaviour node stamps its decisions (tests/biped_lockstep.py). The same scenario runs twice, the second
-time with two CPU hogs beside it (this machine has two cores), so every process runs at other wall times. Both runs must give the same footholds and the same pelvis pose at the
-same sim time within 1 mm.
+time with two CPU hogs beside it (this machine has two cores), so every process runs at other wall times. Both
+runs must give the same footholds and the same pelvis pose at the same sim time: to the bit on one machine, so
+to within 1e-9 m. (With a 1 mm tolerance this test passed some runs and failed others while the controller
+read a reference sample's time in the last bits differently from one window to the next: docs/decisions.md.)
 
 What this does not cover: the behaviour layer, path planner and task allocator decide outside the lockstep,
 so a whole mission is not reproducible yet (docs/STATUS.md).
@@ -23,7 +25,7 @@ DECISIONS = [(2.2, BehaviorState.WALKING, [[2.0, 2.0], [3.5, 2.0]], 0.0),
              (5.2, BehaviorState.WALKING, [[1.9, 2.0], [3.4, 2.4]], 0.0),
              (7.5, BehaviorState.TURNING, [], 1.5)]
 POSE_AT = 10.0  # sim s: the pelvis pose compared
-TOLERANCE_M = 1e-3
+TOLERANCE_M = 1e-9
 
 
 def run_once(tmp_path, label: str, hogs: int) -> dict:
@@ -43,5 +45,5 @@ def test_the_same_decisions_give_the_same_walk_however_busy_the_machine(tmp_path
     print(f"\nfoothold difference {steps:.2e} m, pelvis difference at {POSE_AT} s {pose:.2e} m, yaw "
           f"{abs(quiet['pose'][1] - busy['pose'][1]):.2e} rad")
     assert steps <= TOLERANCE_M and pose <= TOLERANCE_M
-    assert abs(quiet["pose"][1] - busy["pose"][1]) <= 1e-3
+    assert abs(quiet["pose"][1] - busy["pose"][1]) <= 1e-9
     assert min(quiet["pose"][0][2], busy["pose"][0][2]) > 0.25, "the biped fell (standing: 0.29 m)"

@@ -78,6 +78,24 @@ def test_joint_trajectory_round_trip():
     np.testing.assert_allclose(qdd2, 3 * q)
 
 
+def test_a_sample_in_any_window_reads_back_as_the_same_time_to_the_bit():
+    """Windows stamped at their first sample, as the motion planner sends them: a sample sits at a different
+    offset in each, and must still read back as one float (and as the time a measurement of that instant reads
+    as), or a controller that samples one window or the next, as wall timing has it, steps from two reference
+    values (tests/test_biped_determinism; offsets computed in floats were 1 ns off in most windows)."""
+    grid = 0.01 * np.arange(120)  # the pattern's sample times: not exact decimals (0.01 * 41 = 0.41000000000000003)
+    q = RNG.normal(size=(120, 2))
+    for k in range(40, 90):
+        read = set()
+        for first in range(k - 30, k + 1):
+            window = slice(first, first + 31)
+            times = cv.joint_trajectory_to_arrays(cv.make_joint_trajectory(float(grid[first]), ["a", "b"],
+                                                                           grid[window], q[window]))[0]
+            read.add(float(times[k - first]))
+        measured = cv.joint_state_to_arrays(cv.make_joint_state(float(grid[k]), ["a"], position=[0.0]), ["a"])[0]
+        assert read == {measured}, (k, sorted(read))
+
+
 def test_uav_trajectory_round_trip():
     k = 4
     times = 3.0 + 0.1 * np.arange(k)

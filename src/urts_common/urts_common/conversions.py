@@ -40,8 +40,38 @@ def seconds(stamp) -> float:
 
 
 def stamp_ns(stamp) -> int:
-    """Integer nanoseconds of a Time (exact, for matching stamps)."""
+    """Integer nanoseconds of a Time or Duration (exact, for matching stamps)."""
     return stamp.sec * 1_000_000_000 + stamp.nanosec
+
+
+def _ns_to_seconds(ns: int) -> float:
+    """Float seconds of integer nanoseconds, rounded exactly as :func:`seconds` of the same Time."""
+    sec, nanosec = divmod(int(ns), 1_000_000_000)
+    return sec + nanosec * 1e-9
+
+
+def _offsets_from_stamp(stamp, times):
+    """(header stamp, time_from_start of each of ``times``) for a trajectory message.
+
+    Each point's absolute time is ``times[i]`` rounded to the nanosecond on its own, and the offset is the
+    integer difference from the stamp: a sample repeated in two windows with different stamps reads back
+    (:func:`_point_times`) as the same float. Offsets computed in floats differed in the last bits between
+    windows, and a controller that sampled one window or the other, as wall timing had it, made two runs of
+    the same decisions part (docs/decisions.md, session 7).
+    """
+    header_stamp = stamp if isinstance(stamp, Time) else to_time(float(stamp))
+    origin = stamp_ns(header_stamp)
+    offsets = []
+    for t in np.asarray(times, dtype=float):
+        delta = stamp_ns(to_time(float(t))) - origin
+        offsets.append(Duration(sec=delta // 1_000_000_000, nanosec=delta % 1_000_000_000))
+    return header_stamp, offsets
+
+
+def _point_times(msg) -> np.ndarray:
+    """Absolute float times of a trajectory message's points (the inverse of :func:`_offsets_from_stamp`)."""
+    origin = stamp_ns(msg.header.stamp)
+    return np.array([_ns_to_seconds(origin + stamp_ns(p.time_from_start)) for p in msg.points], dtype=float)
 
 
 def make_header(stamp, frame_id: str = MAP_FRAME) -> Header:
@@ -173,13 +203,13 @@ def joint_state_to_arrays(msg: JointState, names: Sequence[str]):
 
 def make_joint_trajectory(stamp, names, times, positions, velocities=None, accelerations=None) -> JointTrajectory:
     """JointTrajectory whose ``time_from_start`` is relative to header.stamp."""
-    t0 = float(stamp) if not isinstance(stamp, Time) else seconds(stamp)
-    msg = JointTrajectory(header=make_header(stamp, ""), joint_names=list(names))
+    header_stamp, offsets = _offsets_from_stamp(stamp, times)
+    msg = JointTrajectory(header=make_header(header_stamp, ""), joint_names=list(names))
     q = np.asarray(positions, dtype=float)
     qd = None if velocities is None else np.asarray(velocities, dtype=float)
     qdd = None if accelerations is None else np.asarray(accelerations, dtype=float)
-    for k, t in enumerate(np.asarray(times, dtype=float)):
-        point = JointTrajectoryPoint(positions=q[k].tolist(), time_from_start=to_duration(t - t0))
+    for k, offset in enumerate(offsets):
+        point = JointTrajectoryPoint(positions=q[k].tolist(), time_from_start=offset)
         if qd is not None:
             point.velocities = qd[k].tolist()
         if qdd is not None:
@@ -190,9 +220,8 @@ def make_joint_trajectory(stamp, names, times, positions, velocities=None, accel
 
 def joint_trajectory_to_arrays(msg: JointTrajectory):
     """(absolute times (K,), q (K, n), qd (K, n), qdd (K, n)); absent derivatives are zeros."""
-    t0 = seconds(msg.header.stamp)
     n = len(msg.joint_names)
-    times = np.array([t0 + seconds(p.time_from_start) for p in msg.points])
+    times = _point_times(msg)
 
     def stack(field):
         rows = [getattr(p, field) for p in msg.points]
@@ -207,25 +236,24 @@ def joint_trajectory_to_arrays(msg: JointTrajectory):
 def make_uav_trajectory(stamp, times, position, yaw, velocity, yaw_rate, acceleration, yaw_acceleration,
                         frame_id: str = MAP_FRAME, joint_name: str = "base_link") -> MultiDOFJointTrajectory:
     """The UAV reference r = [x, y, z, psi] with its first two derivatives (paper Section III.A)."""
-    t0 = float(stamp) if not isinstance(stamp, Time) else seconds(stamp)
-    msg = MultiDOFJointTrajectory(header=make_header(stamp, frame_id), joint_names=[joint_name])
-    for k, t in enumerate(np.asarray(times, dtype=float)):
+    header_stamp, offsets = _offsets_from_stamp(stamp, times)
+    msg = MultiDOFJointTrajectory(header=make_header(header_stamp, frame_id), joint_names=[joint_name])
+    for k, offset in enumerate(offsets):
         msg.points.append(MultiDOFJointTrajectoryPoint(
             transforms=[Transform(translation=make_vector3(position[k]),
                                   rotation=make_quaternion(yaw_quaternion(yaw[k])))],
             velocities=[Twist(linear=make_vector3(velocity[k]), angular=make_vector3([0.0, 0.0, yaw_rate[k]]))],
             accelerations=[Twist(linear=make_vector3(acceleration[k]),
                                  angular=make_vector3([0.0, 0.0, yaw_acceleration[k]]))],
-            time_from_start=to_duration(t - t0)))
+            time_from_start=offset))
     return msg
 
 
 def uav_trajectory_to_arrays(msg: MultiDOFJointTrajectory):
     """(times (K,), position (K,3), yaw (K,), velocity (K,3), yaw_rate (K,), acceleration (K,3), yaw_acc (K,))."""
-    t0 = seconds(msg.header.stamp)
-    times, pos, yaw, vel, yaw_rate, acc, yaw_acc = [], [], [], [], [], [], []
+    times = _point_times(msg)
+    pos, yaw, vel, yaw_rate, acc, yaw_acc = [], [], [], [], [], []
     for p in msg.points:
-        times.append(t0 + seconds(p.time_from_start))
         pos.append(vector3_to_array(p.transforms[0].translation))
         yaw.append(euler_from_quaternion(quaternion_to_array(p.transforms[0].rotation))[2])
         v = p.velocities[0] if p.velocities else Twist()

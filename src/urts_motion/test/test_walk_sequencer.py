@@ -158,3 +158,22 @@ def test_a_walk_whose_robot_drifts_is_spliced_back_onto_its_route(model):
     np.testing.assert_allclose(seq.frame[2], drift[2], atol=0.01)  # the frame found is the drift
     end = from_frame(seq.frame, seq.plan.pelvis[-1:, :2])[0]  # where the robot ends, in the world
     assert np.linalg.norm(end - route[-1]) < 0.05
+
+
+def test_a_drift_check_does_not_depend_on_whether_a_later_decision_came_before_its_odometry(model):
+    """A drift check at 2.0 s, and a decision stamped 2.05 s that reaches the sequencer before the odometry of
+    2.0 s (the planner's queue lags the sim) or after it: the same reference either way. Before, a decision
+    already pending made the check skip, so wall timing decided whether the correction was made."""
+    drift = np.array([0.0, 0.0, np.radians(4.0)])
+    route = np.array([[0.0, 0.0], [2.0, 0.0]])
+
+    def drifting(seq, t):
+        return pelvis_of(seq, t, drift)
+
+    decisions = [Decision(1.0, WALK, route, name="walk"), Decision(2.05, WALK, route + [0.0, 0.05], name="new path")]
+    runs = {lag: run(model, decisions, until=4.0, arrive_after=lag, odometry=drifting) for lag in (0.0, -0.1)}
+    plans = {lag: [text for level, text in logs if text.startswith("walk of")] for lag, (_, _, logs) in runs.items()}
+    assert any("drift correction" in text for text in plans[0.0]), plans[0.0]
+    assert plans[0.0] == plans[-0.1]
+    prompt, early = (samples(runs[lag][1]) for lag in (0.0, -0.1))
+    assert max(np.abs(prompt[k] - early[k]).max() for k in prompt.keys() & early.keys()) == 0.0

@@ -192,7 +192,11 @@ class WalkSequencer:
                              f"committed to {self.committed_end:.3f} s: it takes over at {floor:.3f} s instead of "
                              f"{effect:.3f} s (this run is no longer reproducible)")
         effect = max(effect, floor)
-        self.pending.append(_Pending(decision, effect, decision.stamp))
+        # in stamp order: a drift correction decided at the odometry of t goes before a decision stamped after t
+        # that reached the planner first, so that the queue does not depend on which came first
+        after = next((i for i, p in enumerate(self.pending) if not p.deferred and p.decided_at > decision.stamp + 1e-9),
+                     len(self.pending))
+        self.pending.insert(after, _Pending(decision, effect, decision.stamp))
         self._process()
 
     # ------------------------------------------------------------------ output
@@ -390,7 +394,9 @@ class WalkSequencer:
         """Every ``drift_check_every`` of a walk: a correction when the pelvis is off its pattern, in the frame of
         its last plan, by more than the tolerances (decided at ``t``, so it is reproducible)."""
         period = self.params.drift_check_every
-        if (period <= 0 or self.plan_kind != WALK or self.route is None or self.pending
+        # a decision stamped after t does not count: whether it has arrived yet depends on wall timing
+        waiting = any(p.deferred or p.decided_at <= t + 1e-9 for p in self.pending)
+        if (period <= 0 or self.plan_kind != WALK or self.route is None or waiting
                 or abs(t / period - round(t / period)) > 1e-6 or not self._running(t) or t < float(self.plan.t[0])):
             return
         frame = self._frame_at(t)
