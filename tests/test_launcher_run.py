@@ -71,6 +71,30 @@ def test_duration_ends_run_with_exit_0_summary_and_report(ros_env, tmp_path):
     for ns, agent in report["agents"].items():  # odometry recorded all along, a behaviour for every agent
         assert agent["final_position"] is not None and agent["behaviors"], (ns, agent)
     assert (tmp_path / "mission.png").stat().st_size > 10_000
+    check_recording(tmp_path / "run.mcap", report["sim_time_s"])
+
+
+def check_recording(path, sim_time: float):
+    """run.mcap, read back by the mcap_ros2 decoder (not ours): the map once, and every lockstep period of
+    the run in /clock and in each agent's odom and measurement, in order, the first period 0. A period is
+    published more than once only at t_0 (the sim re-publishes it until every controller answers), and the
+    last one or two may be cut short by the stop."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    stamps = {}
+    with open(path, "rb") as stream:
+        for m in read_ros2_messages(stream, topics=["/clock", "/map"] + [f"{ns}/{kind}" for ns in AGENTS
+                                                                          for kind in ("odom", "measurement")]):
+            stamp = m.ros_msg.clock if m.channel.topic == "/clock" else m.ros_msg.header.stamp
+            stamps.setdefault(m.channel.topic, []).append(round(stamp.sec + stamp.nanosec * 1e-9, 3))
+    assert len(stamps.pop("/map")) == 1
+    periods = round(sim_time / 0.01)
+    for topic, got in stamps.items():
+        repeats = len(got) - len(set(got))
+        unique = sorted(set(got))
+        assert got == sorted(got) and unique[0] == 0.0 and got.count(0.0) == repeats + 1, (topic, got[:10])
+        assert unique == [round(0.01 * k, 3) for k in range(len(unique))], f"{topic}: a period is missing"
+        assert periods - 2 <= len(unique) - 1 <= periods + 1, (topic, len(unique), periods)
 
 
 def test_a_required_child_dying_stops_the_rest_and_names_it(ros_env):

@@ -97,6 +97,11 @@ def test_missing_file_and_bad_arguments(tmp_path, ros_env):
     assert result.returncode == 2 and "cannot read the file" in result.stderr
     result = run_launcher("--duration", "-3", env=ros_env)
     assert result.returncode == 2 and "--duration" in result.stderr
+    result = run_launcher("--record-topics", "/clock,team_1/uav/odom", "--out", str(tmp_path / "run"), env=ros_env)
+    assert result.returncode == 2 and "team_1/uav/odom: topic names must be absolute" in result.stderr
+    result = run_launcher("--no-record", "--record-topics", "/clock", env=ros_env)
+    assert result.returncode == 2 and "exclude each other" in result.stderr
+    assert not (tmp_path / "run").exists()  # nothing started, nothing written
 
 
 def test_default_scenario_is_the_documented_team():

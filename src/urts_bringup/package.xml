@@ -14,6 +14,8 @@
   <exec_depend>urts_control</exec_depend>
   <exec_depend>urts_sim_bridge</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <!-- the recorder's mcap and mcap-ros2-support come from pip (requirements.lock): no rosdep key -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import List, Optional
 
-from urts_bringup.node_plan import plan_nodes
+from urts_bringup.node_plan import RECORDER, plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
 from urts_bringup.run_report import write_report
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
@@ -23,6 +23,8 @@ from urts_common.scenario import ScenarioError, default_scenario_path, load_scen
 #: Wall seconds to wait for the sim's first /clock before calling the start failed.
 CLOCK_START_TIMEOUT = 90.0
 EXIT_BAD_INPUT = 2
+#: The recording's name in the --out folder (recorder_node).
+RECORDING_FILE = "run.mcap"
 
 
 class Console:
@@ -66,7 +68,10 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     parser.add_argument("--seed", type=int, help="seed for wind gusts and the sampling planners (default: the "
                                                  "scenario's); the run's scenario is then written to the --out folder")
     parser.add_argument("--out", type=Path,
-                        help="folder for report.json and mission.png (default: out/run-<scenario>-<date-time>)")
+                        help="folder for report.json, mission.png and run.mcap (default: out/run-<scenario>-<date-time>)")
+    parser.add_argument("--no-record", action="store_true", help="do not record the run's topics to run.mcap")
+    parser.add_argument("--record-topics", default="", metavar="T1,T2",
+                        help="record only these topics (comma-separated; default: every topic)")
     args = parser.parse_args(argv)
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration must be positive, got {args.duration}")
@@ -74,6 +79,11 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
         parser.error(f"--domain-id must be in 0..232, got {args.domain_id}")
     if args.seed is not None and args.seed < 0:
         parser.error(f"--seed must be >= 0, got {args.seed}")
+    bad_topics = [t for t in args.record_topics.split(",") if t.strip() and not t.strip().startswith("/")]
+    if bad_topics:
+        parser.error(f"--record-topics: {', '.join(bad_topics)}: topic names must be absolute (start with /)")
+    if args.no_record and args.record_topics:
+        parser.error("--record-topics and --no-record exclude each other")
     return args
 
 
@@ -116,7 +126,11 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     env = child_env(args.domain_id)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
-    nodes, missing = plan_nodes(scenario, path)
+    record_to = None
+    if not args.no_record:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        record_to = str((out_dir / RECORDING_FILE).resolve())
+    nodes, missing = plan_nodes(scenario, path, record_to, args.record_topics)
     console = Console()
     agents = scenario.agents()
     console.line(f"[launcher] scenario {scenario.name!r} ({path}): {len(scenario.teams)} team(s), "
@@ -145,13 +159,15 @@ def main(argv: Optional[List[str]] = None) -> int:
         code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0)
     finally:
         console.clear()
-        report = supervisor.stop_all()
+        report = supervisor.stop_all(last=[spec.label for spec in nodes if spec.name == RECORDER])
         for line in report:
             console.line(f"[launcher] {line}")
         progress = monitor.progress
         wall = time.monotonic() - wall0
         console.line(summary(scenario, progress, wall))
         written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission)
+        if record_to and Path(record_to).exists():
+            written.append(Path(record_to))
         console.line(f"[launcher] report: {', '.join(str(p) for p in written)}")
         monitor.close()
     return code

@@ -10,9 +10,13 @@ from __future__ import annotations
 
 import importlib.util
 from dataclasses import dataclass, field
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
 
 from urts_common.scenario import Scenario
+
+
+#: The recorder's node name (the launcher stops it last).
+RECORDER = "recorder"
 
 
 @dataclass(frozen=True)
@@ -50,10 +54,16 @@ def module_available(module: str) -> bool:
         return False
 
 
-def plan_nodes(scenario: Scenario, scenario_file: str) -> Tuple[List[NodeSpec], List[str]]:
-    """(nodes to start, labels of nodes whose code does not exist yet)."""
+def plan_nodes(scenario: Scenario, scenario_file: str, record_to: Optional[str] = None,
+               record_topics: str = "") -> Tuple[List[NodeSpec], List[str]]:
+    """(nodes to start, labels of nodes whose code does not exist yet). With ``record_to`` (an MCAP path) a
+    recorder comes first, so that it is subscribed before the sim's first period; it runs on wall time (its
+    discovery timer must tick while the sim holds t_0) and is not required (a run goes on without it)."""
     common = {"scenario_file": scenario_file}
-    want: List[NodeSpec] = [NodeSpec("sim_bridge", "urts_sim_bridge.node", "", dict(common)),
+    recording = {"output": record_to, "use_sim_time": False, **({"topics": record_topics} if record_topics else {})}
+    recorder = [NodeSpec(RECORDER, "urts_bringup.recorder_node", "", recording, required=False)]
+    want: List[NodeSpec] = (recorder if record_to else []) + [
+        NodeSpec("sim_bridge", "urts_sim_bridge.node", "", dict(common)),
                             NodeSpec("task_allocator", "urts_planning.task_allocator_node", "", dict(common))]
     for agent in scenario.agents():
         ns = agent.namespace

@@ -14,7 +14,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
-from typing import Callable, List, Optional
+from typing import Callable, List, Optional, Sequence
 
 _PR_SET_PDEATHSIG = 1
 #: (signal, seconds to wait for exit after sending it)
@@ -74,20 +74,12 @@ class Supervisor:
                 return child
         return None
 
-    def stop_all(self) -> List[str]:
-        """SIGINT, then SIGTERM, then SIGKILL each child's process group; return what each step did."""
+    def stop_all(self, last: Sequence[str] = ()) -> List[str]:
+        """SIGINT, then SIGTERM, then SIGKILL each child's process group; return what each step did. The
+        children labelled in ``last`` are stopped once the others are gone (a recorder then sees the end)."""
         report = []
-        for sig, grace in STOP_STEPS:
-            alive = [c for c in self.children if c.poll() is None]
-            if not alive:
-                break
-            for c in alive:
-                _signal_group(c, sig)
-            deadline = time.monotonic() + grace
-            while time.monotonic() < deadline and any(c.poll() is None for c in alive):
-                time.sleep(0.05)
-            if sig != signal.SIGINT:
-                report.append(f"{signal.Signals(sig).name} sent to " + ", ".join(c.label for c in alive))
+        for group in ([c for c in self.children if c.label not in last], [c for c in self.children if c.label in last]):
+            report += _stop(group)
         for c in self.children:
             # Reap and also clean any grandchild left in the group.
             _signal_group(c, signal.SIGKILL)
@@ -96,6 +88,23 @@ class Supervisor:
             if c.reader:
                 c.reader.join(timeout=1)
         return report
+
+
+def _stop(children: List[Child]) -> List[str]:
+    """The escalation of STOP_STEPS on ``children``; what each step after SIGINT was sent to."""
+    report = []
+    for sig, grace in STOP_STEPS:
+        alive = [c for c in children if c.poll() is None]
+        if not alive:
+            break
+        for c in alive:
+            _signal_group(c, sig)
+        deadline = time.monotonic() + grace
+        while time.monotonic() < deadline and any(c.poll() is None for c in alive):
+            time.sleep(0.05)
+        if sig != signal.SIGINT:
+            report.append(f"{signal.Signals(sig).name} sent to " + ", ".join(c.label for c in alive))
+    return report
 
 
 def _signal_group(child: Child, sig: int) -> None:

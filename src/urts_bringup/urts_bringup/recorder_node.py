@@ -1,0 +1,85 @@
+"""recorder: every topic of the run (or the ones named) into ``output`` as MCAP (core: urts_bringup.recording).
+
+Thin rclpy shell: every ``discovery_period`` wall seconds it looks up the graph's topics and subscribes to each
+new one, raw (the CDR bytes, not decoded), with a QoS every publisher of it is compatible with: reliable where
+every publisher is reliable, transient-local where every one is (the map), and a deep reader queue, so that a
+burst while the file is written is not lost. The file is finished when the node shuts down (the launcher
+stops it last).
+"""
+from __future__ import annotations
+
+import importlib
+import time
+
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from urts_bringup.recording import McapRecording
+from urts_common.node_main import run_node
+
+#: Reader queue per topic: a reader this deep keeps every message of a 100 Hz stream through a 10 s stall.
+READER_DEPTH = 1000
+
+
+def message_class(type_name: str):
+    """The Python class of ``pkg/msg/Type``."""
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+class Recorder(Node):
+    def __init__(self, **node_kwargs):
+        super().__init__("recorder", **node_kwargs)
+        output = self.declare_parameter("output", "", ParameterDescriptor(
+            description="MCAP file to write (its folder must exist)", read_only=True)).value
+        named = self.declare_parameter("topics", "", ParameterDescriptor(
+            description="Comma-separated topics to record; empty: every topic", read_only=True)).value
+        period = self.declare_parameter("discovery_period", 0.2, ParameterDescriptor(
+            description="How often the graph is looked up for new topics, wall s", read_only=True)).value
+        if not output:
+            raise ValueError("parameter output: the MCAP file to write is not given")
+        self.wanted = {name.strip() for name in named.split(",") if name.strip()}
+        self.recording = McapRecording(open(output, "wb"))
+        self.subscriptions_by_topic = {}
+        self._discover()
+        self.create_timer(float(period), self._discover)
+
+    def _discover(self) -> None:
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.subscriptions_by_topic or (self.wanted and topic not in self.wanted) or len(types) != 1:
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if not publishers:
+                continue
+            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=READER_DEPTH,
+                             reliability=_common(publishers, "reliability", ReliabilityPolicy.RELIABLE,
+                                                 ReliabilityPolicy.BEST_EFFORT),
+                             durability=_common(publishers, "durability", DurabilityPolicy.TRANSIENT_LOCAL,
+                                                DurabilityPolicy.VOLATILE))
+            try:
+                self.recording.add_topic(topic, types[0])
+            except (OSError, ValueError, LookupError) as exc:  # no .msg text: an action's generated message
+                self.get_logger().warning(f"{topic} ({types[0]}) not recorded: no message definition ({exc})")
+                self.subscriptions_by_topic[topic] = None
+                continue
+            self.subscriptions_by_topic[topic] = self.create_subscription(
+                message_class(types[0]), topic, lambda data, topic=topic: self._on_message(topic, data), qos,
+                raw=True)
+
+    def _on_message(self, topic: str, data: bytes) -> None:
+        self.recording.write(topic, data, time.time_ns())
+
+    def destroy_node(self):
+        self.recording.close()
+        return super().destroy_node()
+
+
+def _common(publishers, policy: str, strict, loose):
+    """``strict`` when every publisher offers it, else ``loose`` (a reader asking for more than a writer
+    offers does not match it)."""
+    return strict if all(getattr(p.qos_profile, policy) == strict for p in publishers) else loose
+
+
+def main(args=None) -> int:
+    return run_node(Recorder, "recorder", args)
