@@ -50,3 +50,17 @@ def test_raw_messages_written_are_decoded_by_mcap_ros2_to_the_same_fields():
     assert [m.header.stamp.nanosec for _, m, _ in got[:3]] == [0, 10_000_000, 20_000_000]
     assert got[3][1].name == "SEARCH" and got[3][1].behavior == 3
     assert recording.counts == {"/team_1/uav/odom": 3, "/team_1/uav/behavior": 1}
+
+
+def test_the_launch_plan_starts_the_recorder_first_on_wall_time_and_only_when_recording():
+    from support import DEFAULT_SCENARIO
+    from urts_bringup.node_plan import RECORDER, plan_nodes
+    from urts_common.scenario import load_scenario
+
+    scenario = load_scenario(DEFAULT_SCENARIO)
+    nodes, _ = plan_nodes(scenario, DEFAULT_SCENARIO, "/tmp/run.mcap", "/clock,/map")
+    first = nodes[0]
+    assert first.name == RECORDER and not first.required
+    assert first.params == {"output": "/tmp/run.mcap", "use_sim_time": False, "topics": "/clock,/map"}
+    assert "use_sim_time:=false" in first.ros_args()
+    assert RECORDER not in [n.name for n in plan_nodes(scenario, DEFAULT_SCENARIO)[0]]

@@ -26,6 +26,8 @@ def msg_file(type_name: str) -> Path:
 
     package, kind, name = type_name.split("/")
     if kind != "msg":
+        # an action's generated messages (Name_FeedbackMessage on its feedback topic) have no file, and their
+        # names (with "_") are refused by the ROS 2 .msg parsers, mcap_ros2's among them: not recorded
         raise ValueError(f"{type_name}: only message types have a .msg file (actions and services are not read)")
     return Path(get_package_share_directory(package)) / "msg" / f"{name}.msg"
 
