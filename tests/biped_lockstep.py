@@ -16,7 +16,7 @@ from rosgraph_msgs.msg import Clock
 from support import RosProbe, free_domain_id, start_node, stop_node
 from urts_common import conversions as cv
 from urts_common import topics
-from urts_interfaces.msg import BehaviorState
+from urts_interfaces.msg import BehaviorState, ContactState
 
 BIPED, UAV = "/team_1/biped_2", "/team_1/uav"
 
@@ -31,7 +31,8 @@ def run_biped(workdir, label: str, world: dict, decisions, until: float, hogs: i
               planner_params: dict = None) -> dict:
     """Run until the odometry of sim time ``until`` is in. ``decisions``: (stamp, BehaviorState behaviour, path
     points, target yaw). ``hogs`` busy-loop processes run beside it; ``planner_params`` go to the motion planner. Returns {"footholds": [(N, 3) per plan],
-    "track": {t: (xy, yaw)}, "logs": [sim, UAV controller, biped controller, motion planner], "clock": s}."""
+    "track": {t: (xy, yaw)}, "lift_offs": [sim s of each period a foot is off the ground], "logs": [sim, UAV
+    controller, biped controller, motion planner], "clock": s}."""
     scenario_file = workdir / f"{label}.yaml"
     scenario_file.write_text(yaml.safe_dump(world))
     domain = free_domain_id()
@@ -44,7 +45,7 @@ def run_biped(workdir, label: str, world: dict, decisions, until: float, hogs: i
              start_node("urts_control.node", "controller", domain, BIPED, {**common, "reference_lockstep": True}),
              start_node("urts_motion.node", "motion_planner", domain, BIPED, planner_params)]
     hog_procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(hogs)]
-    got = {"footsteps": [], "track": {}, "clock": 0.0}
+    got = {"footsteps": [], "track": {}, "lift_offs": [], "clock": 0.0}
     try:
         qos = topics.qos_profiles()
         behavior_pub = probe.node.create_publisher(BehaviorState, f"{BIPED}/{topics.BEHAVIOR}", qos["latched"])
@@ -53,6 +54,10 @@ def run_biped(workdir, label: str, world: dict, decisions, until: float, hogs: i
             Odometry, f"{BIPED}/{topics.ODOM}",
             lambda m: got["track"].__setitem__(round(cv.seconds(m.header.stamp), 3),
                                                (cv.odometry_to_arrays(m)[1], cv.odometry_yaw(m))), qos["events"])
+        probe.node.create_subscription(
+            ContactState, f"{BIPED}/{topics.CONTACT}",
+            lambda m: None if m.left_contact and m.right_contact else got["lift_offs"].append(cv.seconds(m.header.stamp)),
+            qos["events"])
         probe.node.create_subscription(Clock, topics.CLOCK, lambda m: got.__setitem__("clock", cv.seconds(m.clock)), 10)
         queue = sorted(decisions, key=lambda d: d[0])
         deadline = time.monotonic() + timeout

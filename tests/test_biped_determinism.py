@@ -47,3 +47,7 @@ def test_the_same_decisions_give_the_same_walk_however_busy_the_machine(tmp_path
     assert steps <= TOLERANCE_M and pose <= TOLERANCE_M
     assert abs(quiet["pose"][1] - busy["pose"][1]) <= 1e-9
     assert min(quiet["pose"][0][2], busy["pose"][0][2]) > 0.25, "the biped fell (standing: 0.29 m)"
+    # issue 10, item 3: a walk decided while the robot stands lifts its first foot within 1 s of the decision
+    first_step = min(t for t in quiet["lift_offs"] if t > DECISIONS[0][0]) - DECISIONS[0][0]
+    print(f"first lift-off {first_step:.2f} s after the decision to walk")
+    assert first_step <= 1.0

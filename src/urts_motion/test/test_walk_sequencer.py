@@ -85,7 +85,9 @@ def test_the_reference_depends_on_the_stamps_not_on_when_the_decisions_arrive(mo
     decisions = [Decision(0.5, WALK, np.array([[0.0, 0.0], [0.6, 0.2]]), name="a"),
                  Decision(2.6, WALK, np.array([[0.2, 0.0], [0.9, -0.2]]), name="b")]
     prompt = samples(run(model, decisions, until=5.0)[1])
-    slow = samples(run(model, decisions, until=5.0, arrive_after=0.15)[1])  # within decision_lead - window
+    params = SequencerParams()
+    slack = params.decision_lead - params.window - params.commit_margin  # how late a decision may come
+    slow = samples(run(model, decisions, until=5.0, arrive_after=0.5 * slack)[1])
     assert prompt.keys() == slow.keys()
     assert max(np.abs(prompt[k] - slow[k]).max() for k in prompt) == 0.0
 
@@ -177,3 +179,23 @@ def test_a_drift_check_does_not_depend_on_whether_a_later_decision_came_before_i
     assert plans[0.0] == plans[-0.1]
     prompt, early = (samples(runs[lag][1]) for lag in (0.0, -0.1))
     assert max(np.abs(prompt[k] - early[k]).max() for k in prompt.keys() & early.keys()) == 0.0
+
+
+def test_an_abandoned_walk_stops_and_its_drift_is_no_longer_corrected(model):
+    """A fallen robot (the behaviour's exception): the walk is stopped where a decision would take over, and
+    the odometry, now far off the pattern, starts no drift correction."""
+    route = np.array([[0.0, 0.0], [2.0, 0.0]])
+    fell = {"at": None}
+
+    def falling(seq, t):
+        if t >= 2.0 and fell["at"] is None:
+            fell["at"] = t
+            seq.abandon(t, "FALLEN")
+        return pelvis_of(seq, t, (0.3, 0.2, 1.0) if t >= 2.0 else (0.0, 0.0, 0.0))  # lying off its pattern
+
+    seq, windows, logs = run(model, [Decision(1.0, WALK, route, name="walk")], until=6.0, odometry=falling)
+    samples(windows)  # still final
+    texts = [text for level, text in logs]
+    assert any(text.startswith("FALLEN: walk stopped at") for text in texts), texts
+    assert not any("drift correction" in text for text in texts), texts
+    assert seq.plan.t[-1] < 1.0 + SequencerParams().decision_lead + 12 * 0.36  # stopped, not the whole route

@@ -116,9 +116,13 @@ class MotionPlanner(Node):
         if not msg.supported:
             return
         if self.kind == "biped":
+            stamp = cv.stamp_ns(msg.header.stamp) * 1e-9
             if msg.behavior in BIPED_DECISIONS:
-                self.sequencer.decide(Decision(cv.stamp_ns(msg.header.stamp) * 1e-9, BIPED_DECISIONS[msg.behavior],
+                self.sequencer.decide(Decision(stamp, BIPED_DECISIONS[msg.behavior],
                                                cv.path_to_array(msg.segment)[:, :2], float(msg.target_yaw), msg.name))
+                self._publish_biped()
+            elif msg.category == BehaviorState.CATEGORY_EXCEPTION:
+                self.sequencer.abandon(stamp, msg.name)
                 self._publish_biped()
             return
         if self.odom is None:  # a reference must start where the agent is: wait for its first odometry

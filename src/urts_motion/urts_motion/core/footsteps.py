@@ -156,14 +156,23 @@ def step_is_safe(stance: Foothold, foot: Foothold, params: FootstepParams, robot
     return polygon_gap(sole_corners(stance, robot), sole_corners(foot, robot)) >= params.min_gap
 
 
-def within_stride(stance: Foothold, foot: Foothold, params: FootstepParams) -> bool:
-    """Swing sole within ``max_stride`` ahead of or behind the stance sole and at most ``max_lateral`` beside it:
-    what the legs reach.
+def within_stride(stance: Foothold, foot: Foothold, params: FootstepParams, robot: BipedParams = BipedParams()) -> bool:
+    """Swing sole within ``max_stride`` ahead of or behind the stance sole, at most ``max_lateral`` beside it,
+    and within the reach of the longest nominal stride from the hip: what the legs reach.
+
+    The last is the leg's horizontal reach, hip to ankle, with the pelvis over the stance sole: ``hypot(dx,
+    dy - hip_width / 2)`` at most what ``max_stride`` at ``foot_spacing`` needs. Each limit alone let a first
+    step land 0.106 m ahead and 0.14 m beside the other foot, which then could not be reached at its lift-off
+    (the knee straight in the pattern, a fall in the default mission of seed 5, session 7).
 
     Shortening the advance is what brings a start from feet that stand behind the path's start back within it.
     """
     dx, dy, _ = relative_pose(stance, foot)
-    return abs(dx) <= params.max_stride and SIDES[foot.side] * dy <= params.max_lateral + 1e-9
+    lateral = SIDES[foot.side] * dy
+    hip = 0.5 * robot.hip_width
+    reach = np.hypot(params.max_stride, params.foot_spacing - hip)
+    return abs(dx) <= params.max_stride and lateral <= params.max_lateral + 1e-9 and \
+        np.hypot(dx, lateral - hip) <= reach + 1e-9
 
 
 class FootstepErrorCode(IntEnum):
@@ -259,7 +268,7 @@ def _envelope_foothold(path: SmoothPath, stance: Foothold, side: str, s: float, 
 
 
 def _fits(stance: Foothold, foot: Foothold, params: FootstepParams, robot: BipedParams) -> bool:
-    return step_is_safe(stance, foot, params, robot) and within_stride(stance, foot, params)
+    return step_is_safe(stance, foot, params, robot) and within_stride(stance, foot, params, robot)
 
 
 def _pushed_beside(stance: Foothold, foot: Foothold, params: FootstepParams, robot: BipedParams,

@@ -42,8 +42,8 @@ class GaitParams:
     step_period: float = 0.36  # one double + one single support phase (s)
     double_support_ratio: float = 0.2
     step_height: float = 0.03  # swing apex above the higher foothold (m)
-    start_hold: float = 1.0  # standing still before the first transfer (s)
-    start_transfer: float = 0.6  # first double support, from standing (s)
+    start_hold: float = 0.2  # standing still before the first transfer (s)
+    start_transfer: float = 0.4  # first double support, from standing (s)
     end_transfer: float = 0.4  # last double support, back to standing (s)
     end_hold: float = 1.0  # standing still at the end (s)
 

@@ -31,6 +31,9 @@ decisions, their stamps and the measured state at those stamps:
   spliced again in the new frame (a decision stamped at that odometry), and
   so is every new path of the behaviour layer.
 
+* An exception of the behaviour layer (the robot fell) abandons the walk: pending decisions are dropped,
+  drift is no longer corrected, and a running walk is stopped (``abandon``).
+
 Windows stop ``commit_margin`` short of the next take-over: a splice
 recomputes q', q'' of the two samples before it (central differences).
 """
@@ -54,11 +57,11 @@ WALK, TURN, POSTURE = "walk", "turn", "posture"
 class SequencerParams:
     """Timing of the sequenced reference (sim s)."""
 
-    window: float = field(default=0.3, metadata={"doc": "Reference handed out past the latest odometry, final once "
+    window: float = field(default=0.25, metadata={"doc": "Reference handed out past the latest odometry, final once "
                                                         "handed out, sim s"})
     publish_every: float = field(default=0.1, metadata={"doc": "A new window once the stream can grow this much "
                                                                "(or reaches a take-over), sim s"})
-    decision_lead: float = field(default=0.5, metadata={"doc": "From a behaviour's stamp to its plan taking over, "
+    decision_lead: float = field(default=0.35, metadata={"doc": "From a behaviour's stamp to its plan taking over, "
                                                                "sim s; more than window + commit_margin"})
     handover_lead: float = field(default=0.05, metadata={"doc": "From the end of a pattern to the plan that waited "
                                                                 "for it taking over, sim s"})
@@ -198,6 +201,17 @@ class WalkSequencer:
                      len(self.pending))
         self.pending.insert(after, _Pending(decision, effect, decision.stamp))
         self._process()
+
+    def abandon(self, stamp: float, why: str) -> None:
+        """The robot fell or the behaviour gave up (decided at ``stamp``): drop the pending decisions, stop
+        correcting drift (a fallen robot's "drift" is its fall: its corrections were walks re-planned every
+        second with frames 170 deg off), and stop a running walk where a decision of ``stamp`` would take over."""
+        self.pending.clear()
+        self.route = None
+        effect = max(self._on_grid(stamp + self.params.decision_lead),
+                     self._on_grid(self.committed_end + self.params.commit_margin))
+        if self.plan_kind == WALK and self._running(effect) and self._stop(effect, only_if_sooner=True):
+            self.log("info", f"{why}: walk stopped at {effect:.2f} s, standing at {self.plan.t[-1]:.2f} s")
 
     # ------------------------------------------------------------------ output
     def window(self, t: float) -> Optional[Window]:
@@ -346,7 +360,10 @@ class WalkSequencer:
         else:
             points = d.points  # plan_walk joins it from the feet (walking.joined_path)
         start = standing_feet(position, yaw, self.model.params.footsteps.foot_spacing)
-        self.segments.append(plan_walk(self.model, points, start_feet=start, t0=item.effect))
+        pattern = plan_walk(self.model, points, start_feet=start, t0=item.effect)
+        if not pattern.ik.ok:  # played, the knee goes straight and the robot falls: stand instead (logged)
+            raise ValueError(f"the legs do not reach the footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})")
+        self.segments.append(pattern)
         self.route, self.frame = (points if d.kind == WALK else None), np.zeros(3)
         self._planned(d.kind, f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
                               f"(odometry of {item.decided_at:.3f} s) along {_brief(points)}")
