@@ -64,3 +64,16 @@ def test_the_launch_plan_starts_the_recorder_first_on_wall_time_and_only_when_re
     assert first.params == {"output": "/tmp/run.mcap", "use_sim_time": False, "topics": "/clock,/map"}
     assert "use_sim_time:=false" in first.ros_args()
     assert RECORDER not in [n.name for n in plan_nodes(scenario, DEFAULT_SCENARIO)[0]]
+
+
+def test_offered_qos_is_written_as_rosbag2_reads_it():
+    import yaml
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from urts_bringup.recorder_node import offered_qos_yaml
+
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    (got,) = yaml.safe_load(offered_qos_yaml([latched]))
+    assert got["depth"] == 1 and got["reliability"] == int(ReliabilityPolicy.RELIABLE)
+    assert got["durability"] == int(DurabilityPolicy.TRANSIENT_LOCAL) and got["deadline"] == {"sec": 0, "nsec": 0}
+    assert got["avoid_ros_namespace_conventions"] is False

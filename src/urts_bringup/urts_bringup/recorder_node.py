@@ -58,7 +58,7 @@ class Recorder(Node):
                              durability=_common(publishers, "durability", DurabilityPolicy.TRANSIENT_LOCAL,
                                                 DurabilityPolicy.VOLATILE))
             try:
-                self.recording.add_topic(topic, types[0])
+                self.recording.add_topic(topic, types[0], offered_qos_yaml([p.qos_profile for p in publishers]))
             except (OSError, ValueError, LookupError) as exc:  # no .msg text: an action's generated message
                 self.get_logger().warning(f"{topic} ({types[0]}) not recorded: no message definition ({exc})")
                 self.subscriptions_by_topic[topic] = None
@@ -73,6 +73,21 @@ class Recorder(Node):
     def destroy_node(self):
         self.recording.close()
         return super().destroy_node()
+
+
+def offered_qos_yaml(profiles) -> str:
+    """The publishers' QoS as rosbag2 stores it in a channel's ``offered_qos_profiles`` metadata (``ros2 bag
+    play`` offers it again: the map transient-local, the sensor streams best-effort)."""
+    def duration(d):
+        sec, nsec = divmod(int(d.nanoseconds), 1_000_000_000)
+        return f"\n    sec: {sec}\n    nsec: {nsec}"
+
+    return "".join(
+        f"- history: {int(q.history)}\n  depth: {int(q.depth)}\n  reliability: {int(q.reliability)}\n"
+        f"  durability: {int(q.durability)}\n  deadline:{duration(q.deadline)}\n  lifespan:{duration(q.lifespan)}\n"
+        f"  liveliness: {int(q.liveliness)}\n  liveliness_lease_duration:{duration(q.liveliness_lease_duration)}\n"
+        f"  avoid_ros_namespace_conventions: {str(bool(q.avoid_ros_namespace_conventions)).lower()}\n"
+        for q in profiles)
 
 
 def _common(publishers, policy: str, strict, loose):
