@@ -54,6 +54,13 @@ BAD_CASES = {
                                 "control.biped_actuation", "unknown value 'hydraulic'"),
     "two_uavs": (mutate(lambda d: d["teams"][0]["agents"][1].update(type="uav")), "teams[0].agents[1].type",
                  "exactly one UAV"),
+    "sensor_channel_out_of_range": (mutate(lambda d: d["faults"][0].update(channels=[17])), "faults[0].channels",
+                                    "channel 17 is out of range: a uav's measurement has 12 channels"),
+    "actuator_channel_out_of_range": (mutate(lambda d: d["faults"][0].update(target="actuator", channels=[0, 4])),
+                                      "faults[0].channels", "channel 4 is out of range: a uav's command has 4"),
+    "huge_area": (mutate(lambda d: d["area"].update(size=[1e9, 1e9])), "area.size", "at most 1000 m"),
+    "too_many_cells": (mutate(lambda d: d["area"].update(size=[900.0, 900.0], map_resolution=0.1)),
+                       "area.map_resolution", "at most 4,000,000"),
 }
 
 
@@ -102,6 +109,23 @@ def test_missing_file_and_bad_arguments(tmp_path, ros_env):
     result = run_launcher("--no-record", "--record-topics", "/clock", env=ros_env)
     assert result.returncode == 2 and "exclude each other" in result.stderr
     assert not (tmp_path / "run").exists()  # nothing started, nothing written
+
+
+def test_a_broken_team_is_reported_once_not_echoed_by_the_faults_that_name_its_agents(tmp_path):
+    data = mutate(lambda d: d["teams"][0]["agents"][0].update(spawn="here"))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(write(tmp_path, data))
+    fields = [f for f, _ in err.value.problems]
+    assert "teams[0].agents[0].spawn" in fields and not [f for f in fields if f.startswith("faults")], fields
+
+
+def test_a_biped_fault_indexes_its_24_measurements_and_12_joint_targets(tmp_path):
+    def biped_fault(target, channels):
+        return mutate(lambda d: d["faults"].append({"agent": "/team_1/biped_2", "target": target,
+                                                    "channels": channels, "profile": {"kind": "bias", "value": 0.1}}))
+    assert load_scenario(write(tmp_path, biped_fault("sensor", [23]), "ok.yaml")).faults[-1].channels == (23,)
+    with pytest.raises(ScenarioError, match="channel 12 is out of range: a biped's command has 12"):
+        load_scenario(write(tmp_path, biped_fault("actuator", [12])))
 
 
 def test_default_scenario_is_the_documented_team():

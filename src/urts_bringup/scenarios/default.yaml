@@ -76,9 +76,11 @@ victims:
 #   target   sensor (added to the measurement channels), actuator (added to
 #            the command channels) or coupling (communication interference
 #            added to the command channels)
-#   channels indices into the measurement / command vector
-#            (UAV measurement: x y z roll pitch yaw; UAV command: thrust tau_x tau_y tau_z;
-#             biped: the 12 joints, left hip yaw .. right ankle roll)
+#   channels indices into the measurement (sensor) or command (actuator, coupling) vector,
+#            checked when the scenario is read (docs/sim.md, urts_common.robots):
+#            UAV measurement 0-11: x y z roll pitch yaw vx vy vz p q r; UAV command 0-3: thrust tau_x tau_y tau_z;
+#            biped measurement 0-23: the 12 joint positions (left hip yaw .. right ankle roll), then their
+#            velocities; biped command 0-11: the 12 joints
 #   profile  kind sine | bias | ramp | square | attack | sum, with its parameters
 #            (see src/urts_common/urts_common/signals.py)
 faults:

@@ -55,12 +55,23 @@ QUADROTOR_PRESETS = {
     ),
 }
 
+# -------------------------------------------------------------------- UAV channels
+
+#: ActuatorCommand.name for a UAV, in order (scenario actuator and coupling fault channels index it).
+UAV_COMMAND_NAMES = ("thrust", "torque_x", "torque_y", "torque_z")
+#: Measurement vector channels for a UAV (scenario sensor-fault channels index it): pose (Euler angles of
+#: eq. (3)), world-frame velocity and body rates.
+UAV_MEASUREMENT_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r")
+
 # -------------------------------------------------------------------- biped
 
 #: Joint names in the order every JointState, JointTrajectory and command uses:
 #: left leg hip to ankle, then right leg.
 LEG_JOINTS = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 BIPED_JOINT_NAMES = tuple(f"{side}_{j}" for side in ("l", "r") for j in LEG_JOINTS)
+#: Measurement vector channels for a biped (the sim's ``measurement``; scenario sensor-fault channels index
+#: it): joint positions then velocities.
+BIPED_MEASUREMENT_NAMES = tuple(BIPED_JOINT_NAMES) + tuple(f"{n}_velocity" for n in BIPED_JOINT_NAMES)
 #: Rotation axis of each leg joint in its parent frame (all frames parallel
 #: to the pelvis frame at q = 0). Positive hip pitch swings the foot backward,
 #: positive knee bends it (knee limit 0..160 deg).

@@ -19,8 +19,8 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import yaml
 
 from urts_common import topics
-from urts_common.robots import (BIPED_PRESETS, QUADROTOR_PRESETS, BipedParams, QuadrotorParams,
-                                with_overrides)
+from urts_common.robots import (BIPED_JOINT_NAMES, BIPED_MEASUREMENT_NAMES, BIPED_PRESETS, QUADROTOR_PRESETS,
+                                UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES, BipedParams, QuadrotorParams, with_overrides)
 from urts_common.signals import validate_profile
 
 AGENT_KINDS = ("uav", "biped")
@@ -35,6 +35,10 @@ BIPED_ACTUATIONS = ("servo", "torque")
 WATCHDOG_S = 5.0
 #: Closest two spawn points may be (m): a biped's foot span plus margin.
 MIN_SPAWN_SEPARATION = 0.6
+#: Largest area side (m) and map (cells) a scenario may ask for: the map is one OccupancyGrid message (int8
+#: per cell) that every planner holds, and the paper's three teams along a road fit well within both.
+MAX_AREA_SIDE_M = 1000.0
+MAX_MAP_CELLS = 4_000_000
 
 
 class ScenarioError(ValueError):
@@ -374,11 +378,13 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
         mode=r.string(control_node, "mode", "control", default="ftc", choices=CONTROL_MODES) or "ftc",
         biped_actuation=r.string(control_node, "biped_actuation", "control", default="servo",
                                  choices=BIPED_ACTUATIONS) or "servo")
+    before_teams = len(r.problems)
     teams = _teams(r, top)
+    teams_valid = len(r.problems) == before_teams
     obstacles = _obstacles(r, top)
     victims = _victims(r, top)
     agents = [a for t in teams for a in t.agents]
-    faults = _faults(r, top, {a.namespace: a.kind for a in agents})
+    faults = _faults(r, top, {a.namespace: a.kind for a in agents}, teams_valid)
 
     if area is not None:
         _check_geometry(r, area, teams, obstacles, victims)
@@ -394,6 +400,14 @@ def _area(r: _Reader, top: dict) -> Optional[Area]:
     size = r.vector(node, "size", "area", 2, positive=True)
     res = r.number(node, "map_resolution", "area", default=0.1, positive=True)
     if size is None or res is None:
+        return None
+    if max(size) > MAX_AREA_SIDE_M:
+        r.problem("area.size", f"{list(size)} m: a side may be at most {MAX_AREA_SIDE_M:g} m")
+        return None
+    cells = math.ceil(size[0] / res) * math.ceil(size[1] / res)
+    if cells > MAX_MAP_CELLS:
+        r.problem("area.map_resolution", f"{res:g} m gives a map of {cells:,} cells over {size[0]:g} x {size[1]:g} m; "
+                                         f"at most {MAX_MAP_CELLS:,} (a coarser resolution or a smaller area)")
         return None
     return Area(size_x=size[0], size_y=size[1], map_resolution=res)
 
@@ -572,20 +586,40 @@ def _victims(r: _Reader, top: dict) -> List[Victim]:
     return out
 
 
-def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str]) -> List[FaultSpec]:
+def fault_channel_names(kind: str, target: str) -> Tuple[str, ...]:
+    """The vector a fault's channels index (docs/sim.md): an agent's measurement for ``sensor``, its command
+    for ``actuator`` and ``coupling``."""
+    if target == "sensor":
+        return UAV_MEASUREMENT_NAMES if kind == "uav" else BIPED_MEASUREMENT_NAMES
+    return UAV_COMMAND_NAMES if kind == "uav" else BIPED_JOINT_NAMES
+
+
+def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: bool = True) -> List[FaultSpec]:
+    """``teams_valid``: whether the teams parsed without a problem; if not, an agent the fault names may be
+    one that failed to parse, and "no such agent" would only echo that problem."""
     out = []
     for k, node in enumerate(r.sequence(top, "faults", "", default=[])):
         field = f"faults[{k}]"
         node = r.mapping(node, field, ("agent", "target", "channels", "profile"))
         agent = r.string(node, "agent", field)
         if agent is not None and agent not in agent_kinds:
-            r.problem(f"{field}.agent", f"no agent {agent!r} in this scenario (agents: {', '.join(agent_kinds)})")
+            if teams_valid:
+                r.problem(f"{field}.agent", f"no agent {agent!r} in this scenario (agents: {', '.join(agent_kinds)})")
             agent = None
         target = r.string(node, "target", field, choices=FAULT_TARGETS)
         channels = r.sequence(node, "channels", field, nonempty=True)
         if any(isinstance(c, bool) or not isinstance(c, int) or c < 0 for c in channels):
             r.problem(f"{field}.channels", "must be a list of channel indices (integers >= 0)")
             channels = None
+        elif agent and target and channels:
+            names = fault_channel_names(agent_kinds[agent], target)
+            bad = [c for c in channels if c >= len(names)]
+            if bad:
+                vector = "measurement" if target == "sensor" else "command"
+                r.problem(f"{field}.channels", f"channel {bad[0]} is out of range: a {agent_kinds[agent]}'s "
+                                               f"{vector} has {len(names)} channels "
+                                               f"(0={names[0]} .. {len(names) - 1}={names[-1]}; docs/sim.md)")
+                channels = None
         profile = r.get(node, "profile", field)
         if profile is not None:
             try:

@@ -55,7 +55,7 @@ from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.node_main import run_node
 from urts_common.frames import euler_from_quaternion, nearest_branch
-from urts_common.robots import BIPED_JOINT_NAMES
+from urts_common.robots import BIPED_JOINT_NAMES, UAV_COMMAND_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.stamp_sync import StampSync
 from urts_common.urdf import QUAD_LANDING_HEIGHT
@@ -68,7 +68,6 @@ from .core.controller import (
 )
 from .core.servo_outer_loop import ServoOuterLoop
 
-UAV_COMMAND_NAMES = ("thrust", "torque_x", "torque_y", "torque_z")
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
 #: C0 rows (y = (C0 (x) I_n) [int e; e; e'], eq. (26)) that read one signal alone, for naming sensor-fault channels.
 SIGNAL_ROWS = {"integral": (1.0, 0.0, 0.0), "position": (0.0, 1.0, 0.0), "velocity": (0.0, 0.0, 1.0)}

@@ -69,6 +69,15 @@ def test_failures_have_their_error_code_and_answer_at_once(closed_map, start, go
     assert time.perf_counter() - t0 < 1.0  # never waits for the 2 s timeout
 
 
+@pytest.mark.parametrize("start, goal, code", [
+    ((float("nan"), 5.0), (18.0, 5.0), PlanError.START_OUTSIDE_MAP),
+    ((2.0, 5.0), (18.0, float("inf")), PlanError.GOAL_OUTSIDE_MAP),
+])
+def test_a_point_that_is_not_a_number_is_named_so(closed_map, start, goal, code):
+    result = plan_path(closed_map, start, goal, CONFIG)
+    assert result.error == code and "is not finite" in result.message, result.message
+
+
 def test_no_map_and_invalid_planner(door_map):
     assert plan_path(None, (1, 1), (2, 2)).error == PlanError.NO_MAP
     result = plan_path(door_map, (2.0, 2.0), (18.0, 2.0), CONFIG, planner_id="AStar")

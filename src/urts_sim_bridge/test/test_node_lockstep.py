@@ -24,7 +24,7 @@ from support import free_domain_id  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
 from urts_interfaces.msg import ActuatorCommand, ContactState  # noqa: E402
-from urts_sim_bridge.core.quadrotor import UAV_COMMAND_NAMES  # noqa: E402
+from urts_common.robots import UAV_COMMAND_NAMES  # noqa: E402
 
 UAV, BIPED = "/team_1/uav", "/team_1/biped_2"
 PERIOD_NS = 10_000_000

@@ -179,6 +179,10 @@ class GridPlanner:
     def check_endpoints(self, start, goal) -> Optional[PlanResult]:
         """The failures that need no search, or None if a search is worth starting."""
         grid, validity = self.validity.grid, self.validity
+        # a NaN is outside every map; the code stays the action's (it has none for "not a number"), the text says why
+        for error, name, point in ((PlanError.START_OUTSIDE_MAP, "start", start), (PlanError.GOAL_OUTSIDE_MAP, "goal", goal)):
+            if not np.isfinite(np.asarray(point, dtype=float)).all():
+                return PlanResult(error, f"{name} {_fmt(point)} is not finite")
         if not grid.contains(np.asarray(start[:2], dtype=float)):
             return PlanResult(PlanError.START_OUTSIDE_MAP, f"start {_fmt(start)} is outside the map {_fmt(grid.bounds)}")
         if not grid.contains(np.asarray(goal[:2], dtype=float)):

@@ -35,9 +35,6 @@ from urts_common.urdf import biped_urdf_file
 
 from .rigid import BodyState, read_base_state, yaw_quaternion
 
-#: Measurement vector channels for a biped: joint positions then velocities.
-BIPED_MEASUREMENT_NAMES = tuple(BIPED_JOINT_NAMES) + tuple(f"{n}_velocity" for n in BIPED_JOINT_NAMES)
-
 _JOINTS = list(range(len(BIPED_JOINT_NAMES)))  # urdf.py keeps pybullet joint i = BIPED_JOINT_NAMES[i]
 
 BIPED_ACTUATIONS = ("torque", "servo")
@@ -171,7 +168,7 @@ class Biped:
         return read_base_state(self.client, self.body)
 
     def measurement(self) -> np.ndarray:
-        """Vector in BIPED_MEASUREMENT_NAMES order (true values)."""
+        """Vector in urts_common.robots.BIPED_MEASUREMENT_NAMES order (true values)."""
         return np.concatenate(self.joints())
 
     def contact(self) -> FootContact:

@@ -24,12 +24,6 @@ from urts_common.urdf import QUAD_LANDING_HEIGHT, quadrotor_urdf_file
 
 from .rigid import BodyState, read_base_state, yaw_quaternion
 
-#: ActuatorCommand.name for a UAV, in order.
-UAV_COMMAND_NAMES = ("thrust", "torque_x", "torque_y", "torque_z")
-#: Measurement vector channels for a UAV: pose (Euler angles of eq. (3)),
-#: world-frame velocity and body rates.
-UAV_MEASUREMENT_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "p", "q", "r")
-
 
 class Quadrotor:
     """One quadrotor: spawn, saturate inputs, apply eq. (3) forces, read state."""
@@ -84,6 +78,6 @@ class Quadrotor:
         pybullet.applyExternalTorque(self.body, -1, torque, pybullet.WORLD_FRAME, physicsClientId=c)
 
     def measurement(self) -> np.ndarray:
-        """Vector in UAV_MEASUREMENT_NAMES order (true values; faults are added by the caller)."""
+        """Vector in urts_common.robots.UAV_MEASUREMENT_NAMES order (true values; faults are added by the caller)."""
         s = self.state()
         return np.concatenate([s.position, s.euler, s.linear_velocity, s.body_rates])

@@ -38,13 +38,13 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 import pybullet
 
-from urts_common.robots import BIPED_JOINT_NAMES
+from urts_common.robots import BIPED_JOINT_NAMES, BIPED_MEASUREMENT_NAMES, UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES
 
-from .biped import BIPED_MEASUREMENT_NAMES, Biped, FootContact
+from .biped import Biped, FootContact
 from .faults import AgentFaults, ChannelFault
 from .occupancy import OccupancyGrid, rasterize
 from .perception import ConeFootprint, Detection, SectorFootprint, VictimDetector
-from .quadrotor import UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES, Quadrotor
+from .quadrotor import Quadrotor
 from .rigid import BodyState
 from .wind import WindField
 
