@@ -110,12 +110,14 @@ PARAMETERS = {
     "q1_int_e": (None, "Q1 weight on int e per DOF (one value: every DOF)", {}),
     "q1_e": (None, "Q1 weight on e per DOF", {}),
     "q1_de": (None, "Q1 weight on e' per DOF", {}),
-    "q2": (1.0, "Q2 = q2 I on the estimation error", _range(1e-9, 1e9)),
+    "q2": (DesignSpec.q2, "Q2 = q2 I on the estimation error", _range(1e-9, 1e9)),
     "r": (None, "R weight per input (one value: every input)", {}),
     "rho": (0.0, "attenuation level of eq. (20); 0: minimise", _range(0.0, 1e9)),
-    "measurement_noise": (0.01, "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
-                                "smaller: faster fault estimates, larger L", _range(1e-6, 1.0)),
-    "observer_decay_rate": (0.0, "1/s, every observer pole left of -this (an LMI region); 0: no bound",
+    "measurement_noise": (DesignSpec.measurement_noise,
+                          "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
+                          "smaller: faster fault estimates, larger L", _range(1e-6, 1.0)),
+    "observer_decay_rate": (DesignSpec.observer_decay_rate,
+                            "1/s, every observer pole left of -this (an LMI region); 0: no bound",
                             _range(0.0, 1e3)),
     "synthesis_method": ("decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the "
                                        "whole system)", {}),

@@ -272,12 +272,13 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
     design = DesignSpec(
         n_dof=n, mode=mode, C0=C0, p1=windows["p1"], p2=windows["p2"], h=h,
         sensor_fault_rows=_sensor_fault_rows(faults, C0, n, source), q1=_weights(syn.get("Q1"), n, source),
-        q2=_number(syn.get("Q2", 1.0), source, "controller.synthesis.Q2", positive=True),
+        q2=_number(syn.get("Q2", DesignSpec.q2), source, "controller.synthesis.Q2", positive=True),
         r=tuple(_per_dof(syn.get("R", 1.0), n, source, "controller.synthesis.R")), rho=rho, method=method,
         solver=solver,
-        measurement_noise=_number(syn.get("measurement_noise", 1e-2), source, "controller.synthesis.measurement_noise",
+        measurement_noise=_number(syn.get("measurement_noise", DesignSpec.measurement_noise), source,
+                                  "controller.synthesis.measurement_noise",
                                   positive=True),
-        observer_decay_rate=_number(syn.get("observer_decay_rate", 0.0), source,
+        observer_decay_rate=_number(syn.get("observer_decay_rate", DesignSpec.observer_decay_rate), source,
                                     "controller.synthesis.observer_decay_rate"),
     )
     initial = _mapping(raw.get("initial_error"), source, "initial_error", SIGNALS)
