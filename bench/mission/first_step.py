@@ -6,8 +6,8 @@ biped's ``behavior`` (WALKING and TURNING decisions, stamped with the sim time t
 the biped stood still for the 0.5 s before it, both feet down and every joint slower than 0.05 rad/s (a
 decision during a walk, or during the start of one, is spliced and has no "first step" of its own), the 1 s
 stand-up from the spawn crouch is over, and the behaviour changed into WALKING or TURNING (a behaviour node
-that sends WALKING again with a new path changes a running decision); its delay is the sim time from the decision's stamp to the first
-period with a foot off the ground.
+that sends WALKING again with a new path changes a running decision); its delay is the sim time from the
+decision's stamp to the first period with a foot off the ground.
 
     ./urts exec python bench/mission/first_step.py RUN_DIR [RUN_DIR ...]
 """
@@ -52,9 +52,10 @@ def first_steps(recording: Path):
                 lifted.setdefault(ns, []).append((t, not (m.ros_msg.left_contact and m.ros_msg.right_contact)))
             else:
                 moving.setdefault(ns, []).append((t, max(abs(v) for v in m.ros_msg.velocity) > STILL_JOINT_RATE))
+    contacts_by_ns = {ns: sorted(set(rows)) for ns, rows in lifted.items()}
     found = []
     for ns, name, t_d in decisions:
-        contacts = sorted(set(lifted.get(ns, [])))
+        contacts = contacts_by_ns.get(ns, [])
         before = [off for t, off in contacts if t_d - STANDING_BEFORE_S <= t <= t_d]
         before += [busy for t, busy in moving.get(ns, []) if t_d - STANDING_BEFORE_S <= t <= t_d]
         if not before or any(before) or t_d < STAND_UP_S:

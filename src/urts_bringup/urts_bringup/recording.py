@@ -77,8 +77,7 @@ class McapRecording:
         self.writer.start(profile="ros2", library="urts")
         self.schemas: Dict[str, int] = {}
         self.channels: Dict[str, int] = {}
-        self.sequence: Dict[str, int] = {}
-        self.counts: Dict[str, int] = {}
+        self.sequence: Dict[str, int] = {}  # per topic: the last message's sequence number, 1 for the first
 
     def add_topic(self, topic: str, type_name: str, qos_yaml: str = "") -> None:
         if topic in self.channels:
@@ -90,14 +89,17 @@ class McapRecording:
         self.channels[topic] = self.writer.register_channel(topic=topic, message_encoding="cdr",
                                                             schema_id=self.schemas[type_name], metadata=metadata)
         self.sequence[topic] = 0
-        self.counts[topic] = 0
 
     def write(self, topic: str, data: bytes, receive_time_ns: int, publish_time_ns: Optional[int] = None) -> None:
         self.sequence[topic] += 1
-        self.counts[topic] += 1
         self.writer.add_message(self.channels[topic], log_time=receive_time_ns, data=bytes(data),
                                 publish_time=receive_time_ns if publish_time_ns is None else publish_time_ns,
                                 sequence=self.sequence[topic])
+
+    @property
+    def counts(self) -> Dict[str, int]:
+        """Messages written per topic."""
+        return dict(self.sequence)
 
     def close(self) -> None:
         self.writer.finish()

@@ -185,8 +185,7 @@ class WalkSequencer:
 
     def decide(self, decision: Decision) -> None:
         """Queue a decision; it takes over ``decision_lead`` after its stamp (or, late, at the committed end)."""
-        effect = self._on_grid(decision.stamp + self.params.decision_lead)
-        floor = self._on_grid(self.committed_end + self.params.commit_margin)
+        effect, floor = self._on_time_effect(decision.stamp), self._first_free()
         # late, it takes over where the committed stream ends; unless it waits for the stand-up or a turn to end
         # anyway, that depends on when it came
         waits_anyway = self.plan_kind in (POSTURE, TURN) and floor < float(self.plan.t[-1])
@@ -208,8 +207,7 @@ class WalkSequencer:
         second with frames 170 deg off), and stop a running walk where a decision of ``stamp`` would take over."""
         self.pending.clear()
         self.route = None
-        effect = max(self._on_grid(stamp + self.params.decision_lead),
-                     self._on_grid(self.committed_end + self.params.commit_margin))
+        effect = max(self._on_time_effect(stamp), self._first_free())
         if self.plan_kind == WALK and self._running(effect) and self._stop(effect, only_if_sooner=True):
             self.log("info", f"{why}: walk stopped at {effect:.2f} s, standing at {self.plan.t[-1]:.2f} s")
 
@@ -240,6 +238,14 @@ class WalkSequencer:
         return plans
 
     # ------------------------------------------------------------------ internals
+    def _on_time_effect(self, stamp: float) -> float:
+        """When a decision of ``stamp`` takes over if it came in time."""
+        return self._on_grid(stamp + self.params.decision_lead)
+
+    def _first_free(self) -> float:
+        """The earliest take-over the committed stream still allows."""
+        return self._on_grid(self.committed_end + self.params.commit_margin)
+
     def _on_grid(self, t: float) -> float:
         dt = self.model.params.dt
         return float(np.ceil(t / dt - 1e-6) * dt)
