@@ -84,13 +84,16 @@ class RosProbe:
         return {name: types for name, types in self.node.get_topic_names_and_types()}
 
     def wait_for_topics(self, expected: dict, timeout: float) -> dict:
-        """Spin until every ``name: type`` in ``expected`` is in the graph; return the graph seen."""
+        """Spin until every ``name: type`` in ``expected`` is in the graph with a publisher seen; return the graph.
+
+        A name alone is not enough: the run's recorder subscribes to every topic, and the probe may discover
+        that subscription before the publisher (a fresh clone's run saw /map without its publisher)."""
         import time
         end = time.monotonic() + timeout
         graph = {}
         while time.monotonic() < end:
             graph = self.topic_types()
-            if all(t in graph.get(n, []) for n, t in expected.items()):
+            if all(t in graph.get(n, []) and self.node.get_publishers_info_by_topic(n) for n, t in expected.items()):
                 break
             self.spin(0.2)
         return graph
