@@ -10,11 +10,13 @@ estimated during its window (and not outside it), and the lockstep misses
 hardly any period once the controller runs.
 
 Start order: the gains are synthesised into a fresh cache first, then the
-sim starts (it holds t_0 until the controller's first answer) and this test
-sees its odom, then the controller (gains from the cache); the reference
-goes out as soon as the controller subscribes. Started the other way round
-(the sim last), a loaded run's probe first saw the sim's odom 3.5-5.6 sim s
-in, after the take-off. Every period the sim closes on its watchdog
+sim starts, paused (it also holds t_0 until the controller's first answer),
+and this test sees its odom, then the controller (gains from the cache); the
+reference goes out as soon as the controller subscribes, and the sim is
+unpaused once the controller has acknowledged it. Started the other way
+round (the sim last), a loaded run's probe first saw the sim's odom 3.5-5.6
+sim s in, after the take-off; without the pause, the probe saw the
+controller's reader 8 sim s late in 1 of 8 local runs. Every period the sim closes on its watchdog
 counts as a miss. The
 reference starts at T_REFERENCE. The figures are printed (run with -s) and
 recorded in docs/control_node.md.
@@ -32,6 +34,8 @@ import yaml
 rclpy = pytest.importorskip("rclpy")
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
 from support import free_domain_id  # noqa: E402
@@ -133,6 +137,14 @@ class Observer:
             if "missed_steps" in values:
                 self.diagnostics.append((time.monotonic(), float(values["sim_time"]), int(values["missed_steps"])))
 
+    def unpause_sim(self):
+        """Set the sim's ``paused`` parameter false; returns once the sim has taken it."""
+        client = AsyncParameterClient(self.node, "sim_bridge")
+        assert client.wait_for_services(timeout_sec=30), "the sim's parameter services never showed up"
+        future = client.set_parameters([Parameter("paused", value=False)])
+        self.executor.spin_until_future_complete(future, timeout_sec=30)
+        assert future.done() and future.result().results[0].successful, f"the sim did not unpause: {future.result()}"
+
     def spin_until(self, condition, timeout):
         end = time.monotonic() + timeout
         while not condition() and time.monotonic() < end:
@@ -164,21 +176,27 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     ros_args = ["--ros-args", "-p", f"scenario_file:={scenario_file}", "-p", "use_sim_time:=true"]
     wall_start = time.monotonic()
     synthesis = design_gains(design_spec("uav", default_parameters("uav"))[0], tmp_path / "cache" / "gains")
-    sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true"],
+    sim = subprocess.Popen([sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true",
+                            "-p", "paused:=true"],
                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     controller = None
     probe = Observer()
     try:
-        # The sim holds t_0 until the controller's first answer (its start-up wait), so the probe sees the odom
-        # from the start. From that answer on the sim runs: the reference goes out the moment the controller
-        # subscribes, and the take-off at T_REFERENCE leaves the probe time to match the controller's streams
-        # (waiting for them before sending the reference let one CI run's sim pass the take-off first).
+        # The sim starts paused and holds t_0 until the controller's first answer, so the probe sees the odom from
+        # the start. The reference goes out once the controller subscribes and the sim runs only once the
+        # controller has acknowledged it: seeing the controller's reader does not mean the controller sees the
+        # probe's writer, and one CI run's controller got its reference, sent once, after the attack had begun.
         assert probe.spin_until(lambda: probe.odom, 30), f"no odom from the sim: {sim.poll()}"
         controller = subprocess.Popen([sys.executable, "-m", "urts_control.node", *ros_args, "-r", f"__ns:={UAV}"],
                                       env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         assert probe.spin_until(lambda: probe.reference_pub.get_subscription_count() > 0, 60), \
             f"controller never subscribed: {controller.poll()}"
         probe.reference_pub.publish(reference_message(reference))
+        assert probe.reference_pub.wait_for_all_acked(rclpy.duration.Duration(seconds=30)), \
+            "the controller never acknowledged the reference"
+        probe.spin_until(lambda: False, 0.3)
+        assert probe.odom[-1][0] == 0.0, f"the paused sim ran to {probe.odom[-1][0]} s"
+        probe.unpause_sim()
         assert probe.spin_until(lambda: probe.fault_sub.get_publisher_count() > 0
                                 and probe.status_sub.get_publisher_count() > 0 and probe.status, 30), \
             "controller streams not seen"
@@ -204,6 +222,10 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     takeoff_end = attack[0] - 0.5
     hover = flight[(flight[:, 0] > takeoff_end + 0.3) & (flight[:, 0] < attack[0])]
     assert flight[0, 0] < T_REFERENCE, f"the probe missed the take-off: first odom at {flight[0, 0]:.2f} s"
+    tracking = [t for t, m in probe.status if m.mode != "hold"]
+    assert tracking and tracking[0] < T_REFERENCE + 0.5, \
+        f"the controller did not take off with the reference (first status out of hold: {tracking[:1]}; " \
+        f"statuses seen {probe.status[0][0]:.2f}-{probe.status[-1][0]:.2f} s; max z {flight[:, 3].max():.2f} m)"
     faults = np.array(probe.faults)
     edge = 3 * ATTACK["rise"]  # the attack's logistic edges are centred on start and stop
     during = faults[(faults[:, 0] > attack[0] + edge + 0.5) & (faults[:, 0] < attack[1] - edge)][:, 1]

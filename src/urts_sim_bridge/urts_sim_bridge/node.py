@@ -11,6 +11,10 @@ scenario expires; then the late agents' last commands are held and each
 miss is counted (core.lockstep). The first period waits up to
 ``startup_timeout`` for every controller (they synthesise gains at start-up),
 re-publishing t_0 so that a controller that joins late still gets it.
+``paused: true`` (a dynamic parameter, like Gazebo's pause) holds the world
+before its next physics step, t_k published and answered, until it is set
+false (``ros2 param set /sim_bridge paused false``): a test or a user
+connects every node, then lets time run.
 ``lockstep: false`` free-runs with the
 commands held as they arrive (zero until a first one; a servo-actuated biped
 holds its spawn posture), for runs without controllers.
@@ -30,9 +34,10 @@ import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid, Odometry
-from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -86,6 +91,14 @@ class SimBridge(Node):
                 ),
             ).value
         )
+        self.paused = bool(
+            self.declare_parameter(
+                "paused",
+                False,
+                ParameterDescriptor(description="Hold the world before its next physics step while true"),
+            ).value
+        )
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         self.scenario = load_scenario(scenario_file)
         self.world = SarWorld(self.scenario)
         physics = self.scenario.physics
@@ -118,6 +131,14 @@ class SimBridge(Node):
             f"dt {physics.dt * 1e3:g} ms, control period {physics.control_period * 1e3:g} ms, "
             f"{'lockstep, watchdog %g s' % physics.watchdog_s if self.lockstep_enabled else 'free-running (no lockstep)'}"
         )
+
+    def _on_set_parameters(self, parameters) -> SetParametersResult:
+        for parameter in parameters:
+            if parameter.name == "paused":
+                if parameter.type_ != Parameter.Type.BOOL:
+                    return SetParametersResult(successful=False, reason="paused is a bool")
+                self.paused = parameter.value
+        return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------- commands
 
@@ -245,6 +266,9 @@ class SimBridge(Node):
             elif time.monotonic() - last_spin >= FREE_RUN_SPIN_PERIOD_S:
                 executor.spin_once(timeout_sec=0.0)
                 last_spin = time.monotonic()
+            while self.paused and rclpy.ok(context=self.context):
+                executor.spin_once(timeout_sec=0.05)
+                self._maybe_publish_diagnostics(time.monotonic())
             self.world.step()
             self._maybe_publish_diagnostics(time.monotonic())
 
