@@ -56,17 +56,20 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
     assert not [p for p in pids if pid_alive(p)], "orphan child processes"
 
 
-def test_duration_ends_run_with_exit_0_summary_and_report(ros_env, tmp_path):
+def test_duration_ends_an_unfinished_mission_with_exit_3_summary_and_report(ros_env, tmp_path):
     import json
 
     result = subprocess.run(launcher_cmd(DEFAULT_SCENARIO, "--duration", "10", "--out", str(tmp_path)), env=ros_env,
                             capture_output=True, text=True, timeout=240)
     out = result.stdout + result.stderr
-    assert result.returncode == 0, out
-    assert "reached 10 sim s" in out and "summary:" in out
+    assert result.returncode == 3, out
+    assert "reached 10 sim s before the mission completed" in out and "summary:" in out
     assert not [p for p in child_pids(out) if pid_alive(p)]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert not summary["complete"] and summary["exit_code"] == 3 and summary["sim_time_s"] >= 10.0
+    assert 0.0 < summary["coverage"] < 0.95  # the area seen grows from the first footprints on
     report = json.loads((tmp_path / "report.json").read_text())
-    assert report["exit_code"] == 0 and report["sim_time_s"] >= 10.0
+    assert report["exit_code"] == 3 and report["sim_time_s"] >= 10.0
     assert sorted(report["agents"]) == sorted(AGENTS)
     for ns, agent in report["agents"].items():  # odometry recorded all along, a behaviour for every agent
         assert agent["final_position"] is not None and agent["behaviors"], (ns, agent)

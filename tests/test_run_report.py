@@ -29,12 +29,12 @@ def test_report_json_and_plot(tmp_path):
     rec.add_behavior("/team_1/biped_2", 0.0, "WALKING")
     rec.add_detection(2.0, scenario.victims[0].id, "/team_1/uav", (*scenario.victims[0].position, 0.0))
     written = write_report(tmp_path / "run", scenario, rec, sim_time=5.0, wall=10.0, exit_code=0)
-    report = json.loads(written[0].read_text())
+    report = json.loads(written[1].read_text())
     biped = report["agents"]["/team_1/biped_2"]
     assert biped["distance_travelled_m"] == pytest.approx(0.98, abs=1e-6)
     assert biped["final_behavior"] == "WALKING" and report["agents"]["/team_1/uav"]["final_position"] is None
     assert (report["victims_found"], report["victims_total"], report["real_time_factor"]) == (1, 3, 0.5)
-    assert written[1].name == "mission.png" and written[1].stat().st_size > 10_000
+    assert written[2].name == "mission.png" and written[2].stat().st_size > 10_000
 
 
 def test_a_diverged_simulation_gives_valid_json(tmp_path):
@@ -42,6 +42,44 @@ def test_a_diverged_simulation_gives_valid_json(tmp_path):
     rec = Recording()
     rec.add_odom("/team_1/biped_2", 0.0, (1.0, 2.0, 0.3))
     rec.add_odom("/team_1/biped_2", 0.2, (float("nan"), float("nan"), float("nan")))
-    report_path, _ = write_report(tmp_path, scenario, rec, sim_time=1.0, wall=1.0, exit_code=0)
+    _, report_path, _ = write_report(tmp_path, scenario, rec, sim_time=1.0, wall=1.0, exit_code=0)
     biped = json.loads(report_path.read_text(), parse_constant=lambda c: pytest.fail(f"{c} in report.json"))
     assert biped["agents"]["/team_1/biped_2"]["final_position"] is None
+
+
+def test_summary_json_has_the_mission_figures_with_victim_times(tmp_path):
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from urts_common.coverage_grid import NOT_FREE, SEEN, UNSEEN
+
+    scenario = load_scenario(DEFAULT_SCENARIO)
+    rec = Recording()
+    first, second = scenario.victims[0].id, scenario.victims[1].id
+    rec.add_detection(12.5, first, "/team_1/uav", (*scenario.victims[0].position, 0.0))
+    rec.add_detection(30.0, second, "/team_1/uav", (*scenario.victims[1].position, 0.0))
+    rec.add_served(61.25, first, "/team_1/biped_2")
+    rec.add_served(70.0, first, "/team_1/biped_3")  # once only
+    for t, name in [(0.0, "STANDING"), (5.0, "WALKING"), (9.0, "FALLEN"), (12.0, "RECOVERING"), (20.0, "FALLEN")]:
+        rec.add_behavior("/team_1/biped_3", t, name)
+    rec.lockstep_misses = 4
+    values = np.full((200, 200), UNSEEN, dtype=np.int8)
+    values[:100] = SEEN
+    values[150:160, 150:160] = NOT_FREE
+    rec.coverage = (values, 0.1, (0.0, 0.0))
+    mission = SimpleNamespace(complete=False, coverage=0.5041, tasks_done=4, tasks_active=2, tasks_pending=1)
+    written = write_report(tmp_path, scenario, rec, sim_time=120.0, wall=400.0, exit_code=3, mission=mission,
+                           end_reason="reached 120 sim s before the mission completed")
+    summary = json.loads(written[0].read_text())
+    assert written[0].name == "summary.json"
+    assert (summary["complete"], summary["exit_code"], summary["coverage"]) == (False, 3, 0.5041)
+    assert (summary["victims_found"], summary["victims_served"], summary["falls"]) == (2, 1, 2)
+    assert (summary["lockstep_misses"], summary["real_time_factor"], summary["sim_time_s"], summary["wall_time_s"]) \
+        == (4, 0.3, 120.0, 400.0)
+    by_id = {v["id"]: v for v in summary["victims"]}
+    assert (by_id[first]["found_s"], by_id[first]["served_s"], by_id[first]["served_by"]) == \
+        (12.5, 61.25, "/team_1/biped_2")
+    assert by_id[second]["served_s"] is None and by_id[scenario.victims[2].id]["found_s"] is None
+    assert summary["end_reason"].startswith("reached 120")
+    assert written[2].stat().st_size > 10_000  # mission.png with the area seen drawn

@@ -36,7 +36,9 @@ control:
 # /team_<j>/uav) and M-1 bipeds (agents 2..M, namespaces /team_<j>/biped_<i>,
 # numbered in the order listed). The area is split among the teams.
 teams:
-  - agents:
+  - depot: [3.0, 1.5]          # x, y where the team's bipeds get supplies when they run out (optional;
+                               # default: the first biped's spawn)
+    agents:
       - type: uav              # uav | biped
         spawn: [2.0, 2.0, 0.0] # x, y, yaw at start (on the ground)
         model: default         # parameter preset: default (1.5 kg frame) | paper (m = 2 kg, J = diag(1.25, 1.25, 2.2))

@@ -1,6 +1,12 @@
 """``./urts run [SCENARIO.yaml] [--duration SIM_SECONDS]``: validate, start every node, supervise, stop cleanly.
 
-Exit codes: 0 a run that ended by --duration (or the scenario's duration);
+The run ends when the ground station reports the mission complete (the area
+seen >= 95 % of the free area and every found victim served), when no agent
+can finish it, or at the duration (``mission_end``). Each run writes
+summary.json, report.json, mission.png and run.mcap to its --out folder.
+
+Exit codes: 0 the mission completed; 3 it did not (the duration ran out
+first, or no agent could finish it; summary.json says which);
 2 a bad scenario or bad arguments (nothing started); 1 a required child died;
 130 / 143 interrupted by SIGINT / SIGTERM.
 """
@@ -15,6 +21,7 @@ import time
 from pathlib import Path
 from typing import List, Optional
 
+from urts_bringup.mission_end import mission_end
 from urts_bringup.node_plan import RECORDER, plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
 from urts_bringup.run_report import write_report
@@ -23,6 +30,8 @@ from urts_common.scenario import ScenarioError, default_scenario_path, load_scen
 #: Wall seconds to wait for the sim's first /clock before calling the start failed.
 CLOCK_START_TIMEOUT = 90.0
 EXIT_BAD_INPUT = 2
+#: Wall seconds the monitor keeps reading once the run has ended, before the nodes are stopped
+MONITOR_DRAIN_S = 0.5
 #: The recording's name in the --out folder (recorder_node).
 RECORDING_FILE = "run.mcap"
 
@@ -63,7 +72,9 @@ class Console:
 def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="urts run", description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", help="scenario YAML (default: the built-in default scenario)")
-    parser.add_argument("--duration", type=float, help="sim seconds to run, then stop cleanly (default: the scenario's)")
+    parser.add_argument("--duration", type=float,
+                        help="sim seconds at most: a mission not complete by then stops with exit 3 "
+                             "(default: the scenario's)")
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID for every node (default: $ROS_DOMAIN_ID or 0)")
     parser.add_argument("--seed", type=int, help="seed for wind gusts and the sampling planners (default: the "
                                                  "scenario's); the run's scenario is then written to the --out folder")
@@ -139,7 +150,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     if missing:
         console.line(f"[launcher] not implemented yet, not started: {', '.join(missing)}")
 
-    stop_reason = {"signal": None}
+    stop_reason = {"signal": None, "end": ""}
 
     def on_signal(signum, _frame):
         stop_reason["signal"] = signum
@@ -157,6 +168,7 @@ def main(argv: Optional[List[str]] = None) -> int:
             child = supervisor.start(spec.label, python_argv(spec.module, spec.ros_args()), spec.required)
             console.line(f"[launcher] started {spec.label} (pid {child.pid})")
         code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0)
+        monitor.drain(MONITOR_DRAIN_S)
     finally:
         console.clear()
         report = supervisor.stop_all(last=[spec.label for spec in nodes if spec.name == RECORDER])
@@ -164,8 +176,9 @@ def main(argv: Optional[List[str]] = None) -> int:
             console.line(f"[launcher] {line}")
         progress = monitor.progress
         wall = time.monotonic() - wall0
-        console.line(summary(scenario, progress, wall))
-        written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission)
+        console.line(summary(scenario, progress, monitor.recording, wall, stop_reason["end"]))
+        written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission,
+                               stop_reason["end"])
         if record_to and Path(record_to).exists():
             written.append(Path(record_to))
         console.line(f"[launcher] report: {', '.join(str(p) for p in written)}")
@@ -180,35 +193,48 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
         progress = monitor.progress
         if stop_reason["signal"] is not None:
             name = signal.Signals(stop_reason["signal"]).name
+            stop_reason["end"] = f"{name} received"
             console.line(f"[launcher] {name} received, stopping every node")
             return 128 + stop_reason["signal"]
         dead = supervisor.first_exited()
         if dead is not None:
-            console.line(f"[launcher] required node {dead.label} {exit_description(dead.poll())}; stopping the rest")
+            stop_reason["end"] = f"required node {dead.label} {exit_description(dead.poll())}"
+            console.line(f"[launcher] {stop_reason['end']}; stopping the rest")
             return 1
-        if progress.sim_time >= duration:
-            console.line(f"[launcher] reached {duration:g} sim s, stopping")
-            return 0
+        end = mission_end(progress.mission, progress.sim_time, duration)
+        if end is not None:
+            stop_reason["end"] = end.reason
+            console.line(f"[launcher] {end.reason}, stopping")
+            return end.code
         if progress.first_clock_wall is None and time.monotonic() - wall0 > CLOCK_START_TIMEOUT:
-            console.line(f"[launcher] no /clock from the sim bridge after {CLOCK_START_TIMEOUT:g} s; stopping")
+            stop_reason["end"] = f"no /clock from the sim bridge after {CLOCK_START_TIMEOUT:g} s"
+            console.line(f"[launcher] {stop_reason['end']}; stopping")
             return 1
+        mission = progress.mission
+        served = f"{mission.victims_rescued}" if mission is not None else "0"
+        coverage = f"{100 * mission.coverage:3.0f}%" if mission is not None else "  0%"
         status = (f"sim {progress.sim_time:7.2f} / {duration:g} s | RTF {progress.real_time_factor():5.2f}x | "
-                  f"agents {len(agents)} | victims found {len(progress.victims_found)}")
+                  f"agents {len(agents)} | seen {coverage} | victims found {len(progress.victims_found)}, "
+                  f"served {served}")
         console.progress(status)
         if not console.tty and progress.sim_time - last_report >= 10.0:
             last_report = progress.sim_time
             console.line(f"[launcher] {status}")
 
 
-def summary(scenario, progress, wall: float) -> str:
+def summary(scenario, progress, recording, wall: float, end_reason: str) -> str:
     mission = progress.mission
-    lines = [f"[launcher] summary: {progress.sim_time:.2f} sim s in {wall:.1f} wall s "
+    found = {d["victim"]: d["t"] for d in recording.detections}
+    served = {d["victim"]: d["t"] for d in recording.served}
+    victims = ", ".join(f"{v.id} " + (f"found {found[v.id]:.1f} s" if v.id in found else "not found")
+                        + (f", served {served[v.id]:.1f} s" if v.id in served else "") for v in scenario.victims)
+    lines = [f"[launcher] summary: {end_reason or 'stopped'}; {progress.sim_time:.2f} sim s in {wall:.1f} wall s "
              f"(real-time factor {progress.real_time_factor():.2f}x)",
-             f"[launcher]   victims found: {len(progress.victims_found)}/{len(scenario.victims)}"
-             + (f" ({', '.join(sorted(progress.victims_found))})" if progress.victims_found else "")]
+             f"[launcher]   victims: {len(found)}/{len(scenario.victims)} found, {len(served)} served ({victims})",
+             f"[launcher]   falls {recording.falls}, lockstep misses {recording.lockstep_misses}"]
     if mission is not None:
-        lines.append(f"[launcher]   tasks: {mission.tasks_done} done, {mission.tasks_active} active, "
-                     f"{mission.tasks_pending} pending; coverage {100 * mission.coverage:.0f}%")
+        lines.append(f"[launcher]   area seen {100 * mission.coverage:.1f}%; tasks: {mission.tasks_done} done, "
+                     f"{mission.tasks_active} active, {mission.tasks_pending} pending")
     return "\n".join(lines)
 
 

@@ -1,5 +1,6 @@
-"""The launcher's own small rclpy node: watches /clock, /detections and /mission for progress and --duration,
-and records each agent's odometry and behaviour for the run report."""
+"""The launcher's own small rclpy node: watches /clock, /detections and /mission for progress and the run's end,
+and records for the run report each agent's odometry and behaviour, the victims served (/tasks), the area seen
+(/coverage) and the sim's lockstep misses (/diagnostics)."""
 from __future__ import annotations
 
 import time
@@ -12,7 +13,7 @@ from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 
 from urts_common import topics
-from urts_common.conversions import odometry_to_arrays, point_to_array, seconds
+from urts_common.conversions import occupancy_grid_to_array, odometry_to_arrays, point_to_array, seconds
 from urts_bringup.run_report import Recording
 
 
@@ -34,16 +35,20 @@ class Progress:
 class Monitor:
     def __init__(self, agents=()):
         """``agents``: the namespaces whose odom and behavior are recorded."""
-        from nav_msgs.msg import Odometry
-        from urts_interfaces.msg import BehaviorState, MissionStatus, TargetDetectionArray
+        from diagnostic_msgs.msg import DiagnosticArray
+        from nav_msgs.msg import OccupancyGrid, Odometry
+        from urts_interfaces.msg import BehaviorState, MissionStatus, TargetDetectionArray, TaskArray
         rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = Node("urts_launcher")
         self.progress = Progress()
         self.recording = Recording()
         qos = topics.qos_profiles()
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos_profile_sensor_data)
-        self.node.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["events"])
+        self.node.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["detections"])
         self.node.create_subscription(MissionStatus, topics.MISSION, self._on_mission, qos["latched"])
+        self.node.create_subscription(TaskArray, topics.TASKS, self._on_tasks, qos["latched"])
+        self.node.create_subscription(OccupancyGrid, topics.COVERAGE, self._on_coverage, qos["map"])
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, qos["events"])
         for ns in agents:
             self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}",
                                           lambda msg, ns=ns: self._on_odom(ns, msg), qos["sensor"])
@@ -58,9 +63,9 @@ class Monitor:
         self.progress.sim_time = max(self.progress.sim_time, t)
 
     def _on_detections(self, msg) -> None:
-        for d in msg.detections:
+        for d in msg.detections:  # stamped t_k by the sim; a late joiner gets them from the history
             self.progress.victims_found.add(d.victim_id)
-            self.recording.add_detection(self.progress.sim_time, d.victim_id, d.agent, point_to_array(d.position))
+            self.recording.add_detection(seconds(msg.header.stamp), d.victim_id, d.agent, point_to_array(d.position))
 
     def _on_odom(self, namespace: str, msg) -> None:
         t, position, *_ = odometry_to_arrays(msg)
@@ -72,8 +77,31 @@ class Monitor:
     def _on_mission(self, msg) -> None:
         self.progress.mission = msg
 
+    def _on_tasks(self, msg) -> None:
+        from urts_interfaces.msg import Task
+
+        for task in msg.tasks:
+            if task.type == Task.TYPE_RESCUE and task.state == Task.STATE_DONE:
+                self.recording.add_served(seconds(msg.header.stamp), task.victim_id, task.agent)
+
+    def _on_coverage(self, msg) -> None:
+        self.recording.coverage = occupancy_grid_to_array(msg)
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            for kv in status.values:
+                if kv.key == "missed_steps":
+                    self.recording.lockstep_misses = int(kv.value)
+
     def spin_once(self, timeout: float) -> None:
         rclpy.spin_once(self.node, timeout_sec=timeout)
+
+    def drain(self, seconds: float) -> None:
+        """Take what is still queued (for up to ``seconds``): the /tasks that served the last victim may
+        come after the /mission that called the mission complete."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self.node, timeout_sec=0.02)
 
     def close(self) -> None:
         self.node.destroy_node()

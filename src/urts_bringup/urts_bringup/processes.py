@@ -19,6 +19,9 @@ from typing import Callable, List, Optional, Sequence
 _PR_SET_PDEATHSIG = 1
 #: (signal, seconds to wait for exit after sending it)
 STOP_STEPS = ((signal.SIGINT, 2.0), (signal.SIGTERM, 1.5), (signal.SIGKILL, 1.0))
+#: The same for the children stopped last (the recorder finishing its file): a loaded run's recorder took
+#: more than 3.5 s to exit after SIGINT and was killed.
+LAST_STOP_STEPS = ((signal.SIGINT, 10.0), (signal.SIGTERM, 1.5), (signal.SIGKILL, 1.0))
 
 
 def _die_with_parent() -> None:
@@ -78,8 +81,8 @@ class Supervisor:
         """SIGINT, then SIGTERM, then SIGKILL each child's process group; return what each step did. The
         children labelled in ``last`` are stopped once the others are gone (a recorder then sees the end)."""
         report = []
-        for group in ([c for c in self.children if c.label not in last], [c for c in self.children if c.label in last]):
-            report += _stop(group)
+        report += _stop([c for c in self.children if c.label not in last], STOP_STEPS)
+        report += _stop([c for c in self.children if c.label in last], LAST_STOP_STEPS)
         for c in self.children:
             # Reap and also clean any grandchild left in the group.
             _signal_group(c, signal.SIGKILL)
@@ -90,10 +93,10 @@ class Supervisor:
         return report
 
 
-def _stop(children: List[Child]) -> List[str]:
-    """The escalation of STOP_STEPS on ``children``; what each step after SIGINT was sent to."""
+def _stop(children: List[Child], steps) -> List[str]:
+    """The escalation of ``steps`` (signal, grace s) on ``children``; what each step after SIGINT was sent to."""
     report = []
-    for sig, grace in STOP_STEPS:
+    for sig, grace in steps:
         alive = [c for c in children if c.poll() is None]
         if not alive:
             break

@@ -1,4 +1,10 @@
-"""What a run leaves behind: ``report.json`` and ``mission.png`` in the run's output folder.
+"""What a run leaves behind: ``summary.json``, ``report.json`` and ``mission.png`` in the run's output folder.
+
+``summary.json`` holds the mission's figures (issue 11): whether it
+completed and why it ended, coverage (the area seen), victims found and
+served with their times, falls, lockstep misses, real-time factor, sim and
+wall time. ``report.json`` adds each agent's details; ``mission.png`` draws
+the area seen, the tracks and the victims.
 
 ROS-free: it takes the scenario and what the launcher's monitor recorded
 (plain lists), so it can be tested and re-plotted without DDS.
@@ -9,19 +15,32 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Tuple
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from urts_common.coverage_grid import SEEN
 
 #: Odometry is kept every this many sim seconds per agent: enough for a plot of a 20 m area.
 TRACK_PERIOD = 0.1
 
 
+#: The behaviour a biped reports once it has fallen (urts_behavior Behavior.FALLEN)
+FALLEN = "FALLEN"
+
+
 @dataclass
 class Recording:
-    """Per-agent tracks (t, x, y, z), behaviour changes (t, name) and detections."""
+    """Per-agent tracks (t, x, y, z), behaviour changes (t, name), detections, victims served, the latest
+    coverage grid and the sim's lockstep misses."""
 
     tracks: Dict[str, List[Tuple[float, float, float, float]]] = field(default_factory=dict)
     behaviors: Dict[str, List[Tuple[float, str]]] = field(default_factory=dict)
     detections: List[dict] = field(default_factory=list)
+    served: List[dict] = field(default_factory=list)
+    #: (values (height, width) int8 as on /coverage, resolution m, origin (x, y)) or None
+    coverage: Optional[Tuple[object, float, Tuple[float, float]]] = None
+    lockstep_misses: int = 0
 
     def add_odom(self, agent: str, t: float, position) -> None:
         track = self.tracks.setdefault(agent, [])
@@ -37,6 +56,16 @@ class Recording:
         if all(d["victim"] != victim_id for d in self.detections):
             self.detections.append({"t": t, "victim": victim_id, "agent": agent,
                                     "position": [float(v) for v in position]})
+
+
+    def add_served(self, t: float, victim_id: str, agent: str) -> None:
+        if all(d["victim"] != victim_id for d in self.served):
+            self.served.append({"t": t, "victim": victim_id, "agent": agent})
+
+    @property
+    def falls(self) -> int:
+        """Times any agent entered FALLEN."""
+        return sum(name == FALLEN for history in self.behaviors.values() for _, name in history)
 
 
 def _finite_or_none(values):
@@ -78,6 +107,34 @@ def report_dict(scenario, recording: Recording, sim_time: float, wall: float, ex
     return report
 
 
+def summary_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, end_reason: str,
+                 mission=None) -> dict:
+    """The mission's figures (``summary.json``); ``mission`` is the last /mission (MissionStatus) or None."""
+    found = {d["victim"]: d for d in recording.detections}
+    served = {d["victim"]: d for d in recording.served}
+    victims = [{"id": v.id, "position": list(v.position),
+                "found_s": round(found[v.id]["t"], 3) if v.id in found else None,
+                "found_by": found[v.id]["agent"] if v.id in found else None,
+                "served_s": round(served[v.id]["t"], 3) if v.id in served else None,
+                "served_by": served[v.id]["agent"] if v.id in served else None} for v in scenario.victims]
+    return {
+        "scenario": scenario.name,
+        "complete": bool(mission is not None and mission.complete),
+        "end_reason": end_reason,
+        "exit_code": exit_code,
+        "coverage": round(float(mission.coverage), 4) if mission is not None else 0.0,
+        "victims_total": len(scenario.victims),
+        "victims_found": len(found),
+        "victims_served": len(served),
+        "victims": victims,
+        "falls": recording.falls,
+        "lockstep_misses": recording.lockstep_misses,
+        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
+        "sim_time_s": round(sim_time, 3),
+        "wall_time_s": round(wall, 3),
+    }
+
+
 def plot_mission(scenario, recording: Recording, path: Path) -> None:
     """Top view of the area: obstacles, victims (found or not), every agent's track and detections."""
     import matplotlib
@@ -90,15 +147,25 @@ def plot_mission(scenario, recording: Recording, path: Path) -> None:
     ax.set_xlim(0.0, scenario.area.size_x)
     ax.set_ylim(0.0, scenario.area.size_y)
     ax.set_aspect("equal")
+    if recording.coverage is not None:
+        values, resolution, origin = recording.coverage
+        seen = np.ma.masked_where(np.asarray(values) != SEEN, np.ones(np.shape(values)))
+        height, width = np.shape(values)
+        ax.imshow(seen, origin="lower", cmap="Greens", vmin=0.0, vmax=4.0, interpolation="nearest",
+                  extent=(origin[0], origin[0] + width * resolution, origin[1], origin[1] + height * resolution))
     for obstacle in scenario.obstacles:
         ax.add_patch(Polygon(obstacle.footprint(), closed=True, color="0.45"))
-    found = {d["victim"] for d in recording.detections}
+    found = {d["victim"]: d["t"] for d in recording.detections}
+    served = {d["victim"]: d["t"] for d in recording.served}
     for victim in scenario.victims:
         hit = victim.id in found
         ax.plot(*victim.position, marker="*", markersize=16, color="tab:green" if hit else "tab:red",
                 markeredgecolor="k", linestyle="none")
-        ax.annotate(f"{victim.id} ({'found' if hit else 'not found'})", victim.position,
-                    textcoords="offset points", xytext=(8, 6), fontsize=8)
+        label = f"found {found[victim.id]:.0f} s" if hit else "not found"
+        if victim.id in served:
+            label += f", served {served[victim.id]:.0f} s"
+        ax.annotate(f"{victim.id} ({label})", victim.position, textcoords="offset points", xytext=(8, 6),
+                    fontsize=8)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, spec in enumerate(scenario.agents()):
         color = colors[k % len(colors)]
@@ -116,7 +183,8 @@ def plot_mission(scenario, recording: Recording, path: Path) -> None:
         ax.plot(d["position"][0], d["position"][1], marker="x", markersize=12, color="k", linestyle="none")
     ax.set_xlabel("x (m, map frame)")
     ax.set_ylabel("y (m, map frame)")
-    ax.set_title(f"{scenario.name}: tracks (o spawn, s end), victims (* green found), detections (x)", fontsize=9)
+    ax.set_title(f"{scenario.name}: area seen (green), tracks (o spawn, s end), victims (* green found), "
+                 f"detections (x)", fontsize=9)
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -125,10 +193,13 @@ def plot_mission(scenario, recording: Recording, path: Path) -> None:
 
 
 def write_report(out_dir: Path, scenario, recording: Recording, sim_time: float, wall: float, exit_code: int,
-                 mission=None) -> List[Path]:
+                 mission=None, end_reason: str = "") -> List[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
+    summary_path = out_dir / "summary.json"
+    summary_path.write_text(json.dumps(summary_dict(scenario, recording, sim_time, wall, exit_code, end_reason,
+                                                    mission), indent=2))
     report_path = out_dir / "report.json"
     report_path.write_text(json.dumps(report_dict(scenario, recording, sim_time, wall, exit_code, mission), indent=2))
     plot_path = out_dir / "mission.png"
     plot_mission(scenario, recording, plot_path)
-    return [report_path, plot_path]
+    return [summary_path, report_path, plot_path]

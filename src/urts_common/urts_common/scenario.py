@@ -114,10 +114,20 @@ class Team:
     index: int
     uav: AgentSpec
     bipeds: Tuple[AgentSpec, ...]
+    #: x, y (m, map frame) where the team's bipeds get supplies; None: the first biped's spawn point
+    depot_position: Optional[Tuple[float, float]] = None
 
     @property
     def agents(self) -> Tuple[AgentSpec, ...]:
         return (self.uav,) + self.bipeds
+
+    @property
+    def depot(self) -> Optional[Tuple[float, float]]:
+        """Where the bipeds get supplies: the scenario's ``depot``, or the first biped's spawn (free ground
+        the path planner has seen a biped stand on); None for a team without bipeds."""
+        if self.depot_position is not None:
+            return self.depot_position
+        return tuple(self.bipeds[0].spawn[:2]) if self.bipeds else None
 
 
 @dataclass(frozen=True)
@@ -498,7 +508,8 @@ def _teams(r: _Reader, top: dict) -> List[Team]:
     teams = []
     for j, node in enumerate(r.sequence(top, "teams", "", nonempty=True), start=1):
         field = f"teams[{j - 1}]"
-        node = r.mapping(node, field, ("agents",))
+        node = r.mapping(node, field, ("agents", "depot"))
+        depot = r.vector(node, "depot", field, 2, default=None)
         uav, bipeds = None, []
         entries = r.sequence(node, "agents", field, nonempty=True) if node is not None else []
         for k, anode in enumerate(entries):
@@ -519,7 +530,7 @@ def _teams(r: _Reader, top: dict) -> List[Team]:
         if entries and uav is None and not any(f.startswith(field) for f, _ in r.problems):
             r.problem(f"{field}.agents", "a team needs one agent of type uav")
         if uav is not None:
-            teams.append(Team(index=j, uav=uav, bipeds=tuple(bipeds)))
+            teams.append(Team(index=j, uav=uav, bipeds=tuple(bipeds), depot_position=depot))
     return teams
 
 
@@ -650,6 +661,16 @@ def _check_geometry(r: _Reader, area: Area, teams: List[Team], obstacles: List[O
         for m, ob in enumerate(obstacles):
             if ob.contains(*v.position):
                 r.problem(f"victims[{k}].position", f"is inside obstacles[{m}]: no agent could reach it")
+    for team in teams:
+        if team.depot_position is None:
+            continue
+        field = f"teams[{team.index - 1}].depot"
+        if not inside(*team.depot_position):
+            r.problem(field, f"{list(team.depot_position)} is outside {box}")
+        for m, ob in enumerate(obstacles):
+            if ob.contains(*team.depot_position, margin=MIN_SPAWN_SEPARATION / 2):
+                r.problem(field, f"is inside (or within {MIN_SPAWN_SEPARATION / 2} m of) obstacles[{m}]: "
+                                 f"no biped could stand there")
     placed: List[Tuple[str, str, Tuple[float, float, float]]] = []
     for team in teams:
         for a in team.agents:

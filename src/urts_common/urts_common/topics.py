@@ -12,6 +12,7 @@ import re
 # Global topics.
 CLOCK = "/clock"
 MAP = "/map"
+COVERAGE = "/coverage"  # nav_msgs/OccupancyGrid: the area seen so far (urts_common.coverage_grid)
 DETECTIONS = "/detections"
 TASKS = "/tasks"
 MISSION = "/mission"
@@ -87,6 +88,9 @@ def qos_profiles():
     * ``events``: reliable, keep-last 50 -- detections, status and plans.
     * ``decisions``: ``latched`` with a reader queue of 10 -- the motion planner's behaviour input: every
       decision in order even while it plans, the latest one to a late joiner.
+    * ``detections``: reliable, transient-local, keep-last 100 -- each victim is reported once, and a ground
+      station that joins after a sighting (a biped sees a victim at t_0, before the allocator is up) still
+      gets it.
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -100,4 +104,5 @@ def qos_profiles():
         "lockstep": make(10, ReliabilityPolicy.RELIABLE),
         "events": make(50, ReliabilityPolicy.RELIABLE),
         "decisions": make(10, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+        "detections": make(100, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
     }

@@ -113,4 +113,38 @@ def test_mission_summary_counts(team):
     # rescue and confirm preempted biped_2's and the UAV's searches; only biped_3 still works on its own
     assert summary["tasks_active"] == 1 and summary["tasks_pending"] == 0 and not summary["complete"]
     assert team.tasks["sky"].state == TaskState.PREEMPTED and team.tasks["sky"].agent == "/team_1/uav"
-    assert 0.19 < summary["coverage"] < 0.21  # every route 20 % done
+    assert summary["coverage"] == 0.0  # nothing seen reported yet (the sim's /coverage sets it)
+
+
+def test_the_mission_is_complete_once_the_area_is_seen_and_every_found_victim_served(team):
+    team.on_detection("v1", (15.0, 2.0, 0.0))
+    team.reassign()
+    team.coverage = 0.96
+    assert team.summary()["coverage"] == 0.96 and not team.summary()["complete"]  # v1 waits
+    rescue = team.current_task("/team_1/biped_2")
+    assert rescue.type == TaskType.RESCUE
+    team.update_agent("/team_1/biped_2", 30.0, payload=0, task_id=rescue.id, progress=1.0)
+    assert team.summary()["victims_rescued"] == 1 and team.summary()["complete"]
+    team.coverage = 0.94
+    assert not team.summary()["complete"]  # below complete_coverage
+
+
+def test_an_empty_biped_gets_supplies_at_its_depot_while_a_victim_waits(team):
+    team.depots[0] = np.array([1.0, 1.0, 0.0])
+    team.on_detection("v1", (15.0, 2.0, 0.0))
+    team.reassign()
+    first = team.current_task("/team_1/biped_2")
+    team.update_agent("/team_1/biped_2", 30.0, payload=0, task_id=first.id, progress=1.0)
+    team.reassign()
+    assert not any(t.type == TaskType.GET_SUPPLIES for t in team.tasks.values())  # no victim waits: no errand
+    team.on_detection("v2", (15.0, 18.0, 0.0))
+    team.on_detection("v3", (5.0, 18.0, 0.0))
+    team.reassign()
+    fetch = team.current_task("/team_1/biped_2")
+    assert fetch.type == TaskType.GET_SUPPLIES and fetch.pinned and np.allclose(fetch.goal, [1.0, 1.0, 0.0])
+    assert team.current_task("/team_1/biped_3").type == TaskType.RESCUE  # the loaded biped rescues meanwhile
+    team.reassign()
+    assert sum(t.type == TaskType.GET_SUPPLIES for t in team.tasks.values()) == 1  # one errand, not one per event
+    team.update_agent("/team_1/biped_2", 40.0, task_id=fetch.id, progress=1.0)
+    team.reassign()
+    assert fetch.state == TaskState.DONE and team.current_task("/team_1/biped_2").type == TaskType.RESCUE

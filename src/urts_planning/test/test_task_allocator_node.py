@@ -26,7 +26,7 @@ def graph():
         probe.node.create_subscription(Task, f"{name}/task", lambda m, n=name: seen["agent"].__setitem__(n, m), qos["latched"])
     probe.map_pub = probe.node.create_publisher(type(make_occupancy_grid(0.0, np.zeros((1, 1)), 1.0)), topics.MAP, qos["map"])
     probe.status_pub = probe.node.create_publisher(AgentStatus, topics.AGENT_STATUS_ALL, qos["events"])
-    probe.detect_pub = probe.node.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["events"])
+    probe.detect_pub = probe.node.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
     probe.seen = seen
     yield probe
     probe.close()

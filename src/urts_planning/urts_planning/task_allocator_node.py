@@ -1,6 +1,7 @@
 """task_allocator: the ground station (paper Section II.A, Remark 1).
 
-Subscribes /map (transient-local), /detections and /agent_status; publishes
+Subscribes /map (transient-local), /coverage (the area seen, from the sim),
+/detections and /agent_status; publishes
 /tasks (every task and its state), each agent's current task on
 ``<agent ns>/task`` (latched) and /mission; serves /manage_task (the
 commander's add / cancel / pin). The maths is in core.allocator,
@@ -19,6 +20,7 @@ from nav_msgs.msg import OccupancyGrid
 from urts_common import topics
 from urts_common.node_main import run_node
 from urts_common.conversions import pose_to_arrays
+from urts_common.coverage_grid import seen_fraction
 from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, Task as TaskMsg, TaskArray
 from urts_interfaces.srv import ManageTask
@@ -61,7 +63,8 @@ class TaskAllocatorNode(Node):
                           for name in self.allocator.agents}
         self.last_sent: Dict[str, tuple] = {}
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
-        self.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["events"])
+        self.create_subscription(OccupancyGrid, topics.COVERAGE, self._on_coverage, qos["map"])
+        self.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["detections"])
         self.create_subscription(AgentStatus, topics.AGENT_STATUS_ALL, self._on_status, qos["events"])
         self.create_service(ManageTask, topics.MANAGE_TASK, self._on_manage)
         self.create_timer(p["period"], self._on_timer)
@@ -105,6 +108,8 @@ class TaskAllocatorNode(Node):
                     half = np.radians(min(biped.sensor.fov_deg, 180.0)) / 2.0
                     p["biped_sensor_range"] = biped.sensor.range * np.sin(half)
             for team in scenario.teams:
+                if team.depot is not None:
+                    self.allocator.depots[team.index] = np.array([team.depot[0], team.depot[1], 0.0])
                 for agent in team.agents:
                     kind = AgentType.UAV if agent.kind == "uav" else AgentType.BIPED
                     yield agent.namespace, kind, (agent.spawn[0], agent.spawn[1], 0.0)
@@ -131,6 +136,9 @@ class TaskAllocatorNode(Node):
         self.search_generated = True
         self.get_logger().info(f"{len(tasks)} search tasks over {len(self.teams)} team area(s)")
         self._reassign_and_publish()
+
+    def _on_coverage(self, msg: OccupancyGrid) -> None:
+        self.allocator.coverage = seen_fraction(msg.data)
 
     def _on_detections(self, msg: TargetDetectionArray) -> None:
         created = []

@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from urts_sim_bridge.core.perception import ConeFootprint, SectorFootprint, VictimDetector, in_cone, in_sector
+from urts_sim_bridge.core.perception import ConeFootprint, SectorFootprint, VictimDetector, cone_ranges, sector_ranges
 from urts_sim_bridge.core.rigid import quaternion_matrix
 
 LEVEL = np.eye(3)
@@ -15,28 +15,31 @@ def test_downward_cone_edges():
     uav = np.array([0.0, 0.0, 5.0])
     inside = np.array([5.0 * math.tan(math.radians(29.0)), 0.0, 0.0])
     outside = np.array([5.0 * math.tan(math.radians(31.0)), 0.0, 0.0])
-    assert in_cone(uav, LEVEL, inside, CONE) == np.linalg.norm(inside - uav)
-    assert in_cone(uav, LEVEL, outside, CONE) is None
-    assert in_cone(np.array([0.0, 0.0, 16.0]), LEVEL, np.zeros(3), CONE) is None  # beyond max range
+    assert cone_ranges(uav, LEVEL, inside, CONE)[0] == np.linalg.norm(inside - uav)
+    assert np.isnan(cone_ranges(uav, LEVEL, outside, CONE)[0])
+    assert np.isnan(cone_ranges(np.array([0.0, 0.0, 16.0]), LEVEL, np.zeros(3), CONE)[0])  # beyond max range
 
 
 def test_cone_tilts_with_the_body():
     uav = np.array([0.0, 0.0, 5.0])
     target = np.array([5.0 * math.tan(math.radians(40.0)), 0.0, 0.0])
-    assert in_cone(uav, LEVEL, target, CONE) is None
+    assert np.isnan(cone_ranges(uav, LEVEL, target, CONE)[0])
     # Pitch by -20 deg (nose up in REP 103 is negative pitch): the camera looks toward +x.
     pitched = quaternion_matrix([0.0, math.sin(math.radians(-10.0)), 0.0, math.cos(math.radians(-10.0))])
     assert pitched[0, 2] < 0  # body z leans to -x, so -z looks toward +x
-    assert in_cone(uav, pitched, target, CONE) is not None
+    assert not np.isnan(cone_ranges(uav, pitched, target, CONE)[0])
 
 
 def test_sector_range_and_field_of_view():
     robot = np.array([1.0, 1.0, 0.3])
-    assert in_sector(robot, 0.0, np.array([3.0, 2.0, 0.0]), SECTOR) is not None  # 26.6 deg off heading
-    assert in_sector(robot, 0.0, np.array([2.0, 3.0, 0.0]), SECTOR) is None  # 63 deg off heading
-    assert in_sector(robot, math.pi / 2, np.array([1.5, 3.5, 0.0]), SECTOR) is not None
-    assert in_sector(robot, 0.0, np.array([4.5, 1.0, 0.0]), SECTOR) is None  # 3.5 m away
-    assert in_sector(robot, math.pi, np.array([-0.5, 1.0, 0.0]), SECTOR) is not None  # wraps at +-pi
+    assert not np.isnan(sector_ranges(robot, 0.0, np.array([3.0, 2.0, 0.0]), SECTOR)[0])  # 26.6 deg off heading
+    assert np.isnan(sector_ranges(robot, 0.0, np.array([2.0, 3.0, 0.0]), SECTOR)[0])  # 63 deg off heading
+    assert not np.isnan(sector_ranges(robot, math.pi / 2, np.array([1.5, 3.5, 0.0]), SECTOR)[0])
+    assert np.isnan(sector_ranges(robot, 0.0, np.array([4.5, 1.0, 0.0]), SECTOR)[0])  # 3.5 m away
+    assert not np.isnan(sector_ranges(robot, math.pi, np.array([-0.5, 1.0, 0.0]), SECTOR)[0])  # wraps at +-pi
+    # many targets at once: the same verdicts
+    targets = np.array([[3.0, 2.0, 0.0], [2.0, 3.0, 0.0], [4.5, 1.0, 0.0]])
+    assert np.isnan(sector_ranges(robot, 0.0, targets, SECTOR)).tolist() == [False, True, True]
 
 
 def test_each_victim_reported_once_to_the_first_agent():

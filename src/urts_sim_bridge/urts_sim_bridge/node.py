@@ -4,6 +4,9 @@ Owns /clock. Each control period k it publishes, stamped t_k:
 /clock, per agent ``measurement`` (faulted) and ``odom`` (ground truth), per
 biped ``contact``, and /detections when a victim is seen for the first time;
 /map once (transient-local) and /diagnostics about once a wall second.
+Every ``COVERAGE_OBSERVE_PERIOD_S`` of sim time each agent's sensor footprint
+is added to the area seen (core.seen_area), published on /coverage
+(transient-local) every ``COVERAGE_PUBLISH_PERIOD_S``.
 
 Lockstep (``lockstep: true``): physics steps only once every agent's
 ``command`` stamped t_k has arrived, or when the wall-clock watchdog of the
@@ -57,6 +60,10 @@ FREE_RUN_SPIN_PERIOD_S = 0.005
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 #: While waiting for the first commands, t_0 is published again this often (wall s).
 STARTUP_REPUBLISH_PERIOD_S = 0.5
+#: Sim s between footprint observations for /coverage (a UAV at 3 m/s moves 0.75 m of its 5.8 m wide footprint)
+COVERAGE_OBSERVE_PERIOD_S = 0.25
+#: Sim s between /coverage grids (40 kB for the default 20 m x 20 m map at 0.1 m)
+COVERAGE_PUBLISH_PERIOD_S = 1.0
 
 
 def _stamp(ns: int) -> Time:
@@ -109,7 +116,10 @@ class SimBridge(Node):
         qos = topics.qos_profiles()
         self.clock_pub = self.create_publisher(Clock, topics.CLOCK, _CLOCK_QOS)
         self.map_pub = self.create_publisher(OccupancyGrid, topics.MAP, qos["map"])
-        self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["events"])
+        self.coverage_pub = self.create_publisher(OccupancyGrid, topics.COVERAGE, qos["map"])
+        self.coverage_observe_steps = max(1, round(COVERAGE_OBSERVE_PERIOD_S * 1e9 / self.period_ns))
+        self.coverage_publish_steps = max(1, round(COVERAGE_PUBLISH_PERIOD_S * 1e9 / self.period_ns))
+        self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}
         for ns, agent in self.world.agents.items():
@@ -214,6 +224,17 @@ class SimBridge(Node):
         grid = self.world.occupancy_grid()
         self.map_pub.publish(conversions.make_occupancy_grid(_stamp(0), grid.data, grid.resolution, grid.origin))
 
+    def _observe_coverage(self) -> None:
+        """Add the footprints of t_k to the area seen; publish it every COVERAGE_PUBLISH_PERIOD_S."""
+        k = self.world.step_index
+        if k % self.coverage_observe_steps:
+            return
+        seen = self.world.observe_area()
+        if k % self.coverage_publish_steps == 0:
+            grid = seen.grid
+            self.coverage_pub.publish(conversions.make_occupancy_grid(_stamp(k * self.period_ns), seen.grid_values(),
+                                                                      grid.resolution, grid.origin))
+
     def _maybe_publish_diagnostics(self, wall_now: float) -> None:
         elapsed = wall_now - self._diag_wall
         if elapsed < DIAGNOSTICS_PERIOD_S:
@@ -249,6 +270,7 @@ class SimBridge(Node):
         while rclpy.ok(context=self.context):
             stamp_ns = self.world.step_index * self.period_ns
             self._publish_period(stamp_ns)
+            self._observe_coverage()
             if self.lockstep_enabled:
                 self.lockstep.open(time.monotonic())
                 last_publish = time.monotonic()

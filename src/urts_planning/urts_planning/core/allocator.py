@@ -16,6 +16,12 @@ A task is never dropped: a preempted task goes back into the pool with the
 route still to cover, and the tasks of a failed agent are unassigned and
 queued to the others. Every round is optimal for its single-task problem;
 the queue as a whole is the usual sequential-assignment heuristic of MRTA.
+
+Supplies (the paper's "get supplies", Section III): a biped that has none
+left while a victim waits gets a GET_SUPPLIES task to its team's depot,
+pinned to it, so it goes first. The mission is complete (``summary``) when
+the area seen (``coverage``, from the sim's /coverage) reaches
+``complete_coverage`` and every victim found so far is served.
 """
 from __future__ import annotations
 
@@ -26,7 +32,7 @@ from typing import Dict, Iterable, List, Optional, Tuple
 import numpy as np
 
 from .assignment import CostModel, cost_matrix, solve_assignment
-from .tasks import TERMINAL_STATES, Agent, Health, Task, TaskState, TaskType, can_do
+from .tasks import Agent, AgentType, Health, Task, TaskState, TaskType, can_do
 
 
 @dataclass(frozen=True)
@@ -40,6 +46,7 @@ class AllocatorConfig:
     status_timeout: float = 3.0  # s without a status: the agent is lost
     fallen_timeout: float = 5.0  # s fallen: fallen for good
     done_progress: float = 0.999  # reported progress that completes a task
+    complete_coverage: float = 0.95  # seen fraction of the free area that, with every found victim served, ends it
 
 
 @dataclass
@@ -60,6 +67,8 @@ class TaskAllocator:
     victims: Dict[str, Victim] = field(default_factory=dict)
     _ids: Iterable[int] = field(default_factory=lambda: itertools.count(1))
     _working_on: Dict[str, str] = field(default_factory=dict)  # agent -> task it reports as its own
+    depots: Dict[int, np.ndarray] = field(default_factory=dict)  # team -> where its bipeds get supplies
+    coverage: float = 0.0  # seen fraction of the free area, as last reported
 
     # ------------------------------------------------------------- agents
     def add_agent(self, agent: Agent) -> None:
@@ -189,12 +198,31 @@ class TaskAllocator:
             del self._working_on[task.agent]
         if state == TaskState.DONE and task.type == TaskType.RESCUE and task.victim_id in self.victims:
             self.victims[task.victim_id].rescued = True
+        if state == TaskState.DONE and task.type == TaskType.GET_SUPPLIES and task.agent in self.agents:
+            agent = self.agents[task.agent]  # loaded: its next status says how much; until then, not empty
+            agent.payload = max(agent.payload, 1)
         if state == TaskState.DONE:
             task.progress = 1.0
 
     # ------------------------------------------------------------ solving
+    def _resupply(self) -> None:
+        """A GET_SUPPLIES task, pinned, for each empty biped with a depot while some rescue waits."""
+        if not any(t.type == TaskType.RESCUE and t.is_open for t in self.tasks.values()):
+            return
+        fetching = {t.agent for t in self.tasks.values() if t.type == TaskType.GET_SUPPLIES and t.is_open}
+        for agent in self.agents.values():
+            depot = self.depots.get(agent.team)
+            if agent.type != AgentType.BIPED or not agent.available or agent.payload > 0 or depot is None \
+                    or agent.name in fetching:
+                continue
+            task = Task(self.new_id("get_supplies"), TaskType.GET_SUPPLIES, goal=depot, team=agent.team,
+                        priority=self.config.rescue_priority)
+            self.add_task(task)
+            task.pinned, task.agent = True, agent.name
+
     def reassign(self) -> None:
         """Rebuild every queue (see the module docstring)."""
+        self._resupply()
         agents = [a for a in self.agents.values() if a.available]
         queues: Dict[str, List[str]] = {a.name: [] for a in agents}
         open_tasks = [t for t in self.tasks.values() if t.is_open]
@@ -252,11 +280,9 @@ class TaskAllocator:
         return [t for t in self.tasks.values() if t.is_open]
 
     def summary(self) -> Dict[str, float]:
-        """Counts for /mission; coverage is route-length-weighted search progress."""
-        search = [t for t in self.tasks.values() if t.type == TaskType.SEARCH and t.state != TaskState.CANCELLED]
-        total = sum(t.work_length for t in search)
-        covered = sum(t.work_length * (1.0 if t.state == TaskState.DONE else t.progress) for t in search)
+        """Counts for /mission; coverage is the area seen (``coverage``)."""
         states = [t.state for t in self.tasks.values()]
+        served = all(v.rescued for v in self.victims.values())
         return {
             "victims_total": len(self.victims),
             "victims_found": len(self.victims),
@@ -264,8 +290,8 @@ class TaskAllocator:
             "tasks_pending": sum(1 for t in self.tasks.values() if t.is_open and not t.agent),
             "tasks_active": sum(s == TaskState.ACTIVE for s in states),
             "tasks_done": sum(s == TaskState.DONE for s in states),
-            "coverage": covered / total if total > 0 else 0.0,
-            "complete": bool(search) and all(t.state in TERMINAL_STATES for t in self.tasks.values()),
+            "coverage": self.coverage,
+            "complete": self.coverage >= self.config.complete_coverage and served,
         }
 
 

@@ -50,25 +50,30 @@ class Detection:
     time: float
 
 
-def in_cone(sensor: np.ndarray, rotation: np.ndarray, target: np.ndarray, cone: ConeFootprint) -> Optional[float]:
-    """Slant range to ``target`` if it is inside the downward cone, else None."""
-    ray = target - sensor
-    distance = float(np.linalg.norm(ray))
-    if distance > cone.max_range or distance == 0.0:
-        return None
+def cone_ranges(sensor: np.ndarray, rotation: np.ndarray, targets: np.ndarray, cone: ConeFootprint) -> np.ndarray:
+    """Slant range to each of ``targets`` (N, 3) inside the downward cone, NaN outside it."""
+    rays = np.atleast_2d(targets) - sensor
+    distance = np.linalg.norm(rays, axis=1)
     down = -rotation[:, 2]
-    return distance if float(ray @ down) >= distance * math.cos(cone.half_angle) else None
+    inside = (distance <= cone.max_range) & (distance > 0.0) & (rays @ down >= distance * math.cos(cone.half_angle))
+    return np.where(inside, distance, np.nan)
 
 
-def in_sector(sensor: np.ndarray, yaw: float, target: np.ndarray, sector: SectorFootprint) -> Optional[float]:
-    """Horizontal range to ``target`` if it is inside the sector, else None."""
-    dx, dy = target[0] - sensor[0], target[1] - sensor[1]
-    distance = math.hypot(dx, dy)
-    if distance > sector.range:
-        return None
-    bearing = math.atan2(dy, dx) - yaw
-    bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-    return distance if abs(bearing) <= 0.5 * sector.fov else None
+def sector_ranges(sensor: np.ndarray, yaw: float, targets: np.ndarray, sector: SectorFootprint) -> np.ndarray:
+    """Horizontal range to each of ``targets`` (N, 2 or 3) inside the sector, NaN outside it."""
+    targets = np.atleast_2d(targets)
+    dx, dy = targets[:, 0] - sensor[0], targets[:, 1] - sensor[1]
+    distance = np.hypot(dx, dy)
+    bearing = np.arctan2(dy, dx) - yaw
+    bearing = np.arctan2(np.sin(bearing), np.cos(bearing))
+    return np.where((distance <= sector.range) & (np.abs(bearing) <= 0.5 * sector.fov), distance, np.nan)
+
+
+def footprint_ranges(sensor: np.ndarray, rotation: np.ndarray, targets: np.ndarray, footprint) -> np.ndarray:
+    """Range to each of ``targets`` inside an agent's footprint (cone or sector), NaN outside it."""
+    if isinstance(footprint, ConeFootprint):
+        return cone_ranges(sensor, rotation, targets, footprint)
+    return sector_ranges(sensor, math.atan2(rotation[1, 0], rotation[0, 0]), targets, footprint)
 
 
 class VictimDetector:
@@ -89,15 +94,11 @@ class VictimDetector:
     def observe(self, t: float, agent: str, sensor: np.ndarray, rotation: np.ndarray, footprint) -> List[Detection]:
         """New detections by one agent whose sensor sits at ``sensor`` with body rotation ``rotation``."""
         found = []
-        yaw = math.atan2(rotation[1, 0], rotation[0, 0])
         for vid, target in self._victims.items():
             if vid in self._reported:
                 continue
-            if isinstance(footprint, ConeFootprint):
-                distance = in_cone(sensor, rotation, target, footprint)
-            else:
-                distance = in_sector(sensor, yaw, target, footprint)
-            if distance is None or not self._visible(sensor, target):
+            distance = float(footprint_ranges(sensor, rotation, target, footprint)[0])
+            if math.isnan(distance) or not self._visible(sensor, target):
                 continue
             detection = Detection(vid, tuple(float(x) for x in target), agent, distance, t)
             self._reported[vid] = detection

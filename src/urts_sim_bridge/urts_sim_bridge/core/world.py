@@ -44,6 +44,7 @@ from .biped import Biped, FootContact
 from .faults import AgentFaults, ChannelFault
 from .occupancy import OccupancyGrid, rasterize
 from .perception import ConeFootprint, Detection, SectorFootprint, VictimDetector
+from .seen_area import SeenArea
 from .quadrotor import Quadrotor
 from .rigid import BodyState
 from .wind import WindField
@@ -51,6 +52,8 @@ from .wind import WindField
 VICTIM_MARKER_RADIUS = 0.15
 #: Collision-filter bit that only obstacles carry, so line-of-sight rays ignore agents and the ground.
 OBSTACLE_GROUP = 2
+#: pybullet's most rays per rayTestBatch call
+RAY_BATCH = 16384
 GROUND_FRICTION = 1.0
 
 
@@ -116,7 +119,8 @@ class SarWorld:
         self.scenario = scenario
         self.client = pybullet.connect(pybullet.DIRECT)
         self._configure_physics()
-        self._obstacle_bodies = [self._add_obstacle(ob) for ob in scenario.obstacles]
+        for obstacle in scenario.obstacles:
+            self._add_obstacle(obstacle)
         for victim in scenario.victims:
             self._add_victim_marker(victim.position)
         self.agents: Dict[str, Agent] = {}
@@ -129,6 +133,7 @@ class SarWorld:
         self.detector = VictimDetector({v.id: v.position for v in scenario.victims}, self.line_of_sight)
         self.step_index = 0
         self._grid: Optional[OccupancyGrid] = None
+        self._seen: Optional[SeenArea] = None
 
     # ------------------------------------------------------------- building
 
@@ -262,10 +267,28 @@ class SarWorld:
             found += self.detector.observe(self.time, agent.namespace, s.position, s.rotation, agent.footprint)
         return found
 
+    def observe_area(self) -> SeenArea:
+        """Coverage (issue 11): every agent's footprint now, added to the area seen so far."""
+        if self._seen is None:
+            self._seen = SeenArea(self.occupancy_grid(), self.lines_of_sight)
+        for agent in self.agents.values():
+            s = agent.body.state()
+            self._seen.observe(s.position, s.rotation, agent.footprint)
+        return self._seen
+
     def line_of_sight(self, a: np.ndarray, b: np.ndarray) -> bool:
         """True when the segment a-b meets no obstacle (agents, markers and the ground do not block)."""
-        hit = pybullet.rayTest(a.tolist(), b.tolist(), collisionFilterMask=OBSTACLE_GROUP, physicsClientId=self.client)[0]
-        return hit[0] not in self._obstacle_bodies
+        return bool(self.lines_of_sight(a, np.atleast_2d(b))[0])
+
+    def lines_of_sight(self, sensor: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """(N,) bool: no obstacle on the segment from ``sensor`` to each of ``targets`` (N, 3)."""
+        clear = np.ones(len(targets), dtype=bool)
+        for start in range(0, len(targets), RAY_BATCH):
+            chunk = targets[start:start + RAY_BATCH].tolist()
+            hits = pybullet.rayTestBatch([sensor.tolist()] * len(chunk), chunk, collisionFilterMask=OBSTACLE_GROUP,
+                                         physicsClientId=self.client)
+            clear[start:start + len(chunk)] = [hit[0] == -1 for hit in hits]  # only obstacles are in OBSTACLE_GROUP
+        return clear
 
     def occupancy_grid(self) -> OccupancyGrid:
         if self._grid is None:
