@@ -44,6 +44,7 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
             grid = probe.wait_for_message(OccupancyGrid, "/map", latched, timeout=10)
             assert grid is not None and grid.info.width == 200 and grid.info.height == 200
             assert any(v == 100 for v in grid.data), "obstacles are not on the map"
+            check_viewer_topics(probe, latched)
     finally:
         t0 = time.monotonic()
         launcher.send_signal(signal.SIGINT)
@@ -54,6 +55,34 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
     pids = child_pids(out)
     assert pids, out
     assert not [p for p in pids if pid_alive(p)], "orphan child processes"
+
+
+def check_viewer_topics(probe, latched):
+    """What RViz or Foxglove need (issue 11, item 5), over DDS: each agent's URDF (latched), /tf_static
+    (map -> <ns>/odom; <ns>/base_link -> a biped's root link), /tf (<ns>/odom -> <ns>/base_link, every biped
+    link) and the area seen (/coverage, latched, the map's geometry)."""
+    from nav_msgs.msg import OccupancyGrid
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+    from tf2_msgs.msg import TFMessage
+
+    from urts_common.coverage_grid import NOT_FREE, SEEN, UNSEEN
+
+    for ns in AGENTS:
+        urdf = probe.wait_for_message(String, f"{ns}/robot_description", latched, timeout=10)
+        assert urdf is not None and "<robot name=" in urdf.data, ns
+    static = probe.wait_for_message(TFMessage, "/tf_static", latched, timeout=10)
+    edges = {(t.header.frame_id, t.child_frame_id) for t in static.transforms}
+    assert {("map", f"{ns[1:]}/odom") for ns in AGENTS} <= edges
+    assert ("team_1/biped_2/base_link", "team_1/biped_2/pelvis") in edges
+    tf = probe.wait_for_message(TFMessage, "/tf", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
+                                timeout=10)
+    edges = {(t.header.frame_id, t.child_frame_id) for t in tf.transforms}
+    assert {(f"{ns[1:]}/odom", f"{ns[1:]}/base_link") for ns in AGENTS} <= edges
+    assert ("team_1/biped_3/pelvis", "team_1/biped_3/r_foot") in edges and len(edges) == 3 + 2 * 13
+    coverage = probe.wait_for_message(OccupancyGrid, "/coverage", latched, timeout=10)
+    assert coverage is not None and (coverage.info.width, coverage.info.height) == (200, 200)
+    assert set(coverage.data) <= {SEEN, UNSEEN, NOT_FREE} and SEEN in coverage.data
 
 
 def test_duration_ends_an_unfinished_mission_with_exit_3_summary_and_report(ros_env, tmp_path):

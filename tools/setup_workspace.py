@@ -33,6 +33,8 @@ VENV_PY = VENV / "bin" / "python"
 STAMPS = VENV / "urts-stamps"
 LOCK = ROOT / "requirements.lock"
 INTERFACES = ROOT / "src" / "urts_interfaces"
+#: tf2_msgs (TFMessage) for where the wheels lack it (src/urts_interfaces_compat/README.md)
+TF2_MSGS = ROOT / "src" / "urts_interfaces_compat" / "tf2_msgs"
 PY_TAG = "python3.11"
 WHEEL_PY_INCLUDE = "/opt/python/cp311-cp311/include/python3.11"
 WHEEL_NUMPY_INCLUDE = "/opt/python/cp311-cp311/lib/python3.11/site-packages/numpy/_core/include"
@@ -135,17 +137,26 @@ def fix_cmake_paths() -> bool:
     return True
 
 
-def interface_sources() -> list[Path]:
-    return sorted(p for p in INTERFACES.rglob("*") if p.is_file())
+def interface_packages() -> list[Path]:
+    """urts_interfaces, and tf2_msgs where no wheel in the venv provides it."""
+    site = VENV / "lib" / PY_TAG / "site-packages"
+    wheel_has_tf2 = any(site.glob("ros_tf2_msgs-*.dist-info"))
+    return [INTERFACES] + ([] if wheel_has_tf2 else [TF2_MSGS])
+
+
+def interface_sources(packages: list[Path]) -> list[Path]:
+    return sorted(p for package in packages for p in package.rglob("*") if p.is_file())
 
 
 def build_interfaces() -> bool:
-    sources = interface_sources()
+    packages = interface_packages()
+    sources = interface_sources(packages)
     key = digest(digest(LOCK), *[str(p.relative_to(ROOT)) for p in sources], *sources)
-    built = VENV / "lib" / PY_TAG / "site-packages" / "urts_interfaces"
-    if built.exists() and stamp_ok("interfaces", key):
+    site = VENV / "lib" / PY_TAG / "site-packages"
+    if all((site / package.name).exists() for package in packages) and stamp_ok("interfaces", key):
         return False
-    say("building urts_interfaces with colcon (first time: about 30-60 s) ...")
+    names = " and ".join(package.name for package in packages)
+    say(f"building {names} with colcon (first time: about 30-60 s) ...")
     t0 = time.monotonic()
     venv_bin = str(VENV / "bin")
     env = {
@@ -161,16 +172,16 @@ def build_interfaces() -> bool:
     with open(log, "w") as out:
         result = subprocess.run(
             [str(VENV / "bin" / "colcon"), "--log-base", str(ROOT / "log"), "build",
-             "--base-paths", str(INTERFACES), "--build-base", str(ROOT / "build"),
+             "--base-paths", *map(str, packages), "--build-base", str(ROOT / "build"),
              "--install-base", str(VENV), "--merge-install", "--event-handlers", "console_direct-",
              "--cmake-args", f"-DPython3_EXECUTABLE={VENV_PY}",
              "-DBUILD_TESTING=OFF"],
             cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
     if result.returncode != 0:
         tail = log.read_text().splitlines()[-40:]
-        fail("colcon build of urts_interfaces failed; last lines of "
+        fail(f"colcon build of {names} failed; last lines of "
              f"{log.relative_to(ROOT)}:\n" + "\n".join(tail))
-    say(f"urts_interfaces built in {time.monotonic() - t0:.0f} s")
+    say(f"{names} built in {time.monotonic() - t0:.0f} s")
     write_stamp("interfaces", key)
     return True
 

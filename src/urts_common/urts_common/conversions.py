@@ -11,7 +11,7 @@ from typing import Optional, Sequence, Tuple
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import (Point, Pose, PoseStamped, Quaternion, Transform, Twist, Vector3)
+from geometry_msgs.msg import (Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Twist, Vector3)
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
@@ -295,6 +295,13 @@ def command_to_array(msg, names: Sequence[str], field: str = "effort") -> np.nda
 
 
 # ------------------------------------------------------------------ occupancy grid
+
+
+def make_transform_stamped(stamp, parent: str, child: str, position, orientation=(0.0, 0.0, 0.0, 1.0)):
+    """geometry_msgs/TransformStamped: ``child``'s pose in ``parent`` (quaternion x, y, z, w), for /tf."""
+    msg = TransformStamped(header=make_header(stamp, parent), child_frame_id=child)
+    msg.transform = Transform(translation=make_vector3(position), rotation=make_quaternion(orientation))
+    return msg
 
 
 def make_occupancy_grid(stamp, grid: np.ndarray, resolution: float, origin=(0.0, 0.0),

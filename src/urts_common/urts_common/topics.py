@@ -13,6 +13,8 @@ import re
 CLOCK = "/clock"
 MAP = "/map"
 COVERAGE = "/coverage"  # nav_msgs/OccupancyGrid: the area seen so far (urts_common.coverage_grid)
+TF = "/tf"  # tf2_msgs/TFMessage: odom -> base_link per agent, the bipeds' links
+TF_STATIC = "/tf_static"  # map -> odom per agent, base_link -> the URDF's root link
 DETECTIONS = "/detections"
 TASKS = "/tasks"
 MISSION = "/mission"
@@ -21,6 +23,7 @@ AGENT_STATUS_ALL = "/agent_status"  # every agent's status, for the ground stati
 
 # Per-agent topics (relative: resolved in the agent's namespace).
 ODOM = "odom"
+ROBOT_DESCRIPTION = "robot_description"  # std_msgs/String, latched: the URDF the sim loaded
 MEASUREMENT = "measurement"
 COMMAND = "command"
 TASK = "task"
@@ -45,9 +48,20 @@ MAP_FRAME = "map"
 ODOM_FRAME = "odom"
 
 
+def agent_frame(namespace: str, name: str) -> str:
+    """A frame of the agent, prefixed with its namespace (REP 105 for several robots), e.g.
+    ``team_1/biped_2/l_foot``; a viewer's robot model takes ``team_1/biped_2`` as its TF prefix."""
+    return f"{namespace.strip('/')}/{name}"
+
+
 def base_frame(namespace: str) -> str:
     """The agent's base_link frame id, e.g. ``team_1/uav/base_link``."""
-    return f"{namespace.strip('/')}/base_link"
+    return agent_frame(namespace, "base_link")
+
+
+def odom_frame(namespace: str) -> str:
+    """The agent's odom frame id, e.g. ``team_1/uav/odom`` (the sim's ground truth: at the map frame)."""
+    return agent_frame(namespace, ODOM_FRAME)
 
 
 def uav_namespace(team: int) -> str:
@@ -91,6 +105,7 @@ def qos_profiles():
     * ``detections``: reliable, transient-local, keep-last 100 -- each victim is reported once, and a ground
       station that joins after a sighting (a biped sees a victim at t_0, before the allocator is up) still
       gets it.
+    * ``tf`` and ``tf_static``: as tf2_ros's broadcasters (reliable, depth 100; transient-local, depth 1).
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -105,4 +120,6 @@ def qos_profiles():
         "events": make(50, ReliabilityPolicy.RELIABLE),
         "decisions": make(10, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
         "detections": make(100, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
+        "tf": make(100, ReliabilityPolicy.RELIABLE),  # as tf2_ros's TransformBroadcaster
+        "tf_static": make(1, ReliabilityPolicy.RELIABLE, DurabilityPolicy.TRANSIENT_LOCAL),
     }

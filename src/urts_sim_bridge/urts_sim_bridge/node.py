@@ -6,7 +6,11 @@ biped ``contact``, and /detections when a victim is seen for the first time;
 /map once (transient-local) and /diagnostics about once a wall second.
 Every ``COVERAGE_OBSERVE_PERIOD_S`` of sim time each agent's sensor footprint
 is added to the area seen (core.seen_area), published on /coverage
-(transient-local) every ``COVERAGE_PUBLISH_PERIOD_S``.
+(transient-local) every ``COVERAGE_PUBLISH_PERIOD_S``. For viewers (RViz,
+Foxglove): per agent ``robot_description`` (latched URDF), /tf_static
+(map -> <ns>/odom, the identity: the sim's poses are ground truth;
+<ns>/base_link -> the URDF's root link) and, every ``TF_PERIOD_S``, /tf
+(<ns>/odom -> <ns>/base_link, and each biped link in its root link's frame).
 
 Lockstep (``lockstep: true``): physics steps only once every agent's
 ``command`` stamped t_k has arrived, or when the wall-clock watchdog of the
@@ -44,6 +48,8 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 
 from urts_common import conversions, topics
 from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
@@ -64,6 +70,8 @@ STARTUP_REPUBLISH_PERIOD_S = 0.5
 COVERAGE_OBSERVE_PERIOD_S = 0.25
 #: Sim s between /coverage grids (40 kB for the default 20 m x 20 m map at 0.1 m)
 COVERAGE_PUBLISH_PERIOD_S = 1.0
+#: Sim s between /tf messages (50 Hz: a viewer interpolates; every period would double the recording)
+TF_PERIOD_S = 0.02
 
 
 def _stamp(ns: int) -> Time:
@@ -117,6 +125,11 @@ class SimBridge(Node):
         self.clock_pub = self.create_publisher(Clock, topics.CLOCK, _CLOCK_QOS)
         self.map_pub = self.create_publisher(OccupancyGrid, topics.MAP, qos["map"])
         self.coverage_pub = self.create_publisher(OccupancyGrid, topics.COVERAGE, qos["map"])
+        self.tf_pub = self.create_publisher(TFMessage, topics.TF, qos["tf"])
+        self.tf_static_pub = self.create_publisher(TFMessage, topics.TF_STATIC, qos["tf_static"])
+        self.tf_steps = max(1, round(TF_PERIOD_S * 1e9 / self.period_ns))
+        self.description_pubs = {ns: self.create_publisher(String, f"{ns}/{topics.ROBOT_DESCRIPTION}", qos["latched"])
+                                 for ns in self.world.agents}
         self.coverage_observe_steps = max(1, round(COVERAGE_OBSERVE_PERIOD_S * 1e9 / self.period_ns))
         self.coverage_publish_steps = max(1, round(COVERAGE_PUBLISH_PERIOD_S * 1e9 / self.period_ns))
         self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
@@ -224,6 +237,32 @@ class SimBridge(Node):
         grid = self.world.occupancy_grid()
         self.map_pub.publish(conversions.make_occupancy_grid(_stamp(0), grid.data, grid.resolution, grid.origin))
 
+    def publish_robots(self) -> None:
+        """Once: each agent's URDF and its static frames."""
+        stamp, static = _stamp(0), []
+        for ns in self.world.agents:
+            self.description_pubs[ns].publish(String(data=self.world.robot_description(ns)))
+            static.append(conversions.make_transform_stamped(stamp, topics.MAP_FRAME, topics.odom_frame(ns), np.zeros(3)))
+            root = self.world.root_link(ns)
+            if topics.agent_frame(ns, root) != topics.base_frame(ns):
+                static.append(conversions.make_transform_stamped(stamp, topics.base_frame(ns), topics.agent_frame(ns, root),
+                                                                 np.zeros(3)))
+        self.tf_static_pub.publish(TFMessage(transforms=static))
+
+    def _publish_tf(self, stamp_ns: int) -> None:
+        if self.world.step_index % self.tf_steps:
+            return
+        stamp, transforms = _stamp(stamp_ns), []
+        for ns in self.world.agents:
+            s = self.world.odom(ns)
+            transforms.append(conversions.make_transform_stamped(stamp, topics.odom_frame(ns), topics.base_frame(ns),
+                                                                 s.position, s.orientation))
+            root = topics.agent_frame(ns, self.world.root_link(ns))
+            transforms += [conversions.make_transform_stamped(stamp, root, topics.agent_frame(ns, link), position,
+                                                              orientation)
+                           for link, position, orientation in self.world.link_poses(ns)]
+        self.tf_pub.publish(TFMessage(transforms=transforms))
+
     def _observe_coverage(self) -> None:
         """Add the footprints of t_k to the area seen; publish it every COVERAGE_PUBLISH_PERIOD_S."""
         k = self.world.step_index
@@ -266,11 +305,13 @@ class SimBridge(Node):
     def run(self, executor: SingleThreadedExecutor) -> None:
         """Publish t_k, wait for the answers (or the watchdog), step, repeat."""
         self.publish_map()
+        self.publish_robots()
         last_spin = 0.0
         while rclpy.ok(context=self.context):
             stamp_ns = self.world.step_index * self.period_ns
             self._publish_period(stamp_ns)
             self._observe_coverage()
+            self._publish_tf(stamp_ns)
             if self.lockstep_enabled:
                 self.lockstep.open(time.monotonic())
                 last_publish = time.monotonic()

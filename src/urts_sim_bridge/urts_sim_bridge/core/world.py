@@ -33,12 +33,13 @@ servo-actuated one holds its spawn posture.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import pybullet
 
 from urts_common.robots import BIPED_JOINT_NAMES, BIPED_MEASUREMENT_NAMES, UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES
+from urts_common.urdf import biped_urdf, quadrotor_urdf
 
 from .biped import Biped, FootContact
 from .faults import AgentFaults, ChannelFault
@@ -134,6 +135,7 @@ class SarWorld:
         self.step_index = 0
         self._grid: Optional[OccupancyGrid] = None
         self._seen: Optional[SeenArea] = None
+        self._links: Dict[str, Tuple[str, List[str]]] = {}
 
     # ------------------------------------------------------------- building
 
@@ -266,6 +268,40 @@ class SarWorld:
             s = agent.body.state()
             found += self.detector.observe(self.time, agent.namespace, s.position, s.rotation, agent.footprint)
         return found
+
+    def link_poses(self, namespace: str) -> List[Tuple[str, np.ndarray, np.ndarray]]:
+        """(URDF link name, position, quaternion x y z w) of each link of the agent's body after its root, in
+        the root link's frame (the base: its inertial frame is the link frame), for /tf."""
+        body, c = self.agents[namespace].body.body, self.client
+        names = self._link_names(namespace)[1]
+        if not names:
+            return []
+        base = pybullet.invertTransform(*pybullet.getBasePositionAndOrientation(body, physicsClientId=c))
+        states = pybullet.getLinkStates(body, list(range(len(names))), computeForwardKinematics=True,
+                                        physicsClientId=c)
+        poses = []
+        for name, state in zip(names, states):
+            position, orientation = pybullet.multiplyTransforms(*base, state[4], state[5])
+            poses.append((name, np.array(position), np.array(orientation)))
+        return poses
+
+    def robot_description(self, namespace: str) -> str:
+        """The URDF of the agent's body, as loaded (``robot_description``)."""
+        spec = self.agents[namespace].spec
+        return quadrotor_urdf(spec.params) if spec.kind == "uav" else biped_urdf(spec.params)
+
+    def root_link(self, namespace: str) -> str:
+        """The URDF name of the agent body's root link."""
+        return self._link_names(namespace)[0]
+
+    def _link_names(self, namespace: str) -> Tuple[str, List[str]]:
+        """(root link, the other links in pybullet's joint order) of the agent's body, as its URDF names them."""
+        if namespace not in self._links:
+            body, c = self.agents[namespace].body.body, self.client
+            root = pybullet.getBodyInfo(body, physicsClientId=c)[0].decode()
+            self._links[namespace] = (root, [pybullet.getJointInfo(body, j, physicsClientId=c)[12].decode()
+                                             for j in range(pybullet.getNumJoints(body, physicsClientId=c))])
+        return self._links[namespace]
 
     def observe_area(self) -> SeenArea:
         """Coverage (issue 11): every agent's footprint now, added to the area seen so far."""
