@@ -60,11 +60,13 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
 def check_viewer_topics(probe, latched):
     """What RViz or Foxglove need (issue 11, item 5), over DDS: each agent's URDF (latched), /tf_static
     (map -> <ns>/odom; <ns>/base_link -> a biped's root link), /tf (<ns>/odom -> <ns>/base_link, every biped
-    link) and the area seen (/coverage, latched, the map's geometry)."""
+    link), /markers (agents and team areas at least) and the area seen (/coverage, latched, the map's
+    geometry)."""
     from nav_msgs.msg import OccupancyGrid
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from std_msgs.msg import String
     from tf2_msgs.msg import TFMessage
+    from visualization_msgs.msg import MarkerArray
 
     from urts_common.coverage_grid import NOT_FREE, SEEN, UNSEEN
 
@@ -80,6 +82,9 @@ def check_viewer_topics(probe, latched):
     edges = {(t.header.frame_id, t.child_frame_id) for t in tf.transforms}
     assert {(f"{ns[1:]}/odom", f"{ns[1:]}/base_link") for ns in AGENTS} <= edges
     assert ("team_1/biped_3/pelvis", "team_1/biped_3/r_foot") in edges and len(edges) == 3 + 2 * 13
+    markers = probe.wait_for_message(MarkerArray, "/markers", latched, timeout=10)
+    namespaces = {m.ns for m in markers.markers}
+    assert {"agents", "team_areas"} <= namespaces, namespaces
     coverage = probe.wait_for_message(OccupancyGrid, "/coverage", latched, timeout=10)
     assert coverage is not None and (coverage.info.width, coverage.info.height) == (200, 200)
     assert set(coverage.data) <= {SEEN, UNSEEN, NOT_FREE} and SEEN in coverage.data

@@ -64,7 +64,8 @@ def plan_nodes(scenario: Scenario, scenario_file: str, record_to: Optional[str] 
     recorder = [NodeSpec(RECORDER, "urts_bringup.recorder_node", "", recording, required=False)]
     want: List[NodeSpec] = (recorder if record_to else []) + [
         NodeSpec("sim_bridge", "urts_sim_bridge.node", "", dict(common)),
-                            NodeSpec("task_allocator", "urts_planning.task_allocator_node", "", dict(common))]
+                            NodeSpec("task_allocator", "urts_planning.task_allocator_node", "", dict(common)),
+        NodeSpec("viewer", "urts_bringup.viewer_node", "", dict(common), required=False)]
     for agent in scenario.agents():
         ns = agent.namespace
         if agent.kind == "biped":

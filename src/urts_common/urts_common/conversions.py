@@ -173,6 +173,12 @@ def path_to_array(msg: Path) -> np.ndarray:
     return np.array([point_to_array(ps.pose.position) for ps in msg.poses]).reshape(-1, 3)
 
 
+def path_to_planar_poses(msg: Path) -> np.ndarray:
+    """(N, 3) x, y, yaw of a path's poses."""
+    poses = [pose_to_arrays(ps.pose) for ps in msg.poses]
+    return np.array([[p[0], p[1], euler_from_quaternion(q)[2]] for p, q in poses]).reshape(-1, 3)
+
+
 # ------------------------------------------------------------------ joints
 
 
