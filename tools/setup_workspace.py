@@ -200,7 +200,26 @@ def write_pth() -> bool:
     return True
 
 
+def ensure_chromium() -> str:
+    """Debian's Chromium for the report's headless-browser test, installed on first use; its path."""
+    found = shutil.which("chromium")
+    if found:
+        return found
+    say("installing Debian's chromium for the report's browser test (first time: about 1-2 min) ...")
+    env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+    log = ROOT / "log" / "urts-setup-chromium.log"
+    log.parent.mkdir(exist_ok=True)
+    with open(log, "w") as out:
+        for command in (["apt-get", "update", "-qq"], ["apt-get", "install", "-y", "-qq", "chromium"]):
+            if subprocess.run(command, env=env, stdout=out, stderr=subprocess.STDOUT).returncode != 0:
+                fail(f"{' '.join(command)} failed; see {log.relative_to(ROOT)}")
+    return shutil.which("chromium") or fail("chromium is not on PATH after its install")
+
+
 def main() -> int:
+    if sys.argv[1:] == ["--chromium"]:
+        print(ensure_chromium())
+        return 0
     t0 = time.monotonic()
     did = [ensure_venv(), fix_cmake_paths(), build_interfaces(), write_pth()]
     if any(did):

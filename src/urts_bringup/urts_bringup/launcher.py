@@ -3,7 +3,8 @@
 The run ends when the ground station reports the mission complete (the area
 seen >= 95 % of the free area and every found victim served), when no agent
 can finish it, or at the duration (``mission_end``). Each run writes
-summary.json, report.json, mission.png and run.mcap to its --out folder.
+summary.json, report.json, mission.png, run.mcap and report.html (from the
+recording, ``urts_bringup.report``) to its --out folder.
 
 Exit codes: 0 the mission completed; 3 it did not (the duration ran out
 first, or no agent could finish it; summary.json says which);
@@ -24,6 +25,7 @@ from typing import List, Optional
 from urts_bringup.mission_end import mission_end
 from urts_bringup.node_plan import RECORDER, plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
+from urts_bringup.report import build_report
 from urts_bringup.run_report import write_report
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 
@@ -180,6 +182,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission,
                                stop_reason["end"])
         if record_to and Path(record_to).exists():
+            console.line("[launcher] building report.html and summary.json from run.mcap ...")
+            written += build_report(out_dir, scenario, {"exit_code": code, "end_reason": stop_reason["end"],
+                                                        "wall_time_s": round(wall, 3)})
             written.append(Path(record_to))
         console.line(f"[launcher] report: {', '.join(str(p) for p in written)}")
         monitor.close()

@@ -13,7 +13,7 @@ from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 
 from urts_common import topics
-from urts_common.conversions import occupancy_grid_to_array, odometry_to_arrays, point_to_array, seconds
+from urts_common.conversions import seconds
 from urts_bringup.run_report import Recording
 
 
@@ -46,14 +46,15 @@ class Monitor:
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos_profile_sensor_data)
         self.node.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["detections"])
         self.node.create_subscription(MissionStatus, topics.MISSION, self._on_mission, qos["latched"])
-        self.node.create_subscription(TaskArray, topics.TASKS, self._on_tasks, qos["latched"])
-        self.node.create_subscription(OccupancyGrid, topics.COVERAGE, self._on_coverage, qos["map"])
-        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, qos["events"])
+        self.node.create_subscription(TaskArray, topics.TASKS, self.recording.on_tasks, qos["latched"])
+        self.node.create_subscription(OccupancyGrid, topics.COVERAGE, self.recording.on_coverage, qos["map"])
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.recording.on_diagnostics,
+                                      qos["events"])
         for ns in agents:
             self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}",
-                                          lambda msg, ns=ns: self._on_odom(ns, msg), qos["sensor"])
+                                          lambda msg, ns=ns: self.recording.on_odom(ns, msg), qos["sensor"])
             self.node.create_subscription(BehaviorState, f"{ns}/{topics.BEHAVIOR}",
-                                          lambda msg, ns=ns: self._on_behavior(ns, msg), qos["latched"])
+                                          lambda msg, ns=ns: self.recording.on_behavior(ns, msg), qos["latched"])
 
     def _on_clock(self, msg: Clock) -> None:
         t = seconds(msg.clock)
@@ -63,35 +64,11 @@ class Monitor:
         self.progress.sim_time = max(self.progress.sim_time, t)
 
     def _on_detections(self, msg) -> None:
-        for d in msg.detections:  # stamped t_k by the sim; a late joiner gets them from the history
-            self.progress.victims_found.add(d.victim_id)
-            self.recording.add_detection(seconds(msg.header.stamp), d.victim_id, d.agent, point_to_array(d.position))
-
-    def _on_odom(self, namespace: str, msg) -> None:
-        t, position, *_ = odometry_to_arrays(msg)
-        self.recording.add_odom(namespace, t, position)
-
-    def _on_behavior(self, namespace: str, msg) -> None:
-        self.recording.add_behavior(namespace, self.progress.sim_time, msg.name)
+        self.progress.victims_found |= {d.victim_id for d in msg.detections}
+        self.recording.on_detections(msg)
 
     def _on_mission(self, msg) -> None:
         self.progress.mission = msg
-
-    def _on_tasks(self, msg) -> None:
-        from urts_interfaces.msg import Task
-
-        for task in msg.tasks:
-            if task.type == Task.TYPE_RESCUE and task.state == Task.STATE_DONE:
-                self.recording.add_served(seconds(msg.header.stamp), task.victim_id, task.agent)
-
-    def _on_coverage(self, msg) -> None:
-        self.recording.coverage = occupancy_grid_to_array(msg)
-
-    def _on_diagnostics(self, msg) -> None:
-        for status in msg.status:
-            for kv in status.values:
-                if kv.key == "missed_steps":
-                    self.recording.lockstep_misses = int(kv.value)
 
     def spin_once(self, timeout: float) -> None:
         rclpy.spin_once(self.node, timeout_sec=timeout)

@@ -27,6 +27,12 @@ TRACK_PERIOD = 0.1
 
 #: The behaviour a biped reports once it has fallen (urts_behavior Behavior.FALLEN)
 FALLEN = "FALLEN"
+#: urts_interfaces/Task TYPE_RESCUE and STATE_DONE
+TASK_RESCUE, TASK_DONE = 1, 3
+
+
+def _seconds(stamp) -> float:
+    return stamp.sec + stamp.nanosec * 1e-9
 
 
 @dataclass
@@ -57,6 +63,36 @@ class Recording:
             self.detections.append({"t": t, "victim": victim_id, "agent": agent,
                                     "position": [float(v) for v in position]})
 
+
+    # The messages as the launcher's monitor takes them live and the report replays them from run.mcap
+    # (rclpy's message classes; only their fields are read).
+
+    def on_odom(self, agent: str, msg) -> None:
+        p = msg.pose.pose.position
+        self.add_odom(agent, _seconds(msg.header.stamp), (p.x, p.y, p.z))
+
+    def on_behavior(self, agent: str, msg) -> None:
+        self.add_behavior(agent, _seconds(msg.header.stamp), msg.name)
+
+    def on_detections(self, msg) -> None:
+        for d in msg.detections:  # stamped t_k by the sim
+            self.add_detection(_seconds(msg.header.stamp), d.victim_id, d.agent, (d.position.x, d.position.y,
+                                                                                   d.position.z))
+
+    def on_tasks(self, msg) -> None:
+        for task in msg.tasks:
+            if task.type == TASK_RESCUE and task.state == TASK_DONE:
+                self.add_served(_seconds(msg.header.stamp), task.victim_id, task.agent)
+
+    def on_coverage(self, msg) -> None:
+        values = np.array(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
+        self.coverage = (values, msg.info.resolution, (msg.info.origin.position.x, msg.info.origin.position.y))
+
+    def on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            for kv in status.values:
+                if kv.key == "missed_steps":
+                    self.lockstep_misses = int(kv.value)
 
     def add_served(self, t: float, victim_id: str, agent: str) -> None:
         if all(d["victim"] != victim_id for d in self.served):
@@ -135,8 +171,10 @@ def summary_dict(scenario, recording: Recording, sim_time: float, wall: float, e
     }
 
 
-def plot_mission(scenario, recording: Recording, path: Path) -> None:
-    """Top view of the area: obstacles, victims (found or not), every agent's track and detections."""
+def plot_mission(scenario, recording: Recording, path, footsteps=None) -> None:
+    """Top view of the area: the area seen, obstacles, victims (found, served), every agent's track, detections
+    and, given ``footsteps`` (namespace -> (N, 2) sole positions), each biped's planned soles. ``path``: a file
+    name or a binary stream (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -179,6 +217,10 @@ def plot_mission(scenario, recording: Recording, path: Path) -> None:
             ax.plot(xs[-1], ys[-1], marker="s", color=color, markeredgecolor="k", linestyle="none")
         else:
             ax.plot([], [], color=color, label=f"{spec.namespace} (no odometry){last}")
+    for k, spec in enumerate(scenario.agents()):
+        soles = (footsteps or {}).get(spec.namespace)
+        if soles is not None and len(soles):
+            ax.plot(soles[:, 0], soles[:, 1], ".", markersize=1.5, color=colors[k % len(colors)], alpha=0.5)
     for d in recording.detections:
         ax.plot(d["position"][0], d["position"][1], marker="x", markersize=12, color="k", linestyle="none")
     ax.set_xlabel("x (m, map frame)")
@@ -188,7 +230,7 @@ def plot_mission(scenario, recording: Recording, path: Path) -> None:
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
 
 

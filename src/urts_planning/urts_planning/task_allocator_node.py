@@ -41,13 +41,15 @@ class TaskAllocatorNode(Node):
         super().__init__("task_allocator")
         p = self._declare_parameters()
         self.allocator = TaskAllocator(AllocatorConfig(status_timeout=p["status_timeout"], fallen_timeout=p["fallen_timeout"]))
+        # first: the scenario's flight altitude and sensors replace the parameters' values for the search routes
+        specs = list(self._agent_specs(p))
         self.search = SearchConfig(uav_altitude=p["uav_altitude"], uav_fov=np.radians(p["uav_fov_deg"]),
                                    biped_sensor_range=p["biped_sensor_range"], overlap=p["overlap"],
                                    robot_radius=p["robot_radius"])
         self.layer_spacing = p["uav_layer_spacing"]
         self.uav_separation = p["uav_min_separation"]
         self.teams: Dict[int, List[str]] = {}
-        for name, kind, position in self._agent_specs(p):
+        for name, kind, position in specs:
             team, _, _ = topics.parse_namespace(name)
             self.teams.setdefault(team, []).append(name)
             speed = p["uav_speed"] if kind == AgentType.UAV else p["biped_speed"]
