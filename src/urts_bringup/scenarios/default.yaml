@@ -8,7 +8,7 @@
 
 name: default            # free text, shown in logs
 seed: 7                  # integer >= 0: seeds wind gusts and every sampling planner
-duration: 120.0          # default mission length in sim seconds (./urts run --duration overrides)
+duration: 300.0          # sim seconds at most; the run ends when the mission is complete (--duration overrides)
 
 area:
   size: [20.0, 20.0]     # x and y extent of the search-and-rescue area, m (both > 0)

@@ -54,9 +54,9 @@ def wrap_angle(a):
 
 @dataclass(frozen=True)
 class FootstepParams:
-    #: m. 0.11 m (with knee_bend 1.0 rad, max_stride 0.115 m) walks the pybullet tests at 0.305 m/s, but one of
-    #: five default missions lost a biped to it (docs/decisions.md, session 6), so the default stays 0.25 m/s.
-    step_length: float = 0.09
+    #: m. With knee_bend 1.0 rad, 0.11 m every 0.36 s walks 0.30 m/s steady (issue 10); 0.09 m (0.25 m/s) was
+    #: the default until session 8 (docs/decisions.md, "The 0.30 m/s gait").
+    step_length: float = 0.11
     foot_spacing: float = 0.10  # L1, between the two envelopes (sole centre lines)
     max_yaw_open: float = 0.35  # rad, inner foot turning away from the stance foot
     max_yaw_close: float = 0.10  # rad, the other foot turning toward it

@@ -55,7 +55,7 @@ class WalkingParams:
     q_error: float = 1.0
     q_state: float = 0.0
     r_input: float = 1e-6
-    knee_bend: float = 0.9  # rad, nominal knee angle; sets the pelvis height and the legs' reach
+    knee_bend: float = 1.0  # rad, nominal knee angle; sets the pelvis height and the legs' reach (0.11 m steps)
     path_density: int = 10  # interpolation density D of the path post-processing
     pelvis_solve_updates: int = 2  # Newton updates of the pelvis xy in the first pelvis solve
     filter_pass_updates: int = 1  # and in each dynamics-filter pass (warm-started)
