@@ -23,11 +23,11 @@ from urts_motion.core.walking import plan_walk
 from walking_sim import Push, StabilizedReference, simulate_walk
 
 MIN_BASE_HEIGHT = 0.25
-#: m/s: steady on a straight path (middle half of the steps), and over a whole walk with a corner. Issue 10 asks
-#: 0.30 and 0.20; the default 0.09 m / 0.36 s gait gives 0.250 and 0.202 (0.11 m steps gave 0.305 and 0.231, but
-#: one default mission fell with them: docs/decisions.md), so these guard what the default reaches.
-MIN_STEADY_SPEED = 0.24
-MIN_CURVED_SPEED = 0.19
+#: m/s: steady on a straight path (middle half of the steps), and over a whole walk with a corner: issue 10's
+#: 0.30 and 0.20. The default 0.11 m / 0.36 s gait gives 0.305 and 0.234 (the 0.09 m gait before session 8:
+#: 0.250 and 0.202).
+MIN_STEADY_SPEED = 0.30
+MIN_CURVED_SPEED = 0.20
 PATHS = {
     "straight_3m": [[0.0, 0.0], [3.0, 0.0]],
     "L_90deg": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5]],
