@@ -61,7 +61,16 @@ BAD_CASES = {
     "huge_area": (mutate(lambda d: d["area"].update(size=[1e9, 1e9])), "area.size", "at most 1000 m"),
     "too_many_cells": (mutate(lambda d: d["area"].update(size=[900.0, 900.0], map_resolution=0.1)),
                        "area.map_resolution", "at most 4,000,000"),
+    "depot_outside": (mutate(lambda d: d["teams"][0].update(depot=[30.0, 1.0])), "teams[0].depot", "outside"),
+    "depot_in_an_obstacle": (mutate(lambda d: d["teams"][0].update(depot=[8.0, 6.0])), "teams[0].depot",
+                             "inside (or within 0.3 m of) obstacles[0]"),
 }
+
+
+@pytest.mark.parametrize("name", ["default", "short", "paper"])
+def test_every_shipped_scenario_is_valid(name):
+    scenario = load_scenario(str(DEFAULT_SCENARIO.parent / f"{name}.yaml"))
+    assert scenario.name == name and all(team.depot is not None for team in scenario.teams)
 
 
 @pytest.mark.parametrize("case", sorted(BAD_CASES))

@@ -9,7 +9,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
-        ("share/" + PACKAGE, ["scenarios/default.yaml", "scenarios/short.yaml"]),
+        ("share/" + PACKAGE, ["scenarios/default.yaml", "scenarios/short.yaml", "scenarios/paper.yaml"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
