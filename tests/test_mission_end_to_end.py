@@ -1,4 +1,4 @@
-"""The whole mission over real DDS, end to end (issue 11, "Must show"): the short scenario (10 m x 10 m, two
+"""The whole mission over real DDS, end to end (issue 11, "Must show"): the short scenario (8 m x 8 m, two
 victims, one UAV and two bipeds) runs until the ground station reports it complete, and the launcher exits 0.
 
 Asserted from the run's summary.json: complete, the area seen >= 95 % of the free area, every victim found

@@ -208,10 +208,11 @@ def test_a_walk_spliced_onto_a_turned_path_keeps_walking_in_pybullet(walking_mod
 PUSH_IMPULSE = 6.0
 PUSH_DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
 PUSH_PHASES = (0.0, 0.25, 0.5, 0.75)  # of the pushed step, from its double support's start to its landing
-#: Falls allowed with the stabilizer, and needed without it, of the 16 pushes. Not 0: measured here 1 with
-#: it (forward, late in the step: a step adjustment would be needed, and is not done), 12
-#: without. One walk's outcome flips with the last bits of its inputs (the 4 N s push to the right at phase
-#: 0.75 fell where 5 and 6 N s did not), so the test compares counts with margin, not single walks.
+#: Falls allowed with the stabilizer, and needed without it, of the 16 pushes. Not 0: at the 0.30 m/s gait
+#: 2 with it (left at phase 0.25, right at 0.75; the 0.09 m gait: 0 to 1, session 7: a step adjustment would
+#: be needed, and is not done), 6 or more without. One walk's outcome flips with the last bits of its inputs
+#: (the 4 N s push to the right at phase 0.75 fell where 5 and 6 N s did not), so the test compares counts
+#: with margin, not single walks.
 MAX_FALLS_STABILIZED = 3
 MIN_FALLS_OPEN_LOOP = 6
 
