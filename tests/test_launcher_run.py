@@ -132,6 +132,24 @@ def check_recording(path, sim_time: float):
         assert got == sorted(got) and unique[0] == 0.0 and got.count(0.0) == repeats + 1, (topic, got[:10])
         assert unique == [round(0.01 * k, 3) for k in range(len(unique))], f"{topic}: a period is missing"
         assert periods - 2 <= len(unique) - 1 <= periods + 1, (topic, len(unique), periods)
+    check_rosbags_reads(path, {topic: len(got) for topic, got in stamps.items()})
+
+
+def check_rosbags_reads(path, counts):
+    """The rosbags package (another independent reader, with its own parser of the file's ros2msg schemas)
+    opens run.mcap: the same message count on each lockstep topic as mcap_ros2 found, the map once, and our
+    own message types decoded."""
+    from rosbags.highlevel import AnyReader
+
+    seen, mission = {}, None
+    with AnyReader([path]) as reader:
+        for connection, _, raw in reader.messages():
+            seen[connection.topic] = seen.get(connection.topic, 0) + 1
+            if connection.topic == "/mission" and mission is None:
+                mission = reader.deserialize(raw, connection.msgtype)
+    assert {topic: seen.get(topic, 0) for topic in counts} == counts
+    assert seen["/map"] == 1
+    assert mission is not None and mission.agents == AGENTS
 
 
 def test_a_required_child_dying_stops_the_rest_and_names_it(ros_env):
