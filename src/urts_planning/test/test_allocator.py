@@ -148,3 +148,17 @@ def test_an_empty_biped_gets_supplies_at_its_depot_while_a_victim_waits(team):
     team.update_agent("/team_1/biped_2", 40.0, task_id=fetch.id, progress=1.0)
     team.reassign()
     assert fetch.state == TaskState.DONE and team.current_task("/team_1/biped_2").type == TaskType.RESCUE
+
+
+def test_only_as_many_bipeds_fetch_supplies_as_victims_wait_the_nearest_to_the_depot_first(team):
+    team.depots[0] = np.array([0.0, 18.0, 0.0])  # biped_3 stands at (0, 20), biped_2 at (0, 0)
+    for name in ("/team_1/biped_2", "/team_1/biped_3"):
+        team.update_agent(name, 1.0, payload=0)
+    team.on_detection("v1", (15.0, 10.0, 0.0))
+    team.reassign()
+    errands = [t for t in team.tasks.values() if t.type == TaskType.GET_SUPPLIES]
+    assert [t.agent for t in errands] == ["/team_1/biped_3"]  # one victim waits: one errand, the nearer biped
+    team.on_detection("v2", (15.0, 2.0, 0.0))
+    team.reassign()
+    assert sorted(t.agent for t in team.tasks.values() if t.type == TaskType.GET_SUPPLIES) == \
+        ["/team_1/biped_2", "/team_1/biped_3"]

@@ -172,11 +172,16 @@ class PathPlannerNode(Node):
         if not result.ok:
             self._fail(result.error, result.message, reason)
             return
+        was_holding = self.holding
         path, self.holding = result.poses, False
         yield_to = self._higher_priority()
         if yield_to:
             discs = conflict_discs(yield_to, self.position, self.config.robot_radius, self.horizon, self.min_separation)
             path, self.holding = detour_around(GridPlanner(self.planner.validity.with_discs(discs), self.config), path)
+        if reason == ReplanReason.REQUESTED and was_holding and self.holding and _same_path(path, self.path):
+            # the behaviour layer asks again because the hold plan ends short of its goal: the same hold again
+            # would start a request-and-plan loop within one sim instant; the timer retries every check_period
+            return
         self.log.record(self._now(), reason)
         self._publish_path(path)
         note = "holding short of another agent" if self.holding else result.message
@@ -232,6 +237,10 @@ def _pose_xy_yaw(pose) -> np.ndarray:
     q = pose.orientation
     yaw = euler_from_quaternion(np.array([q.x, q.y, q.z, q.w]))[2]
     return np.append(point_to_array(pose.position)[:2], yaw)
+
+
+def _same_path(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and bool(np.allclose(a, b, atol=1e-6))
 
 
 def main(args=None) -> int:

@@ -17,9 +17,9 @@ route still to cover, and the tasks of a failed agent are unassigned and
 queued to the others. Every round is optimal for its single-task problem;
 the queue as a whole is the usual sequential-assignment heuristic of MRTA.
 
-Supplies (the paper's "get supplies", Section III): a biped that has none
-left while a victim waits gets a GET_SUPPLIES task to its team's depot,
-pinned to it, so it goes first. The mission is complete (``summary``) when
+Supplies (the paper's "get supplies", Section III): while more victims wait
+than the loaded bipeds carry, an empty biped gets a GET_SUPPLIES task to its
+team's depot, pinned to it, so it goes first. The mission is complete (``summary``) when
 the area seen (``coverage``, from the sim's /coverage) reaches
 ``complete_coverage`` and every victim found so far is served.
 """
@@ -206,17 +206,18 @@ class TaskAllocator:
 
     # ------------------------------------------------------------ solving
     def _resupply(self) -> None:
-        """A GET_SUPPLIES task, pinned, for each empty biped with a depot while some rescue waits."""
-        if not any(t.type == TaskType.RESCUE and t.is_open for t in self.tasks.values()):
-            return
+        """GET_SUPPLIES tasks, pinned, for as many empty bipeds (those nearest their depot first) as rescues
+        wait beyond what the loaded bipeds and the errands already under way can carry: sending every
+        empty biped sent two to one depot, where one then yielded to the other."""
+        bipeds = [a for a in self.agents.values() if a.type == AgentType.BIPED and a.available]
         fetching = {t.agent for t in self.tasks.values() if t.type == TaskType.GET_SUPPLIES and t.is_open}
-        for agent in self.agents.values():
-            depot = self.depots.get(agent.team)
-            if agent.type != AgentType.BIPED or not agent.available or agent.payload > 0 or depot is None \
-                    or agent.name in fetching:
-                continue
-            task = Task(self.new_id("get_supplies"), TaskType.GET_SUPPLIES, goal=depot, team=agent.team,
-                        priority=self.config.rescue_priority)
+        waiting = sum(t.type == TaskType.RESCUE and t.is_open for t in self.tasks.values())
+        need = waiting - sum(a.payload for a in bipeds) - len(fetching)
+        empty = [a for a in bipeds if a.payload == 0 and a.name not in fetching and a.team in self.depots]
+        empty.sort(key=lambda a: float(np.linalg.norm(a.position[:2] - self.depots[a.team][:2])))
+        for agent in empty[:max(need, 0)]:
+            task = Task(self.new_id("get_supplies"), TaskType.GET_SUPPLIES, goal=self.depots[agent.team],
+                        team=agent.team, priority=self.config.rescue_priority)
             self.add_task(task)
             task.pinned, task.agent = True, agent.name
 
