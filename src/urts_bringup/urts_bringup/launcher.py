@@ -182,9 +182,12 @@ def main(argv: Optional[List[str]] = None) -> int:
         written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission,
                                stop_reason["end"])
         if record_to and Path(record_to).exists():
-            console.line("[launcher] building report.html and summary.json from run.mcap ...")
-            written += build_report(out_dir, scenario, {"exit_code": code, "end_reason": stop_reason["end"],
-                                                        "wall_time_s": round(wall, 3)})
+            if stop_reason["signal"] is None:
+                console.line("[launcher] building report.html and summary.json from run.mcap ...")
+                written += build_report(out_dir, scenario, {"exit_code": code, "end_reason": stop_reason["end"],
+                                                            "wall_time_s": round(wall, 3)})
+            else:  # interrupted: out at once (reading the recording takes seconds)
+                console.line(f"[launcher] interrupted: report.html not built; ./urts report {out_dir} builds it")
             written.append(Path(record_to))
         console.line(f"[launcher] report: {', '.join(str(p) for p in written)}")
         monitor.close()
