@@ -222,7 +222,7 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
         served = f"{mission.victims_rescued}" if mission is not None else "0"
         coverage = f"{100 * mission.coverage:3.0f}%" if mission is not None else "  0%"
         status = (f"sim {progress.sim_time:7.2f} / {duration:g} s | RTF {progress.real_time_factor():5.2f}x | "
-                  f"agents {len(agents)} | seen {coverage} | victims found {len(progress.victims_found)}, "
+                  f"agents {len(agents)} | seen {coverage} | victims found {len(monitor.recording.detections)}, "
                   f"served {served}")
         console.progress(status)
         if not console.tty and progress.sim_time - last_report >= 10.0:
@@ -232,10 +232,9 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
 
 def summary(scenario, progress, recording, wall: float, end_reason: str) -> str:
     mission = progress.mission
-    found = {d["victim"]: d["t"] for d in recording.detections}
-    served = {d["victim"]: d["t"] for d in recording.served}
-    victims = ", ".join(f"{v.id} " + (f"found {found[v.id]:.1f} s" if v.id in found else "not found")
-                        + (f", served {served[v.id]:.1f} s" if v.id in served else "") for v in scenario.victims)
+    found, served = recording.found_by_victim, recording.served_by_victim
+    victims = ", ".join(f"{v.id} " + (f"found {found[v.id]['t']:.1f} s" if v.id in found else "not found")
+                        + (f", served {served[v.id]['t']:.1f} s" if v.id in served else "") for v in scenario.victims)
     lines = [f"[launcher] summary: {end_reason or 'stopped'}; {progress.sim_time:.2f} sim s in {wall:.1f} wall s "
              f"(real-time factor {progress.real_time_factor():.2f}x)",
              f"[launcher]   victims: {len(found)}/{len(scenario.victims)} found, {len(served)} served ({victims})",

@@ -4,8 +4,8 @@ and records for the run report each agent's odometry and behaviour, the victims 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
-from typing import Optional, Set
+from dataclasses import dataclass
+from typing import Optional
 
 import rclpy
 from rclpy.node import Node
@@ -22,7 +22,6 @@ class Progress:
     sim_time: float = 0.0
     first_clock_wall: Optional[float] = None
     first_clock_sim: float = 0.0
-    victims_found: Set[str] = field(default_factory=set)
     mission: Optional[object] = None
 
     def real_time_factor(self) -> float:
@@ -44,7 +43,8 @@ class Monitor:
         self.recording = Recording()
         qos = topics.qos_profiles()
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos_profile_sensor_data)
-        self.node.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["detections"])
+        self.node.create_subscription(TargetDetectionArray, topics.DETECTIONS, self.recording.on_detections,
+                                      qos["detections"])
         self.node.create_subscription(MissionStatus, topics.MISSION, self._on_mission, qos["latched"])
         self.node.create_subscription(TaskArray, topics.TASKS, self.recording.on_tasks, qos["latched"])
         self.node.create_subscription(OccupancyGrid, topics.COVERAGE, self.recording.on_coverage, qos["map"])
@@ -62,10 +62,6 @@ class Monitor:
             self.progress.first_clock_wall = time.monotonic()
             self.progress.first_clock_sim = t
         self.progress.sim_time = max(self.progress.sim_time, t)
-
-    def _on_detections(self, msg) -> None:
-        self.progress.victims_found |= {d.victim_id for d in msg.detections}
-        self.recording.on_detections(msg)
 
     def _on_mission(self, msg) -> None:
         self.progress.mission = msg

@@ -25,19 +25,18 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from urts_bringup.run_report import Recording, plot_mission, summary_dict
+from urts_bringup.run_report import Recording, plot_mission, stamp_seconds, summary_dict
 from urts_common import topics
 from urts_common.robots import BIPED_JOINT_NAMES, UAV_MEASUREMENT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.signals import sample
+from urts_planning.core.tasks import TaskState, TaskType
 
 EXIT_BAD_INPUT = 2
 #: UAV measurement channels (scenario sensor faults) -> the controller's sensor-fault estimate channels
 ESTIMATED_AS = {"x": "position.x", "y": "position.y", "z": "position.z"}
 #: the joint whose reference and measurement the report plots per biped
 SHOWN_JOINT = "l_knee"
-TASK_TYPES = {0: "SEARCH", 1: "RESCUE", 2: "CONFIRM", 3: "GET_SUPPLIES"}
-TASK_STATES = {0: "PENDING", 1: "ASSIGNED", 2: "ACTIVE", 3: "DONE", 4: "FAILED", 5: "CANCELLED", 6: "PREEMPTED"}
 
 
 def read_recording(path: Path, wanted) -> Dict[str, List[object]]:
@@ -98,10 +97,6 @@ def _png(fig) -> str:
     return base64.b64encode(buffer.getvalue()).decode()
 
 
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
 def map_figure(scenario, recording, messages) -> str:
     buffer = io.BytesIO()
     plot_mission(scenario, recording, buffer, footsteps={
@@ -127,7 +122,7 @@ def tracking_figure(scenario, messages) -> str:
         ns = agent.namespace
         left, right = row
         if agent.kind == "uav":
-            odom = [(_stamp(m), *cv.odometry_to_arrays(m)[1]) for m in messages.get(f"{ns}/{topics.ODOM}", [])]
+            odom = [(stamp_seconds(m), *cv.odometry_to_arrays(m)[1]) for m in messages.get(f"{ns}/{topics.ODOM}", [])]
             refs = [cv.uav_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", [])
                     if m.points]
             if odom:
@@ -140,7 +135,7 @@ def tracking_figure(scenario, messages) -> str:
             left.set_ylabel("m")
         else:
             j = BIPED_JOINT_NAMES.index(SHOWN_JOINT)
-            measured = [(_stamp(m), cv.joint_state_to_arrays(m, BIPED_JOINT_NAMES)[1][j])
+            measured = [(stamp_seconds(m), cv.joint_state_to_arrays(m, BIPED_JOINT_NAMES)[1][j])
                         for m in messages.get(f"{ns}/{topics.MEASUREMENT}", [])]
             refs = [cv.joint_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", [])
                     if m.points]
@@ -152,7 +147,7 @@ def tracking_figure(scenario, messages) -> str:
             left.set_ylabel("rad")
         left.set_title(f"{ns}: reference and actual", fontsize=9)
         _legend(left, loc="upper right")
-        status = np.array([(_stamp(m), m.tracking_error) for m in messages.get(f"{ns}/{topics.CONTROLLER_STATUS}", [])])
+        status = np.array([(stamp_seconds(m), m.tracking_error) for m in messages.get(f"{ns}/{topics.CONTROLLER_STATUS}", [])])
         if len(status):
             right.plot(status[:, 0], status[:, 1], color="tab:red")
         right.set_title(f"{ns}: tracking error |e| (controller's estimate)", fontsize=9)
@@ -172,7 +167,7 @@ def faults_figure(scenario, messages) -> Optional[str]:
     fig, axes = plt.subplots(len(faults), 1, figsize=(11, 2.6 * len(faults)), squeeze=False)
     for ax, fault in zip(axes[:, 0], faults):
         estimates = messages.get(f"{fault.agent}/{topics.FAULT_ESTIMATE}", [])
-        times = np.array([_stamp(m) for m in estimates]) if estimates else np.linspace(0.0, scenario.duration, 200)
+        times = np.array([stamp_seconds(m) for m in estimates]) if estimates else np.linspace(0.0, scenario.duration, 200)
         for channel in fault.channels:
             name = UAV_MEASUREMENT_NAMES[channel] if fault.agent.endswith("/uav") else str(channel)
             ax.plot(times, sample(fault.profile, times), "k--", label=f"{name}: injected")
@@ -207,8 +202,8 @@ def zmp_figure(scenario, messages, robot) -> Optional[str]:
             ax.add_patch(Rectangle(corner, robot.foot_length, robot.foot_width, angle=np.degrees(yaw),
                                    fill=False, edgecolor="tab:orange", linewidth=0.8))
         if plans and contact:
-            first, last = _stamp(plans[0]), _stamp(plans[1]) if len(plans) > 1 else np.inf
-            zmp = np.array([(m.zmp.x, m.zmp.y) for m in contact if first <= _stamp(m) < last])
+            first, last = stamp_seconds(plans[0]), stamp_seconds(plans[1]) if len(plans) > 1 else np.inf
+            zmp = np.array([(m.zmp.x, m.zmp.y) for m in contact if first <= stamp_seconds(m) < last])
             if len(zmp):
                 ax.plot(zmp[:, 0], zmp[:, 1], linewidth=0.6, color="tab:blue", label="measured ZMP")
         ax.set_aspect("equal")
@@ -278,8 +273,8 @@ def task_events(messages) -> List[tuple]:
             key = (task.state, task.agent)
             if last.get(task.id) != key:
                 last[task.id] = key
-                events.append((_stamp(msg), task.id, TASK_TYPES.get(task.type, str(task.type)),
-                               TASK_STATES.get(task.state, str(task.state)), task.agent))
+                events.append((stamp_seconds(msg), task.id, TaskType(task.type).name, TaskState(task.state).name,
+                               task.agent))
     return events
 
 
@@ -328,7 +323,7 @@ def build_report(run_dir: Path, scenario, info: dict) -> List[Path]:
     agents = [a.namespace for a in scenario.agents()]
     recording = recording_from(messages, agents)
     mission = messages.get(topics.MISSION, [None])[-1]
-    sim_time = max((_stamp(m) for m in messages.get(f"{agents[0]}/{topics.ODOM}", [])), default=0.0)
+    sim_time = max((stamp_seconds(m) for m in messages.get(f"{agents[0]}/{topics.ODOM}", [])), default=0.0)
     summary = summary_dict(scenario, recording, sim_time, info.get("wall_time_s", 0.0), info.get("exit_code", 0),
                            info.get("end_reason", ""), mission)
     figures = {

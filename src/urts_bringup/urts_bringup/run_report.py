@@ -20,6 +20,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from urts_common.coverage_grid import SEEN
+from urts_planning.core.tasks import TaskState, TaskType
 
 #: Odometry is kept every this many sim seconds per agent: enough for a plot of a 20 m area.
 TRACK_PERIOD = 0.1
@@ -27,12 +28,11 @@ TRACK_PERIOD = 0.1
 
 #: The behaviour a biped reports once it has fallen (urts_behavior Behavior.FALLEN)
 FALLEN = "FALLEN"
-#: urts_interfaces/Task TYPE_RESCUE and STATE_DONE
-TASK_RESCUE, TASK_DONE = 1, 3
 
 
-def _seconds(stamp) -> float:
-    return stamp.sec + stamp.nanosec * 1e-9
+def stamp_seconds(msg) -> float:
+    """A message's header stamp in float seconds (any message class with ``header``)."""
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
 @dataclass
@@ -69,20 +69,20 @@ class Recording:
 
     def on_odom(self, agent: str, msg) -> None:
         p = msg.pose.pose.position
-        self.add_odom(agent, _seconds(msg.header.stamp), (p.x, p.y, p.z))
+        self.add_odom(agent, stamp_seconds(msg), (p.x, p.y, p.z))
 
     def on_behavior(self, agent: str, msg) -> None:
-        self.add_behavior(agent, _seconds(msg.header.stamp), msg.name)
+        self.add_behavior(agent, stamp_seconds(msg), msg.name)
 
     def on_detections(self, msg) -> None:
         for d in msg.detections:  # stamped t_k by the sim
-            self.add_detection(_seconds(msg.header.stamp), d.victim_id, d.agent, (d.position.x, d.position.y,
+            self.add_detection(stamp_seconds(msg), d.victim_id, d.agent, (d.position.x, d.position.y,
                                                                                    d.position.z))
 
     def on_tasks(self, msg) -> None:
         for task in msg.tasks:
-            if task.type == TASK_RESCUE and task.state == TASK_DONE:
-                self.add_served(_seconds(msg.header.stamp), task.victim_id, task.agent)
+            if task.type == TaskType.RESCUE and task.state == TaskState.DONE:
+                self.add_served(stamp_seconds(msg), task.victim_id, task.agent)
 
     def on_coverage(self, msg) -> None:
         values = np.array(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
@@ -97,6 +97,16 @@ class Recording:
     def add_served(self, t: float, victim_id: str, agent: str) -> None:
         if all(d["victim"] != victim_id for d in self.served):
             self.served.append({"t": t, "victim": victim_id, "agent": agent})
+
+    @property
+    def found_by_victim(self) -> Dict[str, dict]:
+        """victim id -> its detection (t, agent, position)."""
+        return {d["victim"]: d for d in self.detections}
+
+    @property
+    def served_by_victim(self) -> Dict[str, dict]:
+        """victim id -> its service (t, agent)."""
+        return {d["victim"]: d for d in self.served}
 
     @property
     def falls(self) -> int:
@@ -146,8 +156,7 @@ def report_dict(scenario, recording: Recording, sim_time: float, wall: float, ex
 def summary_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, end_reason: str,
                  mission=None) -> dict:
     """The mission's figures (``summary.json``); ``mission`` is the last /mission (MissionStatus) or None."""
-    found = {d["victim"]: d for d in recording.detections}
-    served = {d["victim"]: d for d in recording.served}
+    found, served = recording.found_by_victim, recording.served_by_victim
     victims = [{"id": v.id, "position": list(v.position),
                 "found_s": round(found[v.id]["t"], 3) if v.id in found else None,
                 "found_by": found[v.id]["agent"] if v.id in found else None,
@@ -193,15 +202,14 @@ def plot_mission(scenario, recording: Recording, path, footsteps=None) -> None:
                   extent=(origin[0], origin[0] + width * resolution, origin[1], origin[1] + height * resolution))
     for obstacle in scenario.obstacles:
         ax.add_patch(Polygon(obstacle.footprint(), closed=True, color="0.45"))
-    found = {d["victim"]: d["t"] for d in recording.detections}
-    served = {d["victim"]: d["t"] for d in recording.served}
+    found, served = recording.found_by_victim, recording.served_by_victim
     for victim in scenario.victims:
         hit = victim.id in found
         ax.plot(*victim.position, marker="*", markersize=16, color="tab:green" if hit else "tab:red",
                 markeredgecolor="k", linestyle="none")
-        label = f"found {found[victim.id]:.0f} s" if hit else "not found"
+        label = f"found {found[victim.id]['t']:.0f} s" if hit else "not found"
         if victim.id in served:
-            label += f", served {served[victim.id]:.0f} s"
+            label += f", served {served[victim.id]['t']:.0f} s"
         ax.annotate(f"{victim.id} ({label})", victim.position, textcoords="offset points", xytext=(8, 6),
                     fontsize=8)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]

@@ -19,13 +19,14 @@ from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
 from urts_bringup import viewer_markers as vm
+from urts_bringup.run_report import Recording
 from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.frames import yaw_quaternion
 from urts_common.node_main import run_node
 from urts_common.robots import BipedParams
 from urts_common.scenario import default_scenario_path, load_scenario
-from urts_interfaces.msg import BehaviorState, Task, TargetDetectionArray, TaskArray
+from urts_interfaces.msg import BehaviorState, TargetDetectionArray, TaskArray
 from urts_planning.conversions import grid_from_msg
 from urts_planning.core.partition import partition_teams
 
@@ -41,14 +42,14 @@ class Viewer(Node):
         self.teams = len(scenario.teams)
         sole = BipedParams()
         self.sole = (sole.foot_length, sole.foot_width)
-        self.areas, self.victims, self.served = [], {}, set()
+        self.areas, self.events = [], Recording()  # detections and victims served, as the launcher records them
         self.agents = {a.namespace: (np.zeros(3), "") for a in scenario.agents()}
         self.footholds = {}
         qos = topics.qos_profiles()
         self.pub = self.create_publisher(MarkerArray, topics.MARKERS, qos["latched"])
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
-        self.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["detections"])
-        self.create_subscription(TaskArray, topics.TASKS, self._on_tasks, qos["latched"])
+        self.create_subscription(TargetDetectionArray, topics.DETECTIONS, self.events.on_detections, qos["detections"])
+        self.create_subscription(TaskArray, topics.TASKS, self.events.on_tasks, qos["latched"])
         for agent in scenario.agents():
             ns = agent.namespace
             self.create_subscription(Odometry, f"{ns}/{topics.ODOM}", lambda m, ns=ns: self._on_odom(ns, m),
@@ -63,13 +64,6 @@ class Viewer(Node):
     def _on_map(self, msg: OccupancyGrid) -> None:
         self.areas = [(r.x_min, r.x_max, r.y_min, r.y_max) for r in partition_teams(grid_from_msg(msg), self.teams)]
 
-    def _on_detections(self, msg: TargetDetectionArray) -> None:
-        for d in msg.detections:
-            self.victims[d.victim_id] = cv.point_to_array(d.position)
-
-    def _on_tasks(self, msg: TaskArray) -> None:
-        self.served |= {t.victim_id for t in msg.tasks if t.type == Task.TYPE_RESCUE and t.state == Task.STATE_DONE}
-
     def _on_odom(self, ns: str, msg: Odometry) -> None:
         self.agents[ns] = (cv.odometry_to_arrays(msg)[1], self.agents[ns][1])
 
@@ -80,8 +74,9 @@ class Viewer(Node):
         self.footholds[ns] = cv.path_to_planar_poses(msg)
 
     def _publish(self) -> None:
+        served = self.events.served_by_victim
         specs = vm.agent_labels(self.agents) + vm.team_area_markers(self.areas) + vm.victim_markers(
-            {vid: (p, vid in self.served) for vid, p in self.victims.items()})
+            {vid: (d["position"], vid in served) for vid, d in self.events.found_by_victim.items()})
         for ns, footholds in self.footholds.items():
             specs += vm.footstep_markers(ns, footholds, self.sole)
         stamp = self.get_clock().now().to_msg()

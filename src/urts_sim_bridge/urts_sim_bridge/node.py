@@ -127,11 +127,11 @@ class SimBridge(Node):
         self.coverage_pub = self.create_publisher(OccupancyGrid, topics.COVERAGE, qos["map"])
         self.tf_pub = self.create_publisher(TFMessage, topics.TF, qos["tf"])
         self.tf_static_pub = self.create_publisher(TFMessage, topics.TF_STATIC, qos["tf_static"])
-        self.tf_steps = max(1, round(TF_PERIOD_S * 1e9 / self.period_ns))
+        self.tf_steps = self._steps(TF_PERIOD_S)
         self.description_pubs = {ns: self.create_publisher(String, f"{ns}/{topics.ROBOT_DESCRIPTION}", qos["latched"])
                                  for ns in self.world.agents}
-        self.coverage_observe_steps = max(1, round(COVERAGE_OBSERVE_PERIOD_S * 1e9 / self.period_ns))
-        self.coverage_publish_steps = max(1, round(COVERAGE_PUBLISH_PERIOD_S * 1e9 / self.period_ns))
+        self.coverage_observe_steps = self._steps(COVERAGE_OBSERVE_PERIOD_S)
+        self.coverage_publish_steps = self._steps(COVERAGE_PUBLISH_PERIOD_S)
         self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}
@@ -154,6 +154,10 @@ class SimBridge(Node):
             f"dt {physics.dt * 1e3:g} ms, control period {physics.control_period * 1e3:g} ms, "
             f"{'lockstep, watchdog %g s' % physics.watchdog_s if self.lockstep_enabled else 'free-running (no lockstep)'}"
         )
+
+    def _steps(self, seconds: float) -> int:
+        """Control periods in ``seconds`` of sim time (at least one)."""
+        return max(1, round(seconds * 1e9 / self.period_ns))
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         for parameter in parameters:

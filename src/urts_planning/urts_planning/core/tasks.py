@@ -11,8 +11,6 @@ from typing import Optional
 
 import numpy as np
 
-from .paths import path_length
-
 
 class TaskType(IntEnum):
     SEARCH = 0
@@ -91,11 +89,6 @@ class Task:
     def exit(self) -> np.ndarray:
         """Where the agent is when the task is done."""
         return self.waypoints[-1] if len(self.waypoints) else self.goal
-
-    @property
-    def work_length(self) -> float:
-        """Distance travelled inside the task (the route itself)."""
-        return path_length(self.waypoints)
 
     def issued_waypoints(self) -> np.ndarray:
         """The route handed to the assignee: what was left when it got the task.

@@ -29,7 +29,6 @@ class SeenArea:
     def __init__(self, grid: OccupancyGrid, lines_of_sight: Optional[LinesOfSight] = None):
         self.grid = grid
         self.free = grid.data == FREE
-        self.seen = np.zeros_like(self.free)
         self._lines_of_sight = lines_of_sight
         rows, cols = np.nonzero(self.free)
         self._rows, self._cols = rows, cols
@@ -55,8 +54,14 @@ class SeenArea:
         if len(candidates) and self._lines_of_sight is not None:
             candidates = candidates[self._lines_of_sight(sensor, self._centres[candidates])]
         self._unseen[candidates] = False
-        self.seen[self._rows[candidates], self._cols[candidates]] = True
         return int(len(candidates))
+
+    @property
+    def seen(self) -> np.ndarray:
+        """bool (height, width): the cells seen so far."""
+        seen = np.zeros_like(self.free)
+        seen[self._rows[~self._unseen], self._cols[~self._unseen]] = True
+        return seen
 
     def grid_values(self) -> np.ndarray:
         """int8 (height, width): ``SEEN``, ``UNSEEN`` or ``NOT_FREE`` per cell, as published on /coverage."""
