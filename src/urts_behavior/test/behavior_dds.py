@@ -25,7 +25,7 @@ def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwar
 
 
 class AgentWorld(RosProbe):
-    """Owns /clock and one agent's odom: ``advance`` steps sim time and publishes the pose each step."""
+    """Owns /clock and one agent's odom (and its throttled copy): ``advance`` steps sim time and publishes the pose each step."""
 
     def __init__(self, domain_id: int, namespace: str, position=(0.0, 0.0, 0.3), name="urts_behavior_probe"):
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -41,8 +41,11 @@ class AgentWorld(RosProbe):
         self.real_time_factor = None  # None: as fast as the nodes keep up
         qos = topics.qos_profiles()
         self.clock_pub = self.node.create_publisher(Clock, topics.CLOCK, 10)
-        # as the sim publishes them: reliable odom, and a biped's joints (its motion planner stands up from them)
+        # as the sim publishes them: reliable odom, its throttled copy (here every step), and a biped's joints (its
+        # motion planner stands up from them)
         self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["lockstep"])
+        self.throttled_odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM_THROTTLED}",
+                                                             qos["sensor"])
         self.joints_pub = None
         if topics.parse_namespace(namespace)[2] == "biped":
             from sensor_msgs.msg import JointState
@@ -59,8 +62,10 @@ class AgentWorld(RosProbe):
             self.clock_pub.publish(Clock(clock=to_time(self.sim_time)))
             if self.odom_on:
                 q = quaternion_from_euler(self.tilt, 0.0, self.yaw)
-                self.odom_pub.publish(make_odometry(self.sim_time, self.position, q, np.zeros(3), np.zeros(3),
-                                                    child_frame_id=topics.base_frame(self.namespace)))
+                odom = make_odometry(self.sim_time, self.position, q, np.zeros(3), np.zeros(3),
+                                     child_frame_id=topics.base_frame(self.namespace))
+                self.odom_pub.publish(odom)
+                self.throttled_odom_pub.publish(odom)
             if self.joints_pub is not None:
                 self.joints_pub.publish(make_joint_state(self.sim_time, BIPED_JOINT_NAMES,
                                                          position=np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)))

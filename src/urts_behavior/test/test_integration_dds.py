@@ -82,7 +82,8 @@ def test_task_walking_arrival_put_supplies_standing(graph):
     w.real_time_factor = 1.0
     plan_topic = f"{NS}/plan"
     up = lambda: (names() and w.task_pub.get_subscription_count() >= 2  # noqa: E731
-                  and w.odom_pub.get_subscription_count() >= 3 and w.map_pub.get_subscription_count() >= 1
+                  and w.odom_pub.get_subscription_count() >= 1
+                      and w.throttled_odom_pub.get_subscription_count() >= 2 and w.map_pub.get_subscription_count() >= 1
                   and w.node.count_publishers(plan_topic) >= 1 and w.node.count_subscribers(plan_topic) >= 1)
     assert w.advance_until(up, 40.0) < 40.0, "behavior, path_planner and motion_planner did not come up"
     w.advance(DISCOVERY_SETTLE_S)  # the nodes find each other; the map and odom reach the planner

@@ -103,7 +103,7 @@ class BehaviorNode(Node):
         self.replan_pub = self.create_publisher(Empty, topics.REPLAN, qos["events"])
         self.create_subscription(Task, topics.TASK, lambda m: self._input("task", m), qos["latched"])
         self.create_subscription(Path, topics.PLAN, lambda m: self._input("plan", m), qos["latched"])
-        self.create_subscription(Odometry, topics.ODOM, lambda m: self._input("odom", m), qos["sensor"])
+        self.create_subscription(Odometry, topics.ODOM_THROTTLED, lambda m: self._input("odom", m), qos["sensor"])
         reference_type = MultiDOFJointTrajectory if self.kind == AgentKind.UAV else JointTrajectory
         # Best effort subscribes to reliable and best-effort publishers alike; only arrival times matter.
         self.create_subscription(reference_type, topics.REFERENCE, lambda m: self._input("reference", m), qos["sensor"])

@@ -36,6 +36,9 @@ EXIT_BAD_INPUT = 2
 MONITOR_DRAIN_S = 0.5
 #: The recording's name in the --out folder (recorder_node).
 RECORDING_FILE = "run.mcap"
+#: Nice increment of the children no lockstep period waits for, and of the launcher once it has started them: on
+#: a saturated 2-core machine the sim was off its core about half of each period (docs/BENCHMARKS.md, "Session 9").
+BACKGROUND_NICENESS = 5
 
 
 class Console:
@@ -85,7 +88,13 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
     parser.add_argument("--no-record", action="store_true", help="do not record the run's topics to run.mcap")
     parser.add_argument("--record-topics", default="", metavar="T1,T2",
                         help="record only these topics (comma-separated; default: every topic)")
+    parser.add_argument("--background-niceness", type=int, default=BACKGROUND_NICENESS, metavar="N",
+                        help="nice increment of the nodes no lockstep period waits for (recorder, viewer, behaviour, "
+                             f"path planners, task allocator) and of the launcher itself; 0: none (default: "
+                             f"{BACKGROUND_NICENESS})")
     args = parser.parse_args(argv)
+    if not 0 <= args.background_niceness <= 19:
+        parser.error(f"--background-niceness must be in 0..19, got {args.background_niceness}")
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration must be positive, got {args.duration}")
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
@@ -167,8 +176,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     code = 0
     try:
         for spec in nodes:
-            child = supervisor.start(spec.label, python_argv(spec.module, spec.ros_args()), spec.required)
+            niceness = 0 if spec.on_lockstep_path else args.background_niceness
+            child = supervisor.start(spec.label, python_argv(spec.module, spec.ros_args()), spec.required, niceness)
             console.line(f"[launcher] started {spec.label} (pid {child.pid})")
+        os.nice(args.background_niceness)
         code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0)
         monitor.drain(MONITOR_DRAIN_S)
     finally:

@@ -51,7 +51,7 @@ class Monitor:
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.recording.on_diagnostics,
                                       qos["events"])
         for ns in agents:
-            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}",
+            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM_THROTTLED}",
                                           lambda msg, ns=ns: self.recording.on_odom(ns, msg), qos["sensor"])
             self.node.create_subscription(BehaviorState, f"{ns}/{topics.BEHAVIOR}",
                                           lambda msg, ns=ns: self.recording.on_behavior(ns, msg), qos["latched"])

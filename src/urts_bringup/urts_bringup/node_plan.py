@@ -17,6 +17,9 @@ from urts_common.scenario import Scenario
 
 #: The recorder's node name (the launcher stops it last).
 RECORDER = "recorder"
+#: The nodes every lockstep period waits for: the sim, the controllers, and the motion planners whose reference
+#: windows a biped controller waits for. The launcher runs the others at a lower CPU priority (--background-niceness).
+LOCKSTEP_NODES = ("sim_bridge", "controller", "motion_planner")
 
 
 @dataclass(frozen=True)
@@ -26,6 +29,10 @@ class NodeSpec:
     namespace: str      # "" for global nodes
     params: Dict[str, object] = field(default_factory=dict)
     required: bool = True
+
+    @property
+    def on_lockstep_path(self) -> bool:
+        return self.name in LOCKSTEP_NODES
 
     @property
     def label(self) -> str:

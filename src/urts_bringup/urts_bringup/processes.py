@@ -29,6 +29,14 @@ def _die_with_parent() -> None:
     libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
 
 
+def _child_setup(niceness: int) -> Callable[[], None]:
+    def setup() -> None:
+        _die_with_parent()
+        if niceness:
+            os.nice(niceness)
+    return setup
+
+
 @dataclass
 class Child:
     label: str
@@ -53,11 +61,12 @@ class Supervisor:
         self.emit = emit
         self.children: List[Child] = []
 
-    def start(self, label: str, argv: List[str], required: bool = True) -> Child:
+    def start(self, label: str, argv: List[str], required: bool = True, niceness: int = 0) -> Child:
+        """Start a child; ``niceness`` is added to its nice value (a lower CPU priority)."""
         child = Child(label=label, argv=argv, required=required)
         child.proc = subprocess.Popen(argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                                       stdin=subprocess.DEVNULL, start_new_session=True,
-                                      preexec_fn=_die_with_parent, bufsize=1, text=True, errors="replace")
+                                      preexec_fn=_child_setup(niceness), bufsize=1, text=True, errors="replace")
         child.reader = threading.Thread(target=self._pump, args=(child,), daemon=True)
         child.reader.start()
         self.children.append(child)

@@ -5,13 +5,21 @@ new one, raw (the CDR bytes, not decoded), with a QoS every publisher of it is c
 every publisher is reliable, transient-local where every one is (the map), and a deep reader queue, so that a
 burst while the file is written is not lost. The file is finished when the node shuts down (the launcher
 stops it last).
+
+The subscriptions belong to a second node, ``recorder_reader``, which no executor spins: every
+``DRAIN_PERIOD_S`` the recorder takes whatever each of them holds, oldest first, stamped with rmw's reception
+and source times. Taken one callback at a time by rclpy's executor, which rebuilds its wait set of some 60
+subscriptions for every wake-up, the 1800 messages of a sim second had cost a whole CPU second, more than any
+node but the sim (docs/BENCHMARKS.md, "Session 9").
 """
 from __future__ import annotations
 
 import importlib
-import time
+
+import rclpy
 
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -20,6 +28,8 @@ from urts_common.node_main import run_node
 
 #: Reader queue per topic: a reader this deep keeps every message of a 100 Hz stream through a 10 s stall.
 READER_DEPTH = 1000
+#: Wall seconds between two drains of the subscriptions (a 100 Hz stream at RTF 2 queues 4 messages meanwhile).
+DRAIN_PERIOD_S = 0.02
 
 
 def message_class(type_name: str):
@@ -41,6 +51,8 @@ class Recorder(Node):
             raise ValueError("parameter output: the MCAP file to write is not given")
         self.wanted = {name.strip() for name in named.split(",") if name.strip()}
         self.recording = McapRecording(open(output, "wb"))
+        # its own name: the launcher's `-r __node:=recorder` would otherwise rename it too
+        self.reader = Node("recorder_reader", context=self.context, use_global_arguments=False)
         self.subscriptions_by_topic = {}
         self._discover()
         self.create_timer(float(period), self._discover)
@@ -63,16 +75,45 @@ class Recorder(Node):
                 self.get_logger().warning(f"{topic} ({types[0]}) not recorded: no message definition ({exc})")
                 self.subscriptions_by_topic[topic] = None
                 continue
-            self.subscriptions_by_topic[topic] = self.create_subscription(
-                message_class(types[0]), topic, lambda data, topic=topic: self._on_message(topic, data), qos,
-                raw=True)
+            self.subscriptions_by_topic[topic] = self.reader.create_subscription(
+                message_class(types[0]), topic, _never_called, qos, raw=True)
 
-    def _on_message(self, topic: str, data: bytes) -> None:
-        self.recording.write(topic, data, time.time_ns())
+    def drain(self) -> int:
+        """Write every message the subscriptions hold, in the order they were received; how many."""
+        taken = []
+        for topic, subscription in self.subscriptions_by_topic.items():
+            if subscription is None:
+                continue
+            with subscription.handle:
+                while (got := subscription.handle.take_message(subscription.msg_type, True)) is not None:
+                    data, info = got
+                    taken.append((info["received_timestamp"], info["source_timestamp"], topic, data))
+        taken.sort(key=lambda item: item[0])
+        for received, sent, topic, data in taken:
+            self.recording.write(topic, data, received, sent)
+        return len(taken)
 
     def destroy_node(self):
+        self.drain()
         self.recording.close()
+        self.reader.destroy_node()
         return super().destroy_node()
+
+
+def _never_called(_data) -> None:
+    """The reader node is never spun: :meth:`Recorder.drain` takes its messages."""
+
+
+def spin_draining(node: Recorder) -> None:
+    """Serve the recorder's timer and services, and drain its subscriptions every DRAIN_PERIOD_S."""
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok(context=node.context):
+            executor.spin_once(timeout_sec=DRAIN_PERIOD_S)
+            node.drain()
+    finally:
+        executor.remove_node(node)
 
 
 def offered_qos_yaml(profiles) -> str:
@@ -97,4 +138,4 @@ def _common(publishers, policy: str, strict, loose):
 
 
 def main(args=None) -> int:
-    return run_node(Recorder, "recorder", args)
+    return run_node(Recorder, "recorder", args, spin=spin_draining)

@@ -52,7 +52,7 @@ class Viewer(Node):
         self.create_subscription(TaskArray, topics.TASKS, self.events.on_tasks, qos["latched"])
         for agent in scenario.agents():
             ns = agent.namespace
-            self.create_subscription(Odometry, f"{ns}/{topics.ODOM}", lambda m, ns=ns: self._on_odom(ns, m),
+            self.create_subscription(Odometry, f"{ns}/{topics.ODOM_THROTTLED}", lambda m, ns=ns: self._on_odom(ns, m),
                                      qos["sensor"])
             self.create_subscription(BehaviorState, f"{ns}/{topics.BEHAVIOR}",
                                      lambda m, ns=ns: self._on_behavior(ns, m), qos["latched"])

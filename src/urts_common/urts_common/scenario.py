@@ -6,7 +6,9 @@ launcher turns that into exit code 2 with nothing started; the nodes call the
 same function on the same file, so there is one parser and one schema.
 
 The annotated default, ``src/urts_bringup/scenarios/default.yaml``, documents
-every field.
+every field. An optional field left empty (null) takes its default; a required
+one left empty is a problem, as is a number that is not finite (``.nan``,
+``.inf``, an integer too large for a float).
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ import yaml
 from urts_common import topics
 from urts_common.robots import (BIPED_JOINT_NAMES, BIPED_MEASUREMENT_NAMES, BIPED_PRESETS, QUADROTOR_PRESETS,
                                 UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES, BipedParams, QuadrotorParams, with_overrides)
-from urts_common.signals import validate_profile
+from urts_common.signals import PROFILE_PARAMS, make_profile, validate_profile
 
 AGENT_KINDS = ("uav", "biped")
 FAULT_TARGETS = ("sensor", "actuator", "coupling")
@@ -39,6 +41,18 @@ MIN_SPAWN_SEPARATION = 0.6
 #: per cell) that every planner holds, and the paper's three teams along a road fit well within both.
 MAX_AREA_SIDE_M = 1000.0
 MAX_MAP_CELLS = 4_000_000
+#: Physics step range (s) and most physics steps per control period. A finer step or more steps per period
+#: only slow the run (pybullet steps dt at a time); a coarser step holds no foot contact. Together they keep
+#: the control period (integer ns in the sim bridge) a sane number.
+MIN_PHYSICS_DT = 1e-5
+MAX_PHYSICS_DT = 0.1
+MAX_STEPS_PER_CONTROL = 10_000
+#: Most pybullet constraint-solver iterations (a C int there; 50 is the default).
+MAX_SOLVER_ITERATIONS = 10_000
+#: Thinnest obstacle side or height (m): thinner is no obstacle the map or the physics can hold.
+MIN_OBSTACLE_SIZE_M = 0.01
+#: How deep ``sum`` fault profiles may nest.
+MAX_PROFILE_DEPTH = 8
 
 
 class ScenarioError(ValueError):
@@ -157,6 +171,8 @@ class Obstacle:
         for i in range(n):
             (x0, y0), (x1, y1) = pts[i], pts[(i + 1) % n]
             edge = math.hypot(x1 - x0, y1 - y0)
+            if edge == 0.0:  # corners that coincide (a box thinner than a float can tell apart) bound nothing
+                continue
             cross = sign * ((x1 - x0) * (y - y0) - (y1 - y0) * (x - x0)) / edge
             if cross < -margin:
                 return False
@@ -236,11 +252,14 @@ class _Reader:
         return node
 
     def get(self, node: Optional[dict], key: str, field: str, default=_MISSING):
+        """``node[key]``; an absent or empty (null) optional field is its default, an absent or empty
+        required field a problem."""
         if node is None:
             return None
-        if key not in node:
+        if key not in node or node[key] is None:
             if default is _MISSING:
-                self.problem(_join(field, key), "missing required field")
+                self.problem(_join(field, key), "missing required field" if key not in node
+                             else "must have a value, got nothing (null)")
                 return None
             return default
         return node[key]
@@ -250,11 +269,11 @@ class _Reader:
         if value is None:
             return None
         f = _join(field, key)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if not _is_number(value):
             self.problem(f, f"must be a number, got {_kind(value)}")
             return None
-        if not math.isfinite(value):
-            self.problem(f, "must be finite")
+        if not _is_finite(value):
+            self.problem(f, f"must be finite, got {_kind(value)}")
             return None
         if positive and value <= 0:
             self.problem(f, f"must be positive, got {value}")
@@ -264,7 +283,7 @@ class _Reader:
             return None
         return float(value)
 
-    def integer(self, node, key, field, default=_MISSING, minimum=None):
+    def integer(self, node, key, field, default=_MISSING, minimum=None, maximum=None):
         value = self.get(node, key, field, default)
         if value is None:
             return None
@@ -273,7 +292,10 @@ class _Reader:
             self.problem(f, f"must be an integer, got {_kind(value)}")
             return None
         if minimum is not None and value < minimum:
-            self.problem(f, f"must be at least {minimum}, got {value}")
+            self.problem(f, f"must be at least {minimum}, got {_short(value)}")
+            return None
+        if maximum is not None and value > maximum:
+            self.problem(f, f"must be at most {maximum}, got {_short(value)}")
             return None
         return value
 
@@ -300,7 +322,7 @@ class _Reader:
             return None
         out = []
         for i, v in enumerate(value):
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not _is_number(v) or not _is_finite(v):
                 self.problem(f"{f}[{i}]", f"must be a finite number, got {_kind(v)}")
                 return None
             if positive and v <= 0:
@@ -332,7 +354,25 @@ def _join(field: str, key) -> str:
 def _kind(value) -> str:
     if value is None:
         return "nothing (null)"
-    return f"{type(value).__name__} {value!r}" if not isinstance(value, (dict, list)) else type(value).__name__
+    return f"{type(value).__name__} {_short(value)}" if not isinstance(value, (dict, list)) else type(value).__name__
+
+
+def _short(value, limit: int = 40) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a 400-digit integer, a page of text)."""
+    text = repr(value)
+    return text if len(text) <= limit else f"{text[:limit - 3]}..."
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _is_finite(value) -> bool:
+    """A number that is finite as a float (an integer too large for a float is not)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
 
 
 TOP_FIELDS = ("name", "seed", "duration", "area", "physics", "wind", "control", "teams", "obstacles",
@@ -359,6 +399,8 @@ def load_scenario(path) -> Scenario:
         text = Path(path).read_text()
     except OSError as exc:
         raise ScenarioError(path, [("", f"cannot read the file: {exc.strerror or exc}")]) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(path, [("", f"not a text file: byte {exc.start} is not UTF-8")]) from None
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
@@ -366,6 +408,8 @@ def load_scenario(path) -> Scenario:
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
         reason = getattr(exc, "problem", None) or str(exc)
         raise ScenarioError(path, [("", f"YAML syntax error at {where}{reason}")]) from None
+    except RecursionError:
+        raise ScenarioError(path, [("", "YAML nested too deeply to read")]) from None
     if data is None:
         raise ScenarioError(path, [("", "the file is empty; see src/urts_bringup/scenarios/default.yaml")])
     return parse_scenario(data, path)
@@ -382,7 +426,7 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     duration = r.number(top, "duration", "", default=120.0, positive=True)
     area = _area(r, top)
     physics = _physics(r, top)
-    wind = _wind(r, top)
+    wind = _wind(r, top, physics.dt)
     control_node = r.mapping(top.get("control", {}), "control", ("mode", "biped_actuation"))
     control = Control(
         mode=r.string(control_node, "mode", "control", default="ftc", choices=CONTROL_MODES) or "ftc",
@@ -394,19 +438,23 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     obstacles = _obstacles(r, top)
     victims = _victims(r, top)
     agents = [a for t in teams for a in t.agents]
-    faults = _faults(r, top, {a.namespace: a.kind for a in agents}, teams_valid)
+    faults = _faults(r, top, {a.namespace: a.kind for a in agents}, teams_valid, duration or 120.0)
 
     if area is not None:
         _check_geometry(r, area, teams, obstacles, victims)
     if r.problems:
         raise ScenarioError(path, r.problems)
     return Scenario(path=path, name=name, seed=seed, duration=duration, area=area, physics=physics, wind=wind,
-                    control=control, teams=tuple(teams), obstacles=tuple(obstacles), victims=tuple(victims),
+                    control=control, teams=tuple(teams), obstacles=tuple(ob for _, ob in obstacles),
+                    victims=tuple(v for _, v in victims),
                     faults=tuple(faults))
 
 
 def _area(r: _Reader, top: dict) -> Optional[Area]:
-    node = r.mapping(r.get(top, "area", ""), "area", ("size", "map_resolution"))
+    node = r.get(top, "area", "")
+    if node is None:
+        return None
+    node = r.mapping(node, "area", ("size", "map_resolution"))
     size = r.vector(node, "size", "area", 2, positive=True)
     res = r.number(node, "map_resolution", "area", default=0.1, positive=True)
     if size is None or res is None:
@@ -414,9 +462,15 @@ def _area(r: _Reader, top: dict) -> Optional[Area]:
     if max(size) > MAX_AREA_SIDE_M:
         r.problem("area.size", f"{list(size)} m: a side may be at most {MAX_AREA_SIDE_M:g} m")
         return None
-    cells = math.ceil(size[0] / res) * math.ceil(size[1] / res)
+    if res > min(size):
+        r.problem("area.map_resolution", f"{res:g} m is coarser than the area ({size[0]:g} x {size[1]:g} m): "
+                                         f"a map cell may be at most the area's shorter side")
+        return None
+    nx, ny = size[0] / res, size[1] / res  # a tiny resolution overflows these to inf, which math.ceil refuses
+    cells = math.ceil(nx) * math.ceil(ny) if math.isfinite(nx * ny) else math.inf
     if cells > MAX_MAP_CELLS:
-        r.problem("area.map_resolution", f"{res:g} m gives a map of {cells:,} cells over {size[0]:g} x {size[1]:g} m; "
+        count = f"{cells:,}" if math.isfinite(cells) else "too many"
+        r.problem("area.map_resolution", f"{res:g} m gives a map of {count} cells over {size[0]:g} x {size[1]:g} m; "
                                          f"at most {MAX_MAP_CELLS:,} (a coarser resolution or a smaller area)")
         return None
     return Area(size_x=size[0], size_y=size[1], map_resolution=res)
@@ -425,22 +479,43 @@ def _area(r: _Reader, top: dict) -> Optional[Area]:
 def _physics(r: _Reader, top: dict) -> Physics:
     node = r.mapping(top.get("physics", {}), "physics",
                      ("dt", "control_period", "watchdog", "gravity", "solver_iterations"))
-    dt = r.number(node, "dt", "physics", default=0.001, positive=True) or 0.001
-    period = r.number(node, "control_period", "physics", default=0.01, positive=True) or 0.01
-    if node is not None and abs(period / dt - round(period / dt)) > 1e-6:
-        r.problem("physics.control_period", f"must be a whole multiple of physics.dt ({dt})")
-    return Physics(dt=dt, control_period=period,
+    dt = r.number(node, "dt", "physics", default=0.001, positive=True)
+    if dt is not None and not MIN_PHYSICS_DT <= dt <= MAX_PHYSICS_DT:
+        r.problem("physics.dt", f"must be {MIN_PHYSICS_DT:g} .. {MAX_PHYSICS_DT:g} s, got {dt:g}")
+        dt = None
+    period = r.number(node, "control_period", "physics", default=0.01, positive=True)
+    if dt is not None and period is not None:
+        _check_steps_per_control(r, dt, period)
+    return Physics(dt=dt or 0.001, control_period=period or 0.01,
                    watchdog_s=r.number(node, "watchdog", "physics", default=WATCHDOG_S, positive=True) or WATCHDOG_S,
                    gravity=r.number(node, "gravity", "physics", default=9.81, positive=True) or 9.81,
-                   solver_iterations=r.integer(node, "solver_iterations", "physics", default=50, minimum=1) or 50)
+                   solver_iterations=r.integer(node, "solver_iterations", "physics", default=50, minimum=1,
+                                               maximum=MAX_SOLVER_ITERATIONS) or 50)
 
 
-def _wind(r: _Reader, top: dict) -> Wind:
+def _check_steps_per_control(r: _Reader, dt: float, period: float) -> None:
+    """The control period is a whole number (1 .. MAX_STEPS_PER_CONTROL) of physics steps."""
+    steps = period / dt  # may overflow to inf (a huge period): compared below, never rounded
+    if steps < 1 - 1e-6:
+        r.problem("physics.control_period", f"must be at least physics.dt ({dt:g} s), got {period:g}")
+    elif steps > MAX_STEPS_PER_CONTROL:
+        r.problem("physics.control_period", f"is {steps:.3g} physics steps of {dt:g} s; at most "
+                                            f"{MAX_STEPS_PER_CONTROL:,} (a shorter period or a longer dt)")
+    elif abs(steps - round(steps)) > 1e-6:
+        r.problem("physics.control_period", f"must be a whole multiple of physics.dt ({dt})")
+
+
+def _wind(r: _Reader, top: dict, dt: float) -> Wind:
+    """``dt``: the physics step, at which the sim samples the gusts."""
     node = r.mapping(top.get("wind", {}), "wind", ("mean", "gust_amplitude", "gust_period"))
+    period = r.number(node, "gust_period", "wind", default=4.0, positive=True)
+    if period is not None and period < 2 * dt:
+        r.problem("wind.gust_period", f"must be at least two physics steps ({2 * dt:g} s), got {period:g}")
+        period = None
     return Wind(mean=r.vector(node, "mean", "wind", 3, default=[0, 0, 0]) or (0.0, 0.0, 0.0),
                 gust_amplitude=r.vector(node, "gust_amplitude", "wind", 3, default=[0, 0, 0],
                                         nonnegative=True) or (0.0, 0.0, 0.0),
-                gust_period=r.number(node, "gust_period", "wind", default=4.0, positive=True) or 4.0)
+                gust_period=period or 4.0)
 
 
 def _model(r: _Reader, node: Optional[dict], field: str, kind: str):
@@ -465,14 +540,31 @@ def _model(r: _Reader, node: Optional[dict], field: str, kind: str):
         r.problem(f"{field}.params", str(exc))
         return None
     for key, value in overrides.items():
-        values = value if isinstance(value, (list, tuple)) else [value]
-        if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
-            r.problem(f"{field}.params.{key}", f"must be numeric, got {_kind(value)}")
-            return None
-        if key not in ("joint_lower", "drag_force", "drag_torque", "thrust_min") and any(v <= 0 for v in values):
-            r.problem(f"{field}.params.{key}", f"must be positive, got {value}")
+        if not _model_value_ok(r, f"{field}.params.{key}", key, value, getattr(presets[preset], key)):
             return None
     return params
+
+
+def _model_value_ok(r: _Reader, field: str, key: str, value, preset_value) -> bool:
+    """One override has the preset's shape (a number, or a list as long as the preset's), and each number
+    is finite and, but for the few that may be zero or negative, positive."""
+    if isinstance(preset_value, tuple):
+        if not isinstance(value, (list, tuple)) or len(value) != len(preset_value):
+            r.problem(field, f"must be a list of {len(preset_value)} numbers, got {_kind(value)}")
+            return False
+        values = value
+    else:
+        values = [value]
+    if any(not _is_number(v) for v in values):
+        r.problem(field, f"must be numeric, got {_kind(value)}")
+        return False
+    if any(not _is_finite(v) for v in values):
+        r.problem(field, f"must be finite, got {_kind(value)}")
+        return False
+    if key not in ("joint_lower", "drag_force", "drag_torque", "thrust_min") and any(v <= 0 for v in values):
+        r.problem(field, f"must be positive, got {_short(value)}")
+        return False
+    return True
 
 
 def _agent(r: _Reader, node: dict, field: str, kind: str, team: int, index: int) -> Optional[AgentSpec]:
@@ -495,6 +587,8 @@ def _agent(r: _Reader, node: dict, field: str, kind: str, team: int, index: int)
     else:
         sensor = BipedSensor(range=r.number(sensor_node, "range", sfield, default=3.0, positive=True) or 3.0,
                              fov_deg=r.number(sensor_node, "fov_deg", sfield, default=90.0, positive=True) or 90.0)
+        if sensor.fov_deg > 360:
+            r.problem(f"{sfield}.fov_deg", f"must be at most 360 (all around), got {sensor.fov_deg:g}")
     altitude = r.number(node, "flight_altitude", field, default=5.0, positive=True) if uav else 0.0
     if spawn is None or params is None:
         return None
@@ -534,7 +628,9 @@ def _teams(r: _Reader, top: dict) -> List[Team]:
     return teams
 
 
-def _obstacles(r: _Reader, top: dict) -> List[Obstacle]:
+def _obstacles(r: _Reader, top: dict) -> List[Tuple[str, Obstacle]]:
+    """The valid obstacles, each with the field it was declared in (an invalid one before it shifts the
+    list's index)."""
     out = []
     for k, node in enumerate(r.sequence(top, "obstacles", "", default=[])):
         field = f"obstacles[{k}]"
@@ -545,55 +641,102 @@ def _obstacles(r: _Reader, top: dict) -> List[Obstacle]:
         if kind == "box":
             node = r.mapping(node, field, ("type", "center", "size", "yaw"))
             center = r.vector(node, "center", field, 2)
-            size = r.vector(node, "size", field, 3, positive=True)
+            size = _at_least(r, r.vector(node, "size", field, 3, positive=True), f"{field}.size", MIN_OBSTACLE_SIZE_M)
             yaw = r.number(node, "yaw", field, default=0.0)
             if center and size and yaw is not None:
-                out.append(Obstacle(kind="box", center=center, size=size[:2], height=size[2], yaw=yaw))
+                out.append((field, Obstacle(kind="box", center=center, size=size[:2], height=size[2], yaw=yaw)))
         elif kind == "polygon":
             node = r.mapping(node, field, ("type", "vertices", "height"))
-            height = r.number(node, "height", field, positive=True)
+            height = _at_least(r, r.number(node, "height", field, positive=True), f"{field}.height",
+                               MIN_OBSTACLE_SIZE_M)
+            before = len(r.problems)
             raw = r.sequence(node, "vertices", field)
-            verts = []
-            for i, v in enumerate(raw):
-                if (not isinstance(v, list) or len(v) != 2
-                        or any(isinstance(c, bool) or not isinstance(c, (int, float)) for c in v)):
-                    r.problem(f"{field}.vertices[{i}]", f"must be [x, y], got {_kind(v)}")
-                    break
-                verts.append((float(v[0]), float(v[1])))
-            else:
-                if len(verts) < 3:
-                    r.problem(f"{field}.vertices", f"a polygon needs at least 3 vertices, got {len(verts)}")
-                elif not _is_convex(verts):
-                    r.problem(f"{field}.vertices", "the polygon must be convex (split a concave one into several)")
-                elif height is not None:
-                    out.append(Obstacle(kind="polygon", vertices=tuple(verts), height=height))
+            verts = _vertices(r, raw, f"{field}.vertices") if len(r.problems) == before else None
+            if verts is not None and height is not None:
+                out.append((field, Obstacle(kind="polygon", vertices=verts, height=height)))
     return out
 
 
+def _at_least(r: _Reader, value, field: str, minimum: float):
+    """``value`` (a number or a tuple of them, None if already reported) if no part is below ``minimum``."""
+    if value is None:
+        return None
+    for i, v in enumerate(value if isinstance(value, tuple) else (value,)):
+        if v < minimum:
+            where = f"{field}[{i}]" if isinstance(value, tuple) else field
+            r.problem(where, f"must be at least {minimum:g} m, got {v:g}")
+            return None
+    return value
+
+
+def _vertices(r: _Reader, raw: list, field: str) -> Optional[Tuple[Tuple[float, float], ...]]:
+    """A polygon's vertices: at least 3 finite [x, y] points, none repeating the one before, enclosing a
+    convex area."""
+    verts = []
+    for i, v in enumerate(raw):
+        if not isinstance(v, list) or len(v) != 2 or not all(_is_number(c) for c in v):
+            r.problem(f"{field}[{i}]", f"must be [x, y], got {_kind(v)}")
+            return None
+        if not all(_is_finite(c) for c in v):
+            r.problem(f"{field}[{i}]", f"must be finite, got [{', '.join(_short(c) for c in v)}]")
+            return None
+        point = (float(v[0]), float(v[1]))
+        if verts and math.hypot(point[0] - verts[-1][0], point[1] - verts[-1][1]) < 1e-9:
+            r.problem(f"{field}[{i}]", f"repeats vertices[{i - 1}] {list(point)}")
+            return None
+        verts.append(point)
+    if len(verts) < 3:
+        r.problem(field, f"a polygon needs at least 3 vertices, got {len(verts)}")
+        return None
+    if math.hypot(verts[0][0] - verts[-1][0], verts[0][1] - verts[-1][1]) < 1e-9:
+        r.problem(f"{field}[{len(verts) - 1}]", "repeats vertices[0] (the polygon closes by itself; list each corner "
+                                                "once)")
+        return None
+    if abs(_signed_area(verts)) < 1e-9:
+        r.problem(field, "the polygon has no area (its vertices lie on one line)")
+        return None
+    if not _is_convex(verts):
+        r.problem(field, "the polygon must be convex (split a concave one into several)")
+        return None
+    return tuple(verts)
+
+
+def _signed_area(pts) -> float:
+    n = len(pts)
+    return 0.5 * sum(pts[i][0] * pts[(i + 1) % n][1] - pts[(i + 1) % n][0] * pts[i][1] for i in range(n))
+
+
 def _is_convex(pts) -> bool:
+    """Every turn the same way, and once around in all: a star's turns agree too, but it winds twice."""
     n = len(pts)
     signs = set()
+    turning = 0.0
     for i in range(n):
         (x0, y0), (x1, y1), (x2, y2) = pts[i], pts[(i + 1) % n], pts[(i + 2) % n]
         cross = (x1 - x0) * (y2 - y1) - (y1 - y0) * (x2 - x1)
+        dot = (x1 - x0) * (x2 - x1) + (y1 - y0) * (y2 - y1)
         if abs(cross) > 1e-12:
             signs.add(cross > 0)
-    return len(signs) == 1
+        turning += math.atan2(cross, dot)
+    return len(signs) == 1 and abs(abs(turning) - 2 * math.pi) < 1e-6
 
 
-def _victims(r: _Reader, top: dict) -> List[Victim]:
+def _victims(r: _Reader, top: dict) -> List[Tuple[str, Victim]]:
+    """The valid victims, each with the field it was declared in."""
     out, seen = [], set()
     for k, node in enumerate(r.sequence(top, "victims", "", default=[])):
         field = f"victims[{k}]"
         node = r.mapping(node, field, ("id", "position"))
         vid = r.string(node, "id", field, default=f"victim_{k + 1}")
         pos = r.vector(node, "position", field, 2)
+        if vid is None:
+            continue
         if vid in seen:
             r.problem(f"{field}.id", f"duplicate victim id {vid!r}")
             continue
         seen.add(vid)
-        if vid is not None and pos is not None:
-            out.append(Victim(id=vid, position=pos))
+        if pos is not None:
+            out.append((field, Victim(id=vid, position=pos)))
     return out
 
 
@@ -605,9 +748,11 @@ def fault_channel_names(kind: str, target: str) -> Tuple[str, ...]:
     return UAV_COMMAND_NAMES if kind == "uav" else BIPED_JOINT_NAMES
 
 
-def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: bool = True) -> List[FaultSpec]:
+def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: bool = True,
+            duration: float = 120.0) -> List[FaultSpec]:
     """``teams_valid``: whether the teams parsed without a problem; if not, an agent the fault names may be
-    one that failed to parse, and "no such agent" would only echo that problem."""
+    one that failed to parse, and "no such agent" would only echo that problem. ``duration``: the run's
+    length (s), over which each profile must stay finite."""
     out = []
     for k, node in enumerate(r.sequence(top, "faults", "", default=[])):
         field = f"faults[{k}]"
@@ -622,54 +767,144 @@ def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: boo
         if any(isinstance(c, bool) or not isinstance(c, int) or c < 0 for c in channels):
             r.problem(f"{field}.channels", "must be a list of channel indices (integers >= 0)")
             channels = None
+        elif len(set(channels)) < len(channels):
+            twice = next(c for i, c in enumerate(channels) if c in channels[:i])
+            r.problem(f"{field}.channels", f"channel {_short(twice)} is listed twice")
+            channels = None
         elif agent and target and channels:
             names = fault_channel_names(agent_kinds[agent], target)
             bad = [c for c in channels if c >= len(names)]
             if bad:
                 vector = "measurement" if target == "sensor" else "command"
-                r.problem(f"{field}.channels", f"channel {bad[0]} is out of range: a {agent_kinds[agent]}'s "
+                r.problem(f"{field}.channels", f"channel {_short(bad[0])} is out of range: a {agent_kinds[agent]}'s "
                                                f"{vector} has {len(names)} channels "
                                                f"(0={names[0]} .. {len(names) - 1}={names[-1]}; docs/sim.md)")
                 channels = None
-        profile = r.get(node, "profile", field)
-        if profile is not None:
-            try:
-                validate_profile(profile, f"{field}.profile")
-            except ValueError as exc:
-                where, _, reason = str(exc).partition(": ")
-                r.problem(where, reason)
-                profile = None
+        profile = _profile(r, r.get(node, "profile", field), f"{field}.profile", duration)
         if agent and target and channels and profile:
             out.append(FaultSpec(agent=agent, target=target, channels=tuple(channels), profile=dict(profile)))
     return out
 
 
-def _check_geometry(r: _Reader, area: Area, teams: List[Team], obstacles: List[Obstacle],
-                    victims: List[Victim]) -> None:
+def _profile(r: _Reader, profile, field: str, duration: float) -> Optional[dict]:
+    """A fault profile checked by urts_common.signals.validate_profile, and for what that leaves out: field
+    names that are strings and nesting it can recurse through (before it), finite numbers (after it; a ramp
+    or attack may ``stop: .inf``, never). None if it has a problem."""
+    if profile is None:
+        return None
+    problem = _profile_problem(profile, field, 0, finite=False)
+    if problem is None:
+        try:
+            validate_profile(profile, field)
+        except ValueError as exc:
+            where, _, reason = str(exc).partition(": ")
+            problem = (where, reason)
+    if problem is None:
+        problem = _profile_problem(profile, field, 0, finite=True)
+    if problem is None:
+        problem = _profile_output_problem(profile, field, duration)
+    if problem is not None:
+        r.problem(*problem)
+        return None
+    return profile
+
+
+def _profile_problem(spec, field: str, depth: int, finite: bool) -> Optional[Tuple[str, str]]:
+    """The first (field, reason) in ``spec`` or its sum terms: a field name that is not a string, nesting
+    deeper than MAX_PROFILE_DEPTH, a kind or a parameter of the wrong type (named here: validate_profile
+    would quote the whole value), and with ``finite`` a number that is not finite."""
+    if not isinstance(spec, dict):
+        return None  # validate_profile names it
+    if depth > MAX_PROFILE_DEPTH:
+        return field, f"sum profiles may nest at most {MAX_PROFILE_DEPTH} deep"
+    kind = spec.get("kind")
+    if kind is not None and not isinstance(kind, str):
+        return f"{field}.kind", f"must be a string, got {_kind(kind)}"
+    for key, value in spec.items():
+        if not isinstance(key, str):
+            return field, f"field names must be strings, got {_kind(key)}"
+        if key in PROFILE_PARAMS.get(kind, {}) and not _is_number(value):
+            return f"{field}.{key}", f"must be a number, got {_kind(value)}"
+        if key == "terms" and kind == "sum" and isinstance(value, list):
+            for i, term in enumerate(value):
+                problem = _profile_problem(term, f"{field}.terms[{i}]", depth + 1, finite)
+                if problem is not None:
+                    return problem
+        elif finite and _is_number(value) and not _is_finite(value) and not (key == "stop" and value == math.inf):
+            return f"{field}.{key}", f"must be finite, got {_kind(value)}"
+    return None
+
+
+def _profile_output_problem(profile: dict, field: str, duration: float) -> Optional[Tuple[str, str]]:
+    """A valid profile whose value is not finite somewhere in the run: finite parameters can still overflow
+    (a huge offset plus a huge amplitude, a huge frequency) or meet inf * 0 (an attack's rise far below a
+    float's step at its edges). Bounded from the parameters, then sampled over [0, duration] and at each
+    start and stop."""
+    bound = _profile_bound(profile, duration)
+    if not math.isfinite(bound):
+        return field, "can reach beyond floating point (its amplitudes, offsets or values add up to inf)"
+    f = make_profile(profile)
+    times = sorted({duration * i / 200 for i in range(201)}
+                   | {t for t in _profile_edges(profile) if 0.0 <= t <= duration})
+    for t in times:
+        try:
+            value = f(t)
+        except (ValueError, OverflowError):  # math.sin(inf) is a domain error
+            value = math.nan
+        if not math.isfinite(value):
+            return field, (f"is {value} at t = {t:g} s (a parameter too large, or a time scale too short, for "
+                           f"floating point)")
+    return None
+
+
+def _profile_bound(spec: dict, duration: float) -> float:
+    """Largest |value| the profile can take in [0, duration] (an upper bound; inf if that overflows)."""
+    if spec["kind"] == "sum":
+        return sum(_profile_bound(term, duration) for term in spec["terms"])
+    p = {**PROFILE_PARAMS[spec["kind"]], **{k: float(v) for k, v in spec.items() if k != "kind"}}
+    if spec["kind"] in ("sine", "square"):
+        return abs(p["offset"]) + abs(p["amplitude"])
+    if spec["kind"] == "ramp":
+        return abs(p["slope"]) * max(0.0, min(p["stop"], duration) - p["start"])
+    return abs(p["value"])
+
+
+def _profile_edges(spec: dict):
+    yield from (float(spec[k]) for k in ("start", "stop") if k in spec and math.isfinite(spec[k]))
+    for term in spec.get("terms", ()):
+        yield from _profile_edges(term)
+
+
+def _check_geometry(r: _Reader, area: Area, teams: List[Team], declared_obstacles: List[Tuple[str, Obstacle]],
+                    victims: List[Tuple[str, Victim]]) -> None:
     def inside(x, y):
         return 0.0 <= x <= area.size_x and 0.0 <= y <= area.size_y
 
     box = f"the area [0, {area.size_x:g}] x [0, {area.size_y:g}] m"
-    for k, ob in enumerate(obstacles):
-        for x, y in ob.footprint():
+    obstacles = []  # (field, obstacle) whose footprint is finite: the others contain nothing meaningful
+    for ob_field, ob in declared_obstacles:
+        corners = ob.footprint()
+        for x, y in corners:
             if not inside(x, y):
-                r.problem(f"obstacles[{k}]", f"extends outside {box} (corner at {x:.2f}, {y:.2f})")
+                r.problem(ob_field, f"extends outside {box} (corner at {x:.6g}, {y:.6g})")
                 break
-    for k, v in enumerate(victims):
+        if all(math.isfinite(c) for corner in corners for c in corner):
+            obstacles.append((ob_field, ob))
+    for v_field, v in victims:
         if not inside(*v.position):
-            r.problem(f"victims[{k}].position", f"{list(v.position)} is outside {box}")
-        for m, ob in enumerate(obstacles):
+            r.problem(f"{v_field}.position", f"{list(v.position)} is outside {box}")
+        for ob_field, ob in obstacles:
             if ob.contains(*v.position):
-                r.problem(f"victims[{k}].position", f"is inside obstacles[{m}]: no agent could reach it")
+                r.problem(f"{v_field}.position", f"is inside {ob_field}: no agent could reach it")
     for team in teams:
         if team.depot_position is None:
             continue
         field = f"teams[{team.index - 1}].depot"
         if not inside(*team.depot_position):
             r.problem(field, f"{list(team.depot_position)} is outside {box}")
-        for m, ob in enumerate(obstacles):
+        for ob_field, ob in obstacles:
             if ob.contains(*team.depot_position, margin=MIN_SPAWN_SEPARATION / 2):
-                r.problem(field, f"is inside (or within {MIN_SPAWN_SEPARATION / 2} m of) obstacles[{m}]: "
+                r.problem(field, f"is inside (or within {MIN_SPAWN_SEPARATION / 2} m of) {ob_field}: "
                                  f"no biped could stand there")
     placed: List[Tuple[str, str, Tuple[float, float, float]]] = []
     for team in teams:
@@ -678,9 +913,9 @@ def _check_geometry(r: _Reader, area: Area, teams: List[Team], obstacles: List[O
             x, y, _ = a.spawn
             if not inside(x, y):
                 r.problem(field, f"{[x, y]} is outside {box}")
-            for m, ob in enumerate(obstacles):
+            for ob_field, ob in obstacles:
                 if ob.contains(x, y, margin=MIN_SPAWN_SEPARATION / 2):
-                    r.problem(field, f"is inside (or within {MIN_SPAWN_SEPARATION / 2} m of) obstacles[{m}]")
+                    r.problem(field, f"is inside (or within {MIN_SPAWN_SEPARATION / 2} m of) {ob_field}")
             for other_field, other_ns, (ox, oy, _) in placed:
                 d = math.hypot(x - ox, y - oy)
                 if d < MIN_SPAWN_SEPARATION:

@@ -24,6 +24,10 @@ AGENT_STATUS_ALL = "/agent_status"  # every agent's status, for the ground stati
 
 # Per-agent topics (relative: resolved in the agent's namespace).
 ODOM = "odom"
+#: The same odometry every ODOM_THROTTLED_PERIOD_S of sim time (best-effort): for the nodes that only need the
+#: latest pose (behaviour, path planner, launcher, viewer), so that they do not wake at the control rate.
+ODOM_THROTTLED = "odom/throttled"
+ODOM_THROTTLED_PERIOD_S = 0.1
 ROBOT_DESCRIPTION = "robot_description"  # std_msgs/String, latched: the URDF the sim loaded
 MEASUREMENT = "measurement"
 COMMAND = "command"

@@ -30,7 +30,7 @@ class Harness:
         self.probe = probe
         self.map_pub = probe.node.create_publisher(OccupancyGrid, topics.MAP, qos["map"])
         self.task_pub = {n: probe.node.create_publisher(Task, f"{n}/task", qos["latched"]) for n in names}
-        self.odom_pub = {n: probe.node.create_publisher(Odometry, f"{n}/odom", qos["sensor"]) for n in names}
+        self.odom_pub = {n: probe.node.create_publisher(Odometry, f"{n}/{topics.ODOM_THROTTLED}", qos["sensor"]) for n in names}
         self.plans = {n: [] for n in names}
         for n in names:
             probe.node.create_subscription(Path, f"{n}/plan", lambda m, n=n: self.plans[n].append(path_to_array(m)), qos["events"])

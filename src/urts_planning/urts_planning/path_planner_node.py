@@ -85,10 +85,10 @@ class PathPlannerNode(Node):
         self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
         self.create_subscription(TaskMsg, topics.TASK, self._on_task, qos["latched"])
-        self.create_subscription(Odometry, topics.ODOM, self._on_odom, qos["sensor"])
+        self.create_subscription(Odometry, topics.ODOM_THROTTLED, self._on_odom, qos["sensor"])
         self.create_subscription(Empty, topics.REPLAN, lambda _: self.replan(ReplanReason.REQUESTED), qos["events"])
         for other in self._other_bipeds(p):
-            self.create_subscription(Odometry, f"{other}/{topics.ODOM}",
+            self.create_subscription(Odometry, f"{other}/{topics.ODOM_THROTTLED}",
                                      lambda msg, name=other: self._on_other_odom(name, msg), qos["sensor"])
         self.action = ActionServer(self, ComputePathToPose, topics.COMPUTE_PATH, self._on_compute_path)
         self.create_timer(p["check_period"], self._on_timer)

@@ -71,3 +71,20 @@ def test_first_period_waits_for_the_start_up_timeout_then_the_watchdog_applies()
     assert not ls.starting and ls.ready(100.5)
     with pytest.raises(ValueError):
         Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=0.1)
+
+
+def test_answer_waits_are_timed_after_the_first_period_once_per_agent():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5)
+    ls.open(wall_now=0.0)
+    ls.answer(AGENTS[0], 0, wall_now=30.0)  # t_0: the controllers' start-up, not a period's wait
+    ls.answer(AGENTS[1], 0, wall_now=30.0)
+    ls.advance()
+    for k, (wait_uav, wait_biped) in enumerate([(0.002, 0.004), (0.004, 0.008)], start=1):
+        ls.open(wall_now=float(k))
+        assert ls.answer(AGENTS[0], k * PERIOD_NS, wall_now=k + wait_uav)
+        ls.answer(AGENTS[0], k * PERIOD_NS, wall_now=k + 0.4)  # a repeated answer is not a second wait
+        ls.answer(AGENTS[1], k * PERIOD_NS, wall_now=k + wait_biped)
+        ls.advance()
+    assert ls.mean_answer_wait_s(AGENTS[0]) == pytest.approx(0.003)
+    assert ls.mean_answer_wait_s(AGENTS[1]) == pytest.approx(0.006)
+    assert ls.answers_timed == {AGENTS[0]: 2, AGENTS[1]: 2}

@@ -58,11 +58,15 @@ class FakeControllers:
         self.stamps = {UAV: [], BIPED: []}  # (wall, t_k ns) per measurement received
         self.diagnostics = []  # (wall, step, {agent: misses})
         self.clock, self.odom, self.contact, self.maps = [], {UAV: 0, BIPED: 0}, [], []
+        self.throttled_odom = {UAV: [], BIPED: []}  # t_k ns of each odom/throttled
         self.names = {UAV: list(UAV_COMMAND_NAMES), BIPED: list(BIPED_JOINT_NAMES)}
         self.pubs = {ns: self.node.create_publisher(ActuatorCommand, f"{ns}/{topics.COMMAND}", qos["lockstep"]) for ns in self.names}
         for ns, kind in ((UAV, Odometry), (BIPED, JointState)):
             self.node.create_subscription(kind, f"{ns}/{topics.MEASUREMENT}", lambda m, ns=ns: self._on_measurement(ns, m), qos["lockstep"])
             self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}", lambda m, ns=ns: self._on_odom(ns, m), qos["sensor"])
+            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM_THROTTLED}",
+                                          lambda m, ns=ns: self.throttled_odom[ns].append(ns_of(m.header.stamp)),
+                                          qos["sensor"])
         self.node.create_subscription(ContactState, f"{BIPED}/{topics.CONTACT}", self.contact.append, qos["sensor"])
         self.node.create_subscription(Clock, topics.CLOCK, lambda m: self.clock.append(ns_of(m.clock)), qos["sensor"])
         self.node.create_subscription(OccupancyGrid, topics.MAP, self.maps.append, qos["map"])
@@ -197,6 +201,11 @@ def test_lockstep_answers_and_watchdog(sim_and_controllers):
     # The rest of the graph: /clock follows t_k, odom and contact flow, /map arrived (latched).
     assert consecutive(sorted(set(ctl.clock))[-5:])
     assert ctl.odom[UAV] > 10 and ctl.odom[BIPED] > 10 and ctl.contact
+    period_ns = round(topics.ODOM_THROTTLED_PERIOD_S * 1e9)
+    for ns in (UAV, BIPED):  # the throttled odometry: every 0.1 sim s, on that grid
+        stamps = sorted(set(ctl.throttled_odom[ns]))
+        assert len(stamps) >= 3 and all(t % period_ns == 0 for t in stamps), stamps
+        assert max(b - a for a, b in zip(stamps, stamps[1:])) == period_ns, stamps
     assert ctl.maps and ctl.maps[0].info.width == 100 and any(v == 100 for v in ctl.maps[0].data)
     assert proc.poll() is None, "sim_bridge died"
 

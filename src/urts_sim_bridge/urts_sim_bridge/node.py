@@ -134,11 +134,14 @@ class SimBridge(Node):
         self.coverage_publish_steps = self._steps(COVERAGE_PUBLISH_PERIOD_S)
         self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
-        self.odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}
+        self.odom_pubs, self.throttled_odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}, {}
+        self.throttled_odom_steps = self._steps(topics.ODOM_THROTTLED_PERIOD_S)
         for ns, agent in self.world.agents.items():
             # odom and contact are reliable (best-effort readers still match): a biped controller's balance
             # stabilizer answers t_k only once it has both of t_k
             self.odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM}", qos["lockstep"])
+            self.throttled_odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM_THROTTLED}",
+                                                                 qos["sensor"])
             kind = Odometry if agent.is_uav else JointState
             self.measurement_pubs[ns] = self.create_publisher(kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"])
             if not agent.is_uav:
@@ -177,7 +180,7 @@ class SimBridge(Node):
         except KeyError as exc:
             self.get_logger().warn(f"{ns}: command ignored: {exc.args[0]}", throttle_duration_sec=5.0)
             return
-        if self.lockstep_enabled and not self.lockstep.answer(ns, conversions.stamp_ns(msg.header.stamp)):
+        if self.lockstep_enabled and not self.lockstep.answer(ns, conversions.stamp_ns(msg.header.stamp), time.monotonic()):
             return  # stale (or early) answer: t_k has already been closed by the watchdog
         if not np.all(np.isfinite(command)):
             # A diverged controller must not put NaN into the physics (it poisons every body in the world).
@@ -197,9 +200,11 @@ class SimBridge(Node):
         for ns, agent in world.agents.items():
             s = world.odom(ns)
             base = topics.base_frame(ns)
-            self.odom_pubs[ns].publish(
-                conversions.make_odometry(stamp, s.position, s.orientation, s.linear_velocity, s.angular_velocity, child_frame_id=base)
-            )
+            odom = conversions.make_odometry(stamp, s.position, s.orientation, s.linear_velocity, s.angular_velocity,
+                                             child_frame_id=base)
+            self.odom_pubs[ns].publish(odom)
+            if world.step_index % self.throttled_odom_steps == 0:
+                self.throttled_odom_pubs[ns].publish(odom)
             y = world.measurement(ns)
             if agent.is_uav:
                 q = quaternion_from_euler(*y[3:6])
@@ -294,6 +299,8 @@ class SimBridge(Node):
             KeyValue(key="lockstep", value=str(self.lockstep_enabled).lower()),
             KeyValue(key="missed_steps", value=str(self.lockstep.total_misses)),
         ] + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()] \
+          + [KeyValue(key=f"mean_answer_wait_ms{ns}", value=f"{1e3 * self.lockstep.mean_answer_wait_s(ns):.3f}")
+             for ns in misses] \
           + [KeyValue(key=f"invalid_commands{ns}", value=str(n)) for ns, n in self.invalid_commands.items() if n]
         status = DiagnosticStatus(
             level=level,

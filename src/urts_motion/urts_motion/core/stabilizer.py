@@ -286,7 +286,9 @@ class BalanceStabilizer:
         zmp_error = np.zeros(2) if measured_zmp is None else p_d - (np.asarray(measured_zmp, float)[:2] - s_meas)
         self._ankle_strategy(support, zmp_error)
         self._com_admittance(zmp_error)
-        q_cmd = apply_ankle_offset(shift_pelvis(robot, reference, self.offset, self.com_gain), self.ankle)
+        # With no CoM offset (com_admittance 0, the default) the shift is the identity: skip its leg IK (15 % of a step).
+        q_base = shift_pelvis(robot, reference, self.offset, self.com_gain) if self.offset.any() else np.array(q_ref, float)
+        q_cmd = apply_ankle_offset(q_base, self.ankle)
         return StabilizerOutput(q_cmd, self.offset.copy(), {k: v.copy() for k, v in self.ankle.items()}, error,
                                 xi_error, p_d, support, capturable)
 

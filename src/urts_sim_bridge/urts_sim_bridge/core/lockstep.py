@@ -33,6 +33,10 @@ class Lockstep:
         self.watchdog_s = float(watchdog_s)
         self.step = 0
         self.misses: Dict[str, int] = {a: 0 for a in self.agents}
+        #: Wall seconds from each period's open to each agent's answer, summed over the answered periods after
+        #: t_0 (whose wait is the controllers' start-up), and how many periods that sums.
+        self.answer_wait_s: Dict[str, float] = {a: 0.0 for a in self.agents}
+        self.answers_timed: Dict[str, int] = {a: 0 for a in self.agents}
         self._answered: set = set()
         self._opened_at: Optional[float] = None
 
@@ -51,12 +55,21 @@ class Lockstep:
         self._answered.clear()
         return self.stamp_ns
 
-    def answer(self, agent: str, stamp_ns: int) -> bool:
-        """Record a command; True only for a known agent answering the pending t_k."""
+    def answer(self, agent: str, stamp_ns: int, wall_now: Optional[float] = None) -> bool:
+        """Record a command; True only for a known agent answering the pending t_k. With ``wall_now``, its wait
+        since the open is added to :attr:`answer_wait_s` (the first answer per period, t_0 excluded)."""
         if not self.is_open or agent not in self.misses or stamp_ns != self.stamp_ns:
             return False
+        if wall_now is not None and self.step > 0 and agent not in self._answered:
+            self.answer_wait_s[agent] += wall_now - self._opened_at
+            self.answers_timed[agent] += 1
         self._answered.add(agent)
         return True
+
+    def mean_answer_wait_s(self, agent: str) -> float:
+        """Mean wall seconds ``agent`` took to answer a period (0 before any timed answer)."""
+        n = self.answers_timed[agent]
+        return self.answer_wait_s[agent] / n if n else 0.0
 
     def answered(self, agent: str) -> bool:
         return agent in self._answered
