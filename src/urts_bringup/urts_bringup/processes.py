@@ -141,5 +141,8 @@ def exit_description(code: int) -> str:
 
 
 def python_argv(module: str, ros_args: List[str]) -> List[str]:
-    """Run ``module.main()`` in a fresh interpreter (works from src/ and from a colcon install)."""
-    return [sys.executable, "-c", f"import sys; from {module} import main; sys.exit(main())", *ros_args]
+    """Run ``module.main()`` in a fresh interpreter (works from src/ and from a colcon install). A SIGINT while
+    the module is still being imported (before rclpy handles signals) ends it quietly, as one after."""
+    program = "\n".join(["import sys", "try:", f"    from {module} import main", "except KeyboardInterrupt:",
+                          "    sys.exit(0)", "sys.exit(main())"])
+    return [sys.executable, "-c", program, *ros_args]

@@ -3,7 +3,7 @@
 A node whose parameters or scenario cannot work raises at construction; the
 process then prints ``<program>: error: <cause>`` and exits with code 2 (bad input, as the
 launcher does), before it has published anything. Ctrl-C and the launcher's
-SIGINT / SIGTERM end the spin without a traceback.
+SIGINT / SIGTERM end the spin, or the node's construction, without a traceback.
 """
 from __future__ import annotations
 
@@ -17,6 +17,7 @@ from urts_common.scenario import ScenarioError
 
 EXIT_BAD_INPUT = 2
 CONFIG_ERRORS: Tuple[Type[BaseException], ...] = (ScenarioError, ValueError, KeyError)
+INTERRUPTED_TAKE = "Unable to convert call argument"
 
 
 def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable] = None,
@@ -25,21 +26,31 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
 
     ``spin(node)`` replaces ``rclpy.spin(node)`` for nodes with their own loop (the sim bridge).
     """
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except KeyboardInterrupt:  # SIGINT before rclpy's own handler is in place
+        rclpy.try_shutdown()
+        return 0
     try:
         node = factory()
-    except config_errors as exc:
-        print(f"{program}: error: {exc}", file=sys.stderr)
+    except BaseException as exc:
+        rclpy_was_ok = rclpy.ok()
         rclpy.try_shutdown()
-        return EXIT_BAD_INPUT
+        if isinstance(exc, KeyboardInterrupt) or not rclpy_was_ok:
+            return 0  # a stop signal came while the node was being built: whatever failed, it was told to stop
+        if isinstance(exc, config_errors):
+            print(f"{program}: error: {exc}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        raise
     try:
         (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        # A signal shuts the context down while the executor is taking a message; rclpy then raises
-        # "Unable to convert call argument '0' to Python object" from take_message. Only that is quiet.
-        if rclpy.ok():
+    except RuntimeError as exc:
+        # A signal that lands while the executor is taking a message turns into pybind11's "Unable to convert
+        # call argument '0' to Python object" from take_message, at times before the context reads as shut
+        # down (tests/test_clean_stop.py saw it once in ten). Only that error, or one after the shutdown, is quiet.
+        if rclpy.ok() and INTERRUPTED_TAKE not in str(exc):
             raise
     finally:
         node.destroy_node()

@@ -1,0 +1,61 @@
+"""Issue 13, item 7: SIGINT and SIGTERM at random moments of a run stop every child within 5 s, with no traceback,
+no orphan and a readable recording, every time."""
+import json
+import random
+import signal
+import subprocess
+import time
+
+import pytest
+
+from support import DEFAULT_SCENARIO, child_pids, launcher_cmd, pid_alive
+
+SHORT_SCENARIO = DEFAULT_SCENARIO.parent / "short.yaml"
+RUNS = 10
+#: Wall seconds after the start at which a run is stopped: from the nodes starting up to the mission running.
+STOP_AFTER = (1.0, 14.0)
+STOP_LIMIT_S = 5.0
+
+
+def stop_plan(seed: int = 13):
+    """(signal, wall seconds after start) of each run: both signals, at moments drawn once (reproducible)."""
+    rng = random.Random(seed)
+    return [(signal.SIGINT if k % 2 == 0 else signal.SIGTERM, round(rng.uniform(*STOP_AFTER), 2)) for k in range(RUNS)]
+
+
+@pytest.mark.parametrize("run", range(RUNS))
+def test_a_signal_at_a_random_moment_stops_everything_cleanly(ros_env, tmp_path, run):
+    sig, after = stop_plan()[run]
+    out_dir = tmp_path / "run"
+    launcher = subprocess.Popen(launcher_cmd(SHORT_SCENARIO, "--out", str(out_dir)), env=ros_env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(after)
+    t0 = time.monotonic()
+    launcher.send_signal(sig)
+    out, _ = launcher.communicate(timeout=60)
+    stopped_in = time.monotonic() - t0
+    label = f"{sig.name} after {after} s"
+    (tmp_path / "launcher.log").write_text(out)
+    print(f"{label}: exit {launcher.returncode}, stopped in {stopped_in:.2f} s")
+    assert launcher.returncode == 128 + sig, f"{label}: exit {launcher.returncode}\n{out[-3000:]}"
+    assert stopped_in < STOP_LIMIT_S, f"{label}: the stop took {stopped_in:.1f} s\n{out[-3000:]}"
+    assert "Traceback" not in out, f"{label}:\n{out[-5000:]}"
+    assert "SIGKILL sent" not in out, f"{label}: a child needed SIGKILL\n{out[-3000:]}"
+    pids = child_pids(out)
+    assert pids and not [p for p in pids if pid_alive(p)], f"{label}: orphan child processes"
+    sim_time = json.loads((out_dir / "summary.json").read_text())["sim_time_s"]
+    check_recording_readable(out_dir / "run.mcap", label, expect_messages=sim_time > 0)
+
+
+def check_recording_readable(path, label, expect_messages: bool):
+    """The recording of an interrupted run opens in the rosbags reader and every message in it decodes; it holds
+    messages once the sim has run (a stop before its first period may leave it empty)."""
+    from rosbags.highlevel import AnyReader
+
+    assert path.exists(), f"{label}: no run.mcap"
+    count = 0
+    with AnyReader([path]) as reader:
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+    assert count > 0 or not expect_messages, f"{label}: run.mcap holds no message"
