@@ -141,8 +141,11 @@ def exit_description(code: int) -> str:
 
 
 def python_argv(module: str, ros_args: List[str]) -> List[str]:
-    """Run ``module.main()`` in a fresh interpreter (works from src/ and from a colcon install). A SIGINT while
-    the module is still being imported (before rclpy handles signals) ends it quietly, as one after."""
-    program = "\n".join(["import sys", "try:", f"    from {module} import main", "except KeyboardInterrupt:",
-                          "    sys.exit(0)", "sys.exit(main())"])
+    """Run ``module.main()`` in a fresh interpreter (works from src/ and from a colcon install).
+
+    SIGINT is blocked while the module is imported: raised there, KeyboardInterrupt surfaced as tracebacks
+    from importlib's callbacks or as "ImportError: initialization failed" of a C extension (scipy). ``run_node``
+    unblocks it just before ``rclpy.init``, where a pending one ends the process quietly."""
+    program = "; ".join(["import signal", "signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})", "import sys",
+                         f"from {module} import main", "sys.exit(main())"])
     return [sys.executable, "-c", program, *ros_args]

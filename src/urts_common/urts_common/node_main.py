@@ -7,6 +7,7 @@ SIGINT / SIGTERM end the spin, or the node's construction, without a traceback.
 """
 from __future__ import annotations
 
+import signal
 import sys
 from typing import Callable, Optional, Tuple, Type
 
@@ -27,8 +28,11 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
     ``spin(node)`` replaces ``rclpy.spin(node)`` for nodes with their own loop (the sim bridge).
     """
     try:
+        # The launcher's children import with SIGINT blocked (urts_bringup.processes.python_argv); one that came
+        # meanwhile is raised here, before rclpy's own handling is in place.
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
         rclpy.init(args=args)
-    except KeyboardInterrupt:  # SIGINT before rclpy's own handler is in place
+    except KeyboardInterrupt:
         rclpy.try_shutdown()
         return 0
     try:
