@@ -143,9 +143,10 @@ def exit_description(code: int) -> str:
 def python_argv(module: str, ros_args: List[str]) -> List[str]:
     """Run ``module.main()`` in a fresh interpreter (works from src/ and from a colcon install).
 
-    SIGINT is blocked while the module is imported: raised there, KeyboardInterrupt surfaced as tracebacks
-    from importlib's callbacks or as "ImportError: initialization failed" of a C extension (scipy). ``run_node``
-    unblocks it just before ``rclpy.init``, where a pending one ends the process quietly."""
-    program = "; ".join(["import signal", "signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})", "import sys",
+    Until ``run_node`` hands SIGINT to rclpy, a SIGINT ends the process at once: it is still importing, with
+    nothing to clean up. Raised there as KeyboardInterrupt, it surfaced as tracebacks from importlib's
+    callbacks or as "ImportError: initialization failed" of a C extension (scipy), and blocking it instead
+    held every stop during the start-up's imports to the SIGTERM that follows 2 s later."""
+    program = "; ".join(["import os, signal", "signal.signal(signal.SIGINT, lambda *_: os._exit(0))", "import sys",
                          f"from {module} import main", "sys.exit(main())"])
     return [sys.executable, "-c", program, *ros_args]

@@ -28,9 +28,9 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
     ``spin(node)`` replaces ``rclpy.spin(node)`` for nodes with their own loop (the sim bridge).
     """
     try:
-        # The launcher's children import with SIGINT blocked (urts_bringup.processes.python_argv); one that came
-        # meanwhile is raised here, before rclpy's own handling is in place.
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        # The launcher's children end at once on a SIGINT while they import (urts_bringup.processes.python_argv);
+        # from here on it is Python's KeyboardInterrupt again, which rclpy's handler chains to.
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         rclpy.init(args=args)
     except KeyboardInterrupt:
         rclpy.try_shutdown()
