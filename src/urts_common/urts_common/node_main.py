@@ -21,6 +21,16 @@ CONFIG_ERRORS: Tuple[Type[BaseException], ...] = (ScenarioError, ValueError, Key
 INTERRUPTED_TAKE = "Unable to convert call argument"
 
 
+def _shutdown() -> None:
+    """``rclpy.try_shutdown()``, quiet when a signal's handler shuts the context down at the same moment (rcl then
+    reports "rcl_shutdown already called")."""
+    try:
+        rclpy.try_shutdown()
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+
+
 def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable] = None,
              config_errors: Tuple[Type[BaseException], ...] = CONFIG_ERRORS) -> int:
     """Exit code of a node process: 0 after a normal shutdown, 2 when ``factory()`` refused its configuration.
@@ -33,13 +43,13 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
         signal.signal(signal.SIGINT, signal.default_int_handler)
         rclpy.init(args=args)
     except KeyboardInterrupt:
-        rclpy.try_shutdown()
+        _shutdown()
         return 0
     try:
         node = factory()
     except BaseException as exc:
         rclpy_was_ok = rclpy.ok()
-        rclpy.try_shutdown()
+        _shutdown()
         if isinstance(exc, KeyboardInterrupt) or not rclpy_was_ok:
             return 0  # a stop signal came while the node was being built: whatever failed, it was told to stop
         if isinstance(exc, config_errors):
@@ -58,5 +68,5 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
             raise
     finally:
         node.destroy_node()
-        rclpy.try_shutdown()
+        _shutdown()
     return 0
