@@ -28,7 +28,8 @@ from collections import defaultdict
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
-CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+sys.path.insert(0, str(ROOT / "bench" / "sim_rtf"))
+from run import cpu_seconds  # noqa: E402  (the sim-only bench's /proc reader)
 
 
 def children_of() -> dict:
@@ -61,11 +62,6 @@ def label_of(pid: int) -> str:
     if "__node" in remaps:
         return f"{remaps.get('__ns', '').rstrip('/')}/{remaps['__node']}"
     return " ".join(Path(a).name for a in args[:3])
-
-
-def cpu_seconds(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / CLOCK_TICKS
 
 
 class CpuSampler(threading.Thread):
@@ -116,35 +112,27 @@ def subscribers_by_topic(domain_id: int, wait_s: float) -> dict:
         rclpy.try_shutdown()
 
 
-def topic_traffic(mcap_path: Path, sim_seconds: float) -> dict:
-    """{topic: (messages per sim s, bytes per sim s)} of a recording."""
+def read_recording(mcap_path: Path, sim_seconds: float):
+    """One pass over a run's recording: ({topic: (messages per sim s, bytes per sim s)}, {namespace: (mean answer
+    wait ms, missed periods)} from the last sim bridge diagnostics)."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
 
-    counts, sizes = defaultdict(int), defaultdict(int)
+    counts, sizes, last = defaultdict(int), defaultdict(int), {}
     with mcap_path.open("rb") as stream:
         for _, channel, message in make_reader(stream).iter_messages():
             counts[channel.topic] += 1
             sizes[channel.topic] += len(message.data)
-    return {t: (counts[t] / sim_seconds, sizes[t] / sim_seconds) for t in counts}
-
-
-def lockstep_waits(mcap_path: Path) -> dict:
-    """{namespace: (mean answer wait ms, missed periods)} from the last sim bridge diagnostics recorded."""
-    from rclpy.serialization import deserialize_message
-    from diagnostic_msgs.msg import DiagnosticArray
-    from mcap.reader import make_reader
-
-    last = None
-    with mcap_path.open("rb") as stream:
-        for _, channel, message in make_reader(stream).iter_messages(topics=["/diagnostics"]):
-            for status in deserialize_message(message.data, DiagnosticArray).status:
-                if status.name.startswith("sim_bridge"):
-                    last = {kv.key: kv.value for kv in status.values}
-    if last is None:
-        return {}
+            if channel.topic == "/diagnostics":
+                for status in deserialize_message(message.data, DiagnosticArray).status:
+                    if status.name.startswith("sim_bridge"):
+                        last = {kv.key: kv.value for kv in status.values}
+    traffic = {t: (counts[t] / sim_seconds, sizes[t] / sim_seconds) for t in counts}
     prefix = "mean_answer_wait_ms"
-    return {key[len(prefix):]: (float(value), int(last.get("missed_steps" + key[len(prefix):], 0)))
-            for key, value in last.items() if key.startswith(prefix)}
+    waits = {key[len(prefix):]: (float(value), int(last.get("missed_steps" + key[len(prefix):], 0)))
+             for key, value in last.items() if key.startswith(prefix)}
+    return traffic, waits
 
 
 def main(argv=None) -> int:
@@ -184,8 +172,7 @@ def main(argv=None) -> int:
     sim_s = float(summary["sim_time_s"])
     cpu = sampler.per_label()
     total_cpu = sum(cpu.values())
-    traffic = topic_traffic(args.out / "run.mcap", sim_s)
-    waits = lockstep_waits(args.out / "run.mcap")
+    traffic, waits = read_recording(args.out / "run.mcap", sim_s)
 
     print(f"\n{sim_s:.1f} sim s in {summary['wall_time_s']:.1f} wall s (RTF {summary['real_time_factor']:.3f}x), "
           f"exit {code}; CPU {total_cpu:.1f} s of {wall * (os.cpu_count() or 1):.0f} available")

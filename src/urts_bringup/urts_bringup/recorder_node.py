@@ -78,8 +78,8 @@ class Recorder(Node):
             self.subscriptions_by_topic[topic] = self.reader.create_subscription(
                 message_class(types[0]), topic, _never_called, qos, raw=True)
 
-    def drain(self) -> int:
-        """Write every message the subscriptions hold, in the order they were received; how many."""
+    def drain(self) -> None:
+        """Write every message the subscriptions hold, in the order they were received."""
         taken = []
         for topic, subscription in self.subscriptions_by_topic.items():
             if subscription is None:
@@ -91,7 +91,6 @@ class Recorder(Node):
         taken.sort(key=lambda item: item[0])
         for received, sent, topic, data in taken:
             self.recording.write(topic, data, received, sent)
-        return len(taken)
 
     def destroy_node(self):
         self.drain()
