@@ -31,3 +31,11 @@ def _lqr_gains(aug, q1=None, r=None, observer_weight=1.0, measurement_weight=1e-
 @pytest.fixture
 def lqr_gains():
     return _lqr_gains
+
+
+@pytest.fixture(scope="module")
+def private_gain_cache(tmp_path_factory):
+    """URTS_CACHE_DIR on a fresh folder for the rest of the module: its syntheses run, no shared cache fills."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("URTS_CACHE_DIR", str(tmp_path_factory.mktemp("gains")))
+        yield

@@ -19,15 +19,12 @@ def _uav_spec(duration, mode):
 
 
 @pytest.fixture(scope="module")
-def short_runs(tmp_path_factory):
+def short_runs(private_gain_cache):
     """4 s of the shipped UAV spec (helix, sinusoidal d1, smoothed-square altitude-sensor fault), both controllers."""
-    cache = tmp_path_factory.mktemp("gains")
     runs = {}
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setenv("URTS_CACHE_DIR", str(cache))
-        for mode in ("ftc", "baseline"):
-            spec = _uav_spec(4.0, mode)
-            runs[mode] = (spec, metrics(spec, simulate(spec)))
+    for mode in ("ftc", "baseline"):
+        spec = _uav_spec(4.0, mode)
+        runs[mode] = (spec, metrics(spec, simulate(spec)))
     return runs
 
 
@@ -58,19 +55,16 @@ def test_ftc_tracking_rms_is_several_times_smaller_than_the_baseline(short_runs)
 
 
 @pytest.fixture(scope="module")
-def biped_runs(tmp_path_factory):
+def biped_runs(private_gain_cache):
     """4 s of the shipped 12-joint fixed-base biped spec (joint sines, knee and hip torque sines, knee encoder
     fault, 3x joint damping in the plant), both controllers."""
-    cache = tmp_path_factory.mktemp("gains")
     raw = yaml.safe_load((SPECS / "biped_joints.yaml").read_text())
     raw["duration"] = 4.0
     runs = {}
-    with pytest.MonkeyPatch.context() as patch:
-        patch.setenv("URTS_CACHE_DIR", str(cache))
-        for mode in ("ftc", "baseline"):
-            raw["controller"]["mode"] = mode
-            spec = parse_spec(raw, "biped_joints.yaml (shortened)")
-            runs[mode] = metrics(spec, simulate(spec))
+    for mode in ("ftc", "baseline"):
+        raw["controller"]["mode"] = mode
+        spec = parse_spec(raw, "biped_joints.yaml (shortened)")
+        runs[mode] = metrics(spec, simulate(spec))
     return runs
 
 

@@ -62,6 +62,7 @@ from urts_common.urdf import QUAD_LANDING_HEIGHT
 
 from .conversions import make_controller_status, make_fault_estimate, uav_state_from_odometry
 from .core.agents import UAV_DOF_NAMES, BipedModel, UavModel
+from .core.augmented_system import sensor_fault_channels
 from .core.controller import (
     SAME_INSTANT_S, DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains,
     sample_reference, yaw_on_branch,
@@ -69,8 +70,6 @@ from .core.controller import (
 from .core.servo_outer_loop import ServoOuterLoop
 
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
-#: C0 rows (y = (C0 (x) I_n) [int e; e; e'], eq. (26)) that read one signal alone, for naming sensor-fault channels.
-SIGNAL_ROWS = {"integral": (1.0, 0.0, 0.0), "position": (0.0, 1.0, 0.0), "velocity": (0.0, 0.0, 1.0)}
 UAV_DEFAULT_SENSOR_FAULTS = ("position.x", "position.y", "position.z")
 #: A UAV whose measured CoM height is below this at start-up is landed (its CoM rests at QUAD_LANDING_HEIGHT).
 LANDED_HEIGHT = QUAD_LANDING_HEIGHT + 0.05
@@ -204,27 +203,22 @@ def design_spec(kind: str, parameters: dict, C0=ALL_MEASUREMENTS):
     if list(parameters["sensor_faults"]) == [""] and kind == "uav":
         faults = list(UAV_DEFAULT_SENSOR_FAULTS)
     mode = parameters["mode"]
-    rows = []
-    for label in faults:
-        signal, _, dof = label.partition(".")
-        if signal not in SIGNAL_ROWS or dof not in dof_names:
-            raise ControllerConfigError(f"sensor_faults: {label!r} is not <{'|'.join(SIGNAL_ROWS)}>.<dof> with dof "
-                                        f"in {', '.join(dof_names)}")
-        if SIGNAL_ROWS[signal] not in C0:
-            raise ControllerConfigError(f"sensor_faults: {label!r}: this controller does not measure {signal}")
-        rows.append(C0.index(SIGNAL_ROWS[signal]) * n + dof_names.index(dof))
+    try:
+        rows, estimate_index = sensor_fault_channels(faults, dof_names, C0)
+    except ValueError as exc:
+        raise ControllerConfigError(f"sensor_faults: {exc}") from exc
     rho = float(parameters["rho"])
     try:
         spec = DesignSpec(
             n_dof=n, mode=mode, C0=C0, p1=int(parameters["p1"]), p2=int(parameters["p2"]), h=float(parameters["h"]),
-            sensor_fault_rows=tuple(sorted(rows)) if mode == "ftc" else (),
+            sensor_fault_rows=rows if mode == "ftc" else (),
             q1=tuple(per_dof("q1_int_e") + per_dof("q1_e") + per_dof("q1_de")), q2=float(parameters["q2"]),
             r=tuple(per_dof("r")), rho=rho if rho > 0 else None, method=parameters["synthesis_method"],
             solver=parameters["solver"], measurement_noise=float(parameters["measurement_noise"]),
             observer_decay_rate=float(parameters["observer_decay_rate"]))
     except ValueError as exc:
         raise ControllerConfigError(str(exc)) from exc
-    channels = tuple(faults[i] for i in np.argsort(rows)) if mode == "ftc" else ()  # x_bar sorts the fault rows
+    channels = tuple(label for _, label in sorted(zip(estimate_index, faults))) if mode == "ftc" else ()
     return spec, channels
 
 

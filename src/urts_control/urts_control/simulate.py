@@ -61,6 +61,7 @@ from urts_common.robots import BIPED_PRESETS, QUADROTOR_PRESETS, with_overrides
 from urts_common.signals import make_profile, validate_profile
 
 from .core.agents import BIPED_JOINT_NAMES, ROTATIONAL_MODELS, UAV_DOF_NAMES, BipedModel, UavModel
+from .core.augmented_system import sensor_fault_channels
 from .core.controller import (
     FEEDFORWARDS, MODES, SYNTHESIS_METHODS, DesignSpec, JointTrackingController, UavTrackingController,
     check_sampled_loop, design_gains,
@@ -93,6 +94,7 @@ class SimulationSpec:
     reference: dict
     disturbance: dict          # dof index -> profile spec
     sensor_faults: list        # (signal, dof index, profile spec)
+    sensor_fault_estimates: tuple  # per sensor fault, its channel in the controller's f2 estimate; () for baseline
     initial_position_error: np.ndarray
     initial_velocity_error: np.ndarray
     settling_band: np.ndarray
@@ -102,6 +104,15 @@ class SimulationSpec:
     @property
     def dof_names(self) -> tuple:
         return UAV_DOF_NAMES if self.agent == "uav" else BIPED_JOINT_NAMES
+
+    @property
+    def sensor_fault_labels(self) -> list:
+        return _sensor_fault_labels(self.sensor_faults, self.dof_names)
+
+
+def _sensor_fault_labels(faults, dofs) -> list:
+    """``<signal>.<dof>`` of each (signal, dof index, profile), as metrics.json and the node name sensor faults."""
+    return [f"{signal}.{dofs[dof]}" for signal, dof, _ in faults]
 
 
 def _field(source: str, where: str, reason: str) -> SpecError:
@@ -201,20 +212,6 @@ def _weights(raw, n, source):
     return tuple(diagonal)
 
 
-def _sensor_fault_rows(faults, C0, n, source):
-    rows = []
-    for index, (signal, dof, _) in enumerate(faults):
-        pattern = (0.0, 1.0, 0.0) if signal == "position" else (0.0, 0.0, 1.0)
-        matches = [a for a in range(len(C0)) if tuple(C0[a]) == pattern]
-        if not matches:
-            raise _field(source, f"sensor_faults[{index}].signal",
-                         f"C0 has no row that reads {signal} alone ({list(pattern)}), so a {signal} fault has no channel")
-        rows.append(matches[0] * n + dof)
-    if len(set(rows)) != len(rows):
-        raise _field(source, "sensor_faults", "two faults on the same measured signal; sum their profiles instead")
-    return tuple(rows)
-
-
 def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
     top = ("agent", "duration", "model", "plant", "controller", "reference", "disturbance", "sensor_faults",
            "initial_error", "settling_band", "steady_after", "integral_measurement")
@@ -268,10 +265,14 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         signal = _choice(item.get("signal"), source, f"sensor_faults[{i}].signal", SIGNALS)
         dof = _dof_index(item.get("dof"), dofs, source, f"sensor_faults[{i}].dof")
         faults.append((signal, dof, _profile(item.get("profile"), source, f"sensor_faults[{i}].profile")))
+    try:
+        rows, estimates = sensor_fault_channels(_sensor_fault_labels(faults, dofs), dofs, C0)
+    except ValueError as exc:
+        raise _field(source, "sensor_faults", str(exc)) from exc
 
     design = DesignSpec(
         n_dof=n, mode=mode, C0=C0, p1=windows["p1"], p2=windows["p2"], h=h,
-        sensor_fault_rows=_sensor_fault_rows(faults, C0, n, source), q1=_weights(syn.get("Q1"), n, source),
+        sensor_fault_rows=rows, q1=_weights(syn.get("Q1"), n, source),
         q2=_number(syn.get("Q2", DesignSpec.q2), source, "controller.synthesis.Q2", positive=True),
         r=tuple(_per_dof(syn.get("R", 1.0), n, source, "controller.synthesis.R")), rho=rho, method=method,
         solver=solver,
@@ -296,6 +297,7 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         model_params=model_params, plant_params=plant_params, mode=mode, period=period, feedforward=feedforward,
         rotational_model=rotational_model, attitude_bandwidth=attitude_bandwidth, design=design,
         reference=_reference(raw.get("reference"), agent, source), disturbance=disturbance, sensor_faults=faults,
+        sensor_fault_estimates=estimates if mode == "ftc" else (),
         initial_position_error=initial_error["position"], initial_velocity_error=initial_error["velocity"],
         settling_band=band, steady_after=_number(raw.get("steady_after", 2.0), source, "steady_after"),
         integral_measurement=_choice(raw.get("integral_measurement", "computed"), source, "integral_measurement",
@@ -354,7 +356,11 @@ def build_controller(spec: SimulationSpec, use_cache: bool = True):
 
 
 def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
-    """Run the closed loop; return the time histories (arrays) and the design."""
+    """Run the closed loop; return the time histories (arrays) and the design.
+
+    Column j of ``f2`` (the injected sensor fault) and of ``f2_hat`` (its estimate) is ``spec.sensor_faults[j]``,
+    whatever order the controller stacks its fault channels in.
+    """
     controller, design, radius = build_controller(spec, use_cache)
     n = len(spec.dof_names)
     if spec.agent == "uav":
@@ -421,7 +427,8 @@ def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
                            ("rd", out.reference_rate), ("x_e", out.state_estimate), ("command", out.command),
                            ("d1", d1(t)), ("d1_lumped", lumped_disturbance(t, x, xd, out.command)),
                            ("d1_hat", out.actuator_fault), ("f2", true_fault),
-                           ("f2_hat", out.sensor_fault), ("saturated", out.saturated), ("residual", out.residual)):
+                           ("f2_hat", out.sensor_fault[list(spec.sensor_fault_estimates)]),
+                           ("saturated", out.saturated), ("residual", out.residual)):
             log[key].append(value)
         if k == steps:
             break
@@ -494,11 +501,11 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
         "actuator_fault_rms": {names[i]: float(_rms(history["d1"][steady, i])) for i in disturbed},
         "lumped_actuator_fault_rms": {names[i]: float(_rms(history["d1_lumped"][steady, i])) for i in disturbed},
         "sensor_fault_estimation_rms_steady": {
-            f"{signal}.{names[dof]}": float(_rms(history["f2"][steady, j] - history["f2_hat"][steady, j]))
-            for j, (signal, dof, _) in enumerate(spec.sensor_faults)
+            label: float(_rms(history["f2"][steady, j] - history["f2_hat"][steady, j]))
+            for j, label in enumerate(spec.sensor_fault_labels)
         } if spec.mode == "ftc" else {},
-        "sensor_fault_rms": {f"{signal}.{names[dof]}": float(_rms(history["f2"][steady, j]))
-                             for j, (signal, dof, _) in enumerate(spec.sensor_faults)},
+        "sensor_fault_rms": {label: float(_rms(history["f2"][steady, j]))
+                             for j, label in enumerate(spec.sensor_fault_labels)},
         "control_effort_rms": [float(v) for v in _rms(history["command"])],
         "saturated_fraction": float(np.mean(np.any(history["saturated"], axis=1))),
         "rho": design.rho,
@@ -541,8 +548,8 @@ def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
     ftc = spec.mode == "ftc"
     channels = [(f"d1 {names[i]}", history["d1"][:, i], history["d1_lumped"][:, i],
                  history["d1_hat"][:, i] if ftc else None) for i in sorted(spec.disturbance)]
-    channels += [(f"f2 {signal}.{names[dof]}", history["f2"][:, j], None, history["f2_hat"][:, j] if ftc else None)
-                 for j, (signal, dof, _) in enumerate(spec.sensor_faults)]
+    channels += [(f"f2 {label}", history["f2"][:, j], None, history["f2_hat"][:, j] if ftc else None)
+                 for j, label in enumerate(spec.sensor_fault_labels)]
     if channels:
         fig, axes = plt.subplots(len(channels), 1, figsize=(8, 2.2 * len(channels)), sharex=True, squeeze=False)
         for ax, (label, true, lumped, estimate) in zip(axes.flat, channels):

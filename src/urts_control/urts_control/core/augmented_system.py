@@ -96,6 +96,53 @@ def default_sensor_fault_rows(C0: np.ndarray, n_dof: int) -> tuple:
     return tuple(a * n_dof + i for a in range(C0.shape[0]) if C0[a, 0] == 0 for i in range(n_dof))
 
 
+#: C0 rows (y = (C0 (x) I_n) [int e; e; e'], eq. (26)) that read one signal alone: the signals a sensor fault names.
+SIGNAL_ROWS = {"integral": (1.0, 0.0, 0.0), "position": (0.0, 1.0, 0.0), "velocity": (0.0, 0.0, 1.0)}
+
+
+def sensor_fault_channels(labels, dof_names, C0) -> tuple:
+    """Measurement rows of named sensor faults, and which f2 channel estimates each of them.
+
+    Parameters
+    ----------
+    labels : sequence of str
+        The faults as ``<signal>.<dof>`` (a signal of SIGNAL_ROWS, a DOF of ``dof_names``), e.g.
+        ``position.r_knee``, in any order.
+    dof_names : sequence of str
+        The agent's DOFs in state order.
+    C0 : sequence of rows of 3 numbers
+        What each DOF's sensors read of [int e, e, e'].
+
+    Returns
+    -------
+    rows : tuple of int
+        The faults' rows of C = C0 (x) I_n in ascending order, the order in which agent_error_system stacks
+        the f2 channels (DesignSpec.sensor_fault_rows).
+    channels : tuple of int
+        ``channels[j]`` is the index of ``labels[j]``'s estimate in the f2 block (ObserverPid.sensor_fault).
+
+    Raises
+    ------
+    ValueError
+        A label that is not ``<signal>.<dof>``, a signal that no row of C0 reads alone, or two faults on
+        one measurement row.
+    """
+    n = len(dof_names)
+    C0 = [tuple(float(v) for v in row) for row in C0]
+    listed = []
+    for label in labels:
+        signal, _, dof = label.partition(".")
+        if signal not in SIGNAL_ROWS or dof not in dof_names:
+            raise ValueError(f"{label!r} is not <{'|'.join(SIGNAL_ROWS)}>.<dof> with dof in {', '.join(dof_names)}")
+        if SIGNAL_ROWS[signal] not in C0:
+            raise ValueError(f"{label!r}: no row of C0 = {C0} reads {signal} alone, so the fault has no measurement")
+        listed.append(C0.index(SIGNAL_ROWS[signal]) * n + list(dof_names).index(dof))
+    if len(set(listed)) != len(listed):
+        raise ValueError(f"{list(labels)}: two faults on the same measured signal; sum their profiles instead")
+    rows = tuple(sorted(listed))
+    return rows, tuple(rows.index(row) for row in listed)
+
+
 def agent_error_system(
     n_dof: int,
     C0: np.ndarray = np.eye(3),
