@@ -4,9 +4,10 @@ A 1.2 m straight walk (the pattern of test_walking_pybullet.py's push test) is p
 its fifth step, at four phases of that step (0, 0.25, 0.5, 0.75 of the way from its double support's start
 to its landing), forward, backward, left and right, at each impulse given (N s, spread over 0.1 s). The
 joints are closed as in the integrated run: pybullet's position servos with urts_control's H-infinity FTC
-as their outer loop, on the stabilized reference (``stabilized``) or on the pattern itself (``open_loop``).
+as their outer loop, on the stabilized reference with step adjustment (``stepping``), without it
+(``stabilized``) or on the pattern itself (``open_loop``).
 
-    ./urts exec python bench/motion/push_recovery.py --impulses 3 4 5 6 [--configs stabilized,open_loop]
+    ./urts exec python bench/motion/push_recovery.py --impulses 3 4 5 6 [--configs stepping,stabilized,open_loop]
 
 Prints one line per push (fell or not, max tilt) and, per configuration and direction, the largest impulse
 survived at all four phases. Every push is a fresh pybullet world; about 5 s wall each.
@@ -35,15 +36,20 @@ def servo_design(cache_dir):
     return design_gains(design_spec("biped", default_parameters("biped"), SERVO_MEASUREMENTS)[0], cache_dir=cache_dir)
 
 
-def pushed_walk(model, pattern, design, stabilized: bool, impulse: float, direction: str, phase: float):
+CONFIGS = ("stepping", "stabilized", "open_loop")
+
+
+def pushed_walk(model, pattern, design, config: str, impulse: float, direction: str, phase: float):
     from urts_control.core.servo_outer_loop import ServoOuterLoop
     from urts_motion.core.stabilizer import BalanceStabilizer
+    from urts_motion.core.step_adjustment import StepAdjuster
 
     step = pattern.timeline.steps[4]
     push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(impulse * np.array(DIRECTIONS[direction])))
-    stabilizer = StabilizedReference(BalanceStabilizer.for_walking(model)) if stabilized else None
+    stabilizer = StabilizedReference(BalanceStabilizer.for_walking(model)) if config != "open_loop" else None
+    stepper = StepAdjuster(model, pattern, stabilizer.stabilizer.omega) if config == "stepping" else None
     return simulate_walk(pattern, physics_hz=1000.0, implicit=True, outer_loop=ServoOuterLoop(design, 0.01),
-                         control_period=0.01, stabilizer=stabilizer, pushes=(push,))
+                         control_period=0.01, stabilizer=stabilizer, pushes=(push,), stepper=stepper)
 
 
 def main(argv=None) -> int:
@@ -51,7 +57,7 @@ def main(argv=None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--impulses", type=float, nargs="+", default=[3.0, 4.0, 5.0, 6.0])
-    parser.add_argument("--configs", default="stabilized,open_loop")
+    parser.add_argument("--configs", default=",".join(CONFIGS))
     parser.add_argument("--directions", default=",".join(DIRECTIONS))
     args = parser.parse_args(argv)
     model = WalkingModel()
@@ -63,7 +69,7 @@ def main(argv=None) -> int:
             for impulse in sorted(args.impulses):
                 falls = 0
                 for phase in PHASES:
-                    rec = pushed_walk(model, pattern, design, config == "stabilized", impulse, direction, phase)
+                    rec = pushed_walk(model, pattern, design, config, impulse, direction, phase)
                     falls += rec.fell
                     print(f"{config:10s} {direction:8s} {impulse:4.1f} N s phase {phase:.2f}: "
                           f"{'FELL' if rec.fell else 'up  '} max tilt {np.degrees(rec.tilt.max()):5.1f} deg", flush=True)

@@ -20,6 +20,7 @@ support polygon (the sole rectangles of the feet in contact).
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -193,7 +194,7 @@ class StabilizedReference:
 def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float = 1000.0, extra_time: float = 0.5,
                   min_base_height: float = 0.18, record_every: int = 1, gui: bool = False, gain_scale: float = 1.0, implicit: bool = False,
                   controller=None, control_period: float = 0.01, servo=None, outer_loop=None, stabilizer=None,
-                  pushes=()) -> WalkRecord:
+                  pushes=(), stepper=None) -> WalkRecord:
     """Run ``pattern`` (a walking.WalkingPattern) closed-loop; stop early on a fall.
 
     With ``controller`` (an object with urts_control's JointTrackingController.step signature) the
@@ -203,6 +204,8 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
     ``implicit=True``, and their targets are the reference plus the outer loop's correction. With
     ``stabilizer`` (a StabilizedReference) the position servos' reference is first stabilized every
     ``control_period`` (the joint shift held over the period). ``pushes`` are Push impulses on the pelvis.
+    With ``stepper`` (a step_adjustment.StepAdjuster over ``pattern``, with ``stabilizer``) the walk played is
+    the stepper's: each control period it may move a landing, and the walk goes on with its new pattern.
     """
     client = pb.connect(pb.GUI if gui else pb.DIRECT)
     try:
@@ -221,15 +224,17 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
         kp, kd = gain_scale * np.tile(KP, 2), gain_scale * np.tile(KD, 2)
         effort = np.array(robot.joint_effort * 2)
         dt = 1.0 / physics_hz
-        steps = int((pattern.duration + extra_time) / dt)
         per_control = max(1, int(round(control_period * physics_hz)))
         tau = np.zeros(n)
         rec = {k: [] for k in ("t", "base", "tilt", "zmp", "contact", "inside", "margin", "qerr")}
         fell = False
         stabilizing = np.zeros(n)
         last_zmp = None
-        for i in range(steps):
-            t = pattern.t[0] + i * dt
+        t0 = pattern.t[0]
+        for i in itertools.count():
+            t = t0 + i * dt
+            if t > pattern.t[-1] + extra_time:
+                break
             q_ref, qd_ref = _hermite(pattern, min(t, pattern.t[-1]))
             states = pb.getJointStates(body, joints, physicsClientId=client)
             q = np.array([s[0] for s in states])
@@ -238,6 +243,11 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
                 if i % per_control == 0:
                     pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
                     stabilizing = stabilizer.targets(q_ref, q, orn, pos, last_zmp) - q_ref
+                    if stepper is not None:
+                        adjusted = stepper.update(t, stabilizer.outputs[-1], pb.getEulerFromQuaternion(orn)[2])
+                        if adjusted is not None:
+                            pattern = adjusted
+                            q_ref, qd_ref = _hermite(pattern, min(t, pattern.t[-1]))
                 q_ref = q_ref + stabilizing
             for push in pushes:
                 if push.t <= t < push.t + push.duration:

@@ -17,13 +17,17 @@ last double support that brings the ZMP back between the feet, and standing.
   higher one) and the landing position, with zero velocity and acceleration
   at both ends so q'' is continuous across touch-down. Orientation: the yaw
   blends between the two footholds' yaws and the tilt follows the ground
-  gradient under the foot.
+  gradient under the foot. A landing moved during the swing (step
+  adjustment, step_adjustment.py) keeps that spline to the planned foothold
+  and adds the move through ``smoothstep5`` from the moment it was decided
+  to the landing, so the ankle's path, velocity and acceleration stay
+  continuous.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import List
+from typing import List, Optional
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -64,7 +68,11 @@ def smoothstep5(tau):
 
 @dataclass(frozen=True)
 class Step:
-    """One step: double support [t_start, t_lift), swing [t_lift, t_land)."""
+    """One step: double support [t_start, t_lift), swing [t_lift, t_land).
+
+    ``planned_to`` and ``moved_at``: set when the landing was moved during the swing (at ``moved_at``) from
+    ``planned_to`` to ``swing_to``.
+    """
 
     t_start: float
     t_lift: float
@@ -72,6 +80,13 @@ class Step:
     swing_from: Foothold
     swing_to: Foothold
     stance: Foothold
+    planned_to: Optional[Foothold] = None
+    moved_at: float = 0.0
+
+    @property
+    def aimed_at(self) -> Foothold:
+        """The foothold the swing spline is drawn to (the planned one, if the landing was moved)."""
+        return self.swing_to if self.planned_to is None else self.planned_to
 
 
 @dataclass(frozen=True)
@@ -181,11 +196,14 @@ def sample_gait(timeline: Timeline, t: np.ndarray, robot: BipedParams, gait: Gai
         hold(in_step, stance, step.stance)
         hold(ds, swing, step.swing_from)
         if ss.any():
-            a0, a1 = ankle_of(step.swing_from, robot), ankle_of(step.swing_to, robot)
+            a0, a1 = ankle_of(step.swing_from, robot), ankle_of(step.aimed_at, robot)
             apex = 0.5 * (a0 + a1)
             apex[2] = max(a0[2], a1[2]) + gait.step_height
             tau = (t[ss] - step.t_lift) / (step.t_land - step.t_lift)
             ankle[swing][ss] = _swing_basis()(tau) @ np.vstack([a0, apex, a1])
+            if step.planned_to is not None:
+                moving = smoothstep5((t[ss] - step.moved_at) / (step.t_land - step.moved_at))[:, None]
+                ankle[swing][ss] += moving * (ankle_of(step.swing_to, robot) - a1)
             dyaw = float(wrap_angle(step.swing_to.yaw - step.swing_from.yaw))
             yaw[swing][ss] = step.swing_from.yaw + dyaw * smoothstep5(tau)
         zmp_prev = target

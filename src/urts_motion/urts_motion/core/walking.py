@@ -30,7 +30,7 @@ Decisions beyond the paper, each for a reason:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import List, Optional
 
 import numpy as np
@@ -419,3 +419,51 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
         footholds = new
     t = _times(t_splice, timeline.duration, p.dt)
     return _pattern_from(model, path, footholds, timeline, t, pattern.lipm.state(k_r), keep=pattern, k_keep=k_r)
+
+
+def move_landing(model: WalkingModel, pattern: WalkingPattern, t_move: float, landing: Foothold,
+                 carried=(0.0, 0.0)) -> WalkingPattern:
+    """``pattern`` with the step in swing at ``t_move`` landing on ``landing`` instead (step adjustment).
+
+    The swing foot moves over from ``t_move`` to its landing (gait.Step.planned_to); every later foothold moves
+    by ``carried`` (xy, m), the timing stays. A push back that costs the walk ground carries the move along the
+    rest of it, since no later step is long enough to catch up; sideways a carry of zero sends the next step back
+    to the path. (Replanning the footholds from the moved foot would start them from standing: a half step that
+    breaks the rhythm.) The tracker resumes at the splice as in replan_walk, so the reference stays continuous.
+    Raises ``ValueError`` when no step is in swing at ``t_move`` or its landing was moved already.
+    """
+    k = pattern.index_at(t_move)
+    steps = pattern.timeline.steps
+    i = int(pattern.gait.step_index[k])
+    t_splice = float(pattern.t[k])
+    if not (0 <= i < len(steps) and steps[i].t_lift <= t_splice < steps[i].t_land):
+        raise ValueError(f"no step is in swing at t = {t_move:.3f} s")
+    if steps[i].planned_to is not None:
+        raise ValueError(f"the landing of step {i} was moved already")
+    shift = np.asarray(carried, float)
+    footholds = list(pattern.footholds[: i + 2]) + [landing] + [
+        make_foothold(f.side, f.position[:2] + shift, f.yaw, f.path_s, model.ground) for f in pattern.footholds[i + 3:]]
+    moved = [replace(steps[i], planned_to=steps[i].swing_to, moved_at=t_splice)] + list(steps[i + 1:])
+    timeline = replace(pattern.timeline, steps=list(steps[:i]) + _stepped_onto(moved, footholds, i))
+    t = _times(t_splice, timeline.duration, model.params.dt)
+    return _pattern_from(model, pattern.path, footholds, timeline, t, pattern.lipm.state(k), keep=pattern, k_keep=k)
+
+
+def _stepped_onto(steps, footholds: List[Foothold], first: int) -> list:
+    """``steps`` (the timeline's from index ``first`` on) re-pointed at ``footholds`` (the pattern's list: the two
+    start feet, then step j's landing at j + 2): each step's landing, stance and swing foot are the footholds
+    placed last before it, the times kept."""
+    placed = {}
+    for foot in footholds[: first + 2]:
+        placed[foot.side] = foot
+    out = []
+    for j, step in enumerate(steps, start=first):
+        target = footholds[j + 2]
+        out.append(replace(step, swing_from=placed[target.side], swing_to=target,
+                           stance=placed[_other_side(target.side)]))
+        placed[target.side] = target
+    return out
+
+
+def _other_side(side: str) -> str:
+    return "right" if side == "left" else "left"
