@@ -8,6 +8,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_SCENARIO = ROOT / "src" / "urts_bringup" / "scenarios" / "default.yaml"
+#: 8 m x 8 m, two victims: completes in about 45 sim s
+SHORT_SCENARIO = DEFAULT_SCENARIO.parent / "short.yaml"
 
 
 def free_domain_id(attempt: int = 0) -> int:
@@ -137,3 +139,17 @@ def pid_alive(pid: int) -> bool:
             return f.read().split()[2] != "Z"
     except FileNotFoundError:
         return False
+
+
+def check_recording_readable(path, label, expect_messages: bool):
+    """The recording of an interrupted run opens in the rosbags reader and every message in it decodes; it holds
+    messages once the sim has run (a stop before its first period may leave it empty)."""
+    from rosbags.highlevel import AnyReader
+
+    assert path.exists(), f"{label}: no run.mcap"
+    count = 0
+    with AnyReader([path]) as reader:
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            count += 1
+    assert count > 0 or not expect_messages, f"{label}: run.mcap holds no message"

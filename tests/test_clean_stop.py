@@ -8,9 +8,8 @@ import time
 
 import pytest
 
-from support import DEFAULT_SCENARIO, child_pids, launcher_cmd, pid_alive
+from support import SHORT_SCENARIO, check_recording_readable, child_pids, launcher_cmd, pid_alive
 
-SHORT_SCENARIO = DEFAULT_SCENARIO.parent / "short.yaml"
 RUNS = 10
 #: Wall seconds after the start at which a run is stopped: from the nodes starting up to the mission running.
 STOP_AFTER = (1.0, 14.0)
@@ -45,17 +44,3 @@ def test_a_signal_at_a_random_moment_stops_everything_cleanly(ros_env, tmp_path,
     assert pids and not [p for p in pids if pid_alive(p)], f"{label}: orphan child processes"
     sim_time = json.loads((out_dir / "summary.json").read_text())["sim_time_s"]
     check_recording_readable(out_dir / "run.mcap", label, expect_messages=sim_time > 0)
-
-
-def check_recording_readable(path, label, expect_messages: bool):
-    """The recording of an interrupted run opens in the rosbags reader and every message in it decodes; it holds
-    messages once the sim has run (a stop before its first period may leave it empty)."""
-    from rosbags.highlevel import AnyReader
-
-    assert path.exists(), f"{label}: no run.mcap"
-    count = 0
-    with AnyReader([path]) as reader:
-        for connection, _, raw in reader.messages():
-            reader.deserialize(raw, connection.msgtype)
-            count += 1
-    assert count > 0 or not expect_messages, f"{label}: run.mcap holds no message"

@@ -152,7 +152,7 @@ def check_rosbags_reads(path, counts):
     assert mission is not None and mission.agents == AGENTS
 
 
-def test_a_required_child_dying_stops_the_rest_and_names_it(ros_env):
+def test_a_child_dying_under_the_shutdown_policy_stops_the_rest_and_names_it(ros_env):
     import os
     import re
 
@@ -175,5 +175,6 @@ def test_a_required_child_dying_stops_the_rest_and_names_it(ros_env):
             launcher.wait()
     out = "".join(lines) + rest
     assert launcher.returncode == 1, out
-    assert "required node /team_1/biped_3/behavior killed by SIGKILL" in out, out
+    assert re.search(r"/team_1/biped_3/behavior \(pid \d+\) killed by SIGKILL at [\d.]+ sim s: stopping the run "
+                     r"\(policy shutdown\)", out), out
     assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"

@@ -8,9 +8,7 @@ checked by the launcher's duration test (test_launcher_run.check_recording).
 import json
 import subprocess
 
-from support import ROOT, child_pids, launcher_cmd, pid_alive
-
-SHORT_SCENARIO = ROOT / "src" / "urts_bringup" / "scenarios" / "short.yaml"
+from support import SHORT_SCENARIO, child_pids, launcher_cmd, pid_alive
 
 
 def test_the_short_mission_completes_with_every_victim_served_and_no_fall(ros_env, tmp_path):

@@ -60,7 +60,7 @@ def test_the_launch_plan_starts_the_recorder_first_on_wall_time_and_only_when_re
     scenario = load_scenario(DEFAULT_SCENARIO)
     nodes, _ = plan_nodes(scenario, DEFAULT_SCENARIO, "/tmp/run.mcap", "/clock,/map")
     first = nodes[0]
-    assert first.name == RECORDER and not first.required
+    assert first.name == RECORDER
     assert first.params == {"output": "/tmp/run.mcap", "use_sim_time": False, "topics": "/clock,/map"}
     assert "use_sim_time:=false" in first.ros_args()
     assert RECORDER not in [n.name for n in plan_nodes(scenario, DEFAULT_SCENARIO)[0]]

@@ -6,10 +6,16 @@ can finish it, or at the duration (``mission_end``). Each run writes
 summary.json, report.json, mission.png, run.mcap and report.html (from the
 recording, ``urts_bringup.report``) to its --out folder.
 
+A child that dies during the run is noticed within a tenth of a second
+(the supervision loop polls every child each pass) and handled by its node's
+crash policy (``urts_bringup.crash_policy``, ``--on-crash``): started again
+with the same arguments, the run stopped, or the run going on without it.
+
 Exit codes: 0 the mission completed; 3 it did not (the duration ran out
 first, or no agent could finish it; summary.json says which);
-2 a bad scenario or bad arguments (nothing started); 1 a required child died;
-130 / 143 interrupted by SIGINT / SIGTERM.
+2 a bad scenario or bad arguments (nothing started); 1 a child died and its
+policy (or its respawn limit) stopped the run; 130 / 143 interrupted by
+SIGINT / SIGTERM.
 """
 from __future__ import annotations
 
@@ -22,6 +28,7 @@ import time
 from pathlib import Path
 from typing import List, Optional
 
+from urts_bringup.crash_policy import CONTINUE, DEFAULT_POLICIES, RESPAWN, after_exit, parse_override, policies_for
 from urts_bringup.mission_end import mission_end
 from urts_bringup.node_plan import RECORDER, plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
@@ -92,7 +99,16 @@ def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
                         help="nice increment of the nodes no lockstep period waits for (recorder, viewer, behaviour, "
                              f"path planners, task allocator) and of the launcher itself; 0: none (default: "
                              f"{BACKGROUND_NICENESS})")
+    parser.add_argument("--on-crash", action="append", default=[], metavar="NODE=POLICY",
+                        help="what to do when NODE dies: respawn:N (start it again, at most N times), shutdown (stop "
+                             "the run) or continue (go on without it). NODE: a node name, for every agent's (e.g. "
+                             "controller), or one node's label (/team_1/biped_2/controller); repeatable, a later one "
+                             "wins. Defaults: " + ", ".join(f"{n}={p}" for n, p in DEFAULT_POLICIES.items()))
     args = parser.parse_args(argv)
+    try:
+        args.on_crash = [parse_override(text) for text in args.on_crash]
+    except ValueError as exc:
+        parser.error(f"--on-crash: {exc}")
     if not 0 <= args.background_niceness <= 19:
         parser.error(f"--background-niceness must be in 0..19, got {args.background_niceness}")
     if args.duration is not None and not args.duration > 0:
@@ -148,11 +164,15 @@ def main(argv: Optional[List[str]] = None) -> int:
 
     env = child_env(args.domain_id)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
-    record_to = None
-    if not args.no_record:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        record_to = str((out_dir / RECORDING_FILE).resolve())
+    record_to = None if args.no_record else str((out_dir / RECORDING_FILE).resolve())
     nodes, missing = plan_nodes(scenario, path, record_to, args.record_topics)
+    try:
+        policies = policies_for(((spec.name, spec.label) for spec in nodes), args.on_crash)
+    except ValueError as exc:
+        print(f"urts run: {exc}; nothing started", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    if record_to:
+        out_dir.mkdir(parents=True, exist_ok=True)
     console = Console()
     agents = scenario.agents()
     console.line(f"[launcher] scenario {scenario.name!r} ({path}): {len(scenario.teams)} team(s), "
@@ -174,13 +194,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     supervisor = Supervisor(env, console.line)
     wall0 = time.monotonic()
     code = 0
+    crashes: List[str] = []  # one line per child that died during the run, for summary.json
     try:
         for spec in nodes:
             niceness = 0 if spec.on_lockstep_path else args.background_niceness
-            child = supervisor.start(spec.label, python_argv(spec.module, spec.ros_args()), spec.required, niceness)
-            console.line(f"[launcher] started {spec.label} (pid {child.pid})")
+            child = supervisor.start(spec.label, python_argv(spec.module, spec.ros_args()), policies[spec.label],
+                                     niceness)
+            console.line(f"[launcher] started {spec.label} (pid {child.pid}), on crash: {child.policy}")
         os.nice(args.background_niceness)
-        code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0)
+        code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes)
         monitor.drain(MONITOR_DRAIN_S)
     finally:
         console.clear()
@@ -189,14 +211,14 @@ def main(argv: Optional[List[str]] = None) -> int:
             console.line(f"[launcher] {line}")
         progress = monitor.progress
         wall = time.monotonic() - wall0
-        console.line(summary(scenario, progress, monitor.recording, wall, stop_reason["end"]))
+        console.line(summary(scenario, progress, monitor.recording, wall, stop_reason["end"], crashes))
         written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission,
-                               stop_reason["end"])
+                               stop_reason["end"], crashes)
         if record_to and Path(record_to).exists():
             if stop_reason["signal"] is None:
                 console.line("[launcher] building report.html and summary.json from run.mcap ...")
                 written += build_report(out_dir, scenario, {"exit_code": code, "end_reason": stop_reason["end"],
-                                                            "wall_time_s": round(wall, 3)})
+                                                            "wall_time_s": round(wall, 3), "crashes": crashes})
             else:  # interrupted: out at once (reading the recording takes seconds)
                 console.line(f"[launcher] interrupted: report.html not built; ./urts report {out_dir} builds it")
             written.append(Path(record_to))
@@ -205,7 +227,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     return code
 
 
-def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0) -> int:
+def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes: List[str]) -> int:
     last_report = 0.0
     while True:
         monitor.spin_once(0.1)
@@ -215,11 +237,11 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
             stop_reason["end"] = f"{name} received"
             console.line(f"[launcher] {name} received, stopping every node")
             return 128 + stop_reason["signal"]
-        dead = supervisor.first_exited()
-        if dead is not None:
-            stop_reason["end"] = f"required node {dead.label} {exit_description(dead.poll())}"
-            console.line(f"[launcher] {stop_reason['end']}; stopping the rest")
-            return 1
+        for dead in supervisor.exited():
+            fatal = apply_crash_policy(supervisor, dead, console, progress.sim_time, crashes)
+            if fatal:
+                stop_reason["end"] = fatal
+                return 1
         end = mission_end(progress.mission, progress.sim_time, duration)
         if end is not None:
             stop_reason["end"] = end.reason
@@ -241,7 +263,25 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
             console.line(f"[launcher] {status}")
 
 
-def summary(scenario, progress, recording, wall: float, end_reason: str) -> str:
+def apply_crash_policy(supervisor, child, console, sim_time: float, crashes: List[str]) -> Optional[str]:
+    """Log ``child``'s death and apply its policy; the run's end reason when the run must stop, else None."""
+    death = f"{child.label} (pid {child.pid}) {exit_description(child.poll())}"
+    action, why = after_exit(child.policy, child.poll(), child.respawns)
+    crashes.append(f"{sim_time:.2f} sim s: {death}: {action} ({why})")
+    if action == RESPAWN:
+        console.line(f"[launcher] {death} at {sim_time:.2f} sim s: starting it again ({why})")
+        supervisor.respawn(child)
+        console.line(f"[launcher] started {child.label} (pid {child.pid}) again, respawn {child.respawns}")
+        return None
+    if action == CONTINUE:
+        child.gone = True
+        console.line(f"[launcher] {death} at {sim_time:.2f} sim s: the run goes on without it ({why})")
+        return None
+    console.line(f"[launcher] {death} at {sim_time:.2f} sim s: stopping the run ({why})")
+    return f"{death} ({why})"
+
+
+def summary(scenario, progress, recording, wall: float, end_reason: str, crashes: List[str]) -> str:
     mission = progress.mission
     found, served = recording.found_by_victim, recording.served_by_victim
     victims = ", ".join(f"{v.id} " + (f"found {found[v.id]['t']:.1f} s" if v.id in found else "not found")
@@ -250,6 +290,7 @@ def summary(scenario, progress, recording, wall: float, end_reason: str) -> str:
              f"(real-time factor {progress.real_time_factor():.2f}x)",
              f"[launcher]   victims: {len(found)}/{len(scenario.victims)} found, {len(served)} served ({victims})",
              f"[launcher]   falls {recording.falls}, lockstep misses {recording.lockstep_misses}"]
+    lines += [f"[launcher]   crash: {line}" for line in crashes]
     if mission is not None:
         lines.append(f"[launcher]   area seen {100 * mission.coverage:.1f}%; tasks: {mission.tasks_done} done, "
                      f"{mission.tasks_active} active, {mission.tasks_pending} pending")

@@ -28,7 +28,6 @@ class NodeSpec:
     module: str         # Python module with main()
     namespace: str      # "" for global nodes
     params: Dict[str, object] = field(default_factory=dict)
-    required: bool = True
 
     @property
     def on_lockstep_path(self) -> bool:
@@ -65,14 +64,14 @@ def plan_nodes(scenario: Scenario, scenario_file: str, record_to: Optional[str] 
                record_topics: str = "") -> Tuple[List[NodeSpec], List[str]]:
     """(nodes to start, labels of nodes whose code does not exist yet). With ``record_to`` (an MCAP path) a
     recorder comes first, so that it is subscribed before the sim's first period; it runs on wall time (its
-    discovery timer must tick while the sim holds t_0) and is not required (a run goes on without it)."""
+    discovery timer must tick while the sim holds t_0)."""
     common = {"scenario_file": scenario_file}
     recording = {"output": record_to, "use_sim_time": False, **({"topics": record_topics} if record_topics else {})}
-    recorder = [NodeSpec(RECORDER, "urts_bringup.recorder_node", "", recording, required=False)]
+    recorder = [NodeSpec(RECORDER, "urts_bringup.recorder_node", "", recording)]
     want: List[NodeSpec] = (recorder if record_to else []) + [
         NodeSpec("sim_bridge", "urts_sim_bridge.node", "", dict(common)),
-                            NodeSpec("task_allocator", "urts_planning.task_allocator_node", "", dict(common)),
-        NodeSpec("viewer", "urts_bringup.viewer_node", "", dict(common), required=False)]
+        NodeSpec("task_allocator", "urts_planning.task_allocator_node", "", dict(common)),
+        NodeSpec("viewer", "urts_bringup.viewer_node", "", dict(common))]
     for agent in scenario.agents():
         ns = agent.namespace
         if agent.kind == "biped":
@@ -87,6 +86,6 @@ def plan_nodes(scenario: Scenario, scenario_file: str, record_to: Optional[str] 
     have = [n for n in want if module_available(n.module)]
     missing = [n.label for n in want if n not in have]
     controllers = any(n.name == "controller" for n in have)
-    nodes = [NodeSpec(n.name, n.module, n.namespace, {**n.params, "lockstep": controllers}, n.required)
+    nodes = [NodeSpec(n.name, n.module, n.namespace, {**n.params, "lockstep": controllers})
              if n.name == "sim_bridge" else n for n in have]
     return nodes, missing

@@ -1,4 +1,4 @@
-"""Child-process supervision: start, prefix output, stop in escalating steps, never orphan.
+"""Child-process supervision: start, prefix output, start again (a respawn), stop in escalating steps, never orphan.
 
 Each child gets its own process group (so the launcher decides the order of
 shutdown and a terminal Ctrl-C does not race it) and PR_SET_PDEATHSIG, so the
@@ -16,12 +16,16 @@ import time
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Sequence
 
+from urts_bringup.crash_policy import SHUTDOWN, CrashPolicy
+
 _PR_SET_PDEATHSIG = 1
 #: (signal, seconds to wait for exit after sending it)
 STOP_STEPS = ((signal.SIGINT, 2.0), (signal.SIGTERM, 1.5), (signal.SIGKILL, 1.0))
 #: The same for the children stopped last (the recorder finishing its file): a loaded run's recorder took
 #: more than 3.5 s to exit after SIGINT and was killed.
 LAST_STOP_STEPS = ((signal.SIGINT, 10.0), (signal.SIGTERM, 1.5), (signal.SIGKILL, 1.0))
+#: Wall seconds a respawn waits for the dead child's last output lines (its pipe closes as it dies).
+RESPAWN_OUTPUT_WAIT_S = 0.5
 
 
 def _die_with_parent() -> None:
@@ -41,9 +45,13 @@ def _child_setup(niceness: int) -> Callable[[], None]:
 class Child:
     label: str
     argv: List[str]
-    required: bool
+    policy: CrashPolicy
+    niceness: int = 0
     proc: Optional[subprocess.Popen] = None
     reader: Optional[threading.Thread] = None
+    respawns: int = 0
+    #: Exited, and the run goes on without it (policy continue).
+    gone: bool = False
 
     @property
     def pid(self) -> int:
@@ -61,30 +69,39 @@ class Supervisor:
         self.emit = emit
         self.children: List[Child] = []
 
-    def start(self, label: str, argv: List[str], required: bool = True, niceness: int = 0) -> Child:
-        """Start a child; ``niceness`` is added to its nice value (a lower CPU priority)."""
-        child = Child(label=label, argv=argv, required=required)
-        child.proc = subprocess.Popen(argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True,
-                                      preexec_fn=_child_setup(niceness), bufsize=1, text=True, errors="replace")
-        child.reader = threading.Thread(target=self._pump, args=(child,), daemon=True)
-        child.reader.start()
+    def start(self, label: str, argv: List[str], policy: CrashPolicy = CrashPolicy(SHUTDOWN),
+              niceness: int = 0) -> Child:
+        """Start a child; ``niceness`` is added to its nice value (a lower CPU priority), ``policy`` says what the
+        launcher does when it dies (urts_bringup.crash_policy)."""
+        child = Child(label=label, argv=argv, policy=policy, niceness=niceness)
+        self._spawn(child)
         self.children.append(child)
         return child
 
-    def _pump(self, child: Child) -> None:
-        for line in child.proc.stdout:
+    def respawn(self, child: Child) -> None:
+        """Start ``child`` again, with the same arguments and niceness, once the dead one's last lines are out."""
+        child.reader.join(timeout=RESPAWN_OUTPUT_WAIT_S)
+        child.respawns += 1
+        self._spawn(child)
+
+    def _spawn(self, child: Child) -> None:
+        child.proc = subprocess.Popen(child.argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                      stdin=subprocess.DEVNULL, start_new_session=True,
+                                      preexec_fn=_child_setup(child.niceness), bufsize=1, text=True,
+                                      errors="replace")
+        child.reader = threading.Thread(target=self._pump, args=(child.label, child.proc), daemon=True)
+        child.reader.start()
+
+    def _pump(self, label: str, proc: subprocess.Popen) -> None:
+        for line in proc.stdout:
             line = line.rstrip("\n")
             if _is_noise(line):
                 continue
-            self.emit(f"[{child.label}] {line}")
+            self.emit(f"[{label}] {line}")
 
-    def first_exited(self) -> Optional[Child]:
-        """A required child that has exited, if any."""
-        for child in self.children:
-            if child.required and child.poll() is not None:
-                return child
-        return None
+    def exited(self) -> List[Child]:
+        """The children that have exited and are neither respawned nor gone yet."""
+        return [child for child in self.children if not child.gone and child.poll() is not None]
 
     def stop_all(self, last: Sequence[str] = ()) -> List[str]:
         """SIGINT, then SIGTERM, then SIGKILL each child's process group; return what each step did. The

@@ -316,7 +316,7 @@ window.addEventListener("load", () => {{
 
 def build_report(run_dir: Path, scenario, info: dict) -> List[Path]:
     """report.html and summary.json of the run in ``run_dir`` from its run.mcap; ``info``: exit_code,
-    end_reason, wall_time_s as the launcher knew them (the recording has no wall time)."""
+    end_reason, wall_time_s and crashes as the launcher knew them (the recording has no wall time)."""
     from urts_common.robots import BipedParams
 
     messages = read_recording(run_dir / "run.mcap", _wanted)
@@ -325,7 +325,7 @@ def build_report(run_dir: Path, scenario, info: dict) -> List[Path]:
     mission = messages.get(topics.MISSION, [None])[-1]
     sim_time = max((stamp_seconds(m) for m in messages.get(f"{agents[0]}/{topics.ODOM}", [])), default=0.0)
     summary = summary_dict(scenario, recording, sim_time, info.get("wall_time_s", 0.0), info.get("exit_code", 0),
-                           info.get("end_reason", ""), mission)
+                           info.get("end_reason", ""), mission, info.get("crashes", ()))
     figures = {
         "Map: area seen, tracks, planned soles, victims": map_figure(scenario, recording, messages),
         "Reference and actual, tracking error": tracking_figure(scenario, messages),

@@ -15,7 +15,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -120,7 +120,8 @@ def _finite_or_none(values):
     return values if all(math.isfinite(v) for v in values) else None
 
 
-def report_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, mission=None) -> dict:
+def report_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, mission=None,
+                crashes: Sequence[str] = ()) -> dict:
     agents = {}
     for spec in scenario.agents():
         track = recording.tracks.get(spec.namespace, [])
@@ -139,6 +140,7 @@ def report_dict(scenario, recording: Recording, sim_time: float, wall: float, ex
         "scenario": scenario.name,
         "scenario_file": scenario.path,
         "exit_code": exit_code,
+        "crashes": list(crashes),  # ./urts report puts them in summary.json again
         "sim_time_s": round(sim_time, 3),
         "wall_time_s": round(wall, 3),
         "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
@@ -154,8 +156,9 @@ def report_dict(scenario, recording: Recording, sim_time: float, wall: float, ex
 
 
 def summary_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, end_reason: str,
-                 mission=None) -> dict:
-    """The mission's figures (``summary.json``); ``mission`` is the last /mission (MissionStatus) or None."""
+                 mission=None, crashes: Sequence[str] = ()) -> dict:
+    """The mission's figures (``summary.json``); ``mission`` is the last /mission (MissionStatus) or None,
+    ``crashes`` the launcher's line for each child that died during the run and what it did about it."""
     found, served = recording.found_by_victim, recording.served_by_victim
     victims = [{"id": v.id, "position": list(v.position),
                 "found_s": round(found[v.id]["t"], 3) if v.id in found else None,
@@ -174,6 +177,7 @@ def summary_dict(scenario, recording: Recording, sim_time: float, wall: float, e
         "victims": victims,
         "falls": recording.falls,
         "lockstep_misses": recording.lockstep_misses,
+        "crashes": list(crashes),
         "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
         "sim_time_s": round(sim_time, 3),
         "wall_time_s": round(wall, 3),
@@ -243,13 +247,14 @@ def plot_mission(scenario, recording: Recording, path, footsteps=None) -> None:
 
 
 def write_report(out_dir: Path, scenario, recording: Recording, sim_time: float, wall: float, exit_code: int,
-                 mission=None, end_reason: str = "") -> List[Path]:
+                 mission=None, end_reason: str = "", crashes: Sequence[str] = ()) -> List[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     summary_path = out_dir / "summary.json"
     summary_path.write_text(json.dumps(summary_dict(scenario, recording, sim_time, wall, exit_code, end_reason,
-                                                    mission), indent=2))
+                                                    mission, crashes), indent=2))
     report_path = out_dir / "report.json"
-    report_path.write_text(json.dumps(report_dict(scenario, recording, sim_time, wall, exit_code, mission), indent=2))
+    report_path.write_text(json.dumps(report_dict(scenario, recording, sim_time, wall, exit_code, mission, crashes),
+                                      indent=2))
     plot_path = out_dir / "mission.png"
     plot_mission(scenario, recording, plot_path)
     return [summary_path, report_path, plot_path]

@@ -8,7 +8,9 @@ goal, on a map change that blocks the remaining path, when a biped of
 higher priority (smaller namespace) is predicted to come within
 ``min_separation`` within ``horizon`` seconds, or on request. Every
 outcome is reported on /diagnostics with its PlanError code; a failure
-publishes an empty plan (stop) and is retried every ``check_period``.
+publishes an empty plan (stop) and is retried every ``check_period``. Before
+the first map and odometry it only reports: a planner that the launcher
+respawned mid-run takes its task (latched) again and plans once it can.
 """
 from __future__ import annotations
 
@@ -163,10 +165,10 @@ class PathPlannerNode(Node):
         if not len(self.targets) or self.next_target >= len(self.targets):
             return
         if self.planner is None:
-            self._fail(PlanError.NO_MAP, "no map received yet", reason)
+            self._not_ready(PlanError.NO_MAP, "no map received yet", reason)
             return
         if self.position is None:
-            self._fail(PlanError.TF_ERROR, "no odometry yet: the start pose is unknown", reason)
+            self._not_ready(PlanError.TF_ERROR, "no odometry yet: the start pose is unknown", reason)
             return
         result = self.planner.plan_route(self.position, self.targets[self.next_target:])
         if not result.ok:
@@ -186,6 +188,12 @@ class PathPlannerNode(Node):
         self._publish_path(path)
         note = "holding short of another agent" if self.holding else result.message
         self._report(PlanError.NONE, f"{reason.name}: {note}, {len(path)} poses, {result.planning_time * 1e3:.1f} ms")
+
+    def _not_ready(self, error: PlanError, message: str, reason: ReplanReason) -> None:
+        """Before its first map or odometry (its start, or a respawn by the launcher mid-run) the planner reports
+        and waits: an empty plan would stop an agent that still follows a good plan of the planner it replaces.
+        The map's arrival or the timer plans once both are in."""
+        self._report(error, f"{reason.name}: {message}; planning once it is in")
 
     def _fail(self, error: PlanError, message: str, reason: ReplanReason) -> None:
         self.log.record(self._now(), reason)

@@ -17,7 +17,14 @@ Lockstep (``lockstep: true``): physics steps only once every agent's
 scenario expires; then the late agents' last commands are held and each
 miss is counted (core.lockstep). The first period waits up to
 ``startup_timeout`` for every controller (they synthesise gains at start-up),
-re-publishing t_0 so that a controller that joins late still gets it.
+re-publishing t_0 so that a controller that joins late still gets it. Later
+in the run, a node that subscribes to an agent's ``measurement`` or ``odom``
+(a controller or motion planner the launcher has respawned) gets the period
+in progress published again every half second while that agent's answer is
+missing, until it answers, instead of at the next period after the watchdog.
+Until then each period waits the watchdog and holds that agent's last command
+(counted as misses): with the scenario's watchdog of seconds, the world all
+but waits for a controller or motion planner that is being started again.
 ``paused: true`` (a dynamic parameter, like Gazebo's pause) holds the world
 before its next physics step, t_k published and answered, until it is set
 false (``ros2 param set /sim_bridge paused false``): a test or a user
@@ -42,6 +49,7 @@ from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -64,8 +72,9 @@ DIAGNOSTICS_PERIOD_S = 1.0
 #: (wall s): an executor pass costs as much as publishing a whole period.
 FREE_RUN_SPIN_PERIOD_S = 0.005
 _CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
-#: While waiting for the first commands, t_0 is published again this often (wall s).
-STARTUP_REPUBLISH_PERIOD_S = 0.5
+#: While waiting for the first commands, t_0 is published again this often (wall s); so is a later period while it
+#: waits for an agent whose lockstep streams got a new subscriber (a respawned controller or motion planner).
+REPUBLISH_PERIOD_S = 0.5
 #: Sim s between footprint observations for /coverage (a UAV at 3 m/s moves 0.75 m of its 5.8 m wide footprint)
 COVERAGE_OBSERVE_PERIOD_S = 0.25
 #: Sim s between /coverage grids (40 kB for the default 20 m x 20 m map at 0.1 m)
@@ -136,14 +145,18 @@ class SimBridge(Node):
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.odom_pubs, self.throttled_odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}, {}
         self.throttled_odom_steps = self._steps(topics.ODOM_THROTTLED_PERIOD_S)
+        #: Agents whose lockstep streams got a new subscriber and which have not answered a period since.
+        self.rejoining = set()
         for ns, agent in self.world.agents.items():
             # odom and contact are reliable (best-effort readers still match): a biped controller's balance
             # stabilizer answers t_k only once it has both of t_k
-            self.odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM}", qos["lockstep"])
+            self.odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM}", qos["lockstep"],
+                                                       event_callbacks=self._watch_joins(ns))
             self.throttled_odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM_THROTTLED}",
                                                                  qos["sensor"])
             kind = Odometry if agent.is_uav else JointState
-            self.measurement_pubs[ns] = self.create_publisher(kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"])
+            self.measurement_pubs[ns] = self.create_publisher(kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"],
+                                                              event_callbacks=self._watch_joins(ns))
             if not agent.is_uav:
                 self.contact_pubs[ns] = self.create_publisher(ContactState, f"{ns}/{topics.CONTACT}", qos["lockstep"])
             self.create_subscription(
@@ -161,6 +174,12 @@ class SimBridge(Node):
     def _steps(self, seconds: float) -> int:
         """Control periods in ``seconds`` of sim time (at least one)."""
         return max(1, round(seconds * 1e9 / self.period_ns))
+
+    def _watch_joins(self, ns: str) -> PublisherEventCallbacks:
+        def matched(status) -> None:
+            if status.current_count_change > 0:
+                self.rejoining.add(ns)
+        return PublisherEventCallbacks(matched=matched)
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         for parameter in parameters:
@@ -329,12 +348,18 @@ class SimBridge(Node):
                 while not self.lockstep.ready(time.monotonic()) and rclpy.ok(context=self.context):
                     executor.spin_once(timeout_sec=0.01)
                     self._maybe_publish_diagnostics(time.monotonic())
-                    if self.lockstep.starting and time.monotonic() - last_publish >= STARTUP_REPUBLISH_PERIOD_S:
+                    waiting = self.lockstep.missing() if self.lockstep.starting else \
+                        sorted(self.rejoining.intersection(self.lockstep.missing()))
+                    if waiting and time.monotonic() - last_publish >= REPUBLISH_PERIOD_S:
+                        # a node that has just subscribed, or one whose first answer needs another node's reply to
+                        # this period (a biped controller's reference), gets it again until the agent answers
                         self._publish_period(stamp_ns)
                         last_publish = time.monotonic()
-                        self.get_logger().info(f"waiting for the first command from {', '.join(self.lockstep.missing())}",
-                                               throttle_duration_sec=10.0)
+                        self.get_logger().info(f"t = {stamp_ns * 1e-9:.3f} s published again, waiting for the "
+                                               f"{'first ' if self.lockstep.starting else ''}command from "
+                                               f"{', '.join(waiting)}", throttle_duration_sec=10.0)
                 missed = self.lockstep.advance()
+                self.rejoining.intersection_update(missed)  # an answer ends the rejoin (t_0's: the start-up's)
                 if missed:
                     self.get_logger().warn(f"t = {stamp_ns * 1e-9:.3f} s: no command from {', '.join(missed)}; holding the last one", throttle_duration_sec=5.0)
             elif time.monotonic() - last_spin >= FREE_RUN_SPIN_PERIOD_S:
