@@ -250,3 +250,28 @@ def test_pushes_during_walking_fell_the_robot_far_less_often_with_the_stabilizer
     print({label: len(f) for label, f in falls.items()})
     assert len(falls["stabilized"]) <= MAX_FALLS_STABILIZED, falls
     assert len(falls["open loop"]) >= MIN_FALLS_OPEN_LOOP, falls
+
+
+def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk_alone(walking_model, design):
+    """core.step_adjustment in the loop (bench/motion/push_recovery.py, config ``stepping``): pushed back by 6 N s
+    in the middle of the fifth step, the robot stays up and later landings move (the push leaves a sideways
+    sway that the next steps take: about 14 mm inward on every other step); the same walk unpushed moves
+    nothing, so it is the stabilized walk. (Backward at phase 0.5 stood at every decision lead tried, 0.10 to
+    0.16 s, and fell without step adjustment; single pushes elsewhere flip with the lead: docs/motion.md.)"""
+    from urts_control.core.servo_outer_loop import ServoOuterLoop
+    from urts_motion.core.step_adjustment import StepAdjuster
+
+    pattern = plan_walk(walking_model, np.array([[0.0, 0.0], [1.2, 0.0]]))
+    step = pattern.timeline.steps[4]
+    for pushes in ((), (Push(step.t_start + 0.5 * (step.t_land - step.t_start), (-PUSH_IMPULSE, 0.0)),)):
+        stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model))
+        stepper = StepAdjuster(walking_model, pattern, stabilizer.stabilizer.omega)
+        rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True, outer_loop=ServoOuterLoop(design, 0.01),
+                            control_period=0.01, stabilizer=stabilizer, pushes=pushes, stepper=stepper)
+        print(f"pushes {len(pushes)}: {'FELL' if rec.fell else 'up'}, max tilt {np.degrees(rec.tilt.max()):.1f} deg, "
+              f"moves {[(round(t, 2), i, np.round(1000 * m, 1).tolist()) for t, i, m in stepper.moves]}")
+        assert not rec.fell and np.degrees(rec.tilt.max()) < 15.0
+        if not pushes:
+            assert stepper.moves == [] and stepper.pattern is pattern
+        else:
+            assert stepper.moves and all(i >= 4 and np.linalg.norm(m) >= 0.005 for _, i, m in stepper.moves)
