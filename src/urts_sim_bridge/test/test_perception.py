@@ -4,7 +4,7 @@ import math
 import numpy as np
 
 from urts_sim_bridge.core.perception import ConeFootprint, SectorFootprint, VictimDetector, cone_ranges, sector_ranges
-from urts_sim_bridge.core.rigid import quaternion_matrix
+from urts_common.frames import rotation_from_quaternion as quaternion_matrix
 
 LEVEL = np.eye(3)
 CONE = ConeFootprint(half_angle=math.radians(30.0), max_range=15.0)

@@ -13,7 +13,7 @@ import pytest
 
 from urts_common.robots import QUADROTOR_PRESETS
 from urts_sim_bridge.core.quadrotor import Quadrotor
-from urts_sim_bridge.core.rigid import quaternion_matrix
+from urts_common.frames import rotation_from_quaternion as quaternion_matrix
 
 DT = 1e-3
 G = 9.81

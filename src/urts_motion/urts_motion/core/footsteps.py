@@ -36,6 +36,7 @@ from typing import Callable, List, Optional
 
 import numpy as np
 
+from urts_common.frames import wrap_angle
 from urts_common.robots import BipedParams
 
 from .kinematics import SIDES, rot_z
@@ -46,10 +47,6 @@ GroundHeight = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 def flat_ground(x, y):
     return np.zeros(np.broadcast(np.asarray(x), np.asarray(y)).shape)
-
-
-def wrap_angle(a):
-    return (np.asarray(a) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)

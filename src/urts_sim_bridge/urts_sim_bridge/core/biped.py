@@ -30,10 +30,11 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet
 
+from urts_common.frames import yaw_quaternion
 from urts_common.robots import BIPED_JOINT_NAMES, BipedParams
 from urts_common.urdf import biped_urdf_file
 
-from .rigid import BodyState, read_base_state, yaw_quaternion
+from .rigid import BodyState, read_base_state
 
 _JOINTS = list(range(len(BIPED_JOINT_NAMES)))  # urdf.py keeps pybullet joint i = BIPED_JOINT_NAMES[i]
 

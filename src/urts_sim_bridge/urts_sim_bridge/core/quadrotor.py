@@ -19,10 +19,11 @@ from __future__ import annotations
 import numpy as np
 import pybullet
 
+from urts_common.frames import yaw_quaternion
 from urts_common.robots import QuadrotorParams
 from urts_common.urdf import QUAD_LANDING_HEIGHT, quadrotor_urdf_file
 
-from .rigid import BodyState, read_base_state, yaw_quaternion
+from .rigid import BodyState, read_base_state
 
 
 class Quadrotor:

@@ -1,10 +1,12 @@
-"""Ground-truth state of a pybullet body and small rotation helpers."""
+"""Ground-truth state of a pybullet body (rotation maths: urts_common.frames)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 import pybullet
+
+from urts_common.frames import rotation_from_quaternion
 
 
 @dataclass(frozen=True)
@@ -24,7 +26,7 @@ class BodyState:
     @property
     def rotation(self) -> np.ndarray:
         """Body-to-world rotation matrix R."""
-        return quaternion_matrix(self.orientation)
+        return rotation_from_quaternion(self.orientation)
 
     @property
     def body_rates(self) -> np.ndarray:
@@ -39,22 +41,6 @@ class BodyState:
     def tilt(self) -> float:
         """Angle (rad) between the body z axis and the world z axis."""
         return float(np.arccos(np.clip(self.rotation[2, 2], -1.0, 1.0)))
-
-
-def quaternion_matrix(q) -> np.ndarray:
-    """Rotation matrix of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = q
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def yaw_quaternion(yaw: float) -> np.ndarray:
-    return np.array([0.0, 0.0, np.sin(0.5 * yaw), np.cos(0.5 * yaw)])
 
 
 def read_base_state(client: int, body: int) -> BodyState:
