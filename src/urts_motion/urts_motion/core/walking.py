@@ -50,11 +50,7 @@ from .path_smoothing import SmoothPath, smooth_path
 class WalkingParams:
     footsteps: FootstepParams = field(default_factory=FootstepParams)
     gait: GaitParams = field(default_factory=GaitParams)
-    dt: float = 0.005  # pattern sample time (s)
-    preview_horizon: float = 1.6  # s
-    q_error: float = 1.0
-    q_state: float = 0.0
-    r_input: float = 1e-6
+    dt: float = 0.005  # pattern sample time (s), the preview tracker's too (its horizon and weights: PreviewParams)
     knee_bend: float = 1.0  # rad, nominal knee angle; sets the pelvis height and the legs' reach (0.11 m steps)
     path_density: int = 10  # interpolation density D of the path post-processing
     pelvis_solve_updates: int = 2  # Newton updates of the pelvis xy in the first pelvis solve
@@ -93,7 +89,7 @@ class WalkingModel:
         #: The joints of a standing walk (the CoM over the middle of the soles), where every pattern starts and ends.
         self.standing_q = self._standing_posture(left, right)
         self.gains: PreviewGains = preview_gains(
-            PreviewParams(self.com_height, params.dt, params.preview_horizon, params.q_error, params.q_state, params.r_input)
+            PreviewParams(self.com_height, params.dt)
         )
 
     def _standing_posture(self, left: Foothold, right: Foothold) -> np.ndarray:
