@@ -200,10 +200,10 @@ def test_uav_yaw_stays_on_one_branch_after_a_look_around(ros_context):
     try:
         planner = MotionPlanner(context=ros_context, namespace="/team_1/uav")
         planner.odom = cv.make_odometry(0.0, [1.0, 1.0, 5.0], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
-        planner.plan = turn_in_place([1.0, 1.0, 5.0], 0.0, 2.0 * np.pi)  # just turned round: reference yaw 2 pi
+        planner.uav.plan = turn_in_place([1.0, 1.0, 5.0], 0.0, 2.0 * np.pi)  # just turned round: reference yaw 2 pi
         segment = cv.make_path(0.0, [[1.0, 1.0, 5.0], [6.0, 1.0, 5.0]])
         planner._on_behavior(BehaviorState(behavior=BehaviorState.FLYING, name="FLYING", supported=True, segment=segment))
-        assert planner.plan.yaw[0] == pytest.approx(2.0 * np.pi)  # not 0: no 2 pi step for the yaw integral
+        assert planner.uav.plan.yaw[0] == pytest.approx(2.0 * np.pi)  # not 0: no 2 pi step for the yaw integral
         planner.destroy_node()
     finally:
         rclpy.shutdown(context=ros_context)

@@ -19,8 +19,6 @@ nav_msgs/Path for viewing.
 """
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
@@ -30,26 +28,19 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_common import conversions as cv
 from urts_common import topics
-from urts_common.frames import nearest_branch
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_interfaces.msg import BehaviorState
-from urts_motion.core.flight import FlightParams, plan_flight, turn_in_place
+from urts_motion.core.uav_reference import FLY, HOVER, LOOK_AROUND, VERTICAL, UavReference, UavReferenceParams
 from urts_motion.core.walk_sequencer import TURN, WALK, Decision, SequencerParams, WalkSequencer
 from urts_motion.core.walking import WalkingModel
 
-#: UAV behaviours that move straight up or down at the current heading.
-VERTICAL_BEHAVIORS = (BehaviorState.TAKE_OFF, BehaviorState.LANDING)
-#: UAV reference ahead of "now" per message. The UAV's motion planner is not in the lockstep: when planning
-#: keeps its executor busy (a long flight takes about 0.3 s wall to plan, more under load) the sim and the
-#: controller run on, and a window shorter than that lag runs dry and stops the UAV abruptly (seen: a UAV at
-#: 2 m/s crashed). A UAV window is small (20 ms samples, 4 DOF).
-UAV_WINDOW_S = 4.0
+#: UAV behaviours that get a reference, and as what (core.uav_reference); the others (LANDED, the exceptions) none.
+UAV_BEHAVIORS = {BehaviorState.FLYING: FLY, BehaviorState.TAKE_OFF: VERTICAL, BehaviorState.LANDING: VERTICAL,
+                 BehaviorState.HOVERING: HOVER, BehaviorState.UAV_LOOK_AROUND: LOOK_AROUND}
 #: Biped behaviours that get a walking pattern, and as what.
 BIPED_DECISIONS = {BehaviorState.WALKING: WALK, BehaviorState.TURNING: TURN}
-#: A look-around turns once all the way round.
-LOOK_AROUND_TURN = 2.0 * np.pi
 
 
 class MotionPlanner(Node):
@@ -59,17 +50,7 @@ class MotionPlanner(Node):
         kind = self.get_parameter("agent_kind").value or topics.parse_namespace(self.get_namespace())[2]
         self.kind = kind
         if kind == "uav":
-            defaults = FlightParams()
-            for name, default, text in (
-                ("window", UAV_WINDOW_S, "Seconds of reference per published message (a rolling window)"),
-                ("publish_period", 0.1, "Period of the reference window, sim s"),
-                ("max_speed", defaults.max_speed, "Flight speed limit, m/s"),
-                ("max_acceleration", defaults.max_acceleration, "Bound on |r''|, m/s^2"),
-                ("max_yaw_rate", defaults.max_yaw_rate, "Yaw-rate limit (heading mode, look-around), rad/s"),
-                ("yaw_mode", "fixed", "Yaw while flying: fixed (hold the heading at the segment start: a downward "
-                                      "camera does not need to face the way) | heading (face the path tangent)"),
-            ):
-                self.declare_parameter(name, default, ParameterDescriptor(description=text))
+            self.uav = UavReference(declare_dataclass(self, UavReferenceParams))
         qos = topics.qos_profiles()
         # Latched like its publisher: a motion planner that matches the behaviour layer late (discovery between
         # processes takes seconds under load) still gets the current behaviour instead of never walking.
@@ -87,17 +68,9 @@ class MotionPlanner(Node):
             self.posture_sub = self.create_subscription(JointState, topics.MEASUREMENT, self._on_first_posture,
                                                         qos["lockstep"])
             return
-        self.flight_params = FlightParams(max_speed=float(self.get_parameter("max_speed").value),
-                                          max_acceleration=float(self.get_parameter("max_acceleration").value),
-                                          max_yaw_rate=float(self.get_parameter("max_yaw_rate").value),
-                                          yaw_mode=str(self.get_parameter("yaw_mode").value))
-        if self.flight_params.yaw_mode not in ("fixed", "heading"):
-            raise ValueError(f"parameter yaw_mode: {self.flight_params.yaw_mode!r} is not fixed or heading")
         self.create_subscription(Odometry, topics.ODOM, self._on_uav_odom, qos["sensor"])
-        self.plan = None  # FlightReference, times from plan_t0
-        self.plan_t0 = 0.0
         self.pending = None  # a behaviour that arrived before the first odometry
-        self.create_timer(float(self.get_parameter("publish_period").value), self._publish_uav_window)
+        self.create_timer(self.uav.params.publish_period, self._publish_uav_window)
 
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
@@ -131,7 +104,8 @@ class MotionPlanner(Node):
         self.pending = None
         points = cv.path_to_array(msg.segment)
         try:
-            self._plan_uav(msg, points, self._now())
+            self.uav.behave(UAV_BEHAVIORS.get(msg.behavior), points, cv.odometry_to_arrays(self.odom)[1],
+                            cv.odometry_yaw(self.odom), self._now())
         except (RuntimeError, ValueError) as exc:
             here = cv.odometry_to_arrays(self.odom)[1]
             self.get_logger().error(
@@ -186,57 +160,11 @@ class MotionPlanner(Node):
         if first and self.pending is not None:
             self._on_behavior(self.pending)
 
-    def _uav_pose(self):
-        """(position, yaw) from odom, the yaw unwrapped to the branch of the reference it follows.
-
-        The controller integrates the yaw error (eq. (9)) against an unwrapped yaw, so a reference that
-        jumped by 2 pi after a look-around would wind that integral up.
-        """
-        yaw = cv.odometry_yaw(self.odom)
-        if self.plan is not None:
-            yaw = float(nearest_branch(yaw, self.plan.yaw[-1]))
-        return cv.odometry_to_arrays(self.odom)[1], yaw
-
-    def _held_point(self):
-        """Where a UAV hovers: the end of the reference it was following, else where it is."""
-        if self.plan is not None:
-            return self.plan.position[-1], float(self.plan.yaw[-1])
-        return self._uav_pose()
-
-    def _plan_uav(self, msg: BehaviorState, points: np.ndarray, now: float):
-        """Fig. 2's UAV behaviours as references: fly the segment, climb or descend in place, hover, turn round."""
-        if msg.behavior == BehaviorState.FLYING and len(points):
-            start, yaw = self._uav_pose()
-            params = self.flight_params
-            if params.yaw_mode == "fixed":
-                params = replace(params, fixed_yaw=yaw)
-            self.plan = plan_flight(np.vstack([start, points]), params, start_yaw=yaw)
-        elif msg.behavior in VERTICAL_BEHAVIORS and len(points):
-            start, yaw = self._uav_pose()
-            params = replace(self.flight_params, yaw_mode="fixed", fixed_yaw=yaw)
-            self.plan = plan_flight(np.vstack([start, points[-1]]), params)
-        elif msg.behavior == BehaviorState.HOVERING:
-            position, yaw = self._held_point()
-            self.plan = turn_in_place(position, yaw, 0.0, self.flight_params)
-        elif msg.behavior == BehaviorState.UAV_LOOK_AROUND:
-            position, yaw = self._held_point()
-            self.plan = turn_in_place(position, yaw, LOOK_AROUND_TURN, self.flight_params)
-        else:
-            return  # LANDED and the exceptions: no reference; the controller holds
-        self.plan_t0 = now
-
     def _publish_uav_window(self):
-        if self.plan is None:
-            return
-        now = self._now()
-        ref = self.plan
-        t = ref.t + self.plan_t0
-        k0 = int(np.clip(np.searchsorted(t, now), 0, len(t) - 1))
-        k1 = min(len(t), k0 + int(np.ceil(float(self.get_parameter("window").value) / self.flight_params.dt)) + 1)
-        sl = slice(k0, k1)
-        self.reference_pub.publish(cv.make_uav_trajectory(
-            float(t[k0]), t[sl], ref.position[sl], ref.yaw[sl], ref.velocity[sl], ref.yaw_rate[sl],
-            ref.acceleration[sl], ref.yaw_acceleration[sl]))
+        w = self.uav.window(self._now())
+        if w is not None:
+            self.reference_pub.publish(cv.make_uav_trajectory(float(w.t[0]), w.t, w.position, w.yaw, w.velocity,
+                                                              w.yaw_rate, w.acceleration, w.yaw_acceleration))
 
 
 def main(args=None) -> int:
