@@ -32,8 +32,8 @@ from urts_planning.core.partition import partition_teams
 
 
 class Viewer(Node):
-    def __init__(self):
-        super().__init__("viewer")
+    def __init__(self, **node_kwargs):
+        super().__init__("viewer", **node_kwargs)
         scenario_file = self.declare_parameter("scenario_file", "", ParameterDescriptor(
             description="Scenario YAML (its agents and teams); empty = the built-in default", read_only=True)).value
         period = self.declare_parameter("period", 0.5, ParameterDescriptor(

@@ -59,8 +59,8 @@ PARAMETERS = {
 
 
 class PathPlannerNode(Node):
-    def __init__(self):
-        super().__init__("path_planner")
+    def __init__(self, **node_kwargs):
+        super().__init__("path_planner", **node_kwargs)
         p = {name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
              for name, (default, text) in PARAMETERS.items()}
         self.config = PlannerConfig(planner_id=p["planner_id"], space=p["space"], timeout=p["timeout"],

@@ -37,8 +37,8 @@ def _describe(text: str) -> ParameterDescriptor:
 
 
 class TaskAllocatorNode(Node):
-    def __init__(self):
-        super().__init__("task_allocator")
+    def __init__(self, **node_kwargs):
+        super().__init__("task_allocator", **node_kwargs)
         p = self._declare_parameters()
         self.allocator = TaskAllocator(AllocatorConfig(status_timeout=p["status_timeout"], fallen_timeout=p["fallen_timeout"]))
         # first: the scenario's flight altitude and sensors replace the parameters' values for the search routes
