@@ -108,3 +108,8 @@ def test_cli_writes_metrics_and_plots(tmp_path, monkeypatch):
     assert sorted(Path(p).name for p in written["plots"]) == ["faults.png", "inputs.png", "tracking.png"]
     assert all((tmp_path / "out" / name).stat().st_size > 1000 for name in ("faults.png", "inputs.png", "tracking.png"))
     assert np.isfinite(written["tracking_rms"])
+    attenuation = written["attenuation"]  # rho's figures per channel, continuous and at the control period
+    assert attenuation["period_s"] == raw["controller"]["period"] and attenuation["rho"] == written["rho"]
+    for loop in ("continuous", "sampled"):
+        channels = attenuation[loop]
+        assert 0 < max(channels["from_disturbance"], channels["from_noise"]) <= channels["total"] * (1 + 1e-4)

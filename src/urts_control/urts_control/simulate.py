@@ -3,7 +3,11 @@
 Integrates the nonlinear agent model M_p(x) x'' + H_p(x, x') + d1(t) = u_p
 (eq. (10)) with solve_ivp between control instants, in closed loop with the
 discrete controller of core/controller.py (command held over each period),
-and writes ``metrics.json`` and PNG plots to DIR.
+and writes ``metrics.json`` and PNG plots to DIR. ``metrics.json`` carries,
+beside tracking and fault-estimation figures, the design's attenuation: rho,
+the continuous and the sampled (at the control period) H-infinity norms, each
+also from the fault derivatives and from the measurement noise alone
+(core/sampled_data.py).
 
 The plant is the rigid body: for the UAV, u_p = [R(Theta) e3 F; tau] with the
 body-rate rotational dynamics (agents.UavModel "rigid_body"), whatever model
@@ -66,6 +70,7 @@ from .core.controller import (
     FEEDFORWARDS, MODES, SYNTHESIS_METHODS, DesignSpec, JointTrackingController, UavTrackingController,
     check_sampled_loop, design_gains,
 )
+from .core.sampled_data import certify_design
 
 AGENTS = ("uav", "biped")
 SIGNALS = ("position", "velocity")
@@ -515,6 +520,8 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
         "solver": design.solver,
         "gains_from_cache": design.from_cache,
         "sampled_loop_spectral_radius": history["sampled_radius"],
+        # rho and the norms beside it, from the fault derivatives and the noise apart, continuous and at the period
+        "attenuation": certify_design(spec.design, design, spec.period).as_dict(),
         "controller_step_ms": {"median": float(np.median(step_ms)), "p95": float(np.percentile(step_ms, 95))},
     }
     return result

@@ -99,6 +99,13 @@ class DesignSpec:
         text = json.dumps({"version": DESIGN_CACHE_VERSION, **asdict(self)}, sort_keys=True, default=float)
         return hashlib.sha256(text.encode()).hexdigest()[:20]
 
+    def weights(self, n_states: int) -> tuple:
+        """(Q1, Q2, R) of the synthesis: diag(q1), q2 I (n_states), diag(r); identities where q1, r are empty."""
+        n = self.n_dof
+        q1 = np.asarray(self.q1 or np.ones(3 * n), dtype=float)
+        r = np.asarray(self.r or np.ones(n), dtype=float)
+        return np.diag(q1), self.q2 * np.eye(n_states), np.diag(r)
+
     def error_system(self) -> AugmentedSystem:
         """Eq. (16) for this spec (raises UnobservableError naming the mode)."""
         ftc = self.mode == "ftc"
@@ -168,23 +175,21 @@ def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cach
     from .synthesis import synthesize  # cvxpy is imported only when a solve is needed
 
     n = spec.n_dof
-    q1 = np.asarray(spec.q1 or np.ones(3 * n), dtype=float)
-    r = np.asarray(spec.r or np.ones(n), dtype=float)
+    Q1, Q2, R = spec.weights(aug.n_states)
     rho = spec.rho
     start = time.perf_counter()
     if spec.method == "decomposed":
         from .synthesis import synthesize_decomposed
 
         result = synthesize_decomposed(
-            aug, Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)],
-            Q2_per_dof=[spec.q2] * n, R_per_dof=[np.array([[r[i]]]) for i in range(n)],
+            aug, Q1_per_dof=[Q1[np.ix_(own, own)] for own in (np.arange(3) * n + i for i in range(n))],
+            Q2_per_dof=[spec.q2] * n, R_per_dof=[R[i:i + 1, i:i + 1] for i in range(n)],
             rho_per_dof=None if rho is None else [rho] * n, solver=spec.solver,
             measurement_noise=spec.measurement_noise, observer_decay_rate=spec.observer_decay_rate,
         )
     else:
-        result = synthesize(aug, Q1=np.diag(q1), Q2=spec.q2 * np.eye(aug.n_states), R=np.diag(r), rho=rho,
-                            solver=spec.solver, measurement_noise=spec.measurement_noise,
-                            observer_decay_rate=spec.observer_decay_rate)
+        result = synthesize(aug, Q1=Q1, Q2=Q2, R=R, rho=rho, solver=spec.solver,
+                            measurement_noise=spec.measurement_noise, observer_decay_rate=spec.observer_decay_rate)
     design = GainDesign(aug, result.K, result.L, float(result.rho), float(result.hinf_norm),
                         time.perf_counter() - start, spec.method, str(result.solver))
     if use_cache:

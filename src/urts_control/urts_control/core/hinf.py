@@ -17,7 +17,8 @@ of the graph of non-zero entries of A, B and C, found from the matrices, not
 from how they were built). After a permutation G(s) is then block diagonal, and
 sigma_max of a block-diagonal matrix is the largest block's, so the norm is the
 largest part's: an identity, not an approximation. Parts with identical matrices
-are computed once.
+are computed once. The bisection, the split and the cross-check are shared with
+the discrete-time norm of sampled_data.py.
 """
 from __future__ import annotations
 
@@ -36,25 +37,31 @@ class UnstableSystemError(ValueError):
 
 @dataclass(frozen=True)
 class HinfNorm:
-    value: float          # Hamiltonian-bisection upper bound (within rtol of the norm)
+    value: float          # bisection upper bound within rtol of the norm (Hamiltonian; sampled_data: symplectic pencil)
     sweep_peak: float     # dense-sweep lower bound
     peak_frequency: float  # rad/s where the sweep peaks
 
 
-def frequency_response_gain(A, B, C, omegas) -> np.ndarray:
-    """sigma_max(C (j w I - A)^-1 B) for each w, through one Hessenberg reduction of A."""
+def transfer_gain(A, B, C, points) -> np.ndarray:
+    """sigma_max(C (s I - A)^-1 B) at each complex point s, through one Hessenberg reduction of A."""
     hess, unitary = hessenberg(A, calc_q=True)
     b_h = unitary.conj().T @ B
     c_h = C @ unitary
     size = A.shape[0]
-    gains = np.empty(len(omegas))
+    points = np.asarray(points, dtype=complex)
+    gains = np.empty(len(points))
     chunk = max(1, int(2e6 // max(1, size * size)))
-    for start in range(0, len(omegas), chunk):
-        w = np.asarray(omegas[start:start + chunk])
-        pencils = 1j * w[:, None, None] * np.eye(size) - hess[None]
-        responses = c_h[None] @ np.linalg.solve(pencils, np.broadcast_to(b_h, (len(w),) + b_h.shape))
-        gains[start:start + len(w)] = np.linalg.norm(responses, ord=2, axis=(1, 2))
+    for start in range(0, len(points), chunk):
+        s = points[start:start + chunk]
+        pencils = s[:, None, None] * np.eye(size) - hess[None]
+        responses = c_h[None] @ np.linalg.solve(pencils, np.broadcast_to(b_h, (len(s),) + b_h.shape))
+        gains[start:start + len(s)] = np.linalg.norm(responses, ord=2, axis=(1, 2))
     return gains
+
+
+def frequency_response_gain(A, B, C, omegas) -> np.ndarray:
+    """sigma_max(C (j w I - A)^-1 B) for each w."""
+    return transfer_gain(A, B, C, 1j * np.asarray(omegas, dtype=float))
 
 
 def _require_stable(A) -> np.ndarray:
@@ -105,6 +112,25 @@ def _below_norm(A, B, C, gamma: float, imag_tol: float) -> bool:
     return bool(np.max(frequency_response_gain(A, B, C, probes)) >= gamma * (1 - 1e-12))
 
 
+def bisect_norm(below_norm, lower: float, rtol: float) -> float:
+    """Upper bound within relative rtol of a norm, from a lower bound > 0 and a certified test.
+
+    ``below_norm(gamma)`` must be True only when gamma < norm is certified (a
+    confirmed gain >= gamma) and False when gamma > norm. The bracket is grown
+    by doubling, then halved.
+    """
+    upper = 2.0 * lower
+    while below_norm(upper):
+        lower, upper = upper, 2.0 * upper
+    while upper - lower > rtol * lower:
+        middle = 0.5 * (lower + upper)
+        if below_norm(middle):
+            lower = middle
+        else:
+            upper = middle
+    return float(upper)
+
+
 def hinf_norm_hamiltonian(A, B, C, lower: float = 0.0, rtol: float = 1e-6, imag_tol: float = 1e-5) -> float:
     """Upper bound within relative rtol of ||C (sI - A)^-1 B||_inf by Hamiltonian bisection."""
     A, B, C = (np.asarray(m, dtype=float) for m in (A, B, C))
@@ -115,16 +141,7 @@ def hinf_norm_hamiltonian(A, B, C, lower: float = 0.0, rtol: float = 1e-6, imag_
     lower = max(lower, float(np.max(frequency_response_gain(A, B, C, seed_omegas))))
     if lower == 0.0:
         return 0.0
-    upper = 2.0 * lower
-    while _below_norm(A, B, C, upper, imag_tol):
-        lower, upper = upper, 2.0 * upper
-    while upper - lower > rtol * lower:
-        middle = 0.5 * (lower + upper)
-        if _below_norm(A, B, C, middle, imag_tol):
-            lower = middle
-        else:
-            upper = middle
-    return float(upper)
+    return bisect_norm(lambda gamma: _below_norm(A, B, C, gamma, imag_tol), lower, rtol)
 
 
 def decoupled_parts(A, B, C) -> list:
@@ -155,6 +172,26 @@ def decoupled_parts(A, B, C) -> list:
     return parts
 
 
+def norm_by_parts(A, B, C, part_norm) -> HinfNorm:
+    """The largest of ``part_norm(a, b, c)`` over the decoupled parts; parts with identical matrices once."""
+    best, computed = HinfNorm(value=0.0, sweep_peak=0.0, peak_frequency=0.0), {}
+    for states, inputs, outputs in decoupled_parts(A, B, C):
+        a, b, c = A[np.ix_(states, states)], B[np.ix_(states, inputs)], C[np.ix_(outputs, states)]
+        key = (a.shape, b.shape, c.shape, a.tobytes(), b.tobytes(), c.tobytes())
+        if key not in computed:
+            computed[key] = part_norm(a, b, c)
+        if computed[key].value > best.value:
+            best = computed[key]
+    return best
+
+
+def cross_checked(value: float, sweep: float, frequency: float, rtol: float) -> HinfNorm:
+    """The bisection bound ``value`` with its sweep lower bound; RuntimeError when the sweep exceeds it."""
+    if sweep > value * (1 + 10 * rtol):
+        raise RuntimeError(f"H-infinity cross-check failed: sweep peak {sweep:.9g} > bisection bound {value:.9g}")
+    return HinfNorm(value=value, sweep_peak=sweep, peak_frequency=frequency)
+
+
 def hinf_norm(A, B, C, rtol: float = 1e-6, sweep_points: int = 2000) -> HinfNorm:
     """H-infinity norm by Hamiltonian bisection, cross-checked by a dense frequency sweep, part by part.
 
@@ -164,17 +201,9 @@ def hinf_norm(A, B, C, rtol: float = 1e-6, sweep_points: int = 2000) -> HinfNorm
     """
     A, B, C = (np.asarray(m, dtype=float) for m in (A, B, C))
     _require_stable(A)
-    best, computed = HinfNorm(value=0.0, sweep_peak=0.0, peak_frequency=0.0), {}
-    for states, inputs, outputs in decoupled_parts(A, B, C):
-        a, b, c = A[np.ix_(states, states)], B[np.ix_(states, inputs)], C[np.ix_(outputs, states)]
-        key = (a.shape, b.shape, c.shape, a.tobytes(), b.tobytes(), c.tobytes())
-        if key not in computed:
-            sweep, omega = peak_gain_sweep(a, b, c, sweep_points)
-            value = hinf_norm_hamiltonian(a, b, c, lower=0.0, rtol=rtol)
-            if sweep > value * (1 + 10 * rtol):
-                raise RuntimeError(
-                    f"H-infinity cross-check failed: sweep peak {sweep:.9g} > Hamiltonian bound {value:.9g}")
-            computed[key] = HinfNorm(value=value, sweep_peak=sweep, peak_frequency=omega)
-        if computed[key].value > best.value:
-            best = computed[key]
-    return best
+
+    def part_norm(a, b, c):
+        peak, omega = peak_gain_sweep(a, b, c, sweep_points)
+        return cross_checked(hinf_norm_hamiltonian(a, b, c, rtol=rtol), peak, omega, rtol)
+
+    return norm_by_parts(A, B, C, part_norm)

@@ -15,7 +15,8 @@ Phi = exp((A_bar - L C_bar) T) is stable for every T when A_bar - L C_bar is
 Hurwitz (forward Euler is not). The output is held from the newest sample
 y_k rather than y_{k-1}: this removes a full period of measurement delay
 from the loop at the same O(T) hold error. Whether the sampled loop is still
-stable at the chosen T is checked by :func:`sampled_loop_spectral_radius`.
+stable at the chosen T is checked by :func:`sampled_loop_spectral_radius`, and its
+H-infinity norm computed by core/sampled_data.py.
 
 The PID integral state int e feeds the observer as the integral row of
 y = C [int e; e; e'] (eq. (9)). :class:`ErrorIntegrator` integrates the
@@ -69,29 +70,60 @@ def zoh(A: np.ndarray, B: np.ndarray, period: float) -> tuple:
     return step[:n, :n], step[:n, n:]
 
 
-def sampled_loop_spectral_radius(A, B, C, K, L, period: float, exogenous: slice | None = None) -> float:
-    """Spectral radius of the sampled loop: ZOH plant (16), the observer above, u = K xhat.
+def sampled_loop(A, B, C, K, L, period: float, E, D) -> tuple[np.ndarray, np.ndarray]:
+    """The loop as it runs at ``period``: ZOH plant (16), the observer above, u = K xhat (eq. (18)).
 
-    In coordinates (x_bar, xhat_e = x_bar - xhat) the fault-model states
-    ``exogenous`` of x_bar evolve on their own (no input reaches them, eq.
-    (16)): they are the signals being estimated, not part of the loop, and are
-    left out. The remaining eigenvalues must lie inside the unit circle.
+    Parameters
+    ----------
+    A, B, C : ndarray
+        A_bar, B_bar, C_bar of eq. (16).
+    K, L : ndarray
+        Control gain (18) and observer gain (17).
+    period : float
+        Control period T (s).
+    E : ndarray
+        How v enters, x_bar' = A x_bar + B u + E v; v is held over each period.
+    D : ndarray
+        How the measurement noise enters, y_k = C x_bar_k + D eta_k.
+
+    Returns
+    -------
+    transition, inputs : ndarray
+        s_{k+1} = transition s_k + inputs [v_k; eta_{k+1}] in s_k = [x_bar_k; e_hat_k], e_hat_k = x_bar_k - xhat_k
+        (the estimate after the update with y_k). eta is taken one period ahead because xhat_{k+1} uses the newest
+        sample y_{k+1}; a one-period shift of an input channel changes no gain on the unit circle.
     """
-    n = A.shape[0]
-    plant_step, plant_input = zoh(A, B, period)
+    n, m = B.shape
+    plant_step, plant_inputs = zoh(A, np.hstack((B, E)), period)
+    plant_input, plant_disturbance = plant_inputs[:, :m], plant_inputs[:, m:]
     observer = DiscreteObserver.from_continuous(A, B, C, L, period)
-    gamma_u, gamma_y = observer.input_gain[:, :B.shape[1]], observer.input_gain[:, B.shape[1]:]
-    # x_k = Pp x + Gp K xhat ; xhat_k = Phi xhat + Gu K xhat + Gy C (Pp x + Gp K xhat)
-    loop = np.block([
+    gamma_u, gamma_y = observer.input_gain[:, :m], observer.input_gain[:, m:]
+    # x_{k+1} = Pp x + Gp K xhat + Gv v ; xhat_{k+1} = Phi xhat + Gu K xhat + Gy (C x_{k+1} + D eta_{k+1})
+    transition = np.block([
         [plant_step, plant_input @ K],
         [gamma_y @ C @ plant_step, observer.transition + (gamma_u + gamma_y @ C @ plant_input) @ K],
     ])
+    inputs = np.block([
+        [plant_disturbance, np.zeros((n, D.shape[1]))],
+        [gamma_y @ C @ plant_disturbance, gamma_y @ D],
+    ])
     to_error = np.block([[np.eye(n), np.zeros((n, n))], [np.eye(n), -np.eye(n)]])  # its own inverse
-    loop = to_error @ loop @ to_error
+    return to_error @ transition @ to_error, to_error @ inputs
+
+
+def sampled_loop_spectral_radius(A, B, C, K, L, period: float, exogenous: slice | None = None) -> float:
+    """Spectral radius of :func:`sampled_loop`, the fault-model states ``exogenous`` of x_bar left out.
+
+    Those states evolve on their own (no input reaches them, eq. (16)): they
+    are the signals being estimated, not part of the loop. The remaining
+    eigenvalues must lie inside the unit circle.
+    """
+    n = A.shape[0]
+    transition, _ = sampled_loop(A, B, C, K, L, period, np.zeros((n, 0)), np.zeros((C.shape[0], 0)))
     keep = np.ones(2 * n, dtype=bool)
     if exogenous is not None:
         keep[exogenous] = False
-    return float(np.max(np.abs(np.linalg.eigvals(loop[np.ix_(keep, keep)]))))
+    return float(np.max(np.abs(np.linalg.eigvals(transition[np.ix_(keep, keep)]))))
 
 
 class ErrorIntegrator:
