@@ -136,3 +136,16 @@ def test_length_ahead_projects_onto_the_edges():
     assert length_ahead(route, np.array([10.2, 2.0, 0.0])) == pytest.approx(3.0)
     assert length_ahead(route, np.array([12.0, 9.0, 0.0])) == pytest.approx(0.0)  # past the end
     assert length_ahead(route[:1], np.zeros(3)) == 0.0
+
+
+def test_a_short_plan_that_leaves_facing_away_is_walked_backward_and_a_long_one_turned_for():
+    """back_walk_max: one stretch of 0.8 m behind the robot is a back walk (target yaw = its end heading + pi, the
+    motion planner's walk_facing), 1.5 m gets a turn in place first, and 0.8 m with a corner too."""
+    behind = dense((0, 0, 0), (-0.8, 0, 0))
+    segs = segment_plan(behind, moving=W, start_yaw=0.0)
+    assert kinds(segs) == [W] and segs[0].target_yaw == pytest.approx(0.0, abs=1e-9)
+    assert kinds(segment_plan(dense((0, 0, 0), (-1.5, 0, 0)), moving=W, start_yaw=0.0)) == [T, W]
+    cornered = np.vstack([dense((0, 0, 0), (-0.4, 0, 0)), dense((-0.4, 0, 0), (-0.4, -0.4, 0))[1:]])
+    assert kinds(segment_plan(cornered, moving=W, start_yaw=0.0, config=SegmentationConfig(turn_threshold=1.0))) \
+        == [T, W, T, W]
+    assert kinds(segment_plan(behind, moving=W, start_yaw=0.0, config=SegmentationConfig(back_walk_max=0.0))) == [T, W]

@@ -335,7 +335,8 @@ def _():
     fired(d.plan((1, 0, 0), (0, 0, 0)), "biped.action.plan")
     assert d.state == B.LOOK_AROUND
     d.wait(8.1)
-    assert d.state == B.TURNING  # the replanned path leaves at 180 deg
+    # the replanned path leaves at 180 deg and is 1 m long: walked backward, facing the way the robot does
+    assert d.state == B.WALKING and d.m.segments[-1].target_yaw == pytest.approx(0.0, abs=1e-9)
     assert d.m.segments[-1].points[-1][0] == pytest.approx(0.0)
 
 

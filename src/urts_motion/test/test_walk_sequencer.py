@@ -199,3 +199,25 @@ def test_an_abandoned_walk_stops_and_its_drift_is_no_longer_corrected(model):
     assert any(text.startswith("FALLEN: walk stopped at") for text in texts), texts
     assert not any("drift correction" in text for text in texts), texts
     assert seq.plan.t[-1] < 1.0 + SequencerParams().decision_lead + 12 * 0.36  # stopped, not the whole route
+
+
+def test_a_back_walk_is_walked_facing_away_from_its_path_and_a_forward_path_after_it_waits_for_standing(model):
+    """walk_facing reads the behaviour layer's target yaw (a back walk's: the path's end heading + pi); the walk
+    steps backward with the body kept facing +x, and a forward path arriving mid-walk stops it first."""
+    from urts_motion.core.walk_sequencer import walk_facing
+
+    behind = np.array([[0.0, 0.0], [-0.8, 0.0]])
+    assert walk_facing(behind, 0.0) == pytest.approx(np.pi) and walk_facing(behind, np.pi) == 0.0
+    back = Decision(1.0, WALK, behind, 0.0, "back", facing=walk_facing(behind, 0.0))
+    ahead = np.array([[-0.5, 0.0], [-2.0, 0.0]])
+    forward = Decision(2.5, WALK, ahead, np.pi, "on", facing=walk_facing(ahead, np.pi))
+    seq, windows, logs = run(model, [back, forward], until=5.5)
+    walks = [p for p in seq.take_new_plans() if isinstance(p, WalkingPattern)]
+    first = walks[1]  # the back walk as stopped (walks[0]: as planned)
+    assert walks[0].facing == first.facing == pytest.approx(np.pi)
+    assert np.all(np.abs(first.pelvis_yaw) < 0.05)  # the body keeps facing +x while it walks to -x
+    xs = [f.position[0] for f in first.footholds]
+    assert xs[2:5] == pytest.approx([-0.11, -0.22, -0.33], abs=1e-6)  # stepping back
+    assert xs[-1] == pytest.approx(xs[-2]) and xs[-1] < -0.25  # then stopped, standing
+    assert any("facing 0 deg from its heading, the running walk 180; stopping" in text for _, text in logs), logs
+    assert walks[-1].facing == 0.0 and walks[-1].t[0] >= first.t[-1] - 1e-9  # walked from standing, forward

@@ -275,3 +275,19 @@ def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk
             assert stepper.moves == [] and stepper.pattern is pattern
         else:
             assert stepper.moves and all(i >= 4 and np.linalg.norm(m) >= 0.005 for _, i, m in stepper.moves)
+
+
+def test_a_back_walk_steps_backward_to_its_goal_in_pybullet(walking_model, design):
+    """Back steps (issue 10 item 3): 1.5 m straight behind and an L behind, walked facing +x (plan_walk facing=pi)
+    under the integrated structure, at the forward gait's 0.11 m steps."""
+    for path in ([[0.0, 0.0], [-1.5, 0.0]], [[0.0, 0.0], [-1.0, 0.0], [-1.0, -0.8]]):
+        path = np.array(path)
+        pattern = plan_walk(walking_model, path, facing=np.pi)
+        rec = stabilized_hinf_walk(walking_model, design, pattern)
+        error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
+        print(f"back walk to {path[-1].tolist()}: final error {100 * error:.1f} cm, max tilt "
+              f"{np.degrees(rec.tilt.max()):.1f} deg, ZMP inside {rec.zmp_inside_fraction():.3f}")
+        assert abs(np.sin(pattern.pelvis_yaw[0])) < 1e-9 and np.cos(pattern.pelvis_yaw[0]) > 0  # facing +x
+        assert pattern.footholds[2].position[0] < 0.0  # stepping toward -x
+        assert not rec.fell and np.degrees(rec.tilt.max()) < 5.0
+        assert error < 0.05 and rec.zmp_inside_fraction() >= 0.99

@@ -33,7 +33,7 @@ from urts_common.parameters import declare_dataclass
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_interfaces.msg import BehaviorState
 from urts_motion.core.uav_reference import FLY, HOVER, LOOK_AROUND, VERTICAL, UavReference, UavReferenceParams
-from urts_motion.core.walk_sequencer import TURN, WALK, Decision, SequencerParams, WalkSequencer
+from urts_motion.core.walk_sequencer import TURN, WALK, Decision, SequencerParams, WalkSequencer, walk_facing
 from urts_motion.core.walking import WalkingModel
 
 #: UAV behaviours that get a reference, and as what (core.uav_reference); the others (LANDED, the exceptions) none.
@@ -91,8 +91,9 @@ class MotionPlanner(Node):
         if self.kind == "biped":
             stamp = cv.stamp_ns(msg.header.stamp) * 1e-9
             if msg.behavior in BIPED_DECISIONS:
-                self.sequencer.decide(Decision(stamp, BIPED_DECISIONS[msg.behavior],
-                                               cv.path_to_array(msg.segment)[:, :2], float(msg.target_yaw), msg.name))
+                points = cv.path_to_array(msg.segment)[:, :2]
+                self.sequencer.decide(Decision(stamp, BIPED_DECISIONS[msg.behavior], points, float(msg.target_yaw),
+                                               msg.name, facing=walk_facing(points, float(msg.target_yaw))))
                 self._publish_biped()
             elif msg.category == BehaviorState.CATEGORY_EXCEPTION:
                 self.sequencer.abandon(stamp, msg.name)

@@ -38,6 +38,11 @@ class SegmentationConfig:
     max_walk_slope: Optional[float] = 0.15
     #: m; a stop point this close to a path vertex becomes a look-around there.
     stop_tolerance: float = 0.3
+    #: m; a plan of one stretch no longer than this that leaves more than ``turn_threshold`` off the agent's
+    #: heading is walked backward instead of turned for (its target yaw the stretch's end heading + pi: the
+    #: motion planner's walk_sequencer.walk_facing); 0: never. Turning round on the spot takes a biped about
+    #: 3 s; a 1 m back walk 4 s.
+    back_walk_max: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -165,6 +170,10 @@ def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
 
     segments: List[Segment] = []
     yaw = start_yaw if start_yaw is not None else out_heading(0)
+    if turning and len(cuts) == 2 and not stop_at and not steep[0] and moving == Behavior.WALKING:
+        back = Segment(moving, pts.copy(), distinct[0], distinct[-1], float(wrap_angle(in_heading(cuts[1]) + np.pi)))
+        if abs(wrap_angle(out_heading(0) - yaw)) > config.turn_threshold and back.length() <= config.back_walk_max:
+            return [back]
     for a, b in zip(cuts[:-1], cuts[1:]):
         if a in stop_at:
             segments.append(Segment(look_around, np.zeros((0, 3)), distinct[a], distinct[a], yaw, stop_at[a]))

@@ -252,11 +252,11 @@ def _advance(path: SmoothPath, s_cur: float, body_yaw: float, params: FootstepPa
 
 
 def _envelope_foothold(path: SmoothPath, stance: Foothold, side: str, s: float, yaw_scale: float, final_yaw: float,
-                       params: FootstepParams, ground: GroundHeight) -> Foothold:
-    """The ``side`` foot on its envelope at ``s``, turned toward the path's heading there as far as the yaw limits
-    relative to the stance foot allow (times ``yaw_scale``)."""
+                       params: FootstepParams, ground: GroundHeight, facing: float = 0.0) -> Foothold:
+    """The ``side`` foot on its envelope at ``s``, turned toward the path's heading there (plus ``facing``) as far
+    as the yaw limits relative to the stance foot allow (times ``yaw_scale``)."""
     sign = SIDES[side]
-    desired = float(path.heading_at(s)) if path.length > 0 else final_yaw
+    desired = float(path.heading_at(s)) + facing if path.length > 0 else final_yaw
     rel = sign * float(wrap_angle(desired - stance.yaw))
     rel = yaw_scale * np.clip(rel, -params.max_yaw_close, params.max_yaw_open)
     yaw = stance.yaw + sign * rel
@@ -299,7 +299,7 @@ def _drawn_in(stance: Foothold, foot: Foothold, params: FootstepParams, ground: 
 
 
 def _next_foothold(path: SmoothPath, stance: Foothold, swing: str, s_from: float, s_next: float, final_yaw: float,
-                   params: FootstepParams, robot: BipedParams, ground: GroundHeight):
+                   params: FootstepParams, robot: BipedParams, ground: GroundHeight, facing: float = 0.0):
     """(foothold, its arc length) of the next step, or (None, s_from) if no candidate fits.
 
     Candidates: on the envelope, the advance halved while it is at least MIN_ADVANCE, then the turn halved in
@@ -310,8 +310,8 @@ def _next_foothold(path: SmoothPath, stance: Foothold, swing: str, s_from: float
     for push in (False, True):
         s, yaw_scale = s_next, 1.0
         for _shrink in range(SHRINKS):
-            foot = _drawn_in(stance, _envelope_foothold(path, stance, swing, s, yaw_scale, final_yaw, params, ground),
-                             params, ground)
+            foot = _drawn_in(stance, _envelope_foothold(path, stance, swing, s, yaw_scale, final_yaw, params, ground,
+                                                        facing), params, ground)
             if push:
                 foot = _pushed_beside(stance, foot, params, robot, ground)
                 if foot is not None:
@@ -357,6 +357,7 @@ def plan_footholds(
     ground: GroundHeight = flat_ground,
     first_swing: Optional[str] = None,
     start_s: float = 0.0,
+    facing: float = 0.0,
 ) -> List[Foothold]:
     """Alternating footholds from the current stance to standing at the path's end.
 
@@ -364,28 +365,30 @@ def plan_footholds(
     (the one that does *not* swing first comes first), then one foothold per
     step; the last two are side by side at the end of the path, facing its
     final heading. The first swing foot is, unless given, the one on the
-    inside of the path's first turn (it opens the stance). Raises
+    inside of the path's first turn (it opens the stance). ``facing`` (rad)
+    turns the body from the path's heading: pi walks the path backward (back
+    steps), the feet on the body's own sides of it. Raises
     ``FootstepPlanningError`` (a RuntimeError) with a ``FootstepErrorCode``.
     """
     _check_inputs(path, start_left, start_right)
     length = path.length
     if first_swing is None:
         ahead = min(length, start_s + 3 * params.step_length)
-        turn = wrap_angle(path.heading_at(ahead) - _mean_yaw(start_left.yaw, start_right.yaw))
+        turn = wrap_angle(path.heading_at(ahead) + facing - _mean_yaw(start_left.yaw, start_right.yaw))
         first_swing = "left" if turn >= 0 else "right"
     feet = {"left": start_left, "right": start_right}
     swing = first_swing
     placed = [feet[_other(swing)], feet[swing]]
     s_cur = start_s
-    final_yaw = float(path.heading_at(length)) if length > 0 else _mean_yaw(start_left.yaw, start_right.yaw)
+    final_yaw = float(path.heading_at(length)) + facing if length > 0 else _mean_yaw(start_left.yaw, start_right.yaw)
     # A long path needs more steps than the cap allows: length / step length, plus turning.
     for _ in range(max(params.max_steps, int(3 * length / params.step_length))):
         if _standing_at_end(feet, path, final_yaw, params):
             return placed
         stance = feet[_other(swing)]
         body_yaw = _mean_yaw(stance.yaw, feet[swing].yaw)
-        s_from, s_next = _advance(path, s_cur, body_yaw, params)
-        foot, s_next = _next_foothold(path, stance, swing, s_from, s_next, final_yaw, params, robot, ground)
+        s_from, s_next = _advance(path, s_cur, body_yaw - facing, params)
+        foot, s_next = _next_foothold(path, stance, swing, s_from, s_next, final_yaw, params, robot, ground, facing)
         if foot is None:
             off = np.linalg.norm(0.5 * (stance.position + feet[swing].position)[:2] - path.point_at(s_cur)[:2])
             raise FootstepPlanningError(FootstepErrorCode.NO_SAFE_FOOTHOLD,

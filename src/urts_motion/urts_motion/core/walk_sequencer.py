@@ -100,6 +100,21 @@ class Decision:
     #: a drift correction (the running walk's route again, in a new pattern frame): dropped rather than
     #: waited for, and a failed one leaves the walk as it is
     correction: bool = False
+    #: rad, the body's yaw from the path's heading: pi walks it backward (walk_facing)
+    facing: float = 0.0
+
+
+def walk_facing(points, target_yaw: float) -> float:
+    """The facing of a walk along ``points`` (N, 2|3) that the behaviour layer wants to end at ``target_yaw``: pi
+    (backward) when that is more than 90 deg off the path's last heading, else 0 (urts_behavior's segmentation
+    sends a short walk that starts facing away as a back walk: its target yaw is the path's end heading + pi)."""
+    points = np.atleast_2d(np.asarray(points, float))
+    edges = np.diff(points[:, :2], axis=0)
+    edges = edges[np.linalg.norm(edges, axis=1) > 1e-9]
+    if not len(edges):
+        return 0.0
+    end_heading = float(np.arctan2(edges[-1, 1], edges[-1, 0]))
+    return float(np.pi) if abs(float(wrap_angle(target_yaw - end_heading))) > np.pi / 2 else 0.0
 
 
 @dataclass(frozen=True)
@@ -339,7 +354,14 @@ class WalkSequencer:
         if self._running(item.effect):  # a walk spliced onto the running walk, its route in the pattern's frame
             frame = self._frame_at(item.decided_at)
             in_frame = to_frame(frame, d.points)
-            turn = self._turn_onto(in_frame, item.effect)
+            turn = self._turn_onto(in_frame, item.effect, d.facing)
+            if not d.correction and d.facing != self.plan.facing:
+                self.log("info", f"{d.name}: the new path is walked facing {np.degrees(d.facing):.0f} deg from its "
+                                 f"heading, the running walk {np.degrees(self.plan.facing):.0f}; stopping the walk at "
+                                 f"{item.effect:.2f} s and walking it from standing")
+                self._stop(item.effect)
+                self._defer(item)
+                return
             if not d.correction and turn > self.params.splice_turn:
                 self.log("info", f"{d.name}: the new path leaves {np.degrees(turn):.0f} deg off the walk's heading; "
                                  f"stopping the walk at {item.effect:.2f} s and walking it from standing")
@@ -366,7 +388,8 @@ class WalkSequencer:
         else:
             points = d.points  # plan_walk joins it from the feet (walking.joined_path)
         start = standing_feet(position, yaw, self.model.params.footsteps.foot_spacing)
-        pattern = plan_walk(self.model, points, start_feet=start, t0=item.effect)
+        pattern = plan_walk(self.model, points, start_feet=start, t0=item.effect,
+                            facing=d.facing if d.kind == WALK else 0.0)
         if not pattern.ik.ok:  # played, the knee goes straight and the robot falls: stand instead (logged)
             raise ValueError(f"the legs do not reach the footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})")
         self.segments.append(pattern)
@@ -374,13 +397,13 @@ class WalkSequencer:
         self._planned(d.kind, f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
                               f"(odometry of {item.decided_at:.3f} s) along {_brief(points)}")
 
-    def _turn_onto(self, points: np.ndarray, effect: float) -> float:
-        """|heading change| (rad) from the running walk's pelvis at ``effect`` to ``points`` (pattern frame) where
-        the pelvis meets them. Splices onto paths turned by 60 deg and more had no safe first foothold in the
+    def _turn_onto(self, points: np.ndarray, effect: float, facing: float = 0.0) -> float:
+        """|heading change| (rad) from the running walk's pelvis at ``effect`` to ``points`` (pattern frame), walked
+        at ``facing``, where the pelvis meets them. Splices onto paths turned by 60 deg and more had no safe first foothold in the
         harness (the path runs off sideways faster than a step brings the feet over), turned by 30 deg they walk."""
         k = self.plan.index_at(effect)
         heading = heading_near(points, self.plan.pelvis[k, :2])
-        return abs(float(wrap_angle(heading - self.plan.pelvis_yaw[k])))
+        return abs(float(wrap_angle(heading + facing - self.plan.pelvis_yaw[k])))
 
     def _splice(self, points: np.ndarray, effect: float):
         """(the running walk spliced onto ``points`` at ``effect``, None) or (None, why not): no footholds, or
@@ -429,7 +452,8 @@ class WalkSequencer:
         turn = abs(float(wrap_angle(frame[2] - self.frame[2])))
         if off > self.params.drift_tolerance or turn > self.params.drift_yaw_tolerance:
             self.decide(Decision(t, WALK, self.route, name=f"drift correction ({100 * off:.1f} cm, "
-                                                         f"{np.degrees(turn):.1f} deg)", correction=True))
+                                                         f"{np.degrees(turn):.1f} deg)", correction=True,
+                                 facing=self.plan.facing))
 
     def _planned(self, kind: str, how: str) -> None:
         self.plan_kind, pattern = kind, self.plan

@@ -166,6 +166,7 @@ class WalkingPattern:
     lipm: CoMTrajectory
     corrections: List[CoMTrajectory]  # dynamics-filter passes (CoM shifts subtracted from lipm)
     path: SmoothPath
+    facing: float = 0.0  # rad, the body's yaw from the path's heading (pi: walked backward)
 
     @property
     def dt(self) -> float:
@@ -201,7 +202,7 @@ def _join_lipm(old: CoMTrajectory, new: CoMTrajectory, k: int) -> CoMTrajectory:
 
 
 def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Timeline, t: np.ndarray, start: LipmState,
-                  keep: Optional[WalkingPattern] = None, k_keep: int = 0) -> WalkingPattern:
+                  keep: Optional[WalkingPattern] = None, k_keep: int = 0, facing: float = 0.0) -> WalkingPattern:
     """Pattern samples at ``t``; with ``keep``, joined after ``keep``'s first ``k_keep`` samples.
 
     Every tracker (the LIPM one and each dynamics-filter pass) resumes from
@@ -248,7 +249,7 @@ def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Ti
         pelvis, pelvis_yaw, com = _join(keep.pelvis, pelvis, k), _join(keep.pelvis_yaw, pelvis_yaw, k), _join(keep.com, com, k)
     qd, qdd = _differentiate(ik.q, dt)
     return WalkingPattern(t, ik.q, qd, qdd, com, lipm.velocity, lipm.acceleration, gait.zmp_ref, lipm.zmp, pelvis,
-                          pelvis_yaw, gait, ik, list(footholds), timeline, lipm, corrections, path)
+                          pelvis_yaw, gait, ik, list(footholds), timeline, lipm, corrections, path, facing)
 
 
 def _times(t0: float, t_end: float, dt: float) -> np.ndarray:
@@ -329,8 +330,9 @@ def heading_near(path_points, position, ahead: float = 0.3) -> float:
     return float(np.arctan2(direction[1], direction[0]))
 
 
-def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0) -> WalkingPattern:
-    """Plan a walk along ``path_points`` (N, 2|3) from standing to standing.
+def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0, facing: float = 0.0) -> WalkingPattern:
+    """Plan a walk along ``path_points`` (N, 2|3) from standing to standing, the body turned ``facing`` (rad) from
+    the path's heading (pi: backward; footsteps.plan_footholds).
 
     ``start_feet`` = (left, right) current footholds (from odometry they may
     stand a few cm off the path's start and face any way); by default the
@@ -343,13 +345,15 @@ def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0
         path_points = joined_path(path_points, 0.5 * (start_feet[0].position + start_feet[1].position))
     path = _walk_path(model, path_points)
     if start_feet is None:
-        start_feet = standing_feet(path.point_at(0.0)[:2], float(path.heading_at(0.0)), p.footsteps.foot_spacing, model.ground)
+        start_feet = standing_feet(path.point_at(0.0)[:2], float(path.heading_at(0.0)) + facing, p.footsteps.foot_spacing,
+                                   model.ground)
     left, right = start_feet
-    footholds = plan_footholds(path, left, right, p.footsteps, model.robot, model.ground, start_s=path.project(0.5 * (left.position + right.position)))
+    footholds = plan_footholds(path, left, right, p.footsteps, model.robot, model.ground,
+                               start_s=path.project(0.5 * (left.position + right.position)), facing=facing)
     timeline = build_timeline(footholds, p.gait, t0)
     t = _times(t0, timeline.duration, p.dt)
     start = LipmState.at_rest(0.5 * (sole_centre(left, model.robot) + sole_centre(right, model.robot)))
-    return _pattern_from(model, path, footholds, timeline, t, start)
+    return _pattern_from(model, path, footholds, timeline, t, start, facing=facing)
 
 
 def _feet_after_commit(pattern: WalkingPattern, k: int):
@@ -378,13 +382,13 @@ def stop_walk(model: WalkingModel, pattern: WalkingPattern, t_stop: float) -> Wa
     feet, _ = _feet_after_commit(pattern, pattern.index_at(t_stop))
     left, right = feet["left"], feet["right"]
     middle = 0.5 * (left.position[:2] + right.position[:2])
-    yaw = float(left.yaw + 0.5 * wrap_angle(right.yaw - left.yaw))
-    return replan_walk(model, pattern, np.array([middle, middle + STOP_PATH * np.array([np.cos(yaw), np.sin(yaw)])]),
-                       t_stop)
+    heading = float(left.yaw + 0.5 * wrap_angle(right.yaw - left.yaw)) - pattern.facing  # the path's, not the body's
+    return replan_walk(model, pattern,
+                       np.array([middle, middle + STOP_PATH * np.array([np.cos(heading), np.sin(heading)])]), t_stop)
 
 
 def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_replan: float) -> WalkingPattern:
-    """Splice a walk along a new path onto ``pattern`` at ``t_replan`` without a jump.
+    """Splice a walk along a new path onto ``pattern`` at ``t_replan`` without a jump, facing as ``pattern`` does.
 
     Samples before ``t_replan`` are kept. The step in progress (or about to
     start) is kept, new footholds start from the feet it leaves, and the
@@ -404,17 +408,20 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
         last = committed[-1]
         first_swing = "right" if last.swing_to.side == "left" else "left"
         new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground, first_swing=first_swing,
-                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)))
+                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
+                             facing=pattern.facing)
         tail = build_timeline(new, p.gait, last.t_land, first_transfer=p.gait.double_support)
         timeline = Timeline(committed + tail.steps, pattern.timeline.start_feet, pattern.timeline.t0, tail.duration, tail.t_end_transfer)
         footholds = pattern.footholds[: len(committed) + 2] + new[2:]
     else:
         new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground,
-                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)))
+                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
+                             facing=pattern.facing)
         timeline = build_timeline(new, p.gait, t_splice)
         footholds = new
     t = _times(t_splice, timeline.duration, p.dt)
-    return _pattern_from(model, path, footholds, timeline, t, pattern.lipm.state(k_r), keep=pattern, k_keep=k_r)
+    return _pattern_from(model, path, footholds, timeline, t, pattern.lipm.state(k_r), keep=pattern, k_keep=k_r,
+                         facing=pattern.facing)
 
 
 def move_landing(model: WalkingModel, pattern: WalkingPattern, t_move: float, landing: Foothold,
@@ -442,7 +449,8 @@ def move_landing(model: WalkingModel, pattern: WalkingPattern, t_move: float, la
     moved = [replace(steps[i], planned_to=steps[i].swing_to, moved_at=t_splice)] + list(steps[i + 1:])
     timeline = replace(pattern.timeline, steps=list(steps[:i]) + _stepped_onto(moved, footholds, i))
     t = _times(t_splice, timeline.duration, model.params.dt)
-    return _pattern_from(model, pattern.path, footholds, timeline, t, pattern.lipm.state(k), keep=pattern, k_keep=k)
+    return _pattern_from(model, pattern.path, footholds, timeline, t, pattern.lipm.state(k), keep=pattern, k_keep=k,
+                         facing=pattern.facing)
 
 
 def _stepped_onto(steps, footholds: List[Foothold], first: int) -> list:
