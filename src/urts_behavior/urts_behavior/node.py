@@ -75,6 +75,8 @@ SEGMENTATION_DOCS = {
     "simplify_tolerance": ("Douglas-Peucker tolerance for finding corners, m", "simplify_tolerance"),
     "max_walk_slope": ("Steepest walkable slope |dz|/dxy; steeper is climbing (<= 0: never)", "max_walk_slope"),
     "stop_tolerance": ("A search waypoint this close to the path is a look-around stop, m", "stop_tolerance"),
+    "back_walk_max": ("A one-stretch plan at most this long that leaves facing away is walked backward, m "
+                      "(0: never)", "back_walk_max"),
 }
 FALL_DOCS = {
     "fallen_tilt": "Base tilt beyond which the agent has fallen, rad",
@@ -137,7 +139,7 @@ class BehaviorNode(Node):
             turn_threshold=seg_values["turn_threshold"] if seg_values["turn_threshold"] > 0.0 else None,
             simplify_tolerance=seg_values["simplify_tolerance"],
             max_walk_slope=seg_values["max_walk_slope"] if seg_values["max_walk_slope"] > 0.0 else None,
-            stop_tolerance=seg_values["stop_tolerance"])
+            stop_tolerance=seg_values["stop_tolerance"], back_walk_max=seg_values["back_walk_max"])
         height_used = fall_values["fallen_height"] >= 0.0
         thresholds = FallThresholds(
             fallen_tilt=fall_values["fallen_tilt"], upright_tilt=fall_values["upright_tilt"],

@@ -221,3 +221,14 @@ def test_a_back_walk_is_walked_facing_away_from_its_path_and_a_forward_path_afte
     assert xs[-1] == pytest.approx(xs[-2]) and xs[-1] < -0.25  # then stopped, standing
     assert any("facing 0 deg from its heading, the running walk 180; stopping" in text for _, text in logs), logs
     assert walks[-1].facing == 0.0 and walks[-1].t[0] >= first.t[-1] - 1e-9  # walked from standing, forward
+
+
+def test_walk_facing_snaps_the_target_yaw_off_the_path_to_quarter_turns():
+    from urts_motion.core.walk_sequencer import walk_facing
+
+    path = np.array([[0.0, 0.0], [0.5, 0.0], [0.5, 0.5]])  # ends heading +y
+    assert walk_facing(path, np.pi / 2 + 0.3) == 0.0
+    assert walk_facing(path, 0.0) == pytest.approx(-np.pi / 2)  # body +x, path to +y: side steps to its left
+    assert walk_facing(path, np.pi) == pytest.approx(np.pi / 2)
+    assert walk_facing(path, -np.pi / 2) == pytest.approx(np.pi)
+    assert walk_facing(np.zeros((1, 2)), 1.0) == 0.0

@@ -291,3 +291,20 @@ def test_a_back_walk_steps_backward_to_its_goal_in_pybullet(walking_model, desig
         assert pattern.footholds[2].position[0] < 0.0  # stepping toward -x
         assert not rec.fell and np.degrees(rec.tilt.max()) < 5.0
         assert error < 0.05 and rec.zmp_inside_fraction() >= 0.99
+
+
+def test_side_steps_reach_a_goal_beside_the_robot_in_pybullet(walking_model, design):
+    """Side steps (issue 10 item 3): 0.3 m to the left and to the right, facing +x (plan_walk facing -+pi/2): the
+    leading foot steps side_step (3.5 cm) out, the other closes up beside it, about 0.05 m/s."""
+    for goal, facing in (((0.0, 0.3), -np.pi / 2), ((0.0, -0.3), np.pi / 2)):
+        path = np.array([[0.0, 0.0], goal])
+        pattern = plan_walk(walking_model, path, facing=facing)
+        rec = stabilized_hinf_walk(walking_model, design, pattern)
+        error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
+        print(f"side walk to {goal}: {len(pattern.timeline.steps)} steps, final error {100 * error:.1f} cm, max tilt "
+              f"{np.degrees(rec.tilt.max()):.1f} deg")
+        assert abs(np.sin(pattern.pelvis_yaw).max()) < 1e-6 and np.cos(pattern.pelvis_yaw[0]) > 0  # facing +x
+        lead = pattern.footholds[2]
+        assert lead.side == ("left" if goal[1] > 0 else "right") and abs(lead.position[0]) < 1e-9
+        assert not rec.fell and np.degrees(rec.tilt.max()) < 5.0
+        assert error < 0.03 and rec.zmp_inside_fraction() >= 0.99

@@ -39,7 +39,7 @@ class SegmentationConfig:
     #: m; a stop point this close to a path vertex becomes a look-around there.
     stop_tolerance: float = 0.3
     #: m; a plan of one stretch no longer than this that leaves more than ``turn_threshold`` off the agent's
-    #: heading is walked backward instead of turned for (its target yaw the stretch's end heading + pi: the
+    #: heading is walked backward instead of turned for (its target yaw the heading of its last edge + pi: the
     #: motion planner's walk_sequencer.walk_facing); 0: never. Turning round on the spot takes a biped about
     #: 3 s; a 1 m back walk 4 s.
     back_walk_max: float = 1.0
@@ -112,6 +112,12 @@ def douglas_peucker(points: np.ndarray, tolerance: float) -> List[int]:
     return [int(i) for i in np.flatnonzero(keep)]
 
 
+def _end_heading(points) -> float:
+    """Heading of the last edge of ``points``: a moving segment's target yaw is the body's heading at its end,
+    this plus the facing it is walked at (the motion planner reads the facing back from the two)."""
+    return _heading(points[-2], points[-1])
+
+
 def _heading(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arctan2(b[1] - a[1], b[0] - a[0]))
 
@@ -171,7 +177,7 @@ def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
     segments: List[Segment] = []
     yaw = start_yaw if start_yaw is not None else out_heading(0)
     if turning and len(cuts) == 2 and not stop_at and not steep[0] and moving == Behavior.WALKING:
-        back = Segment(moving, pts.copy(), distinct[0], distinct[-1], float(wrap_angle(in_heading(cuts[1]) + np.pi)))
+        back = Segment(moving, pts.copy(), distinct[0], distinct[-1], float(wrap_angle(_end_heading(pts) + np.pi)))
         if abs(wrap_angle(out_heading(0) - yaw)) > config.turn_threshold and back.length() <= config.back_walk_max:
             return [back]
     for a, b in zip(cuts[:-1], cuts[1:]):
@@ -181,7 +187,7 @@ def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
         if turning and (a in corners or (a == 0 and abs(wrap_angle(leave - yaw)) > config.turn_threshold)):
             segments.append(Segment(Behavior.TURNING, np.zeros((0, 3)), distinct[a], distinct[a], leave))
         behavior = Behavior.CLIMBING if steep[a] else moving
-        segments.append(Segment(behavior, pts[a:b + 1].copy(), distinct[a], distinct[b], in_heading(b)))
+        segments.append(Segment(behavior, pts[a:b + 1].copy(), distinct[a], distinct[b], _end_heading(pts[a:b + 1])))
         yaw = in_heading(b)
     last = cuts[-1]
     if last in stop_at:

@@ -66,6 +66,9 @@ class FootstepParams:
     #: reach its foot once the CoM is over the other one: a splice onto a path shifted sideways put the feet
     #: 0.166 m apart, the IK found the trailing foot out of reach at lift-off and the robot fell in pybullet.
     max_lateral: float = 0.14
+    #: m, how far the leading foot steps along a path walked sideways (facing +-pi/2); the other foot closes up
+    #: beside it: max_lateral - foot_spacing would put it at the legs' limit
+    side_step: float = 0.035
 
 
 @dataclass(frozen=True)
@@ -376,6 +379,9 @@ def plan_footholds(
         ahead = min(length, start_s + 3 * params.step_length)
         turn = wrap_angle(path.heading_at(ahead) + facing - _mean_yaw(start_left.yaw, start_right.yaw))
         first_swing = "left" if turn >= 0 else "right"
+    sideways = abs(np.sin(facing)) > np.sin(np.pi / 4)
+    if sideways:  # the foot on the side the body moves to leads every step pair
+        first_swing = "left" if np.sin(facing) < 0 else "right"
     feet = {"left": start_left, "right": start_right}
     swing = first_swing
     placed = [feet[_other(swing)], feet[swing]]
@@ -388,6 +394,8 @@ def plan_footholds(
         stance = feet[_other(swing)]
         body_yaw = _mean_yaw(stance.yaw, feet[swing].yaw)
         s_from, s_next = _advance(path, s_cur, body_yaw - facing, params)
+        if sideways:  # the leading foot steps side_step along the path, the other closes up to it
+            s_next = min(s_next, s_from + params.side_step) if swing == first_swing else s_from
         foot, s_next = _next_foothold(path, stance, swing, s_from, s_next, final_yaw, params, robot, ground, facing)
         if foot is None:
             off = np.linalg.norm(0.5 * (stance.position + feet[swing].position)[:2] - path.point_at(s_cur)[:2])

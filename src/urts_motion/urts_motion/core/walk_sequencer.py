@@ -105,16 +105,16 @@ class Decision:
 
 
 def walk_facing(points, target_yaw: float) -> float:
-    """The facing of a walk along ``points`` (N, 2|3) that the behaviour layer wants to end at ``target_yaw``: pi
-    (backward) when that is more than 90 deg off the path's last heading, else 0 (urts_behavior's segmentation
-    sends a short walk that starts facing away as a back walk: its target yaw is the path's end heading + pi)."""
+    """The facing of a walk along ``points`` (N, 2|3) that the behaviour layer wants to end at ``target_yaw``: its
+    difference from the path's last edge heading, snapped to 0, +-pi/2 (side steps) or pi (back steps).
+    urts_behavior's segmentation sends a forward walk's target yaw as that heading, a back walk's as it + pi."""
     points = np.atleast_2d(np.asarray(points, float))
     edges = np.diff(points[:, :2], axis=0)
     edges = edges[np.linalg.norm(edges, axis=1) > 1e-9]
     if not len(edges):
         return 0.0
-    end_heading = float(np.arctan2(edges[-1, 1], edges[-1, 0]))
-    return float(np.pi) if abs(float(wrap_angle(target_yaw - end_heading))) > np.pi / 2 else 0.0
+    quarters = int(np.round(float(wrap_angle(target_yaw - np.arctan2(edges[-1, 1], edges[-1, 0]))) / (0.5 * np.pi)))
+    return {0: 0.0, 1: 0.5 * np.pi, -1: -0.5 * np.pi}.get(quarters, float(np.pi))
 
 
 @dataclass(frozen=True)
