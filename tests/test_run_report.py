@@ -83,3 +83,48 @@ def test_summary_json_has_the_mission_figures_with_victim_times(tmp_path):
     assert by_id[second]["served_s"] is None and by_id[scenario.victims[2].id]["found_s"] is None
     assert summary["end_reason"].startswith("reached 120")
     assert written[2].stat().st_size > 10_000  # mission.png with the area seen drawn
+
+
+def test_summary_lists_each_lost_agent_and_where_its_tasks_went_when(tmp_path):
+    from types import SimpleNamespace
+
+    from urts_planning.core.tasks import TaskState as S, TaskType as T
+
+    def stamped(t, **fields):
+        sec = int(t)
+        return SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=round((t - sec) * 1e9))),
+                               **fields)
+
+    def tasks(t, *rows):
+        return stamped(t, tasks=[SimpleNamespace(id=i, type=k, state=s, agent=a, victim_id="") for i, k, s, a in rows])
+
+    uav, b2, b3 = "/team_1/uav", "/team_1/biped_2", "/team_1/biped_3"
+    rec = Recording()
+    for msg in [
+        tasks(0.5, ("sky", T.SEARCH, S.ACTIVE, uav), ("a", T.SEARCH, S.ACTIVE, b2), ("b", T.SEARCH, S.ACTIVE, b3)),
+        tasks(1.0, ("sky", T.SEARCH, S.ACTIVE, uav), ("a", T.SEARCH, S.PREEMPTED, b2), ("b", T.SEARCH, S.ACTIVE, b3),
+              ("rescue", T.RESCUE, S.ASSIGNED, b2), ("confirm", T.CONFIRM, S.ASSIGNED, uav)),
+        # a handover of one task while biped_2 keeps another is not its loss
+        tasks(2.0, ("sky", T.SEARCH, S.ACTIVE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
+              ("rescue", T.RESCUE, S.ACTIVE, b2), ("confirm", T.CONFIRM, S.ASSIGNED, uav)),
+        tasks(4.0, ("sky", T.SEARCH, S.DONE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
+              ("rescue", T.RESCUE, S.ACTIVE, b2), ("confirm", T.CONFIRM, S.ACTIVE, uav)),
+        # biped_2 reports itself lost: its tasks go at once, in the message of the same stamp
+        tasks(4.25, ("sky", T.SEARCH, S.DONE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
+              ("rescue", T.RESCUE, S.ASSIGNED, b3), ("confirm", T.CONFIRM, S.ACTIVE, uav)),
+        # the UAV falls silent: its confirm waits for a UAV (none is left); it is lost for good 1.5 s later
+        tasks(5.75, ("sky", T.SEARCH, S.DONE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
+              ("rescue", T.RESCUE, S.ACTIVE, b3), ("confirm", T.CONFIRM, S.PREEMPTED, "")),
+    ]:
+        rec.on_tasks(msg)
+    for t, health in [(0.5, ("OK", "OK", "OK")), (4.25, ("OK", "LOST", "OK")), (5.75, ("OK", "LOST", "OK")),
+                      (7.25, ("LOST", "FAILED", "OK"))]:
+        rec.on_mission(stamped(t, agents=[uav, b2, b3], agent_health=list(health)))
+    summary = json.loads(write_report(tmp_path, load_scenario(DEFAULT_SCENARIO), rec, sim_time=8.0, wall=20.0,
+                                      exit_code=0)[0].read_text())
+    assert summary["lost_agents"] == [
+        {"agent": uav, "health": "LOST", "lost_s": 7.25, "released_s": 5.75,
+         "tasks": [{"id": "confirm", "type": "CONFIRM", "reassigned_s": None, "to": None}]},
+        {"agent": b2, "health": "LOST", "lost_s": 4.25, "released_s": 4.25,
+         "tasks": [{"id": "rescue", "type": "RESCUE", "reassigned_s": 4.25, "to": b3}]},
+    ]

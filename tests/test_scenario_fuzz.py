@@ -21,6 +21,8 @@ from urts_common.signals import sample
 
 DEFAULT_TEXT = DEFAULT_SCENARIO.read_text()
 DEFAULT_DATA = yaml.safe_load(DEFAULT_TEXT)
+# and a fault on a whole agent, for the mutations to reach its fields too
+DEFAULT_DATA["faults"].append({"agent": "/team_1/biped_3", "target": "agent", "kind": "disable", "start": 30.0})
 
 
 def _field_names(node, out):
@@ -44,7 +46,8 @@ numbers = st.one_of(special_numbers, st.integers(-(2 ** 70), 2 ** 70), st.floats
                     st.floats(-30.0, 30.0))
 scalars = st.one_of(st.none(), st.booleans(), numbers, st.text(max_size=8),
                     st.sampled_from(["uav", "biped", "box", "polygon", "sensor", "actuator", "coupling", "sum",
-                                     "bias", "ftc", "/team_1/uav", "/team_1/biped_2", "default", "paper", ""]))
+                                     "bias", "ftc", "/team_1/uav", "/team_1/biped_2", "default", "paper", "agent",
+                                     "disable", ""]))
 keys = st.one_of(st.sampled_from(FIELD_NAMES), st.text(max_size=6), st.integers(-3, 3), st.none(), st.booleans())
 yaml_values = st.recursive(
     scalars,
@@ -122,6 +125,10 @@ def _assert_sound(s: Scenario):
         assert 0 <= point[0] <= s.area.size_x and 0 <= point[1] <= s.area.size_y, point
     for f in s.faults:
         assert all(0 <= c < len(fault_channel_names(s.agent(f.agent).kind, f.target)) for c in f.channels)
+    assert len({d.agent for d in s.disables}) == len(s.disables)
+    for d in s.disables:
+        s.agent(d.agent)
+        assert 0 <= d.start < s.duration, d
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -52,6 +52,14 @@ def biped(d, k=1):
     return d["teams"][0]["agents"][k]
 
 
+def disable_fault(**changes):
+    return {"agent": "/team_1/biped_2", "target": "agent", "kind": "disable", "start": 10.0, **changes}
+
+
+def add_disable(**changes):
+    return mutate(lambda d: d["faults"].append(disable_fault(**changes)))
+
+
 #: A five-pointed star around (16, 4): every turn the same way, like a convex polygon, but it winds twice.
 STAR = [[round(16.0 + math.cos(math.radians(90 + 144 * i)), 6), round(4.0 + math.sin(math.radians(90 + 144 * i)), 6)]
         for i in range(5)]
@@ -203,10 +211,18 @@ BAD_CASES = {
                                          "area.map_resolution", "coarser than the area"),
     "duplicate_victim_id": (mutate(lambda d: d["victims"][1].update(id="victim_1")), "victims[1].id",
                             "duplicate victim id 'victim_1'"),
+    # faults on a whole agent
+    "disable_with_channels": (add_disable(channels=[0]), "faults[1].channels",
+                              "unknown field (allowed: agent, target, kind, start)"),
+    "unknown_agent_fault_kind": (add_disable(kind="explode"), "faults[1].kind", "unknown value 'explode'"),
+    "disable_without_start": (add_disable(start=None), "faults[1].start", "must have a value"),
+    "disable_after_the_end": (add_disable(start=300.0), "faults[1].start", "is not before the end of the run"),
+    "disable_twice": (mutate(lambda d: d["faults"].extend([disable_fault(), disable_fault(start=20.0)])),
+                      "faults[2].agent", "disabled by an earlier fault already"),
 }
 
 
-@pytest.mark.parametrize("name", ["default", "short", "paper"])
+@pytest.mark.parametrize("name", ["default", "short", "paper", "lost_agent"])
 def test_every_shipped_scenario_is_valid(name):
     scenario = load_scenario(str(DEFAULT_SCENARIO.parent / f"{name}.yaml"))
     assert scenario.name == name and all(team.depot is not None for team in scenario.teams)
@@ -310,6 +326,12 @@ def test_a_biped_fault_indexes_its_24_measurements_and_12_joint_targets(tmp_path
     assert load_scenario(write(tmp_path, biped_fault("sensor", [23]), "ok.yaml")).faults[-1].channels == (23,)
     with pytest.raises(ScenarioError, match="channel 12 is out of range: a biped's command has 12"):
         load_scenario(write(tmp_path, biped_fault("actuator", [12])))
+
+
+def test_a_disable_fault_is_kept_apart_from_the_signal_faults(tmp_path):
+    s = load_scenario(write(tmp_path, add_disable(), "ok.yaml"))
+    assert [f.target for f in s.faults] == ["sensor"] and s.disabled_at("/team_1/biped_2") == 10.0
+    assert s.disabled_at("/team_1/uav") is None
 
 
 def test_default_scenario_is_the_documented_team():

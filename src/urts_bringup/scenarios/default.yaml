@@ -85,6 +85,11 @@ victims:
 #            velocities; biped command 0-11: the 12 joints
 #   profile  kind sine | bias | ramp | square | attack | sum, with its parameters
 #            (see src/urts_common/urts_common/signals.py)
+# or a fault on the whole agent (target agent; no channels, no profile):
+#   - {agent: /team_1/biped_3, target: agent, kind: disable, start: 30.0}
+#            disable: from start (sim s, before the duration) the agent is lost: its motors are off (a UAV
+#            drops, a biped collapses) and its sensor streams end; its behaviour layer reports it lost and
+#            the ground station gives its tasks to the others (docs/sim.md, docs/planning.md)
 faults:
   - agent: /team_1/uav
     target: sensor

@@ -1,6 +1,6 @@
 """The launcher's own small rclpy node: watches /clock, /detections and /mission for progress and the run's end,
-and records for the run report each agent's odometry and behaviour, the victims served (/tasks), the area seen
-(/coverage) and the sim's lockstep misses (/diagnostics)."""
+and records for the run report each agent's odometry and behaviour, the victims served and who held each task
+(/tasks), each agent's health (/mission), the area seen (/coverage) and the sim's lockstep misses (/diagnostics)."""
 from __future__ import annotations
 
 import time
@@ -65,6 +65,7 @@ class Monitor:
 
     def _on_mission(self, msg) -> None:
         self.progress.mission = msg
+        self.recording.on_mission(msg)
 
     def spin_once(self, timeout: float) -> None:
         rclpy.spin_once(self.node, timeout_sec=timeout)

@@ -73,6 +73,8 @@ def recording_from(messages: Dict[str, List[object]], agents) -> Recording:
         recording.on_detections(msg)
     for msg in messages.get(topics.TASKS, []):
         recording.on_tasks(msg)
+    for msg in messages.get(topics.MISSION, []):
+        recording.on_mission(msg)
     for msg in messages.get(topics.COVERAGE, [])[-1:]:
         recording.on_coverage(msg)
     for msg in messages.get(topics.DIAGNOSTICS, []):

@@ -2,8 +2,8 @@
 
 ``summary.json`` holds the mission's figures (issue 11): whether it
 completed and why it ended, coverage (the area seen), victims found and
-served with their times, falls, lockstep misses, real-time factor, sim and
-wall time. ``report.json`` adds each agent's details; ``mission.png`` draws
+served with their times, falls, lockstep misses, the agents lost and where
+their tasks went when, real-time factor, sim and wall time. ``report.json`` adds each agent's details; ``mission.png`` draws
 the area seen, the tracks and the victims.
 
 ROS-free: it takes the scenario and what the launcher's monitor recorded
@@ -19,8 +19,9 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from urts_bringup.mission_end import GONE
 from urts_common.coverage_grid import SEEN
-from urts_planning.core.tasks import TaskState, TaskType
+from urts_planning.core.tasks import TERMINAL_STATES, TaskState, TaskType
 
 #: Odometry is kept every this many sim seconds per agent: enough for a plot of a 20 m area.
 TRACK_PERIOD = 0.1
@@ -38,7 +39,8 @@ def stamp_seconds(msg) -> float:
 @dataclass
 class Recording:
     """Per-agent tracks (t, x, y, z), behaviour changes (t, name), detections, victims served, the latest
-    coverage grid and the sim's lockstep misses."""
+    coverage grid, the sim's lockstep misses, and for the lost agents each task's holders (t, agent, state)
+    and each agent's health (t, name) as the ground station published them, every change once."""
 
     tracks: Dict[str, List[Tuple[float, float, float, float]]] = field(default_factory=dict)
     behaviors: Dict[str, List[Tuple[float, str]]] = field(default_factory=dict)
@@ -47,6 +49,9 @@ class Recording:
     #: (values (height, width) int8 as on /coverage, resolution m, origin (x, y)) or None
     coverage: Optional[Tuple[object, float, Tuple[float, float]]] = None
     lockstep_misses: int = 0
+    task_holders: Dict[str, List[Tuple[float, str, int]]] = field(default_factory=dict)
+    task_types: Dict[str, int] = field(default_factory=dict)
+    health: Dict[str, List[Tuple[float, str]]] = field(default_factory=dict)
 
     def add_odom(self, agent: str, t: float, position) -> None:
         track = self.tracks.setdefault(agent, [])
@@ -80,9 +85,21 @@ class Recording:
                                                                                    d.position.z))
 
     def on_tasks(self, msg) -> None:
+        t = stamp_seconds(msg)
         for task in msg.tasks:
             if task.type == TaskType.RESCUE and task.state == TaskState.DONE:
-                self.add_served(stamp_seconds(msg), task.victim_id, task.agent)
+                self.add_served(t, task.victim_id, task.agent)
+            holders = self.task_holders.setdefault(task.id, [])
+            if not holders or holders[-1][1:] != (task.agent, task.state):
+                holders.append((t, task.agent, task.state))
+            self.task_types[task.id] = task.type
+
+    def on_mission(self, msg) -> None:
+        t = stamp_seconds(msg)
+        for agent, health in zip(msg.agents, msg.agent_health):
+            history = self.health.setdefault(agent, [])
+            if not history or history[-1][1] != health:
+                history.append((t, health))
 
     def on_coverage(self, msg) -> None:
         values = np.array(msg.data, dtype=np.int8).reshape(msg.info.height, msg.info.width)
@@ -107,6 +124,41 @@ class Recording:
     def served_by_victim(self) -> Dict[str, dict]:
         """victim id -> its service (t, agent)."""
         return {d["victim"]: d for d in self.served}
+
+    def lost_agents(self) -> List[dict]:
+        """Each agent the ground station called lost or failed: when, and where the tasks it held went when.
+
+        Its tasks are the open ones it held until the last moment, at or before it was called lost, when it was
+        left holding none: the ground station takes them all at once, when it is called lost, or before that when
+        it fell or fell silent."""
+        out = []
+        for agent, history in self.health.items():
+            lost = next(((t, health) for t, health in history if health in GONE), None)
+            if lost is None:
+                continue
+            held = []  # (task id, from, until, index of the holder entry that ended it) of its open holdings
+            for task_id, holders in self.task_holders.items():
+                for i, (t, holder, state) in enumerate(holders):
+                    if holder == agent and state not in TERMINAL_STATES:
+                        until = holders[i + 1][0] if i + 1 < len(holders) else math.inf
+                        held.append((task_id, t, until, i + 1))
+            ends = sorted({until for _, _, until, _ in held if until <= lost[0]}, reverse=True)
+            released = next((r for r in ends if not any(start <= r < until for _, start, until, _ in held)), None)
+            tasks = []
+            for task_id, _, until, after in held:
+                if until != (released if released is not None else math.inf):
+                    continue
+                later = self.task_holders[task_id][after:]
+                if later and later[0][2] in TERMINAL_STATES:
+                    continue  # finished by the agent itself, not handed over
+                taker = next(((t, holder) for t, holder, state in later
+                              if holder not in ("", agent) and state not in TERMINAL_STATES), None)
+                tasks.append({"id": task_id, "type": TaskType(self.task_types[task_id]).name,
+                              "reassigned_s": round(taker[0], 3) if taker else None,
+                              "to": taker[1] if taker else None})
+            out.append({"agent": agent, "health": lost[1], "lost_s": round(lost[0], 3),
+                        "released_s": round(released, 3) if released is not None else None, "tasks": tasks})
+        return out
 
     @property
     def falls(self) -> int:
@@ -177,6 +229,7 @@ def summary_dict(scenario, recording: Recording, sim_time: float, wall: float, e
         "victims": victims,
         "falls": recording.falls,
         "lockstep_misses": recording.lockstep_misses,
+        "lost_agents": recording.lost_agents(),
         "crashes": list(crashes),
         "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
         "sim_time_s": round(sim_time, 3),

@@ -26,7 +26,12 @@ from urts_common.robots import (BIPED_JOINT_NAMES, BIPED_MEASUREMENT_NAMES, BIPE
 from urts_common.signals import PROFILE_PARAMS, make_profile, validate_profile
 
 AGENT_KINDS = ("uav", "biped")
-FAULT_TARGETS = ("sensor", "actuator", "coupling")
+FAULT_TARGETS = ("sensor", "actuator", "coupling", "agent")
+#: Faults on a whole agent (``target: agent``): ``disable`` takes it out of the mission at ``start`` (the sim bridge
+#: turns its motors off and ends its sensor streams: a lost agent, docs/sim.md).
+AGENT_FAULT_KINDS = ("disable",)
+SIGNAL_FAULT_FIELDS = ("agent", "target", "channels", "profile")
+AGENT_FAULT_FIELDS = ("agent", "target", "kind", "start")
 CONTROL_MODES = ("ftc", "baseline", "none")
 #: How a biped's joints are driven (docs/sim.md): servo = the controller sends joint position targets that
 #: position servos track at the physics rate; torque = it sends joint torques held over the control period.
@@ -194,6 +199,14 @@ class FaultSpec:
 
 
 @dataclass(frozen=True)
+class AgentDisable:
+    """A ``target: agent, kind: disable`` fault: the agent is out of the mission from ``start`` (sim s) on."""
+
+    agent: str
+    start: float
+
+
+@dataclass(frozen=True)
 class Control:
     mode: str
     biped_actuation: str = "servo"
@@ -213,6 +226,7 @@ class Scenario:
     obstacles: Tuple[Obstacle, ...]
     victims: Tuple[Victim, ...]
     faults: Tuple[FaultSpec, ...]
+    disables: Tuple[AgentDisable, ...] = ()
 
     def agents(self) -> List[AgentSpec]:
         return [a for team in self.teams for a in team.agents]
@@ -225,6 +239,10 @@ class Scenario:
 
     def faults_for(self, namespace: str) -> List[FaultSpec]:
         return [f for f in self.faults if f.agent == namespace]
+
+    def disabled_at(self, namespace: str) -> Optional[float]:
+        """Sim time from which the agent is disabled, or None if it never is."""
+        return next((d.start for d in self.disables if d.agent == namespace), None)
 
 
 # ------------------------------------------------------------------ validation
@@ -438,7 +456,7 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     obstacles = _obstacles(r, top)
     victims = _victims(r, top)
     agents = [a for t in teams for a in t.agents]
-    faults = _faults(r, top, {a.namespace: a.kind for a in agents}, teams_valid, duration or 120.0)
+    faults, disables = _faults(r, top, {a.namespace: a.kind for a in agents}, teams_valid, duration or 120.0)
 
     if area is not None:
         _check_geometry(r, area, teams, obstacles, victims)
@@ -447,7 +465,7 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     return Scenario(path=path, name=name, seed=seed, duration=duration, area=area, physics=physics, wind=wind,
                     control=control, teams=tuple(teams), obstacles=tuple(ob for _, ob in obstacles),
                     victims=tuple(v for _, v in victims),
-                    faults=tuple(faults))
+                    faults=tuple(faults), disables=tuple(disables))
 
 
 def _area(r: _Reader, top: dict) -> Optional[Area]:
@@ -749,20 +767,26 @@ def fault_channel_names(kind: str, target: str) -> Tuple[str, ...]:
 
 
 def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: bool = True,
-            duration: float = 120.0) -> List[FaultSpec]:
-    """``teams_valid``: whether the teams parsed without a problem; if not, an agent the fault names may be
-    one that failed to parse, and "no such agent" would only echo that problem. ``duration``: the run's
-    length (s), over which each profile must stay finite."""
-    out = []
+            duration: float = 120.0) -> Tuple[List[FaultSpec], List[AgentDisable]]:
+    """The signal faults and the disabled agents. ``teams_valid``: whether the teams parsed without a problem;
+    if not, an agent the fault names may be one that failed to parse, and "no such agent" would only echo that
+    problem. ``duration``: the run's length (s), over which each profile must stay finite."""
+    out, disables = [], []
     for k, node in enumerate(r.sequence(top, "faults", "", default=[])):
         field = f"faults[{k}]"
-        node = r.mapping(node, field, ("agent", "target", "channels", "profile"))
+        whole_agent = isinstance(node, dict) and node.get("target") == "agent"
+        node = r.mapping(node, field, AGENT_FAULT_FIELDS if whole_agent else SIGNAL_FAULT_FIELDS)
         agent = r.string(node, "agent", field)
         if agent is not None and agent not in agent_kinds:
             if teams_valid:
                 r.problem(f"{field}.agent", f"no agent {agent!r} in this scenario (agents: {', '.join(agent_kinds)})")
             agent = None
         target = r.string(node, "target", field, choices=FAULT_TARGETS)
+        if whole_agent:
+            disable = _agent_fault(r, node, field, agent, duration, disables)
+            if disable is not None:
+                disables.append(disable)
+            continue
         channels = r.sequence(node, "channels", field, nonempty=True)
         if any(isinstance(c, bool) or not isinstance(c, int) or c < 0 for c in channels):
             r.problem(f"{field}.channels", "must be a list of channel indices (integers >= 0)")
@@ -783,7 +807,23 @@ def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: boo
         profile = _profile(r, r.get(node, "profile", field), f"{field}.profile", duration)
         if agent and target and channels and profile:
             out.append(FaultSpec(agent=agent, target=target, channels=tuple(channels), profile=dict(profile)))
-    return out
+    return out, disables
+
+
+def _agent_fault(r: _Reader, node: dict, field: str, agent: Optional[str], duration: float,
+                 earlier: List[AgentDisable]) -> Optional[AgentDisable]:
+    """A ``target: agent`` fault (its agent already checked, None if it has a problem); None if it has one."""
+    kind = r.string(node, "kind", field, choices=AGENT_FAULT_KINDS)
+    start = r.number(node, "start", field, nonnegative=True)
+    if start is not None and start >= duration:
+        r.problem(f"{field}.start", f"{start:g} s is not before the end of the run (duration {duration:g} s)")
+        start = None
+    if agent is not None and any(d.agent == agent for d in earlier):
+        r.problem(f"{field}.agent", f"{agent} is disabled by an earlier fault already")
+        agent = None
+    if agent is None or kind is None or start is None:
+        return None
+    return AgentDisable(agent=agent, start=start)
 
 
 def _profile(r: _Reader, profile, field: str, duration: float) -> Optional[dict]:

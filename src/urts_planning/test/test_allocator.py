@@ -81,6 +81,7 @@ def test_silent_and_fallen_agents_drop_after_their_timeouts(team):
             team.update_agent(name, 4.0)
     assert team.check_timeouts(4.0) == ["/team_1/uav"]  # silent since t = 0
     assert team.check_timeouts(5.5) == []
+    team.update_agent("/team_1/biped_2", 6.0)  # not silent
     assert team.check_timeouts(6.5) == ["/team_1/biped_3"]  # fallen for more than 5 s
     team.reassign()
     assert team.tasks["sky"].agent == "" and team.tasks["sky"].is_open  # no UAV left: pending, kept
@@ -162,3 +163,53 @@ def test_only_as_many_bipeds_fetch_supplies_as_victims_wait_the_nearest_to_the_d
     team.reassign()
     assert sorted(t.agent for t in team.tasks.values() if t.type == TaskType.GET_SUPPLIES) == \
         ["/team_1/biped_2", "/team_1/biped_3"]
+
+
+def test_a_silent_agent_s_tasks_go_to_the_others_until_it_reports_again(team):
+    held = list(team.queues["/team_1/biped_2"])
+    for name in ("/team_1/biped_3", "/team_1/uav"):
+        team.update_agent(name, 1.6)
+    assert team.check_timeouts(1.4) == []  # status every 0.5 s: two missed are not silence
+    assert team.check_timeouts(1.6) == ["/team_1/biped_2"] and team.check_timeouts(1.7) == []  # named once
+    team.reassign()
+    assert team.queues["/team_1/biped_2"] == [] and all(team.tasks[i].agent == "/team_1/biped_3" for i in held)
+    assert not team.agents["/team_1/biped_2"].dropped  # not lost yet
+    assert team.update_agent("/team_1/biped_2", 2.0)  # heard again: the queues are rebuilt with it
+    team.reassign()
+    assert team.queues["/team_1/biped_2"]
+
+
+def test_a_fallen_agent_s_tasks_go_to_the_others_at_once_and_it_gets_work_when_it_is_up(team):
+    assert team.update_agent("/team_1/biped_2", 1.0, health=Health.FALLEN)
+    team.reassign()
+    assert team.queues["/team_1/biped_2"] == [] and team.tasks["south"].agent == "/team_1/biped_3"
+    assert team.update_agent("/team_1/biped_2", 2.0, health=Health.OK)
+    team.reassign()
+    assert team.current_task("/team_1/biped_2") is not None
+
+
+def test_a_lost_biped_s_rescue_goes_to_the_other_biped_and_the_mission_completes_without_it(team):
+    rescue_id, _ = team.on_detection("v1", (15.0, 2.0, 0.0))
+    team.reassign()
+    team.update_agent("/team_1/biped_2", 3.0, task_id=rescue_id, progress=0.3)
+    assert team.tasks[rescue_id].state == TaskState.ACTIVE
+    # its behaviour layer reports it lost: dropped in that update, every task it held goes to biped_3
+    assert team.update_agent("/team_1/biped_2", 4.0, health=Health.LOST)
+    team.reassign()
+    assert team.agents["/team_1/biped_2"].dropped and team.current_task("/team_1/biped_3").id == rescue_id
+    assert team.update_agent("/team_1/biped_2", 4.5, health=Health.OK) is False  # lost for good
+    team.coverage = 0.96
+    team.update_agent("/team_1/biped_3", 30.0, task_id=rescue_id, progress=1.0)
+    assert team.summary()["complete"]  # no task of biped_2's waits for it
+
+
+def test_a_lost_uav_s_tasks_wait_for_a_uav_and_do_not_hold_the_mission_up(team):
+    rescue_id, confirm_id = team.on_detection("v1", (15.0, 2.0, 0.0))
+    team.reassign()
+    assert team.update_agent("/team_1/uav", 2.0, health=Health.LOST)
+    team.reassign()
+    assert team.tasks["sky"].agent == team.tasks[confirm_id].agent == ""  # no other agent can fly them
+    assert team.tasks["sky"].is_open and team.tasks[confirm_id].is_open  # kept, for a UAV added later
+    team.coverage = 0.96
+    team.update_agent("/team_1/biped_2", 30.0, task_id=rescue_id, progress=1.0)
+    assert team.summary()["complete"]

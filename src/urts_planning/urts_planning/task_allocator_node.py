@@ -40,7 +40,8 @@ class TaskAllocatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("task_allocator", **node_kwargs)
         p = self._declare_parameters()
-        self.allocator = TaskAllocator(AllocatorConfig(status_timeout=p["status_timeout"], fallen_timeout=p["fallen_timeout"]))
+        self.allocator = TaskAllocator(AllocatorConfig(silent_after=p["silent_after"], status_timeout=p["status_timeout"],
+                                                       fallen_timeout=p["fallen_timeout"]))
         # first: the scenario's flight altitude and sensors replace the parameters' values for the search routes
         specs = list(self._agent_specs(p))
         self.search = SearchConfig(uav_altitude=p["uav_altitude"], uav_fov=np.radians(p["uav_fov_deg"]),
@@ -87,8 +88,10 @@ class TaskAllocatorNode(Node):
             "robot_radius": (0.25, "Biped footprint radius for the free-space routes, m"),
             "uav_layer_spacing": (2.0, "Height between UAV altitude layers when routes cross, m"),
             "uav_min_separation": (3.0, "UAV routes closer than this in the plane are deconflicted, m"),
-            "status_timeout": (3.0, "Sim seconds without a status before an agent counts as lost"),
-            "fallen_timeout": (5.0, "Sim seconds fallen before an agent counts as failed"),
+            "silent_after": (AllocatorConfig.silent_after,
+                             "Sim seconds without a status before an agent's tasks go to the others (until it reports)"),
+            "status_timeout": (AllocatorConfig.status_timeout, "Sim seconds without a status before an agent is lost"),
+            "fallen_timeout": (AllocatorConfig.fallen_timeout, "Sim seconds fallen before an agent counts as failed"),
             "period": (0.25, "Allocation and publishing period, sim s"),
         }
         values = {}
@@ -185,10 +188,12 @@ class TaskAllocatorNode(Node):
         return response
 
     def _on_timer(self) -> None:
-        dropped = self.allocator.check_timeouts(self._now())
-        for name in dropped:
-            self.get_logger().warn(f"{name} is {self.allocator.agents[name].health.name}: its tasks are reassigned")
-        if dropped or self.dirty:
+        unavailable = self.allocator.check_timeouts(self._now())
+        for name in unavailable:
+            agent = self.allocator.agents[name]
+            why = agent.health.name if agent.dropped else f"silent for {self.allocator.config.silent_after:g} s"
+            self.get_logger().warn(f"{name} is {why}: its tasks are reassigned")
+        if unavailable or self.dirty:
             self._reassign_and_publish()
         else:
             self._publish()

@@ -88,3 +88,17 @@ def test_answer_waits_are_timed_after_the_first_period_once_per_agent():
     assert ls.mean_answer_wait_s(AGENTS[0]) == pytest.approx(0.003)
     assert ls.mean_answer_wait_s(AGENTS[1]) == pytest.approx(0.006)
     assert ls.answers_timed == {AGENTS[0]: 2, AGENTS[1]: 2}
+
+
+def test_a_retired_agent_is_no_longer_waited_for_and_misses_nothing():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5)
+    ls.open(wall_now=0.0)
+    ls.answer(AGENTS[0], 0)
+    assert ls.advance() == (AGENTS[1],)  # the watchdog closed t_0 without it
+    ls.retire(AGENTS[1])
+    ls.open(wall_now=1.0)
+    assert not ls.answer(AGENTS[1], PERIOD_NS)  # a late command of the retired agent is not an answer
+    assert ls.missing() == (AGENTS[0],) and not ls.ready(wall_now=1.0)
+    assert ls.answer(AGENTS[0], PERIOD_NS) and ls.ready(wall_now=1.0)  # at once, no watchdog
+    assert ls.advance() == ()
+    assert ls.misses == {AGENTS[0]: 0, AGENTS[1]: 1}  # the miss before it was retired stays

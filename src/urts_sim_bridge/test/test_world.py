@@ -180,3 +180,33 @@ def test_a_servo_biped_holding_still_sleeps_and_a_new_target_wakes_it(default_da
         q_moved, _ = robot.joints()
         assert abs(q_moved[knee] - q_rest[knee]) > 0.1  # the new target acted: it did not stay asleep
         assert world.odom(BIPED).position[2] > 0.25  # and it is still standing
+
+
+def disable(namespace, start):
+    return {"agent": namespace, "target": "agent", "kind": "disable", "start": start}
+
+
+def test_a_disabled_uav_drops_whatever_it_is_commanded(default_data):
+    # an actuator bias too: a disabled agent's command faults act on no motor either
+    bias = {"agent": UAV, "target": "actuator", "channels": [0], "profile": {"kind": "bias", "value": 5.0}}
+    with make_world(default_data, faults=[disable(UAV, 0.5), bias], wind={"mean": [0, 0, 0]}) as world:
+        world.set_command(UAV, [1.5 * world.agents[UAV].body.params.mass * 9.81, 0, 0, 0])
+        while not world.disabled(UAV):
+            world.step()
+        climb = world.odom(UAV).linear_velocity[2]
+        assert world.time == pytest.approx(0.5) and climb > 1.0
+        for _ in range(50):
+            world.step()
+        assert world.odom(UAV).linear_velocity[2] < climb - 0.8 * 9.81 * 0.5  # in free fall (drag aside)
+
+
+def test_a_disabled_biped_collapses_and_sees_nothing(default_data):
+    victims = [{"id": "near", "position": [5.0, 1.5]}]  # in front of BIPED
+    with make_world(default_data, victims=victims, faults=[disable(BIPED, 0.0)]) as world:
+        standing = world.odom(BIPED).position[2]
+        assert world.disabled(BIPED) and world.detect() == []  # still standing, facing the victim
+        assert world.observe_area().grid_values()[15, 40] != 100  # 1 m in front of it (4.0, 1.5): not seen
+        for _ in range(150):
+            world.step()
+        assert world.odom(BIPED).position[2] < 0.6 * standing  # its servos hold nothing: it lies on the ground
+        assert world.odom("/team_1/biped_3").position[2] == pytest.approx(standing, abs=0.01)  # the other stands

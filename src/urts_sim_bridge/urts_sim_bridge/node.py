@@ -29,6 +29,12 @@ but waits for a controller or motion planner that is being started again.
 before its next physics step, t_k published and answered, until it is set
 false (``ros2 param set /sim_bridge paused false``): a test or a user
 connects every node, then lets time run.
+An agent the scenario disables (``target: agent, kind: disable``) is out of
+the run from the first period at or after the fault's start: its odom,
+measurement and contact are no longer published (its /tf goes on, so a viewer
+shows the body fall), no period waits for its command, and the world ignores
+its commands (core.world). Its behaviour layer notices the silence and
+reports the agent lost (docs/behavior.md).
 ``lockstep: false`` free-runs with the
 commands held as they arrive (zero until a first one; a servo-actuated biped
 holds its spawn posture), for runs without controllers.
@@ -217,6 +223,8 @@ class SimBridge(Node):
         world = self.world
         self.clock_pub.publish(Clock(clock=stamp))
         for ns, agent in world.agents.items():
+            if world.disabled(ns):
+                continue
             s = world.odom(ns)
             base = topics.base_frame(ns)
             odom = conversions.make_odometry(stamp, s.position, s.orientation, s.linear_velocity, s.angular_velocity,
@@ -339,6 +347,7 @@ class SimBridge(Node):
         last_spin = 0.0
         while rclpy.ok(context=self.context):
             stamp_ns = self.world.step_index * self.period_ns
+            self._retire_disabled(stamp_ns)
             self._publish_period(stamp_ns)
             self._observe_coverage()
             self._publish_tf(stamp_ns)
@@ -370,6 +379,15 @@ class SimBridge(Node):
                 self._maybe_publish_diagnostics(time.monotonic())
             self.world.step()
             self._maybe_publish_diagnostics(time.monotonic())
+
+    def _retire_disabled(self, stamp_ns: int) -> None:
+        """Agents disabled from t_k on leave the lockstep (and say so once)."""
+        for ns in self.lockstep.awaited:
+            if self.world.disabled(ns):
+                self.lockstep.retire(ns)
+                self.rejoining.discard(ns)
+                self.get_logger().warn(f"t = {stamp_ns * 1e-9:.3f} s: {ns} disabled (scenario fault): motors off, "
+                                       f"no more sensor streams, no period waits for it")
 
     def destroy_node(self):
         self.world.close()

@@ -13,8 +13,11 @@ the queues are rebuilt:
    task, e.g. a rescue, preempts it.
 
 A task is never dropped: a preempted task goes back into the pool with the
-route still to cover, and the tasks of a failed agent are unassigned and
-queued to the others. Every round is optimal for its single-task problem;
+route still to cover, and the tasks of an agent that cannot work are
+unassigned and queued to the others: at once for one that reports itself
+lost or failed (dropped for good), fallen (until it is up again), or that has
+not been heard from for ``silent_after`` (until it reports again; lost for
+good after ``status_timeout``). Every round is optimal for its single-task problem;
 the queue as a whole is the usual sequential-assignment heuristic of MRTA.
 
 Supplies (the paper's "get supplies", Section III): while more victims wait
@@ -43,7 +46,10 @@ class AllocatorConfig:
     confirm_priority: float = 5.0
     confirm_with_uav: bool = True  # a UAV flies over each new victim and loiters
     victim_merge_radius: float = 2.0  # m: detections closer than this are one victim
-    status_timeout: float = 3.0  # s without a status: the agent is lost
+    # s without a status: its tasks go to the others until it reports again. 3 statuses (0.5 s apart) missed;
+    # the largest gap measured between two statuses of a mission is 0.52 s (docs/planning.md)
+    silent_after: float = 1.5
+    status_timeout: float = 3.0  # s without a status: the agent is lost for good
     fallen_timeout: float = 5.0  # s fallen: fallen for good
     done_progress: float = 0.999  # reported progress that completes a task
     complete_coverage: float = 0.95  # seen fraction of the free area that, with every found victim served, ends it
@@ -82,11 +88,12 @@ class TaskAllocator:
         if agent is None or agent.dropped:
             return False
         agent.last_seen = now
+        dirty = agent.silent  # heard again: it may work again
+        agent.silent = False
         if position is not None:
             agent.position = np.asarray(position, float).reshape(3)
         if payload is not None:
             agent.payload = int(payload)
-        dirty = False
         if health is not None and Health(health) != agent.health:
             agent.health = Health(health)
             agent.fallen_since = now if agent.health == Health.FALLEN else None
@@ -106,18 +113,22 @@ class TaskAllocator:
         return dirty
 
     def check_timeouts(self, now: float) -> List[str]:
-        """Drop agents silent for ``status_timeout`` or fallen for ``fallen_timeout``; their names."""
-        dropped = []
+        """Agents that can no longer work, each named once: silent for ``silent_after`` (until they report
+        again), and dropped: silent for ``status_timeout`` or fallen for ``fallen_timeout``."""
+        changed = []
         for agent in self.agents.values():
             if agent.dropped or agent.last_seen is None:  # silence counts only after a first report
                 continue
-            silent = now - agent.last_seen > self.config.status_timeout
+            quiet = now - agent.last_seen
             fallen = agent.fallen_since is not None and now - agent.fallen_since > self.config.fallen_timeout
-            if silent or fallen:
-                agent.health = Health.LOST if silent else Health.FAILED
+            if quiet > self.config.status_timeout or fallen:
+                agent.health = Health.LOST if quiet > self.config.status_timeout else Health.FAILED
                 self.drop_agent(agent.name)
-                dropped.append(agent.name)
-        return dropped
+                changed.append(agent.name)
+            elif quiet > self.config.silent_after and not agent.silent:
+                agent.silent = True
+                changed.append(agent.name)
+        return changed
 
     def drop_agent(self, name: str) -> bool:
         """A failed agent: every task it held goes back to the pool (pins released)."""

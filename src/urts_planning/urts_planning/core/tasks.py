@@ -121,6 +121,7 @@ class Agent:
     last_seen: Optional[float] = None  # s, sim time of the last status; None: never heard from
     fallen_since: Optional[float] = None
     dropped: bool = False  # failed for good: its tasks went elsewhere
+    silent: bool = False  # not heard from for a while: its tasks went elsewhere until it reports again
 
     def __post_init__(self):
         self.type = AgentType(self.type)
@@ -129,7 +130,7 @@ class Agent:
 
     @property
     def available(self) -> bool:
-        return not self.dropped and self.health in (Health.OK, Health.DEGRADED)
+        return not self.dropped and not self.silent and self.health in (Health.OK, Health.DEGRADED)
 
 
 def can_do(agent: Agent, task: Task) -> bool:

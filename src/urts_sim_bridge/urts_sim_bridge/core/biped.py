@@ -115,9 +115,7 @@ class Biped:
         if actuation == "servo":
             self.apply_servo_targets(self.spawn_posture, np.zeros(len(_JOINTS)))
         else:
-            pybullet.setJointMotorControlArray(
-                self.body, _JOINTS, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(_JOINTS), physicsClientId=client
-            )
+            self._free_joints()
         # No Bullet velocity damping on the base: eq. (4) has only the joints' own damping.
         pybullet.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
         if may_sleep:  # the owner must call wake_up() whenever it applies torque (see SarWorld.step)
@@ -154,6 +152,16 @@ class Biped:
             positionGains=self._servo_position_gains, velocityGains=self._servo_velocity_gains,
             forces=self._servo_forces, physicsClientId=self.client,
         )
+
+    def _free_joints(self) -> None:
+        """pybullet's default velocity motors (and a servo's position motors) off: only torques set each step act."""
+        pybullet.setJointMotorControlArray(self.body, _JOINTS, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(_JOINTS),
+                                           physicsClientId=self.client)
+
+    def go_limp(self) -> None:
+        """Motors off for good (a disabled agent): every joint free, the body awake so that it collapses."""
+        self._free_joints()
+        self.wake_up()
 
     def wake_up(self) -> None:
         """Keep the body awake for at least Bullet's deactivation time (2 s): torques act only on awake bodies."""

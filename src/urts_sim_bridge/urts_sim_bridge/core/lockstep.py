@@ -7,6 +7,9 @@ once the wall-clock watchdog has expired; then the agents that did not
 answer are counted as missing one step (their last command is held by the
 world). Stamps are integer nanoseconds so equality is exact.
 
+An agent taken out of the run (a scenario's ``disable`` fault) is retired:
+from then on no period waits for it and it misses none.
+
 The first period (t_0) may wait longer, ``startup_timeout_s``: controllers
 synthesise their gains at start-up, and a run whose first seconds are
 watchdog steps with no controller (bipeds collapsing under zero torque)
@@ -29,6 +32,8 @@ class Lockstep:
             raise ValueError("the start-up timeout must be at least the watchdog")
         self.startup_timeout_s = startup_timeout_s
         self.agents = tuple(agents)
+        #: The agents each period waits for: every agent until it is retired.
+        self.awaited = self.agents
         self.control_period_ns = int(control_period_ns)
         self.watchdog_s = float(watchdog_s)
         self.step = 0
@@ -58,7 +63,7 @@ class Lockstep:
     def answer(self, agent: str, stamp_ns: int, wall_now: Optional[float] = None) -> bool:
         """Record a command; True only for a known agent answering the pending t_k. With ``wall_now``, its wait
         since the open is added to :attr:`answer_wait_s` (the first answer per period, t_0 excluded)."""
-        if not self.is_open or agent not in self.misses or stamp_ns != self.stamp_ns:
+        if not self.is_open or agent not in self.awaited or stamp_ns != self.stamp_ns:
             return False
         if wall_now is not None and self.step > 0 and agent not in self._answered:
             self.answer_wait_s[agent] += wall_now - self._opened_at
@@ -71,12 +76,17 @@ class Lockstep:
         n = self.answers_timed[agent]
         return self.answer_wait_s[agent] / n if n else 0.0
 
+    def retire(self, agent: str) -> None:
+        """No period waits for ``agent`` from now on (it is out of the run); its misses so far stay counted."""
+        self.awaited = tuple(a for a in self.awaited if a != agent)
+        self._answered.discard(agent)
+
     def answered(self, agent: str) -> bool:
         return agent in self._answered
 
     @property
     def complete(self) -> bool:
-        return len(self._answered) == len(self.agents)
+        return len(self._answered) == len(self.awaited)
 
     @property
     def starting(self) -> bool:
@@ -84,7 +94,7 @@ class Lockstep:
         return self.step == 0 and self.startup_timeout_s is not None
 
     def missing(self) -> Tuple[str, ...]:
-        return tuple(a for a in self.agents if a not in self._answered)
+        return tuple(a for a in self.awaited if a not in self._answered)
 
     def expired(self, wall_now: float) -> bool:
         limit = self.startup_timeout_s if self.starting else self.watchdog_s

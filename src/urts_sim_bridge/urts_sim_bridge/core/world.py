@@ -29,11 +29,20 @@ targets (rad) in servo actuation.
 Until controllers answer, every UAV's command is zero (it sits on the
 ground); a torque-actuated biped, unpowered, sinks to the ground, and a
 servo-actuated one holds its spawn posture.
+
+An agent the scenario disables (``target: agent, kind: disable``) is out of
+the run from the first period at or after the fault's start: its motors are
+off for good (a UAV keeps only drag and wind and drops, a biped's joints go
+free and it collapses), its commands and command faults are ignored, and it
+neither sees victims nor adds to the area seen. Its body stays in the world.
+The sim bridge also stops its sensor streams (:meth:`SarWorld.disabled`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
+
+import math
 
 import numpy as np
 import pybullet
@@ -56,6 +65,8 @@ OBSTACLE_GROUP = 2
 #: pybullet's most rays per rayTestBatch call
 RAY_BATCH = 16384
 GROUND_FRICTION = 1.0
+#: A disabled UAV's thrust and torques
+MOTORS_OFF = [0.0, 0.0, 0.0, 0.0]
 
 
 @dataclass(frozen=True)
@@ -86,10 +97,14 @@ class Agent:
 
     ``servo``: a servo-actuated biped; its command is joint position targets (ActuatorCommand.positions), the
     spawn posture until a first one is set, and ``servo_reached`` is the target its ramp ended on last period.
+    ``disabled_from_step``: the first control period it is disabled in (None: never); ``powered`` turns false
+    when that period is stepped.
     """
 
-    def __init__(self, spec, body, faults: AgentFaults, footprint):
+    def __init__(self, spec, body, faults: AgentFaults, footprint, disabled_from_step: Optional[int] = None):
         self.spec = spec
+        self.disabled_from_step = disabled_from_step
+        self.powered = True
         self.body = body
         self.faults = faults
         self.footprint = footprint
@@ -187,7 +202,10 @@ class SarWorld:
             footprint = SectorFootprint(spec.sensor.range, np.radians(spec.sensor.fov_deg))
             names = (BIPED_MEASUREMENT_NAMES, tuple(BIPED_JOINT_NAMES))
         faults = [ChannelFault(f.target, tuple(f.channels), f.profile) for f in self.scenario.faults_for(spec.namespace)]
-        return Agent(spec, body, AgentFaults(names[0], names[1], faults), footprint)
+        disabled_at = self.scenario.disabled_at(spec.namespace)
+        # the first period whose t_k is not before the fault's start (1e-9: a start on a period's float stamp)
+        first_step = None if disabled_at is None else math.ceil(disabled_at / self.options.control_period - 1e-9)
+        return Agent(spec, body, AgentFaults(names[0], names[1], faults), footprint, first_step)
 
     # ------------------------------------------------------------- stepping
 
@@ -195,6 +213,11 @@ class SarWorld:
     def time(self) -> float:
         """Sim time t_k (s) at the start of the control period in progress."""
         return self.step_index * self.options.control_period
+
+    def disabled(self, namespace: str) -> bool:
+        """Whether the agent is out of the run at t_k (a scenario ``disable`` fault): no motors, no sensing."""
+        first = self.agents[namespace].disabled_from_step
+        return first is not None and self.step_index >= first
 
     def set_command(self, namespace: str, command: Sequence[float]) -> None:
         """The command held over the coming control period(s), in the agent's command order."""
@@ -208,8 +231,15 @@ class SarWorld:
         """Advance one control period with the held commands (servo bipeds: ramped targets, module docstring)."""
         o = self.options
         t0 = self.time
-        torque_driven = [a for a in self.agents.values() if not a.servo]
-        servo_driven = [a for a in self.agents.values() if a.servo]
+        for agent in self.agents.values():
+            if agent.powered and self.disabled(agent.namespace):
+                agent.powered = False
+                if not agent.is_uav:
+                    agent.body.go_limp()
+        powered = [a for a in self.agents.values() if a.powered]
+        unpowered_uavs = [a for a in self.agents.values() if a.is_uav and not a.powered]
+        torque_driven = [a for a in powered if not a.servo]
+        servo_driven = [a for a in powered if a.servo]
         # Without command faults the saturated input is constant over the period: compute it once.
         held = {a.namespace: a.body.saturate(a.command).tolist() for a in torque_driven if not a.faults.affects_commands}
         if o.sleep_unpowered_bipeds:
@@ -239,6 +269,8 @@ class SarWorld:
                     agent.body.apply_saturated(u, self._wind[ns].force(t))
                 else:
                     agent.body.apply_saturated(u)
+            for agent in unpowered_uavs:
+                agent.body.apply_saturated(MOTORS_OFF, self._wind[agent.namespace].force(t))
             pybullet.stepSimulation(physicsClientId=self.client)
         for agent in servo_driven:
             agent.servo_reached = agent.command.copy()
@@ -265,6 +297,8 @@ class SarWorld:
         """Victims seen for the first time now, by any agent."""
         found = []
         for agent in self.agents.values():
+            if self.disabled(agent.namespace):
+                continue
             s = agent.body.state()
             found += self.detector.observe(self.time, agent.namespace, s.position, s.rotation, agent.footprint)
         return found
@@ -308,6 +342,8 @@ class SarWorld:
         if self._seen is None:
             self._seen = SeenArea(self.occupancy_grid(), self.lines_of_sight)
         for agent in self.agents.values():
+            if self.disabled(agent.namespace):
+                continue
             s = agent.body.state()
             self._seen.observe(s.position, s.rotation, agent.footprint)
         return self._seen
