@@ -3,8 +3,9 @@
 ``summary.json`` holds the mission's figures (issue 11): whether it
 completed and why it ended, coverage (the area seen), victims found and
 served with their times, falls, lockstep misses, the agents lost and where
-their tasks went when, real-time factor, sim and wall time. ``report.json`` adds each agent's details; ``mission.png`` draws
-the area seen, the tracks and the victims.
+their tasks went when, real-time factor, sim and wall time. ``report.json``
+adds each agent's details; ``mission.png`` draws the area seen, the tracks
+and the victims.
 
 ROS-free: it takes the scenario and what the launcher's monitor recorded
 (plain lists), so it can be tested and re-plotted without DDS.

@@ -40,7 +40,8 @@ class TaskAllocatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("task_allocator", **node_kwargs)
         p = self._declare_parameters()
-        self.allocator = TaskAllocator(AllocatorConfig(silent_after=p["silent_after"], status_timeout=p["status_timeout"],
+        self.allocator = TaskAllocator(AllocatorConfig(silent_after=p["silent_after"],
+                                                       status_timeout=p["status_timeout"],
                                                        fallen_timeout=p["fallen_timeout"]))
         # first: the scenario's flight altitude and sensors replace the parameters' values for the search routes
         specs = list(self._agent_specs(p))
@@ -89,7 +90,7 @@ class TaskAllocatorNode(Node):
             "uav_layer_spacing": (2.0, "Height between UAV altitude layers when routes cross, m"),
             "uav_min_separation": (3.0, "UAV routes closer than this in the plane are deconflicted, m"),
             "silent_after": (AllocatorConfig.silent_after,
-                             "Sim seconds without a status before an agent's tasks go to the others (until it reports)"),
+                             "Sim seconds without a status before an agent's tasks go to others (until it reports)"),
             "status_timeout": (AllocatorConfig.status_timeout, "Sim seconds without a status before an agent is lost"),
             "fallen_timeout": (AllocatorConfig.fallen_timeout, "Sim seconds fallen before an agent counts as failed"),
             "period": (0.25, "Allocation and publishing period, sim s"),
