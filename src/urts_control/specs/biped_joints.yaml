@@ -44,4 +44,4 @@ sensor_faults:
 initial_error:
   position: {l_knee: 0.1, r_hip_pitch: -0.1}
 steady_after: 2.0
-integral_measurement: sensor   # the paper's int x sensor (eq. (9)); "computed" is what the node does
+integral_measurement: velocity   # int x as the node builds it (deployed); "sensor": the paper's eq. (9)

@@ -35,4 +35,4 @@ initial_error:
   position: {x: 0.2, y: -0.2, z: -0.3}
 settling_band: {x: 0.05, y: 0.05, z: 0.05, roll: 0.05, pitch: 0.05, yaw: 0.05}
 steady_after: 2.0
-integral_measurement: sensor   # the paper's int x sensor (eq. (9)); "computed" is what the node does
+integral_measurement: velocity   # int x as the node builds it (deployed); "sensor": the paper's eq. (9)

@@ -59,7 +59,10 @@ def runs(private_gain_cache):
     for name, (spec_file, sensor_faults, disturbance) in CASES.items():
         raw = yaml.safe_load((SPECS / spec_file).read_text())
         raw["duration"] = 4.0
-        raw["sensor_faults"] = [{"signal": s, "dof": d, "profile": p} for s, d, p in sensor_faults]
+        # from the second sample: the integral from velocity starts at the first measured pose, and a position
+        # fault there is an offset no estimate can tell from the pose (docs/control.md, section 9)
+        raw["sensor_faults"] = [{"signal": s, "dof": d, "profile": {**p, "start": raw["controller"]["period"]}}
+                                for s, d, p in sensor_faults]
         if disturbance is not None:
             raw["disturbance"] = disturbance
         spec = parse_spec(raw, f"{spec_file} ({name})")

@@ -68,6 +68,7 @@ from .core.controller import (
     sample_reference, yaw_on_branch,
 )
 from .core.servo_outer_loop import ServoOuterLoop
+from .core.velocity_integral import DEPLOYED_INTEGRAL_SOURCE, INTEGRAL_SOURCES, VelocityIntegralSensor
 
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
 UAV_DEFAULT_SENSOR_FAULTS = ("position.x", "position.y", "position.z")
@@ -131,40 +132,11 @@ PARAMETERS = {
                                   "With a motion planner whose windows are final (urts_motion.core.walk_sequencer; "
                                   "the launcher sets this) the sim never runs past a reference still being planned",
                            {}),
-    "integral_source": ("velocity", "the int x row of eq. (9): velocity (twice-integrated velocity measurement, "
-                                    "independent of position-sensor faults) | position (integrated measured position, "
-                                    "a constant position bias is then only seen while it changes)", {}),
+    "integral_source": (DEPLOYED_INTEGRAL_SOURCE,
+                        "the int x row of eq. (9): velocity (twice-integrated velocity measurement, independent of "
+                        "position-sensor faults) | position (integrated measured position, a constant position bias "
+                        "is then only seen while it changes)", {}),
 }
-INTEGRAL_SOURCES = ("velocity", "position")
-
-
-class VelocityIntegralSensor:
-    """int x of eq. (9) from the velocity measurement: x_v = x_0 + int x', then int x_v (trapezoids at the stamps).
-
-    The paper measures int x with its own sensor; the sim has none. Built from
-    the position measurement, int e carries the same bias as e, and a constant
-    position attack cannot be told from a true offset held by an actuator
-    fault (the estimate decays while the attack lasts). Built from the
-    velocity, it is independent of the position channel as eq. (9) assumes;
-    the start pose x_0 is the first measured one.
-    """
-
-    def __init__(self):
-        self._last = None  # (t, x_v, x'), value
-        self.value = None
-
-    def update(self, t: float, position, velocity) -> np.ndarray:
-        velocity = np.asarray(velocity, dtype=float)
-        if self._last is None:
-            self.value = np.zeros_like(velocity)
-            x_v = np.array(position, dtype=float)
-        else:
-            (t_last, x_last, v_last) = self._last
-            dt = t - t_last
-            x_v = x_last + 0.5 * dt * (v_last + velocity)
-            self.value = self.value + 0.5 * dt * (x_last + x_v)
-        self._last = (t, x_v, velocity)
-        return self.value
 
 
 class ControllerConfigError(ValueError):
@@ -516,7 +488,7 @@ class ControllerNode(Node):
                                 "zero command", throttle_duration_sec=5.0)
         self.controller.reset()
         if self.integral_sensor is not None:
-            self.integral_sensor = VelocityIntegralSensor()  # restart int x from the next measured pose
+            self.integral_sensor.reset()  # restart int x from the next measured pose
             self.measured_yaw = None  # and the yaw branch with it
         return np.zeros_like(out.command)
 

@@ -7,7 +7,10 @@ and writes ``metrics.json`` and PNG plots to DIR. ``metrics.json`` carries,
 beside tracking and fault-estimation figures, the design's attenuation: rho,
 the continuous and the sampled (at the control period) H-infinity norms, each
 also from the fault derivatives and from the measurement noise alone
-(core/sampled_data.py).
+(core/sampled_data.py), of the loop that reads int x from a sensor; beside
+them, the modes of the loop whose int x is built from the measured velocity
+(core/velocity_integral.py), as the node and, by default, this simulator
+build it.
 
 The plant is the rigid body: for the UAV, u_p = [R(Theta) e3 F; tau] with the
 body-rate rotational dynamics (agents.UavModel "rigid_body"), whatever model
@@ -39,9 +42,10 @@ Spec (YAML; every field checked once, errors name the file and the field):
       {kind: joint_sine, offset: [12], amplitude: a|[12], frequency: f|[12], phase: p|[12]}
     disturbance: {<dof>: <profile>}     # d1 of eq. (10), input units (N, N m); profiles: urts_common.signals
     sensor_faults: [{signal: position | velocity, dof: <dof>, profile: <profile>}]
-    integral_measurement: computed | sensor
-        # computed (default): the controller integrates the measured error, as the node must;
-        # sensor: a fault-free sensor measures int x, the paper's assumption in eq. (9)
+    integral_measurement: velocity | position | sensor
+        # velocity (default): int x from the measured velocity, as the node builds it (core/velocity_integral.py);
+        # position: the controller integrates the measured error (the node's integral_source: position);
+        # sensor: a fault-free sensor measures int x, the paper's idealisation in eq. (9)
     initial_error: {position: {<dof>: value}, velocity: {<dof>: value}}
     settling_band: {<dof>: value}       # |e| band for the settling time (default 0.05)
     steady_after: 2.0                   # s; "steady" metrics use t >= steady_after
@@ -71,10 +75,14 @@ from .core.controller import (
     check_sampled_loop, design_gains,
 )
 from .core.sampled_data import certify_design
+from .core.velocity_integral import (
+    DEPLOYED_INTEGRAL_SOURCE, INTEGRAL_SOURCES, VelocityIntegralSensor, certify_velocity_integral,
+)
 
 AGENTS = ("uav", "biped")
 SIGNALS = ("position", "velocity")
-INTEGRAL_MEASUREMENTS = ("computed", "sensor")
+#: the node's integral sources, and the paper's fault-free int x sensor, which only a simulator has
+INTEGRAL_MEASUREMENTS = INTEGRAL_SOURCES + ("sensor",)
 
 
 class SpecError(ValueError):
@@ -104,7 +112,7 @@ class SimulationSpec:
     initial_velocity_error: np.ndarray
     settling_band: np.ndarray
     steady_after: float
-    integral_measurement: str = "computed"
+    integral_measurement: str = DEPLOYED_INTEGRAL_SOURCE
 
     @property
     def dof_names(self) -> tuple:
@@ -305,8 +313,8 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         sensor_fault_estimates=estimates if mode == "ftc" else (),
         initial_position_error=initial_error["position"], initial_velocity_error=initial_error["velocity"],
         settling_band=band, steady_after=_number(raw.get("steady_after", 2.0), source, "steady_after"),
-        integral_measurement=_choice(raw.get("integral_measurement", "computed"), source, "integral_measurement",
-                                     INTEGRAL_MEASUREMENTS),
+        integral_measurement=_choice(raw.get("integral_measurement", SimulationSpec.integral_measurement), source,
+                                     "integral_measurement", INTEGRAL_MEASUREMENTS),
     )
 
 
@@ -364,7 +372,8 @@ def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
     """Run the closed loop; return the time histories (arrays) and the design.
 
     Column j of ``f2`` (the injected sensor fault) and of ``f2_hat`` (its estimate) is ``spec.sensor_faults[j]``,
-    whatever order the controller stacks its fault channels in.
+    whatever order the controller stacks its fault channels in. ``x_measured``, ``xd_measured`` and
+    ``int_x_measured`` are what the controller was given (int x NaN where it integrates the error itself).
     """
     controller, design, radius = build_controller(spec, use_cache)
     n = len(spec.dof_names)
@@ -407,20 +416,29 @@ def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
 
     x0, xd0 = _initial_reference(spec)
     state = np.concatenate((x0 + spec.initial_position_error, xd0 + spec.initial_velocity_error, np.zeros(n)))
-    sensed_integral = spec.integral_measurement == "sensor"
+    velocity_integral = VelocityIntegralSensor()
+
+    def measured_integral(t, state, x_m, xd_m):
+        """int x as the controller receives it; None: the controller integrates the measured error itself."""
+        if spec.integral_measurement == "sensor":
+            return state[2 * n:]
+        if spec.integral_measurement == "velocity":
+            return velocity_integral.update(t, x_m, xd_m)
+        return None
+
     steps = int(round(spec.duration / spec.period))
-    log = {k: [] for k in ("t", "x", "xd", "r", "rd", "x_e", "command", "d1", "d1_lumped", "d1_hat", "f2", "f2_hat",
-                           "step_s", "saturated", "residual")}
+    log = {k: [] for k in ("t", "x", "xd", "x_measured", "xd_measured", "int_x_measured", "r", "rd", "x_e", "command",
+                           "d1", "d1_lumped", "d1_hat", "f2", "f2_hat", "step_s", "saturated", "residual")}
     for k in range(steps + 1):
         t = k * spec.period
         x, xd = state[:n], state[n:2 * n]
-        integral = state[2 * n:] if sensed_integral else None
         fault_position, fault_velocity = f2(t)
         x_m, xd_m = x + fault_position, xd + fault_velocity
-        started = time.perf_counter()
         if spec.agent == "uav":
-            x_m = x_m.copy()
-            x_m[5] = wrap_angle(x_m[5])
+            x_m[5] = wrap_angle(x_m[5])  # as a quaternion carries it
+        started = time.perf_counter()
+        integral = measured_integral(t, state, x_m, xd_m)
+        if spec.agent == "uav":
             position, velocity, acceleration, yaw, yaw_rate, yaw_acc = reference_at(spec, t)
             out = controller.step(x_m, xd_m, position, velocity, acceleration, yaw, yaw_rate, yaw_acc, integral)
         else:
@@ -428,8 +446,10 @@ def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
         log["step_s"].append(time.perf_counter() - started)
         true_fault = np.array([fault_position[dof] if signal == "position" else fault_velocity[dof]
                                for signal, dof, _ in faults])
-        for key, value in (("t", t), ("x", x.copy()), ("xd", xd.copy()), ("r", out.reference),
-                           ("rd", out.reference_rate), ("x_e", out.state_estimate), ("command", out.command),
+        for key, value in (("t", t), ("x", x.copy()), ("xd", xd.copy()), ("x_measured", x_m), ("xd_measured", xd_m),
+                           ("int_x_measured", np.full(n, np.nan) if integral is None else integral.copy()),
+                           ("r", out.reference), ("rd", out.reference_rate), ("x_e", out.state_estimate),
+                           ("command", out.command),
                            ("d1", d1(t)), ("d1_lumped", lumped_disturbance(t, x, xd, out.command)),
                            ("d1_hat", out.actuator_fault), ("f2", true_fault),
                            ("f2_hat", out.sensor_fault[list(spec.sensor_fault_estimates)]),
@@ -485,6 +505,7 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
     result = {
         "agent": spec.agent,
         "mode": spec.mode,
+        "integral_measurement": spec.integral_measurement,
         "duration_s": spec.duration,
         "period_s": spec.period,
         "steady_after_s": spec.steady_after,
@@ -520,8 +541,11 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
         "solver": design.solver,
         "gains_from_cache": design.from_cache,
         "sampled_loop_spectral_radius": history["sampled_radius"],
-        # rho and the norms beside it, from the fault derivatives and the noise apart, continuous and at the period
-        "attenuation": certify_design(spec.design, design, spec.period).as_dict(),
+        # rho and the norms beside it, from the fault derivatives and the noise apart, continuous and at the period,
+        # for the loop that reads int x from a sensor (eq. (9)); with the integral from velocity the sampled loop
+        # keeps a mode on the unit circle per DOF, so no finite norm certifies it
+        "attenuation": {**certify_design(spec.design, design, spec.period).as_dict(),
+                        "velocity_integral_loop": certify_velocity_integral(spec.design, design, spec.period)},
         "controller_step_ms": {"median": float(np.median(step_ms)), "p95": float(np.percentile(step_ms, 95))},
     }
     return result
