@@ -1,8 +1,8 @@
 """Shared fixtures for the system tests: real processes, real DDS on loopback, a domain id per test."""
+
 import os
 
 import pytest
-
 from support import free_domain_id
 
 

@@ -1,4 +1,5 @@
 """Helpers for the system tests (importable: pytest.ini puts tests/ on the path)."""
+
 import os
 import signal
 import subprocess
@@ -25,8 +26,9 @@ def free_domain_id(attempt: int = 0) -> int:
 
 def node_env(domain_id: int) -> dict:
     """The environment of a node process on ``domain_id``, DDS on loopback."""
-    return dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id),
-                PYTHONUNBUFFERED="1")
+    return dict(
+        os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain_id), PYTHONUNBUFFERED="1"
+    )
 
 
 def start_node(module: str, name: str, domain_id: int, namespace: str = "", params: dict = None) -> subprocess.Popen:
@@ -35,12 +37,20 @@ def start_node(module: str, name: str, domain_id: int, namespace: str = "", para
     if namespace:
         args += ["-r", f"__ns:={namespace}"]
     for key, value in (params or {}).items():
-        text = ("true" if value else "false") if isinstance(value, bool) else (
-            "[" + ",".join(f"'{v}'" for v in value) + "]" if isinstance(value, list) else str(value))
+        text = (
+            ("true" if value else "false")
+            if isinstance(value, bool)
+            else ("[" + ",".join(f"'{v}'" for v in value) + "]" if isinstance(value, list) else str(value))
+        )
         args += ["-p", f"{key}:={text}"]
     code = f"import sys; from {module} import main; sys.exit(main())"
-    return subprocess.Popen([sys.executable, "-c", code, *args], env=node_env(domain_id),
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *args],
+        env=node_env(domain_id),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 def stop_node(proc: subprocess.Popen) -> str:
@@ -68,16 +78,19 @@ class RosProbe:
 
     def __init__(self, domain_id: int, name: str = "urts_test_probe"):
         import rclpy
+
         self.rclpy = rclpy
         self.context = rclpy.Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         self.node = rclpy.create_node(name, context=self.context)
         from rclpy.executors import SingleThreadedExecutor
+
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
     def spin(self, seconds: float) -> None:
         import time
+
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.05)
@@ -91,6 +104,7 @@ class RosProbe:
         A name alone is not enough: the run's recorder subscribes to every topic, and the probe may discover
         that subscription before the publisher (a fresh clone's run saw /map without its publisher)."""
         import time
+
         end = time.monotonic() + timeout
         graph = {}
         while time.monotonic() < end:
@@ -104,6 +118,7 @@ class RosProbe:
         got = []
         sub = self.node.create_subscription(msg_type, topic, got.append, qos)
         import time
+
         end = time.monotonic() + timeout
         while not got and time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.05)
@@ -125,11 +140,13 @@ class RosProbe:
 def child_pids(launcher_output: str) -> list:
     """The pids the launcher reported as started ("started <label> (pid N)")."""
     import re
+
     return [int(p) for p in re.findall(r"started \S+ \(pid (\d+)\)", launcher_output)]
 
 
 def pid_alive(pid: int) -> bool:
     import os
+
     try:
         os.kill(pid, 0)
     except ProcessLookupError:

@@ -13,17 +13,21 @@ read a reference sample's time in the last bits differently from one window to t
 What this does not cover: the behaviour layer, path planner and task allocator decide outside the lockstep,
 so a whole mission is not reproducible yet (docs/STATUS.md).
 """
+
 import numpy as np
 import pytest
 
 rclpy = pytest.importorskip("rclpy")
 from biped_lockstep import run_biped, scenario  # noqa: E402
+
 from urts_interfaces.msg import BehaviorState  # noqa: E402
 
 #: (sim s, behaviour, path, target yaw): a walk, a new path 3 s into it (spliced), a turn once it has gone on.
-DECISIONS = [(2.2, BehaviorState.WALKING, [[2.0, 2.0], [3.5, 2.0]], 0.0),
-             (5.2, BehaviorState.WALKING, [[1.9, 2.0], [3.4, 2.4]], 0.0),
-             (7.5, BehaviorState.TURNING, [], 1.5)]
+DECISIONS = [
+    (2.2, BehaviorState.WALKING, [[2.0, 2.0], [3.5, 2.0]], 0.0),
+    (5.2, BehaviorState.WALKING, [[1.9, 2.0], [3.4, 2.4]], 0.0),
+    (7.5, BehaviorState.TURNING, [], 1.5),
+]
 POSE_AT = 10.0  # sim s: the pelvis pose compared
 TOLERANCE_M = 1e-9
 
@@ -42,8 +46,10 @@ def test_the_same_decisions_give_the_same_walk_however_busy_the_machine(tmp_path
     assert len(quiet["footholds"]) == len(busy["footholds"]) >= 3  # one plan per decision, and the stop
     steps = max(float(np.abs(a - b).max()) for a, b in zip(quiet["footholds"], busy["footholds"]))
     pose = float(np.linalg.norm(quiet["pose"][0] - busy["pose"][0]))
-    print(f"\nfoothold difference {steps:.2e} m, pelvis difference at {POSE_AT} s {pose:.2e} m, yaw "
-          f"{abs(quiet['pose'][1] - busy['pose'][1]):.2e} rad")
+    print(
+        f"\nfoothold difference {steps:.2e} m, pelvis difference at {POSE_AT} s {pose:.2e} m, yaw "
+        f"{abs(quiet['pose'][1] - busy['pose'][1]):.2e} rad"
+    )
     assert steps <= TOLERANCE_M and pose <= TOLERANCE_M
     assert abs(quiet["pose"][1] - busy["pose"][1]) <= 1e-9
     assert min(quiet["pose"][0][2], busy["pose"][0][2]) > 0.25, "the biped fell (standing: 0.29 m)"

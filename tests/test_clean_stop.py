@@ -1,5 +1,6 @@
 """Issue 13, item 7: SIGINT and SIGTERM at random moments of a run stop every child within 5 s, with no traceback,
 no orphan and a readable recording, every time."""
+
 import json
 import random
 import signal
@@ -7,7 +8,6 @@ import subprocess
 import time
 
 import pytest
-
 from support import SHORT_SCENARIO, check_recording_readable, child_pids, launcher_cmd, pid_alive
 
 RUNS = 10
@@ -26,8 +26,13 @@ def stop_plan(seed: int = 13):
 def test_a_signal_at_a_random_moment_stops_everything_cleanly(ros_env, tmp_path, run):
     sig, after = stop_plan()[run]
     out_dir = tmp_path / "run"
-    launcher = subprocess.Popen(launcher_cmd(SHORT_SCENARIO, "--out", str(out_dir)), env=ros_env,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    launcher = subprocess.Popen(
+        launcher_cmd(SHORT_SCENARIO, "--out", str(out_dir)),
+        env=ros_env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     time.sleep(after)
     t0 = time.monotonic()
     launcher.send_signal(sig)

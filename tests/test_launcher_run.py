@@ -1,26 +1,30 @@
 """The launcher on the default scenario: the topic graph over real DDS, --duration, and clean interruption."""
+
 import signal
 import subprocess
 import time
-
 
 from support import DEFAULT_SCENARIO, RosProbe, child_pids, launcher_cmd, pid_alive
 
 
 def start_launcher(env, *args):
-    return subprocess.Popen(launcher_cmd(DEFAULT_SCENARIO, *args), env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        launcher_cmd(DEFAULT_SCENARIO, *args), env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
 
 
 AGENTS = ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3"]
 
 
 def expected_graph():
-    graph = {"/clock": "rosgraph_msgs/msg/Clock", "/map": "nav_msgs/msg/OccupancyGrid",
-             "/detections": "urts_interfaces/msg/TargetDetectionArray"}
+    graph = {
+        "/clock": "rosgraph_msgs/msg/Clock",
+        "/map": "nav_msgs/msg/OccupancyGrid",
+        "/detections": "urts_interfaces/msg/TargetDetectionArray",
+    }
     for ns in AGENTS:
         graph[f"{ns}/odom"] = "nav_msgs/msg/Odometry"
-        graph[f"{ns}/measurement"] = ("nav_msgs/msg/Odometry" if ns.endswith("uav") else "sensor_msgs/msg/JointState")
+        graph[f"{ns}/measurement"] = "nav_msgs/msg/Odometry" if ns.endswith("uav") else "sensor_msgs/msg/JointState"
     return graph
 
 
@@ -39,8 +43,9 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
             assert pubs and all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
             # A subscriber that joins late still gets the map: it is latched.
             probe.spin(1.0)
-            latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                                 durability=DurabilityPolicy.TRANSIENT_LOCAL)
+            latched = QoSProfile(
+                depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL
+            )
             grid = probe.wait_for_message(OccupancyGrid, "/map", latched, timeout=10)
             assert grid is not None and grid.info.width == 200 and grid.info.height == 200
             assert any(v == 100 for v in grid.data), "obstacles are not on the map"
@@ -77,8 +82,9 @@ def check_viewer_topics(probe, latched):
     edges = {(t.header.frame_id, t.child_frame_id) for t in static.transforms}
     assert {("map", f"{ns[1:]}/odom") for ns in AGENTS} <= edges
     assert ("team_1/biped_2/base_link", "team_1/biped_2/pelvis") in edges
-    tf = probe.wait_for_message(TFMessage, "/tf", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE),
-                                timeout=10)
+    tf = probe.wait_for_message(
+        TFMessage, "/tf", QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE), timeout=10
+    )
     edges = {(t.header.frame_id, t.child_frame_id) for t in tf.transforms}
     assert {(f"{ns[1:]}/odom", f"{ns[1:]}/base_link") for ns in AGENTS} <= edges
     assert ("team_1/biped_3/pelvis", "team_1/biped_3/r_foot") in edges and len(edges) == 3 + 2 * 13
@@ -93,8 +99,13 @@ def check_viewer_topics(probe, latched):
 def test_duration_ends_an_unfinished_mission_with_exit_3_summary_and_report(ros_env, tmp_path):
     import json
 
-    result = subprocess.run(launcher_cmd(DEFAULT_SCENARIO, "--duration", "10", "--out", str(tmp_path)), env=ros_env,
-                            capture_output=True, text=True, timeout=240)
+    result = subprocess.run(
+        launcher_cmd(DEFAULT_SCENARIO, "--duration", "10", "--out", str(tmp_path)),
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=240,
+    )
     out = result.stdout + result.stderr
     assert result.returncode == 3, out
     assert "reached 10 sim s before the mission completed" in out and "summary:" in out
@@ -120,8 +131,9 @@ def check_recording(path, sim_time: float):
 
     stamps = {}
     with open(path, "rb") as stream:
-        for m in read_ros2_messages(stream, topics=["/clock", "/map"] + [f"{ns}/{kind}" for ns in AGENTS
-                                                                          for kind in ("odom", "measurement")]):
+        for m in read_ros2_messages(
+            stream, topics=["/clock", "/map"] + [f"{ns}/{kind}" for ns in AGENTS for kind in ("odom", "measurement")]
+        ):
             stamp = m.ros_msg.clock if m.channel.topic == "/clock" else m.ros_msg.header.stamp
             stamps.setdefault(m.channel.topic, []).append(round(stamp.sec + stamp.nanosec * 1e-9, 3))
     assert len(stamps.pop("/map")) == 1
@@ -175,6 +187,9 @@ def test_a_child_dying_under_the_shutdown_policy_stops_the_rest_and_names_it(ros
             launcher.wait()
     out = "".join(lines) + rest
     assert launcher.returncode == 1, out
-    assert re.search(r"/team_1/biped_3/behavior \(pid \d+\) killed by SIGKILL at [\d.]+ sim s: stopping the run "
-                     r"\(policy shutdown\)", out), out
+    assert re.search(
+        r"/team_1/biped_3/behavior \(pid \d+\) killed by SIGKILL at [\d.]+ sim s: stopping the run "
+        r"\(policy shutdown\)",
+        out,
+    ), out
     assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"

@@ -5,10 +5,12 @@ Asserted from the run's summary.json: biped_2 is listed as lost; every task it h
 another agent within 2 s of sim time after the fault; the mission completes (exit 0) with the victim served by
 biped_3; no lockstep miss (no period waits for the disabled agent), no traceback, no orphan process.
 """
+
 import json
 import subprocess
 
 from support import SHORT_SCENARIO, child_pids, launcher_cmd, pid_alive
+
 from urts_common.scenario import load_scenario
 
 LOST_AGENT_SCENARIO = SHORT_SCENARIO.parent / "lost_agent.yaml"
@@ -18,18 +20,25 @@ REASSIGN_LIMIT_S = 2.0
 
 def test_a_disabled_biped_s_tasks_go_to_the_others_within_2_s_and_the_mission_completes(ros_env, tmp_path):
     (disable,) = load_scenario(LOST_AGENT_SCENARIO).disables
-    result = subprocess.run(launcher_cmd(LOST_AGENT_SCENARIO, "--out", str(tmp_path), "--no-record"), env=ros_env,
-                            capture_output=True, text=True, timeout=600)
+    result = subprocess.run(
+        launcher_cmd(LOST_AGENT_SCENARIO, "--out", str(tmp_path), "--no-record"),
+        env=ros_env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     out = result.stdout + result.stderr
     assert result.returncode == 0, out[-6000:]
-    assert "Traceback" not in out, out[out.index("Traceback") - 2000:][:6000]
+    assert "Traceback" not in out, out[out.index("Traceback") - 2000 :][:6000]
     assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"
     summary = json.loads((tmp_path / "summary.json").read_text())
     (lost,) = summary["lost_agents"]
     delays = {t["id"]: round(t["reassigned_s"] - disable.start, 3) for t in lost["tasks"] if t["reassigned_s"]}
-    print(f"\nlost agent: {lost['agent']} disabled at {disable.start} s, called {lost['health']} at "
-          f"{lost['lost_s']} s; tasks reassigned after (sim s) {delays}; {summary['end_reason']}; "
-          f"{summary['sim_time_s']} sim s in {summary['wall_time_s']} wall s (RTF {summary['real_time_factor']})")
+    print(
+        f"\nlost agent: {lost['agent']} disabled at {disable.start} s, called {lost['health']} at "
+        f"{lost['lost_s']} s; tasks reassigned after (sim s) {delays}; {summary['end_reason']}; "
+        f"{summary['sim_time_s']} sim s in {summary['wall_time_s']} wall s (RTF {summary['real_time_factor']})"
+    )
     assert lost["agent"] == disable.agent and lost["health"] in ("LOST", "FAILED")
     assert "RESCUE" in {t["type"] for t in lost["tasks"]}, lost
     for task in lost["tasks"]:

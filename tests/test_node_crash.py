@@ -7,6 +7,7 @@ crash policy (urts_bringup.crash_policy).
 * shutdown: with ``--on-crash controller=shutdown``, killing a controller stops every child within 5 s and the
   recording is finalised and readable.
 """
+
 import json
 import os
 import re
@@ -55,8 +56,9 @@ class LauncherOutput:
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
             with self.lock:
-                found = next(((t, m) for t, m in ((t, regex.search(line)) for t, line in self.lines if t >= since)
-                              if m), None)
+                found = next(
+                    ((t, m) for t, m in ((t, regex.search(line)) for t, line in self.lines if t >= since) if m), None
+                )
             if found:
                 return found
             if self.proc.poll() is not None and not self.reader.is_alive():
@@ -69,8 +71,13 @@ class LauncherOutput:
 
 
 def start(env, tmp_path, *args) -> LauncherOutput:
-    proc = subprocess.Popen(launcher_cmd(SHORT_SCENARIO, "--out", str(tmp_path), *args), env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen(
+        launcher_cmd(SHORT_SCENARIO, "--out", str(tmp_path), *args),
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     return LauncherOutput(proc)
 
 
@@ -83,8 +90,9 @@ def kill_and_time_detection(out: LauncherOutput, label: str, pid: int, probe=Non
     """SIGKILL ``pid``; the wall seconds until the launcher's line about its death is read."""
     killed_at = time.monotonic()
     os.kill(pid, signal.SIGKILL)
-    noticed_at, _ = out.wait_for(rf"\[launcher\] {re.escape(label)} \(pid {pid}\) killed by SIGKILL", 10, probe,
-                                 since=killed_at)
+    noticed_at, _ = out.wait_for(
+        rf"\[launcher\] {re.escape(label)} \(pid {pid}\) killed by SIGKILL", 10, probe, since=killed_at
+    )
     return noticed_at - killed_at
 
 
@@ -110,8 +118,9 @@ class SimClock:
 
 
 def publisher_gids(probe: RosProbe, topic: str, node: str) -> set:
-    return {bytes(info.endpoint_gid) for info in probe.node.get_publishers_info_by_topic(topic)
-            if info.node_name == node}
+    return {
+        bytes(info.endpoint_gid) for info in probe.node.get_publishers_info_by_topic(topic) if info.node_name == node
+    }
 
 
 def wait_for_new_publisher(probe: RosProbe, topic: str, node: str, old: set, timeout: float) -> None:
@@ -150,7 +159,8 @@ def stop(out: LauncherOutput) -> None:
 
 
 def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_mission_completes(
-        ros_env, domain_id, tmp_path):
+    ros_env, domain_id, tmp_path
+):
     out = start(ros_env, tmp_path, "--no-record")
     detections = {}
     try:
@@ -168,10 +178,13 @@ def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_m
                 assert pid != pids[name]
                 wait_for_new_publisher(probe, topic, name, old, timeout=90)
                 if name == "controller":
-                    out.wait_for(rf"\[{re.escape(label)}\] .*controller ready: .* gains from cache", 60, probe,
-                                 since=t_kill)
-                print(f"{label}: killed at {killed_sim:.2f} sim s, noticed in {detections[name]:.3f} s, back on the "
-                      f"graph {time.monotonic() - t_kill:.1f} s after the kill")
+                    out.wait_for(
+                        rf"\[{re.escape(label)}\] .*controller ready: .* gains from cache", 60, probe, since=t_kill
+                    )
+                print(
+                    f"{label}: killed at {killed_sim:.2f} sim s, noticed in {detections[name]:.3f} s, back on the "
+                    f"graph {time.monotonic() - t_kill:.1f} s after the kill"
+                )
         out.proc.wait(timeout=MISSION_TIMEOUT_S)
     finally:
         stop(out)
@@ -182,8 +195,10 @@ def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_m
     assert "Traceback" not in log, log[-6000:]
     assert f"[{AGENT}/behavior] [INFO] NO_PATH" not in log, "a respawn stopped the biped for want of a plan"
     summary = json.loads((tmp_path / "summary.json").read_text())
-    print(f"mission: {summary['end_reason']}; {summary['sim_time_s']} sim s in {summary['wall_time_s']} wall s, "
-          f"falls {summary['falls']}, lockstep misses {summary['lockstep_misses']}; crashes: {summary['crashes']}")
+    print(
+        f"mission: {summary['end_reason']}; {summary['sim_time_s']} sim s in {summary['wall_time_s']} wall s, "
+        f"falls {summary['falls']}, lockstep misses {summary['lockstep_misses']}; crashes: {summary['crashes']}"
+    )
     assert summary["complete"] and summary["victims_served"] == summary["victims_total"]
     assert [re.search(r"s: (\S+) \(", c).group(1) for c in summary["crashes"]] == [f"{AGENT}/{n}" for n, _, _ in KILLED]
     assert all(": respawn (respawn 1 of 3)" in c for c in summary["crashes"]), summary["crashes"]
@@ -191,7 +206,8 @@ def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_m
 
 
 def test_under_the_shutdown_policy_a_killed_controller_stops_every_child_within_5_s_with_a_readable_recording(
-        ros_env, domain_id, tmp_path):
+    ros_env, domain_id, tmp_path
+):
     label = f"{AGENT}/controller"
     out = start(ros_env, tmp_path, "--on-crash", "controller=shutdown")
     try:

@@ -1,9 +1,10 @@
 """The run report without DDS: what the monitor records becomes report.json and mission.png."""
+
 import json
 
 import pytest
-
 from support import DEFAULT_SCENARIO
+
 from urts_bringup.run_report import TRACK_PERIOD, Recording, write_report
 from urts_common.scenario import load_scenario
 
@@ -69,17 +70,32 @@ def test_summary_json_has_the_mission_figures_with_victim_times(tmp_path):
     values[150:160, 150:160] = NOT_FREE
     rec.coverage = (values, 0.1, (0.0, 0.0))
     mission = SimpleNamespace(complete=False, coverage=0.5041, tasks_done=4, tasks_active=2, tasks_pending=1)
-    written = write_report(tmp_path, scenario, rec, sim_time=120.0, wall=400.0, exit_code=3, mission=mission,
-                           end_reason="reached 120 sim s before the mission completed")
+    written = write_report(
+        tmp_path,
+        scenario,
+        rec,
+        sim_time=120.0,
+        wall=400.0,
+        exit_code=3,
+        mission=mission,
+        end_reason="reached 120 sim s before the mission completed",
+    )
     summary = json.loads(written[0].read_text())
     assert written[0].name == "summary.json"
     assert (summary["complete"], summary["exit_code"], summary["coverage"]) == (False, 3, 0.5041)
     assert (summary["victims_found"], summary["victims_served"], summary["falls"]) == (2, 1, 2)
-    assert (summary["lockstep_misses"], summary["real_time_factor"], summary["sim_time_s"], summary["wall_time_s"]) \
-        == (4, 0.3, 120.0, 400.0)
+    assert (summary["lockstep_misses"], summary["real_time_factor"], summary["sim_time_s"], summary["wall_time_s"]) == (
+        4,
+        0.3,
+        120.0,
+        400.0,
+    )
     by_id = {v["id"]: v for v in summary["victims"]}
-    assert (by_id[first]["found_s"], by_id[first]["served_s"], by_id[first]["served_by"]) == \
-        (12.5, 61.25, "/team_1/biped_2")
+    assert (by_id[first]["found_s"], by_id[first]["served_s"], by_id[first]["served_by"]) == (
+        12.5,
+        61.25,
+        "/team_1/biped_2",
+    )
     assert by_id[second]["served_s"] is None and by_id[scenario.victims[2].id]["found_s"] is None
     assert summary["end_reason"].startswith("reached 120")
     assert written[2].stat().st_size > 10_000  # mission.png with the area seen drawn
@@ -88,12 +104,14 @@ def test_summary_json_has_the_mission_figures_with_victim_times(tmp_path):
 def test_summary_lists_each_lost_agent_and_where_its_tasks_went_when(tmp_path):
     from types import SimpleNamespace
 
-    from urts_planning.core.tasks import TaskState as S, TaskType as T
+    from urts_planning.core.tasks import TaskState as S
+    from urts_planning.core.tasks import TaskType as T
 
     def stamped(t, **fields):
         sec = int(t)
-        return SimpleNamespace(header=SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=round((t - sec) * 1e9))),
-                               **fields)
+        return SimpleNamespace(
+            header=SimpleNamespace(stamp=SimpleNamespace(sec=sec, nanosec=round((t - sec) * 1e9))), **fields
+        )
 
     def tasks(t, *rows):
         return stamped(t, tasks=[SimpleNamespace(id=i, type=k, state=s, agent=a, victim_id="") for i, k, s, a in rows])
@@ -102,29 +120,76 @@ def test_summary_lists_each_lost_agent_and_where_its_tasks_went_when(tmp_path):
     rec = Recording()
     for msg in [
         tasks(0.5, ("sky", T.SEARCH, S.ACTIVE, uav), ("a", T.SEARCH, S.ACTIVE, b2), ("b", T.SEARCH, S.ACTIVE, b3)),
-        tasks(1.0, ("sky", T.SEARCH, S.ACTIVE, uav), ("a", T.SEARCH, S.PREEMPTED, b2), ("b", T.SEARCH, S.ACTIVE, b3),
-              ("rescue", T.RESCUE, S.ASSIGNED, b2), ("confirm", T.CONFIRM, S.ASSIGNED, uav)),
+        tasks(
+            1.0,
+            ("sky", T.SEARCH, S.ACTIVE, uav),
+            ("a", T.SEARCH, S.PREEMPTED, b2),
+            ("b", T.SEARCH, S.ACTIVE, b3),
+            ("rescue", T.RESCUE, S.ASSIGNED, b2),
+            ("confirm", T.CONFIRM, S.ASSIGNED, uav),
+        ),
         # a handover of one task while biped_2 keeps another is not its loss
-        tasks(2.0, ("sky", T.SEARCH, S.ACTIVE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
-              ("rescue", T.RESCUE, S.ACTIVE, b2), ("confirm", T.CONFIRM, S.ASSIGNED, uav)),
-        tasks(4.0, ("sky", T.SEARCH, S.DONE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
-              ("rescue", T.RESCUE, S.ACTIVE, b2), ("confirm", T.CONFIRM, S.ACTIVE, uav)),
+        tasks(
+            2.0,
+            ("sky", T.SEARCH, S.ACTIVE, uav),
+            ("a", T.SEARCH, S.ASSIGNED, b3),
+            ("b", T.SEARCH, S.ACTIVE, b3),
+            ("rescue", T.RESCUE, S.ACTIVE, b2),
+            ("confirm", T.CONFIRM, S.ASSIGNED, uav),
+        ),
+        tasks(
+            4.0,
+            ("sky", T.SEARCH, S.DONE, uav),
+            ("a", T.SEARCH, S.ASSIGNED, b3),
+            ("b", T.SEARCH, S.ACTIVE, b3),
+            ("rescue", T.RESCUE, S.ACTIVE, b2),
+            ("confirm", T.CONFIRM, S.ACTIVE, uav),
+        ),
         # biped_2 reports itself lost: its tasks go at once, in the message of the same stamp
-        tasks(4.25, ("sky", T.SEARCH, S.DONE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
-              ("rescue", T.RESCUE, S.ASSIGNED, b3), ("confirm", T.CONFIRM, S.ACTIVE, uav)),
+        tasks(
+            4.25,
+            ("sky", T.SEARCH, S.DONE, uav),
+            ("a", T.SEARCH, S.ASSIGNED, b3),
+            ("b", T.SEARCH, S.ACTIVE, b3),
+            ("rescue", T.RESCUE, S.ASSIGNED, b3),
+            ("confirm", T.CONFIRM, S.ACTIVE, uav),
+        ),
         # the UAV falls silent: its confirm waits for a UAV (none is left); it is lost for good 1.5 s later
-        tasks(5.75, ("sky", T.SEARCH, S.DONE, uav), ("a", T.SEARCH, S.ASSIGNED, b3), ("b", T.SEARCH, S.ACTIVE, b3),
-              ("rescue", T.RESCUE, S.ACTIVE, b3), ("confirm", T.CONFIRM, S.PREEMPTED, "")),
+        tasks(
+            5.75,
+            ("sky", T.SEARCH, S.DONE, uav),
+            ("a", T.SEARCH, S.ASSIGNED, b3),
+            ("b", T.SEARCH, S.ACTIVE, b3),
+            ("rescue", T.RESCUE, S.ACTIVE, b3),
+            ("confirm", T.CONFIRM, S.PREEMPTED, ""),
+        ),
     ]:
         rec.on_tasks(msg)
-    for t, health in [(0.5, ("OK", "OK", "OK")), (4.25, ("OK", "LOST", "OK")), (5.75, ("OK", "LOST", "OK")),
-                      (7.25, ("LOST", "FAILED", "OK"))]:
+    for t, health in [
+        (0.5, ("OK", "OK", "OK")),
+        (4.25, ("OK", "LOST", "OK")),
+        (5.75, ("OK", "LOST", "OK")),
+        (7.25, ("LOST", "FAILED", "OK")),
+    ]:
         rec.on_mission(stamped(t, agents=[uav, b2, b3], agent_health=list(health)))
-    summary = json.loads(write_report(tmp_path, load_scenario(DEFAULT_SCENARIO), rec, sim_time=8.0, wall=20.0,
-                                      exit_code=0)[0].read_text())
+    summary = json.loads(
+        write_report(tmp_path, load_scenario(DEFAULT_SCENARIO), rec, sim_time=8.0, wall=20.0, exit_code=0)[
+            0
+        ].read_text()
+    )
     assert summary["lost_agents"] == [
-        {"agent": uav, "health": "LOST", "lost_s": 7.25, "released_s": 5.75,
-         "tasks": [{"id": "confirm", "type": "CONFIRM", "reassigned_s": None, "to": None}]},
-        {"agent": b2, "health": "LOST", "lost_s": 4.25, "released_s": 4.25,
-         "tasks": [{"id": "rescue", "type": "RESCUE", "reassigned_s": 4.25, "to": b3}]},
+        {
+            "agent": uav,
+            "health": "LOST",
+            "lost_s": 7.25,
+            "released_s": 5.75,
+            "tasks": [{"id": "confirm", "type": "CONFIRM", "reassigned_s": None, "to": None}],
+        },
+        {
+            "agent": b2,
+            "health": "LOST",
+            "lost_s": 4.25,
+            "released_s": 4.25,
+            "tasks": [{"id": "rescue", "type": "RESCUE", "reassigned_s": 4.25, "to": b3}],
+        },
     ]

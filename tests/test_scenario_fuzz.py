@@ -7,6 +7,7 @@ scenario that holds up (finite numbers, everything inside the area) or raise Sce
 reasons; any other exception is a defect of the loader. A second property does the same for the file's text
 through ``load_scenario``.
 """
+
 import copy
 import math
 from dataclasses import fields, is_dataclass
@@ -14,8 +15,8 @@ from dataclasses import fields, is_dataclass
 import yaml
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
-
 from support import DEFAULT_SCENARIO
+
 from urts_common.scenario import Scenario, ScenarioError, fault_channel_names, load_scenario, parse_scenario
 from urts_common.signals import sample
 
@@ -37,23 +38,78 @@ def _field_names(node, out):
 
 
 #: Real field names (and a few profile ones) so that added keys are sometimes known ones.
-FIELD_NAMES = sorted(_field_names(DEFAULT_DATA, set()) | {"terms", "period", "stop", "start", "depot", "vertices",
-                                                           "height", "mass", "inertia", "leg_masses", "watchdog"})
+FIELD_NAMES = sorted(
+    _field_names(DEFAULT_DATA, set())
+    | {"terms", "period", "stop", "start", "depot", "vertices", "height", "mass", "inertia", "leg_masses", "watchdog"}
+)
 
-special_numbers = st.sampled_from([0, 1, -1, 0.0, -0.0, 1e-300, 5e-324, 1e300, 1.7e308, -1e300, 10 ** 400,
-                                   -(10 ** 400), 2 ** 63, math.nan, math.inf, -math.inf, 0.001, 0.01, 20.0, 3])
-numbers = st.one_of(special_numbers, st.integers(-(2 ** 70), 2 ** 70), st.floats(allow_nan=True, allow_infinity=True),
-                    st.floats(-30.0, 30.0))
-scalars = st.one_of(st.none(), st.booleans(), numbers, st.text(max_size=8),
-                    st.sampled_from(["uav", "biped", "box", "polygon", "sensor", "actuator", "coupling", "sum",
-                                     "bias", "ftc", "/team_1/uav", "/team_1/biped_2", "default", "paper", "agent",
-                                     "disable", ""]))
+special_numbers = st.sampled_from(
+    [
+        0,
+        1,
+        -1,
+        0.0,
+        -0.0,
+        1e-300,
+        5e-324,
+        1e300,
+        1.7e308,
+        -1e300,
+        10**400,
+        -(10**400),
+        2**63,
+        math.nan,
+        math.inf,
+        -math.inf,
+        0.001,
+        0.01,
+        20.0,
+        3,
+    ]
+)
+numbers = st.one_of(
+    special_numbers,
+    st.integers(-(2**70), 2**70),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.floats(-30.0, 30.0),
+)
+scalars = st.one_of(
+    st.none(),
+    st.booleans(),
+    numbers,
+    st.text(max_size=8),
+    st.sampled_from(
+        [
+            "uav",
+            "biped",
+            "box",
+            "polygon",
+            "sensor",
+            "actuator",
+            "coupling",
+            "sum",
+            "bias",
+            "ftc",
+            "/team_1/uav",
+            "/team_1/biped_2",
+            "default",
+            "paper",
+            "agent",
+            "disable",
+            "",
+        ]
+    ),
+)
 keys = st.one_of(st.sampled_from(FIELD_NAMES), st.text(max_size=6), st.integers(-3, 3), st.none(), st.booleans())
 yaml_values = st.recursive(
     scalars,
-    lambda children: st.one_of(st.lists(children, max_size=4), st.lists(numbers, min_size=1, max_size=4),
-                               st.dictionaries(keys, children, max_size=4)),
-    max_leaves=12)
+    lambda children: st.one_of(
+        st.lists(children, max_size=4),
+        st.lists(numbers, min_size=1, max_size=4),
+        st.dictionaries(keys, children, max_size=4),
+    ),
+    max_leaves=12,
+)
 
 
 def _paths(node, prefix=()):
@@ -111,8 +167,9 @@ def _numbers_in(value):
 def _assert_sound(s: Scenario):
     """What an accepted scenario promises the nodes."""
     assert isinstance(s.seed, int) and s.seed >= 0  # any size: it seeds numpy's SeedSequence
-    numbers = list(_numbers_in((s.duration, s.area, s.physics, s.wind, s.teams, s.obstacles,
-                                [v.position for v in s.victims])))
+    numbers = list(
+        _numbers_in((s.duration, s.area, s.physics, s.wind, s.teams, s.obstacles, [v.position for v in s.victims]))
+    )
     assert all(math.isfinite(v) for v in numbers), numbers
     profile_numbers = [v for f in s.faults for v in _numbers_in(f.profile)]
     assert all(math.isfinite(v) or v == math.inf for v in profile_numbers), profile_numbers  # stop: .inf
@@ -149,16 +206,49 @@ def test_a_mutated_scenario_parses_or_raises_scenario_error(data):
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(st.tuples(st.integers(0, len(DEFAULT_TEXT)), st.integers(0, 12),
-                          st.sampled_from(["", "[", "]", "{", "}", ":", " ", "\n", "-", "'", '"', "\t", "&a", "*a",
-                                           "!!", ".nan", ".inf", "1e400", "?", ",", "#", "\x00", "null",
-                                           "\udcff"])),  # written as the byte 0xff: not UTF-8
-                min_size=1, max_size=4))
+@given(
+    st.lists(
+        st.tuples(
+            st.integers(0, len(DEFAULT_TEXT)),
+            st.integers(0, 12),
+            st.sampled_from(
+                [
+                    "",
+                    "[",
+                    "]",
+                    "{",
+                    "}",
+                    ":",
+                    " ",
+                    "\n",
+                    "-",
+                    "'",
+                    '"',
+                    "\t",
+                    "&a",
+                    "*a",
+                    "!!",
+                    ".nan",
+                    ".inf",
+                    "1e400",
+                    "?",
+                    ",",
+                    "#",
+                    "\x00",
+                    "null",
+                    "\udcff",
+                ]
+            ),
+        ),  # written as the byte 0xff: not UTF-8
+        min_size=1,
+        max_size=4,
+    )
+)
 def test_a_mangled_scenario_file_loads_or_raises_scenario_error(tmp_path_factory, edits):
     text = DEFAULT_TEXT
     for at, cut, insert in edits:
         at = min(at, len(text))
-        text = text[:at] + insert + text[at + cut:]
+        text = text[:at] + insert + text[at + cut :]
     path = tmp_path_factory.mktemp("fuzz") / "mangled.yaml"
     path.write_bytes(text.encode("utf-8", errors="surrogateescape"))
     try:

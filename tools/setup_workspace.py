@@ -16,6 +16,7 @@ Steps, each skipped when its inputs have not changed since it last ran:
 
 Stamps live in ``.venv/urts-stamps/``; a stamp holds the hash of the inputs.
 """
+
 from __future__ import annotations
 
 import glob
@@ -83,12 +84,12 @@ def find_python311() -> str:
         exe = shutil.which(candidate)
         if not exe:
             continue
-        out = subprocess.run([exe, "-c", "import sys; print(sys.version_info[:2] == (3, 11))"],
-                             capture_output=True, text=True)
+        out = subprocess.run(
+            [exe, "-c", "import sys; print(sys.version_info[:2] == (3, 11))"], capture_output=True, text=True
+        )
         if out.stdout.strip() == "True":
             return exe
-    fail("CPython 3.11 is required (the ROS 2 Jazzy wheels are cp311); "
-         "install it or point URTS_PYTHON at it", code=2)
+    fail("CPython 3.11 is required (the ROS 2 Jazzy wheels are cp311); install it or point URTS_PYTHON at it", code=2)
     raise AssertionError
 
 
@@ -101,8 +102,20 @@ def ensure_venv() -> bool:
         run([find_python311(), "-m", "venv", str(VENV)])
     say("installing pinned dependencies from requirements.lock (first time: about a minute) ...")
     t0 = time.monotonic()
-    run([str(VENV_PY), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-         "--no-warn-script-location", "-r", str(LOCK)], env={**os.environ, "PIP_PROGRESS_BAR": "off"})
+    run(
+        [
+            str(VENV_PY),
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "--no-warn-script-location",
+            "-r",
+            str(LOCK),
+        ],
+        env={**os.environ, "PIP_PROGRESS_BAR": "off"},
+    )
     say(f"dependencies installed in {time.monotonic() - t0:.0f} s")
     write_stamp("venv", lock_hash)
     return True
@@ -110,8 +123,15 @@ def ensure_venv() -> bool:
 
 def venv_paths() -> tuple[str, str]:
     out = subprocess.run(
-        [str(VENV_PY), "-c", "import sysconfig, numpy; print(sysconfig.get_paths()['include']); print(numpy.get_include())"],
-        capture_output=True, text=True, env={**os.environ, "_ROS_WHEELS_BOOTSTRAP_COMPLETE": "1"})
+        [
+            str(VENV_PY),
+            "-c",
+            "import sysconfig, numpy; print(sysconfig.get_paths()['include']); print(numpy.get_include())",
+        ],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "_ROS_WHEELS_BOOTSTRAP_COMPLETE": "1"},
+    )
     if out.returncode != 0:
         fail(f"cannot query the venv's include paths: {out.stderr.strip()}")
     py_include, np_include = out.stdout.split()
@@ -171,16 +191,32 @@ def build_interfaces() -> bool:
     log.parent.mkdir(exist_ok=True)
     with open(log, "w") as out:
         result = subprocess.run(
-            [str(VENV / "bin" / "colcon"), "--log-base", str(ROOT / "log"), "build",
-             "--base-paths", *map(str, packages), "--build-base", str(ROOT / "build"),
-             "--install-base", str(VENV), "--merge-install", "--event-handlers", "console_direct-",
-             "--cmake-args", f"-DPython3_EXECUTABLE={VENV_PY}",
-             "-DBUILD_TESTING=OFF"],
-            cwd=ROOT, env=env, stdout=out, stderr=subprocess.STDOUT)
+            [
+                str(VENV / "bin" / "colcon"),
+                "--log-base",
+                str(ROOT / "log"),
+                "build",
+                "--base-paths",
+                *map(str, packages),
+                "--build-base",
+                str(ROOT / "build"),
+                "--install-base",
+                str(VENV),
+                "--merge-install",
+                "--event-handlers",
+                "console_direct-",
+                "--cmake-args",
+                f"-DPython3_EXECUTABLE={VENV_PY}",
+                "-DBUILD_TESTING=OFF",
+            ],
+            cwd=ROOT,
+            env=env,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
     if result.returncode != 0:
         tail = log.read_text().splitlines()[-40:]
-        fail(f"colcon build of {names} failed; last lines of "
-             f"{log.relative_to(ROOT)}:\n" + "\n".join(tail))
+        fail(f"colcon build of {names} failed; last lines of {log.relative_to(ROOT)}:\n" + "\n".join(tail))
     say(f"{names} built in {time.monotonic() - t0:.0f} s")
     write_stamp("interfaces", key)
     return True
@@ -189,8 +225,7 @@ def build_interfaces() -> bool:
 def write_pth() -> bool:
     """Make the src/ Python packages importable (like a colcon --symlink-install)."""
     site = VENV / "lib" / PY_TAG / "site-packages"
-    entries = sorted(str(p) for p in (ROOT / "src").iterdir()
-                      if (p / "setup.py").exists() and (p / p.name).is_dir())
+    entries = sorted(str(p) for p in (ROOT / "src").iterdir() if (p / "setup.py").exists() and (p / p.name).is_dir())
     content = "\n".join(entries) + "\n"
     pth = site / "urts_workspace.pth"
     if pth.exists() and pth.read_text() == content:

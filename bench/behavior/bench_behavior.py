@@ -6,6 +6,7 @@ Paths are sampled at the path planner's default 0.1 m resolution. A
 "coverage" route is a 20-leg lawnmower (the biped search routes); each leg
 end is a search waypoint, so it also exercises the look-around stops.
 """
+
 import time
 
 import numpy as np
@@ -49,8 +50,10 @@ def main():
     for name, path, stops in (("straight 100 m", straight, ()), ("coverage 20 legs", coverage, corners)):
         med, p95 = timed(lambda: segment_plan(path, moving=Behavior.WALKING, start_yaw=0.0, stops=stops), 30)
         n = len(segment_plan(path, moving=Behavior.WALKING, start_yaw=0.0, stops=stops))
-        report.append(f"segment_plan {name} ({len(path)} poses -> {n} segments): median {med * 1e3:.2f} ms, "
-                      f"p95 {p95 * 1e3:.2f} ms")
+        report.append(
+            f"segment_plan {name} ({len(path)} poses -> {n} segments): median {med * 1e3:.2f} ms, "
+            f"p95 {p95 * 1e3:.2f} ms"
+        )
 
     def ready():
         """A biped with a search task over the coverage route, waiting for its plan."""
@@ -60,8 +63,10 @@ def main():
 
     machines = [ready() for _ in range(30)]
     med, p95 = timed(lambda: machines.pop().on_plan(coverage, 0.1), 30)
-    report.append(f"on_plan coverage (search task, {len(corners) - 1} waypoints): median {med * 1e3:.2f} ms, "
-                  f"p95 {p95 * 1e3:.2f} ms")
+    report.append(
+        f"on_plan coverage (search task, {len(corners) - 1} waypoints): median {med * 1e3:.2f} ms, "
+        f"p95 {p95 * 1e3:.2f} ms"
+    )
 
     m = ready()
     m.on_plan(coverage, 0.1)
@@ -74,8 +79,10 @@ def main():
         m.tick(t[0])
 
     med, p95 = timed(odom_reference_tick, 2000)
-    report.append(f"on_reference + on_odom + tick while walking: median {med * 1e6:.0f} us, p95 {p95 * 1e6:.0f} us "
-                  f"(still {m.state.name} after {t[0]:.0f} s)")
+    report.append(
+        f"on_reference + on_odom + tick while walking: median {med * 1e6:.0f} us, p95 {p95 * 1e6:.0f} us "
+        f"(still {m.state.name} after {t[0]:.0f} s)"
+    )
     print("\n".join(report))
 
 

@@ -11,6 +11,7 @@ small perturbation, so every branch a real period takes runs. Prints median
 and p95 in ms; the targets are < 0.2 ms (UAV) and < 1 ms (biped). Quote the
 machine load it prints: the figures are single-threaded wall times.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -46,9 +47,13 @@ def bench(spec_path: Path, steps: int) -> dict:
             start = time.perf_counter()
             controller.step(q + noise_x, qd + noise_v, q, qd, qdd)
         times[k] = time.perf_counter() - start
-    times = times[steps // 10:] * 1e3  # drop warm-up
-    return {"agent": spec.agent, "states": design.aug.n_states, "median_ms": float(np.median(times)),
-            "p95_ms": float(np.percentile(times, 95))}
+    times = times[steps // 10 :] * 1e3  # drop warm-up
+    return {
+        "agent": spec.agent,
+        "states": design.aug.n_states,
+        "median_ms": float(np.median(times)),
+        "p95_ms": float(np.percentile(times, 95)),
+    }
 
 
 def main() -> None:
@@ -59,8 +64,10 @@ def main() -> None:
     for name in ("uav_helix.yaml", "biped_joints.yaml"):
         r = bench(SPECS / name, args.steps)
         verdict = "meets" if r["p95_ms"] < TARGET_MS[r["agent"]] else "MISSES"
-        print(f"{r['agent']:6s} N={r['states']:3d}  median {r['median_ms']:.3f} ms  p95 {r['p95_ms']:.3f} ms  "
-              f"({verdict} the {TARGET_MS[r['agent']]} ms target at p95)")
+        print(
+            f"{r['agent']:6s} N={r['states']:3d}  median {r['median_ms']:.3f} ms  p95 {r['p95_ms']:.3f} ms  "
+            f"({verdict} the {TARGET_MS[r['agent']]} ms target at p95)"
+        )
 
 
 if __name__ == "__main__":

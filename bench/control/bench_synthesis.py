@@ -17,6 +17,7 @@ n = 1..4 DOFs, where both finish, to compare rho and fit the growth of the full
 solve. Figures are single-threaded wall times on a shared machine: quote the
 load average printed with them.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -43,17 +44,29 @@ def _problem(design):
     n = design.n_dof
     q1 = np.asarray(design.q1 or np.ones(3 * n), dtype=float)
     r = np.asarray(design.r or np.ones(n), dtype=float)
-    common = dict(measurement_noise=design.measurement_noise, solver=design.solver,
-                  observer_decay_rate=design.observer_decay_rate)
-    per_dof = dict(Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)], Q2_per_dof=[design.q2] * n,
-                   R_per_dof=[np.array([[r[i]]]) for i in range(n)], **common)
+    common = dict(
+        measurement_noise=design.measurement_noise, solver=design.solver, observer_decay_rate=design.observer_decay_rate
+    )
+    per_dof = dict(
+        Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)],
+        Q2_per_dof=[design.q2] * n,
+        R_per_dof=[np.array([[r[i]]]) for i in range(n)],
+        **common,
+    )
     full = dict(Q1=np.diag(q1), Q2=design.q2 * np.eye(aug.n_states), R=np.diag(r), **common)
     return aug, per_dof, full
 
 
 def _summary(result, seconds):
-    return {"seconds": seconds, "solve_s": result.solve_time_s, "rho": result.rho, "hinf_norm": result.hinf_norm,
-            "lmi_residual": result.lmi_residual, "status": result.status, "solver": result.solver}
+    return {
+        "seconds": seconds,
+        "solve_s": result.solve_time_s,
+        "rho": result.rho,
+        "hinf_norm": result.hinf_norm,
+        "lmi_residual": result.lmi_residual,
+        "status": result.status,
+        "solver": result.solver,
+    }
 
 
 def _full_child(aug, weights, queue):
@@ -82,8 +95,10 @@ def run_full(aug, weights, cap_s):
     try:
         return queue.get(timeout=10.0)
     except queue_module.Empty:
-        raise RuntimeError(f"the full synthesis child exited ({child.exitcode}) after "
-                           f"{time.perf_counter() - started:.0f} s without a result") from None
+        raise RuntimeError(
+            f"the full synthesis child exited ({child.exitcode}) after "
+            f"{time.perf_counter() - started:.0f} s without a result"
+        ) from None
 
 
 def run_decomposed(aug, weights, reuse_identical=True):
@@ -100,8 +115,15 @@ def bench_agent(agent: str, cap_s: float) -> dict:
     decomposed = run_decomposed(aug, per_dof)
     every_dof = run_decomposed(aug, per_dof, reuse_identical=False)
     full = run_full(aug, full_weights, cap_s)
-    return {"agent": agent, "n_dof": aug.n_dof, "states": aug.n_states, "decomposed": decomposed,
-            "decomposed_every_dof_solved": every_dof, "full": full, "full_cap_s": cap_s}
+    return {
+        "agent": agent,
+        "n_dof": aug.n_dof,
+        "states": aug.n_states,
+        "decomposed": decomposed,
+        "decomposed_every_dof_solved": every_dof,
+        "full": full,
+        "full_cap_s": cap_s,
+    }
 
 
 def bench_scaling(cap_s: float, sizes=(1, 2, 3, 4)) -> list:
@@ -123,9 +145,11 @@ def _line(label, states, full, decomposed, cap_s):
     else:
         full_text = f"full {full['seconds']:.2f} s rho {full['rho']:.6g} (norm {full['hinf_norm']:.6g})"
         ratio = f"{full['seconds'] / decomposed['seconds']:.1f}x"
-    return (f"{label:8s} N={states:3d}  {full_text}  |  decomposed {decomposed['seconds']:.3f} s rho "
-            f"{decomposed['rho']:.6g} (norm {decomposed['hinf_norm']:.6g}, {decomposed['subproblems_solved']} solves)"
-            f"  speed-up {ratio}")
+    return (
+        f"{label:8s} N={states:3d}  {full_text}  |  decomposed {decomposed['seconds']:.3f} s rho "
+        f"{decomposed['rho']:.6g} (norm {decomposed['hinf_norm']:.6g}, {decomposed['subproblems_solved']} solves)"
+        f"  speed-up {ratio}"
+    )
 
 
 def main() -> None:
@@ -142,8 +166,11 @@ def main() -> None:
         report["agents"].append(row)
         print(_line(agent, row["states"], row["full"], row["decomposed"], args.full_timeout), flush=True)
         every = row["decomposed_every_dof_solved"]
-        print(f"{'':8s} decomposed solving every DOF ({every['subproblems_solved']} solves): {every['seconds']:.3f} s "
-              f"rho {every['rho']:.6g}", flush=True)
+        print(
+            f"{'':8s} decomposed solving every DOF ({every['subproblems_solved']} solves): {every['seconds']:.3f} s "
+            f"rho {every['rho']:.6g}",
+            flush=True,
+        )
     if args.scaling:
         report["scaling"] = bench_scaling(args.full_timeout)
     print(f"load average after {' '.join(f'{v:.2f}' for v in os.getloadavg())}")

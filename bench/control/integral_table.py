@@ -8,6 +8,7 @@ integrated), plus the UAV spec with a velocity-sensor bias, and prints the Markd
 commit it ran on. The attenuation figures are the design's: for the sensor loop (core/sampled_data.py) and for the
 loop with the velocity integral (core/velocity_integral.py).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,8 +26,12 @@ from urts_control.simulate import metrics, parse_spec, simulate
 ROOT = Path(__file__).resolve().parents[2]
 SPECS = ROOT / "src" / "urts_control" / "specs"
 VELOCITY_BIAS = {"signal": "velocity", "dof": "x", "profile": {"kind": "bias", "value": 0.05, "start": 2.0}}
-CASES = [(spec, mode, integral, False) for spec in ("uav_helix", "biped_joints") for mode in ("ftc", "baseline")
-         for integral in ("velocity", "sensor", "position")]
+CASES = [
+    (spec, mode, integral, False)
+    for spec in ("uav_helix", "biped_joints")
+    for mode in ("ftc", "baseline")
+    for integral in ("velocity", "sensor", "position")
+]
 CASES += [("uav_helix", "ftc", integral, True) for integral in ("velocity", "sensor")]
 
 
@@ -69,21 +74,33 @@ def _attenuation(result: dict) -> list:
         return ["not modelled"] * 4
     loop = att["velocity_integral_loop"]
     # continuous time integrates the velocity exactly: v sees the sensor loop, the noise an integrator at s = 0
-    return [f"inf / {_g(att['continuous']['from_disturbance'])} / inf (by argument)",
-            f"inf / inf / inf ({loop['modes_on_unit_circle']} modes at z = 1)",
-            _channels(loop["sampled_without_unit_circle_modes"]),
-            _channels(loop["unit_circle_modes_dominate_below_rad_s"])]
+    return [
+        f"inf / {_g(att['continuous']['from_disturbance'])} / inf (by argument)",
+        f"inf / inf / inf ({loop['modes_on_unit_circle']} modes at z = 1)",
+        _channels(loop["sampled_without_unit_circle_modes"]),
+        _channels(loop["unit_circle_modes_dominate_below_rad_s"]),
+    ]
 
 
 def table(results: list) -> str:
-    lines = ["| spec | controller | int x | steady RMS | settling (s) | fault-estimate error RMS, steady | rho | "
-             "continuous: total / from v / from eta | sampled at 10 ms: total / from v / from eta | "
-             "sampled without the z = 1 modes | below which those modes dominate (rad/s) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| spec | controller | int x | steady RMS | settling (s) | fault-estimate error RMS, steady | rho | "
+        "continuous: total / from v / from eta | sampled at 10 ms: total / from v / from eta | "
+        "sampled without the z = 1 modes | below which those modes dominate (rad/s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in results:
         spec = r["spec_name"] + (" + 0.05 m/s x-velocity bias from 2 s" if r["velocity_bias"] else "")
-        cells = [spec, r["mode"], r["integral_measurement"], _g(r["tracking_rms_steady"]), _g(r["settling_time_s"]),
-                 _errors(r), _g(r["rho"]), *_attenuation(r)]
+        cells = [
+            spec,
+            r["mode"],
+            r["integral_measurement"],
+            _g(r["tracking_rms_steady"]),
+            _g(r["settling_time_s"]),
+            _errors(r),
+            _g(r["rho"]),
+            *_attenuation(r),
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -92,14 +109,19 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--json", help="also write every run's metrics here")
     args = parser.parse_args()
-    commit = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
-    print(f"{platform.node()}: {os.cpu_count()} cores, load average "
-          f"{' '.join(f'{v:.1f}' for v in os.getloadavg())}; commit {commit}")
+    commit = subprocess.run(
+        ["git", "describe", "--always", "--dirty"], cwd=ROOT, capture_output=True, text=True
+    ).stdout.strip()
+    print(
+        f"{platform.node()}: {os.cpu_count()} cores, load average "
+        f"{' '.join(f'{v:.1f}' for v in os.getloadavg())}; commit {commit}"
+    )
     results = [run(*case) for case in CASES]
     print(table(results))
-    print(f"load average at the end {' '.join(f'{v:.1f}' for v in os.getloadavg())}; "
-          f"wall {sum(r['wall_s'] for r in results):.0f} s")
+    print(
+        f"load average at the end {' '.join(f'{v:.1f}' for v in os.getloadavg())}; "
+        f"wall {sum(r['wall_s'] for r in results):.0f} s"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
 

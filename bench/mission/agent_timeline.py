@@ -6,6 +6,7 @@ ground truth) and, for a biped, which feet touch and where the centre of pressur
 
     ./urts exec python bench/mission/agent_timeline.py RUN_DIR /team_1/biped_2 46.5 48.6 [--every 5]
 """
+
 from __future__ import annotations
 
 import argparse

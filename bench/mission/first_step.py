@@ -11,6 +11,7 @@ decision's stamp to the first period with a foot off the ground.
 
     ./urts exec python bench/mission/first_step.py RUN_DIR [RUN_DIR ...]
 """
+
 from __future__ import annotations
 
 import statistics
@@ -29,6 +30,7 @@ def first_steps(recording: Path):
     """[(biped namespace, behaviour name, decision stamp s, delay to the first lift-off s or None)]."""
     from mcap.reader import make_reader
     from mcap_ros2.reader import read_ros2_messages
+
     from urts_interfaces.msg import BehaviorState
 
     names = {getattr(BehaviorState, n): n for n in MOVING}
@@ -36,8 +38,11 @@ def first_steps(recording: Path):
     decisions, lifted, moving, previous = [], {}, {}, {}
     with open(recording, "rb") as stream:
         channels = make_reader(stream).get_summary().channels.values()
-        wanted = [c.topic for c in channels
-                  if "biped" in c.topic and c.topic.endswith(("/behavior", "/contact", "/measurement"))]
+        wanted = [
+            c.topic
+            for c in channels
+            if "biped" in c.topic and c.topic.endswith(("/behavior", "/contact", "/measurement"))
+        ]
         stream.seek(0)
         for m in read_ros2_messages(stream, topics=wanted):
             topic = m.channel.topic
@@ -78,8 +83,10 @@ def main(argv=None) -> int:
             if delay is not None:
                 delays.append(delay)
     if delays:
-        print(f"\n{len(delays)} decisions from standing: delay median {statistics.median(delays):.2f} s, "
-              f"min {min(delays):.2f} s, max {max(delays):.2f} s")
+        print(
+            f"\n{len(delays)} decisions from standing: delay median {statistics.median(delays):.2f} s, "
+            f"min {min(delays):.2f} s, max {max(delays):.2f} s"
+        )
     return 0
 
 

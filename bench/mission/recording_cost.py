@@ -6,6 +6,7 @@ factor, the medians, their ratio and the recording's size.
 
     ./urts exec python bench/mission/recording_cost.py [--runs 2] [--duration 30] [--domain-id 101]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -45,12 +46,15 @@ def main(argv=None) -> int:
                 rtf[record].append(run_once(args.duration, args.domain_id, out, record))
                 if record:
                     size.append((out / "run.mcap").stat().st_size)
-                print(f"run {k + 1}, {'recording' if record else 'no recording'}: RTF {rtf[record][-1]:.3f}x",
-                      flush=True)
+                print(
+                    f"run {k + 1}, {'recording' if record else 'no recording'}: RTF {rtf[record][-1]:.3f}x", flush=True
+                )
     plain, recorded = statistics.median(rtf[False]), statistics.median(rtf[True])
-    print(f"median RTF: {plain:.3f}x without, {recorded:.3f}x with recording; ratio {recorded / plain:.3f} "
-          f"(cost {100 * (1 - recorded / plain):.1f} %); run.mcap {statistics.median(size) / 1e6:.1f} MB for "
-          f"{args.duration:g} sim s")
+    print(
+        f"median RTF: {plain:.3f}x without, {recorded:.3f}x with recording; ratio {recorded / plain:.3f} "
+        f"(cost {100 * (1 - recorded / plain):.1f} %); run.mcap {statistics.median(size) / 1e6:.1f} MB for "
+        f"{args.duration:g} sim s"
+    )
     return 0
 
 

@@ -10,6 +10,7 @@ seconds. It reports the run's real-time factor (its summary.json) and the peak o
 team counts, so that the load of the machine falls on each count alike; ``nproc`` and the load average are
 printed. Not a CI test: the figures depend on the machine.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -68,8 +69,18 @@ def scenario_with(teams: int, folder: Path) -> Path:
 
 def run_once(teams: int, duration: float, domain_id: int, out: Path, launcher_args: list, folder: Path) -> dict:
     run_dir = out / f"teams_{teams}_{domain_id}"
-    cmd = [str(ROOT / "urts"), "run", str(scenario_with(teams, folder)), "--duration", str(duration),
-           "--domain-id", str(domain_id), "--out", str(run_dir), *launcher_args]
+    cmd = [
+        str(ROOT / "urts"),
+        "run",
+        str(scenario_with(teams, folder)),
+        "--duration",
+        str(duration),
+        "--domain-id",
+        str(domain_id),
+        "--out",
+        str(run_dir),
+        *launcher_args,
+    ]
     print(f"$ {' '.join(cmd)}", flush=True)
     launcher = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
     sampler = RssSampler(launcher.pid)
@@ -78,11 +89,19 @@ def run_once(teams: int, duration: float, domain_id: int, out: Path, launcher_ar
     sampler.done.set()
     sampler.join()
     summary = json.loads((run_dir / "summary.json").read_text())
-    result = {"teams": teams, "agents": 3 * teams, "exit": code, "sim_s": summary.get("sim_time_s"),
-              "wall_s": summary.get("wall_time_s"), "rtf": summary["real_time_factor"],
-              "peak_rss_mib": sampler.peak / 2**20}
-    print(f"  {teams} team(s): exit {code}, RTF {result['rtf']:.3f}x, peak RSS {result['peak_rss_mib']:.0f} MiB",
-          flush=True)
+    result = {
+        "teams": teams,
+        "agents": 3 * teams,
+        "exit": code,
+        "sim_s": summary.get("sim_time_s"),
+        "wall_s": summary.get("wall_time_s"),
+        "rtf": summary["real_time_factor"],
+        "peak_rss_mib": sampler.peak / 2**20,
+    }
+    print(
+        f"  {teams} team(s): exit {code}, RTF {result['rtf']:.3f}x, peak RSS {result['peak_rss_mib']:.0f} MiB",
+        flush=True,
+    )
     return result
 
 
@@ -103,14 +122,19 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as folder:
         for repeat in range(args.repeats):
             for n in args.teams:
-                results.append(run_once(n, args.duration, args.domain_id, args.out, args.launcher_args.split(),
-                                        Path(folder)))
-    print(f"\nload average after {os.getloadavg()}\n\n| teams | agents | RTF (median) | peak RSS, MiB (median) | runs |")
+                results.append(
+                    run_once(n, args.duration, args.domain_id, args.out, args.launcher_args.split(), Path(folder))
+                )
+    print(
+        f"\nload average after {os.getloadavg()}\n\n| teams | agents | RTF (median) | peak RSS, MiB (median) | runs |"
+    )
     print("|---|---|---|---|---|")
     for n in args.teams:
         mine = [r for r in results if r["teams"] == n]
-        print(f"| {n} | {3 * n} | {statistics.median(r['rtf'] for r in mine):.3f}x | "
-              f"{statistics.median(r['peak_rss_mib'] for r in mine):.0f} | {len(mine)} |")
+        print(
+            f"| {n} | {3 * n} | {statistics.median(r['rtf'] for r in mine):.3f}x | "
+            f"{statistics.median(r['peak_rss_mib'] for r in mine):.0f} | {len(mine)} |"
+        )
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
     return 0 if all(r["exit"] in (0, 3) for r in results) else 1

@@ -9,6 +9,7 @@ heavier than the controller's model (the model error of urts_control's
 uav_helix spec). Prints the reference's limits and the tracking errors, and
 writes uav_lawnmower_pybullet.png (flown path vs reference) to --out.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,6 +30,7 @@ for pkg in ("urts_common", "urts_motion", "urts_control", "urts_sim_bridge"):
 sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))
 
 from flight_sim import fly, node_design  # noqa: E402
+
 from urts_common.robots import QUADROTOR_PRESETS  # noqa: E402
 from urts_motion.core.flight import FlightParams, lawnmower, plan_flight  # noqa: E402
 
@@ -44,9 +46,11 @@ def main():
     reference = plan_flight(waypoints, params)
     acc = np.linalg.norm(reference.acceleration, axis=1)
     jerk = np.linalg.norm(np.diff(reference.acceleration, axis=0), axis=1) / params.dt
-    print(f"reference: {len(waypoints)} waypoints, {reference.t[-1]:.1f} s, max speed "
-          f"{np.linalg.norm(reference.velocity, axis=1).max():.2f} m/s (limit {params.max_speed}), max |r''| "
-          f"{acc.max():.2f} m/s^2 (limit {params.max_acceleration}), max jerk {jerk.max():.2f} m/s^3")
+    print(
+        f"reference: {len(waypoints)} waypoints, {reference.t[-1]:.1f} s, max speed "
+        f"{np.linalg.norm(reference.velocity, axis=1).max():.2f} m/s (limit {params.max_speed}), max |r''| "
+        f"{acc.max():.2f} m/s^2 (limit {params.max_acceleration}), max jerk {jerk.max():.2f} m/s^3"
+    )
     design = node_design()
     nominal = QUADROTOR_PRESETS["default"]
     runs = {}
@@ -56,18 +60,23 @@ def main():
         wall = time.perf_counter() - started
         error = rec.position_error
         corner = max(np.linalg.norm(rec.pose[:, :3] - w, axis=1).min() for w in waypoints)
-        print(f"{label}: diverged={rec.diverged}, flown {rec.t[-1]:.1f} s in {wall:.1f} s wall; position error RMS "
-              f"{rec.rms(error) * 100:.2f} cm, max {error.max() * 100:.2f} cm, final {error[-1] * 100:.2f} cm; "
-              f"altitude error max {np.abs(rec.pose[:, 2] - rec.reference[:, 2]).max() * 100:.2f} cm; yaw error "
-              f"max {np.degrees(rec.yaw_error.max()):.2f} deg; max tilt {np.degrees(np.abs(rec.pose[:, 3:5]).max()):.1f} "
-              f"deg; farthest waypoint from the flown path {corner:.2f} m; saturated "
-              f"{100 * rec.saturated.mean():.1f} % of periods; controller step median {np.median(rec.step_time) * 1e3:.2f} ms")
+        print(
+            f"{label}: diverged={rec.diverged}, flown {rec.t[-1]:.1f} s in {wall:.1f} s wall; position error RMS "
+            f"{rec.rms(error) * 100:.2f} cm, max {error.max() * 100:.2f} cm, final {error[-1] * 100:.2f} cm; "
+            f"altitude error max {np.abs(rec.pose[:, 2] - rec.reference[:, 2]).max() * 100:.2f} cm; yaw error "
+            f"max {np.degrees(rec.yaw_error.max()):.2f} deg; max tilt {np.degrees(np.abs(rec.pose[:, 3:5]).max()):.1f} "
+            f"deg; farthest waypoint from the flown path {corner:.2f} m; saturated "
+            f"{100 * rec.saturated.mean():.1f} % of periods; controller step median "
+            f"{np.median(rec.step_time) * 1e3:.2f} ms"
+        )
         runs[label] = rec
 
     fig = plt.figure(figsize=(12, 9))
     grid = fig.add_gridspec(3, 2, width_ratios=[1.3, 1.0])
     top = fig.add_subplot(grid[:, 0])
-    top.plot(reference.position[:, 0], reference.position[:, 1], color="tab:orange", lw=2.5, alpha=0.6, label="reference r")
+    top.plot(
+        reference.position[:, 0], reference.position[:, 1], color="tab:orange", lw=2.5, alpha=0.6, label="reference r"
+    )
     for (label, rec), colour in zip(runs.items(), ("k", "tab:blue")):
         top.plot(rec.pose[:, 0], rec.pose[:, 1], color=colour, lw=0.8, label=f"flown, {label}")
     top.plot(waypoints[:, 0], waypoints[:, 1], "o", ms=4, mfc="none", color="tab:red", label="waypoints")

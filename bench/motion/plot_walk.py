@@ -12,6 +12,7 @@ Writes
 Everything comes from the same code the tests run (urts_motion.core.walking,
 test/walking_sim.py); nothing is read from files.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -44,8 +45,16 @@ MIN_BASE_HEIGHT = 0.25
 
 def _draw_soles(ax, footholds, robot, alpha=0.25):
     for foot in footholds:
-        ax.add_patch(Polygon(sole_corners(foot, robot), closed=True, facecolor=SIDE_COLOUR[foot.side],
-                             edgecolor=SIDE_COLOUR[foot.side], alpha=alpha, lw=0.8))
+        ax.add_patch(
+            Polygon(
+                sole_corners(foot, robot),
+                closed=True,
+                facecolor=SIDE_COLOUR[foot.side],
+                edgecolor=SIDE_COLOUR[foot.side],
+                alpha=alpha,
+                lw=0.8,
+            )
+        )
 
 
 def _turn(a, b, c):
@@ -89,8 +98,13 @@ def plot_plan(model, pattern, out: Path):
             ax.add_patch(Polygon(hull, closed=True, fill=False, edgecolor="0.45", lw=0.6, ls=":"))
         ax.plot(path[:, 0], path[:, 1], color="0.6", lw=1.0, ls="--", label="smoothed path sigma'")
         ax.plot(pattern.zmp_ref[:, 0], pattern.zmp_ref[:, 1], color="k", lw=1.2, label="ZMP reference")
-        ax.plot(pattern.zmp_cart_table[:, 0], pattern.zmp_cart_table[:, 1], color="tab:orange", lw=0.8,
-                label="cart-table ZMP of the LIPM CoM")
+        ax.plot(
+            pattern.zmp_cart_table[:, 0],
+            pattern.zmp_cart_table[:, 1],
+            color="tab:orange",
+            lw=0.8,
+            label="cart-table ZMP of the LIPM CoM",
+        )
         ax.plot(pattern.com[:, 0], pattern.com[:, 1], color="tab:green", lw=1.6, label="CoM (3D-LIPM preview)")
         ax.set_aspect("equal")
         ax.set_xlabel("x (m)")
@@ -100,7 +114,7 @@ def plot_plan(model, pattern, out: Path):
         else:
             ax.set_xlim(corner[0] - zoom, corner[0] + zoom)
             ax.set_ylim(corner[1] - zoom, corner[1] + zoom)
-            ax.set_title(f"the 90 deg turn; cart-table ZMP vs reference RMS {np.sqrt(np.mean(err ** 2)) * 1e3:.1f} mm")
+            ax.set_title(f"the 90 deg turn; cart-table ZMP vs reference RMS {np.sqrt(np.mean(err**2)) * 1e3:.1f} mm")
             ax.plot([], [], color=SIDE_COLOUR["left"], lw=6, alpha=0.3, label="left soles")
             ax.plot([], [], color=SIDE_COLOUR["right"], lw=6, alpha=0.3, label="right soles")
             ax.plot([], [], color="0.45", lw=0.8, ls=":", label="double-support polygons")
@@ -149,13 +163,19 @@ def plot_sim(model, pattern, rec, name: str, zoom_at, out: Path):
             stretched = span[0] > 4 * span[1] + 0.3 or span[1] > 4 * span[0] + 0.3
             if stretched:  # a straight walk at equal scale would be a thin line
                 ax.set_aspect("auto")
-            ax.set_title(f"pybullet, {name} path (harness joint PD, 1 kHz): fell={rec.fell}, {speed:.3f} m/s"
-                         + (" (y not to scale)" if stretched else ""), fontsize=10)
+            ax.set_title(
+                f"pybullet, {name} path (harness joint PD, 1 kHz): fell={rec.fell}, {speed:.3f} m/s"
+                + (" (y not to scale)" if stretched else ""),
+                fontsize=10,
+            )
         else:
             ax.set_xlim(centre[0] - zoom, centre[0] + zoom)
             ax.set_ylim(centre[1] - 0.6 * zoom, centre[1] + 0.6 * zoom)
-            ax.set_title(f"ZMP inside the support polygon in {100 * inside.sum() / max(ss.sum(), 1):.2f} % "
-                         f"of {ss.sum()} single-support samples", fontsize=10)
+            ax.set_title(
+                f"ZMP inside the support polygon in {100 * inside.sum() / max(ss.sum(), 1):.2f} % "
+                f"of {ss.sum()} single-support samples",
+                fontsize=10,
+            )
             ax.legend(loc="upper left", fontsize=7, markerscale=6, framealpha=0.9)
     spans = _phase_spans(rec.t, ss)
     panels = [

@@ -12,6 +12,7 @@ as their outer loop, on the stabilized reference with step adjustment (``steppin
 Prints one line per push (fell or not, max tilt) and, per configuration and direction, the largest impulse
 survived at all four phases. Every push is a fresh pybullet world; about 5 s wall each.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,8 +49,16 @@ def pushed_walk(model, pattern, design, config: str, impulse: float, direction: 
     push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(impulse * np.array(DIRECTIONS[direction])))
     stabilizer = StabilizedReference(BalanceStabilizer.for_walking(model)) if config != "open_loop" else None
     stepper = StepAdjuster(model, pattern, stabilizer.stabilizer.omega) if config == "stepping" else None
-    return simulate_walk(pattern, physics_hz=1000.0, implicit=True, outer_loop=ServoOuterLoop(design, 0.01),
-                         control_period=0.01, stabilizer=stabilizer, pushes=(push,), stepper=stepper)
+    return simulate_walk(
+        pattern,
+        physics_hz=1000.0,
+        implicit=True,
+        outer_loop=ServoOuterLoop(design, 0.01),
+        control_period=0.01,
+        stabilizer=stabilizer,
+        pushes=(push,),
+        stepper=stepper,
+    )
 
 
 def main(argv=None) -> int:
@@ -71,8 +80,11 @@ def main(argv=None) -> int:
                 for phase in PHASES:
                     rec = pushed_walk(model, pattern, design, config, impulse, direction, phase)
                     falls += rec.fell
-                    print(f"{config:10s} {direction:8s} {impulse:4.1f} N s phase {phase:.2f}: "
-                          f"{'FELL' if rec.fell else 'up  '} max tilt {np.degrees(rec.tilt.max()):5.1f} deg", flush=True)
+                    print(
+                        f"{config:10s} {direction:8s} {impulse:4.1f} N s phase {phase:.2f}: "
+                        f"{'FELL' if rec.fell else 'up  '} max tilt {np.degrees(rec.tilt.max()):5.1f} deg",
+                        flush=True,
+                    )
                 if falls == 0:
                     survived[config, direction] = impulse
     print("\nlargest impulse survived at all four phases (N s; '-' none of those tried):")

@@ -4,8 +4,8 @@
         [--configs stabilized,open_loop] [--out out/soak.json] [--plot [out/soak.png]] [--scenario FILE]
 
 Not a CI test. Wall time is about 0.9 s per walked sim s on one core of a shared 2-core machine: the 1-minute run
-(``--minutes 1``, 155 sim s walked) took 140-150 s, the full soak (10 sim-minutes for each of the 2 configurations) about 20 min,
-twice that with ``--per-biped``.
+(``--minutes 1``, 155 sim s walked) took 140-150 s, the full soak (10 sim-minutes for each of the 2
+configurations) about 20 min, twice that with ``--per-biped``.
 
 Routes. From each biped's spawn in the scenario (default: src/urts_bringup/scenarios/default.yaml, the 20 x 20 m
 area with its 3 obstacles; biped_2 at (3.0, 1.5, yaw 0), biped_3 at (1.5, 3.0, yaw pi/2)), a goal is drawn
@@ -36,9 +36,11 @@ step's start to the last step's landing, or to the fall), falls (base under 0.18
 route ends there), ZMP inside % (measured centre of pressure inside the support polygon, over all
 single-support samples of all routes), max |DCM error| (mm, every 10 ms control period of every route; also
 over the routes without a fall only), and the largest end error (pelvis to goal, routes without a fall).
-``--out`` gets the per-route records (start, goal, OMPL path at full precision for replay, outcome, figures, pelvis track at 10 Hz);
+``--out`` gets the per-route records (start, goal, OMPL path at full precision for replay, outcome, figures, pelvis
+track at 10 Hz);
 ``--plot`` a top view of the routes walked on the map, coloured by configuration, falls marked.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -53,6 +55,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))  # the walking harness
 
 import ompl.util as ou  # noqa: E402
+from walking_sim import StabilizedReference, simulate_walk  # noqa: E402
 
 from urts_common.scenario import default_scenario_path, load_scenario  # noqa: E402
 from urts_control.core.controller import design_gains  # noqa: E402
@@ -64,7 +67,6 @@ from urts_motion.core.walking import WalkingModel, plan_walk, standing_feet  # n
 from urts_planning.core.occupancy import OccupancyGridMap  # noqa: E402
 from urts_planning.core.planner import GridPlanner, PlannerConfig  # noqa: E402
 from urts_sim_bridge.core.occupancy import rasterize  # noqa: E402
-from walking_sim import StabilizedReference, simulate_walk  # noqa: E402
 
 CONFIGS = ("stabilized", "open_loop")
 #: The path planner node's defaults (robot radius 0.25 m, poses every 0.1 m).
@@ -105,8 +107,12 @@ def draw_goal(planner: GridPlanner, rng, start) -> np.ndarray:
     validity = planner.validity
     xs, ys = validity.grid.cell_centres()
     d = np.hypot(xs - start[0], ys - start[1])
-    wanted = validity.valid_mask & (validity.components == validity.component_of(start)) & \
-        (d >= GOAL_RANGE[0]) & (d <= GOAL_RANGE[1])
+    wanted = (
+        validity.valid_mask
+        & (validity.components == validity.component_of(start))
+        & (d >= GOAL_RANGE[0])
+        & (d <= GOAL_RANGE[1])
+    )
     i = rng.choice(np.flatnonzero(wanted.ravel()))
     return np.array([xs.ravel()[i], ys.ravel()[i]])
 
@@ -131,7 +137,9 @@ class Routes:
             goal = draw_goal(self.planner, self.rng, start)
             result = self.planner.plan(start, goal)
             if not result.ok or len(result.poses) < 2:
-                self.skipped.append({"start": start.tolist(), "goal": goal.tolist(), "reason": f"OMPL: {result.message}"})
+                self.skipped.append(
+                    {"start": start.tolist(), "goal": goal.tolist(), "reason": f"OMPL: {result.message}"}
+                )
                 continue
             points = result.poses[:, :2]
             feet = standing_feet(start, yaw, self.model.params.footsteps.foot_spacing)
@@ -151,9 +159,16 @@ def walk_route(route, config: str, design, model, robot) -> dict:
     observer = StabilizedReference if config == "stabilized" else ObservedReference
     stabilizer = observer(BalanceStabilizer.for_walking(model))
     started = time.perf_counter()
-    rec = simulate_walk(pattern, robot=robot, physics_hz=PHYSICS_HZ, implicit=True,
-                        outer_loop=ServoOuterLoop(design, CONTROL_PERIOD), control_period=CONTROL_PERIOD,
-                        stabilizer=stabilizer, min_base_height=FALL_HEIGHT)
+    rec = simulate_walk(
+        pattern,
+        robot=robot,
+        physics_hz=PHYSICS_HZ,
+        implicit=True,
+        outer_loop=ServoOuterLoop(design, CONTROL_PERIOD),
+        control_period=CONTROL_PERIOD,
+        stabilizer=stabilizer,
+        min_base_height=FALL_HEIGHT,
+    )
     wall = time.perf_counter() - started
     steps = pattern.timeline.steps
     t_end = float(rec.t[-1])
@@ -163,15 +178,26 @@ def walk_route(route, config: str, design, model, robot) -> dict:
     dcm = np.array([np.linalg.norm(out.dcm_error) for out in stabilizer.outputs])
     ss = rec.single_support
     return {
-        "config": config, "start": route["start"], "goal": route["goal"],
-        "path": route["points"].tolist(), "path_length_m": path.length, "steps": len(steps),
-        "ik_ok": bool(pattern.ik.ok), "fell": bool(rec.fell), "fell_at_s": t_end if rec.fell else None,
-        "sim_s": len(rec.t) / PHYSICS_HZ, "walking_s": max(walking, 0.0), "distance_m": float(distance),
+        "config": config,
+        "start": route["start"],
+        "goal": route["goal"],
+        "path": route["points"].tolist(),
+        "path_length_m": path.length,
+        "steps": len(steps),
+        "ik_ok": bool(pattern.ik.ok),
+        "fell": bool(rec.fell),
+        "fell_at_s": t_end if rec.fell else None,
+        "sim_s": len(rec.t) / PHYSICS_HZ,
+        "walking_s": max(walking, 0.0),
+        "distance_m": float(distance),
         "end_error_m": None if rec.fell else float(np.linalg.norm(rec.base[-1, :2] - route["goal"])),
-        "single_support_samples": int(ss.sum()), "zmp_inside_samples": int(rec.zmp_inside[ss].sum()),
+        "single_support_samples": int(ss.sum()),
+        "zmp_inside_samples": int(rec.zmp_inside[ss].sum()),
         "max_dcm_error_mm": 1e3 * float(dcm.max()) if dcm.size else None,
-        "max_tilt_deg": float(np.degrees(rec.tilt.max())), "min_base_z_m": float(rec.base[:, 2].min()),
-        "wall_s": wall, "track": np.round(rec.base[::TRACK_EVERY, :2], 3).tolist() + [np.round(rec.base[-1, :2], 3).tolist()],
+        "max_tilt_deg": float(np.degrees(rec.tilt.max())),
+        "min_base_z_m": float(rec.base[:, 2].min()),
+        "wall_s": wall,
+        "track": np.round(rec.base[::TRACK_EVERY, :2], 3).tolist() + [np.round(rec.base[-1, :2], 3).tolist()],
     }
 
 
@@ -184,9 +210,15 @@ def soak_biped(routes: Routes, config: str, budget: float, design, model, robot,
         record.update(biped=routes.name, index=i)
         records.append(record)
         sim += record["sim_s"]
-        outcome = f"FELL at {record['fell_at_s']:.1f} s" if record["fell"] else f"walked (end error {100 * record['end_error_m']:.1f} cm)"
-        progress(f"{config} {routes.name} route {i}: {record['path_length_m']:.2f} m, {record['sim_s']:.1f} sim s "
-                 f"(total {sim:.1f} / {budget:.0f} s), {outcome}, wall {record['wall_s']:.0f} s")
+        outcome = (
+            f"FELL at {record['fell_at_s']:.1f} s"
+            if record["fell"]
+            else f"walked (end error {100 * record['end_error_m']:.1f} cm)"
+        )
+        progress(
+            f"{config} {routes.name} route {i}: {record['path_length_m']:.2f} m, {record['sim_s']:.1f} sim s "
+            f"(total {sim:.1f} / {budget:.0f} s), {outcome}, wall {record['wall_s']:.0f} s"
+        )
     return records
 
 
@@ -198,9 +230,13 @@ def summarize(records: list) -> dict:
     dcm_standing = [r["max_dcm_error_mm"] for r in records if r["max_dcm_error_mm"] is not None and not r["fell"]]
     ends = [r["end_error_m"] for r in records if r["end_error_m"] is not None]
     return {
-        "routes": len(records), "distance_m": distance, "sim_s": sum(r["sim_s"] for r in records),
-        "walking_s": walking, "mean_speed_mps": distance / walking if walking > 0 else float("nan"),
-        "falls": sum(r["fell"] for r in records), "ik_problems": sum(not r["ik_ok"] for r in records),
+        "routes": len(records),
+        "distance_m": distance,
+        "sim_s": sum(r["sim_s"] for r in records),
+        "walking_s": walking,
+        "mean_speed_mps": distance / walking if walking > 0 else float("nan"),
+        "falls": sum(r["fell"] for r in records),
+        "ik_problems": sum(not r["ik_ok"] for r in records),
         "zmp_inside_pct": 100.0 * sum(r["zmp_inside_samples"] for r in records) / ss if ss else float("nan"),
         "max_dcm_error_mm": max(dcm, default=float("nan")),
         "max_dcm_error_no_fall_mm": max(dcm_standing, default=float("nan")),
@@ -221,21 +257,32 @@ def _json_safe(value):
 
 
 def print_tables(summaries: dict) -> None:
-    head = (f"{'':9s} {'routes':>6s} {'dist m':>8s} {'sim s':>7s} {'walk s':>7s} {'m/s':>6s} {'falls':>5s} "
-            f"{'ZMP in %':>8s} {'max|DCM| mm':>11s} {'(no fall)':>9s} {'end cm':>7s} {'wall s':>7s}")
+    head = (
+        f"{'':9s} {'routes':>6s} {'dist m':>8s} {'sim s':>7s} {'walk s':>7s} {'m/s':>6s} {'falls':>5s} "
+        f"{'ZMP in %':>8s} {'max|DCM| mm':>11s} {'(no fall)':>9s} {'end cm':>7s} {'wall s':>7s}"
+    )
     for config, rows in summaries.items():
-        print(f"\n{config}" + (" (stabilizer observe-only for the DCM error)" if config == "open_loop" else
-                             " (stabilizer + H-infinity outer loop)"))
+        print(
+            f"\n{config}"
+            + (
+                " (stabilizer observe-only for the DCM error)"
+                if config == "open_loop"
+                else " (stabilizer + H-infinity outer loop)"
+            )
+        )
         print(head)
         for name, s in rows.items():
-            print(f"{name:9s} {s['routes']:6d} {s['distance_m']:8.1f} {s['sim_s']:7.1f} {s['walking_s']:7.1f} "
-                  f"{s['mean_speed_mps']:6.3f} {s['falls']:5d} {s['zmp_inside_pct']:8.2f} {s['max_dcm_error_mm']:11.1f} "
-                  f"{s['max_dcm_error_no_fall_mm']:9.1f} {s['max_end_error_cm']:7.1f} {s['wall_s']:7.0f}")
+            print(
+                f"{name:9s} {s['routes']:6d} {s['distance_m']:8.1f} {s['sim_s']:7.1f} {s['walking_s']:7.1f} "
+                f"{s['mean_speed_mps']:6.3f} {s['falls']:5d} {s['zmp_inside_pct']:8.2f} {s['max_dcm_error_mm']:11.1f} "
+                f"{s['max_dcm_error_no_fall_mm']:9.1f} {s['max_end_error_cm']:7.1f} {s['wall_s']:7.0f}"
+            )
 
 
 def plot(path: Path, scenario, records: list) -> None:
     try:
         import matplotlib
+
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
     except ImportError:
@@ -280,8 +327,14 @@ def main(argv=None) -> None:
     ap.add_argument("--configs", default=",".join(CONFIGS), help="comma-separated, of " + ", ".join(CONFIGS))
     ap.add_argument("--scenario", default=default_scenario_path())
     ap.add_argument("--out", type=Path, default=ROOT / "out" / "soak.json")
-    ap.add_argument("--plot", type=Path, nargs="?", const=ROOT / "out" / "soak.png", default=None,
-                    help="write a top view of the routes (default path out/soak.png)")
+    ap.add_argument(
+        "--plot",
+        type=Path,
+        nargs="?",
+        const=ROOT / "out" / "soak.png",
+        default=None,
+        help="write a top view of the routes (default path out/soak.png)",
+    )
     args = ap.parse_args(argv)
     configs = [c.strip() for c in args.configs.split(",") if c.strip()]
     unknown = sorted(set(configs) - set(CONFIGS))
@@ -300,8 +353,10 @@ def main(argv=None) -> None:
     design = servo_ftc_design()
     bipeds = [a for a in scenario.agents() if a.kind == "biped"]
     budget = 60.0 * args.minutes / (1 if args.per_biped else len(bipeds))
-    progress(f"soak: {', '.join(configs)}; {len(bipeds)} bipeds, {budget:.0f} walked sim s each per configuration, "
-             f"seed {args.seed}; each route is a fresh pybullet world, the robot starting from standing")
+    progress(
+        f"soak: {', '.join(configs)}; {len(bipeds)} bipeds, {budget:.0f} walked sim s each per configuration, "
+        f"seed {args.seed}; each route is a fresh pybullet world, the robot starting from standing"
+    )
     sequences = []
     for k, agent in enumerate(bipeds):
         model = WalkingModel(robot=agent.params)
@@ -319,8 +374,10 @@ def main(argv=None) -> None:
         records += mine
     wall = time.perf_counter() - started
 
-    print(f"Soak on {Path(args.scenario).name}, seed {args.seed}: {budget:.0f} walked sim s per biped and configuration. "
-          "Each route is a fresh pybullet world (the robot starts from standing at the route's start).")
+    print(
+        f"Soak on {Path(args.scenario).name}, seed {args.seed}: {budget:.0f} walked sim s per biped and configuration. "
+        "Each route is a fresh pybullet world (the robot starts from standing at the route's start)."
+    )
     print_tables(summaries)
     skipped = {routes.name: routes.skipped for _, _, routes in sequences}
     for name, goals in skipped.items():
@@ -328,12 +385,26 @@ def main(argv=None) -> None:
             print(f"{name}: goal {np.round(goal['goal'], 2).tolist()} skipped ({goal['reason']})")
     print(f"\nwall time {wall:.0f} s")
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(_json_safe({
-        "command": " ".join(["bench/motion/soak.py"] + (sys.argv[1:] if argv is None else list(argv))),
-        "scenario": str(args.scenario), "seed": args.seed, "minutes": args.minutes, "per_biped": args.per_biped,
-        "budget_per_biped_s": budget, "note": "each route is a fresh pybullet world, the robot starting from standing",
-        "summary": summaries, "skipped_goals": skipped, "wall_s": wall, "routes": records,
-    }), indent=1))
+    args.out.write_text(
+        json.dumps(
+            _json_safe(
+                {
+                    "command": " ".join(["bench/motion/soak.py"] + (sys.argv[1:] if argv is None else list(argv))),
+                    "scenario": str(args.scenario),
+                    "seed": args.seed,
+                    "minutes": args.minutes,
+                    "per_biped": args.per_biped,
+                    "budget_per_biped_s": budget,
+                    "note": "each route is a fresh pybullet world, the robot starting from standing",
+                    "summary": summaries,
+                    "skipped_goals": skipped,
+                    "wall_s": wall,
+                    "routes": records,
+                }
+            ),
+            indent=1,
+        )
+    )
     print(f"records: {args.out}")
     if args.plot is not None:
         plot(args.plot, scenario, records)

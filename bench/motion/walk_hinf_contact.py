@@ -23,6 +23,7 @@ Weights (the H-infinity design, core/controller.design_gains):
 
 Physics 1 kHz, 50 solver iterations, friction 1.0 (test/walking_sim.py).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,12 +39,13 @@ for pkg in ("urts_common", "urts_motion", "urts_control"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))
 
+from walking_sim import simulate_walk  # noqa: E402
+
 from urts_common.robots import BipedParams  # noqa: E402
 from urts_control.core.controller import JointTrackingController, check_sampled_loop, design_gains  # noqa: E402
 from urts_control.core.whole_body import ContactConsistentBipedModel  # noqa: E402
 from urts_motion.core.gait import DOUBLE, LEFT_STANCE  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
-from walking_sim import simulate_walk  # noqa: E402
 
 PATHS = {"straight": [[0.0, 0.0], [3.0, 0.0]], "L": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5]]}
 MIN_BASE_HEIGHT = 0.25  # test_walking_pybullet.py's threshold (nominal 0.292 m)
@@ -95,7 +97,9 @@ class PlannedSupportModel(ContactConsistentBipedModel):
             self.planned_share = (share, 1.0 - share)
         else:
             self.planned_share = (1.0, 0.0) if support == LEFT_STANCE else (0.0, 1.0)
-        self.set_support(*self.planned_share, contact={"left": self.planned_share[0] > 0, "right": self.planned_share[1] > 0})
+        self.set_support(
+            *self.planned_share, contact={"left": self.planned_share[0] > 0, "right": self.planned_share[1] > 0}
+        )
 
     def observe_contacts(self, contact) -> None:
         """Measured foot contacts (left, right): the feet held are those touching, the shares the planned ones."""
@@ -123,8 +127,14 @@ class CopLimitedController:
     inertia gives, and the foot rolls onto its edge at lift-off.
     """
 
-    def __init__(self, inner: JointTrackingController, robot: BipedParams, cop_margin: float, floor: float = 0.2,
-                 consistent: bool = False):
+    def __init__(
+        self,
+        inner: JointTrackingController,
+        robot: BipedParams,
+        cop_margin: float,
+        floor: float = 0.2,
+        consistent: bool = False,
+    ):
         self.inner, self.model, self.robot = inner, inner.model, robot
         self.consistent = consistent
         self.margin, self.floor = cop_margin, floor
@@ -139,8 +149,9 @@ class CopLimitedController:
             for side, offset in (("left", 0), ("right", 6)):
                 if self.model.contact[side]:
                     fz = self.model.share[side] * self.weight
-                    limits[offset + 4:offset + 6] = np.minimum(limits[offset + 4:offset + 6],
-                                                               self.floor + self.margin * self.arm * fz)
+                    limits[offset + 4 : offset + 6] = np.minimum(
+                        limits[offset + 4 : offset + 6], self.floor + self.margin * self.arm * fz
+                    )
         self.inner.effort_limit = limits
         if self.consistent and all(self.model.contact.values()):  # double support: closed-chain reference
             q, qd, q_ref, qd_ref = args[:4]
@@ -149,8 +160,9 @@ class CopLimitedController:
         return self.inner.step(*args, **kwargs)
 
 
-def run(pattern, points, design, period, robot, label, support="planned", cop_margin=0.0, consistent=False,
-        **model_kwargs):
+def run(
+    pattern, points, design, period, robot, label, support="planned", cop_margin=0.0, consistent=False, **model_kwargs
+):
     model = PlannedSupportModel(robot, support, **model_kwargs)
     controller = JointTrackingController(model, design, period, robot.joint_effort * 2, "estimated")
     controller = CopLimitedController(controller, robot, cop_margin, consistent=consistent)
@@ -177,18 +189,28 @@ def run(pattern, points, design, period, robot, label, support="planned", cop_ma
     error = float(np.linalg.norm(rec.base[-1, :2] - goal))
     walk = (rec.t >= steps[0].t_start) & (rec.t <= steps[-1].t_land)
     travelled = float(np.linalg.norm(rec.base[walk][-1, :2] - rec.base[walk][0, :2])) if walk.any() else 0.0
-    duration = (min(rec.t[-1], steps[-1].t_land) - steps[0].t_start)
+    duration = min(rec.t[-1], steps[-1].t_land) - steps[0].t_start
     planned_speed = pattern.path.length / (steps[-1].t_land - steps[0].t_start)
     ss = rec.single_support
     inside = rec.zmp_inside_fraction() if ss.any() else float("nan")
-    ok = (not rec.fell and rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 20.0
-          and inside >= 0.99 and error < 0.2 and planned_speed >= 0.1)
-    print(f"{label}: {'FELL at t = %.2f s' % rec.t[-1] if rec.fell else 'no fall'}; {landed}/{len(steps)} steps landed "
-          f"(walk planned {steps[0].t_start:.2f}-{steps[-1].t_land:.2f} s); final error {error:.3f} m; base moved "
-          f"{travelled:.2f} m in the walk window ({travelled / max(duration, 1e-9):.3f} m/s, planned "
-          f"{planned_speed:.3f} m/s); min base z {rec.base[:, 2].min():.3f} m; max tilt {np.degrees(rec.tilt.max()):.1f} deg; "
-          f"ZMP inside {100 * inside:.1f} % of {ss.sum()} SS samples; joint error median {np.median(rec.q_error):.4f}, "
-          f"max {rec.q_error.max():.3f} rad; {'PASS' if ok else 'not accepted'}; {wall:.0f} s wall", flush=True)
+    ok = (
+        not rec.fell
+        and rec.base[:, 2].min() > MIN_BASE_HEIGHT
+        and np.degrees(rec.tilt.max()) < 20.0
+        and inside >= 0.99
+        and error < 0.2
+        and planned_speed >= 0.1
+    )
+    print(
+        f"{label}: {'FELL at t = %.2f s' % rec.t[-1] if rec.fell else 'no fall'}; {landed}/{len(steps)} steps landed "
+        f"(walk planned {steps[0].t_start:.2f}-{steps[-1].t_land:.2f} s); final error {error:.3f} m; base moved "
+        f"{travelled:.2f} m in the walk window ({travelled / max(duration, 1e-9):.3f} m/s, planned "
+        f"{planned_speed:.3f} m/s); min base z {rec.base[:, 2].min():.3f} m; max tilt "
+        f"{np.degrees(rec.tilt.max()):.1f} deg; "
+        f"ZMP inside {100 * inside:.1f} % of {ss.sum()} SS samples; joint error median {np.median(rec.q_error):.4f}, "
+        f"max {rec.q_error.max():.3f} rad; {'PASS' if ok else 'not accepted'}; {wall:.0f} s wall",
+        flush=True,
+    )
     return rec
 
 
@@ -196,14 +218,29 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--path", nargs="+", default=["straight"], choices=sorted(PATHS))
     ap.add_argument("--period", type=float, nargs="+", default=[0.001], help="control periods (s)")
-    ap.add_argument("--weights", nargs="+", default=["stiff"],
-                    help="stiff (biped_joints.yaml), stiff,r=..,beta=..,noise=.. (the same, changed), default (the node's)")
+    ap.add_argument(
+        "--weights",
+        nargs="+",
+        default=["stiff"],
+        help="stiff (biped_joints.yaml), stiff,r=..,beta=..,noise=.. (the same, changed), default (the node's)",
+    )
     ap.add_argument("--moment-length", type=float, default=0.05)
-    ap.add_argument("--consistent", type=int, nargs="+", default=[0], choices=[0, 1],
-                    help="1: in double support, move the joint reference onto the measured closed chain")
+    ap.add_argument(
+        "--consistent",
+        type=int,
+        nargs="+",
+        default=[0],
+        choices=[0, 1],
+        help="1: in double support, move the joint reference onto the measured closed chain",
+    )
     ap.add_argument("--support", nargs="+", default=["measured"], choices=["planned", "measured"])
-    ap.add_argument("--cop-margin", type=float, nargs="+", default=[0.7],
-                    help="loaded ankles' effort limit as a fraction of the sole's CoP bound (0: URDF efforts only)")
+    ap.add_argument(
+        "--cop-margin",
+        type=float,
+        nargs="+",
+        default=[0.7],
+        help="loaded ankles' effort limit as a fraction of the sole's CoP bound (0: URDF efforts only)",
+    )
     ap.add_argument("--duration", type=float, default=None, help="cut the pattern (s, for quick checks)")
     args = ap.parse_args()
     robot = BipedParams()
@@ -211,8 +248,11 @@ def main():
     for weights in args.weights:
         started = time.perf_counter()
         design = design_for(weights)
-        print(f"{weights} design: rho {design.rho:.4g}, {'from cache' if design.from_cache else 'synthesised'} in "
-              f"{time.perf_counter() - started:.1f} s", flush=True)
+        print(
+            f"{weights} design: rho {design.rho:.4g}, {'from cache' if design.from_cache else 'synthesised'} in "
+            f"{time.perf_counter() - started:.1f} s",
+            flush=True,
+        )
         for name in args.path:
             points = PATHS[name]
             pattern = plan_walk(walking, points)
@@ -223,24 +263,46 @@ def main():
                 for support in args.support:
                     for margin in args.cop_margin:
                         for consistent in args.consistent:
-                            run(pattern, points, design, period, robot,
+                            run(
+                                pattern,
+                                points,
+                                design,
+                                period,
+                                robot,
                                 f"{name}, {weights} weights, period {period * 1e3:g} ms (sampled loop radius "
                                 f"{radius:.4f}), {support} support, CoP margin {margin:g}, consistent DS reference "
-                                f"{bool(consistent)}", support=support, cop_margin=margin, consistent=bool(consistent),
-                                moment_length=args.moment_length)
+                                f"{bool(consistent)}",
+                                support=support,
+                                cop_margin=margin,
+                                consistent=bool(consistent),
+                                moment_length=args.moment_length,
+                            )
 
 
 def _cut(pattern, duration):
     """The pattern up to ``duration`` s (for quick checks; the final error is then meaningless)."""
     k = int(duration / pattern.dt)
-    gait = dataclasses.replace(pattern.gait, t=pattern.gait.t[:k], zmp_ref=pattern.gait.zmp_ref[:k],
-                               ankle={s: v[:k] for s, v in pattern.gait.ankle.items()},
-                               foot_rotation={s: v[:k] for s, v in pattern.gait.foot_rotation.items()},
-                               foot_yaw={s: v[:k] for s, v in pattern.gait.foot_yaw.items()},
-                               support=pattern.gait.support[:k], step_index=pattern.gait.step_index[:k])
-    return dataclasses.replace(pattern, t=pattern.t[:k], q=pattern.q[:k], qd=pattern.qd[:k], qdd=pattern.qdd[:k],
-                               zmp_ref=pattern.zmp_ref[:k], pelvis=pattern.pelvis[:k], pelvis_yaw=pattern.pelvis_yaw[:k],
-                               gait=gait)
+    gait = dataclasses.replace(
+        pattern.gait,
+        t=pattern.gait.t[:k],
+        zmp_ref=pattern.gait.zmp_ref[:k],
+        ankle={s: v[:k] for s, v in pattern.gait.ankle.items()},
+        foot_rotation={s: v[:k] for s, v in pattern.gait.foot_rotation.items()},
+        foot_yaw={s: v[:k] for s, v in pattern.gait.foot_yaw.items()},
+        support=pattern.gait.support[:k],
+        step_index=pattern.gait.step_index[:k],
+    )
+    return dataclasses.replace(
+        pattern,
+        t=pattern.t[:k],
+        q=pattern.q[:k],
+        qd=pattern.qd[:k],
+        qdd=pattern.qdd[:k],
+        zmp_ref=pattern.zmp_ref[:k],
+        pelvis=pattern.pelvis[:k],
+        pelvis_yaw=pattern.pelvis_yaw[:k],
+        gait=gait,
+    )
 
 
 if __name__ == "__main__":

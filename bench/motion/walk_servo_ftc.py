@@ -10,6 +10,7 @@ path and configuration, the acceptance figures of issue 4: fell or not, min
 base height, max tilt, ZMP inside the support polygon (single support),
 final error, planned speed and the joint tracking error.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,11 +26,12 @@ for pkg in ("urts_common", "urts_motion", "urts_control"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))
 
+from walking_sim import simulate_walk  # noqa: E402
+
 from urts_control.core.controller import DesignSpec, check_sampled_loop, design_gains  # noqa: E402
 from urts_control.core.servo_outer_loop import ServoOuterLoop  # noqa: E402
 from urts_control.node import default_parameters, design_spec  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
-from walking_sim import simulate_walk  # noqa: E402
 
 PATHS = {"straight_3m": [[0.0, 0.0], [3.0, 0.0]], "L_90deg": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5]]}
 WEIGHTS = {  # node: the controller node's biped defaults; stiff: specs/biped_joints.yaml's
@@ -63,7 +65,7 @@ def main() -> None:
         steps = pattern.timeline.steps
         speed = pattern.path.length / (steps[-1].t_land - steps[0].t_start)
         for mode in args.mode:
-            for weights in (["-"] if mode == "servo" else args.weights):
+            for weights in ["-"] if mode == "servo" else args.weights:
                 for period in args.period:
                     loop = None
                     if mode != "servo":
@@ -71,17 +73,22 @@ def main() -> None:
                         check_sampled_loop(design, period)
                         loop = ServoOuterLoop(design, period)
                     started = time.perf_counter()
-                    rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True, outer_loop=loop,
-                                        control_period=period)
+                    rec = simulate_walk(
+                        pattern, physics_hz=1000.0, implicit=True, outer_loop=loop, control_period=period
+                    )
                     error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
                     ss = rec.single_support
-                    print(f"{name:11s} {mode:8s} {weights:5s} {period * 1e3:4.0f} ms: "
-                          f"{'FELL at %.2f s' % rec.t[-1] if rec.fell else 'walked'}; min base z {rec.base[:, 2].min():.3f} m, "
-                          f"max tilt {np.degrees(rec.tilt.max()):.1f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} % of "
-                          f"{ss.sum()} SS samples, final error {100 * error:.1f} cm, planned speed {speed:.3f} m/s, "
-                          f"joint error median {np.median(rec.q_error) * 1e3:.1f} mrad / p95 "
-                          f"{np.percentile(rec.q_error, 95) * 1e3:.1f} mrad ({time.perf_counter() - started:.0f} s)",
-                          flush=True)
+                    print(
+                        f"{name:11s} {mode:8s} {weights:5s} {period * 1e3:4.0f} ms: "
+                        f"{'FELL at %.2f s' % rec.t[-1] if rec.fell else 'walked'}; min base z "
+                        f"{rec.base[:, 2].min():.3f} m, "
+                        f"max tilt {np.degrees(rec.tilt.max()):.1f} deg, ZMP inside "
+                        f"{100 * rec.zmp_inside_fraction():.2f} % of "
+                        f"{ss.sum()} SS samples, final error {100 * error:.1f} cm, planned speed {speed:.3f} m/s, "
+                        f"joint error median {np.median(rec.q_error) * 1e3:.1f} mrad / p95 "
+                        f"{np.percentile(rec.q_error, 95) * 1e3:.1f} mrad ({time.perf_counter() - started:.0f} s)",
+                        flush=True,
+                    )
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ bridge. Same pattern (urts_motion.core.walking) and harness
 Prints, per path, period and bandwidth, whether and when it fell and the
 harness's walking figures.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -25,11 +26,12 @@ for pkg in ("urts_common", "urts_motion", "urts_control"):
     sys.path.insert(0, str(ROOT / "src" / pkg))
 sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))
 
+from walking_sim import simulate_walk  # noqa: E402
+
 from urts_common.robots import BipedParams  # noqa: E402
 from urts_control.core.agents import BipedModel  # noqa: E402
 from urts_motion.core.joint_servo import JointServo, ServoGains  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
-from walking_sim import simulate_walk  # noqa: E402
 
 PATHS = {"straight": [[0.0, 0.0], [3.0, 0.0]], "L": [[0.0, 0.0], [1.5, 0.0], [1.5, 1.5]]}
 
@@ -51,20 +53,25 @@ def main():
         speed = pattern.path.length / (steps[-1].t_land - steps[0].t_start)
         for period in args.period:
             for omega in args.omega:
-                servo = JointServo(fixed_base, period, robot, ServoGains(kappa=omega * period, omega_max=np.inf, zeta=args.zeta))
+                servo = JointServo(
+                    fixed_base, period, robot, ServoGains(kappa=omega * period, omega_max=np.inf, zeta=args.zeta)
+                )
                 wall = time.perf_counter()
                 rec = simulate_walk(pattern, robot, physics_hz=1000.0, servo=servo, control_period=period)
                 wall = time.perf_counter() - wall
                 landed = sum(step.t_land <= rec.t[-1] for step in steps)
                 error = float(np.linalg.norm(rec.base[-1, :2] - np.array(points[-1])))
                 ss = rec.single_support
-                print(f"{name}, period {period * 1e3:g} ms, omega {omega:g} rad/s (omega T {omega * period:.2f}): "
-                      f"{'FELL at t = %.2f s' % rec.t[-1] if rec.fell else 'walked'} (walk planned {steps[0].t_start:.1f}-"
-                      f"{steps[-1].t_land:.1f} s, planned speed {speed:.3f} m/s), {landed}/{len(steps)} steps landed, "
-                      f"final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, max tilt "
-                      f"{np.degrees(rec.tilt.max()):.1f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.1f} % of "
-                      f"{ss.sum()} SS samples, joint error median {np.median(rec.q_error):.3f} rad, {wall:.0f} s wall",
-                      flush=True)
+                print(
+                    f"{name}, period {period * 1e3:g} ms, omega {omega:g} rad/s (omega T {omega * period:.2f}): "
+                    f"{'FELL at t = %.2f s' % rec.t[-1] if rec.fell else 'walked'} (walk planned "
+                    f"{steps[0].t_start:.1f}-"
+                    f"{steps[-1].t_land:.1f} s, planned speed {speed:.3f} m/s), {landed}/{len(steps)} steps landed, "
+                    f"final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, max tilt "
+                    f"{np.degrees(rec.tilt.max()):.1f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.1f} % of "
+                    f"{ss.sum()} SS samples, joint error median {np.median(rec.q_error):.3f} rad, {wall:.0f} s wall",
+                    flush=True,
+                )
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ Allocation: ``TaskAllocator.reassign`` (every queue rebuilt, all rounds) for
 10 agents (3 UAVs, 7 bipeds with payload) and 30 open tasks (search,
 rescue and confirm mixed), positions uniform on the same square.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -42,18 +43,28 @@ def planning(queries: int, seed: int, planners) -> dict:
         pa, pb = (a[::-1] + 0.5) * grid.resolution, (b[::-1] + 0.5) * grid.resolution
         if np.linalg.norm(pa - pb) >= 50.0:
             pairs.append((pa, pb))
-    out = {"map": "100 m x 100 m, 0.1 m, 10 % boxes 1-4 m", "occupied": float(grid.obstacle_mask.mean()),
-           "prep_s": prep, "queries": queries}
+    out = {
+        "map": "100 m x 100 m, 0.1 m, 10 % boxes 1-4 m",
+        "occupied": float(grid.obstacle_mask.mean()),
+        "prep_s": prep,
+        "queries": queries,
+    }
     for planner_id in planners:
-        planner = GridPlanner(base.validity, PlannerConfig(robot_radius=0.25, timeout=2.0 if planner_id != "RRTstar" else 0.2))
+        planner = GridPlanner(
+            base.validity, PlannerConfig(robot_radius=0.25, timeout=2.0 if planner_id != "RRTstar" else 0.2)
+        )
         times, fails = [], 0
         for start, goal in pairs:
             result = planner.plan(start, goal, planner_id)
             times.append(result.planning_time)
             fails += not result.ok
         times = np.array(times) * 1e3
-        out[planner_id] = {"median_ms": float(np.median(times)), "p95_ms": float(np.percentile(times, 95)),
-                           "max_ms": float(times.max()), "failures": fails}
+        out[planner_id] = {
+            "median_ms": float(np.median(times)),
+            "p95_ms": float(np.percentile(times, 95)),
+            "max_ms": float(times.max()),
+            "failures": fails,
+        }
     return out
 
 
@@ -65,7 +76,15 @@ def allocation(repeats: int, seed: int) -> dict:
         for k in range(10):
             kind = AgentType.UAV if k < 3 else AgentType.BIPED
             position = np.append(rng.uniform(0, 100, 2), 10.0 if kind == AgentType.UAV else 0.0)
-            allocator.add_agent(Agent(f"/team_{k % 3 + 1}/agent_{k}", kind, position, speed=4.0 if kind == AgentType.UAV else 0.2, payload=1))
+            allocator.add_agent(
+                Agent(
+                    f"/team_{k % 3 + 1}/agent_{k}",
+                    kind,
+                    position,
+                    speed=4.0 if kind == AgentType.UAV else 0.2,
+                    payload=1,
+                )
+            )
         for j in range(30):
             kind = (TaskType.SEARCH, TaskType.SEARCH, TaskType.RESCUE, TaskType.CONFIRM)[j % 4]
             where = np.append(rng.uniform(0, 100, 2), 0.0)
@@ -84,9 +103,15 @@ def allocation(repeats: int, seed: int) -> dict:
         times.append(time.perf_counter() - t0)
         assert sum(len(q) for q in allocator.queues.values()) == 30  # every task queued
     times, round0 = np.array(times) * 1e3, np.array(round0) * 1e3
-    return {"agents": 10, "tasks": 30, "repeats": repeats,
-            "one_assignment_median_ms": float(np.median(round0)), "one_assignment_p95_ms": float(np.percentile(round0, 95)),
-            "reassign_median_ms": float(np.median(times)), "reassign_p95_ms": float(np.percentile(times, 95))}
+    return {
+        "agents": 10,
+        "tasks": 30,
+        "repeats": repeats,
+        "one_assignment_median_ms": float(np.median(round0)),
+        "one_assignment_p95_ms": float(np.percentile(round0, 95)),
+        "reassign_median_ms": float(np.median(times)),
+        "reassign_p95_ms": float(np.percentile(times, 95)),
+    }
 
 
 def main() -> None:
@@ -96,9 +121,12 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--planners", default="RRTConnect,RRT,PRM,RRTstar")
     args = parser.parse_args()
-    report = {"machine": platform.processor() or platform.machine(), "python": platform.python_version(),
-              "planning": planning(args.queries, args.seed, args.planners.split(",")),
-              "allocation": allocation(args.repeats, args.seed)}
+    report = {
+        "machine": platform.processor() or platform.machine(),
+        "python": platform.python_version(),
+        "planning": planning(args.queries, args.seed, args.planners.split(",")),
+        "allocation": allocation(args.repeats, args.seed),
+    }
     print(json.dumps(report, indent=2))
 
 

@@ -12,6 +12,7 @@ POSITION_CONTROL motors with the sim's servo gains (urts_sim_bridge.core.biped) 
 Prints, per variant and period, whether the biped fell (pelvis < 0.2 m or tilt > 45 deg), when, and where the
 pelvis ended. Run: ./urts exec python bench/sim/servo_hold_vs_ramp.py
 """
+
 import numpy as np
 import pybullet as pb
 
@@ -32,9 +33,13 @@ def walk(pattern, variant: str, period: float):
         pb.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=50, physicsClientId=c)
         plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=c), physicsClientId=c)
         pb.changeDynamics(plane, -1, lateralFriction=robot.foot_friction, physicsClientId=c)
-        body = pb.loadURDF(biped_urdf_file(robot), pattern.pelvis[0].tolist(),
-                           pb.getQuaternionFromEuler([0, 0, float(pattern.pelvis_yaw[0])]),
-                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=c)
+        body = pb.loadURDF(
+            biped_urdf_file(robot),
+            pattern.pelvis[0].tolist(),
+            pb.getQuaternionFromEuler([0, 0, float(pattern.pelvis_yaw[0])]),
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=c,
+        )
         joints = list(range(12))
         for j in joints:
             pb.resetJointState(body, j, float(pattern.q[0, j]), 0.0, physicsClientId=c)
@@ -52,9 +57,17 @@ def walk(pattern, variant: str, period: float):
                 velocity = (current - previous) / period
             else:
                 target, velocity = current, (rate if variant == "hold-rate" else np.zeros(12))
-            pb.setJointMotorControlArray(body, joints, pb.POSITION_CONTROL, targetPositions=target.tolist(),
-                                         targetVelocities=velocity.tolist(), positionGains=[SERVO_POSITION_GAIN] * 12,
-                                         velocityGains=[SERVO_VELOCITY_GAIN] * 12, forces=forces, physicsClientId=c)
+            pb.setJointMotorControlArray(
+                body,
+                joints,
+                pb.POSITION_CONTROL,
+                targetPositions=target.tolist(),
+                targetVelocities=velocity.tolist(),
+                positionGains=[SERVO_POSITION_GAIN] * 12,
+                velocityGains=[SERVO_VELOCITY_GAIN] * 12,
+                forces=forces,
+                physicsClientId=c,
+            )
             pb.stepSimulation(physicsClientId=c)
             pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
             up = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)[2, 2]
@@ -68,11 +81,19 @@ def walk(pattern, variant: str, period: float):
 def main():
     pattern = plan_walk(WalkingModel(), np.array([[0.0, 0.0], [3.0, 0.0]]))
     print(f"3 m straight walk, {pattern.duration:.1f} s, {len(pattern.timeline.steps)} steps")
-    for variant, period in (("hold-zero", 0.01), ("hold-rate", 0.01), ("hold-zero", 0.005), ("hold-zero", 0.002),
-                            ("hold-zero", 0.001), ("ramp", 0.01)):
+    for variant, period in (
+        ("hold-zero", 0.01),
+        ("hold-rate", 0.01),
+        ("hold-zero", 0.005),
+        ("hold-zero", 0.002),
+        ("hold-zero", 0.001),
+        ("ramp", 0.01),
+    ):
         fell, t, pos = walk(pattern, variant, period)
-        print(f"{variant:9s} {period * 1e3:4.0f} ms: {'FELL at %5.2f s' % t if fell else 'walked        '}"
-              f"  pelvis ({pos[0]:.3f}, {pos[1]:.3f}, {pos[2]:.3f}) m")
+        print(
+            f"{variant:9s} {period * 1e3:4.0f} ms: {'FELL at %5.2f s' % t if fell else 'walked        '}"
+            f"  pelvis ({pos[0]:.3f}, {pos[1]:.3f}, {pos[2]:.3f}) m"
+        )
 
 
 if __name__ == "__main__":

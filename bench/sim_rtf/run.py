@@ -12,6 +12,7 @@ Prints one line per scenario with medians. Wall-clock RTF depends on the
 machine's load, so it also prints sim seconds per CPU second of the node
 process (what one uncontended core gives) and the `nproc` / load average.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -79,7 +80,18 @@ def node_rtf(scenario_path: Path, wall_seconds: float, domain_id: int):
     from rosgraph_msgs.msg import Clock
 
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [sys.executable, "-m", "urts_sim_bridge.node", "--ros-args", "-p", f"scenario_file:={scenario_path}", "-p", "lockstep:=false", "-p", "use_sim_time:=true"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "urts_sim_bridge.node",
+        "--ros-args",
+        "-p",
+        f"scenario_file:={scenario_path}",
+        "-p",
+        "lockstep:=false",
+        "-p",
+        "use_sim_time:=true",
+    ]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     context = rclpy.Context()
     rclpy.init(context=context, domain_id=domain_id)
@@ -92,7 +104,10 @@ def node_rtf(scenario_path: Path, wall_seconds: float, domain_id: int):
         QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE),
     )
     node.create_subscription(
-        Clock, "/clock", lambda m: clocks.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)), QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+        Clock,
+        "/clock",
+        lambda m: clocks.append((time.monotonic(), m.clock.sec + m.clock.nanosec * 1e-9)),
+        QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT),
     )
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -101,7 +116,9 @@ def node_rtf(scenario_path: Path, wall_seconds: float, domain_id: int):
         while not clocks and time.monotonic() < deadline and proc.poll() is None:
             executor.spin_once(timeout_sec=0.1)
         if not clocks:
-            raise RuntimeError(f"no /clock from sim_bridge: {proc.stderr.read() if proc.poll() is not None else 'timeout'}")
+            raise RuntimeError(
+                f"no /clock from sim_bridge: {proc.stderr.read() if proc.poll() is not None else 'timeout'}"
+            )
         warm_until = time.monotonic() + 3.0
         rtfs.clear()
         end = warm_until + wall_seconds
@@ -134,9 +151,15 @@ def node_rtf(scenario_path: Path, wall_seconds: float, domain_id: int):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=20.0, help="wall seconds measured per scenario (after 3 s warm-up)")
-    parser.add_argument("--scenario", type=Path, action="append", help="scenario YAML (repeatable); default: default + three_teams")
-    parser.add_argument("--solver-iterations", type=int, help="override physics.solver_iterations (on a temporary copy)")
+    parser.add_argument(
+        "--seconds", type=float, default=20.0, help="wall seconds measured per scenario (after 3 s warm-up)"
+    )
+    parser.add_argument(
+        "--scenario", type=Path, action="append", help="scenario YAML (repeatable); default: default + three_teams"
+    )
+    parser.add_argument(
+        "--solver-iterations", type=int, help="override physics.solver_iterations (on a temporary copy)"
+    )
     args = parser.parse_args()
     from urts_common.scenario import load_scenario
 

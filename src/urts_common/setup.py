@@ -14,10 +14,11 @@ setup(
     zip_safe=True,
     maintainer="URTS maintainers",
     maintainer_email="maintainers@urts.dev",
-    description="Shared URTS helpers: topic names, QoS, msg<->numpy conversions, frames, robot models and the scenario schema.",
+    description=(
+        "Shared URTS helpers: topic names, QoS, msg<->numpy conversions, frames, robot models and the scenario schema."
+    ),
     license="Apache-2.0",
     entry_points={
-        "console_scripts": [
-        ],
+        "console_scripts": [],
     },
 )

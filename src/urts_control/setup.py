@@ -14,7 +14,9 @@ setup(
     zip_safe=True,
     maintainer="URTS maintainers",
     maintainer_email="maintainers@urts.dev",
-    description="H-infinity observer-based feedback-linearization PID fault-tolerant tracking control (paper Section IV).",
+    description=(
+        "H-infinity observer-based feedback-linearization PID fault-tolerant tracking control (paper Section IV)."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -14,7 +14,10 @@ setup(
     zip_safe=True,
     maintainer="URTS maintainers",
     maintainer_email="maintainers@urts.dev",
-    description="Local motion planning: UAV spline flight and biped LIPM/ZMP preview walking with IK (paper Sections II.D, III).",
+    description=(
+        "Local motion planning: UAV spline flight and biped LIPM/ZMP preview walking with IK "
+        "(paper Sections II.D, III)."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -1,12 +1,13 @@
 """Run nodes as real processes over loopback DDS, with a sim clock and an agent's odom driven by the test."""
+
 import os
 import time
 
 import numpy as np
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
-
 from support import RosProbe, free_domain_id, start_node, stop_node  # noqa: F401  (shared: tests/support.py)
+
 from urts_common import topics
 from urts_common.conversions import make_joint_state, make_odometry, to_time
 from urts_common.frames import quaternion_from_euler
@@ -25,7 +26,8 @@ def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwar
 
 
 class AgentWorld(RosProbe):
-    """Owns /clock and one agent's odom (and its throttled copy): ``advance`` steps sim time and publishes the pose each step."""
+    """Owns /clock and one agent's odom (and its throttled copy): ``advance`` steps sim time and publishes the pose
+    each step."""
 
     def __init__(self, domain_id: int, namespace: str, position=(0.0, 0.0, 0.3), name="urts_behavior_probe"):
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
@@ -44,14 +46,16 @@ class AgentWorld(RosProbe):
         # as the sim publishes them: reliable odom, its throttled copy (here every step), and a biped's joints (its
         # motion planner stands up from them)
         self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["lockstep"])
-        self.throttled_odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM_THROTTLED}",
-                                                             qos["sensor"])
+        self.throttled_odom_pub = self.node.create_publisher(
+            Odometry, f"{namespace}/{topics.ODOM_THROTTLED}", qos["sensor"]
+        )
         self.joints_pub = None
         if topics.parse_namespace(namespace)[2] == "biped":
             from sensor_msgs.msg import JointState
 
-            self.joints_pub = self.node.create_publisher(JointState, f"{namespace}/{topics.MEASUREMENT}",
-                                                         qos["lockstep"])
+            self.joints_pub = self.node.create_publisher(
+                JointState, f"{namespace}/{topics.MEASUREMENT}", qos["lockstep"]
+            )
 
     def advance(self, seconds: float, step: float = 0.05) -> None:
         """Sim time forward; with ``real_time_factor`` set, no faster than that many sim s per wall s."""
@@ -62,13 +66,22 @@ class AgentWorld(RosProbe):
             self.clock_pub.publish(Clock(clock=to_time(self.sim_time)))
             if self.odom_on:
                 q = quaternion_from_euler(self.tilt, 0.0, self.yaw)
-                odom = make_odometry(self.sim_time, self.position, q, np.zeros(3), np.zeros(3),
-                                     child_frame_id=topics.base_frame(self.namespace))
+                odom = make_odometry(
+                    self.sim_time,
+                    self.position,
+                    q,
+                    np.zeros(3),
+                    np.zeros(3),
+                    child_frame_id=topics.base_frame(self.namespace),
+                )
                 self.odom_pub.publish(odom)
                 self.throttled_odom_pub.publish(odom)
             if self.joints_pub is not None:
-                self.joints_pub.publish(make_joint_state(self.sim_time, BIPED_JOINT_NAMES,
-                                                         position=np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)))
+                self.joints_pub.publish(
+                    make_joint_state(
+                        self.sim_time, BIPED_JOINT_NAMES, position=np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)
+                    )
+                )
             if self.extra_step is not None:
                 self.extra_step(self.sim_time)
             self.executor.spin_once(timeout_sec=0.01)

@@ -1,4 +1,5 @@
 """Puts this folder on sys.path so the DDS tests can import behavior_dds."""
+
 import os
 import sys
 

@@ -1,4 +1,5 @@
 """Fall detection from base tilt and height (debounced, with hysteresis)."""
+
 import pytest
 
 from urts_behavior.core.fall_detection import FallDetector, FallThresholds, Posture, nominal_biped_base_height
@@ -50,12 +51,15 @@ def test_uav_uses_tilt_alone():
     assert feed(d, [(1.4, 5.0)] * 6, t0=1.0) == [(1.2, Posture.FALLEN)]
 
 
-@pytest.mark.parametrize("kwargs", [
-    dict(fallen_tilt=0.3, upright_tilt=0.5, fallen_height=None, upright_height=None),
-    dict(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=0.2, upright_height=None),
-    dict(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=0.3, upright_height=0.2),
-    dict(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=None, upright_height=None, confirm_time=-1.0),
-])
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        dict(fallen_tilt=0.3, upright_tilt=0.5, fallen_height=None, upright_height=None),
+        dict(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=0.2, upright_height=None),
+        dict(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=0.3, upright_height=0.2),
+        dict(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=None, upright_height=None, confirm_time=-1.0),
+    ],
+)
 def test_inconsistent_thresholds_are_refused(kwargs):
     with pytest.raises(ValueError):
         FallThresholds(**kwargs)

@@ -7,9 +7,9 @@ walking (a segment from the planner's plan, references from the motion
 planner) -> arrival -> put-supplies -> standing, with the status the ground
 station sees.
 """
+
 import numpy as np
 import pytest
-
 from behavior_dds import open_quiet_world, start_node, stop_node
 
 NS = "/team_1/biped_2"
@@ -32,16 +32,21 @@ def graph():
     from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 
     w = open_quiet_world(NS, position=(1.0, 1.0, 0.3))
-    procs = [start_node("urts_behavior.node", "behavior", w.domain_id, NS, {"put_supplies_s": PUT_SUPPLIES_S}),
-             start_node(NODES["path_planner"], "path_planner", w.domain_id, NS),
-             start_node(NODES["motion_planner"], "motion_planner", w.domain_id, NS)]
+    procs = [
+        start_node("urts_behavior.node", "behavior", w.domain_id, NS, {"put_supplies_s": PUT_SUPPLIES_S}),
+        start_node(NODES["path_planner"], "path_planner", w.domain_id, NS),
+        start_node(NODES["motion_planner"], "motion_planner", w.domain_id, NS),
+    ]
     qos = topics.qos_profiles()
     w.states, w.status, w.references = [], [], []
     w.node.create_subscription(BehaviorState, f"{NS}/{topics.BEHAVIOR}", w.states.append, qos["latched"])
     w.node.create_subscription(AgentStatus, topics.AGENT_STATUS_ALL, w.status.append, qos["events"])
-    w.node.create_subscription(JointTrajectory, f"{NS}/{topics.REFERENCE}",
-                               lambda m: w.references.append((w.states[-1].name if w.states else "", m)),
-                               qos["sensor"])
+    w.node.create_subscription(
+        JointTrajectory,
+        f"{NS}/{topics.REFERENCE}",
+        lambda m: w.references.append((w.states[-1].name if w.states else "", m)),
+        qos["sensor"],
+    )
     w.map_pub = w.node.create_publisher(OccupancyGrid, topics.MAP, qos["map"])
     w.task_pub = w.node.create_publisher(Task, f"{NS}/{topics.TASK}", qos["latched"])
     yield w
@@ -81,17 +86,30 @@ def test_task_walking_arrival_put_supplies_standing(graph):
     # Nodes that plan in wall time (OMPL, the walking pattern) get wall time: the clock runs at real time.
     w.real_time_factor = 1.0
     plan_topic = f"{NS}/plan"
-    up = lambda: (names() and w.task_pub.get_subscription_count() >= 2  # noqa: E731
-                  and w.odom_pub.get_subscription_count() >= 1
-                      and w.throttled_odom_pub.get_subscription_count() >= 2 and w.map_pub.get_subscription_count() >= 1
-                  and w.node.count_publishers(plan_topic) >= 1 and w.node.count_subscribers(plan_topic) >= 1)
+    up = lambda: (
+        names()
+        and w.task_pub.get_subscription_count() >= 2  # noqa: E731
+        and w.odom_pub.get_subscription_count() >= 1
+        and w.throttled_odom_pub.get_subscription_count() >= 2
+        and w.map_pub.get_subscription_count() >= 1
+        and w.node.count_publishers(plan_topic) >= 1
+        and w.node.count_subscribers(plan_topic) >= 1
+    )
     assert w.advance_until(up, 40.0) < 40.0, "behavior, path_planner and motion_planner did not come up"
     w.advance(DISCOVERY_SETTLE_S)  # the nodes find each other; the map and odom reach the planner
 
     step = 0.05
     w.extra_step = lambda t: walk_along_segment(w, step)
-    w.task_pub.publish(Task(id="r1", type=Task.TYPE_RESCUE, state=Task.STATE_ASSIGNED, agent=NS,
-                            goal=make_point([3.5, 1.0, 0.0]), priority=1.0))
+    w.task_pub.publish(
+        Task(
+            id="r1",
+            type=Task.TYPE_RESCUE,
+            state=Task.STATE_ASSIGNED,
+            agent=NS,
+            goal=make_point([3.5, 1.0, 0.0]),
+            priority=1.0,
+        )
+    )
     assert w.advance_until(lambda: "WALKING" in names(), 20.0, step) < 20.0, names()
     walking = [s for s in w.states if s.name == "WALKING"][0]
     assert walking.task_id == "r1" and walking.category == BehaviorState.CATEGORY_MOVING

@@ -1,11 +1,11 @@
 """The core enums mirror the .msg constants value for value (parsed from the .msg text)."""
+
 import re
 from pathlib import Path
 
 import pytest
 
-from urts_behavior.core.behaviors import (BEHAVIOR_INFO, AgentKind, Behavior, Category, Health, TaskKind,
-                                          behaviors_of)
+from urts_behavior.core.behaviors import BEHAVIOR_INFO, AgentKind, Behavior, Category, Health, TaskKind, behaviors_of
 
 MSG_DIR = Path(__file__).resolve().parents[2] / "urts_interfaces" / "msg"
 _CONSTANT = re.compile(r"^\s*uint8\s+([A-Z][A-Z0-9_]*)\s*=\s*(\d+)")
@@ -21,7 +21,7 @@ def msg_constants(name: str) -> dict:
 
 
 def _with_prefix(constants: dict, prefix: str) -> dict:
-    return {k[len(prefix):]: v for k, v in constants.items() if k.startswith(prefix)}
+    return {k[len(prefix) :]: v for k, v in constants.items() if k.startswith(prefix)}
 
 
 def test_behavior_enum_equals_behavior_state_msg():

@@ -1,8 +1,8 @@
 """The behavior node alone over real DDS: the test plays the sim (clock, odom), the ground station (task),
 the path planner (plan) and the motion planner (references), and checks behavior, status and replan topics."""
+
 import numpy as np
 import pytest
-
 from behavior_dds import open_quiet_world, start_node, stop_node
 from nav_msgs.msg import Path
 from std_msgs.msg import Empty
@@ -49,8 +49,9 @@ def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
     assert names(w)[0] == "STANDING"
     assert w.wait_matched(w.plan_pub)
 
-    w.task_pub.publish(Task(id="r1", type=Task.TYPE_RESCUE, state=Task.STATE_ASSIGNED, agent=NS,
-                            goal=make_point([1.0, 1.0, 0.0])))
+    w.task_pub.publish(
+        Task(id="r1", type=Task.TYPE_RESCUE, state=Task.STATE_ASSIGNED, agent=NS, goal=make_point([1.0, 1.0, 0.0]))
+    )
     # a 135 deg corner at (2, 0): beyond the 120 deg a walk turns through
     w.plan_pub.publish(make_path(w.sim_time, np.array([[0, 0], [1, 0], [2, 0], [1.5, 0.5], [1, 1]], float)))
     assert w.advance_until(lambda: "WALKING" in names(w), 10.0) < 10.0, names(w)
@@ -79,8 +80,11 @@ def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
     assert done.task_progress == pytest.approx(1.0) and done.health == AgentStatus.HEALTH_OK
     assert done.pose.position.x == pytest.approx(1.03) and w.status and w.status[-1].task_id == "r1"
 
-    w.task_pub.publish(Task(id="g1", type=Task.TYPE_GET_SUPPLIES, state=Task.STATE_ASSIGNED, agent=NS,
-                            goal=make_point([5.0, 5.0, 0.0])))
+    w.task_pub.publish(
+        Task(
+            id="g1", type=Task.TYPE_GET_SUPPLIES, state=Task.STATE_ASSIGNED, agent=NS, goal=make_point([5.0, 5.0, 0.0])
+        )
+    )
     w.advance(0.5)
     w.plan_pub.publish(make_path(w.sim_time, np.zeros((0, 2))))  # the planner found no path
     assert w.advance_until(lambda: names(w)[-1] == "NO_PATH" and w.replans, 5.0) < 5.0, names(w)
@@ -107,8 +111,15 @@ def test_uav_takes_off_flies_its_search_route_and_hovers():
         assert w.advance_until(lambda: seen() == ["LANDED"] and task_pub.get_subscription_count(), 30.0) < 30.0
 
         route = [[0.0, 0.0, 3.0], [4.0, 0.0, 3.0], [4.0, 2.0, 3.0]]  # lawnmower leg at the search altitude
-        task_pub.publish(Task(id="s1", type=Task.TYPE_SEARCH, state=Task.STATE_ASSIGNED, agent=ns,
-                              waypoints=[make_point(p) for p in route]))
+        task_pub.publish(
+            Task(
+                id="s1",
+                type=Task.TYPE_SEARCH,
+                state=Task.STATE_ASSIGNED,
+                agent=ns,
+                waypoints=[make_point(p) for p in route],
+            )
+        )
         assert w.advance_until(lambda: "TAKE_OFF" in seen(), 5.0) < 5.0, seen()
         climb = path_to_array(states[-1].segment)
         np.testing.assert_allclose(climb, [[0, 0, 0], [0, 0, 3]], atol=1e-9)  # straight up to the route's altitude

@@ -1,4 +1,5 @@
 """The node's parameters: every machine setting is one, overrides reach the machine, bad input exits 2."""
+
 import os
 import subprocess
 import sys
@@ -10,6 +11,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 
 from support import free_domain_id  # noqa: E402
+
 from urts_behavior.core.behaviors import AgentKind  # noqa: E402
 from urts_behavior.core.fall_detection import FallThresholds  # noqa: E402
 from urts_behavior.core.machine import MachineConfig  # noqa: E402
@@ -42,8 +44,14 @@ def test_every_machine_setting_is_a_documented_parameter():
 
 
 def test_overrides_reach_the_machine_and_off_values_disable():
-    node, context = make_node("/team_1/biped_3", "look_around_s:=4.0", "turn_threshold:=0.0",
-                              "fall.fallen_height:=-1.0", "fall.upright_height:=-1.0", "max_recovery_attempts:=3")
+    node, context = make_node(
+        "/team_1/biped_3",
+        "look_around_s:=4.0",
+        "turn_threshold:=0.0",
+        "fall.fallen_height:=-1.0",
+        "fall.upright_height:=-1.0",
+        "max_recovery_attempts:=3",
+    )
     try:
         assert node.kind == AgentKind.BIPED
         cfg = node.config
@@ -68,8 +76,11 @@ def test_uav_defaults_and_the_scenario_flight_altitude():
 
 def test_a_namespace_that_is_no_agent_exits_2():
     code = "import sys; from urts_behavior.node import main; sys.exit(main())"
-    run = subprocess.run([sys.executable, "-c", code, "--ros-args", "-r", "__ns:=/somewhere"],
-                         capture_output=True, text=True, timeout=60,
-                         env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-                              "ROS_DOMAIN_ID": str(free_domain_id())})
+    run = subprocess.run(
+        [sys.executable, "-c", code, "--ros-args", "-r", "__ns:=/somewhere"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_DOMAIN_ID": str(free_domain_id())},
+    )
     assert run.returncode == 2 and "not an agent namespace" in run.stderr

@@ -7,12 +7,22 @@
   a moving behaviour before its time is up unless an exception intervened.
 * FAILED is permanent; task progress stays in [0, 1] and never goes back within a task.
 """
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from urts_behavior.core.behaviors import (AgentKind, Behavior, Category, Health, TaskKind, behaviors_of,
-                                          category_of, health_of, is_supported)
+from urts_behavior.core.behaviors import (
+    AgentKind,
+    Behavior,
+    Category,
+    Health,
+    TaskKind,
+    behaviors_of,
+    category_of,
+    health_of,
+    is_supported,
+)
 from urts_behavior.core.machine import AgentPose, BehaviorMachine, MachineConfig
 from urts_behavior.core.task import TaskSpec
 from urts_behavior.core.transitions import EXCEPTIONS, TIMED, Event
@@ -33,17 +43,35 @@ PATHS = [
 places = st.sampled_from(PLACES)
 inputs = st.one_of(
     # a task along one of the paths (so plans and tasks agree as often as they would in a run)
-    st.tuples(st.just("task"), st.sampled_from(list(TaskKind)), st.sampled_from(range(1, len(PATHS))),
-              st.sampled_from(["a", "b", "c"]), st.sampled_from([0.0, 0.0, 10.0])),
+    st.tuples(
+        st.just("task"),
+        st.sampled_from(list(TaskKind)),
+        st.sampled_from(range(1, len(PATHS))),
+        st.sampled_from(["a", "b", "c"]),
+        st.sampled_from([0.0, 0.0, 10.0]),
+    ),
     st.tuples(st.just("end_task"), st.sampled_from(["a", "b", "c"])),
     st.tuples(st.just("plan"), st.sampled_from(range(len(PATHS)))),
-    st.tuples(st.just("planner"),), st.tuples(st.just("planner"),),  # a plan for the current task
-    st.tuples(st.just("odom"), places, st.floats(-np.pi, np.pi), st.sampled_from([0.0, 0.0, 0.0, 1.3]),
-              st.floats(0.01, 0.3)),
-    st.tuples(st.just("reference"),),
+    st.tuples(
+        st.just("planner"),
+    ),
+    st.tuples(
+        st.just("planner"),
+    ),  # a plan for the current task
+    st.tuples(
+        st.just("odom"), places, st.floats(-np.pi, np.pi), st.sampled_from([0.0, 0.0, 0.0, 1.3]), st.floats(0.01, 0.3)
+    ),
+    st.tuples(
+        st.just("reference"),
+    ),
     st.tuples(st.just("tick"), st.sampled_from([0.05, 0.5, 1.0, 2.5, 9.0])),
     # the agent does what it was told: odom at the end of its segment, facing its target heading
-    st.tuples(st.just("advance"),), st.tuples(st.just("advance"),),
+    st.tuples(
+        st.just("advance"),
+    ),
+    st.tuples(
+        st.just("advance"),
+    ),
     # tilted (or back upright) for a while
     st.tuples(st.just("tumble"), st.sampled_from([0.0, 1.3]), st.sampled_from([0.1, 0.3, 1.2])),
 )
@@ -57,8 +85,9 @@ def to_points(path, z):
 
 
 def run(kind, sequence):
-    config = MachineConfig.for_kind(kind, run_priority=5.0, land_after_idle_s=5.0, max_recovery_attempts=1,
-                                    measurement_timeout_s=3.0)
+    config = MachineConfig.for_kind(
+        kind, run_priority=5.0, land_after_idle_s=5.0, max_recovery_attempts=1, measurement_timeout_s=3.0
+    )
     cruise = 3.0 if kind == AgentKind.UAV else 0.0
     height = BIPED = 0.3
     if kind == AgentKind.UAV:
@@ -88,8 +117,9 @@ def run(kind, sequence):
             step = m.on_odom(AgentPose(np.array([x, y, z]), yaw, tilt), t)
         elif op == "planner":
             route = m.task.route() if m.task is not None else np.zeros((0, 3))
-            step = m.on_plan(np.vstack([m.pose.position * [1, 1, 0] + [0, 0, cruise], route]) if len(route)
-                             else route, t)
+            step = m.on_plan(
+                np.vstack([m.pose.position * [1, 1, 0] + [0, 0, cruise], route]) if len(route) else route, t
+            )
         elif op == "reference":
             step = m.on_reference(t)
         elif op == "advance":
@@ -162,8 +192,7 @@ events = st.sampled_from([e for e in Event])
 
 
 @settings(max_examples=600, deadline=None)
-@given(st.sampled_from(list(AgentKind)), st.lists(st.tuples(events, st.sampled_from(range(len(PATHS)))),
-                                                   max_size=40))
+@given(st.sampled_from(list(AgentKind)), st.lists(st.tuples(events, st.sampled_from(range(len(PATHS)))), max_size=40))
 def test_raw_events_never_leave_the_behaviour_set(kind, sequence):
     """Even events that no input would produce in that order keep the machine in a defined behaviour."""
     m = BehaviorMachine(kind, 0.0)

@@ -1,4 +1,5 @@
 """Segmentation of sigma_n into beta_n (eqs. (1)-(2))."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -146,6 +147,10 @@ def test_a_short_plan_that_leaves_facing_away_is_walked_backward_and_a_long_one_
     assert kinds(segs) == [W] and segs[0].target_yaw == pytest.approx(0.0, abs=1e-9)
     assert kinds(segment_plan(dense((0, 0, 0), (-1.5, 0, 0)), moving=W, start_yaw=0.0)) == [T, W]
     cornered = np.vstack([dense((0, 0, 0), (-0.4, 0, 0)), dense((-0.4, 0, 0), (-0.4, -0.4, 0))[1:]])
-    assert kinds(segment_plan(cornered, moving=W, start_yaw=0.0, config=SegmentationConfig(turn_threshold=1.0))) \
-        == [T, W, T, W]
+    assert kinds(segment_plan(cornered, moving=W, start_yaw=0.0, config=SegmentationConfig(turn_threshold=1.0))) == [
+        T,
+        W,
+        T,
+        W,
+    ]
     assert kinds(segment_plan(behind, moving=W, start_yaw=0.0, config=SegmentationConfig(back_walk_max=0.0))) == [T, W]

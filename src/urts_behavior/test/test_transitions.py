@@ -5,7 +5,8 @@ run would (task, plan, odom, time), triggers the row's event the same way,
 and checks the row fired and where the agent ended. A final check makes sure
 every row of both tables has its scenario.
 """
-from typing import Callable, Dict
+
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -65,8 +66,13 @@ class Drive:
         return self.m.tick(self._later(duration))
 
     def task(self, kind=TaskKind.RESCUE, goal=(2, 0, 0), waypoints=(), id="t1", priority=0.0) -> Step:
-        spec = TaskSpec(id, kind, np.array(waypoints, dtype=float).reshape(-1, 3),
-                        None if goal is None else np.array(goal, dtype=float), priority)
+        spec = TaskSpec(
+            id,
+            kind,
+            np.array(waypoints, dtype=float).reshape(-1, 3),
+            None if goal is None else np.array(goal, dtype=float),
+            priority,
+        )
         return self.m.on_task(spec, self._later(0.01))
 
     def end_task(self, id="t1") -> Step:
@@ -204,13 +210,14 @@ def uav_fallen(**config) -> Drive:
 
 
 # ------------------------------------------------------------------------ scenarios
-SCENARIOS: Dict[str, Callable[[], Drive]] = {}
+SCENARIOS: dict[str, Callable[[], Drive]] = {}
 
 
 def scenario(name):
     def register(fn):
         SCENARIOS[name] = fn
         return fn
+
     return register
 
 
@@ -791,8 +798,9 @@ def test_unsupported_behaviours_are_left_at_once_and_never_rest():
     unsupported_moving = [b for b in behaviors_of(AgentKind.BIPED) if b in (B.RUNNING, B.CLIMBING)]
     table = TABLES[AgentKind.BIPED]
     for b in unsupported_moving:
-        assert [r.event for r in table if b in r.sources and r.event != Event.FALL_DETECTED
-                and r.event != Event.STREAM_LOST] == [Event.UNSUPPORTED]
+        assert [
+            r.event for r in table if b in r.sources and r.event != Event.FALL_DETECTED and r.event != Event.STREAM_LOST
+        ] == [Event.UNSUPPORTED]
 
 
 def test_moving_behaviours_carry_their_segment_and_actions_carry_none():

@@ -4,9 +4,8 @@ General conversions (paths, poses, odometry, time) come from
 urts_common.conversions; only the mapping of Task, BehaviorState and
 AgentStatus onto this package's core dataclasses lives here.
 """
-from __future__ import annotations
 
-from typing import Optional
+from __future__ import annotations
 
 import numpy as np
 from nav_msgs.msg import Odometry, Path
@@ -23,7 +22,7 @@ from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 ENDED_TASK_STATES = frozenset({Task.STATE_DONE, Task.STATE_FAILED, Task.STATE_CANCELLED, Task.STATE_PREEMPTED})
 
 
-def task_from_msg(msg: Task) -> Optional[TaskSpec]:
+def task_from_msg(msg: Task) -> TaskSpec | None:
     """The assignment in a Task message; None for the idle message (empty id)."""
     if not msg.id:
         return None
@@ -40,13 +39,29 @@ def behavior_state_msg(snapshot: Snapshot, stamp) -> BehaviorState:
     header = make_header(stamp, MAP_FRAME)
     segment = make_path(stamp, snapshot.segment) if len(snapshot.segment) else Path(header=header)
     b = snapshot.behavior
-    return BehaviorState(header=header, behavior=int(b), name=b.name, category=int(category_of(b)),
-                         supported=is_supported(b), segment=segment, segment_index=snapshot.segment_index,
-                         task_id=snapshot.task_id, target_yaw=float(snapshot.target_yaw))
+    return BehaviorState(
+        header=header,
+        behavior=int(b),
+        name=b.name,
+        category=int(category_of(b)),
+        supported=is_supported(b),
+        segment=segment,
+        segment_index=snapshot.segment_index,
+        task_id=snapshot.task_id,
+        target_yaw=float(snapshot.target_yaw),
+    )
 
 
 def agent_status_msg(status: Status, stamp, agent: str, kind: AgentKind) -> AgentStatus:
-    return AgentStatus(header=make_header(stamp, MAP_FRAME), agent=agent, agent_type=int(kind),
-                       pose=make_pose(status.position, yaw_quaternion(status.yaw)), behavior=status.behavior.name,
-                       task_id=status.task_id, task_progress=float(status.task_progress), health=int(status.health),
-                       payload=int(status.payload), message=status.message)
+    return AgentStatus(
+        header=make_header(stamp, MAP_FRAME),
+        agent=agent,
+        agent_type=int(kind),
+        pose=make_pose(status.position, yaw_quaternion(status.yaw)),
+        behavior=status.behavior.name,
+        task_id=status.task_id,
+        task_progress=float(status.task_progress),
+        health=int(status.health),
+        payload=int(status.payload),
+        message=status.message,
+    )

@@ -10,11 +10,11 @@ motion planner gets the current one), ``status`` and /agent_status
 (std_msgs/Empty) when the behaviour layer wants a new plan. All logic is in
 ``core.machine.BehaviorMachine``; this node converts messages and keeps time.
 """
+
 from __future__ import annotations
 
 import sys
 from dataclasses import fields, replace
-from typing import List, Optional, Tuple
 
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
@@ -22,15 +22,20 @@ from rclpy.node import Node
 from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
-from urts_behavior.conversions import (ENDED_TASK_STATES, agent_status_msg, behavior_state_msg, pose_from_odometry,
-                                       task_from_msg)
+from urts_behavior.conversions import (
+    ENDED_TASK_STATES,
+    agent_status_msg,
+    behavior_state_msg,
+    pose_from_odometry,
+    task_from_msg,
+)
 from urts_behavior.core.behaviors import AgentKind
 from urts_behavior.core.fall_detection import FallThresholds, nominal_biped_base_height
 from urts_behavior.core.machine import BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.segmentation import SegmentationConfig
 from urts_common import topics
-from urts_common.node_main import run_node
 from urts_common.conversions import path_to_array
+from urts_common.node_main import run_node
 from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 
@@ -75,8 +80,10 @@ SEGMENTATION_DOCS = {
     "simplify_tolerance": ("Douglas-Peucker tolerance for finding corners, m", "simplify_tolerance"),
     "max_walk_slope": ("Steepest walkable slope |dz|/dxy; steeper is climbing (<= 0: never)", "max_walk_slope"),
     "stop_tolerance": ("A search waypoint this close to the path is a look-around stop, m", "stop_tolerance"),
-    "back_walk_max": ("A one-stretch plan at most this long that leaves facing away is walked backward, m "
-                      "(0: never)", "back_walk_max"),
+    "back_walk_max": (
+        "A one-stretch plan at most this long that leaves facing away is walked backward, m (0: never)",
+        "back_walk_max",
+    ),
 }
 FALL_DOCS = {
     "fallen_tilt": "Base tilt beyond which the agent has fallen, rad",
@@ -95,8 +102,8 @@ class BehaviorNode(Node):
         self.kind = AgentKind.UAV if kind_name == "uav" else AgentKind.BIPED
         p = {name: self._declare(name, default, text) for name, (default, text) in NODE_PARAMETERS.items()}
         self.config = self._machine_config(self._defaults(p["scenario_file"]))
-        self.machine: Optional[BehaviorMachine] = None
-        self._waiting: List[Tuple[str, object]] = []  # inputs that came before the clock started
+        self.machine: BehaviorMachine | None = None
+        self._waiting: list[tuple[str, object]] = []  # inputs that came before the clock started
 
         qos = topics.qos_profiles()
         self.behavior_pub = self.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])
@@ -127,25 +134,36 @@ class BehaviorNode(Node):
         return replace(config, fall=FallThresholds.biped(nominal_biped_base_height(spec.params)))
 
     def _machine_config(self, base: MachineConfig) -> MachineConfig:
-        values = {f.name: self._declare(f.name, getattr(base, f.name), MACHINE_DOCS[f.name])
-                  for f in fields(MachineConfig) if f.name in MACHINE_DOCS}
+        values = {
+            f.name: self._declare(f.name, getattr(base, f.name), MACHINE_DOCS[f.name])
+            for f in fields(MachineConfig)
+            if f.name in MACHINE_DOCS
+        }
         seg = base.segmentation
-        seg_values = {key: self._declare(key, _off_as(getattr(seg, attr), 0.0), text)
-                      for key, (text, attr) in SEGMENTATION_DOCS.items()}
+        seg_values = {
+            key: self._declare(key, _off_as(getattr(seg, attr), 0.0), text)
+            for key, (text, attr) in SEGMENTATION_DOCS.items()
+        }
         fall = base.fall
-        fall_values = {key: self._declare(f"fall.{key}", _off_as(getattr(fall, key), -1.0), text)
-                       for key, text in FALL_DOCS.items()}
+        fall_values = {
+            key: self._declare(f"fall.{key}", _off_as(getattr(fall, key), -1.0), text)
+            for key, text in FALL_DOCS.items()
+        }
         segmentation = SegmentationConfig(
             turn_threshold=seg_values["turn_threshold"] if seg_values["turn_threshold"] > 0.0 else None,
             simplify_tolerance=seg_values["simplify_tolerance"],
             max_walk_slope=seg_values["max_walk_slope"] if seg_values["max_walk_slope"] > 0.0 else None,
-            stop_tolerance=seg_values["stop_tolerance"], back_walk_max=seg_values["back_walk_max"])
+            stop_tolerance=seg_values["stop_tolerance"],
+            back_walk_max=seg_values["back_walk_max"],
+        )
         height_used = fall_values["fallen_height"] >= 0.0
         thresholds = FallThresholds(
-            fallen_tilt=fall_values["fallen_tilt"], upright_tilt=fall_values["upright_tilt"],
+            fallen_tilt=fall_values["fallen_tilt"],
+            upright_tilt=fall_values["upright_tilt"],
             fallen_height=fall_values["fallen_height"] if height_used else None,
             upright_height=fall_values["upright_height"] if height_used else None,
-            confirm_time=fall_values["confirm_time"])
+            confirm_time=fall_values["confirm_time"],
+        )
         return MachineConfig(**values, segmentation=segmentation, fall=thresholds)
 
     # -------------------------------------------------------------- inputs

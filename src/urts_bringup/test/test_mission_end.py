@@ -1,4 +1,5 @@
 """When a run ends and with which exit code (issue 11, item 1), without DDS."""
+
 from types import SimpleNamespace
 
 from urts_bringup.mission_end import EXIT_COMPLETE, EXIT_INCOMPLETE, mission_end
@@ -7,8 +8,9 @@ AGENTS = ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3"]
 
 
 def mission(complete=False, found=2, served=1, health=("OK", "OK", "OK")):
-    return SimpleNamespace(complete=complete, victims_found=found, victims_rescued=served, agents=AGENTS,
-                           agent_health=list(health))
+    return SimpleNamespace(
+        complete=complete, victims_found=found, victims_rescued=served, agents=AGENTS, agent_health=list(health)
+    )
 
 
 def test_a_complete_mission_ends_with_exit_0_even_before_the_duration():

@@ -1,4 +1,5 @@
 """urts_bringup.recording: schemas that an independent ROS 2 MCAP decoder (mcap_ros2) reads back."""
+
 import io
 
 import pytest
@@ -13,16 +14,23 @@ from urts_interfaces.msg import BehaviorState  # noqa: E402
 
 
 def test_field_types_skip_constants_primitives_and_bounds_and_qualify_short_names():
-    text = "uint8 IDLE=0  # a constant\nstring<=8 name\nfloat64[36] covariance\nHeader header\n" \
-           "geometry_msgs/Pose[] poses\nint32[<=3] counts\n"
+    text = (
+        "uint8 IDLE=0  # a constant\nstring<=8 name\nfloat64[36] covariance\nHeader header\n"
+        "geometry_msgs/Pose[] poses\nint32[<=3] counts\n"
+    )
     assert field_types(text, "std_msgs") == ["std_msgs/msg/Header", "geometry_msgs/msg/Pose"]
 
 
 def test_the_definition_holds_every_nested_type_once_after_the_top_level_text():
     text = message_definition("nav_msgs/msg/Odometry")
     names = [line[5:] for line in text.splitlines() if line.startswith("MSG: ")]
-    for nested in ("std_msgs/msg/Header", "builtin_interfaces/msg/Time", "geometry_msgs/msg/PoseWithCovariance",
-                   "geometry_msgs/msg/Quaternion", "geometry_msgs/msg/Vector3"):
+    for nested in (
+        "std_msgs/msg/Header",
+        "builtin_interfaces/msg/Time",
+        "geometry_msgs/msg/PoseWithCovariance",
+        "geometry_msgs/msg/Quaternion",
+        "geometry_msgs/msg/Vector3",
+    ):
         assert names.count(nested) == 1, names
     assert text.startswith("# This represents an estimate") or "child_frame_id" in text.split("=" * 80)[0]
 
@@ -54,6 +62,7 @@ def test_raw_messages_written_are_decoded_by_mcap_ros2_to_the_same_fields():
 
 def test_the_launch_plan_starts_the_recorder_first_on_wall_time_and_only_when_recording():
     from support import DEFAULT_SCENARIO
+
     from urts_bringup.node_plan import RECORDER, plan_nodes
     from urts_common.scenario import load_scenario
 

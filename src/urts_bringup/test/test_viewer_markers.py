@@ -1,4 +1,5 @@
 """The viewer's marker descriptions (issue 11, item 5), without DDS."""
+
 import math
 
 import numpy as np
@@ -19,7 +20,9 @@ def test_team_areas_are_closed_loops_and_footsteps_oriented_soles_per_biped():
     (loop,) = vm.team_area_markers([(0.0, 10.0, 0.0, 20.0)])
     assert loop.kind == vm.LINE_STRIP and loop.points[0] == loop.points[-1] and len(loop.points) == 5
     assert {p[:2] for p in loop.points} == {(0.0, 0.0), (10.0, 0.0), (10.0, 20.0), (0.0, 20.0)}
-    feet = vm.footstep_markers("/team_1/biped_2", np.array([[1.0, 0.05, 0.0], [1.1, -0.05, math.pi / 2]]), (0.13, 0.075))
+    feet = vm.footstep_markers(
+        "/team_1/biped_2", np.array([[1.0, 0.05, 0.0], [1.1, -0.05, math.pi / 2]]), (0.13, 0.075)
+    )
     assert [f.ns for f in feet] == ["footsteps/team_1/biped_2"] * 2 and [f.id for f in feet] == [0, 1]
     assert feet[1].yaw == math.pi / 2 and feet[1].scale[:2] == (0.13, 0.075)
 

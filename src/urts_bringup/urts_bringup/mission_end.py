@@ -10,10 +10,10 @@ anything with the same fields) and the sim time.
   it any more: every agent is lost or failed, or victims wait and no biped is
   left to serve them.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 from urts_common import topics
 
@@ -29,7 +29,7 @@ class MissionEnd:
     reason: str
 
 
-def cannot_finish(mission) -> Optional[str]:
+def cannot_finish(mission) -> str | None:
     """Why no agent can finish the mission any more, or None while some can."""
     health = dict(zip(mission.agents, mission.agent_health))
     working = [name for name, h in health.items() if h not in GONE]
@@ -42,7 +42,7 @@ def cannot_finish(mission) -> Optional[str]:
     return None
 
 
-def mission_end(mission, sim_time: float, duration: float) -> Optional[MissionEnd]:
+def mission_end(mission, sim_time: float, duration: float) -> MissionEnd | None:
     """The end of the run now, or None while it goes on."""
     if mission is not None and mission.complete:
         return MissionEnd(EXIT_COMPLETE, f"mission complete at {sim_time:.1f} sim s")

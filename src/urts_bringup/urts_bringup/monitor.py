@@ -1,28 +1,28 @@
 """The launcher's own small rclpy node: watches /clock, /detections and /mission for progress and the run's end,
 and records for the run report each agent's odometry and behaviour, the victims served and who held each task
 (/tasks), each agent's health (/mission), the area seen (/coverage) and the sim's lockstep misses (/diagnostics)."""
+
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Optional
 
 import rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 
+from urts_bringup.run_report import Recording
 from urts_common import topics
 from urts_common.conversions import seconds
-from urts_bringup.run_report import Recording
 
 
 @dataclass
 class Progress:
     sim_time: float = 0.0
-    first_clock_wall: Optional[float] = None
+    first_clock_wall: float | None = None
     first_clock_sim: float = 0.0
-    mission: Optional[object] = None
+    mission: object | None = None
 
     def real_time_factor(self) -> float:
         if self.first_clock_wall is None:
@@ -36,25 +36,35 @@ class Monitor:
         """``agents``: the namespaces whose odom and behavior are recorded."""
         from diagnostic_msgs.msg import DiagnosticArray
         from nav_msgs.msg import OccupancyGrid, Odometry
+
         from urts_interfaces.msg import BehaviorState, MissionStatus, TargetDetectionArray, TaskArray
+
         rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = Node("urts_launcher")
         self.progress = Progress()
         self.recording = Recording()
         qos = topics.qos_profiles()
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos_profile_sensor_data)
-        self.node.create_subscription(TargetDetectionArray, topics.DETECTIONS, self.recording.on_detections,
-                                      qos["detections"])
+        self.node.create_subscription(
+            TargetDetectionArray, topics.DETECTIONS, self.recording.on_detections, qos["detections"]
+        )
         self.node.create_subscription(MissionStatus, topics.MISSION, self._on_mission, qos["latched"])
         self.node.create_subscription(TaskArray, topics.TASKS, self.recording.on_tasks, qos["latched"])
         self.node.create_subscription(OccupancyGrid, topics.COVERAGE, self.recording.on_coverage, qos["map"])
-        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.recording.on_diagnostics,
-                                      qos["events"])
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.recording.on_diagnostics, qos["events"])
         for ns in agents:
-            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM_THROTTLED}",
-                                          lambda msg, ns=ns: self.recording.on_odom(ns, msg), qos["sensor"])
-            self.node.create_subscription(BehaviorState, f"{ns}/{topics.BEHAVIOR}",
-                                          lambda msg, ns=ns: self.recording.on_behavior(ns, msg), qos["latched"])
+            self.node.create_subscription(
+                Odometry,
+                f"{ns}/{topics.ODOM_THROTTLED}",
+                lambda msg, ns=ns: self.recording.on_odom(ns, msg),
+                qos["sensor"],
+            )
+            self.node.create_subscription(
+                BehaviorState,
+                f"{ns}/{topics.BEHAVIOR}",
+                lambda msg, ns=ns: self.recording.on_behavior(ns, msg),
+                qos["latched"],
+            )
 
     def _on_clock(self, msg: Clock) -> None:
         t = seconds(msg.clock)

@@ -12,12 +12,12 @@ and source times. Taken one callback at a time by rclpy's executor, which rebuil
 subscriptions for every wake-up, the 1800 messages of a sim second had cost a whole CPU second, more than any
 node but the sim (docs/BENCHMARKS.md, "Session 9").
 """
+
 from __future__ import annotations
 
 import importlib
 
 import rclpy
-
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
@@ -41,12 +41,19 @@ def message_class(type_name: str):
 class Recorder(Node):
     def __init__(self, **node_kwargs):
         super().__init__("recorder", **node_kwargs)
-        output = self.declare_parameter("output", "", ParameterDescriptor(
-            description="MCAP file to write (its folder must exist)", read_only=True)).value
-        named = self.declare_parameter("topics", "", ParameterDescriptor(
-            description="Comma-separated topics to record; empty: every topic", read_only=True)).value
-        period = self.declare_parameter("discovery_period", 0.2, ParameterDescriptor(
-            description="How often the graph is looked up for new topics, wall s", read_only=True)).value
+        output = self.declare_parameter(
+            "output", "", ParameterDescriptor(description="MCAP file to write (its folder must exist)", read_only=True)
+        ).value
+        named = self.declare_parameter(
+            "topics",
+            "",
+            ParameterDescriptor(description="Comma-separated topics to record; empty: every topic", read_only=True),
+        ).value
+        period = self.declare_parameter(
+            "discovery_period",
+            0.2,
+            ParameterDescriptor(description="How often the graph is looked up for new topics, wall s", read_only=True),
+        ).value
         if not output:
             raise ValueError("parameter output: the MCAP file to write is not given")
         self.wanted = {name.strip() for name in named.split(",") if name.strip()}
@@ -64,11 +71,16 @@ class Recorder(Node):
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
                 continue
-            qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=READER_DEPTH,
-                             reliability=_common(publishers, "reliability", ReliabilityPolicy.RELIABLE,
-                                                 ReliabilityPolicy.BEST_EFFORT),
-                             durability=_common(publishers, "durability", DurabilityPolicy.TRANSIENT_LOCAL,
-                                                DurabilityPolicy.VOLATILE))
+            qos = QoSProfile(
+                history=HistoryPolicy.KEEP_LAST,
+                depth=READER_DEPTH,
+                reliability=_common(
+                    publishers, "reliability", ReliabilityPolicy.RELIABLE, ReliabilityPolicy.BEST_EFFORT
+                ),
+                durability=_common(
+                    publishers, "durability", DurabilityPolicy.TRANSIENT_LOCAL, DurabilityPolicy.VOLATILE
+                ),
+            )
             try:
                 self.recording.add_topic(topic, types[0], offered_qos_yaml([p.qos_profile for p in publishers]))
             except (OSError, ValueError, LookupError) as exc:  # no .msg text: an action's generated message
@@ -76,7 +88,8 @@ class Recorder(Node):
                 self.subscriptions_by_topic[topic] = None
                 continue
             self.subscriptions_by_topic[topic] = self.reader.create_subscription(
-                message_class(types[0]), topic, _never_called, qos, raw=True)
+                message_class(types[0]), topic, _never_called, qos, raw=True
+            )
 
     def drain(self) -> None:
         """Write every message the subscriptions hold, in the order they were received."""
@@ -118,6 +131,7 @@ def spin_draining(node: Recorder) -> None:
 def offered_qos_yaml(profiles) -> str:
     """The publishers' QoS as rosbag2 stores it in a channel's ``offered_qos_profiles`` metadata (``ros2 bag
     play`` offers it again: the map transient-local, the sensor streams best-effort)."""
+
     def duration(d):
         sec, nsec = divmod(int(d.nanoseconds), 1_000_000_000)
         return f"\n    sec: {sec}\n    nsec: {nsec}"
@@ -127,7 +141,8 @@ def offered_qos_yaml(profiles) -> str:
         f"  durability: {int(q.durability)}\n  deadline:{duration(q.deadline)}\n  lifespan:{duration(q.lifespan)}\n"
         f"  liveliness: {int(q.liveliness)}\n  liveliness_lease_duration:{duration(q.liveliness_lease_duration)}\n"
         f"  avoid_ros_namespace_conventions: {str(bool(q.avoid_ros_namespace_conventions)).lower()}\n"
-        for q in profiles)
+        for q in profiles
+    )
 
 
 def _common(publishers, policy: str, strict, loose):

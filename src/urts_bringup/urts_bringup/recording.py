@@ -6,17 +6,34 @@ The messages are written as they came off the wire (CDR, ``message_encoding: cdr
 recording costs one copy per message. The .msg files are read from each package's share directory
 (ament_index), where both the PyPI wheels and an apt-installed Jazzy keep them.
 """
+
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from pathlib import Path
-from typing import BinaryIO, Callable, Dict, List, Optional
+from typing import BinaryIO
 
 from mcap.writer import CompressionType, Writer
 
 #: Field types that are not messages (ROS 2 IDL primitives; a string may carry a bound: string<=10).
-PRIMITIVES = {"bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
-              "uint32", "int64", "uint64", "string", "wstring"}
+PRIMITIVES = {
+    "bool",
+    "byte",
+    "char",
+    "float32",
+    "float64",
+    "int8",
+    "uint8",
+    "int16",
+    "uint16",
+    "int32",
+    "uint32",
+    "int64",
+    "uint64",
+    "string",
+    "wstring",
+}
 SEPARATOR = "=" * 80
 
 
@@ -32,7 +49,7 @@ def msg_file(type_name: str) -> Path:
     return Path(get_package_share_directory(package)) / "msg" / f"{name}.msg"
 
 
-def field_types(text: str, package: str) -> List[str]:
+def field_types(text: str, package: str) -> list[str]:
     """The message types (``pkg/msg/Type``) of a .msg text's fields, in order; constants and primitives left out."""
     found = []
     for line in text.splitlines():
@@ -53,7 +70,7 @@ def field_types(text: str, package: str) -> List[str]:
 
 def message_definition(type_name: str, read: Callable[[str], str] = lambda t: msg_file(t).read_text()) -> str:
     """The ros2msg schema text of ``type_name`` (``pkg/msg/Type``): its .msg text, then each type it uses."""
-    texts: Dict[str, str] = {}
+    texts: dict[str, str] = {}
     queue = [type_name]
     while queue:
         current = queue.pop(0)
@@ -75,29 +92,35 @@ class McapRecording:
         self.definition = definition
         self.writer = Writer(stream, compression=CompressionType.ZSTD)
         self.writer.start(profile="ros2", library="urts")
-        self.schemas: Dict[str, int] = {}
-        self.channels: Dict[str, int] = {}
-        self.sequence: Dict[str, int] = {}  # per topic: the last message's sequence number, 1 for the first
+        self.schemas: dict[str, int] = {}
+        self.channels: dict[str, int] = {}
+        self.sequence: dict[str, int] = {}  # per topic: the last message's sequence number, 1 for the first
 
     def add_topic(self, topic: str, type_name: str, qos_yaml: str = "") -> None:
         if topic in self.channels:
             return
         if type_name not in self.schemas:
             self.schemas[type_name] = self.writer.register_schema(
-                name=type_name, encoding="ros2msg", data=self.definition(type_name).encode())
+                name=type_name, encoding="ros2msg", data=self.definition(type_name).encode()
+            )
         metadata = {"offered_qos_profiles": qos_yaml} if qos_yaml else {}
-        self.channels[topic] = self.writer.register_channel(topic=topic, message_encoding="cdr",
-                                                            schema_id=self.schemas[type_name], metadata=metadata)
+        self.channels[topic] = self.writer.register_channel(
+            topic=topic, message_encoding="cdr", schema_id=self.schemas[type_name], metadata=metadata
+        )
         self.sequence[topic] = 0
 
-    def write(self, topic: str, data: bytes, receive_time_ns: int, publish_time_ns: Optional[int] = None) -> None:
+    def write(self, topic: str, data: bytes, receive_time_ns: int, publish_time_ns: int | None = None) -> None:
         self.sequence[topic] += 1
-        self.writer.add_message(self.channels[topic], log_time=receive_time_ns, data=bytes(data),
-                                publish_time=receive_time_ns if publish_time_ns is None else publish_time_ns,
-                                sequence=self.sequence[topic])
+        self.writer.add_message(
+            self.channels[topic],
+            log_time=receive_time_ns,
+            data=bytes(data),
+            publish_time=receive_time_ns if publish_time_ns is None else publish_time_ns,
+            sequence=self.sequence[topic],
+        )
 
     @property
-    def counts(self) -> Dict[str, int]:
+    def counts(self) -> dict[str, int]:
         """Messages written per topic."""
         return dict(self.sequence)
 

@@ -11,6 +11,7 @@ fault estimates against the injected truth; each biped's measured ZMP
 against its planned soles; a behaviour timeline per agent; the task
 allocation events; the real-time factor over time.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,7 +22,6 @@ import json
 import sys
 from collections import defaultdict
 from pathlib import Path
-from typing import Dict, List, Optional
 
 import numpy as np
 
@@ -39,14 +39,14 @@ ESTIMATED_AS = {"x": "position.x", "y": "position.y", "z": "position.z"}
 SHOWN_JOINT = "l_knee"
 
 
-def read_recording(path: Path, wanted) -> Dict[str, List[object]]:
+def read_recording(path: Path, wanted) -> dict[str, list[object]]:
     """topic -> its messages in order, for the topics ``wanted(topic)`` accepts."""
     from mcap.reader import make_reader
     from rclpy.serialization import deserialize_message
 
     from urts_bringup.recorder_node import message_class
 
-    out: Dict[str, List[object]] = defaultdict(list)
+    out: dict[str, list[object]] = defaultdict(list)
     classes = {}
     with open(path, "rb") as stream:
         reader = make_reader(stream)
@@ -62,11 +62,18 @@ def read_recording(path: Path, wanted) -> Dict[str, List[object]]:
 def _wanted(topic: str) -> bool:
     leaf = topic.rsplit("/", 1)[-1]
     return topic in (topics.DETECTIONS, topics.TASKS, topics.COVERAGE, topics.DIAGNOSTICS, topics.MISSION) or leaf in (
-        topics.ODOM, topics.BEHAVIOR, topics.CONTROLLER_STATUS, topics.FAULT_ESTIMATE, topics.CONTACT,
-        topics.FOOTSTEPS, topics.REFERENCE, topics.MEASUREMENT)
+        topics.ODOM,
+        topics.BEHAVIOR,
+        topics.CONTROLLER_STATUS,
+        topics.FAULT_ESTIMATE,
+        topics.CONTACT,
+        topics.FOOTSTEPS,
+        topics.REFERENCE,
+        topics.MEASUREMENT,
+    )
 
 
-def recording_from(messages: Dict[str, List[object]], agents) -> Recording:
+def recording_from(messages: dict[str, list[object]], agents) -> Recording:
     """The run report's Recording, replayed from the recorded messages as the launcher's monitor takes them."""
     recording = Recording()
     for msg in messages.get(topics.DETECTIONS, []):
@@ -101,8 +108,14 @@ def _png(fig) -> str:
 
 def map_figure(scenario, recording, messages) -> str:
     buffer = io.BytesIO()
-    plot_mission(scenario, recording, buffer, footsteps={
-        ns: _planned_soles(messages, ns) for ns in (a.namespace for a in scenario.agents() if a.kind == "biped")})
+    plot_mission(
+        scenario,
+        recording,
+        buffer,
+        footsteps={
+            ns: _planned_soles(messages, ns) for ns in (a.namespace for a in scenario.agents() if a.kind == "biped")
+        },
+    )
     return base64.b64encode(buffer.getvalue()).decode()
 
 
@@ -116,6 +129,7 @@ def _planned_soles(messages, ns) -> np.ndarray:
 
 def tracking_figure(scenario, messages) -> str:
     import matplotlib.pyplot as plt
+
     from urts_common import conversions as cv
 
     agents = scenario.agents()
@@ -125,8 +139,9 @@ def tracking_figure(scenario, messages) -> str:
         left, right = row
         if agent.kind == "uav":
             odom = [(stamp_seconds(m), *cv.odometry_to_arrays(m)[1]) for m in messages.get(f"{ns}/{topics.ODOM}", [])]
-            refs = [cv.uav_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", [])
-                    if m.points]
+            refs = [
+                cv.uav_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", []) if m.points
+            ]
             if odom:
                 odom = np.array(odom)
                 for k, axis in enumerate("xyz"):
@@ -137,10 +152,13 @@ def tracking_figure(scenario, messages) -> str:
             left.set_ylabel("m")
         else:
             j = BIPED_JOINT_NAMES.index(SHOWN_JOINT)
-            measured = [(stamp_seconds(m), cv.joint_state_to_arrays(m, BIPED_JOINT_NAMES)[1][j])
-                        for m in messages.get(f"{ns}/{topics.MEASUREMENT}", [])]
-            refs = [cv.joint_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", [])
-                    if m.points]
+            measured = [
+                (stamp_seconds(m), cv.joint_state_to_arrays(m, BIPED_JOINT_NAMES)[1][j])
+                for m in messages.get(f"{ns}/{topics.MEASUREMENT}", [])
+            ]
+            refs = [
+                cv.joint_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", []) if m.points
+            ]
             if measured:
                 measured = np.array(measured)
                 left.plot(measured[:, 0], measured[:, 1], label=f"{SHOWN_JOINT} measured")
@@ -149,7 +167,9 @@ def tracking_figure(scenario, messages) -> str:
             left.set_ylabel("rad")
         left.set_title(f"{ns}: reference and actual", fontsize=9)
         _legend(left, loc="upper right")
-        status = np.array([(stamp_seconds(m), m.tracking_error) for m in messages.get(f"{ns}/{topics.CONTROLLER_STATUS}", [])])
+        status = np.array(
+            [(stamp_seconds(m), m.tracking_error) for m in messages.get(f"{ns}/{topics.CONTROLLER_STATUS}", [])]
+        )
         if len(status):
             right.plot(status[:, 0], status[:, 1], color="tab:red")
         right.set_title(f"{ns}: tracking error |e| (controller's estimate)", fontsize=9)
@@ -160,7 +180,7 @@ def tracking_figure(scenario, messages) -> str:
     return _png(fig)
 
 
-def faults_figure(scenario, messages) -> Optional[str]:
+def faults_figure(scenario, messages) -> str | None:
     import matplotlib.pyplot as plt
 
     faults = [f for f in scenario.faults if f.target == "sensor"]
@@ -169,13 +189,16 @@ def faults_figure(scenario, messages) -> Optional[str]:
     fig, axes = plt.subplots(len(faults), 1, figsize=(11, 2.6 * len(faults)), squeeze=False)
     for ax, fault in zip(axes[:, 0], faults):
         estimates = messages.get(f"{fault.agent}/{topics.FAULT_ESTIMATE}", [])
-        times = np.array([stamp_seconds(m) for m in estimates]) if estimates else np.linspace(0.0, scenario.duration, 200)
+        times = (
+            np.array([stamp_seconds(m) for m in estimates]) if estimates else np.linspace(0.0, scenario.duration, 200)
+        )
         for channel in fault.channels:
             name = UAV_MEASUREMENT_NAMES[channel] if fault.agent.endswith("/uav") else str(channel)
             ax.plot(times, sample(fault.profile, times), "k--", label=f"{name}: injected")
             estimated = ESTIMATED_AS.get(name)
-            values = [m.sensor[list(m.sensor_channels).index(estimated)] for m in estimates
-                      if estimated in m.sensor_channels]
+            values = [
+                m.sensor[list(m.sensor_channels).index(estimated)] for m in estimates if estimated in m.sensor_channels
+            ]
             if len(values) == len(times):
                 ax.plot(times, values, label=f"{estimated}: estimated (f2_hat)")
         ax.set_title(f"{fault.agent}: sensor fault, injected and estimated", fontsize=9)
@@ -186,7 +209,7 @@ def faults_figure(scenario, messages) -> Optional[str]:
     return _png(fig)
 
 
-def zmp_figure(scenario, messages, robot) -> Optional[str]:
+def zmp_figure(scenario, messages, robot) -> str | None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import Rectangle
 
@@ -199,10 +222,19 @@ def zmp_figure(scenario, messages, robot) -> Optional[str]:
 
         plans = [m for m in messages.get(f"{ns}/{topics.FOOTSTEPS}", []) if m.poses]
         contact = [m for m in messages.get(f"{ns}/{topics.CONTACT}", []) if m.zmp_valid]
-        for x, y, yaw in (path_to_planar_poses(plans[0]) if plans else np.zeros((0, 3))):
+        for x, y, yaw in path_to_planar_poses(plans[0]) if plans else np.zeros((0, 3)):
             corner = np.array([x, y]) - _rotate(yaw, [robot.foot_length / 2, robot.foot_width / 2])
-            ax.add_patch(Rectangle(corner, robot.foot_length, robot.foot_width, angle=np.degrees(yaw),
-                                   fill=False, edgecolor="tab:orange", linewidth=0.8))
+            ax.add_patch(
+                Rectangle(
+                    corner,
+                    robot.foot_length,
+                    robot.foot_width,
+                    angle=np.degrees(yaw),
+                    fill=False,
+                    edgecolor="tab:orange",
+                    linewidth=0.8,
+                )
+            )
         if plans and contact:
             first, last = stamp_seconds(plans[0]), stamp_seconds(plans[1]) if len(plans) > 1 else np.inf
             zmp = np.array([(m.zmp.x, m.zmp.y) for m in contact if first <= stamp_seconds(m) < last])
@@ -239,14 +271,20 @@ def gantt_figure(scenario, recording, end: float) -> str:
             ax.broken_barh([(t, max(t_next - t, 1e-3))], (row - 0.4, 0.8), color=colors[name])
     ax.set_yticks(range(len(agents)), agents)
     ax.set_xlabel("sim s")
-    ax.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=c) for c in colors.values()], labels=list(colors),
-              fontsize=7, ncol=6, loc="upper center", bbox_to_anchor=(0.5, -0.25))
+    ax.legend(
+        handles=[plt.Rectangle((0, 0), 1, 1, color=c) for c in colors.values()],
+        labels=list(colors),
+        fontsize=7,
+        ncol=6,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.25),
+    )
     ax.set_title("behaviour per agent", fontsize=9)
     fig.tight_layout()
     return _png(fig)
 
 
-def rtf_figure(messages) -> Optional[str]:
+def rtf_figure(messages) -> str | None:
     import matplotlib.pyplot as plt
 
     points = []
@@ -267,7 +305,7 @@ def rtf_figure(messages) -> Optional[str]:
     return _png(fig)
 
 
-def task_events(messages) -> List[tuple]:
+def task_events(messages) -> list[tuple]:
     """(t, task, type, state, agent) each time a task's state or agent changes."""
     last, events = {}, []
     for msg in messages.get(topics.TASKS, []):
@@ -275,24 +313,35 @@ def task_events(messages) -> List[tuple]:
             key = (task.state, task.agent)
             if last.get(task.id) != key:
                 last[task.id] = key
-                events.append((stamp_seconds(msg), task.id, TaskType(task.type).name, TaskState(task.state).name,
-                               task.agent))
+                events.append(
+                    (stamp_seconds(msg), task.id, TaskType(task.type).name, TaskState(task.state).name, task.agent)
+                )
     return events
 
 
 # -------------------------------------------------------------------- page
 
 
-def render_html(scenario, summary: dict, figures: Dict[str, Optional[str]], events: List[tuple]) -> str:
-    rows = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(json.dumps(v))}</td></tr>"
-                   for k, v in summary.items() if k != "victims")
+def render_html(scenario, summary: dict, figures: dict[str, str | None], events: list[tuple]) -> str:
+    rows = "".join(
+        f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(json.dumps(v))}</td></tr>"
+        for k, v in summary.items()
+        if k != "victims"
+    )
     victims = "".join(
         f"<tr><td>{html.escape(v['id'])}</td><td>{v['found_s']}</td><td>{html.escape(str(v['found_by']))}</td>"
-        f"<td>{v['served_s']}</td><td>{html.escape(str(v['served_by']))}</td></tr>" for v in summary["victims"])
-    images = "".join(f"<h2>{html.escape(title)}</h2><img alt=\"{html.escape(title)}\" "
-                     f"src=\"data:image/png;base64,{data}\">" for title, data in figures.items() if data)
-    table = "".join(f"<tr><td>{t:.2f}</td><td>{html.escape(i)}</td><td>{k}</td><td>{s}</td><td>{html.escape(a)}</td>"
-                    f"</tr>" for t, i, k, s, a in events)
+        f"<td>{v['served_s']}</td><td>{html.escape(str(v['served_by']))}</td></tr>"
+        for v in summary["victims"]
+    )
+    images = "".join(
+        f'<h2>{html.escape(title)}</h2><img alt="{html.escape(title)}" src="data:image/png;base64,{data}">'
+        for title, data in figures.items()
+        if data
+    )
+    table = "".join(
+        f"<tr><td>{t:.2f}</td><td>{html.escape(i)}</td><td>{k}</td><td>{s}</td><td>{html.escape(a)}</td></tr>"
+        for t, i, k, s, a in events
+    )
     return f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>URTS run: {html.escape(scenario.name)}</title>
 <style>body{{font-family:sans-serif;max-width:1100px;margin:auto}}img{{max-width:100%}}
@@ -301,7 +350,8 @@ table{{border-collapse:collapse;font-size:13px}}td,th{{border:1px solid #ccc;pad
 // for a headless browser's check: how many figures decoded (tests/test_report_browser.py)
 window.addEventListener("load", () => {{
   const images = Array.from(document.images);
-  document.body.dataset.imagesLoaded = images.filter(i => i.complete && i.naturalWidth > 0).length + "/" + images.length;
+  document.body.dataset.imagesLoaded = images.filter(i => i.complete && i.naturalWidth > 0).length + "/" +
+  images.length;
 }});
 </script>
 </head><body>
@@ -316,7 +366,7 @@ window.addEventListener("load", () => {{
 """
 
 
-def build_report(run_dir: Path, scenario, info: dict) -> List[Path]:
+def build_report(run_dir: Path, scenario, info: dict) -> list[Path]:
     """report.html and summary.json of the run in ``run_dir`` from its run.mcap; ``info``: exit_code,
     end_reason, wall_time_s and crashes as the launcher knew them (the recording has no wall time)."""
     from urts_common.robots import BipedParams
@@ -326,8 +376,16 @@ def build_report(run_dir: Path, scenario, info: dict) -> List[Path]:
     recording = recording_from(messages, agents)
     mission = messages.get(topics.MISSION, [None])[-1]
     sim_time = max((stamp_seconds(m) for m in messages.get(f"{agents[0]}/{topics.ODOM}", [])), default=0.0)
-    summary = summary_dict(scenario, recording, sim_time, info.get("wall_time_s", 0.0), info.get("exit_code", 0),
-                           info.get("end_reason", ""), mission, info.get("crashes", ()))
+    summary = summary_dict(
+        scenario,
+        recording,
+        sim_time,
+        info.get("wall_time_s", 0.0),
+        info.get("exit_code", 0),
+        info.get("end_reason", ""),
+        mission,
+        info.get("crashes", ()),
+    )
     figures = {
         "Map: area seen, tracks, planned soles, victims": map_figure(scenario, recording, messages),
         "Reference and actual, tracking error": tracking_figure(scenario, messages),
@@ -358,8 +416,10 @@ def main(argv=None) -> int:
     parser.add_argument("run_dir", type=Path, help="a run's output folder (with run.mcap)")
     args = parser.parse_args(argv)
     if not (args.run_dir / "run.mcap").is_file():
-        print(f"urts report: {args.run_dir / 'run.mcap'}: no recording (was the run started with --no-record?)",
-              file=sys.stderr)
+        print(
+            f"urts report: {args.run_dir / 'run.mcap'}: no recording (was the run started with --no-record?)",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     try:
         scenario, info = run_scenario(args.run_dir)

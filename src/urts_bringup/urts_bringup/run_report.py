@@ -10,13 +10,14 @@ and the victims.
 ROS-free: it takes the scenario and what the launcher's monitor recorded
 (plain lists), so it can be tested and re-plotted without DDS.
 """
+
 from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -43,16 +44,16 @@ class Recording:
     coverage grid, the sim's lockstep misses, and for the lost agents each task's holders (t, agent, state)
     and each agent's health (t, name) as the ground station published them, every change once."""
 
-    tracks: Dict[str, List[Tuple[float, float, float, float]]] = field(default_factory=dict)
-    behaviors: Dict[str, List[Tuple[float, str]]] = field(default_factory=dict)
-    detections: List[dict] = field(default_factory=list)
-    served: List[dict] = field(default_factory=list)
+    tracks: dict[str, list[tuple[float, float, float, float]]] = field(default_factory=dict)
+    behaviors: dict[str, list[tuple[float, str]]] = field(default_factory=dict)
+    detections: list[dict] = field(default_factory=list)
+    served: list[dict] = field(default_factory=list)
     #: (values (height, width) int8 as on /coverage, resolution m, origin (x, y)) or None
-    coverage: Optional[Tuple[object, float, Tuple[float, float]]] = None
+    coverage: tuple[object, float, tuple[float, float]] | None = None
     lockstep_misses: int = 0
-    task_holders: Dict[str, List[Tuple[float, str, int]]] = field(default_factory=dict)
-    task_types: Dict[str, int] = field(default_factory=dict)
-    health: Dict[str, List[Tuple[float, str]]] = field(default_factory=dict)
+    task_holders: dict[str, list[tuple[float, str, int]]] = field(default_factory=dict)
+    task_types: dict[str, int] = field(default_factory=dict)
+    health: dict[str, list[tuple[float, str]]] = field(default_factory=dict)
 
     def add_odom(self, agent: str, t: float, position) -> None:
         track = self.tracks.setdefault(agent, [])
@@ -66,9 +67,9 @@ class Recording:
 
     def add_detection(self, t: float, victim_id: str, agent: str, position) -> None:
         if all(d["victim"] != victim_id for d in self.detections):
-            self.detections.append({"t": t, "victim": victim_id, "agent": agent,
-                                    "position": [float(v) for v in position]})
-
+            self.detections.append(
+                {"t": t, "victim": victim_id, "agent": agent, "position": [float(v) for v in position]}
+            )
 
     # The messages as the launcher's monitor takes them live and the report replays them from run.mcap
     # (rclpy's message classes; only their fields are read).
@@ -82,8 +83,7 @@ class Recording:
 
     def on_detections(self, msg) -> None:
         for d in msg.detections:  # stamped t_k by the sim
-            self.add_detection(stamp_seconds(msg), d.victim_id, d.agent, (d.position.x, d.position.y,
-                                                                                   d.position.z))
+            self.add_detection(stamp_seconds(msg), d.victim_id, d.agent, (d.position.x, d.position.y, d.position.z))
 
     def on_tasks(self, msg) -> None:
         t = stamp_seconds(msg)
@@ -117,16 +117,16 @@ class Recording:
             self.served.append({"t": t, "victim": victim_id, "agent": agent})
 
     @property
-    def found_by_victim(self) -> Dict[str, dict]:
+    def found_by_victim(self) -> dict[str, dict]:
         """victim id -> its detection (t, agent, position)."""
         return {d["victim"]: d for d in self.detections}
 
     @property
-    def served_by_victim(self) -> Dict[str, dict]:
+    def served_by_victim(self) -> dict[str, dict]:
         """victim id -> its service (t, agent)."""
         return {d["victim"]: d for d in self.served}
 
-    def lost_agents(self) -> List[dict]:
+    def lost_agents(self) -> list[dict]:
         """Each agent the ground station called lost or failed: when, and where the tasks it held went when.
 
         Its tasks are the open ones it held until the last moment, at or before it was called lost, when it was
@@ -152,13 +152,31 @@ class Recording:
                 later = self.task_holders[task_id][after:]
                 if later and later[0][2] in TERMINAL_STATES:
                     continue  # finished by the agent itself, not handed over
-                taker = next(((t, holder) for t, holder, state in later
-                              if holder not in ("", agent) and state not in TERMINAL_STATES), None)
-                tasks.append({"id": task_id, "type": TaskType(self.task_types[task_id]).name,
-                              "reassigned_s": round(taker[0], 3) if taker else None,
-                              "to": taker[1] if taker else None})
-            out.append({"agent": agent, "health": lost[1], "lost_s": round(lost[0], 3),
-                        "released_s": round(released, 3) if released is not None else None, "tasks": tasks})
+                taker = next(
+                    (
+                        (t, holder)
+                        for t, holder, state in later
+                        if holder not in ("", agent) and state not in TERMINAL_STATES
+                    ),
+                    None,
+                )
+                tasks.append(
+                    {
+                        "id": task_id,
+                        "type": TaskType(self.task_types[task_id]).name,
+                        "reassigned_s": round(taker[0], 3) if taker else None,
+                        "to": taker[1] if taker else None,
+                    }
+                )
+            out.append(
+                {
+                    "agent": agent,
+                    "health": lost[1],
+                    "lost_s": round(lost[0], 3),
+                    "released_s": round(released, 3) if released is not None else None,
+                    "tasks": tasks,
+                }
+            )
         return out
 
     @property
@@ -173,13 +191,21 @@ def _finite_or_none(values):
     return values if all(math.isfinite(v) for v in values) else None
 
 
-def report_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, mission=None,
-                crashes: Sequence[str] = ()) -> dict:
+def report_dict(
+    scenario,
+    recording: Recording,
+    sim_time: float,
+    wall: float,
+    exit_code: int,
+    mission=None,
+    crashes: Sequence[str] = (),
+) -> dict:
     agents = {}
     for spec in scenario.agents():
         track = recording.tracks.get(spec.namespace, [])
-        path_length = sum(((b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2 + (b[3] - a[3]) ** 2) ** 0.5
-                          for a, b in zip(track, track[1:]))
+        path_length = sum(
+            ((b[1] - a[1]) ** 2 + (b[2] - a[2]) ** 2 + (b[3] - a[3]) ** 2) ** 0.5 for a, b in zip(track, track[1:])
+        )
         history = recording.behaviors.get(spec.namespace, [])
         agents[spec.namespace] = {
             "type": spec.kind,
@@ -203,21 +229,39 @@ def report_dict(scenario, recording: Recording, sim_time: float, wall: float, ex
         "agents": agents,
     }
     if mission is not None:
-        report["mission"] = {"tasks_done": mission.tasks_done, "tasks_active": mission.tasks_active,
-                             "tasks_pending": mission.tasks_pending, "coverage": mission.coverage}
+        report["mission"] = {
+            "tasks_done": mission.tasks_done,
+            "tasks_active": mission.tasks_active,
+            "tasks_pending": mission.tasks_pending,
+            "coverage": mission.coverage,
+        }
     return report
 
 
-def summary_dict(scenario, recording: Recording, sim_time: float, wall: float, exit_code: int, end_reason: str,
-                 mission=None, crashes: Sequence[str] = ()) -> dict:
+def summary_dict(
+    scenario,
+    recording: Recording,
+    sim_time: float,
+    wall: float,
+    exit_code: int,
+    end_reason: str,
+    mission=None,
+    crashes: Sequence[str] = (),
+) -> dict:
     """The mission's figures (``summary.json``); ``mission`` is the last /mission (MissionStatus) or None,
     ``crashes`` the launcher's line for each child that died during the run and what it did about it."""
     found, served = recording.found_by_victim, recording.served_by_victim
-    victims = [{"id": v.id, "position": list(v.position),
-                "found_s": round(found[v.id]["t"], 3) if v.id in found else None,
-                "found_by": found[v.id]["agent"] if v.id in found else None,
-                "served_s": round(served[v.id]["t"], 3) if v.id in served else None,
-                "served_by": served[v.id]["agent"] if v.id in served else None} for v in scenario.victims]
+    victims = [
+        {
+            "id": v.id,
+            "position": list(v.position),
+            "found_s": round(found[v.id]["t"], 3) if v.id in found else None,
+            "found_by": found[v.id]["agent"] if v.id in found else None,
+            "served_s": round(served[v.id]["t"], 3) if v.id in served else None,
+            "served_by": served[v.id]["agent"] if v.id in served else None,
+        }
+        for v in scenario.victims
+    ]
     return {
         "scenario": scenario.name,
         "complete": bool(mission is not None and mission.complete),
@@ -256,20 +300,32 @@ def plot_mission(scenario, recording: Recording, path, footsteps=None) -> None:
         values, resolution, origin = recording.coverage
         seen = np.ma.masked_where(np.asarray(values) != SEEN, np.ones(np.shape(values)))
         height, width = np.shape(values)
-        ax.imshow(seen, origin="lower", cmap="Greens", vmin=0.0, vmax=4.0, interpolation="nearest",
-                  extent=(origin[0], origin[0] + width * resolution, origin[1], origin[1] + height * resolution))
+        ax.imshow(
+            seen,
+            origin="lower",
+            cmap="Greens",
+            vmin=0.0,
+            vmax=4.0,
+            interpolation="nearest",
+            extent=(origin[0], origin[0] + width * resolution, origin[1], origin[1] + height * resolution),
+        )
     for obstacle in scenario.obstacles:
         ax.add_patch(Polygon(obstacle.footprint(), closed=True, color="0.45"))
     found, served = recording.found_by_victim, recording.served_by_victim
     for victim in scenario.victims:
         hit = victim.id in found
-        ax.plot(*victim.position, marker="*", markersize=16, color="tab:green" if hit else "tab:red",
-                markeredgecolor="k", linestyle="none")
+        ax.plot(
+            *victim.position,
+            marker="*",
+            markersize=16,
+            color="tab:green" if hit else "tab:red",
+            markeredgecolor="k",
+            linestyle="none",
+        )
         label = f"found {found[victim.id]['t']:.0f} s" if hit else "not found"
         if victim.id in served:
             label += f", served {served[victim.id]['t']:.0f} s"
-        ax.annotate(f"{victim.id} ({label})", victim.position, textcoords="offset points", xytext=(8, 6),
-                    fontsize=8)
+        ax.annotate(f"{victim.id} ({label})", victim.position, textcoords="offset points", xytext=(8, 6), fontsize=8)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, spec in enumerate(scenario.agents()):
         color = colors[k % len(colors)]
@@ -291,8 +347,10 @@ def plot_mission(scenario, recording: Recording, path, footsteps=None) -> None:
         ax.plot(d["position"][0], d["position"][1], marker="x", markersize=12, color="k", linestyle="none")
     ax.set_xlabel("x (m, map frame)")
     ax.set_ylabel("y (m, map frame)")
-    ax.set_title(f"{scenario.name}: area seen (green), tracks (o spawn, s end), victims (* green found), "
-                 f"detections (x)", fontsize=9)
+    ax.set_title(
+        f"{scenario.name}: area seen (green), tracks (o spawn, s end), victims (* green found), detections (x)",
+        fontsize=9,
+    )
     ax.legend(loc="upper right", fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
@@ -300,15 +358,26 @@ def plot_mission(scenario, recording: Recording, path, footsteps=None) -> None:
     plt.close(fig)
 
 
-def write_report(out_dir: Path, scenario, recording: Recording, sim_time: float, wall: float, exit_code: int,
-                 mission=None, end_reason: str = "", crashes: Sequence[str] = ()) -> List[Path]:
+def write_report(
+    out_dir: Path,
+    scenario,
+    recording: Recording,
+    sim_time: float,
+    wall: float,
+    exit_code: int,
+    mission=None,
+    end_reason: str = "",
+    crashes: Sequence[str] = (),
+) -> list[Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     summary_path = out_dir / "summary.json"
-    summary_path.write_text(json.dumps(summary_dict(scenario, recording, sim_time, wall, exit_code, end_reason,
-                                                    mission, crashes), indent=2))
+    summary_path.write_text(
+        json.dumps(summary_dict(scenario, recording, sim_time, wall, exit_code, end_reason, mission, crashes), indent=2)
+    )
     report_path = out_dir / "report.json"
-    report_path.write_text(json.dumps(report_dict(scenario, recording, sim_time, wall, exit_code, mission, crashes),
-                                      indent=2))
+    report_path.write_text(
+        json.dumps(report_dict(scenario, recording, sim_time, wall, exit_code, mission, crashes), indent=2)
+    )
     plot_path = out_dir / "mission.png"
     plot_mission(scenario, recording, plot_path)
     return [summary_path, report_path, plot_path]

@@ -8,10 +8,11 @@ green: served), ``team_areas`` (each team's search area as a closed line),
 ``/coverage`` is an OccupancyGrid, which both viewers draw as a map layer.
 All positions are in the map frame (m).
 """
+
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Dict, Iterable, List, Sequence, Tuple
 
 import numpy as np
 
@@ -31,34 +32,53 @@ class MarkerSpec:
     ns: str
     id: int
     kind: int
-    position: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
     yaw: float = 0.0
-    scale: Tuple[float, float, float] = (1.0, 1.0, 1.0)
-    color: Tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    points: Tuple[Tuple[float, float, float], ...] = field(default_factory=tuple)
+    scale: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    color: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
+    points: tuple[tuple[float, float, float], ...] = field(default_factory=tuple)
     text: str = ""
 
 
-def agent_labels(agents: Dict[str, Tuple[Sequence[float], str]]) -> List[MarkerSpec]:
+def agent_labels(agents: dict[str, tuple[Sequence[float], str]]) -> list[MarkerSpec]:
     """``agents``: namespace -> (position, behaviour name)."""
-    return [MarkerSpec("agents", k, TEXT, (float(p[0]), float(p[1]), float(p[2]) + LABEL_HEIGHT),
-                       scale=(0.0, 0.0, 0.3), color=LABEL, text=f"{ns.strip('/')}: {behavior}")
-            for k, (ns, (p, behavior)) in enumerate(sorted(agents.items()))]
+    return [
+        MarkerSpec(
+            "agents",
+            k,
+            TEXT,
+            (float(p[0]), float(p[1]), float(p[2]) + LABEL_HEIGHT),
+            scale=(0.0, 0.0, 0.3),
+            color=LABEL,
+            text=f"{ns.strip('/')}: {behavior}",
+        )
+        for k, (ns, (p, behavior)) in enumerate(sorted(agents.items()))
+    ]
 
 
-def victim_markers(victims: Dict[str, Tuple[Sequence[float], bool]]) -> List[MarkerSpec]:
+def victim_markers(victims: dict[str, tuple[Sequence[float], bool]]) -> list[MarkerSpec]:
     """``victims``: id -> (position, served): a sphere each, with its id above it."""
     out = []
     for k, (vid, (p, served)) in enumerate(sorted(victims.items())):
         color = SERVED if served else FOUND
-        out.append(MarkerSpec("victims", 2 * k, SPHERE, (float(p[0]), float(p[1]), 0.2), scale=(0.4, 0.4, 0.4),
-                              color=color))
-        out.append(MarkerSpec("victims", 2 * k + 1, TEXT, (float(p[0]), float(p[1]), 0.7), scale=(0.0, 0.0, 0.3),
-                              color=color, text=f"{vid}{' (served)' if served else ''}"))
+        out.append(
+            MarkerSpec("victims", 2 * k, SPHERE, (float(p[0]), float(p[1]), 0.2), scale=(0.4, 0.4, 0.4), color=color)
+        )
+        out.append(
+            MarkerSpec(
+                "victims",
+                2 * k + 1,
+                TEXT,
+                (float(p[0]), float(p[1]), 0.7),
+                scale=(0.0, 0.0, 0.3),
+                color=color,
+                text=f"{vid}{' (served)' if served else ''}",
+            )
+        )
     return out
 
 
-def team_area_markers(areas: Iterable[Tuple[float, float, float, float]]) -> List[MarkerSpec]:
+def team_area_markers(areas: Iterable[tuple[float, float, float, float]]) -> list[MarkerSpec]:
     """``areas``: (x_min, x_max, y_min, y_max) per team, as the ground station partitions the map."""
     out = []
     for k, (x0, x1, y0, y1) in enumerate(areas):
@@ -67,11 +87,20 @@ def team_area_markers(areas: Iterable[Tuple[float, float, float, float]]) -> Lis
     return out
 
 
-def footstep_markers(namespace: str, footholds: np.ndarray, sole: Tuple[float, float]) -> List[MarkerSpec]:
+def footstep_markers(namespace: str, footholds: np.ndarray, sole: tuple[float, float]) -> list[MarkerSpec]:
     """``footholds``: (N, 3) x, y, yaw of one biped's planned soles; ``sole``: length, width (m)."""
-    return [MarkerSpec(f"footsteps{namespace}", k, CUBE, (float(x), float(y), 0.005), yaw=float(yaw),
-                       scale=(sole[0], sole[1], 0.01), color=SOLE)
-            for k, (x, y, yaw) in enumerate(np.asarray(footholds, float).reshape(-1, 3))]
+    return [
+        MarkerSpec(
+            f"footsteps{namespace}",
+            k,
+            CUBE,
+            (float(x), float(y), 0.005),
+            yaw=float(yaw),
+            scale=(sole[0], sole[1], 0.01),
+            color=SOLE,
+        )
+        for k, (x, y, yaw) in enumerate(np.asarray(footholds, float).reshape(-1, 3))
+    ]
 
 
 __all__ = ["MarkerSpec", "agent_labels", "victim_markers", "team_area_markers", "footstep_markers"]

@@ -8,6 +8,7 @@ victims are served), per agent ``odom`` and ``behavior``, per biped the motion
 planner's ``footsteps``. The robots themselves are drawn from their
 ``robot_description`` and /tf; the area seen from /coverage.
 """
+
 from __future__ import annotations
 
 import sys
@@ -34,10 +35,16 @@ from urts_planning.core.partition import partition_teams
 class Viewer(Node):
     def __init__(self, **node_kwargs):
         super().__init__("viewer", **node_kwargs)
-        scenario_file = self.declare_parameter("scenario_file", "", ParameterDescriptor(
-            description="Scenario YAML (its agents and teams); empty = the built-in default", read_only=True)).value
-        period = self.declare_parameter("period", 0.5, ParameterDescriptor(
-            description="Sim s between /markers", read_only=True)).value
+        scenario_file = self.declare_parameter(
+            "scenario_file",
+            "",
+            ParameterDescriptor(
+                description="Scenario YAML (its agents and teams); empty = the built-in default", read_only=True
+            ),
+        ).value
+        period = self.declare_parameter(
+            "period", 0.5, ParameterDescriptor(description="Sim s between /markers", read_only=True)
+        ).value
         scenario = load_scenario(scenario_file or default_scenario_path())
         self.teams = len(scenario.teams)
         sole = BipedParams()
@@ -52,13 +59,16 @@ class Viewer(Node):
         self.create_subscription(TaskArray, topics.TASKS, self.events.on_tasks, qos["latched"])
         for agent in scenario.agents():
             ns = agent.namespace
-            self.create_subscription(Odometry, f"{ns}/{topics.ODOM_THROTTLED}", lambda m, ns=ns: self._on_odom(ns, m),
-                                     qos["sensor"])
-            self.create_subscription(BehaviorState, f"{ns}/{topics.BEHAVIOR}",
-                                     lambda m, ns=ns: self._on_behavior(ns, m), qos["latched"])
+            self.create_subscription(
+                Odometry, f"{ns}/{topics.ODOM_THROTTLED}", lambda m, ns=ns: self._on_odom(ns, m), qos["sensor"]
+            )
+            self.create_subscription(
+                BehaviorState, f"{ns}/{topics.BEHAVIOR}", lambda m, ns=ns: self._on_behavior(ns, m), qos["latched"]
+            )
             if agent.kind == "biped":
-                self.create_subscription(Path, f"{ns}/{topics.FOOTSTEPS}", lambda m, ns=ns: self._on_footsteps(ns, m),
-                                         qos["latched"])
+                self.create_subscription(
+                    Path, f"{ns}/{topics.FOOTSTEPS}", lambda m, ns=ns: self._on_footsteps(ns, m), qos["latched"]
+                )
         self.create_timer(float(period), self._publish)
 
     def _on_map(self, msg: OccupancyGrid) -> None:
@@ -75,8 +85,11 @@ class Viewer(Node):
 
     def _publish(self) -> None:
         served = self.events.served_by_victim
-        specs = vm.agent_labels(self.agents) + vm.team_area_markers(self.areas) + vm.victim_markers(
-            {vid: (d["position"], vid in served) for vid, d in self.events.found_by_victim.items()})
+        specs = (
+            vm.agent_labels(self.agents)
+            + vm.team_area_markers(self.areas)
+            + vm.victim_markers({vid: (d["position"], vid in served) for vid, d in self.events.found_by_victim.items()})
+        )
         for ns, footholds in self.footholds.items():
             specs += vm.footstep_markers(ns, footholds, self.sole)
         stamp = self.get_clock().now().to_msg()
@@ -84,10 +97,17 @@ class Viewer(Node):
 
 
 def _marker(stamp, spec: vm.MarkerSpec) -> Marker:
-    marker = Marker(header=cv.make_header(stamp, topics.MAP_FRAME), ns=spec.ns, id=spec.id, type=spec.kind,
-                    action=Marker.ADD, pose=cv.make_pose(spec.position, yaw_quaternion(spec.yaw)),
-                    scale=cv.make_vector3(spec.scale), text=spec.text,
-                    points=[cv.make_point(p) for p in spec.points])
+    marker = Marker(
+        header=cv.make_header(stamp, topics.MAP_FRAME),
+        ns=spec.ns,
+        id=spec.id,
+        type=spec.kind,
+        action=Marker.ADD,
+        pose=cv.make_pose(spec.position, yaw_quaternion(spec.yaw)),
+        scale=cv.make_vector3(spec.scale),
+        text=spec.text,
+        points=[cv.make_point(p) for p in spec.points],
+    )
     marker.color.r, marker.color.g, marker.color.b, marker.color.a = spec.color
     return marker
 

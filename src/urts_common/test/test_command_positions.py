@@ -1,4 +1,5 @@
 """ActuatorCommand positions (biped servo actuation) through urts_common.conversions."""
+
 import numpy as np
 import pytest
 

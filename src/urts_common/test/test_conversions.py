@@ -1,10 +1,18 @@
 """Round trips through every shared conversion, and the rotation convention of eq. (3)."""
+
 import numpy as np
 import pytest
 
 from urts_common import conversions as cv
-from urts_common.frames import (euler_from_quaternion, quaternion_from_euler, rotation_from_euler,
-                                rotation_from_quaternion, tilt_angle, wrap_angle, nearest_branch)
+from urts_common.frames import (
+    euler_from_quaternion,
+    nearest_branch,
+    quaternion_from_euler,
+    rotation_from_euler,
+    rotation_from_quaternion,
+    tilt_angle,
+    wrap_angle,
+)
 
 RNG = np.random.default_rng(3)
 
@@ -89,8 +97,9 @@ def test_a_sample_in_any_window_reads_back_as_the_same_time_to_the_bit():
         read = set()
         for first in range(k - 30, k + 1):
             window = slice(first, first + 31)
-            times = cv.joint_trajectory_to_arrays(cv.make_joint_trajectory(float(grid[first]), ["a", "b"],
-                                                                           grid[window], q[window]))[0]
+            times = cv.joint_trajectory_to_arrays(
+                cv.make_joint_trajectory(float(grid[first]), ["a", "b"], grid[window], q[window])
+            )[0]
             read.add(float(times[k - first]))
         measured = cv.joint_state_to_arrays(cv.make_joint_state(float(grid[k]), ["a"], position=[0.0]), ["a"])[0]
         assert read == {measured}, (k, sorted(read))

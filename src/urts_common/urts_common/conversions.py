@@ -4,19 +4,24 @@ Functions named ``make_*`` build messages from arrays; ``*_to_arrays`` /
 ``*_to_array`` read them back. Times are float seconds of sim time; a stamp
 argument may be a float or a builtin_interfaces/Time.
 """
+
 from __future__ import annotations
 
 import array
-from typing import Optional, Sequence, Tuple
+from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import (Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Twist, Vector3)
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Transform, TransformStamped, Twist, Vector3
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
-from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
-                                 MultiDOFJointTrajectoryPoint)
+from trajectory_msgs.msg import (
+    JointTrajectory,
+    JointTrajectoryPoint,
+    MultiDOFJointTrajectory,
+    MultiDOFJointTrajectoryPoint,
+)
 
 from urts_common.frames import euler_from_quaternion, rotation_from_quaternion, yaw_quaternion
 from urts_common.topics import MAP_FRAME
@@ -110,7 +115,7 @@ def make_pose(position, orientation=(0.0, 0.0, 0.0, 1.0)) -> Pose:
     return Pose(position=make_point(position), orientation=make_quaternion(orientation))
 
 
-def pose_to_arrays(pose: Pose) -> Tuple[np.ndarray, np.ndarray]:
+def pose_to_arrays(pose: Pose) -> tuple[np.ndarray, np.ndarray]:
     """(position (3,), quaternion xyzw (4,))."""
     return point_to_array(pose.position), quaternion_to_array(pose.orientation)
 
@@ -122,8 +127,15 @@ def make_pose_stamped(stamp, position, yaw: float = 0.0, frame_id: str = MAP_FRA
 # ------------------------------------------------------------------ odometry
 
 
-def make_odometry(stamp, position, orientation, linear_velocity, angular_velocity,
-                  frame_id: str = MAP_FRAME, child_frame_id: str = "base_link") -> Odometry:
+def make_odometry(
+    stamp,
+    position,
+    orientation,
+    linear_velocity,
+    angular_velocity,
+    frame_id: str = MAP_FRAME,
+    child_frame_id: str = "base_link",
+) -> Odometry:
     """Odometry from world-frame velocities.
 
     As nav_msgs/Odometry specifies, the pose is in ``frame_id`` and the twist
@@ -133,8 +145,10 @@ def make_odometry(stamp, position, orientation, linear_velocity, angular_velocit
     R = rotation_from_quaternion(orientation)
     msg = Odometry(header=make_header(stamp, frame_id), child_frame_id=child_frame_id)
     msg.pose.pose = make_pose(position, orientation)
-    msg.twist.twist = Twist(linear=make_vector3(R.T @ np.asarray(linear_velocity, dtype=float)),
-                            angular=make_vector3(R.T @ np.asarray(angular_velocity, dtype=float)))
+    msg.twist.twist = Twist(
+        linear=make_vector3(R.T @ np.asarray(linear_velocity, dtype=float)),
+        angular=make_vector3(R.T @ np.asarray(angular_velocity, dtype=float)),
+    )
     return msg
 
 
@@ -142,8 +156,13 @@ def odometry_to_arrays(msg: Odometry):
     """(t, position (3,), quaternion (4,), world linear velocity (3,), world angular velocity (3,))."""
     p, q = pose_to_arrays(msg.pose.pose)
     R = rotation_from_quaternion(q)
-    return (seconds(msg.header.stamp), p, q, R @ vector3_to_array(msg.twist.twist.linear),
-            R @ vector3_to_array(msg.twist.twist.angular))
+    return (
+        seconds(msg.header.stamp),
+        p,
+        q,
+        R @ vector3_to_array(msg.twist.twist.linear),
+        R @ vector3_to_array(msg.twist.twist.angular),
+    )
 
 
 def odometry_yaw(msg: Odometry) -> float:
@@ -153,7 +172,7 @@ def odometry_yaw(msg: Odometry) -> float:
 # ------------------------------------------------------------------ paths
 
 
-def make_path(stamp, points, yaws: Optional[Sequence[float]] = None, frame_id: str = MAP_FRAME) -> Path:
+def make_path(stamp, points, yaws: Sequence[float] | None = None, frame_id: str = MAP_FRAME) -> Path:
     """nav_msgs/Path from (N, 2) or (N, 3) points; orientation from ``yaws`` or the path heading."""
     pts = np.asarray(points, dtype=float)
     pts = pts.reshape(-1, pts.shape[-1] if pts.size else 3)  # [] is an empty path
@@ -162,10 +181,12 @@ def make_path(stamp, points, yaws: Optional[Sequence[float]] = None, frame_id: s
     if yaws is None:
         d = np.diff(pts[:, :2], axis=0)
         yaws = np.arctan2(d[:, 1], d[:, 0]) if len(d) else np.zeros(0)
-        yaws = np.append(yaws, yaws[-1] if len(yaws) else 0.0)[:len(pts)]
+        yaws = np.append(yaws, yaws[-1] if len(yaws) else 0.0)[: len(pts)]
     header = make_header(stamp, frame_id)
-    return Path(header=header, poses=[PoseStamped(header=header, pose=make_pose(p, yaw_quaternion(y)))
-                                      for p, y in zip(pts, yaws)])
+    return Path(
+        header=header,
+        poses=[PoseStamped(header=header, pose=make_pose(p, yaw_quaternion(y))) for p, y in zip(pts, yaws)],
+    )
 
 
 def path_to_array(msg: Path) -> np.ndarray:
@@ -239,19 +260,34 @@ def joint_trajectory_to_arrays(msg: JointTrajectory):
 # ------------------------------------------------------------------ UAV trajectory
 
 
-def make_uav_trajectory(stamp, times, position, yaw, velocity, yaw_rate, acceleration, yaw_acceleration,
-                        frame_id: str = MAP_FRAME, joint_name: str = "base_link") -> MultiDOFJointTrajectory:
+def make_uav_trajectory(
+    stamp,
+    times,
+    position,
+    yaw,
+    velocity,
+    yaw_rate,
+    acceleration,
+    yaw_acceleration,
+    frame_id: str = MAP_FRAME,
+    joint_name: str = "base_link",
+) -> MultiDOFJointTrajectory:
     """The UAV reference r = [x, y, z, psi] with its first two derivatives (paper Section III.A)."""
     header_stamp, offsets = _offsets_from_stamp(stamp, times)
     msg = MultiDOFJointTrajectory(header=make_header(header_stamp, frame_id), joint_names=[joint_name])
     for k, offset in enumerate(offsets):
-        msg.points.append(MultiDOFJointTrajectoryPoint(
-            transforms=[Transform(translation=make_vector3(position[k]),
-                                  rotation=make_quaternion(yaw_quaternion(yaw[k])))],
-            velocities=[Twist(linear=make_vector3(velocity[k]), angular=make_vector3([0.0, 0.0, yaw_rate[k]]))],
-            accelerations=[Twist(linear=make_vector3(acceleration[k]),
-                                 angular=make_vector3([0.0, 0.0, yaw_acceleration[k]]))],
-            time_from_start=offset))
+        msg.points.append(
+            MultiDOFJointTrajectoryPoint(
+                transforms=[
+                    Transform(translation=make_vector3(position[k]), rotation=make_quaternion(yaw_quaternion(yaw[k])))
+                ],
+                velocities=[Twist(linear=make_vector3(velocity[k]), angular=make_vector3([0.0, 0.0, yaw_rate[k]]))],
+                accelerations=[
+                    Twist(linear=make_vector3(acceleration[k]), angular=make_vector3([0.0, 0.0, yaw_acceleration[k]]))
+                ],
+                time_from_start=offset,
+            )
+        )
     return msg
 
 
@@ -268,8 +304,15 @@ def uav_trajectory_to_arrays(msg: MultiDOFJointTrajectory):
         yaw_rate.append(v.angular.z)
         acc.append(vector3_to_array(a.linear))
         yaw_acc.append(a.angular.z)
-    return (np.array(times), np.array(pos).reshape(-1, 3), np.array(yaw), np.array(vel).reshape(-1, 3),
-            np.array(yaw_rate), np.array(acc).reshape(-1, 3), np.array(yaw_acc))
+    return (
+        np.array(times),
+        np.array(pos).reshape(-1, 3),
+        np.array(yaw),
+        np.array(vel).reshape(-1, 3),
+        np.array(yaw_rate),
+        np.array(acc).reshape(-1, 3),
+        np.array(yaw_acc),
+    )
 
 
 # ------------------------------------------------------------------ actuator commands
@@ -282,8 +325,13 @@ COMMAND_FIELDS = ("effort", "positions")
 def make_command(stamp, names, effort=(), positions=()):
     """ActuatorCommand with ``effort`` (torque actuation) or ``positions`` (servo actuation), in ``names`` order."""
     from urts_interfaces.msg import ActuatorCommand
-    return ActuatorCommand(header=make_header(stamp, ""), name=list(names), effort=[float(e) for e in effort],
-                           positions=[float(p) for p in positions])
+
+    return ActuatorCommand(
+        header=make_header(stamp, ""),
+        name=list(names),
+        effort=[float(e) for e in effort],
+        positions=[float(p) for p in positions],
+    )
 
 
 def command_to_array(msg, names: Sequence[str], field: str = "effort") -> np.ndarray:
@@ -310,8 +358,9 @@ def make_transform_stamped(stamp, parent: str, child: str, position, orientation
     return msg
 
 
-def make_occupancy_grid(stamp, grid: np.ndarray, resolution: float, origin=(0.0, 0.0),
-                        frame_id: str = MAP_FRAME) -> OccupancyGrid:
+def make_occupancy_grid(
+    stamp, grid: np.ndarray, resolution: float, origin=(0.0, 0.0), frame_id: str = MAP_FRAME
+) -> OccupancyGrid:
     """``grid[row, col]``: row = y index, col = x index, values -1 unknown, 0 free, 100 occupied."""
     grid = np.asarray(grid, dtype=np.int8)
     msg = OccupancyGrid(header=make_header(stamp, frame_id))

@@ -4,6 +4,7 @@ The sim bridge publishes what its agents' sensors have seen (issue 11:
 coverage as area seen); the ground station reads the fraction into
 ``/mission``. A viewer shows ``NOT_FREE`` as unknown.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -4,6 +4,7 @@ R(Theta) = R_z(psi) R_y(theta) R_x(phi) (eq. (3)): intrinsic z-y'-x'' Euler
 angles, which is also the roll-pitch-yaw convention of REP 103.
 Quaternions are (x, y, z, w), as in geometry_msgs and pybullet.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,11 +15,13 @@ def rotation_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
     cp, sp = np.cos(psi), np.sin(psi)
-    return np.array([
-        [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
-        [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
-        [-st, ct * sf, ct * cf],
-    ])
+    return np.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
 
 
 def euler_from_rotation(R: np.ndarray) -> np.ndarray:
@@ -34,21 +37,25 @@ def quaternion_from_euler(phi: float, theta: float, psi: float) -> np.ndarray:
     cf, sf = np.cos(phi / 2), np.sin(phi / 2)
     ct, st = np.cos(theta / 2), np.sin(theta / 2)
     cp, sp = np.cos(psi / 2), np.sin(psi / 2)
-    return np.array([
-        sf * ct * cp - cf * st * sp,
-        cf * st * cp + sf * ct * sp,
-        cf * ct * sp - sf * st * cp,
-        cf * ct * cp + sf * st * sp,
-    ])
+    return np.array(
+        [
+            sf * ct * cp - cf * st * sp,
+            cf * st * cp + sf * ct * sp,
+            cf * ct * sp - sf * st * cp,
+            cf * ct * cp + sf * st * sp,
+        ]
+    )
 
 
 def rotation_from_quaternion(q) -> np.ndarray:
     x, y, z, w = np.asarray(q, dtype=float) / np.linalg.norm(q)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
 
 
 def euler_from_quaternion(q) -> np.ndarray:

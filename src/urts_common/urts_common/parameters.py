@@ -3,6 +3,7 @@
 A field documents itself as a parameter with ``field(default=..., metadata={"doc": "..."})``; fields without a
 ``doc`` are not parameters. rclpy is imported by the caller's node only.
 """
+
 from __future__ import annotations
 
 from dataclasses import MISSING, fields

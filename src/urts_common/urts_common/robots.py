@@ -6,10 +6,10 @@ numbers, so a change here moves every block together.
 
 Frames follow REP 103: x forward, y left, z up, SI units.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
-from typing import Tuple
 
 GRAVITY = 9.81
 
@@ -32,13 +32,13 @@ class QuadrotorParams:
     """
 
     mass: float = 1.5
-    inertia: Tuple[float, float, float] = (0.0290, 0.0290, 0.0550)
-    drag_force: Tuple[float, float, float] = (0.01, 0.01, 0.01)
-    drag_torque: Tuple[float, float, float] = (0.012, 0.012, 0.012)
+    inertia: tuple[float, float, float] = (0.0290, 0.0290, 0.0550)
+    drag_force: tuple[float, float, float] = (0.01, 0.01, 0.01)
+    drag_torque: tuple[float, float, float] = (0.012, 0.012, 0.012)
     arm_length: float = 0.225
     thrust_min: float = 0.0
     thrust_max: float = 36.8  # 2.5 x weight
-    torque_max: Tuple[float, float, float] = (3.0, 3.0, 1.0)
+    torque_max: tuple[float, float, float] = (3.0, 3.0, 1.0)
     gravity: float = GRAVITY
 
 
@@ -101,9 +101,9 @@ class BipedParams:
     """
 
     torso_mass: float = 6.869
-    torso_size: Tuple[float, float, float] = (0.10, 0.16, 0.20)
+    torso_size: tuple[float, float, float] = (0.10, 0.16, 0.20)
     torso_com_height: float = 0.10  # pelvis frame to torso box centre
-    leg_masses: Tuple[float, ...] = (0.243, 1.045, 3.095, 2.401, 1.045, 0.223)
+    leg_masses: tuple[float, ...] = (0.243, 1.045, 3.095, 2.401, 1.045, 0.223)
     hip_width: float = 0.0907
     hip_drop: float = 0.035 + 0.0285
     thigh: float = 0.11
@@ -114,9 +114,9 @@ class BipedParams:
     foot_thickness: float = 0.01
     foot_x_offset: float = 0.01
     #: Joint limits (rad) in LEG_JOINTS order: +-60, +-90, +-90, 0..160, +-90, +-90 deg.
-    joint_lower: Tuple[float, ...] = (-1.0472, -1.5708, -1.5708, 0.0, -1.5708, -1.5708)
-    joint_upper: Tuple[float, ...] = (1.0472, 1.5708, 1.5708, 2.7925, 1.5708, 1.5708)
-    joint_effort: Tuple[float, ...] = (50.0, 100.0, 100.0, 100.0, 100.0, 50.0)
+    joint_lower: tuple[float, ...] = (-1.0472, -1.5708, -1.5708, 0.0, -1.5708, -1.5708)
+    joint_upper: tuple[float, ...] = (1.0472, 1.5708, 1.5708, 2.7925, 1.5708, 1.5708)
+    joint_effort: tuple[float, ...] = (50.0, 100.0, 100.0, 100.0, 100.0, 50.0)
     joint_velocity: float = 10.0
     joint_damping: float = 0.05
     #: Reflected rotor inertia of each joint's drive (kg m^2), added to the diagonal of M(q) by the

@@ -10,19 +10,29 @@ every field. An optional field left empty (null) takes its default; a required
 one left empty is a problem, as is a number that is not finite (``.nan``,
 ``.inf``, an integer too large for a float).
 """
+
 from __future__ import annotations
 
 import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any
 
 import yaml
 
 from urts_common import topics
-from urts_common.robots import (BIPED_JOINT_NAMES, BIPED_MEASUREMENT_NAMES, BIPED_PRESETS, QUADROTOR_PRESETS,
-                                UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES, BipedParams, QuadrotorParams, with_overrides)
+from urts_common.robots import (
+    BIPED_JOINT_NAMES,
+    BIPED_MEASUREMENT_NAMES,
+    BIPED_PRESETS,
+    QUADROTOR_PRESETS,
+    UAV_COMMAND_NAMES,
+    UAV_MEASUREMENT_NAMES,
+    BipedParams,
+    QuadrotorParams,
+    with_overrides,
+)
 from urts_common.signals import PROFILE_PARAMS, make_profile, validate_profile
 
 AGENT_KINDS = ("uav", "biped")
@@ -63,11 +73,10 @@ MAX_PROFILE_DEPTH = 8
 class ScenarioError(ValueError):
     """Every problem found in one scenario file."""
 
-    def __init__(self, path: str, problems: List[Tuple[str, str]]):
+    def __init__(self, path: str, problems: list[tuple[str, str]]):
         self.path = str(path)
         self.problems = problems
-        lines = [f"{self.path}: {field}: {reason}" if field else f"{self.path}: {reason}"
-                 for field, reason in problems]
+        lines = [f"{self.path}: {field}: {reason}" if field else f"{self.path}: {reason}" for field, reason in problems]
         super().__init__("\n".join(lines))
 
 
@@ -98,8 +107,8 @@ class Physics:
 class Wind:
     """Force on each UAV (N, map frame): mean plus sinusoidal gusts of random phase."""
 
-    mean: Tuple[float, float, float]
-    gust_amplitude: Tuple[float, float, float]
+    mean: tuple[float, float, float]
+    gust_amplitude: tuple[float, float, float]
     gust_period: float
 
 
@@ -121,9 +130,9 @@ class AgentSpec:
     kind: str
     team: int
     index: int
-    spawn: Tuple[float, float, float]  # x, y, yaw (m, m, rad) in the map frame
-    params: Union[QuadrotorParams, BipedParams]
-    sensor: Union[UavSensor, BipedSensor]
+    spawn: tuple[float, float, float]  # x, y, yaw (m, m, rad) in the map frame
+    params: QuadrotorParams | BipedParams
+    sensor: UavSensor | BipedSensor
     flight_altitude: float = 0.0  # UAV only
     field: str = ""  # where it was declared in the file, for messages
 
@@ -132,16 +141,16 @@ class AgentSpec:
 class Team:
     index: int
     uav: AgentSpec
-    bipeds: Tuple[AgentSpec, ...]
+    bipeds: tuple[AgentSpec, ...]
     #: x, y (m, map frame) where the team's bipeds get supplies; None: the first biped's spawn point
-    depot_position: Optional[Tuple[float, float]] = None
+    depot_position: tuple[float, float] | None = None
 
     @property
-    def agents(self) -> Tuple[AgentSpec, ...]:
+    def agents(self) -> tuple[AgentSpec, ...]:
         return (self.uav,) + self.bipeds
 
     @property
-    def depot(self) -> Optional[Tuple[float, float]]:
+    def depot(self) -> tuple[float, float] | None:
         """Where the bipeds get supplies: the scenario's ``depot``, or the first biped's spawn (free ground
         the path planner has seen a biped stand on); None for a team without bipeds."""
         if self.depot_position is not None:
@@ -153,19 +162,21 @@ class Team:
 class Obstacle:
     kind: str  # box | polygon
     height: float
-    center: Tuple[float, float] = (0.0, 0.0)
-    size: Tuple[float, float] = (0.0, 0.0)
+    center: tuple[float, float] = (0.0, 0.0)
+    size: tuple[float, float] = (0.0, 0.0)
     yaw: float = 0.0
-    vertices: Tuple[Tuple[float, float], ...] = ()
+    vertices: tuple[tuple[float, float], ...] = ()
 
-    def footprint(self) -> Tuple[Tuple[float, float], ...]:
+    def footprint(self) -> tuple[tuple[float, float], ...]:
         """Corner points in the map frame (the polygon's own vertices)."""
         if self.kind == "polygon":
             return self.vertices
         hx, hy = self.size[0] / 2, self.size[1] / 2
         c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return tuple((self.center[0] + c * x - s * y, self.center[1] + s * x + c * y)
-                     for x, y in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)))
+        return tuple(
+            (self.center[0] + c * x - s * y, self.center[1] + s * x + c * y)
+            for x, y in ((-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy))
+        )
 
     def contains(self, x: float, y: float, margin: float = 0.0) -> bool:
         """Point inside the (convex) footprint grown by ``margin``."""
@@ -187,15 +198,15 @@ class Obstacle:
 @dataclass(frozen=True)
 class Victim:
     id: str
-    position: Tuple[float, float]
+    position: tuple[float, float]
 
 
 @dataclass(frozen=True)
 class FaultSpec:
     agent: str
     target: str  # sensor | actuator | coupling
-    channels: Tuple[int, ...]
-    profile: Dict[str, Any]
+    channels: tuple[int, ...]
+    profile: dict[str, Any]
 
 
 @dataclass(frozen=True)
@@ -222,13 +233,13 @@ class Scenario:
     physics: Physics
     wind: Wind
     control: Control
-    teams: Tuple[Team, ...]
-    obstacles: Tuple[Obstacle, ...]
-    victims: Tuple[Victim, ...]
-    faults: Tuple[FaultSpec, ...]
-    disables: Tuple[AgentDisable, ...] = ()
+    teams: tuple[Team, ...]
+    obstacles: tuple[Obstacle, ...]
+    victims: tuple[Victim, ...]
+    faults: tuple[FaultSpec, ...]
+    disables: tuple[AgentDisable, ...] = ()
 
-    def agents(self) -> List[AgentSpec]:
+    def agents(self) -> list[AgentSpec]:
         return [a for team in self.teams for a in team.agents]
 
     def agent(self, namespace: str) -> AgentSpec:
@@ -237,10 +248,10 @@ class Scenario:
                 return a
         raise KeyError(namespace)
 
-    def faults_for(self, namespace: str) -> List[FaultSpec]:
+    def faults_for(self, namespace: str) -> list[FaultSpec]:
         return [f for f in self.faults if f.agent == namespace]
 
-    def disabled_at(self, namespace: str) -> Optional[float]:
+    def disabled_at(self, namespace: str) -> float | None:
         """Sim time from which the agent is disabled, or None if it never is."""
         return next((d.start for d in self.disables if d.agent == namespace), None)
 
@@ -254,30 +265,31 @@ class _Reader:
     """Walks the YAML tree, collecting (field, reason) problems instead of stopping at the first."""
 
     def __init__(self):
-        self.problems: List[Tuple[str, str]] = []
+        self.problems: list[tuple[str, str]] = []
 
     def problem(self, field: str, reason: str) -> None:
         self.problems.append((field, reason))
 
-    def mapping(self, node, field: str, allowed: Tuple[str, ...]) -> Optional[dict]:
+    def mapping(self, node, field: str, allowed: tuple[str, ...]) -> dict | None:
         if not isinstance(node, dict):
             self.problem(field, f"must be a mapping, got {_kind(node)}")
             return None
         for key in node:
             if key not in allowed:
-                self.problem(f"{field}.{key}" if field else str(key),
-                             f"unknown field (allowed: {', '.join(allowed)})")
+                self.problem(f"{field}.{key}" if field else str(key), f"unknown field (allowed: {', '.join(allowed)})")
         return node
 
-    def get(self, node: Optional[dict], key: str, field: str, default=_MISSING):
+    def get(self, node: dict | None, key: str, field: str, default=_MISSING):
         """``node[key]``; an absent or empty (null) optional field is its default, an absent or empty
         required field a problem."""
         if node is None:
             return None
         if key not in node or node[key] is None:
             if default is _MISSING:
-                self.problem(_join(field, key), "missing required field" if key not in node
-                             else "must have a value, got nothing (null)")
+                self.problem(
+                    _join(field, key),
+                    "missing required field" if key not in node else "must have a value, got nothing (null)",
+                )
                 return None
             return default
         return node[key]
@@ -378,7 +390,7 @@ def _kind(value) -> str:
 def _short(value, limit: int = 40) -> str:
     """``repr(value)``, cut to ``limit`` characters (a 400-digit integer, a page of text)."""
     text = repr(value)
-    return text if len(text) <= limit else f"{text[:limit - 3]}..."
+    return text if len(text) <= limit else f"{text[: limit - 3]}..."
 
 
 def _is_number(value) -> bool:
@@ -393,8 +405,19 @@ def _is_finite(value) -> bool:
         return False
 
 
-TOP_FIELDS = ("name", "seed", "duration", "area", "physics", "wind", "control", "teams", "obstacles",
-              "victims", "faults")
+TOP_FIELDS = (
+    "name",
+    "seed",
+    "duration",
+    "area",
+    "physics",
+    "wind",
+    "control",
+    "teams",
+    "obstacles",
+    "victims",
+    "faults",
+)
 
 
 def default_scenario_path() -> str:
@@ -405,6 +428,7 @@ def default_scenario_path() -> str:
         return str(src_tree)
     try:
         from ament_index_python.packages import get_package_share_directory
+
         return os.path.join(get_package_share_directory("urts_bringup"), "default.yaml")
     except Exception as exc:  # pragma: no cover - only without both layouts
         raise FileNotFoundError("cannot find the default scenario (urts_bringup)") from exc
@@ -448,8 +472,9 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     control_node = r.mapping(top.get("control", {}), "control", ("mode", "biped_actuation"))
     control = Control(
         mode=r.string(control_node, "mode", "control", default="ftc", choices=CONTROL_MODES) or "ftc",
-        biped_actuation=r.string(control_node, "biped_actuation", "control", default="servo",
-                                 choices=BIPED_ACTUATIONS) or "servo")
+        biped_actuation=r.string(control_node, "biped_actuation", "control", default="servo", choices=BIPED_ACTUATIONS)
+        or "servo",
+    )
     before_teams = len(r.problems)
     teams = _teams(r, top)
     teams_valid = len(r.problems) == before_teams
@@ -462,13 +487,24 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
         _check_geometry(r, area, teams, obstacles, victims)
     if r.problems:
         raise ScenarioError(path, r.problems)
-    return Scenario(path=path, name=name, seed=seed, duration=duration, area=area, physics=physics, wind=wind,
-                    control=control, teams=tuple(teams), obstacles=tuple(ob for _, ob in obstacles),
-                    victims=tuple(v for _, v in victims),
-                    faults=tuple(faults), disables=tuple(disables))
+    return Scenario(
+        path=path,
+        name=name,
+        seed=seed,
+        duration=duration,
+        area=area,
+        physics=physics,
+        wind=wind,
+        control=control,
+        teams=tuple(teams),
+        obstacles=tuple(ob for _, ob in obstacles),
+        victims=tuple(v for _, v in victims),
+        faults=tuple(faults),
+        disables=tuple(disables),
+    )
 
 
-def _area(r: _Reader, top: dict) -> Optional[Area]:
+def _area(r: _Reader, top: dict) -> Area | None:
     node = r.get(top, "area", "")
     if node is None:
         return None
@@ -481,22 +517,29 @@ def _area(r: _Reader, top: dict) -> Optional[Area]:
         r.problem("area.size", f"{list(size)} m: a side may be at most {MAX_AREA_SIDE_M:g} m")
         return None
     if res > min(size):
-        r.problem("area.map_resolution", f"{res:g} m is coarser than the area ({size[0]:g} x {size[1]:g} m): "
-                                         f"a map cell may be at most the area's shorter side")
+        r.problem(
+            "area.map_resolution",
+            f"{res:g} m is coarser than the area ({size[0]:g} x {size[1]:g} m): "
+            f"a map cell may be at most the area's shorter side",
+        )
         return None
     nx, ny = size[0] / res, size[1] / res  # a tiny resolution overflows these to inf, which math.ceil refuses
     cells = math.ceil(nx) * math.ceil(ny) if math.isfinite(nx * ny) else math.inf
     if cells > MAX_MAP_CELLS:
         count = f"{cells:,}" if math.isfinite(cells) else "too many"
-        r.problem("area.map_resolution", f"{res:g} m gives a map of {count} cells over {size[0]:g} x {size[1]:g} m; "
-                                         f"at most {MAX_MAP_CELLS:,} (a coarser resolution or a smaller area)")
+        r.problem(
+            "area.map_resolution",
+            f"{res:g} m gives a map of {count} cells over {size[0]:g} x {size[1]:g} m; "
+            f"at most {MAX_MAP_CELLS:,} (a coarser resolution or a smaller area)",
+        )
         return None
     return Area(size_x=size[0], size_y=size[1], map_resolution=res)
 
 
 def _physics(r: _Reader, top: dict) -> Physics:
-    node = r.mapping(top.get("physics", {}), "physics",
-                     ("dt", "control_period", "watchdog", "gravity", "solver_iterations"))
+    node = r.mapping(
+        top.get("physics", {}), "physics", ("dt", "control_period", "watchdog", "gravity", "solver_iterations")
+    )
     dt = r.number(node, "dt", "physics", default=0.001, positive=True)
     if dt is not None and not MIN_PHYSICS_DT <= dt <= MAX_PHYSICS_DT:
         r.problem("physics.dt", f"must be {MIN_PHYSICS_DT:g} .. {MAX_PHYSICS_DT:g} s, got {dt:g}")
@@ -504,11 +547,16 @@ def _physics(r: _Reader, top: dict) -> Physics:
     period = r.number(node, "control_period", "physics", default=0.01, positive=True)
     if dt is not None and period is not None:
         _check_steps_per_control(r, dt, period)
-    return Physics(dt=dt or 0.001, control_period=period or 0.01,
-                   watchdog_s=r.number(node, "watchdog", "physics", default=WATCHDOG_S, positive=True) or WATCHDOG_S,
-                   gravity=r.number(node, "gravity", "physics", default=9.81, positive=True) or 9.81,
-                   solver_iterations=r.integer(node, "solver_iterations", "physics", default=50, minimum=1,
-                                               maximum=MAX_SOLVER_ITERATIONS) or 50)
+    return Physics(
+        dt=dt or 0.001,
+        control_period=period or 0.01,
+        watchdog_s=r.number(node, "watchdog", "physics", default=WATCHDOG_S, positive=True) or WATCHDOG_S,
+        gravity=r.number(node, "gravity", "physics", default=9.81, positive=True) or 9.81,
+        solver_iterations=r.integer(
+            node, "solver_iterations", "physics", default=50, minimum=1, maximum=MAX_SOLVER_ITERATIONS
+        )
+        or 50,
+    )
 
 
 def _check_steps_per_control(r: _Reader, dt: float, period: float) -> None:
@@ -517,8 +565,11 @@ def _check_steps_per_control(r: _Reader, dt: float, period: float) -> None:
     if steps < 1 - 1e-6:
         r.problem("physics.control_period", f"must be at least physics.dt ({dt:g} s), got {period:g}")
     elif steps > MAX_STEPS_PER_CONTROL:
-        r.problem("physics.control_period", f"is {steps:.3g} physics steps of {dt:g} s; at most "
-                                            f"{MAX_STEPS_PER_CONTROL:,} (a shorter period or a longer dt)")
+        r.problem(
+            "physics.control_period",
+            f"is {steps:.3g} physics steps of {dt:g} s; at most "
+            f"{MAX_STEPS_PER_CONTROL:,} (a shorter period or a longer dt)",
+        )
     elif abs(steps - round(steps)) > 1e-6:
         r.problem("physics.control_period", f"must be a whole multiple of physics.dt ({dt})")
 
@@ -530,13 +581,15 @@ def _wind(r: _Reader, top: dict, dt: float) -> Wind:
     if period is not None and period < 2 * dt:
         r.problem("wind.gust_period", f"must be at least two physics steps ({2 * dt:g} s), got {period:g}")
         period = None
-    return Wind(mean=r.vector(node, "mean", "wind", 3, default=[0, 0, 0]) or (0.0, 0.0, 0.0),
-                gust_amplitude=r.vector(node, "gust_amplitude", "wind", 3, default=[0, 0, 0],
-                                        nonnegative=True) or (0.0, 0.0, 0.0),
-                gust_period=period or 4.0)
+    return Wind(
+        mean=r.vector(node, "mean", "wind", 3, default=[0, 0, 0]) or (0.0, 0.0, 0.0),
+        gust_amplitude=r.vector(node, "gust_amplitude", "wind", 3, default=[0, 0, 0], nonnegative=True)
+        or (0.0, 0.0, 0.0),
+        gust_period=period or 4.0,
+    )
 
 
-def _model(r: _Reader, node: Optional[dict], field: str, kind: str):
+def _model(r: _Reader, node: dict | None, field: str, kind: str):
     presets = QUADROTOR_PRESETS if kind == "uav" else BIPED_PRESETS
     preset = r.string(node, "model", field, default="default", choices=tuple(presets))
     overrides = r.get(node, "params", field, default={})
@@ -546,8 +599,11 @@ def _model(r: _Reader, node: Optional[dict], field: str, kind: str):
         r.problem(f"{field}.params", f"must be a mapping of model parameters, got {_kind(overrides)}")
         return None
     if kind == "biped" and "joint_armature" in overrides:
-        r.problem(f"{field}.params.joint_armature", "pybullet has no rotor-inertia model, so the simulator cannot "
-                  "honour it (it is a parameter of the standalone control simulator only)")
+        r.problem(
+            f"{field}.params.joint_armature",
+            "pybullet has no rotor-inertia model, so the simulator cannot "
+            "honour it (it is a parameter of the standalone control simulator only)",
+        )
         return None
     try:
         params = with_overrides(presets[preset], overrides)
@@ -585,7 +641,7 @@ def _model_value_ok(r: _Reader, field: str, key: str, value, preset_value) -> bo
     return True
 
 
-def _agent(r: _Reader, node: dict, field: str, kind: str, team: int, index: int) -> Optional[AgentSpec]:
+def _agent(r: _Reader, node: dict, field: str, kind: str, team: int, index: int) -> AgentSpec | None:
     uav = kind == "uav"
     allowed = ("type", "spawn", "model", "params", "sensor") + (("flight_altitude",) if uav else ())
     node = r.mapping(node, field, allowed)
@@ -594,28 +650,41 @@ def _agent(r: _Reader, node: dict, field: str, kind: str, team: int, index: int)
     spawn = r.vector(node, "spawn", field, 3)
     params = _model(r, node, field, kind)
     sfield = f"{field}.sensor"
-    sensor_node = r.mapping(node.get("sensor", {}), sfield,
-                            ("half_angle_deg", "max_range") if uav else ("range", "fov_deg"))
+    sensor_node = r.mapping(
+        node.get("sensor", {}), sfield, ("half_angle_deg", "max_range") if uav else ("range", "fov_deg")
+    )
     if uav:
-        sensor = UavSensor(half_angle_deg=r.number(sensor_node, "half_angle_deg", sfield, default=30.0,
-                                                   positive=True) or 30.0,
-                           max_range=r.number(sensor_node, "max_range", sfield, default=15.0, positive=True) or 15.0)
+        sensor = UavSensor(
+            half_angle_deg=r.number(sensor_node, "half_angle_deg", sfield, default=30.0, positive=True) or 30.0,
+            max_range=r.number(sensor_node, "max_range", sfield, default=15.0, positive=True) or 15.0,
+        )
         if sensor.half_angle_deg >= 90:
             r.problem(f"{sfield}.half_angle_deg", f"must be below 90 (a downward cone), got {sensor.half_angle_deg}")
     else:
-        sensor = BipedSensor(range=r.number(sensor_node, "range", sfield, default=3.0, positive=True) or 3.0,
-                             fov_deg=r.number(sensor_node, "fov_deg", sfield, default=90.0, positive=True) or 90.0)
+        sensor = BipedSensor(
+            range=r.number(sensor_node, "range", sfield, default=3.0, positive=True) or 3.0,
+            fov_deg=r.number(sensor_node, "fov_deg", sfield, default=90.0, positive=True) or 90.0,
+        )
         if sensor.fov_deg > 360:
             r.problem(f"{sfield}.fov_deg", f"must be at most 360 (all around), got {sensor.fov_deg:g}")
     altitude = r.number(node, "flight_altitude", field, default=5.0, positive=True) if uav else 0.0
     if spawn is None or params is None:
         return None
     ns = topics.uav_namespace(team) if uav else topics.biped_namespace(team, index)
-    return AgentSpec(namespace=ns, kind=kind, team=team, index=index, spawn=spawn, params=params, sensor=sensor,
-                     flight_altitude=altitude or 0.0, field=field)
+    return AgentSpec(
+        namespace=ns,
+        kind=kind,
+        team=team,
+        index=index,
+        spawn=spawn,
+        params=params,
+        sensor=sensor,
+        flight_altitude=altitude or 0.0,
+        field=field,
+    )
 
 
-def _teams(r: _Reader, top: dict) -> List[Team]:
+def _teams(r: _Reader, top: dict) -> list[Team]:
     """Each team is one UAV (agent 1) and M-1 bipeds (agents 2..M), paper Section II."""
     teams = []
     for j, node in enumerate(r.sequence(top, "teams", "", nonempty=True), start=1):
@@ -646,7 +715,7 @@ def _teams(r: _Reader, top: dict) -> List[Team]:
     return teams
 
 
-def _obstacles(r: _Reader, top: dict) -> List[Tuple[str, Obstacle]]:
+def _obstacles(r: _Reader, top: dict) -> list[tuple[str, Obstacle]]:
     """The valid obstacles, each with the field it was declared in (an invalid one before it shifts the
     list's index)."""
     out = []
@@ -665,8 +734,9 @@ def _obstacles(r: _Reader, top: dict) -> List[Tuple[str, Obstacle]]:
                 out.append((field, Obstacle(kind="box", center=center, size=size[:2], height=size[2], yaw=yaw)))
         elif kind == "polygon":
             node = r.mapping(node, field, ("type", "vertices", "height"))
-            height = _at_least(r, r.number(node, "height", field, positive=True), f"{field}.height",
-                               MIN_OBSTACLE_SIZE_M)
+            height = _at_least(
+                r, r.number(node, "height", field, positive=True), f"{field}.height", MIN_OBSTACLE_SIZE_M
+            )
             before = len(r.problems)
             raw = r.sequence(node, "vertices", field)
             verts = _vertices(r, raw, f"{field}.vertices") if len(r.problems) == before else None
@@ -687,7 +757,7 @@ def _at_least(r: _Reader, value, field: str, minimum: float):
     return value
 
 
-def _vertices(r: _Reader, raw: list, field: str) -> Optional[Tuple[Tuple[float, float], ...]]:
+def _vertices(r: _Reader, raw: list, field: str) -> tuple[tuple[float, float], ...] | None:
     """A polygon's vertices: at least 3 finite [x, y] points, none repeating the one before, enclosing a
     convex area."""
     verts = []
@@ -707,8 +777,9 @@ def _vertices(r: _Reader, raw: list, field: str) -> Optional[Tuple[Tuple[float, 
         r.problem(field, f"a polygon needs at least 3 vertices, got {len(verts)}")
         return None
     if math.hypot(verts[0][0] - verts[-1][0], verts[0][1] - verts[-1][1]) < 1e-9:
-        r.problem(f"{field}[{len(verts) - 1}]", "repeats vertices[0] (the polygon closes by itself; list each corner "
-                                                "once)")
+        r.problem(
+            f"{field}[{len(verts) - 1}]", "repeats vertices[0] (the polygon closes by itself; list each corner once)"
+        )
         return None
     if abs(_signed_area(verts)) < 1e-9:
         r.problem(field, "the polygon has no area (its vertices lie on one line)")
@@ -739,7 +810,7 @@ def _is_convex(pts) -> bool:
     return len(signs) == 1 and abs(abs(turning) - 2 * math.pi) < 1e-6
 
 
-def _victims(r: _Reader, top: dict) -> List[Tuple[str, Victim]]:
+def _victims(r: _Reader, top: dict) -> list[tuple[str, Victim]]:
     """The valid victims, each with the field it was declared in."""
     out, seen = [], set()
     for k, node in enumerate(r.sequence(top, "victims", "", default=[])):
@@ -758,7 +829,7 @@ def _victims(r: _Reader, top: dict) -> List[Tuple[str, Victim]]:
     return out
 
 
-def fault_channel_names(kind: str, target: str) -> Tuple[str, ...]:
+def fault_channel_names(kind: str, target: str) -> tuple[str, ...]:
     """The vector a fault's channels index (docs/sim.md): an agent's measurement for ``sensor``, its command
     for ``actuator`` and ``coupling``."""
     if target == "sensor":
@@ -766,8 +837,9 @@ def fault_channel_names(kind: str, target: str) -> Tuple[str, ...]:
     return UAV_COMMAND_NAMES if kind == "uav" else BIPED_JOINT_NAMES
 
 
-def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: bool = True,
-            duration: float = 120.0) -> Tuple[List[FaultSpec], List[AgentDisable]]:
+def _faults(
+    r: _Reader, top: dict, agent_kinds: dict[str, str], teams_valid: bool = True, duration: float = 120.0
+) -> tuple[list[FaultSpec], list[AgentDisable]]:
     """The signal faults and the disabled agents. ``teams_valid``: whether the teams parsed without a problem;
     if not, an agent the fault names may be one that failed to parse, and "no such agent" would only echo that
     problem. ``duration``: the run's length (s), over which each profile must stay finite."""
@@ -800,9 +872,12 @@ def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: boo
             bad = [c for c in channels if c >= len(names)]
             if bad:
                 vector = "measurement" if target == "sensor" else "command"
-                r.problem(f"{field}.channels", f"channel {_short(bad[0])} is out of range: a {agent_kinds[agent]}'s "
-                                               f"{vector} has {len(names)} channels "
-                                               f"(0={names[0]} .. {len(names) - 1}={names[-1]}; docs/sim.md)")
+                r.problem(
+                    f"{field}.channels",
+                    f"channel {_short(bad[0])} is out of range: a {agent_kinds[agent]}'s "
+                    f"{vector} has {len(names)} channels "
+                    f"(0={names[0]} .. {len(names) - 1}={names[-1]}; docs/sim.md)",
+                )
                 channels = None
         profile = _profile(r, r.get(node, "profile", field), f"{field}.profile", duration)
         if agent and target and channels and profile:
@@ -810,8 +885,9 @@ def _faults(r: _Reader, top: dict, agent_kinds: Dict[str, str], teams_valid: boo
     return out, disables
 
 
-def _agent_fault(r: _Reader, node: dict, field: str, agent: Optional[str], duration: float,
-                 earlier: List[AgentDisable]) -> Optional[AgentDisable]:
+def _agent_fault(
+    r: _Reader, node: dict, field: str, agent: str | None, duration: float, earlier: list[AgentDisable]
+) -> AgentDisable | None:
     """A ``target: agent`` fault (its agent already checked, None if it has a problem); None if it has one."""
     kind = r.string(node, "kind", field, choices=AGENT_FAULT_KINDS)
     start = r.number(node, "start", field, nonnegative=True)
@@ -826,7 +902,7 @@ def _agent_fault(r: _Reader, node: dict, field: str, agent: Optional[str], durat
     return AgentDisable(agent=agent, start=start)
 
 
-def _profile(r: _Reader, profile, field: str, duration: float) -> Optional[dict]:
+def _profile(r: _Reader, profile, field: str, duration: float) -> dict | None:
     """A fault profile checked by urts_common.signals.validate_profile, and for what that leaves out: field
     names that are strings and nesting it can recurse through (before it), finite numbers (after it; a ramp
     or attack may ``stop: .inf``, never). None if it has a problem."""
@@ -849,7 +925,7 @@ def _profile(r: _Reader, profile, field: str, duration: float) -> Optional[dict]
     return profile
 
 
-def _profile_problem(spec, field: str, depth: int, finite: bool) -> Optional[Tuple[str, str]]:
+def _profile_problem(spec, field: str, depth: int, finite: bool) -> tuple[str, str] | None:
     """The first (field, reason) in ``spec`` or its sum terms: a field name that is not a string, nesting
     deeper than MAX_PROFILE_DEPTH, a kind or a parameter of the wrong type (named here: validate_profile
     would quote the whole value), and with ``finite`` a number that is not finite."""
@@ -875,7 +951,7 @@ def _profile_problem(spec, field: str, depth: int, finite: bool) -> Optional[Tup
     return None
 
 
-def _profile_output_problem(profile: dict, field: str, duration: float) -> Optional[Tuple[str, str]]:
+def _profile_output_problem(profile: dict, field: str, duration: float) -> tuple[str, str] | None:
     """A valid profile whose value is not finite somewhere in the run: finite parameters can still overflow
     (a huge offset plus a huge amplitude, a huge frequency) or meet inf * 0 (an attack's rise far below a
     float's step at its edges). Bounded from the parameters, then sampled over [0, duration] and at each
@@ -884,16 +960,18 @@ def _profile_output_problem(profile: dict, field: str, duration: float) -> Optio
     if not math.isfinite(bound):
         return field, "can reach beyond floating point (its amplitudes, offsets or values add up to inf)"
     f = make_profile(profile)
-    times = sorted({duration * i / 200 for i in range(201)}
-                   | {t for t in _profile_edges(profile) if 0.0 <= t <= duration})
+    times = sorted(
+        {duration * i / 200 for i in range(201)} | {t for t in _profile_edges(profile) if 0.0 <= t <= duration}
+    )
     for t in times:
         try:
             value = f(t)
         except (ValueError, OverflowError):  # math.sin(inf) is a domain error
             value = math.nan
         if not math.isfinite(value):
-            return field, (f"is {value} at t = {t:g} s (a parameter too large, or a time scale too short, for "
-                           f"floating point)")
+            return field, (
+                f"is {value} at t = {t:g} s (a parameter too large, or a time scale too short, for floating point)"
+            )
     return None
 
 
@@ -915,8 +993,13 @@ def _profile_edges(spec: dict):
         yield from _profile_edges(term)
 
 
-def _check_geometry(r: _Reader, area: Area, teams: List[Team], declared_obstacles: List[Tuple[str, Obstacle]],
-                    victims: List[Tuple[str, Victim]]) -> None:
+def _check_geometry(
+    r: _Reader,
+    area: Area,
+    teams: list[Team],
+    declared_obstacles: list[tuple[str, Obstacle]],
+    victims: list[tuple[str, Victim]],
+) -> None:
     def inside(x, y):
         return 0.0 <= x <= area.size_x and 0.0 <= y <= area.size_y
 
@@ -944,9 +1027,11 @@ def _check_geometry(r: _Reader, area: Area, teams: List[Team], declared_obstacle
             r.problem(field, f"{list(team.depot_position)} is outside {box}")
         for ob_field, ob in obstacles:
             if ob.contains(*team.depot_position, margin=MIN_SPAWN_SEPARATION / 2):
-                r.problem(field, f"is inside (or within {MIN_SPAWN_SEPARATION / 2} m of) {ob_field}: "
-                                 f"no biped could stand there")
-    placed: List[Tuple[str, str, Tuple[float, float, float]]] = []
+                r.problem(
+                    field,
+                    f"is inside (or within {MIN_SPAWN_SEPARATION / 2} m of) {ob_field}: no biped could stand there",
+                )
+    placed: list[tuple[str, str, tuple[float, float, float]]] = []
     for team in teams:
         for a in team.agents:
             field = f"{a.field}.spawn"
@@ -959,6 +1044,7 @@ def _check_geometry(r: _Reader, area: Area, teams: List[Team], declared_obstacle
             for other_field, other_ns, (ox, oy, _) in placed:
                 d = math.hypot(x - ox, y - oy)
                 if d < MIN_SPAWN_SEPARATION:
-                    r.problem(field, f"overlaps {other_ns} ({other_field}): {d:.2f} m apart, "
-                                     f"minimum {MIN_SPAWN_SEPARATION} m")
+                    r.problem(
+                        field, f"overlaps {other_ns} ({other_field}): {d:.2f} m apart, minimum {MIN_SPAWN_SEPARATION} m"
+                    )
             placed.append((field, a.namespace, a.spawn))

@@ -15,14 +15,15 @@ A profile is a plain dict (as it appears in YAML):
     {kind: attack, value: 1.0, start: 3.0, stop: 5.0, rise: 0.1}
     {kind: sum, terms: [ ...profiles... ]}
 """
+
 from __future__ import annotations
 
 import math
-from typing import Callable, Dict
+from collections.abc import Callable
 
 import numpy as np
 
-PROFILE_PARAMS: Dict[str, Dict[str, float]] = {
+PROFILE_PARAMS: dict[str, dict[str, float]] = {
     "sine": {"amplitude": 1.0, "frequency": 1.0, "phase": 0.0, "offset": 0.0, "start": 0.0},
     "bias": {"value": 1.0, "start": 0.0},
     "ramp": {"slope": 1.0, "start": 0.0, "stop": math.inf},

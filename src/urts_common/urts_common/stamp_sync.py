@@ -1,8 +1,9 @@
 """Exact-time synchronisation of message streams by header stamp (what message_filters' TimeSynchronizer does;
 that package has no PyPI wheel)."""
+
 from __future__ import annotations
 
-from typing import Dict, Optional, Sequence
+from collections.abc import Sequence
 
 
 class StampSync:
@@ -15,9 +16,9 @@ class StampSync:
     def __init__(self, streams: Sequence[str], keep: int = 20):
         self.streams = tuple(streams)
         self.keep = keep
-        self._waiting: Dict[int, dict] = {}
+        self._waiting: dict[int, dict] = {}
 
-    def add(self, stream: str, stamp_ns: int, value) -> Optional[dict]:
+    def add(self, stream: str, stamp_ns: int, value) -> dict | None:
         """Store ``value`` of ``stream`` at ``stamp_ns``; return {stream: value} when that stamp is complete."""
         entry = self._waiting.setdefault(stamp_ns, {})
         entry[stream] = value

@@ -5,6 +5,7 @@ lives in the namespace ``/team_<j>/uav`` or ``/team_<j>/biped_<i>``. Per-agent
 topics are relative names, so a node started in that namespace resolves them
 there; global topics are absolute.
 """
+
 from __future__ import annotations
 
 import re
@@ -13,7 +14,9 @@ import re
 CLOCK = "/clock"
 MAP = "/map"
 COVERAGE = "/coverage"  # nav_msgs/OccupancyGrid: the area seen so far (urts_common.coverage_grid)
-MARKERS = "/markers"  # visualization_msgs/MarkerArray: agents, victims, team areas, footsteps (urts_bringup.viewer_node)
+MARKERS = (
+    "/markers"  # visualization_msgs/MarkerArray: agents, victims, team areas, footsteps (urts_bringup.viewer_node)
+)
 TF = "/tf"  # tf2_msgs/TFMessage: odom -> base_link per agent, the bipeds' links
 TF_STATIC = "/tf_static"  # map -> odom per agent, base_link -> the URDF's root link
 DETECTIONS = "/detections"

@@ -35,13 +35,13 @@ aligned with the body frame (x forward, z along the thrust), X-configured
 arms of ``arm_length`` for the drawing, and a collision box whose bottom
 sits :data:`QUAD_LANDING_HEIGHT` below the CoM.
 """
+
 from __future__ import annotations
 
 import hashlib
 import os
 import tempfile
 from pathlib import Path
-from typing import Tuple
 
 from .robots import LEG_JOINT_AXES, LEG_JOINTS, BipedParams, QuadrotorParams
 
@@ -60,12 +60,12 @@ def _v(values) -> str:
     return " ".join(f"{float(x):.6g}" for x in values)
 
 
-def _box_inertia(mass: float, size) -> Tuple[float, float, float]:
+def _box_inertia(mass: float, size) -> tuple[float, float, float]:
     x, y, z = size
     return (mass * (y * y + z * z) / 12.0, mass * (x * x + z * z) / 12.0, mass * (x * x + y * y) / 12.0)
 
 
-def _cylinder_inertia(mass: float, radius: float, length: float) -> Tuple[float, float, float]:
+def _cylinder_inertia(mass: float, radius: float, length: float) -> tuple[float, float, float]:
     """Solid cylinder along z."""
     side = mass * (3.0 * radius * radius + length * length) / 12.0
     return (side, side, 0.5 * mass * radius * radius)
@@ -114,8 +114,14 @@ def _leg_links(p: BipedParams, side: str) -> str:
     thigh_mid = (0.0, 0.0, -0.5 * p.thigh)
     shank_mid = (0.0, 0.0, -0.5 * p.shank)
     links = [
-        (f"{side}_hip_yaw_link", _inertial(m_yaw, _box_inertia(m_yaw, cube)) + _shape("visual", _box(cube), material="dark")),
-        (f"{side}_hip_roll_link", _inertial(m_roll, _box_inertia(m_roll, cube)) + _shape("visual", _box(cube), material="dark")),
+        (
+            f"{side}_hip_yaw_link",
+            _inertial(m_yaw, _box_inertia(m_yaw, cube)) + _shape("visual", _box(cube), material="dark"),
+        ),
+        (
+            f"{side}_hip_roll_link",
+            _inertial(m_roll, _box_inertia(m_roll, cube)) + _shape("visual", _box(cube), material="dark"),
+        ),
         (
             f"{side}_thigh",
             _inertial(m_thigh, _cylinder_inertia(m_thigh, _THIGH_RADIUS, p.thigh), thigh_mid)
@@ -128,7 +134,10 @@ def _leg_links(p: BipedParams, side: str) -> str:
             + _shape("visual", _cylinder(_SHANK_RADIUS, p.shank), shank_mid, "grey")
             + _shape("collision", _cylinder(_SHANK_RADIUS, 0.6 * p.shank), shank_mid),
         ),
-        (f"{side}_ankle_pitch_link", _inertial(m_apitch, _box_inertia(m_apitch, cube)) + _shape("visual", _box(cube), material="dark")),
+        (
+            f"{side}_ankle_pitch_link",
+            _inertial(m_apitch, _box_inertia(m_apitch, cube)) + _shape("visual", _box(cube), material="dark"),
+        ),
         (
             f"{side}_foot",
             _inertial(m_foot, _box_inertia(m_foot, foot_size), foot_centre)
@@ -151,8 +160,21 @@ def _leg_links(p: BipedParams, side: str) -> str:
 def _leg_joints(p: BipedParams, side: str, sign: float) -> str:
     """Joints of one leg: hip yaw/roll/pitch at the hip centre, knee, ankle pitch/roll."""
     names = [f"{side}_{j}" for j in LEG_JOINTS]
-    parents = ["pelvis"] + [f"{side}_hip_yaw_link", f"{side}_hip_roll_link", f"{side}_thigh", f"{side}_shank", f"{side}_ankle_pitch_link"]
-    children = [f"{side}_hip_yaw_link", f"{side}_hip_roll_link", f"{side}_thigh", f"{side}_shank", f"{side}_ankle_pitch_link", f"{side}_foot"]
+    parents = ["pelvis"] + [
+        f"{side}_hip_yaw_link",
+        f"{side}_hip_roll_link",
+        f"{side}_thigh",
+        f"{side}_shank",
+        f"{side}_ankle_pitch_link",
+    ]
+    children = [
+        f"{side}_hip_yaw_link",
+        f"{side}_hip_roll_link",
+        f"{side}_thigh",
+        f"{side}_shank",
+        f"{side}_ankle_pitch_link",
+        f"{side}_foot",
+    ]
     origins = [
         (0.0, sign * 0.5 * p.hip_width, -p.hip_drop),
         (0.0, 0.0, 0.0),
@@ -226,7 +248,7 @@ def quadrotor_urdf(params: QuadrotorParams = QuadrotorParams()) -> str:
             f'    <visual>\n      <origin xyz="0 0 0" rpy="0 0 {yaw * 3.141592653589793 / 180.0:.6g}"/>\n'
             f'      <geometry>{_box(arm_box)}</geometry>\n      <material name="grey"/>\n    </visual>\n'
         )
-    r = arm / 2.0 ** 0.5
+    r = arm / 2.0**0.5
     for x, y in ((r, r), (-r, r), (-r, -r), (r, -r)):
         parts.append(_shape("visual", _cylinder(0.4 * arm, 0.005), (x, y, 0.02), "orange"))
     parts += [_shape("collision", _box(collision)), "  </link>\n</robot>\n"]

@@ -6,6 +6,7 @@ dual Riccati equation), so the runtime tests exercise the discretization,
 anti-windup and assembly without waiting on an SDP. The H-infinity gains
 themselves are tested in test_synthesis.py, and the simulator tests run them.
 """
+
 import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_are
@@ -22,8 +23,9 @@ def _lqr_gains(aug, q1=None, r=None, observer_weight=1.0, measurement_weight=1e-
     K[:, p] = -np.linalg.solve(R, B.T @ solve_continuous_are(A, B, Q, R))
     if aug.actuator_faults:
         K[:, aug.f1] = -aug.C1
-    P = solve_continuous_are(aug.A.T, aug.C.T, observer_weight * np.eye(aug.n_states),
-                             measurement_weight * np.eye(aug.n_outputs))
+    P = solve_continuous_are(
+        aug.A.T, aug.C.T, observer_weight * np.eye(aug.n_states), measurement_weight * np.eye(aug.n_outputs)
+    )
     L = P @ aug.C.T / measurement_weight
     return GainDesign(aug, K, L, float("nan"), float("nan"), 0.0, "lqr (test)", "scipy")
 

@@ -8,7 +8,11 @@ from scipy.integrate import solve_ivp
 from urts_common.robots import BipedParams, QuadrotorParams
 from urts_common.urdf import biped_urdf_file
 from urts_control.core.agents import (
-    BipedModel, UavModel, euler_rate_matrix, feedback_linearization, realized_feedback,
+    BipedModel,
+    UavModel,
+    euler_rate_matrix,
+    feedback_linearization,
+    realized_feedback,
 )
 
 RNG = np.random.default_rng(3)
@@ -87,8 +91,12 @@ def _potential(q, params=BipedParams()):
     """V(q) = sum m_i g z_i(q) from link CoM heights, computed in a separate pybullet client."""
     client = pybullet.connect(pybullet.DIRECT)
     try:
-        body = pybullet.loadURDF(biped_urdf_file(params), useFixedBase=True,
-                                 flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        body = pybullet.loadURDF(
+            biped_urdf_file(params),
+            useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
+        )
         for j, angle in enumerate(q):
             pybullet.resetJointState(body, j, float(angle), physicsClientId=client)
         energy = 0.0

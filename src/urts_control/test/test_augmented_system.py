@@ -1,9 +1,15 @@
 """Augmented error system (16) and Assumption 4.1 (PBH observability), including provably unobservable choices."""
+
 import numpy as np
 import pytest
 
 from urts_control.core.augmented_system import (
-    A0, B0, UnobservableError, agent_error_system, default_sensor_fault_rows, unobservable_modes,
+    A0,
+    B0,
+    UnobservableError,
+    agent_error_system,
+    default_sensor_fault_rows,
+    unobservable_modes,
 )
 from urts_control.core.smoothing_model import fault_model
 
@@ -27,16 +33,16 @@ def test_blocks_of_eq_16():
     A1, C1 = fault_model(n, p1, h)
     A2, C2 = fault_model(2, p2, h)
     np.testing.assert_array_equal(aug.A[aug.plant, aug.plant], A)
-    np.testing.assert_array_equal(aug.A[aug.plant, aug.f1], B @ C1)       # actuator fault enters through B
+    np.testing.assert_array_equal(aug.A[aug.plant, aug.f1], B @ C1)  # actuator fault enters through B
     np.testing.assert_array_equal(aug.A[aug.f1, aug.f1], A1)
     np.testing.assert_array_equal(aug.A[aug.f2, aug.f2], A2)
-    assert not aug.A[aug.f1, aug.plant].any() and not aug.A[aug.f2, :aug.f2.start].any()
+    assert not aug.A[aug.f1, aug.plant].any() and not aug.A[aug.f2, : aug.f2.start].any()
     np.testing.assert_array_equal(aug.B, np.vstack([B, np.zeros((aug.n_states - 3 * n, n))]))
     np.testing.assert_array_equal(aug.C[:, aug.plant], C)
     assert not aug.C[:, aug.f1].any()
     placement = np.zeros((3 * n, 2))
     placement[[2, 5], [0, 1]] = 1.0
-    np.testing.assert_array_equal(aug.C[:, aug.f2], placement @ C2)    # C_bar = [C 0 C2]
+    np.testing.assert_array_equal(aug.C[:, aug.f2], placement @ C2)  # C_bar = [C 0 C2]
     # v = [f1^(p1); f2^(p2)] enters only the fault windows
     assert aug.E.shape == (aug.n_states, n + 2) and not aug.E[aug.plant].any()
     assert aug.state_labels[aug.f2.start] == "f2[y2](t-0h)" and aug.measurement_labels[5] == "de[1]"
@@ -45,14 +51,17 @@ def test_blocks_of_eq_16():
 def test_only_eigenvalue_is_zero_so_pbh_at_zero_decides():
     aug = agent_error_system(2, sensor_fault_rows=(2, 3))
     scale = np.linalg.norm(aug.A)
-    assert np.linalg.norm(np.linalg.matrix_power(aug.A, aug.n_states)) < 1e-9 * scale ** aug.n_states
+    assert np.linalg.norm(np.linalg.matrix_power(aug.A, aug.n_states)) < 1e-9 * scale**aug.n_states
 
 
-@pytest.mark.parametrize("C0, rows", [
-    (np.eye(3), None),                                   # default: faults on e and de rows
-    (np.eye(3), ()),                                     # no sensor faults
-    (np.array([[1.0, 0, 0], [0, 1, 0]]), (1,)),          # int e and a biased e, no rate sensor
-])
+@pytest.mark.parametrize(
+    "C0, rows",
+    [
+        (np.eye(3), None),  # default: faults on e and de rows
+        (np.eye(3), ()),  # no sensor faults
+        (np.array([[1.0, 0, 0], [0, 1, 0]]), (1,)),  # int e and a biased e, no rate sensor
+    ],
+)
 def test_observable_configurations_pass_and_agree_with_the_kalman_rank(C0, rows):
     aug = agent_error_system(1, C0, h=1.0, sensor_fault_rows=rows)
     assert unobservable_modes(aug.A, aug.C).shape[1] == 0
@@ -70,8 +79,8 @@ def test_bias_on_every_channel_of_y_int_e_e_de_is_unobservable_and_the_error_nam
     message = str(caught.value)
     print(message)
     assert "eigenvalue 0" in message
-    assert "int_e[0]" in message and "f2[y0]" in message           # the offset of int e vs the bias on its sensor
-    assert "y0 = int_e[0]" in message                              # the measurement row that causes it
+    assert "int_e[0]" in message and "f2[y0]" in message  # the offset of int e vs the bias on its sensor
+    assert "y0 = int_e[0]" in message  # the measurement row that causes it
     assert "drop the sensor fault channel" in message
     assert "loses PBH rank by 1" in message
 
@@ -82,9 +91,9 @@ def test_the_reported_mode_is_a_true_unobservable_direction():
     A2, C2 = fault_model(3, aug.p2, aug.h)
     n_e = 3
     A = np.zeros((n_e + aug.p1 + A2.shape[0],) * 2)
-    A[:aug.f2.start, :aug.f2.start] = aug.A[:aug.f2.start, :aug.f2.start]
-    A[aug.f2.start:, aug.f2.start:] = A2
-    C = np.hstack([aug.C[:, :aug.f2.start], C2])
+    A[: aug.f2.start, : aug.f2.start] = aug.A[: aug.f2.start, : aug.f2.start]
+    A[aug.f2.start :, aug.f2.start :] = A2
+    C = np.hstack([aug.C[:, : aug.f2.start], C2])
     kernel = unobservable_modes(A, C)
     assert kernel.shape[1] == 1
     mode = kernel[:, 0]
@@ -94,7 +103,7 @@ def test_the_reported_mode_is_a_true_unobservable_direction():
     # through this eigenvector, so it is larger than the PBH kernel)
     assert _kalman_rank(A, C) < A.shape[0]
     # the mode: int e offset by c, seen by y0 = int e + f2[y0] with f2[y0] = -c (every window sample)
-    assert abs(mode[0]) > 0 and np.allclose(mode[aug.f2.start::3], -mode[0])
+    assert abs(mode[0]) > 0 and np.allclose(mode[aug.f2.start :: 3], -mode[0])
 
 
 def test_no_integral_measurement_is_unobservable_with_a_hint():

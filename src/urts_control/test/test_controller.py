@@ -1,4 +1,5 @@
 """Controller assembly: observer + law + eq. (21) (+ Section IV.C) in closed loop with nonlinear plants."""
+
 import math
 
 import numpy as np
@@ -8,7 +9,11 @@ from urts_common.robots import QuadrotorParams
 from urts_control.core.agents import UavModel, thrust_axis
 from urts_control.core.augmented_system import UnobservableError, agent_error_system
 from urts_control.core.controller import (
-    DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains,
+    DesignSpec,
+    JointTrackingController,
+    UavTrackingController,
+    check_sampled_loop,
+    design_gains,
 )
 
 PERIOD = 0.01
@@ -17,13 +22,18 @@ PARAMS = QuadrotorParams()
 
 def _uav_plant_step(model, state, command, disturbance, period, substeps=10):
     """Rigid-body quadrotor (body-rate dynamics) over one period with the command held, RK4."""
+
     def rhs(s):
         x, xd = s[:6], s[6:]
         u = np.concatenate((thrust_axis(*x[3:]) * command[0], command[1:]))
         return np.concatenate((xd, np.linalg.solve(model.mass_matrix(x), u - model.bias_forces(x, xd) - disturbance)))
+
     dt = period / substeps
     for _ in range(substeps):
-        k1 = rhs(state); k2 = rhs(state + 0.5 * dt * k1); k3 = rhs(state + 0.5 * dt * k2); k4 = rhs(state + dt * k3)
+        k1 = rhs(state)
+        k2 = rhs(state + 0.5 * dt * k1)
+        k3 = rhs(state + 0.5 * dt * k2)
+        k4 = rhs(state + dt * k3)
         state = state + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     return state
 
@@ -74,8 +84,9 @@ def test_uav_yaw_error_is_wrapped(lqr_gains):
 def test_uav_free_fall_command_is_guarded_and_marked(lqr_gains):
     """A reference far below asks for f_z < 0; the guard keeps a positive lift and flags the position DOFs."""
     controller = UavTrackingController(UavModel(PARAMS), _uav_design(lqr_gains), PERIOD)
-    out = controller.step(np.array([0, 0, 10.0, 0, 0, 0]), np.zeros(6), np.array([0, 0, 0.0]), np.zeros(3),
-                          np.array([0, 0, -30.0]), 0.0)
+    out = controller.step(
+        np.array([0, 0, 10.0, 0, 0, 0]), np.zeros(6), np.array([0, 0, 0.0]), np.zeros(3), np.array([0, 0, -30.0]), 0.0
+    )
     assert out.guarded
     assert out.command[0] >= controller.guard.min_lift - 1e-9
     # z is 10 m high and the lift cannot go below min_lift: integrating further would deepen the clip

@@ -1,15 +1,20 @@
 """Decomposition into n per-DOF problems (eq. (29), Remark 5): Kronecker reassembly and the assembled guarantee."""
+
 import numpy as np
 import pytest
 
 from urts_control.core.augmented_system import agent_error_system
 from urts_control.core.hinf import hinf_norm_hamiltonian
 from urts_control.core.synthesis import (
-    closed_loop, dof_blocks, noise_matrix, synthesize, synthesize_decomposed,
+    closed_loop,
+    dof_blocks,
+    noise_matrix,
+    synthesize,
+    synthesize_decomposed,
 )
 
 N_DOF = 2
-Q1_PER_DOF = [np.diag([1.0, 10.0, 1.0]), np.diag([5.0, 50.0, 2.0])]   # Remark 5: each DOF its own weights
+Q1_PER_DOF = [np.diag([1.0, 10.0, 1.0]), np.diag([5.0, 50.0, 2.0])]  # Remark 5: each DOF its own weights
 R_PER_DOF = [np.array([[0.1]]), np.array([[0.2]])]
 
 
@@ -50,8 +55,9 @@ def test_gains_reassemble_with_the_kronecker_structure_of_remark_5(alike):
 def test_assembled_closed_loop_meets_the_guarantee(alike):
     aug, result = alike
     assert result.status == "verified" and result.lmi_residual < 0
-    A_t, G_t, C_z = closed_loop(aug, result.K, result.L, result.Q1, result.Q2, result.R,
-                                noise_matrix(aug.n_outputs, result.measurement_noise))
+    A_t, G_t, C_z = closed_loop(
+        aug, result.K, result.L, result.Q1, result.Q2, result.R, noise_matrix(aug.n_outputs, result.measurement_noise)
+    )
     assert np.max(np.linalg.eigvals(A_t).real) < 0
     norm = hinf_norm_hamiltonian(A_t, G_t, C_z, rtol=1e-7)
     print(f"assembled: rho {result.rho:.6g}, per DOF {result.rho_per_dof}, independent norm {norm:.6g}")
@@ -62,7 +68,10 @@ def test_assembled_closed_loop_meets_the_guarantee(alike):
 def test_decomposed_rho_is_no_worse_than_the_full_synthesis(alike):
     aug, result = alike
     full = synthesize(aug, Q1=result.Q1, Q2=result.Q2, R=result.R)
-    print(f"full rho {full.rho:.6g} ({full.solve_time_s:.2f} s), decomposed {result.rho:.6g} ({result.solve_time_s:.2f} s)")
+    print(
+        f"full rho {full.rho:.6g} ({full.solve_time_s:.2f} s), decomposed {result.rho:.6g} "
+        f"({result.solve_time_s:.2f} s)"
+    )
     assert result.rho <= full.rho * (1 + 1e-3)
 
 

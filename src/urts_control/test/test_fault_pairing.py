@@ -4,6 +4,7 @@ The controller stacks the sensor-fault channels by measurement row; a spec may l
 runs list them against that order (reverse joint order) next to actuator faults, and
 check that every reported estimate follows its own fault and not one of the others.
 """
+
 from pathlib import Path
 
 import numpy as np
@@ -35,14 +36,21 @@ CASES = {
     ),
     "biped: four faults in reverse joint order, actuator faults on r_knee and l_hip_pitch": (
         "biped_joints.yaml",
-        [("position", "r_ankle_pitch", _sine(0.05, 0.2)), ("position", "r_knee", _square(0.1, 3.0)),
-         ("position", "l_knee", _sine(0.08, 0.3, 1.0)), ("position", "l_hip_roll", _sine(0.06, 0.5))],
+        [
+            ("position", "r_ankle_pitch", _sine(0.05, 0.2)),
+            ("position", "r_knee", _square(0.1, 3.0)),
+            ("position", "l_knee", _sine(0.08, 0.3, 1.0)),
+            ("position", "l_hip_roll", _sine(0.06, 0.5)),
+        ],
         {"r_knee": _sine(2.0, 0.7), "l_hip_pitch": _sine(1.5, 0.4)},
     ),
     "uav: z, y, x position faults, actuator faults on z and x": (
         "uav_helix.yaml",
-        [("position", "z", _square(0.3, 4.0)), ("position", "y", _sine(0.2, 0.3)),
-         ("position", "x", _sine(0.15, 0.5, 1.5))],
+        [
+            ("position", "z", _square(0.3, 4.0)),
+            ("position", "y", _sine(0.2, 0.3)),
+            ("position", "x", _sine(0.15, 0.5, 1.5)),
+        ],
         {"z": _sine(2.0, 0.5), "x": _sine(1.0, 0.3)},
     ),
 }
@@ -61,8 +69,9 @@ def runs(private_gain_cache):
         raw["duration"] = 4.0
         # from the second sample: the integral from velocity starts at the first measured pose, and a position
         # fault there is an offset no estimate can tell from the pose (docs/control.md, section 9)
-        raw["sensor_faults"] = [{"signal": s, "dof": d, "profile": {**p, "start": raw["controller"]["period"]}}
-                                for s, d, p in sensor_faults]
+        raw["sensor_faults"] = [
+            {"signal": s, "dof": d, "profile": {**p, "start": raw["controller"]["period"]}} for s, d, p in sensor_faults
+        ]
         if disturbance is not None:
             raw["disturbance"] = disturbance
         spec = parse_spec(raw, f"{spec_file} ({name})")
@@ -82,8 +91,10 @@ def test_each_sensor_fault_estimate_follows_its_own_fault(runs, case):
         np.testing.assert_allclose(truth[:, j], injected, atol=1e-12, err_msg=label)
         own = _rms(truth[:, j] - estimate[:, j])
         others = {labels[k]: _rms(truth[:, k] - estimate[:, j]) for k in range(len(labels)) if k != j}
-        print(f"{label}: fault RMS {_rms(truth[:, j]):.4f}, estimate error {own:.4f}, against the others "
-              + ", ".join(f"{other} {error:.4f}" for other, error in others.items()))
+        print(
+            f"{label}: fault RMS {_rms(truth[:, j]):.4f}, estimate error {own:.4f}, against the others "
+            + ", ".join(f"{other} {error:.4f}" for other, error in others.items())
+        )
         assert m["sensor_fault_estimation_rms_steady"][label] == pytest.approx(own)
         assert own < 0.3 * _rms(truth[:, j]), label
         assert own < 0.5 * min(others.values()), label
@@ -108,7 +119,7 @@ def test_channels_follow_the_error_systems_f2_order_for_any_listing():
     assert rows == (3, 5, 6, 7)  # row a*n + i of C = C0 (x) I_3: position rows 3-5, velocity rows 6-8
     assert channels == (2, 1, 0, 3)
     aug = agent_error_system(3, np.eye(3), sensor_fault_rows=rows)
-    f2_now = aug.state_labels[aug.f2][:aug.n_sensor_faults]  # f2(t), the block ObserverPid.sensor_fault reads
+    f2_now = aug.state_labels[aug.f2][: aug.n_sensor_faults]  # f2(t), the block ObserverPid.sensor_fault reads
     assert [f2_now[c] for c in channels] == ["f2[y6](t-0h)", "f2[y5](t-0h)", "f2[y3](t-0h)", "f2[y7](t-0h)"]
     with pytest.raises(ValueError, match="same measured signal"):
         sensor_fault_channels(["position.x", "position.x"], dofs, np.eye(3))

@@ -1,9 +1,14 @@
 """Independent H-infinity norm: Hamiltonian bisection and dense sweep against closed forms and scipy."""
+
 import numpy as np
 import pytest
 
 from urts_control.core.hinf import (
-    UnstableSystemError, decoupled_parts, frequency_response_gain, hinf_norm, hinf_norm_hamiltonian,
+    UnstableSystemError,
+    decoupled_parts,
+    frequency_response_gain,
+    hinf_norm,
+    hinf_norm_hamiltonian,
     peak_gain_sweep,
 )
 
@@ -19,7 +24,7 @@ def test_first_order_lag_norm_is_its_dc_gain():
 @pytest.mark.parametrize("zeta", [0.02, 0.1, 0.5])
 def test_resonant_peak_of_a_second_order_system(zeta):
     w0 = 7.0
-    A = np.array([[0.0, 1.0], [-w0**2, -2 * zeta * w0]])
+    A = np.array([[0.0, 1.0], [-(w0**2), -2 * zeta * w0]])
     B, C = np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]])
     exact = 1 / (2 * zeta * np.sqrt(1 - zeta**2) * w0**2)
     norm = hinf_norm(A, B, C, rtol=1e-8)
@@ -66,21 +71,28 @@ def _random_stable(rng, size, inputs, outputs):
 def test_decoupled_parts_are_found_from_the_matrices_and_give_the_same_norm():
     rng = np.random.default_rng(7)
     blocks = [_random_stable(rng, 4, 2, 1), _random_stable(rng, 3, 1, 2), _random_stable(rng, 5, 1, 1)]
-    A = np.zeros((12, 12)); B = np.zeros((12, 4)); C = np.zeros((4, 12))
+    A = np.zeros((12, 12))
+    B = np.zeros((12, 4))
+    C = np.zeros((4, 12))
     s = i = o = 0
     for a, b, c in blocks:
-        A[s:s + len(a), s:s + len(a)], B[s:s + len(a), i:i + b.shape[1]], C[o:o + c.shape[0], s:s + len(a)] = a, b, c
+        (
+            A[s : s + len(a), s : s + len(a)],
+            B[s : s + len(a), i : i + b.shape[1]],
+            C[o : o + c.shape[0], s : s + len(a)],
+        ) = a, b, c
         s, i, o = s + len(a), i + b.shape[1], o + c.shape[0]
     order, inputs, outputs = rng.permutation(12), rng.permutation(4), rng.permutation(4)  # hide the structure
     A, B, C = A[np.ix_(order, order)], B[np.ix_(order, inputs)], C[np.ix_(outputs, order)]
     parts = decoupled_parts(A, B, C)
     assert sorted(len(states) for states, _, _ in parts) == [3, 4, 5]
-    whole = hinf_norm_hamiltonian(A, B, C, rtol=1e-9)   # bisection on the whole system, no splitting
+    whole = hinf_norm_hamiltonian(A, B, C, rtol=1e-9)  # bisection on the whole system, no splitting
     assert hinf_norm(A, B, C, rtol=1e-9).value == pytest.approx(whole, rel=1e-7)
     assert whole == pytest.approx(max(hinf_norm_hamiltonian(*blk, rtol=1e-9) for blk in blocks), rel=1e-7)
 
 
 def test_a_tiny_coupling_keeps_two_parts_together():
-    A = np.diag([-1.0, -2.0]); A[0, 1] = 1e-14
+    A = np.diag([-1.0, -2.0])
+    A[0, 1] = 1e-14
     assert len(decoupled_parts(A, np.eye(2), np.eye(2))) == 1
     assert len(decoupled_parts(np.diag([-1.0, -2.0]), np.eye(2), np.eye(2))) == 2

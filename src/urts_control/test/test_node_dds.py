@@ -5,6 +5,7 @@ gain cache ($URTS_CACHE_DIR); this test plays the sim: it publishes a UAV
 measurement stamped t_k and waits for the command stamped t_k before the
 next one, as the sim bridge's lockstep does.
 """
+
 import os
 import re
 import signal
@@ -19,9 +20,9 @@ import yaml
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
+from support import free_domain_id  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
 
-from support import free_domain_id  # noqa: E402
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES, QUADROTOR_PRESETS  # noqa: E402
@@ -54,9 +55,13 @@ def start_controller(scenario, env, domain_id, namespace=UAV, **params):
     args = ["--ros-args", "-r", f"__ns:={namespace}", "-p", f"scenario_file:={scenario}", "-p", "use_sim_time:=true"]
     for key, value in params.items():
         args += ["-p", f"{key}:={value}"]
-    return subprocess.Popen([sys.executable, "-m", "urts_control.node", *args],
-                            env=dict(env, ROS_DOMAIN_ID=str(domain_id)), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "urts_control.node", *args],
+        env=dict(env, ROS_DOMAIN_ID=str(domain_id)),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 def stop(proc):
@@ -82,15 +87,25 @@ class FakeSim:
         self.node = rclpy.create_node("fake_sim", context=self.context)
         qos = topics.qos_profiles()
         self.measurement_pub = self.node.create_publisher(Odometry, f"{UAV}/{topics.MEASUREMENT}", qos["lockstep"])
-        self.reference_pub = self.node.create_publisher(MultiDOFJointTrajectory, f"{UAV}/{topics.REFERENCE}",
-                                                        qos["lockstep"])
+        self.reference_pub = self.node.create_publisher(
+            MultiDOFJointTrajectory, f"{UAV}/{topics.REFERENCE}", qos["lockstep"]
+        )
         self.commands, self.status, self.faults = {}, {}, {}
         self.command_sub = self.node.create_subscription(
-            ActuatorCommand, f"{UAV}/{topics.COMMAND}", self._on_command, qos["lockstep"])
-        self.node.create_subscription(ControllerStatus, f"{UAV}/{topics.CONTROLLER_STATUS}",
-                                      lambda m: self.status.__setitem__(stamp_ns(m.header.stamp), m), qos["sensor"])
-        self.node.create_subscription(FaultEstimate, f"{UAV}/{topics.FAULT_ESTIMATE}",
-                                      lambda m: self.faults.__setitem__(stamp_ns(m.header.stamp), m), qos["sensor"])
+            ActuatorCommand, f"{UAV}/{topics.COMMAND}", self._on_command, qos["lockstep"]
+        )
+        self.node.create_subscription(
+            ControllerStatus,
+            f"{UAV}/{topics.CONTROLLER_STATUS}",
+            lambda m: self.status.__setitem__(stamp_ns(m.header.stamp), m),
+            qos["sensor"],
+        )
+        self.node.create_subscription(
+            FaultEstimate,
+            f"{UAV}/{topics.FAULT_ESTIMATE}",
+            lambda m: self.faults.__setitem__(stamp_ns(m.header.stamp), m),
+            qos["sensor"],
+        )
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
@@ -104,16 +119,26 @@ class FakeSim:
         return condition()
 
     def wait_for_controller(self, timeout):
-        return self.spin_until(lambda: self.measurement_pub.get_subscription_count() > 0
-                               and self.command_sub.get_publisher_count() > 0, timeout)
+        return self.spin_until(
+            lambda: self.measurement_pub.get_subscription_count() > 0 and self.command_sub.get_publisher_count() > 0,
+            timeout,
+        )
 
     def exchange(self, k, position, velocity=(0.0, 0.0, 0.0)):
         """Publish measurement k; return (command effort by name, wall latency s) once answered."""
         t_ns = k * PERIOD_NS
         sent = time.monotonic()
         received, msg = self.send_until_answered(
-            cv.make_odometry(cv.to_time(t_ns * 1e-9), position, (0.0, 0.0, 0.0, 1.0), velocity, (0.0, 0.0, 0.0),
-                             child_frame_id="team_1/uav/base_link"), t_ns)
+            cv.make_odometry(
+                cv.to_time(t_ns * 1e-9),
+                position,
+                (0.0, 0.0, 0.0, 1.0),
+                velocity,
+                (0.0, 0.0, 0.0),
+                child_frame_id="team_1/uav/base_link",
+            ),
+            t_ns,
+        )
         return dict(zip(msg.name, msg.effort)), received - sent
 
     def send_until_answered(self, msg, t_ns):
@@ -138,8 +163,9 @@ class FakeSim:
 
 def climb_reference(t0, position):
     """Hold ``position`` from t0 on (one point at rest): the node must track it."""
-    return cv.make_uav_trajectory(cv.to_time(t0), [t0], [position], [0.0], [(0.0, 0.0, 0.0)], [0.0],
-                                  [(0.0, 0.0, 0.0)], [0.0])
+    return cv.make_uav_trajectory(
+        cv.to_time(t0), [t0], [position], [0.0], [(0.0, 0.0, 0.0)], [0.0], [(0.0, 0.0, 0.0)], [0.0]
+    )
 
 
 def test_uav_node_answers_lockstep_holds_tracks_and_restarts_from_cache(setup):
@@ -207,11 +233,15 @@ def test_uav_node_answers_lockstep_holds_tracks_and_restarts_from_cache(setup):
     assert loaded and float(loaded.group(1)) < 0.5, out
 
 
-@pytest.mark.parametrize("params, cause", [
-    ({"sensor_faults": "[integral.x]"}, "Assumption 4.1 fails"),
-    ({"rho": 0.01}, "rho = 0.01 is not achievable"),
-    ({"mode": "robust"}, "mode must be one of"),
-], ids=["unobservable", "infeasible", "bad-mode"])
+@pytest.mark.parametrize(
+    "params, cause",
+    [
+        ({"sensor_faults": "[integral.x]"}, "Assumption 4.1 fails"),
+        ({"rho": 0.01}, "rho = 0.01 is not achievable"),
+        ({"mode": "robust"}, "mode must be one of"),
+    ],
+    ids=["unobservable", "infeasible", "bad-mode"],
+)
 def test_a_spec_that_cannot_work_exits_2_naming_the_cause(setup, params, cause):
     scenario, env = setup
     proc = start_controller(scenario, env, free_domain_id(), **params)
@@ -228,9 +258,11 @@ def test_an_agent_the_scenario_lacks_exits_2(setup):
 
 
 BIPED = "/team_1/biped_2"
-SERVO_SCENARIO = dict(SCENARIO, name="controller_node_servo_test",
-                      teams=[{"agents": [{"type": "uav", "spawn": [2.0, 2.0, 0.0]},
-                                         {"type": "biped", "spawn": [4.0, 2.0, 0.0]}]}])  # control: servo by default
+SERVO_SCENARIO = dict(
+    SCENARIO,
+    name="controller_node_servo_test",
+    teams=[{"agents": [{"type": "uav", "spawn": [2.0, 2.0, 0.0]}, {"type": "biped", "spawn": [4.0, 2.0, 0.0]}]}],
+)  # control: servo by default
 
 
 class FakeBipedSim:
@@ -252,12 +284,20 @@ class FakeBipedSim:
         self.pelvis, self.zmp = None, None
         self.commands, self.status, self.faults = {}, {}, []
         self.command_sub = self.node.create_subscription(
-            ActuatorCommand, f"{BIPED}/{topics.COMMAND}",
-            lambda m: self.commands.__setitem__(stamp_ns(m.header.stamp), m), qos["lockstep"])
-        self.node.create_subscription(ControllerStatus, f"{BIPED}/{topics.CONTROLLER_STATUS}",
-                                      lambda m: self.status.__setitem__(stamp_ns(m.header.stamp), m), qos["sensor"])
-        self.node.create_subscription(FaultEstimate, f"{BIPED}/{topics.FAULT_ESTIMATE}", self.faults.append,
-                                      qos["sensor"])
+            ActuatorCommand,
+            f"{BIPED}/{topics.COMMAND}",
+            lambda m: self.commands.__setitem__(stamp_ns(m.header.stamp), m),
+            qos["lockstep"],
+        )
+        self.node.create_subscription(
+            ControllerStatus,
+            f"{BIPED}/{topics.CONTROLLER_STATUS}",
+            lambda m: self.status.__setitem__(stamp_ns(m.header.stamp), m),
+            qos["sensor"],
+        )
+        self.node.create_subscription(
+            FaultEstimate, f"{BIPED}/{topics.FAULT_ESTIMATE}", self.faults.append, qos["sensor"]
+        )
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
@@ -267,9 +307,14 @@ class FakeBipedSim:
     close = FakeSim.close
 
     def wait_for_controller(self, timeout):
-        return self.spin_until(lambda: self.measurement_pub.get_subscription_count() > 0
-                               and self.command_sub.get_publisher_count() > 0
-                               and self.reference_pub.get_subscription_count() > 0, timeout)
+        return self.spin_until(
+            lambda: (
+                self.measurement_pub.get_subscription_count() > 0
+                and self.command_sub.get_publisher_count() > 0
+                and self.reference_pub.get_subscription_count() > 0
+            ),
+            timeout,
+        )
 
     def exchange(self, k, q):
         """Publish measurement k with joint positions q; return the ActuatorCommand answering it."""
@@ -277,13 +322,21 @@ class FakeBipedSim:
         stamp = cv.to_time(t_ns * 1e-9)
         if self.pelvis is not None:
             self.publish_pelvis_and_contact(stamp)
-        return self.send_until_answered(cv.make_joint_state(stamp, BIPED_JOINT_NAMES, position=q, velocity=np.zeros(12)),
-                                        t_ns)
+        return self.send_until_answered(
+            cv.make_joint_state(stamp, BIPED_JOINT_NAMES, position=q, velocity=np.zeros(12)), t_ns
+        )
 
     def publish_pelvis_and_contact(self, stamp):
         self.odom_pub.publish(cv.make_odometry(stamp, self.pelvis[0], self.pelvis[1], np.zeros(3), np.zeros(3)))
-        self.contact_pub.publish(ContactState(header=cv.make_header(stamp), zmp=cv.make_point([*self.zmp, 0.0]),
-                                              zmp_valid=True, right_contact=True, right_normal_force=225.0))
+        self.contact_pub.publish(
+            ContactState(
+                header=cv.make_header(stamp),
+                zmp=cv.make_point([*self.zmp, 0.0]),
+                zmp_valid=True,
+                right_contact=True,
+                right_normal_force=225.0,
+            )
+        )
 
 
 def test_servo_biped_node_without_outer_loop_answers_with_the_reference_ahead_and_no_synthesis(setup, tmp_path):
@@ -313,8 +366,11 @@ def test_servo_biped_node_without_outer_loop_answers_with_the_reference_ahead_an
         rng = np.random.default_rng(3)
         q, qd, qdd = (rng.normal(scale=0.2, size=(4, 12)) for _ in range(3))
         order = list(reversed(range(12)))
-        sim.reference_pub.publish(cv.make_joint_trajectory(
-            cv.to_time(0.0), [BIPED_JOINT_NAMES[i] for i in order], times, q[:, order], qd[:, order], qdd[:, order]))
+        sim.reference_pub.publish(
+            cv.make_joint_trajectory(
+                cv.to_time(0.0), [BIPED_JOINT_NAMES[i] for i in order], times, q[:, order], qd[:, order], qdd[:, order]
+            )
+        )
         sim.spin_until(lambda: False, 0.3)  # let the reliable reference arrive before t_5
         for k in range(5, 14):
             msg = sim.exchange(k, first)
@@ -383,21 +439,30 @@ def test_servo_biped_node_stabilizes_the_reference_from_odom_and_contact_of_the_
     sim = FakeBipedSim(domain_id)
     try:
         assert sim.wait_for_controller(30), f"controller never showed up: {proc.poll()}"
-        assert sim.spin_until(lambda: sim.odom_pub.get_subscription_count() > 0
-                              and sim.contact_pub.get_subscription_count() > 0, 10)
+        assert sim.spin_until(
+            lambda: sim.odom_pub.get_subscription_count() > 0 and sim.contact_pub.get_subscription_count() > 0, 10
+        )
         sim.pelvis, sim.zmp = (pelvis, np.array([0.0, 0.0, 0.0, 1.0])), sole
         sim.exchange(0, q_stance)  # the held posture
         times = np.arange(0.0, 3.0, 0.05)
-        sim.reference_pub.publish(cv.make_joint_trajectory(cv.to_time(0.0), BIPED_JOINT_NAMES, times,
-                                                           np.tile(q_stance, (len(times), 1)),
-                                                           np.zeros((len(times), 12)), np.zeros((len(times), 12))))
+        sim.reference_pub.publish(
+            cv.make_joint_trajectory(
+                cv.to_time(0.0),
+                BIPED_JOINT_NAMES,
+                times,
+                np.tile(q_stance, (len(times), 1)),
+                np.zeros((len(times), 12)),
+                np.zeros((len(times), 12)),
+            )
+        )
         sim.spin_until(lambda: False, 0.3)
         for k in range(1, 6):
             msg = sim.exchange(k, q_stance)
         np.testing.assert_allclose(msg.positions, q_stance, atol=1e-6)
         # the joints of t_6 alone are not answered: odom and contact of t_6 are missing
-        sim.measurement_pub.publish(cv.make_joint_state(cv.to_time(0.06), BIPED_JOINT_NAMES, position=q_stance,
-                                                        velocity=np.zeros(12)))
+        sim.measurement_pub.publish(
+            cv.make_joint_state(cv.to_time(0.06), BIPED_JOINT_NAMES, position=q_stance, velocity=np.zeros(12))
+        )
         assert not sim.spin_until(lambda: 6 * PERIOD_NS in sim.commands, 0.5)
         sim.publish_pelvis_and_contact(cv.to_time(0.06))
         assert sim.spin_until(lambda: 6 * PERIOD_NS in sim.commands, 5.0)
@@ -422,8 +487,15 @@ def test_servo_biped_node_in_reference_lockstep_answers_t_k_only_once_the_refere
     scenario = tmp_path / "servo.yaml"
     scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
     domain_id = free_domain_id()
-    proc = start_controller(scenario, env, domain_id, namespace=BIPED, servo_outer_loop="false", stabilizer="false",
-                            reference_lockstep="true")
+    proc = start_controller(
+        scenario,
+        env,
+        domain_id,
+        namespace=BIPED,
+        servo_outer_loop="false",
+        stabilizer="false",
+        reference_lockstep="true",
+    )
     sim = FakeBipedSim(domain_id)
     posture = np.linspace(-0.3, 0.6, 12)
     try:
@@ -445,8 +517,9 @@ def test_servo_biped_node_in_reference_lockstep_answers_t_k_only_once_the_refere
         np.testing.assert_allclose(sim.commands[0].positions, posture + 0.2, atol=1e-9)
         for k in (1, 2):
             np.testing.assert_allclose(sim.exchange(k, posture).positions, posture + 0.2, atol=1e-9)
-        sim.measurement_pub.publish(cv.make_joint_state(cv.to_time(0.03), BIPED_JOINT_NAMES, position=posture,
-                                                        velocity=np.zeros(12)))
+        sim.measurement_pub.publish(
+            cv.make_joint_state(cv.to_time(0.03), BIPED_JOINT_NAMES, position=posture, velocity=np.zeros(12))
+        )
         assert not sim.spin_until(lambda: 3 * PERIOD_NS in sim.commands, 1.0), "answered past the reference's end"
     finally:
         sim.close()

@@ -1,4 +1,5 @@
 """Observer (28) and law (18) at the control period: exact ZOH, integral state, anti-windup, sampled loop."""
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -6,7 +7,11 @@ from scipy.linalg import expm
 
 from urts_control.core.augmented_system import agent_error_system
 from urts_control.core.observer import (
-    DiscreteObserver, ErrorIntegrator, sampled_loop_spectral_radius, windup_mask, zoh,
+    DiscreteObserver,
+    ErrorIntegrator,
+    sampled_loop_spectral_radius,
+    windup_mask,
+    zoh,
 )
 
 RNG = np.random.default_rng(7)
@@ -41,10 +46,12 @@ def test_sampled_loop_tends_to_the_continuous_loop_as_the_period_shrinks(lqr_gai
     aug = agent_error_system(1, sensor_fault_rows=(1,))
     design = lqr_gains(aug)
     p = aug.plant
-    continuous = np.concatenate([
-        np.linalg.eigvals(aug.A[p, p] + aug.B[p] @ design.K[:, p]),
-        np.linalg.eigvals(aug.A - design.L @ aug.C),
-    ])
+    continuous = np.concatenate(
+        [
+            np.linalg.eigvals(aug.A[p, p] + aug.B[p] @ design.K[:, p]),
+            np.linalg.eigvals(aug.A - design.L @ aug.C),
+        ]
+    )
     slowest = np.max(continuous.real)
     exogenous = slice(aug.f1.start, aug.n_states)
     for period in (1e-3, 1e-2):
@@ -91,6 +98,6 @@ def test_integrator_is_trapezoidal_and_freezes_per_dof():
 
 def test_windup_mask_only_stops_integration_that_deepens_saturation():
     commanded = np.array([5.0, 5.0, -5.0, 1.0])
-    realized = np.array([2.0, 2.0, -2.0, 1.0])        # the first three are clipped
-    push = np.array([1.0, -1.0, -0.5, 3.0])            # K_I,ii e_i: direction the integral moves u_fb
+    realized = np.array([2.0, 2.0, -2.0, 1.0])  # the first three are clipped
+    push = np.array([1.0, -1.0, -0.5, 3.0])  # K_I,ii e_i: direction the integral moves u_fb
     np.testing.assert_array_equal(windup_mask(commanded, realized, push), [True, False, True, False])

@@ -1,4 +1,5 @@
 """Section IV.C reference generator: f = R(phi_r, theta_r, psi_r) [0 0 F] and the command filter."""
+
 import math
 
 import numpy as np
@@ -70,7 +71,7 @@ def test_filter_outputs_are_value_and_true_derivatives_of_one_signal():
         a0, ad0, add0 = filt.output(raw)
         filt.advance(raw)
         a1, ad1 = filt.state[:, 0], filt.state[:, 1]
-        add1 = w2 * (raw - a1) - c * ad1           # end of the period, same held input
+        add1 = w2 * (raw - a1) - c * ad1  # end of the period, same held input
         jerk0, jerk1 = -w2 * ad0 - c * add0, -w2 * ad1 - c * add1
         hermite = lambda g0, g1, dg0, dg1: 0.5 * period * (g0 + g1) + period**2 / 12 * (dg0 - dg1)
         np.testing.assert_allclose(a1 - a0, hermite(ad0, ad1, add0, add1), atol=1e-6)

@@ -1,4 +1,5 @@
 """Sampled-data certification (issue 14, items 4-5): discrete H-infinity norm and the loop as it runs."""
+
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +10,11 @@ from urts_control.core.controller import ObserverPid, design_gains
 from urts_control.core.hinf import UnstableSystemError
 from urts_control.core.observer import sampled_loop, zoh
 from urts_control.core.sampled_data import (
-    certify_design, discrete_hinf_norm, discrete_hinf_norm_pencil, fault_rate_offsets, peak_gain_unit_circle,
+    certify_design,
+    discrete_hinf_norm,
+    discrete_hinf_norm_pencil,
+    fault_rate_offsets,
+    peak_gain_unit_circle,
     unit_circle_gain,
 )
 from urts_control.core.synthesis import HINF_RTOL, closed_loop, noise_matrix
@@ -40,7 +45,7 @@ def test_pencil_bisection_and_unit_circle_sweep_agree_on_a_lightly_damped_mimo_s
     poles = [0.995 * np.exp(1j * 0.3), 0.9 * np.exp(1j * 2.0), 0.97 * np.exp(1j * 0.05), 0.6 * np.exp(1j * 2.9)]
     blocks = np.zeros((n, n))
     for k, p in enumerate(poles):  # real 2 x 2 blocks with eigenvalues p, conj(p)
-        blocks[2 * k:2 * k + 2, 2 * k:2 * k + 2] = [[p.real, p.imag], [-p.imag, p.real]]
+        blocks[2 * k : 2 * k + 2, 2 * k : 2 * k + 2] = [[p.real, p.imag], [-p.imag, p.real]]
     A = basis @ blocks @ np.linalg.inv(basis)
     B, C = rng.standard_normal((n, 3)), rng.standard_normal((2, n))
     bisection = discrete_hinf_norm_pencil(A, B, C, rtol=1e-9)
@@ -55,14 +60,14 @@ def test_pencil_bisection_and_unit_circle_sweep_agree_on_a_lightly_damped_mimo_s
 def test_zoh_of_a_resonance_tends_to_the_continuous_norm():
     """Held input, sampled output: G_d(e^{j w T}) -> G(j w) as T -> 0, so the norms meet at rate O(w T)."""
     w0, zeta = 7.0, 0.1
-    A = np.array([[0.0, 1.0], [-w0 ** 2, -2 * zeta * w0]])
+    A = np.array([[0.0, 1.0], [-(w0**2), -2 * zeta * w0]])
     B, C = np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]])
-    exact = 1 / (2 * zeta * np.sqrt(1 - zeta ** 2) * w0 ** 2)
+    exact = 1 / (2 * zeta * np.sqrt(1 - zeta**2) * w0**2)
     for period in (1e-2, 1e-3):
         phi, gamma = zoh(A, B, period)
         norm = discrete_hinf_norm(phi, gamma, C, period, rtol=1e-9)
         assert norm.value == pytest.approx(exact, rel=w0 * period)
-        assert norm.peak_frequency == pytest.approx(w0 * np.sqrt(1 - 2 * zeta ** 2), rel=w0 * period)
+        assert norm.peak_frequency == pytest.approx(w0 * np.sqrt(1 - 2 * zeta**2), rel=w0 * period)
 
 
 def test_a_pole_on_the_unit_circle_is_refused():
@@ -81,8 +86,9 @@ def _run_with_the_runtime_observer(aug, design, steps, noise_row=None, held_dist
     plant = np.zeros((5, 5))
     plant[:3, :3], plant[:3, 3:4], plant[3, 4] = aug.A[aug.plant, aug.plant], aug.B[aug.plant], 1.0
     plant_step, plant_input = zoh(plant, np.vstack([aug.B[aug.plant], np.zeros((2, 1))]), PERIOD)
-    _, _, C_z = closed_loop(aug, design.K, design.L, np.eye(3 * n), np.eye(aug.n_states), np.eye(n),
-                            noise_matrix(aug.n_outputs, NOISE))
+    _, _, C_z = closed_loop(
+        aug, design.K, design.L, np.eye(3 * n), np.eye(aug.n_states), np.eye(n), noise_matrix(aug.n_outputs, NOISE)
+    )
     pid = ObserverPid(design, PERIOD, anti_windup=False)
     state = np.array([0.0, 0.0, 0.0, 0.0, fault_rate])
     outputs = []
@@ -104,8 +110,11 @@ def _run_with_the_runtime_observer(aug, design, steps, noise_row=None, held_dist
 
 def _steady_response(transition, inputs, C_z, column, theta, steps, advance):
     """z_k of s_{k+1} = transition s_k + inputs w_k for w_k = sin(theta (k + advance)) on ``column``, steady state."""
-    response = C_z @ np.linalg.solve(np.exp(1j * theta) * np.eye(transition.shape[0]) - transition,
-                                     inputs[:, column]) * np.exp(1j * theta * advance)
+    response = (
+        C_z
+        @ np.linalg.solve(np.exp(1j * theta) * np.eye(transition.shape[0]) - transition, inputs[:, column])
+        * np.exp(1j * theta * advance)
+    )
     k = np.arange(steps)
     return np.imag(response[None, :] * np.exp(1j * theta * k)[:, None])
 
@@ -117,13 +126,15 @@ def test_the_certified_loop_is_the_loop_that_runs_noise_channels(lqr_gains, row)
     design = lqr_gains(aug)
     steps = 3000
     outputs, theta, C_z = _run_with_the_runtime_observer(aug, design, steps, noise_row=row)
-    transition, inputs = sampled_loop(aug.A, aug.B, aug.C, design.K, design.L, PERIOD, aug.E,
-                                      noise_matrix(aug.n_outputs, NOISE))
+    transition, inputs = sampled_loop(
+        aug.A, aug.B, aug.C, design.K, design.L, PERIOD, aug.E, noise_matrix(aug.n_outputs, NOISE)
+    )
     kept = np.setdiff1d(np.arange(transition.shape[0]), np.arange(aug.f1.start, aug.n_states))
     assert np.max(np.abs(np.linalg.eigvals(transition[np.ix_(kept, kept)]))) ** steps < 1e-9
     # eta_{k+1} is the loop's input w_k: the sample noise one period ahead
-    expected = _steady_response(transition[np.ix_(kept, kept)], inputs[kept], C_z, aug.n_disturbances + row,
-                                theta, steps, advance=1)
+    expected = _steady_response(
+        transition[np.ix_(kept, kept)], inputs[kept], C_z, aug.n_disturbances + row, theta, steps, advance=1
+    )
     tail = slice(steps - 200, steps)
     np.testing.assert_allclose(outputs[tail], expected[tail], atol=1e-9 * np.max(np.abs(expected)), rtol=0)
 
@@ -134,8 +145,9 @@ def test_the_certified_loop_is_the_loop_that_runs_disturbance_channel(lqr_gains)
     design = lqr_gains(aug)
     steps = 3000
     outputs, theta, C_z = _run_with_the_runtime_observer(aug, design, steps, held_disturbance=True)
-    transition, inputs = sampled_loop(aug.A, aug.B, aug.C, design.K, design.L, PERIOD, aug.E,
-                                      noise_matrix(aug.n_outputs, NOISE))
+    transition, inputs = sampled_loop(
+        aug.A, aug.B, aug.C, design.K, design.L, PERIOD, aug.E, noise_matrix(aug.n_outputs, NOISE)
+    )
     assert np.max(np.abs(np.linalg.eigvals(transition))) ** steps < 1e-7
     expected = _steady_response(transition, inputs, C_z, 0, theta, steps, advance=0)
     tail = slice(steps - 200, steps)
@@ -147,12 +159,13 @@ def test_a_constant_fault_drops_out_at_every_sample_and_a_ramp_leaves_an_offset_
     aug = agent_error_system(1, sensor_fault_rows=(1,))
     design = lqr_gains(aug)
     fault = np.arange(aug.f1.start, aug.n_states)
-    transition, _ = sampled_loop(aug.A, aug.B, aug.C, design.K, design.L, PERIOD, np.zeros((aug.n_states, 0)),
-                                 np.zeros((aug.n_outputs, 0)))
+    transition, _ = sampled_loop(
+        aug.A, aug.B, aug.C, design.K, design.L, PERIOD, np.zeros((aug.n_states, 0)), np.zeros((aug.n_outputs, 0))
+    )
     rest = np.setdiff1d(np.arange(transition.shape[0]), fault)
     for rows in (aug.f1, aug.f2):
         constant = np.zeros(fault.size)
-        constant[rows.start - fault[0]:rows.stop - fault[0]] = 1.0
+        constant[rows.start - fault[0] : rows.stop - fault[0]] = 1.0
         assert np.max(np.abs(transition[np.ix_(rest, fault)] @ constant)) < 1e-12
 
     outputs, _, C_z = _run_with_the_runtime_observer(aug, design, 3000, fault_rate=1.0)
@@ -212,4 +225,3 @@ def test_channel_norms_bound_the_total_both_ways(shipped, name):
     for norms in (certificate.continuous, certificate.sampled):
         assert max(norms.disturbance, norms.noise) <= norms.total * slack
         assert norms.total <= np.hypot(norms.disturbance, norms.noise) * slack
-

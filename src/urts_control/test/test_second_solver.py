@@ -6,6 +6,7 @@ The checks are recomputed here from K and L alone (closed loop, eigenvalues, the
 on top of the verification inside the synthesis (which raises on failure), and compare rho and norms, not the
 gain matrices: two solvers land on different points of the same optimal face.
 """
+
 from dataclasses import replace
 
 import numpy as np
@@ -30,8 +31,12 @@ def servo_spec(solver: str, mode: str = "ftc"):
 def weights(spec):
     """(Q1, Q2, R, D) of the full system as design_gains builds them from the spec."""
     aug = spec.error_system()
-    return (np.diag(spec.q1), spec.q2 * np.eye(aug.n_states), np.diag(spec.r),
-            noise_matrix(aug.n_outputs, spec.measurement_noise))
+    return (
+        np.diag(spec.q1),
+        spec.q2 * np.eye(aug.n_states),
+        np.diag(spec.r),
+        noise_matrix(aug.n_outputs, spec.measurement_noise),
+    )
 
 
 def independent_figures(spec, design):
@@ -44,8 +49,11 @@ def independent_figures(spec, design):
 @pytest.fixture(scope="module")
 def designs(tmp_path_factory):
     cache = tmp_path_factory.mktemp("gains")
-    return {(solver, mode): design_gains(servo_spec(solver, mode), cache_dir=cache)
-            for solver in SOLVERS for mode in ("ftc", "baseline")}
+    return {
+        (solver, mode): design_gains(servo_spec(solver, mode), cache_dir=cache)
+        for solver in SOLVERS
+        for mode in ("ftc", "baseline")
+    }
 
 
 def test_the_second_solver_is_installed():
@@ -60,8 +68,10 @@ def test_the_biped_servo_design_by_the_second_solver_verifies(designs, mode):
     spec, design = servo_spec(SECOND_SOLVER, mode), designs[(SECOND_SOLVER, mode)]
     assert design.solver == SECOND_SOLVER
     abscissa, norm = independent_figures(spec, design)
-    print(f"{mode} by {design.solver}: rho {design.rho:.6g}, norm {norm:.6g}, spectral abscissa {abscissa:.4g}, "
-          f"{design.synthesis_time_s:.2f} s")
+    print(
+        f"{mode} by {design.solver}: rho {design.rho:.6g}, norm {norm:.6g}, spectral abscissa {abscissa:.4g}, "
+        f"{design.synthesis_time_s:.2f} s"
+    )
     assert abscissa < 0
     assert norm <= design.rho * (1 + HINF_RTOL)
     assert norm == pytest.approx(design.hinf_norm, rel=1e-3)
@@ -74,10 +84,17 @@ def test_the_second_solvers_certificate_holds_with_the_margin():
     aug, n = spec.error_system(), spec.n_dof
     q1 = np.asarray(spec.q1)
     result = synthesize_decomposed(
-        aug, Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)], Q2_per_dof=[spec.q2] * n,
-        R_per_dof=[np.array([[r]]) for r in spec.r], solver=SECOND_SOLVER, measurement_noise=spec.measurement_noise)
-    print(f"SDPA: rho {result.rho:.6g}, norm {result.hinf_norm:.6g}, residual {result.lmi_residual:.4g}, "
-          f"solve {result.solve_time_s:.3f} s")
+        aug,
+        Q1_per_dof=[np.diag(q1[[i, n + i, 2 * n + i]]) for i in range(n)],
+        Q2_per_dof=[spec.q2] * n,
+        R_per_dof=[np.array([[r]]) for r in spec.r],
+        solver=SECOND_SOLVER,
+        measurement_noise=spec.measurement_noise,
+    )
+    print(
+        f"SDPA: rho {result.rho:.6g}, norm {result.hinf_norm:.6g}, residual {result.lmi_residual:.4g}, "
+        f"solve {result.solve_time_s:.3f} s"
+    )
     assert result.solver == SECOND_SOLVER and result.status == "verified"
     assert result.lmi_residual <= -0.5 * MARGIN
     assert min(np.linalg.eigvalsh(result.P1).min(), np.linalg.eigvalsh(result.P2).min()) > 0
@@ -87,8 +104,10 @@ def test_the_second_solvers_certificate_holds_with_the_margin():
 def test_the_two_solvers_designs_perform_alike(designs, mode):
     """rho and the independently computed norms agree within 1 %; the loops' slowest poles within 1 %."""
     spec = servo_spec("CLARABEL", mode)
-    figures = {solver: (designs[(solver, mode)].rho,) + independent_figures(spec, designs[(solver, mode)])
-               for solver in SOLVERS}
+    figures = {
+        solver: (designs[(solver, mode)].rho,) + independent_figures(spec, designs[(solver, mode)])
+        for solver in SOLVERS
+    }
     for solver, (rho, abscissa, norm) in figures.items():
         print(f"{mode} {solver}: rho {rho:.6g}, norm {norm:.6g}, spectral abscissa {abscissa:.4g}")
     (rho_a, abscissa_a, norm_a), (rho_b, abscissa_b, norm_b) = figures.values()

@@ -1,4 +1,5 @@
 """The FTC as the outer loop of position servos (core.servo_outer_loop), without ROS."""
+
 import numpy as np
 import pytest
 
@@ -10,8 +11,9 @@ SERVO_ROWS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))  # y = [int e; e]
 
 @pytest.fixture(scope="module")
 def design(tmp_path_factory):
-    spec = DesignSpec(n_dof=2, C0=SERVO_ROWS, q1=(10.0, 10.0, 100.0, 100.0, 1.0, 1.0), r=(0.1, 0.1),
-                      method="decomposed")
+    spec = DesignSpec(
+        n_dof=2, C0=SERVO_ROWS, q1=(10.0, 10.0, 100.0, 100.0, 1.0, 1.0), r=(0.1, 0.1), method="decomposed"
+    )
     return design_gains(spec, cache_dir=tmp_path_factory.mktemp("gains"))
 
 
@@ -43,10 +45,12 @@ def test_a_sagging_servo_is_corrected_and_the_sag_shows_as_an_actuator_fault(des
         faults.append(out.actuator_fault)
     errors = np.array(errors)
     late = np.max(np.abs(errors[900:]), axis=0)
-    print(f"max |e| of the sagging joint 1-2 s {np.max(np.abs(errors[100:200, 1])):.4f}, 9-10 s {late[1]:.6f} rad; "
-          f"tracking joint 9-10 s {late[0]:.4f} rad")
-    assert late[1] < 2e-4                               # 9-10 s: the sag is taken up (the node's slow weights)
-    assert late[0] < 3e-3                               # the sine is tracked through the servo's lag
-    assert np.max(np.abs(errors[100:110, 1])) > 0.005   # it did show when it appeared
-    assert np.abs(loop.correction[1] - 0.03) < 3e-3       # by raising the target by the sag
+    print(
+        f"max |e| of the sagging joint 1-2 s {np.max(np.abs(errors[100:200, 1])):.4f}, 9-10 s {late[1]:.6f} rad; "
+        f"tracking joint 9-10 s {late[0]:.4f} rad"
+    )
+    assert late[1] < 2e-4  # 9-10 s: the sag is taken up (the node's slow weights)
+    assert late[0] < 3e-3  # the sine is tracked through the servo's lag
+    assert np.max(np.abs(errors[100:110, 1])) > 0.005  # it did show when it appeared
+    assert np.abs(loop.correction[1] - 0.03) < 3e-3  # by raising the target by the sag
     assert np.all(np.isfinite(faults))

@@ -1,4 +1,5 @@
 """Standalone tracking simulator: a short UAV helix run, FTC vs baseline under the same faults, and the CLI."""
+
 import json
 from pathlib import Path
 
@@ -30,8 +31,20 @@ def short_runs(private_gain_cache):
 
 def test_ftc_settles_within_two_seconds_and_estimates_the_faults(short_runs):
     spec, m = short_runs["ftc"]
-    print(json.dumps({k: m[k] for k in ("tracking_rms_steady", "settling_time_s", "actuator_fault_estimation_rms_steady",
-                                         "sensor_fault_estimation_rms_steady")}, indent=1))
+    print(
+        json.dumps(
+            {
+                k: m[k]
+                for k in (
+                    "tracking_rms_steady",
+                    "settling_time_s",
+                    "actuator_fault_estimation_rms_steady",
+                    "sensor_fault_estimation_rms_steady",
+                )
+            },
+            indent=1,
+        )
+    )
     assert m["settling_time_s"] <= 2.0
     assert m["verified_hinf_norm"] <= m["rho"] * (1 + 1e-4)
     # the estimates follow: error RMS well below the fault's own RMS
@@ -49,8 +62,11 @@ def test_ftc_tracking_rms_is_several_times_smaller_than_the_baseline(short_runs)
     the full 12 s spec (8.9x, docs/BENCHMARKS.md), which is too long for a unit test."""
     ftc, baseline = short_runs["ftc"][1], short_runs["baseline"][1]
     ratio = baseline["tracking_rms_steady"] / ftc["tracking_rms_steady"]
-    print(f"steady tracking RMS: ftc {ftc['tracking_rms_steady']:.4f} m, baseline {baseline['tracking_rms_steady']:.4f} m, "
-          f"ratio {ratio:.2f}")
+    print(
+        f"steady tracking RMS: ftc {ftc['tracking_rms_steady']:.4f} m, baseline "
+        f"{baseline['tracking_rms_steady']:.4f} m, "
+        f"ratio {ratio:.2f}"
+    )
     assert ratio >= 3.0
 
 
@@ -71,8 +87,10 @@ def biped_runs(private_gain_cache):
 def test_biped_ftc_settles_estimates_the_faults_and_beats_the_baseline_fivefold(biped_runs):
     ftc, baseline = biped_runs["ftc"], biped_runs["baseline"]
     ratio = baseline["tracking_rms_steady"] / ftc["tracking_rms_steady"]
-    print(f"biped steady joint RMS: ftc {ftc['tracking_rms_steady']:.4f} rad, baseline "
-          f"{baseline['tracking_rms_steady']:.4f} rad, ratio {ratio:.1f}; settling {ftc['settling_time_s']} s")
+    print(
+        f"biped steady joint RMS: ftc {ftc['tracking_rms_steady']:.4f} rad, baseline "
+        f"{baseline['tracking_rms_steady']:.4f} rad, ratio {ratio:.1f}; settling {ftc['settling_time_s']} s"
+    )
     assert ftc["settling_time_s"] <= 2.0
     assert baseline["settling_time_s"] > 2.0
     assert ratio >= 5.0
@@ -102,8 +120,15 @@ def test_cli_writes_metrics_and_plots(tmp_path, monkeypatch):
     spec_path.write_text(yaml.safe_dump(raw))
     assert main([str(spec_path), "--out", str(tmp_path / "out")]) == 0
     written = json.loads((tmp_path / "out" / "metrics.json").read_text())
-    for key in ("per_dof", "settling_time_s", "sensor_fault_estimation_rms_steady", "control_effort_rms", "rho",
-                "verified_hinf_norm", "synthesis_time_s"):
+    for key in (
+        "per_dof",
+        "settling_time_s",
+        "sensor_fault_estimation_rms_steady",
+        "control_effort_rms",
+        "rho",
+        "verified_hinf_norm",
+        "synthesis_time_s",
+    ):
         assert key in written
     assert sorted(Path(p).name for p in written["plots"]) == ["faults.png", "inputs.png", "tracking.png"]
     assert all((tmp_path / "out" / name).stat().st_size > 1000 for name in ("faults.png", "inputs.png", "tracking.png"))

@@ -1,12 +1,18 @@
 """Finite-difference smoothing model, eqs. (12)-(15): coefficients, exactness on polynomials, O(h^(p-1)) error."""
+
 from math import factorial
 
 import numpy as np
 import pytest
 
 from urts_control.core.smoothing_model import (
-    fault_disturbance, fault_model, finite_difference_coefficients, residual_direction, sample_window,
-    taylor_fault_model, taylor_transform,
+    fault_disturbance,
+    fault_model,
+    finite_difference_coefficients,
+    residual_direction,
+    sample_window,
+    taylor_fault_model,
+    taylor_transform,
 )
 
 
@@ -87,8 +93,12 @@ def test_approximation_error_shrinks_as_h_to_the_p_minus_1(p):
     errors = []
     for h in grids:
         A_f, _ = fault_model(1, p, h)
-        errors.append(max(np.max(np.abs(A_f @ sample_window(f, t, p, h) - sample_window(fd, t, p, h)))
-                          for t in np.linspace(0.3, 2.0, 7)))
+        errors.append(
+            max(
+                np.max(np.abs(A_f @ sample_window(f, t, p, h) - sample_window(fd, t, p, h)))
+                for t in np.linspace(0.3, 2.0, 7)
+            )
+        )
     order = np.polyfit(np.log(grids), np.log(errors), 1)[0]
     print(f"p = {p}: errors {['%.3g' % e for e in errors]}, measured order {order:.3f} (theory {p - 1})")
     assert abs(order - (p - 1)) < 0.15
@@ -98,7 +108,7 @@ def test_model_is_nilpotent_so_constant_faults_are_equilibria():
     for p in (2, 3, 5):
         A_f, _ = fault_model(2, p, 0.01)
         scale = np.linalg.norm(A_f)
-        assert np.linalg.norm(np.linalg.matrix_power(A_f, p)) < 1e-9 * scale ** p
+        assert np.linalg.norm(np.linalg.matrix_power(A_f, p)) < 1e-9 * scale**p
         np.testing.assert_allclose(A_f @ np.ones(2 * p), 0.0, atol=1e-9)  # a constant window does not move
 
 

@@ -1,11 +1,17 @@
 """H-infinity synthesis (corrected Theorem 1): named solver, stability, LMI residual, independent norm <= rho."""
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from urts_control.core.augmented_system import agent_error_system
 from urts_control.core.synthesis import (
-    MARGIN, InfeasibleSynthesisError, closed_loop, full_closed_loop, noise_matrix, synthesize,
+    MARGIN,
+    InfeasibleSynthesisError,
+    closed_loop,
+    full_closed_loop,
+    noise_matrix,
+    synthesize,
 )
 
 Q1 = np.diag([1.0, 10.0, 1.0])
@@ -26,7 +32,9 @@ def ftc_result(ftc_system):
 def _dense_sweep_peak(A, B, C, points=1500):
     """sigma_max of C (jw - A)^-1 B on a log grid spanning the poles: a lower bound on the norm."""
     magnitudes = np.abs(np.linalg.eigvals(A))
-    omegas = np.concatenate([[0.0], np.logspace(np.log10(magnitudes.min()) - 2, np.log10(magnitudes.max()) + 2, points)])
+    omegas = np.concatenate(
+        [[0.0], np.logspace(np.log10(magnitudes.min()) - 2, np.log10(magnitudes.max()) + 2, points)]
+    )
     pencils = 1j * omegas[:, None, None] * np.eye(A.shape[0]) - A
     responses = C @ np.linalg.solve(pencils, np.broadcast_to(B, (len(omegas),) + B.shape))
     return float(np.max(np.linalg.svd(responses, compute_uv=False)[:, 0]))
@@ -35,8 +43,10 @@ def _dense_sweep_peak(A, B, C, points=1500):
 def test_synthesis_names_its_solver_and_is_verified(ftc_result):
     r = ftc_result
     assert r.solver == "CLARABEL" and r.status == "verified"
-    print(f"rho {r.rho:.6g}, Hamiltonian norm {r.hinf_norm:.6g}, sweep {r.hinf_sweep_peak:.6g}, "
-          f"residual {r.lmi_residual:.3g}, solve {r.solve_time_s:.3f} s")
+    print(
+        f"rho {r.rho:.6g}, Hamiltonian norm {r.hinf_norm:.6g}, sweep {r.hinf_sweep_peak:.6g}, "
+        f"residual {r.lmi_residual:.3g}, solve {r.solve_time_s:.3f} s"
+    )
     assert r.K.shape == (1, 9) and r.L.shape == (9, 3)
 
 
@@ -74,18 +84,20 @@ def test_constant_faults_are_cancelled_and_estimated(ftc_system, ftc_result):
     """Linear closed loop (16)-(18) with a constant actuator fault and a constant sensor bias: e -> 0, F_hat -> F."""
     aug, r = ftc_system, ftc_result
     x0 = np.zeros(aug.n_states)
-    x0[1] = 0.2                          # initial error
-    x0[aug.f1] = 0.5                     # constant actuator fault window
-    x0[aug.f2] = -0.1                    # constant sensor bias window
+    x0[1] = 0.2  # initial error
+    x0[aug.f1] = 0.5  # constant actuator fault window
+    x0[aug.f2] = -0.1  # constant sensor bias window
 
     def rhs(_, s):
-        x, xhat = s[:aug.n_states], s[aug.n_states:]
+        x, xhat = s[: aug.n_states], s[aug.n_states :]
         u = r.K @ xhat
         return np.concatenate((aug.A @ x + aug.B @ u, aug.A @ xhat + aug.B @ u + r.L @ (aug.C @ x - aug.C @ xhat)))
 
     slowest = -np.max(ftc_result.closed_loop_eigs.real)
-    sol = solve_ivp(rhs, (0.0, 25.0 / slowest), np.concatenate((x0, np.zeros(aug.n_states))), method="LSODA", rtol=1e-9, atol=1e-11)
-    x, xhat = sol.y[:aug.n_states, -1], sol.y[aug.n_states:, -1]
+    sol = solve_ivp(
+        rhs, (0.0, 25.0 / slowest), np.concatenate((x0, np.zeros(aug.n_states))), method="LSODA", rtol=1e-9, atol=1e-11
+    )
+    x, xhat = sol.y[: aug.n_states, -1], sol.y[aug.n_states :, -1]
     np.testing.assert_allclose(x[aug.plant], 0.0, atol=1e-5)
     np.testing.assert_allclose(xhat[aug.f1], 0.5, atol=1e-5)
     np.testing.assert_allclose(xhat[aug.f2], -0.1, atol=1e-5)
@@ -119,8 +131,14 @@ def test_observer_decay_rate_moves_every_observer_pole_left_of_minus_beta(ftc_sy
     slowest_free = np.max(np.linalg.eigvals(ftc_system.A - ftc_result.L @ ftc_system.C).real)
     beta = 10.0
     assert slowest_free > -beta  # without the bound the H-infinity objective leaves a slow fault-estimate pole
-    r = synthesize(ftc_system, Q1=np.diag([10.0, 100.0, 1.0]), R=np.array([[1e-3]]), measurement_noise=2e-3,
-                   observer_pole_radius=1000.0, observer_decay_rate=beta)
+    r = synthesize(
+        ftc_system,
+        Q1=np.diag([10.0, 100.0, 1.0]),
+        R=np.array([[1e-3]]),
+        measurement_noise=2e-3,
+        observer_pole_radius=1000.0,
+        observer_decay_rate=beta,
+    )
     assert r.status == "verified" and r.observer_decay_rate == beta
     assert np.max(np.linalg.eigvals(ftc_system.A - r.L @ ftc_system.C).real) <= -beta * (1 - 1e-6)
     assert r.hinf_norm <= r.rho * (1 + 1e-4)

@@ -1,4 +1,5 @@
 """The int x row built from the measured velocity, as the node builds it, in the simulator (issue 14, item 1)."""
+
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -20,7 +21,7 @@ from urts_control.simulate import SimulationSpec, SpecError, main, parse_spec, s
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"
 PERIOD = 0.01
-VELOCITY_BIAS = 0.2   # m/s on the measured x velocity, from BIAS_START
+VELOCITY_BIAS = 0.2  # m/s on the measured x velocity, from BIAS_START
 BIAS_START = 0.5
 
 
@@ -30,8 +31,9 @@ def biased_run(private_gain_cache):
     raw = yaml.safe_load((SPECS / "uav_helix.yaml").read_text())
     raw["duration"] = 1.5
     raw["integral_measurement"] = "velocity"
-    raw["sensor_faults"].append({"signal": "velocity", "dof": "x",
-                                 "profile": {"kind": "bias", "value": VELOCITY_BIAS, "start": BIAS_START}})
+    raw["sensor_faults"].append(
+        {"signal": "velocity", "dof": "x", "profile": {"kind": "bias", "value": VELOCITY_BIAS, "start": BIAS_START}}
+    )
     return simulate(parse_spec(raw, "uav_helix.yaml (velocity bias)"))
 
 
@@ -48,7 +50,8 @@ def test_the_simulator_hands_the_controller_the_nodes_velocity_integral(biased_r
         orientation = quaternion_from_euler(*pose[3:])
         angular_velocity = rotation_from_quaternion(orientation) @ UavModel.body_rates(pose[3:], rates[3:])
         stamp, measured_pose, measured_rates = uav_state_from_odometry(
-            make_odometry(to_time(t), pose[:3], orientation, rates[:3], angular_velocity))
+            make_odometry(to_time(t), pose[:3], orientation, rates[:3], angular_velocity)
+        )
         from_node.append(ControllerNode._measured_integral(node, stamp, measured_pose, measured_rates).copy())
     np.testing.assert_allclose(biased_run["int_x_measured"], from_node, rtol=0, atol=1e-9)
 
@@ -94,12 +97,13 @@ def test_the_velocity_integral_loop_is_the_loop_that_runs(lqr_gains, noise_row):
     design = lqr_gains(aug)
     steps = 400
     runtime, noise, theta = _runtime_with_velocity_integral(aug, design, steps, noise_row)
-    transition, inputs = velocity_integral_loop(aug, design.K, design.L, PERIOD, aug.E,
-                                                noise_matrix(aug.n_outputs, noise))
+    transition, inputs = velocity_integral_loop(
+        aug, design.K, design.L, PERIOD, aug.E, noise_matrix(aug.n_outputs, noise)
+    )
     eta_column = aug.n_disturbances + noise_row - 1  # the integral row (0) has no noise column
     s, recursion = np.zeros(transition.shape[0]), []
     for k in range(steps):
-        recursion.append(s[:2 * aug.n_states])
+        recursion.append(s[: 2 * aug.n_states])
         s = transition @ s + inputs[:, eta_column] * np.sin(theta * (k + 1))  # eta of the next sample
     np.testing.assert_allclose(runtime, recursion, rtol=0, atol=1e-9 * np.max(np.abs(runtime)))
 
@@ -119,10 +123,10 @@ def test_the_velocity_integral_leaves_one_mode_on_the_unit_circle_per_dof(lqr_ga
     assert np.sum(np.abs(np.abs(np.linalg.eigvals(loop)) - 1.0) < 1e-9) == n_dof
     c = 0.1 * np.arange(1, n_dof + 1)
     s = np.zeros(kept.size)
-    s[-2 * n_dof:-n_dof] = c  # p = x_v - r off by c, everything else at rest
+    s[-2 * n_dof : -n_dof] = c  # p = x_v - r off by c, everything else at rest
     for _ in range(3000):
         s = loop @ s
-    np.testing.assert_allclose(s[n_dof:2 * n_dof], -c, rtol=1e-3)  # the true error e
+    np.testing.assert_allclose(s[n_dof : 2 * n_dof], -c, rtol=1e-3)  # the true error e
 
 
 def test_integral_measurement_defaults_to_the_deployed_one_and_refuses_an_unknown_one(tmp_path, capsys):
@@ -130,8 +134,11 @@ def test_integral_measurement_defaults_to_the_deployed_one_and_refuses_an_unknow
     del raw["integral_measurement"]
     assert parse_spec(raw, "u.yaml").integral_measurement == SimulationSpec.integral_measurement == "velocity"
     raw["integral_measurement"] = "computed"
-    with pytest.raises(SpecError, match=r"^u.yaml: integral_measurement: must be one of velocity, position, sensor, "
-                                        r"got 'computed'$"):
+    with pytest.raises(
+        SpecError,
+        match=r"^u.yaml: integral_measurement: must be one of velocity, position, sensor, "
+        r"got 'computed'$",
+    ):
         parse_spec(raw, "u.yaml")
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(raw))

@@ -7,6 +7,7 @@
 * two feet held, a motion consistent with both contacts: the torques reproduce it and the
   contact force is split by the shares.
 """
+
 import numpy as np
 import pybullet as pb
 import pytest
@@ -33,7 +34,11 @@ def _state(seed):
 def _euler_rates_to_angular_velocity(angles, rates):
     yaw, pitch, _ = angles
     cy, sy, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
-    return rates[0] * np.array([0, 0, 1.0]) + rates[1] * np.array([-sy, cy, 0]) + rates[2] * np.array([cy * cp, sy * cp, -sp])
+    return (
+        rates[0] * np.array([0, 0, 1.0])
+        + rates[1] * np.array([-sy, cy, 0])
+        + rates[2] * np.array([cy * cp, sy * cp, -sp])
+    )
 
 
 def test_free_floating_model_matches_pybullet_forward_dynamics(model):
@@ -43,19 +48,32 @@ def test_free_floating_model_matches_pybullet_forward_dynamics(model):
         dt = 1e-5
         pb.setGravity(0, 0, -9.81, physicsClientId=client)
         pb.setPhysicsEngineParameter(fixedTimeStep=dt, physicsClientId=client)
-        body = pb.loadURDF(biped_urdf_file(BipedParams()), [0, 0, 1.0], pb.getQuaternionFromEuler([0.05, -0.03, 0.3]),
-                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        body = pb.loadURDF(
+            biped_urdf_file(BipedParams()),
+            [0, 0, 1.0],
+            pb.getQuaternionFromEuler([0.05, -0.03, 0.3]),
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
+        )
         _, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
         model.set_base_orientation(orn)
         model.set_support(0.5, 0.5, contact={"left": False, "right": False})
         base = model.base_rate(q, qd)  # zero-momentum base rates
-        pb.resetBaseVelocity(body, base[:3].tolist(), _euler_rates_to_angular_velocity(model.base_angles, base[3:]).tolist(),
-                             physicsClientId=client)
+        pb.resetBaseVelocity(
+            body,
+            base[:3].tolist(),
+            _euler_rates_to_angular_velocity(model.base_angles, base[3:]).tolist(),
+            physicsClientId=client,
+        )
         for j in range(12):
             pb.resetJointState(body, j, q[j], qd[j], physicsClientId=client)
-        pb.setJointMotorControlArray(body, list(range(12)), pb.VELOCITY_CONTROL, forces=[0.0] * 12, physicsClientId=client)
+        pb.setJointMotorControlArray(
+            body, list(range(12)), pb.VELOCITY_CONTROL, forces=[0.0] * 12, physicsClientId=client
+        )
         tau = model.mass_matrix(q) @ a + model.bias_forces(q, qd)
-        pb.setJointMotorControlArray(body, list(range(12)), pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+        pb.setJointMotorControlArray(
+            body, list(range(12)), pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client
+        )
         pb.stepSimulation(physicsClientId=client)
         qd_next = np.array([s[1] for s in pb.getJointStates(body, list(range(12)), physicsClientId=client)])
     finally:
@@ -100,7 +118,7 @@ def test_double_support_torques_reproduce_a_consistent_motion_and_tend_to_single
     sides = ["left", "right"]
     jc = np.vstack([model._jacobian(s, q_full) for s in sides])
     rng = np.random.default_rng(4)
-    null = np.linalg.svd(jc)[2][jc.shape[0]:].T  # 18 x 6: motions with both feet still
+    null = np.linalg.svd(jc)[2][jc.shape[0] :].T  # 18 x 6: motions with both feet still
     v = null @ rng.standard_normal(6) * 0.5
     qd = v[N_BASE:]
     step = 1e-6

@@ -4,6 +4,7 @@
   x' = [X'; Theta'] (Euler rates from the body rates, eq. (3));
 * urts_interfaces FaultEstimate and ControllerStatus from arrays.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -26,18 +27,37 @@ def make_fault_estimate(stamp, actuator_channels, actuator, sensor_channels, sen
     from urts_interfaces.msg import FaultEstimate
 
     return FaultEstimate(
-        header=make_header(stamp, ""), actuator_channels=list(actuator_channels),
-        actuator=[float(v) for v in actuator], sensor_channels=list(sensor_channels), sensor=[float(v) for v in sensor],
+        header=make_header(stamp, ""),
+        actuator_channels=list(actuator_channels),
+        actuator=[float(v) for v in actuator],
+        sensor_channels=list(sensor_channels),
+        sensor=[float(v) for v in sensor],
     )
 
 
-def make_controller_status(stamp, mode: str, rho: float, hinf_norm: float, residual: float, tracking_error: float,
-                           saturated, missed_steps: int, step_time_ms: float):
+def make_controller_status(
+    stamp,
+    mode: str,
+    rho: float,
+    hinf_norm: float,
+    residual: float,
+    tracking_error: float,
+    saturated,
+    missed_steps: int,
+    step_time_ms: float,
+):
     from urts_interfaces.msg import ControllerStatus
 
     saturated = np.asarray(saturated, dtype=bool)
     return ControllerStatus(
-        header=make_header(stamp, ""), mode=mode, attenuation_level=float(rho), verified_hinf_norm=float(hinf_norm),
-        observer_residual=float(residual), tracking_error=float(tracking_error), saturated=bool(saturated.any()),
-        saturated_channels=int(saturated.sum()), missed_steps=int(missed_steps), step_time_ms=float(step_time_ms),
+        header=make_header(stamp, ""),
+        mode=mode,
+        attenuation_level=float(rho),
+        verified_hinf_norm=float(hinf_norm),
+        observer_residual=float(residual),
+        tracking_error=float(tracking_error),
+        saturated=bool(saturated.any()),
+        saturated_channels=int(saturated.sum()),
+        missed_steps=int(missed_steps),
+        step_time_ms=float(step_time_ms),
     )

@@ -38,6 +38,7 @@ the H-infinity FTC running as the servos' outer loop (core.servo_outer_loop:
 eq. (21) with M = I, H = 0, y = [int e; e]; status mode ``mode``, fault
 estimates in rad/s^2). Before any reference, the first measured posture. The UAV always runs the H-infinity controller.
 """
+
 from __future__ import annotations
 
 import sys
@@ -49,23 +50,29 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
-from urts_interfaces.msg import ActuatorCommand, ContactState, ControllerStatus, FaultEstimate
 
 from urts_common import conversions as cv
 from urts_common import topics
-from urts_common.node_main import run_node
 from urts_common.frames import euler_from_quaternion, nearest_branch
+from urts_common.node_main import run_node
 from urts_common.robots import BIPED_JOINT_NAMES, UAV_COMMAND_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.stamp_sync import StampSync
 from urts_common.urdf import QUAD_LANDING_HEIGHT
+from urts_interfaces.msg import ActuatorCommand, ContactState, ControllerStatus, FaultEstimate
 
 from .conversions import make_controller_status, make_fault_estimate, uav_state_from_odometry
 from .core.agents import UAV_DOF_NAMES, BipedModel, UavModel
 from .core.augmented_system import sensor_fault_channels
 from .core.controller import (
-    SAME_INSTANT_S, DesignSpec, JointTrackingController, UavTrackingController, check_sampled_loop, design_gains,
-    sample_reference, yaw_on_branch,
+    SAME_INSTANT_S,
+    DesignSpec,
+    JointTrackingController,
+    UavTrackingController,
+    check_sampled_loop,
+    design_gains,
+    sample_reference,
+    yaw_on_branch,
 )
 from .core.servo_outer_loop import ServoOuterLoop
 from .core.velocity_integral import DEPLOYED_INTEGRAL_SOURCE, INTEGRAL_SOURCES, VelocityIntegralSensor
@@ -85,57 +92,93 @@ def _range(low, high, integer=False):
 #: Q1, R weights per agent kind, per DOF (UAV [x y z roll pitch yaw]: the attitude loop must be faster than the
 #: position loop); the values of the standalone runs, src/urts_control/specs/*.yaml.
 DEFAULT_WEIGHTS = {
-    "uav": {"q1_int_e": [1.0, 1.0, 1.0, 10.0, 10.0, 10.0], "q1_e": [10.0, 10.0, 10.0, 100.0, 100.0, 100.0],
-            "q1_de": [1.0], "r": [0.1]},
+    "uav": {
+        "q1_int_e": [1.0, 1.0, 1.0, 10.0, 10.0, 10.0],
+        "q1_e": [10.0, 10.0, 10.0, 100.0, 100.0, 100.0],
+        "q1_de": [1.0],
+        "r": [0.1],
+    },
     "biped": {"q1_int_e": [10.0], "q1_e": [100.0], "q1_de": [1.0], "r": [0.1]},
 }
 
 # name: (default, description, extra descriptor fields); None: the agent kind's DEFAULT_WEIGHTS.
 # All are read-only: they fix the gains at start-up.
 PARAMETERS = {
-    "scenario_file": ("", "scenario YAML the sim runs (model parameters, control period, watchdog); empty: the "
-                          "built-in default", {}),
+    "scenario_file": (
+        "",
+        "scenario YAML the sim runs (model parameters, control period, watchdog); empty: the built-in default",
+        {},
+    ),
     "agent_kind": ("", "uav | biped; empty: from the namespace", {}),
     "mode": ("ftc", "ftc (fault-tolerant, eqs. (16)-(18)) | baseline (same controller without F1, F2)", {}),
     "feedforward": ("estimated", "M, H of eq. (21) at x_e = r + e_hat (estimated) or at r (reference)", {}),
-    "rotational_model": ("rigid_body", "UAV attitude dynamics for eq. (21): rigid_body | paper (eq. (3) literally)",
-                         {}),
+    "rotational_model": (
+        "rigid_body",
+        "UAV attitude dynamics for eq. (21): rigid_body | paper (eq. (3) literally)",
+        {},
+    ),
     "attitude_bandwidth": (25.0, "rad/s, UAV roll/pitch command filter (Section IV.C)", _range(1.0, 200.0)),
     "p1": (3, "actuator fault smoothing window, eqs. (12)-(14)", _range(1, 8, integer=True)),
     "p2": (3, "sensor fault smoothing window", _range(1, 8, integer=True)),
     "h": (0.01, "s, finite-difference grid of the fault model, eq. (12)", _range(1e-4, 10.0)),
-    "sensor_faults": ([""], "measurement rows with a fault channel, <integral|position|velocity>.<dof>, e.g. "
-                            "position.z; ['none'] for none; [''] = the agent's default (UAV: position.x, position.y, "
-                            "position.z; biped: none)", {}),
+    "sensor_faults": (
+        [""],
+        "measurement rows with a fault channel, <integral|position|velocity>.<dof>, e.g. "
+        "position.z; ['none'] for none; [''] = the agent's default (UAV: position.x, position.y, "
+        "position.z; biped: none)",
+        {},
+    ),
     "q1_int_e": (None, "Q1 weight on int e per DOF (one value: every DOF)", {}),
     "q1_e": (None, "Q1 weight on e per DOF", {}),
     "q1_de": (None, "Q1 weight on e' per DOF", {}),
     "q2": (DesignSpec.q2, "Q2 = q2 I on the estimation error", _range(1e-9, 1e9)),
     "r": (None, "R weight per input (one value: every input)", {}),
     "rho": (0.0, "attenuation level of eq. (20); 0: minimise", _range(0.0, 1e9)),
-    "measurement_noise": (DesignSpec.measurement_noise,
-                          "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
-                          "smaller: faster fault estimates, larger L", _range(1e-6, 1.0)),
-    "observer_decay_rate": (DesignSpec.observer_decay_rate,
-                            "1/s, every observer pole left of -this (an LMI region); 0: no bound",
-                            _range(0.0, 1e3)),
-    "synthesis_method": ("decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the "
-                                       "whole system)", {}),
+    "measurement_noise": (
+        DesignSpec.measurement_noise,
+        "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
+        "smaller: faster fault estimates, larger L",
+        _range(1e-6, 1.0),
+    ),
+    "observer_decay_rate": (
+        DesignSpec.observer_decay_rate,
+        "1/s, every observer pole left of -this (an LMI region); 0: no bound",
+        _range(0.0, 1e3),
+    ),
+    "synthesis_method": (
+        "decomposed",
+        "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the whole system)",
+        {},
+    ),
     "solver": ("CLARABEL", "cvxpy SDP solver", {}),
-    "servo_outer_loop": (True, "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
-                               "servos (core.servo_outer_loop) on the stabilized reference; false: send the "
-                               "(stabilized) reference itself", {}),
-    "stabilizer": (True, "servo-actuated biped: balance stabilizer (urts_motion.core.stabilizer: DCM tracking with "
-                         "ZMP feedback on the stance ankle) on the reference, from the measured joints, pelvis "
-                         "attitude (odom) and centre of pressure (contact)", {}),
-    "reference_lockstep": (False, "servo-actuated biped: answer t_k only once the latest reference reaches t_k + T. "
-                                  "With a motion planner whose windows are final (urts_motion.core.walk_sequencer; "
-                                  "the launcher sets this) the sim never runs past a reference still being planned",
-                           {}),
-    "integral_source": (DEPLOYED_INTEGRAL_SOURCE,
-                        "the int x row of eq. (9): velocity (twice-integrated velocity measurement, independent of "
-                        "position-sensor faults) | position (integrated measured position, a constant position bias "
-                        "is then only seen while it changes)", {}),
+    "servo_outer_loop": (
+        True,
+        "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
+        "servos (core.servo_outer_loop) on the stabilized reference; false: send the "
+        "(stabilized) reference itself",
+        {},
+    ),
+    "stabilizer": (
+        True,
+        "servo-actuated biped: balance stabilizer (urts_motion.core.stabilizer: DCM tracking with "
+        "ZMP feedback on the stance ankle) on the reference, from the measured joints, pelvis "
+        "attitude (odom) and centre of pressure (contact)",
+        {},
+    ),
+    "reference_lockstep": (
+        False,
+        "servo-actuated biped: answer t_k only once the latest reference reaches t_k + T. "
+        "With a motion planner whose windows are final (urts_motion.core.walk_sequencer; "
+        "the launcher sets this) the sim never runs past a reference still being planned",
+        {},
+    ),
+    "integral_source": (
+        DEPLOYED_INTEGRAL_SOURCE,
+        "the int x row of eq. (9): velocity (twice-integrated velocity measurement, independent of "
+        "position-sensor faults) | position (integrated measured position, a constant position bias "
+        "is then only seen while it changes)",
+        {},
+    ),
 }
 
 
@@ -145,8 +188,10 @@ class ControllerConfigError(ValueError):
 
 def default_parameters(kind: str) -> dict:
     """The node's parameter values when none is given, for ``kind`` (uav | biped)."""
-    return {name: DEFAULT_WEIGHTS[kind].get(name, default) if default is None else default
-            for name, (default, _, _) in PARAMETERS.items()}
+    return {
+        name: DEFAULT_WEIGHTS[kind].get(name, default) if default is None else default
+        for name, (default, _, _) in PARAMETERS.items()
+    }
 
 
 #: y = [int e; e] without e': the servoed joints' measured velocities jump at every foot contact, and an
@@ -182,12 +227,22 @@ def design_spec(kind: str, parameters: dict, C0=ALL_MEASUREMENTS):
     rho = float(parameters["rho"])
     try:
         spec = DesignSpec(
-            n_dof=n, mode=mode, C0=C0, p1=int(parameters["p1"]), p2=int(parameters["p2"]), h=float(parameters["h"]),
+            n_dof=n,
+            mode=mode,
+            C0=C0,
+            p1=int(parameters["p1"]),
+            p2=int(parameters["p2"]),
+            h=float(parameters["h"]),
             sensor_fault_rows=rows if mode == "ftc" else (),
-            q1=tuple(per_dof("q1_int_e") + per_dof("q1_e") + per_dof("q1_de")), q2=float(parameters["q2"]),
-            r=tuple(per_dof("r")), rho=rho if rho > 0 else None, method=parameters["synthesis_method"],
-            solver=parameters["solver"], measurement_noise=float(parameters["measurement_noise"]),
-            observer_decay_rate=float(parameters["observer_decay_rate"]))
+            q1=tuple(per_dof("q1_int_e") + per_dof("q1_e") + per_dof("q1_de")),
+            q2=float(parameters["q2"]),
+            r=tuple(per_dof("r")),
+            rho=rho if rho > 0 else None,
+            method=parameters["synthesis_method"],
+            solver=parameters["solver"],
+            measurement_noise=float(parameters["measurement_noise"]),
+            observer_decay_rate=float(parameters["observer_decay_rate"]),
+        )
     except ValueError as exc:
         raise ControllerConfigError(str(exc)) from exc
     channels = tuple(label for _, label in sorted(zip(estimate_index, faults))) if mode == "ftc" else ()
@@ -228,37 +283,41 @@ class ControllerNode(Node):
         values = {name: declare(name, defaults[name]) for name in PARAMETERS if name != "agent_kind"}
         agent, physics, control = scenario_agent(values["scenario_file"], namespace)
         if agent.kind != kind:
-            raise ControllerConfigError(f"agent_kind: {kind} controller for {namespace}, which the scenario has as a "
-                                        f"{agent.kind}")
+            raise ControllerConfigError(
+                f"agent_kind: {kind} controller for {namespace}, which the scenario has as a {agent.kind}"
+            )
         self.kind = kind
         self.period = physics.control_period
         self.watchdog_s = physics.watchdog_s
         self.mode = values["mode"]
         self.servo = kind == "biped" and control.biped_actuation == "servo"
-        self.reference = None      # (times, r, r', r'') from the latest reference message
-        self.hold = None           # what is held until a reference arrives (see the module docstring)
-        self.measured_yaw = None   # UAV: the measured yaw, unwrapped along the run
+        self.reference = None  # (times, r, r', r'') from the latest reference message
+        self.hold = None  # what is held until a reference arrives (see the module docstring)
+        self.measured_yaw = None  # UAV: the measured yaw, unwrapped along the run
         self.last_stamp = None
         self.last_command = None
         self.missed_steps = 0
         qos = topics.qos_profiles()
         self.command_pub = self.create_publisher(ActuatorCommand, topics.COMMAND, qos["lockstep"])
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
-        self.outer_loop = None     # servo actuation: the FTC over the joint servos (core.servo_outer_loop)
-        self.balance = None        # servo actuation: the balance stabilizer on the reference (urts_motion)
+        self.outer_loop = None  # servo actuation: the FTC over the joint servos (core.servo_outer_loop)
+        self.balance = None  # servo actuation: the balance stabilizer on the reference (urts_motion)
         self.reference_lockstep = self.servo and values["reference_lockstep"]
-        self.waiting = None        # reference lockstep: the inputs of a period the reference does not reach yet
+        self.waiting = None  # reference lockstep: the inputs of a period the reference does not reach yet
         if self.servo:
             self._servo_inputs(agent.params, values["stabilizer"], qos)
         if self.servo and not values["servo_outer_loop"]:
-            self.get_logger().info(f"biped servo actuation: joint position targets q_r from the reference"
-                                   f"{' through the balance stabilizer' if self.balance else ''}, no H-infinity "
-                                   f"synthesis, period {self.period * 1e3:g} ms")
+            self.get_logger().info(
+                f"biped servo actuation: joint position targets q_r from the reference"
+                f"{' through the balance stabilizer' if self.balance else ''}, no H-infinity "
+                f"synthesis, period {self.period * 1e3:g} ms"
+            )
             self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
             return
         if values["integral_source"] not in INTEGRAL_SOURCES:
-            raise ControllerConfigError(f"integral_source: must be one of {INTEGRAL_SOURCES}, got "
-                                        f"{values['integral_source']!r}")
+            raise ControllerConfigError(
+                f"integral_source: must be one of {INTEGRAL_SOURCES}, got {values['integral_source']!r}"
+            )
         self.integral_sensor = VelocityIntegralSensor() if values["integral_source"] == "velocity" else None
         spec, self.sensor_channels = design_spec(kind, values, SERVO_MEASUREMENTS if self.servo else ALL_MEASUREMENTS)
         started = time.perf_counter()
@@ -267,22 +326,31 @@ class ControllerNode(Node):
             check_sampled_loop(self.design, self.period)
             if kind == "uav":
                 self.controller = UavTrackingController(
-                    UavModel(agent.params, values["rotational_model"]), self.design, self.period,
-                    values["feedforward"], float(values["attitude_bandwidth"]))
+                    UavModel(agent.params, values["rotational_model"]),
+                    self.design,
+                    self.period,
+                    values["feedforward"],
+                    float(values["attitude_bandwidth"]),
+                )
             elif self.servo:
                 self.outer_loop = ServoOuterLoop(self.design, self.period)
                 self.controller = self.outer_loop.controller
             else:
                 self.controller = JointTrackingController(
-                    BipedModel(agent.params), self.design, self.period, agent.params.joint_effort * 2,
-                    values["feedforward"])
+                    BipedModel(agent.params),
+                    self.design,
+                    self.period,
+                    agent.params.joint_effort * 2,
+                    values["feedforward"],
+                )
         except (ValueError, RuntimeError) as exc:  # RuntimeError: core.synthesis.SynthesisVerificationError
             raise ControllerConfigError(f"{namespace}: controller design: {exc}") from exc
         self.get_logger().info(
             f"{kind} {self.mode} controller ready: N = {self.design.aug.n_states} states, rho = {self.design.rho:.4g}, "
             f"verified H-inf norm {self.design.hinf_norm:.4g}, {self.design.method} gains "
             f"{'from cache' if self.design.from_cache else 'synthesised'} in {time.perf_counter() - started:.2f} s, "
-            f"period {self.period * 1e3:g} ms{', outer loop of the joint servos' if self.servo else ''}")
+            f"period {self.period * 1e3:g} ms{', outer loop of the joint servos' if self.servo else ''}"
+        )
 
         if kind == "uav":
             self.create_subscription(MultiDOFJointTrajectory, topics.REFERENCE, self._on_uav_reference, qos["lockstep"])
@@ -303,12 +371,15 @@ class ControllerNode(Node):
             from urts_motion.core.walking import WalkingModel
 
             self.balance = BalanceStabilizer.for_walking(WalkingModel(robot=robot))
-            self.create_subscription(Odometry, topics.ODOM, lambda m: self._on_servo_input("odom", m, None),
-                                     qos["lockstep"])
-            self.create_subscription(ContactState, topics.CONTACT,
-                                     lambda m: self._on_servo_input("contact", m, None), qos["lockstep"])
-        self.create_subscription(JointState, topics.MEASUREMENT, lambda m, info: self._on_servo_input("joints", m, info),
-                                 qos["lockstep"])
+            self.create_subscription(
+                Odometry, topics.ODOM, lambda m: self._on_servo_input("odom", m, None), qos["lockstep"]
+            )
+            self.create_subscription(
+                ContactState, topics.CONTACT, lambda m: self._on_servo_input("contact", m, None), qos["lockstep"]
+            )
+        self.create_subscription(
+            JointState, topics.MEASUREMENT, lambda m, info: self._on_servo_input("joints", m, info), qos["lockstep"]
+        )
 
     def _on_servo_input(self, stream: str, msg, info) -> None:
         inputs = self.servo_sync.add(stream, cv.stamp_ns(msg.header.stamp), (msg, info))
@@ -339,8 +410,12 @@ class ControllerNode(Node):
             # runs on the unwrapped measured yaw, so each window goes on the branch the vehicle is on:
             # otherwise a window that starts past +-pi (a look-around) is off by 2 pi and winds the integral up.
             yaw = np.unwrap(yaw) if self.measured_yaw is None else yaw_on_branch(yaw, self.measured_yaw)
-            self.reference = (times, np.column_stack((position, yaw)),
-                              np.column_stack((velocity, yaw_rate)), np.column_stack((acceleration, yaw_acc)))
+            self.reference = (
+                times,
+                np.column_stack((position, yaw)),
+                np.column_stack((velocity, yaw_rate)),
+                np.column_stack((acceleration, yaw_acc)),
+            )
 
     def _on_joint_reference(self, msg: JointTrajectory) -> None:
         if not msg.points:
@@ -348,8 +423,9 @@ class ControllerNode(Node):
         try:
             order = [list(msg.joint_names).index(name) for name in BIPED_JOINT_NAMES]
         except ValueError:
-            self.get_logger().warn(f"reference ignored: joints {list(msg.joint_names)} are not the biped's",
-                                   throttle_duration_sec=5.0)
+            self.get_logger().warn(
+                f"reference ignored: joints {list(msg.joint_names)} are not the biped's", throttle_duration_sec=5.0
+            )
             return
         times, q, qd, qdd = cv.joint_trajectory_to_arrays(msg)
         self.reference = (times, q[:, order], qd[:, order], qdd[:, order])
@@ -434,8 +510,9 @@ class ControllerNode(Node):
         t, q, qd = state
         if self.hold is None:
             if not np.isfinite(q).all():
-                self.get_logger().error("non-finite first measurement: no posture to hold yet, no answer",
-                                        throttle_duration_sec=5.0)
+                self.get_logger().error(
+                    "non-finite first measurement: no posture to hold yet, no answer", throttle_duration_sec=5.0
+                )
                 return
             self.hold = ("posture", q.copy())
             self.servo_targets = self.hold[1]
@@ -452,8 +529,9 @@ class ControllerNode(Node):
             out = self.outer_loop.step(q, qd, r, rd, rdd)
             target = ahead + self.outer_loop.correction_at(self.period)[0]
         if not np.isfinite(target).all():
-            self.get_logger().error("non-finite measurement or reference: holding the last targets",
-                                    throttle_duration_sec=5.0)
+            self.get_logger().error(
+                "non-finite measurement or reference: holding the last targets", throttle_duration_sec=5.0
+            )
             target, out = self.servo_targets, None
             if self.outer_loop is not None:
                 self.outer_loop.reset()
@@ -466,10 +544,19 @@ class ControllerNode(Node):
             self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
             return
         error = target - q
-        self.status_pub.publish(make_controller_status(
-            msg.header.stamp, "servo", float("nan"), float("nan"), float("nan"),
-            float(np.linalg.norm(error)) if np.isfinite(error).all() else float("nan"), np.zeros(12, dtype=bool),
-            self.missed_steps, (time.perf_counter() - started) * 1e3))
+        self.status_pub.publish(
+            make_controller_status(
+                msg.header.stamp,
+                "servo",
+                float("nan"),
+                float("nan"),
+                float("nan"),
+                float(np.linalg.norm(error)) if np.isfinite(error).all() else float("nan"),
+                np.zeros(12, dtype=bool),
+                self.missed_steps,
+                (time.perf_counter() - started) * 1e3,
+            )
+        )
 
     def _balance(self, q_ref, q, odom: Odometry, contact: ContactState) -> np.ndarray:
         """The stabilized joint targets for ``q_ref`` (urts_motion.core.stabilizer)."""
@@ -484,8 +571,10 @@ class ControllerNode(Node):
         """The command, or zeros and a reset controller when it is not finite (a NaN measurement, a divergence)."""
         if np.isfinite(out.command).all():
             return out.command
-        self.get_logger().error("non-finite command (non-finite measurement or diverged loop): controller reset, "
-                                "zero command", throttle_duration_sec=5.0)
+        self.get_logger().error(
+            "non-finite command (non-finite measurement or diverged loop): controller reset, zero command",
+            throttle_duration_sec=5.0,
+        )
         self.controller.reset()
         if self.integral_sensor is not None:
             self.integral_sensor.reset()  # restart int x from the next measured pose
@@ -527,16 +616,27 @@ class ControllerNode(Node):
         self.last_stamp = t
 
     def _publish_estimates(self, stamp, actuator_channels, out, mode, started) -> None:
-        self.fault_pub.publish(make_fault_estimate(stamp, actuator_channels, out.actuator_fault,
-                                                   self.sensor_channels, out.sensor_fault))
+        self.fault_pub.publish(
+            make_fault_estimate(stamp, actuator_channels, out.actuator_fault, self.sensor_channels, out.sensor_fault)
+        )
         self._publish_status(stamp, mode, out.residual, out.saturated, started)
 
     def _publish_status(self, stamp, mode, residual, saturated, started) -> None:
         estimate = self.controller.pid.estimate
         tracking_error = 0.0 if estimate is None else float(np.linalg.norm(self.controller.pid.error_estimate))
-        self.status_pub.publish(make_controller_status(
-            stamp, mode, self.design.rho, self.design.hinf_norm, residual, tracking_error, saturated,
-            self.missed_steps, (time.perf_counter() - started) * 1e3))
+        self.status_pub.publish(
+            make_controller_status(
+                stamp,
+                mode,
+                self.design.rho,
+                self.design.hinf_norm,
+                residual,
+                tracking_error,
+                saturated,
+                self.missed_steps,
+                (time.perf_counter() - started) * 1e3,
+            )
+        )
 
 
 def main(args=None) -> int:

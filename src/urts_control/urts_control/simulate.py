@@ -50,6 +50,7 @@ Spec (YAML; every field checked once, errors name the file and the field):
     settling_band: {<dof>: value}       # |e| band for the settling time (default 0.05)
     steady_after: 2.0                   # s; "steady" metrics use t >= steady_after
 """
+
 from __future__ import annotations
 
 import argparse
@@ -71,12 +72,21 @@ from urts_common.signals import make_profile, validate_profile
 from .core.agents import BIPED_JOINT_NAMES, ROTATIONAL_MODELS, UAV_DOF_NAMES, BipedModel, UavModel
 from .core.augmented_system import sensor_fault_channels
 from .core.controller import (
-    FEEDFORWARDS, MODES, SYNTHESIS_METHODS, DesignSpec, JointTrackingController, UavTrackingController,
-    check_sampled_loop, design_gains,
+    FEEDFORWARDS,
+    MODES,
+    SYNTHESIS_METHODS,
+    DesignSpec,
+    JointTrackingController,
+    UavTrackingController,
+    check_sampled_loop,
+    design_gains,
 )
 from .core.sampled_data import certify_design
 from .core.velocity_integral import (
-    DEPLOYED_INTEGRAL_SOURCE, INTEGRAL_SOURCES, VelocityIntegralSensor, certify_velocity_integral,
+    DEPLOYED_INTEGRAL_SOURCE,
+    INTEGRAL_SOURCES,
+    VelocityIntegralSensor,
+    certify_velocity_integral,
 )
 
 AGENTS = ("uav", "biped")
@@ -105,8 +115,8 @@ class SimulationSpec:
     attitude_bandwidth: float
     design: DesignSpec
     reference: dict
-    disturbance: dict          # dof index -> profile spec
-    sensor_faults: list        # (signal, dof index, profile spec)
+    disturbance: dict  # dof index -> profile spec
+    sensor_faults: list  # (signal, dof index, profile spec)
     sensor_fault_estimates: tuple  # per sensor fault, its channel in the controller's f2 estimate; () for baseline
     initial_position_error: np.ndarray
     initial_velocity_error: np.ndarray
@@ -171,8 +181,12 @@ def _params(raw, presets, source, where):
     if preset not in presets:
         raise _field(source, f"{where}.preset", f"unknown preset {preset!r} (known: {', '.join(presets)})")
     try:
-        return with_overrides(presets[preset], _mapping(raw.get("overrides"), source, f"{where}.overrides",
-                                                         [f for f in presets[preset].__dataclass_fields__]))
+        return with_overrides(
+            presets[preset],
+            _mapping(
+                raw.get("overrides"), source, f"{where}.overrides", [f for f in presets[preset].__dataclass_fields__]
+            ),
+        )
     except (TypeError, ValueError) as exc:
         raise _field(source, f"{where}.overrides", str(exc)) from exc
 
@@ -195,8 +209,15 @@ def _reference(raw, agent, source):
     if not isinstance(raw, dict) or "kind" not in raw:
         raise _field(source, "reference", "must be a mapping with a 'kind'")
     if agent == "uav":
-        defaults = {"kind": "helix", "center": [0.0, 0.0, 1.0], "radius": 1.0, "period": 10.0, "climb_rate": 0.1,
-                    "yaw0": 0.0, "yaw_rate": 0.3}
+        defaults = {
+            "kind": "helix",
+            "center": [0.0, 0.0, 1.0],
+            "radius": 1.0,
+            "period": 10.0,
+            "climb_rate": 0.1,
+            "yaw0": 0.0,
+            "yaw_rate": 0.3,
+        }
         _mapping(raw, source, "reference", tuple(defaults))
         _choice(raw["kind"], source, "reference.kind", ("helix",))
         ref = {**defaults, **raw}
@@ -213,8 +234,10 @@ def _reference(raw, agent, source):
     _choice(raw["kind"], source, "reference.kind", ("joint_sine",))
     ref = {**defaults, **raw}
     n = len(BIPED_JOINT_NAMES)
-    return {"kind": "joint_sine", **{k: _per_dof(ref[k], n, source, f"reference.{k}")
-                                     for k in ("offset", "amplitude", "frequency", "phase")}}
+    return {
+        "kind": "joint_sine",
+        **{k: _per_dof(ref[k], n, source, f"reference.{k}") for k in ("offset", "amplitude", "frequency", "phase")},
+    }
 
 
 def _weights(raw, n, source):
@@ -226,8 +249,20 @@ def _weights(raw, n, source):
 
 
 def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
-    top = ("agent", "duration", "model", "plant", "controller", "reference", "disturbance", "sensor_faults",
-           "initial_error", "settling_band", "steady_after", "integral_measurement")
+    top = (
+        "agent",
+        "duration",
+        "model",
+        "plant",
+        "controller",
+        "reference",
+        "disturbance",
+        "sensor_faults",
+        "initial_error",
+        "settling_band",
+        "steady_after",
+        "integral_measurement",
+    )
     raw = _mapping(raw, source, "spec", top)
     agent = _choice(raw.get("agent"), source, "agent", AGENTS)
     dofs = UAV_DOF_NAMES if agent == "uav" else BIPED_JOINT_NAMES
@@ -236,20 +271,27 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
     model_params = _params(raw.get("model"), presets, source, "model")
     plant_params = _params(raw["plant"], presets, source, "plant") if "plant" in raw else model_params
 
-    ctrl = _mapping(raw.get("controller"), source, "controller",
-                    ("mode", "period", "feedforward", "rotational_model", "attitude_bandwidth", "fault_model", "synthesis"))
+    ctrl = _mapping(
+        raw.get("controller"),
+        source,
+        "controller",
+        ("mode", "period", "feedforward", "rotational_model", "attitude_bandwidth", "fault_model", "synthesis"),
+    )
     mode = _choice(ctrl.get("mode", "ftc"), source, "controller.mode", MODES)
     period = _number(ctrl.get("period", 0.01), source, "controller.period", positive=True)
     feedforward = _choice(ctrl.get("feedforward", "estimated"), source, "controller.feedforward", FEEDFORWARDS)
-    rotational_model = _choice(ctrl.get("rotational_model", "rigid_body"), source, "controller.rotational_model",
-                               ROTATIONAL_MODELS)
+    rotational_model = _choice(
+        ctrl.get("rotational_model", "rigid_body"), source, "controller.rotational_model", ROTATIONAL_MODELS
+    )
     attitude_bandwidth = _number(ctrl.get("attitude_bandwidth", 25.0), source, "controller.attitude_bandwidth", True)
     fm = _mapping(ctrl.get("fault_model"), source, "controller.fault_model", ("p1", "p2", "h", "C0"))
     C0 = fm.get("C0", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
     if not (isinstance(C0, list) and C0 and all(isinstance(row, list) and len(row) == 3 for row in C0)):
         raise _field(source, "controller.fault_model.C0", "must be a list of rows of 3 numbers")
-    C0 = tuple(tuple(_number(v, source, f"controller.fault_model.C0[{a}][{b}]") for b, v in enumerate(row))
-               for a, row in enumerate(C0))
+    C0 = tuple(
+        tuple(_number(v, source, f"controller.fault_model.C0[{a}][{b}]") for b, v in enumerate(row))
+        for a, row in enumerate(C0)
+    )
     windows = {}
     for key in ("p1", "p2"):
         value = fm.get(key, 3)
@@ -257,8 +299,12 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
             raise _field(source, f"controller.fault_model.{key}", f"window must be an integer >= 2, got {value!r}")
         windows[key] = value
     h = _number(fm.get("h", 0.01), source, "controller.fault_model.h", positive=True)
-    syn = _mapping(ctrl.get("synthesis"), source, "controller.synthesis", ("method", "solver", "rho", "Q1", "Q2", "R",
-                                                                       "measurement_noise", "observer_decay_rate"))
+    syn = _mapping(
+        ctrl.get("synthesis"),
+        source,
+        "controller.synthesis",
+        ("method", "solver", "rho", "Q1", "Q2", "R", "measurement_noise", "observer_decay_rate"),
+    )
     method = _choice(syn.get("method", "full"), source, "controller.synthesis.method", SYNTHESIS_METHODS)
     rho = syn.get("rho", "minimise")
     rho = None if rho == "minimise" else _number(rho, source, "controller.synthesis.rho", positive=True)
@@ -284,16 +330,30 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         raise _field(source, "sensor_faults", str(exc)) from exc
 
     design = DesignSpec(
-        n_dof=n, mode=mode, C0=C0, p1=windows["p1"], p2=windows["p2"], h=h,
-        sensor_fault_rows=rows, q1=_weights(syn.get("Q1"), n, source),
+        n_dof=n,
+        mode=mode,
+        C0=C0,
+        p1=windows["p1"],
+        p2=windows["p2"],
+        h=h,
+        sensor_fault_rows=rows,
+        q1=_weights(syn.get("Q1"), n, source),
         q2=_number(syn.get("Q2", DesignSpec.q2), source, "controller.synthesis.Q2", positive=True),
-        r=tuple(_per_dof(syn.get("R", 1.0), n, source, "controller.synthesis.R")), rho=rho, method=method,
+        r=tuple(_per_dof(syn.get("R", 1.0), n, source, "controller.synthesis.R")),
+        rho=rho,
+        method=method,
         solver=solver,
-        measurement_noise=_number(syn.get("measurement_noise", DesignSpec.measurement_noise), source,
-                                  "controller.synthesis.measurement_noise",
-                                  positive=True),
-        observer_decay_rate=_number(syn.get("observer_decay_rate", DesignSpec.observer_decay_rate), source,
-                                    "controller.synthesis.observer_decay_rate"),
+        measurement_noise=_number(
+            syn.get("measurement_noise", DesignSpec.measurement_noise),
+            source,
+            "controller.synthesis.measurement_noise",
+            positive=True,
+        ),
+        observer_decay_rate=_number(
+            syn.get("observer_decay_rate", DesignSpec.observer_decay_rate),
+            source,
+            "controller.synthesis.observer_decay_rate",
+        ),
     )
     initial = _mapping(raw.get("initial_error"), source, "initial_error", SIGNALS)
     initial_error = {}
@@ -306,15 +366,30 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
     for name, value in _mapping(raw.get("settling_band"), source, "settling_band", dofs).items():
         band[dofs.index(name)] = _number(value, source, f"settling_band.{name}", positive=True)
     return SimulationSpec(
-        agent=agent, duration=_number(raw.get("duration", 10.0), source, "duration", positive=True),
-        model_params=model_params, plant_params=plant_params, mode=mode, period=period, feedforward=feedforward,
-        rotational_model=rotational_model, attitude_bandwidth=attitude_bandwidth, design=design,
-        reference=_reference(raw.get("reference"), agent, source), disturbance=disturbance, sensor_faults=faults,
+        agent=agent,
+        duration=_number(raw.get("duration", 10.0), source, "duration", positive=True),
+        model_params=model_params,
+        plant_params=plant_params,
+        mode=mode,
+        period=period,
+        feedforward=feedforward,
+        rotational_model=rotational_model,
+        attitude_bandwidth=attitude_bandwidth,
+        design=design,
+        reference=_reference(raw.get("reference"), agent, source),
+        disturbance=disturbance,
+        sensor_faults=faults,
         sensor_fault_estimates=estimates if mode == "ftc" else (),
-        initial_position_error=initial_error["position"], initial_velocity_error=initial_error["velocity"],
-        settling_band=band, steady_after=_number(raw.get("steady_after", 2.0), source, "steady_after"),
-        integral_measurement=_choice(raw.get("integral_measurement", SimulationSpec.integral_measurement), source,
-                                     "integral_measurement", INTEGRAL_MEASUREMENTS),
+        initial_position_error=initial_error["position"],
+        initial_velocity_error=initial_error["velocity"],
+        settling_band=band,
+        steady_after=_number(raw.get("steady_after", 2.0), source, "steady_after"),
+        integral_measurement=_choice(
+            raw.get("integral_measurement", SimulationSpec.integral_measurement),
+            source,
+            "integral_measurement",
+            INTEGRAL_MEASUREMENTS,
+        ),
     )
 
 
@@ -348,8 +423,11 @@ def reference_at(spec: SimulationSpec, t: float):
     w = 2.0 * math.pi * np.asarray(ref["frequency"])
     phase = w * t + np.asarray(ref["phase"])
     amplitude = np.asarray(ref["amplitude"])
-    return (np.asarray(ref["offset"]) + amplitude * np.sin(phase), amplitude * w * np.cos(phase),
-            -amplitude * w * w * np.sin(phase))
+    return (
+        np.asarray(ref["offset"]) + amplitude * np.sin(phase),
+        amplitude * w * np.cos(phase),
+        -amplitude * w * w * np.sin(phase),
+    )
 
 
 # ------------------------------------------------------------------ closed loop
@@ -363,8 +441,9 @@ def build_controller(spec: SimulationSpec, use_cache: bool = True):
         controller = UavTrackingController(model, design, spec.period, spec.feedforward, spec.attitude_bandwidth)
     else:
         model = BipedModel(spec.model_params)
-        controller = JointTrackingController(model, design, spec.period, spec.model_params.joint_effort * 2,
-                                             spec.feedforward)
+        controller = JointTrackingController(
+            model, design, spec.period, spec.model_params.joint_effort * 2, spec.feedforward
+        )
     return controller, design, radius
 
 
@@ -405,7 +484,7 @@ def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
         return np.linalg.solve(plant.mass_matrix(x), actuation(x, command) - plant.bias_forces(x, xd) - d1(t))
 
     def dynamics(t, state, command):
-        x, xd = state[:n], state[n:2 * n]
+        x, xd = state[:n], state[n : 2 * n]
         return np.concatenate((xd, plant_acceleration(t, x, xd, command), x))  # the last block is int x
 
     def lumped_disturbance(t, x, xd, command):
@@ -421,17 +500,38 @@ def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
     def measured_integral(t, state, x_m, xd_m):
         """int x as the controller receives it; None: the controller integrates the measured error itself."""
         if spec.integral_measurement == "sensor":
-            return state[2 * n:]
+            return state[2 * n :]
         if spec.integral_measurement == "velocity":
             return velocity_integral.update(t, x_m, xd_m)
         return None
 
     steps = int(round(spec.duration / spec.period))
-    log = {k: [] for k in ("t", "x", "xd", "x_measured", "xd_measured", "int_x_measured", "r", "rd", "x_e", "command",
-                           "d1", "d1_lumped", "d1_hat", "f2", "f2_hat", "step_s", "saturated", "residual")}
+    log = {
+        k: []
+        for k in (
+            "t",
+            "x",
+            "xd",
+            "x_measured",
+            "xd_measured",
+            "int_x_measured",
+            "r",
+            "rd",
+            "x_e",
+            "command",
+            "d1",
+            "d1_lumped",
+            "d1_hat",
+            "f2",
+            "f2_hat",
+            "step_s",
+            "saturated",
+            "residual",
+        )
+    }
     for k in range(steps + 1):
         t = k * spec.period
-        x, xd = state[:n], state[n:2 * n]
+        x, xd = state[:n], state[n : 2 * n]
         fault_position, fault_velocity = f2(t)
         x_m, xd_m = x + fault_position, xd + fault_velocity
         if spec.agent == "uav":
@@ -444,16 +544,28 @@ def simulate(spec: SimulationSpec, use_cache: bool = True) -> dict:
         else:
             out = controller.step(x_m, xd_m, *reference_at(spec, t), integral)
         log["step_s"].append(time.perf_counter() - started)
-        true_fault = np.array([fault_position[dof] if signal == "position" else fault_velocity[dof]
-                               for signal, dof, _ in faults])
-        for key, value in (("t", t), ("x", x.copy()), ("xd", xd.copy()), ("x_measured", x_m), ("xd_measured", xd_m),
-                           ("int_x_measured", np.full(n, np.nan) if integral is None else integral.copy()),
-                           ("r", out.reference), ("rd", out.reference_rate), ("x_e", out.state_estimate),
-                           ("command", out.command),
-                           ("d1", d1(t)), ("d1_lumped", lumped_disturbance(t, x, xd, out.command)),
-                           ("d1_hat", out.actuator_fault), ("f2", true_fault),
-                           ("f2_hat", out.sensor_fault[list(spec.sensor_fault_estimates)]),
-                           ("saturated", out.saturated), ("residual", out.residual)):
+        true_fault = np.array(
+            [fault_position[dof] if signal == "position" else fault_velocity[dof] for signal, dof, _ in faults]
+        )
+        for key, value in (
+            ("t", t),
+            ("x", x.copy()),
+            ("xd", xd.copy()),
+            ("x_measured", x_m),
+            ("xd_measured", xd_m),
+            ("int_x_measured", np.full(n, np.nan) if integral is None else integral.copy()),
+            ("r", out.reference),
+            ("rd", out.reference_rate),
+            ("x_e", out.state_estimate),
+            ("command", out.command),
+            ("d1", d1(t)),
+            ("d1_lumped", lumped_disturbance(t, x, xd, out.command)),
+            ("d1_hat", out.actuator_fault),
+            ("f2", true_fault),
+            ("f2_hat", out.sensor_fault[list(spec.sensor_fault_estimates)]),
+            ("saturated", out.saturated),
+            ("residual", out.residual),
+        ):
             log[key].append(value)
         if k == steps:
             break
@@ -495,8 +607,10 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
         error[:, 5] = wrap_angle(error[:, 5])
     steady = t >= spec.steady_after
     outside = np.abs(error) > spec.settling_band
-    settling = [float(t[np.flatnonzero(outside[:, i])[-1]] + spec.period) if outside[:, i].any() else 0.0
-                for i in range(error.shape[1])]
+    settling = [
+        float(t[np.flatnonzero(outside[:, i])[-1]] + spec.period) if outside[:, i].any() else 0.0
+        for i in range(error.shape[1])
+    ]
     tracked = slice(0, 3) if spec.agent == "uav" else slice(None)
     design = history["design"]
     names = spec.dof_names
@@ -515,23 +629,33 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
         "tracking_max_steady": _max(np.linalg.norm(error[steady][:, tracked], axis=1)),
         "settling_time_s": max(settling[i] for i in range(len(names))[tracked]),
         "per_dof": {
-            name: {"rms": float(_rms(error[:, i])), "rms_steady": float(_rms(error[steady, i])),
-                   "max": float(np.max(np.abs(error[:, i]))), "max_steady": _max(np.abs(error[steady, i])),
-                   "settling_time_s": settling[i], "settling_band": float(spec.settling_band[i])}
+            name: {
+                "rms": float(_rms(error[:, i])),
+                "rms_steady": float(_rms(error[steady, i])),
+                "max": float(np.max(np.abs(error[:, i]))),
+                "max_steady": _max(np.abs(error[steady, i])),
+                "settling_time_s": settling[i],
+                "settling_band": float(spec.settling_band[i]),
+            }
             for i, name in enumerate(names)
         },
         # against the lumped d1 (injected plus model error, what F1 models); the injected one alone for scale
         "actuator_fault_estimation_rms_steady": {
             names[i]: float(_rms(history["d1_lumped"][steady, i] - history["d1_hat"][steady, i])) for i in disturbed
-        } if spec.mode == "ftc" else {},
+        }
+        if spec.mode == "ftc"
+        else {},
         "actuator_fault_rms": {names[i]: float(_rms(history["d1"][steady, i])) for i in disturbed},
         "lumped_actuator_fault_rms": {names[i]: float(_rms(history["d1_lumped"][steady, i])) for i in disturbed},
         "sensor_fault_estimation_rms_steady": {
             label: float(_rms(history["f2"][steady, j] - history["f2_hat"][steady, j]))
             for j, label in enumerate(spec.sensor_fault_labels)
-        } if spec.mode == "ftc" else {},
-        "sensor_fault_rms": {label: float(_rms(history["f2"][steady, j]))
-                             for j, label in enumerate(spec.sensor_fault_labels)},
+        }
+        if spec.mode == "ftc"
+        else {},
+        "sensor_fault_rms": {
+            label: float(_rms(history["f2"][steady, j])) for j, label in enumerate(spec.sensor_fault_labels)
+        },
         "control_effort_rms": [float(v) for v in _rms(history["command"])],
         "saturated_fraction": float(np.mean(np.any(history["saturated"], axis=1))),
         "rho": design.rho,
@@ -544,8 +668,10 @@ def metrics(spec: SimulationSpec, history: dict) -> dict:
         # rho and the norms beside it, from the fault derivatives and the noise apart, continuous and at the period,
         # for the loop that reads int x from a sensor (eq. (9)); with the integral from velocity the sampled loop
         # keeps a mode on the unit circle per DOF, so no finite norm certifies it
-        "attenuation": {**certify_design(spec.design, design, spec.period).as_dict(),
-                        "velocity_integral_loop": certify_velocity_integral(spec.design, design, spec.period)},
+        "attenuation": {
+            **certify_design(spec.design, design, spec.period).as_dict(),
+            "velocity_integral_loop": certify_velocity_integral(spec.design, design, spec.period),
+        },
         "controller_step_ms": {"median": float(np.median(step_ms)), "p95": float(np.percentile(step_ms, 95))},
     }
     return result
@@ -577,10 +703,14 @@ def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
     written.append(_save(fig, out / "tracking.png"))
 
     ftc = spec.mode == "ftc"
-    channels = [(f"d1 {names[i]}", history["d1"][:, i], history["d1_lumped"][:, i],
-                 history["d1_hat"][:, i] if ftc else None) for i in sorted(spec.disturbance)]
-    channels += [(f"f2 {label}", history["f2"][:, j], None, history["f2_hat"][:, j] if ftc else None)
-                 for j, label in enumerate(spec.sensor_fault_labels)]
+    channels = [
+        (f"d1 {names[i]}", history["d1"][:, i], history["d1_lumped"][:, i], history["d1_hat"][:, i] if ftc else None)
+        for i in sorted(spec.disturbance)
+    ]
+    channels += [
+        (f"f2 {label}", history["f2"][:, j], None, history["f2_hat"][:, j] if ftc else None)
+        for j, label in enumerate(spec.sensor_fault_labels)
+    ]
     if channels:
         fig, axes = plt.subplots(len(channels), 1, figsize=(8, 2.2 * len(channels)), sharex=True, squeeze=False)
         for ax, (label, true, lumped, estimate) in zip(axes.flat, channels):
@@ -643,8 +773,14 @@ def main(argv=None) -> int:
     if not args.no_plots:
         result["plots"] = write_plots(spec, history, out)
     (out / "metrics.json").write_text(json.dumps(result, indent=2))
-    print(json.dumps({k: result[k] for k in ("mode", "tracking_rms", "tracking_rms_steady", "settling_time_s", "rho",
-                                             "verified_hinf_norm")}))
+    print(
+        json.dumps(
+            {
+                k: result[k]
+                for k in ("mode", "tracking_rms", "tracking_rms_steady", "settling_time_s", "rho", "verified_hinf_norm")
+            }
+        )
+    )
     return 0
 
 

@@ -13,6 +13,7 @@ over the period's physics steps (zero-order hold, as the sim bridge does).
 
 Physics dt and control period are the sim bridge's defaults (1 ms, 10 ms).
 """
+
 from __future__ import annotations
 
 import time
@@ -61,8 +62,15 @@ def node_design(mode: str = "ftc"):
     return design_gains(spec)
 
 
-def fly(reference, design, duration: float | None = None, physics: PhysicsOptions = PhysicsOptions(),
-        params=QUADROTOR_PRESETS["default"], plant_params=None, max_error: float = 5.0) -> FlightRecord:
+def fly(
+    reference,
+    design,
+    duration: float | None = None,
+    physics: PhysicsOptions = PhysicsOptions(),
+    params=QUADROTOR_PRESETS["default"],
+    plant_params=None,
+    max_error: float = 5.0,
+) -> FlightRecord:
     """Fly ``reference`` (a flight.FlightReference) from hover at its start for ``duration`` (default: all of it
     plus 2 s of hover); stops early when the position error exceeds ``max_error`` (diverged).
 
@@ -70,13 +78,19 @@ def fly(reference, design, duration: float | None = None, physics: PhysicsOption
     """
     period = physics.dt * physics.steps_per_control
     check_sampled_loop(design, period)
-    controller = UavTrackingController(UavModel(params, PARAMETERS["rotational_model"][0]), design, period,
-                                       PARAMETERS["feedforward"][0], PARAMETERS["attitude_bandwidth"][0])
+    controller = UavTrackingController(
+        UavModel(params, PARAMETERS["rotational_model"][0]),
+        design,
+        period,
+        PARAMETERS["feedforward"][0],
+        PARAMETERS["attitude_bandwidth"][0],
+    )
     client = pb.connect(pb.DIRECT)
     try:
         pb.setGravity(0, 0, -(plant_params or params).gravity, physicsClientId=client)
-        pb.setPhysicsEngineParameter(fixedTimeStep=physics.dt, numSolverIterations=physics.solver_iterations,
-                                     physicsClientId=client)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=physics.dt, numSolverIterations=physics.solver_iterations, physicsClientId=client
+        )
         quad = Quadrotor(client, plant_params or params, reference.position[0], float(reference.yaw[0]))
         values = reference.r
         rates = np.column_stack([reference.velocity, reference.yaw_rate])

@@ -37,7 +37,7 @@ def test_flight_derivatives_are_consistent(lawn):
     fd_v = (ref.position[2:] - ref.position[:-2]) / (2 * dt)
     fd_a = (ref.velocity[2:] - ref.velocity[:-2]) / (2 * dt)
     fd_yaw = (ref.yaw[2:] - ref.yaw[:-2]) / (2 * dt)
-    assert np.abs(fd_v - ref.velocity[1:-2 + 1]).max() < 1e-3
+    assert np.abs(fd_v - ref.velocity[1 : -2 + 1]).max() < 1e-3
     assert np.abs(fd_a - ref.acceleration[1:-1]).max() < 0.03 * params.max_acceleration
     assert np.abs(fd_yaw - ref.yaw_rate[1:-1]).max() < 0.01
     assert ref.r.shape == (len(ref.t), 4)

@@ -6,10 +6,11 @@ hover is flown (about 2-4 s wall, plus the gain synthesis the first time the
 gain cache lacks it). Thresholds leave about 5x margin over what is observed
 (docs/BENCHMARKS.md, bench/motion/fly_lawnmower.py).
 """
+
 import numpy as np
 import pytest
-
 from flight_sim import fly, node_design
+
 from urts_motion.core.flight import FlightParams, lawnmower, plan_flight
 
 
@@ -25,9 +26,11 @@ def flight():
 def test_uav_flies_the_lawnmower_in_pybullet(flight):
     waypoints, reference, rec = flight
     error = rec.position_error
-    print(f"lawnmower in pybullet: {rec.t[-1]:.1f} s, position error RMS {rec.rms(error) * 100:.2f} cm, "
-          f"max {error.max() * 100:.2f} cm, final {error[-1] * 100:.2f} cm, yaw error max "
-          f"{np.degrees(rec.yaw_error.max()):.2f} deg, saturated {100 * rec.saturated.mean():.1f} % of periods")
+    print(
+        f"lawnmower in pybullet: {rec.t[-1]:.1f} s, position error RMS {rec.rms(error) * 100:.2f} cm, "
+        f"max {error.max() * 100:.2f} cm, final {error[-1] * 100:.2f} cm, yaw error max "
+        f"{np.degrees(rec.yaw_error.max()):.2f} deg, saturated {100 * rec.saturated.mean():.1f} % of periods"
+    )
     assert not rec.diverged
     assert rec.t[-1] >= reference.t[-1]  # the whole path was flown
     assert rec.rms(error) < 0.05

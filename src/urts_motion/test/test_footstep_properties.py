@@ -15,6 +15,7 @@ a failure's message carries the path's points and the feet, which replay it thro
 The named tests below reproduce the two failures of the integrated run near biped_3's spawn and their causes
 (docs/motion.md, "Footstep planning robustness").
 """
+
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -23,8 +24,16 @@ import pytest
 from scipy import ndimage
 
 from urts_common.robots import BipedParams
-from urts_motion.core.footsteps import (SIDES, FootstepErrorCode, FootstepParams, FootstepPlanningError, plan_footholds,
-                                        relative_pose, step_is_safe, wrap_angle)
+from urts_motion.core.footsteps import (
+    SIDES,
+    FootstepErrorCode,
+    FootstepParams,
+    FootstepPlanningError,
+    plan_footholds,
+    relative_pose,
+    step_is_safe,
+    wrap_angle,
+)
 from urts_motion.core.path_smoothing import smooth_path
 from urts_motion.core.walking import plan_walk, replan_walk, standing_feet
 from urts_planning.core.occupancy import random_box_map
@@ -57,8 +66,10 @@ class Case:
 
     def replay(self) -> str:
         """What rebuilds the case without OMPL."""
-        return (f"seed {self.seed} ({self.kind}): points={np.round(self.points, 4).tolist()}, "
-                f"centre={np.round(self.centre, 5).tolist()}, yaw={self.yaw:.5f}")
+        return (
+            f"seed {self.seed} ({self.kind}): points={np.round(self.points, 4).tolist()}, "
+            f"centre={np.round(self.centre, 5).tolist()}, yaw={self.yaw:.5f}"
+        )
 
 
 def _seed_ompl(seed: int) -> None:
@@ -187,9 +198,11 @@ def test_the_cases_cover_edges_obstacles_corners_and_short_paths(cases):
     """The draw is what the property claims: starts at the edge and by obstacles, sharp corners, short paths."""
     kinds = " ".join(case.kind for case in cases)
     assert kinds.count("near edge") >= 40 and kinds.count("near obstacle") >= 40
+
     def sharpest(points):
         heading = np.arctan2(*np.diff(points, axis=0)[:, ::-1].T)
         return np.degrees(np.abs(wrap_angle(np.diff(heading))).max()) if len(points) > 2 else 0.0
+
     corners = np.array([sharpest(case.points) for case in cases])
     lengths = np.array([smooth_path(case.points, 10).length for case in cases])
     assert (corners > 90).sum() >= 20 and (corners > 150).sum() >= 5
@@ -246,8 +259,9 @@ def _footholds(points, centre, yaw, params=PARAMS):
     return path, plan_footholds(path, left, right, params, ROBOT, start_s=_start_s(path, left, right))
 
 
-@pytest.mark.parametrize("east, along, dyaw",
-                         [(0.02, 0.015, 0.05), (-0.02, 0.015, -0.05), (0.05, 0.0, 0.3), (-0.04, -0.03, -0.3)])
+@pytest.mark.parametrize(
+    "east, along, dyaw", [(0.02, 0.015, 0.05), (-0.02, 0.015, -0.05), (0.05, 0.0, 0.3), (-0.04, -0.03, -0.3)]
+)
 def test_feet_standing_beside_the_path_start_get_a_first_step(east, along, dyaw):
     """'no safe foothold for the right foot at s = 0.015 m': the robot stands 2 cm right of its path north from
     the spawn, 1.5 cm along it, its odometry yaw 0.05 rad left of the path, so the right foot swings first. Its

@@ -64,8 +64,13 @@ def test_unreachable_target_is_flagged_and_knee_guard_reported():
 def test_fk_matches_pybullet_link_frames():
     client = pb.connect(pb.DIRECT)
     try:
-        body = pb.loadURDF(biped_urdf_file(ROBOT), [0.2, -0.1, 0.5], pb.getQuaternionFromEuler([0, 0, 0.4]),
-                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        body = pb.loadURDF(
+            biped_urdf_file(ROBOT),
+            [0.2, -0.1, 0.5],
+            pb.getQuaternionFromEuler([0, 0, 0.4]),
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
+        )
         q = _workspace_samples(5, seed=3)
         for row in q:
             for j, value in enumerate(np.concatenate([row, row[::-1] * 0.5])):
@@ -93,7 +98,9 @@ def test_single_sample_ik_matches_the_batched_form():
     batch = biped_ik(ROBOT, pelvis_pos, pelvis_rot, fl.ankle, fl.foot_rotation, fr.ankle, fr.foot_rotation)
     assert batch.outside_limits.any() and batch.unreachable.any()
     for i in range(len(q)):
-        one = biped_ik(ROBOT, pelvis_pos, pelvis_rot, fl.ankle[i], fl.foot_rotation[i], fr.ankle[i], fr.foot_rotation[i])
+        one = biped_ik(
+            ROBOT, pelvis_pos, pelvis_rot, fl.ankle[i], fl.foot_rotation[i], fr.ankle[i], fr.foot_rotation[i]
+        )
         assert np.allclose(one.q, batch.q[i], atol=1e-12)
         for flag in ("outside_limits", "unreachable", "near_straight_knee"):
             assert (getattr(one, flag) == getattr(batch, flag)[i]).all(), flag
@@ -106,19 +113,31 @@ def test_link_coms_match_pybullet():
     client = pb.connect(pb.DIRECT)
     try:
         pos, yaw = np.array([0.2, -0.1, 0.5]), 0.4
-        body = pb.loadURDF(biped_urdf_file(ROBOT), pos, pb.getQuaternionFromEuler([0, 0, yaw]),
-                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        body = pb.loadURDF(
+            biped_urdf_file(ROBOT),
+            pos,
+            pb.getQuaternionFromEuler([0, 0, yaw]),
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
+        )
         q = np.concatenate([_workspace_samples(5, seed=7), _workspace_samples(5, seed=8)], axis=1)
         links = link_positions(model, pos, rot_z(yaw), q)
         base_com = np.array(pb.getBasePositionAndOrientation(body, physicsClientId=client)[0])
         for k, row in enumerate(q):
             for j, value in enumerate(row):
                 pb.resetJointState(body, j, float(value), physicsClientId=client)
-            leg_coms = [pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=client)[0] for j in range(12)]
+            leg_coms = [
+                pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=client)[0] for j in range(12)
+            ]
             assert np.allclose(links[k, -12:], leg_coms, atol=1e-9)
-            masses = [pb.getDynamicsInfo(body, j, physicsClientId=client)[0] for j in range(-1, pb.getNumJoints(body, physicsClientId=client))]
-            coms = [base_com] + [pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=client)[0]
-                                 for j in range(pb.getNumJoints(body, physicsClientId=client))]
+            masses = [
+                pb.getDynamicsInfo(body, j, physicsClientId=client)[0]
+                for j in range(-1, pb.getNumJoints(body, physicsClientId=client))
+            ]
+            coms = [base_com] + [
+                pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=client)[0]
+                for j in range(pb.getNumJoints(body, physicsClientId=client))
+            ]
             whole = np.average(coms, axis=0, weights=masses)
             assert np.allclose(com_of_links(model, links[k]), whole, atol=1e-9)
     finally:

@@ -1,4 +1,5 @@
 """motion_planner over real DDS (loopback, its own domain): behaviour in, rolling reference out."""
+
 import os
 import time
 
@@ -7,9 +8,9 @@ import pytest
 
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry, Path  # noqa: E402
+from support import free_domain_id  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
 
-from support import free_domain_id  # noqa: E402
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.frames import euler_from_quaternion  # noqa: E402
@@ -46,8 +47,9 @@ def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(planner)
         executor.add_node(probe)
-        msg = BehaviorState(behavior=behavior, name="test", supported=True, segment=cv.make_path(0.0, points),
-                            target_yaw=target_yaw)
+        msg = BehaviorState(
+            behavior=behavior, name="test", supported=True, segment=cv.make_path(0.0, points), target_yaw=target_yaw
+        )
         deadline = time.monotonic() + 20.0
         sent_at = None
         while time.monotonic() < deadline and not until(got):
@@ -90,8 +92,9 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
         executor.add_node(planner)
         executor.add_node(probe)
         deadline = time.monotonic() + 60.0
-        while (behavior_pub.get_subscription_count() == 0 or odom_pub.get_subscription_count() == 0) \
-                and time.monotonic() < deadline:
+        while (
+            behavior_pub.get_subscription_count() == 0 or odom_pub.get_subscription_count() == 0
+        ) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         queue = sorted(decisions, key=lambda d: d[0])
         k, sent = 0, -1
@@ -109,8 +112,11 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
                 odom_pub.publish(cv.make_odometry(t, [*position, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3)))
                 sent = k
             executor.spin_once(timeout_sec=0.05)
-            if got["reference"] and got["reference"][-1].points and \
-                    cv.joint_trajectory_to_arrays(got["reference"][-1])[0][-1] >= t + 0.01 - 1e-9:
+            if (
+                got["reference"]
+                and got["reference"][-1].points
+                and cv.joint_trajectory_to_arrays(got["reference"][-1])[0][-1] >= t + 0.01 - 1e-9
+            ):
                 k += 1
         executor.shutdown()
         planner.destroy_node()
@@ -123,8 +129,13 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
 def _walk(points, behavior=None, target_yaw=0.0):
     from urts_interfaces.msg import BehaviorState
 
-    return BehaviorState(behavior=BehaviorState.WALKING if behavior is None else behavior, name="test", supported=True,
-                         segment=cv.make_path(0.0, points), target_yaw=target_yaw)
+    return BehaviorState(
+        behavior=BehaviorState.WALKING if behavior is None else behavior,
+        name="test",
+        supported=True,
+        segment=cv.make_path(0.0, points),
+        target_yaw=target_yaw,
+    )
 
 
 def _samples(references):
@@ -165,8 +176,15 @@ def test_biped_reference_is_the_same_however_late_the_inputs_come(ros_context):
 def test_uav_streams_a_flying_reference(ros_context):
     from urts_interfaces.msg import BehaviorState
 
-    got = _run(ros_context, "/team_1/uav", BehaviorState.FLYING, [[0.0, 0.0, 2.0], [4.0, 0.0, 2.0], [4.0, 3.0, 2.0]],
-               MultiDOFJointTrajectory, lambda g: len(g["reference"]) >= 3, position=(0.0, 0.0, 2.0))
+    got = _run(
+        ros_context,
+        "/team_1/uav",
+        BehaviorState.FLYING,
+        [[0.0, 0.0, 2.0], [4.0, 0.0, 2.0], [4.0, 3.0, 2.0]],
+        MultiDOFJointTrajectory,
+        lambda g: len(g["reference"]) >= 3,
+        position=(0.0, 0.0, 2.0),
+    )
     assert len(got["reference"]) >= 3
     times, pos, yaw, vel, yaw_rate, acc, yaw_acc = cv.uav_trajectory_to_arrays(got["reference"][-1])
     assert len(times) > 10 and pos.shape == (len(times), 3)
@@ -177,16 +195,29 @@ def test_uav_take_off_climbs_in_place_and_look_around_turns_round(ros_context):
     from urts_interfaces.msg import BehaviorState
 
     climb = [[1.0, 2.0, 0.05], [1.0, 2.0, 3.0]]  # what the behaviour layer sends for TAKE_OFF
-    got = _run(ros_context, "/team_1/uav", BehaviorState.TAKE_OFF, climb, MultiDOFJointTrajectory,
-               lambda g: len(g["reference"]) >= 2, position=climb[0])
+    got = _run(
+        ros_context,
+        "/team_1/uav",
+        BehaviorState.TAKE_OFF,
+        climb,
+        MultiDOFJointTrajectory,
+        lambda g: len(g["reference"]) >= 2,
+        position=climb[0],
+    )
     first = got["reference"][0].points[0].transforms[0].translation
     assert (first.x, first.y) == pytest.approx((1.0, 2.0)) and first.z == pytest.approx(0.05, abs=1e-3)
     rising = [p.velocities[0].linear.z for msg in got["reference"] for p in msg.points]
     assert max(rising) > 0.1 and min(rising) >= -1e-9  # straight up, never down
 
     rclpy_context = rclpy.context.Context()
-    got = _run(rclpy_context, "/team_1/uav", BehaviorState.UAV_LOOK_AROUND, [], MultiDOFJointTrajectory,
-               lambda g: len(g["reference"]) >= 3)
+    got = _run(
+        rclpy_context,
+        "/team_1/uav",
+        BehaviorState.UAV_LOOK_AROUND,
+        [],
+        MultiDOFJointTrajectory,
+        lambda g: len(g["reference"]) >= 3,
+    )
     rates = [p.velocities[0].angular.z for msg in got["reference"] for p in msg.points]
     assert max(rates) > 0.1  # turning (from the yaw at start, without odom 0)
 
@@ -202,7 +233,9 @@ def test_uav_yaw_stays_on_one_branch_after_a_look_around(ros_context):
         planner.odom = cv.make_odometry(0.0, [1.0, 1.0, 5.0], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
         planner.uav.plan = turn_in_place([1.0, 1.0, 5.0], 0.0, 2.0 * np.pi)  # just turned round: reference yaw 2 pi
         segment = cv.make_path(0.0, [[1.0, 1.0, 5.0], [6.0, 1.0, 5.0]])
-        planner._on_behavior(BehaviorState(behavior=BehaviorState.FLYING, name="FLYING", supported=True, segment=segment))
+        planner._on_behavior(
+            BehaviorState(behavior=BehaviorState.FLYING, name="FLYING", supported=True, segment=segment)
+        )
         assert planner.uav.plan.yaw[0] == pytest.approx(2.0 * np.pi)  # not 0: no 2 pi step for the yaw integral
         planner.destroy_node()
     finally:

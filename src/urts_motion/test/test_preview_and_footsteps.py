@@ -2,7 +2,14 @@ import numpy as np
 import pytest
 
 from urts_common.robots import BipedParams
-from urts_motion.core.footsteps import FootstepParams, plan_footholds, polygon_gap, relative_pose, sole_corners, wrap_angle
+from urts_motion.core.footsteps import (
+    FootstepParams,
+    plan_footholds,
+    polygon_gap,
+    relative_pose,
+    sole_corners,
+    wrap_angle,
+)
 from urts_motion.core.lipm_preview import LipmState, PreviewParams, preview_gains, servo_model, track_zmp
 from urts_motion.core.path_smoothing import linear_interpolation, smooth_path
 from urts_motion.core.walking import plan_walk, standing_feet
@@ -62,7 +69,7 @@ def test_tracker_block_recursion_is_the_control_law():
         assert np.allclose(x[0], out.position[k], atol=1e-12) and np.allclose(x[2], out.acceleration[k], atol=1e-10)
         assert np.allclose(err, out.error_sum[k], atol=1e-12)
         err = err + gains.c[0] @ x - ref[k]
-        u = -gains.g_integral * err - gains.g_state @ x - gains.g_preview @ padded[k + 1:k + 1 + n]
+        u = -gains.g_integral * err - gains.g_state @ x - gains.g_preview @ padded[k + 1 : k + 1 + n]
         x = gains.a @ x + gains.b @ u[None]
     assert np.allclose(x, out.final.x, atol=1e-10) and np.allclose(err, out.final.error_sum, atol=1e-12)
 

@@ -1,9 +1,18 @@
 """The balance stabilizer's laws (core.stabilizer), each against its closed form, without pybullet."""
+
 import numpy as np
 import pytest
 
-from urts_motion.core.stabilizer import (BalanceStabilizer, BodyModel, clip_to_polygon, dcm,
-                                         desired_zmp, shift_pelvis, support_of, support_point)
+from urts_motion.core.stabilizer import (
+    BalanceStabilizer,
+    BodyModel,
+    clip_to_polygon,
+    dcm,
+    desired_zmp,
+    shift_pelvis,
+    support_of,
+    support_point,
+)
 
 
 @pytest.fixture(scope="module")
@@ -55,11 +64,14 @@ def test_shift_pelvis_moves_the_com_over_the_feet_by_about_the_shift(standing, w
     before = body.state(q)
     np.testing.assert_allclose(shift_pelvis(robot, before, [0.0, 0.0], walking_model.com_gain), q, atol=1e-12)
     after = body.state(shift_pelvis(robot, before, [0.01, -0.005], walking_model.com_gain))
-    moved = (after.com[:2] - support_point(after, "right", robot)) - (before.com[:2] - support_point(before, "right", robot))
+    moved = (after.com[:2] - support_point(after, "right", robot)) - (
+        before.com[:2] - support_point(before, "right", robot)
+    )
     np.testing.assert_allclose(moved, [0.01, -0.005], rtol=0.15)
     # the swing foot keeps its place relative to the stance foot
-    np.testing.assert_allclose(after.ankles["left"] - after.ankles["right"], before.ankles["left"] - before.ankles["right"],
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        after.ankles["left"] - after.ankles["right"], before.ankles["left"] - before.ankles["right"], atol=1e-9
+    )
 
 
 def test_a_robot_that_follows_its_reference_gets_no_correction(standing, walking_model):
@@ -71,8 +83,9 @@ def test_a_robot_that_follows_its_reference_gets_no_correction(standing, walking
     assert np.abs(out.dcm_error).max() < 1e-12 and out.capturable
 
 
-def test_a_com_ahead_of_the_reference_asks_the_zmp_forward_and_the_stance_ankle_presses_the_toes(standing,
-                                                                                               walking_model):
+def test_a_com_ahead_of_the_reference_asks_the_zmp_forward_and_the_stance_ankle_presses_the_toes(
+    standing, walking_model
+):
     """Right stance, the robot tipped forward by 0.02 rad about the stance foot: the CoM is ahead, so the DCM
     error and the desired ZMP point forward; with the measured ZMP at the sole centre, the stance ankle's pitch
     offset grows (toes pressed down: foot damping control) and the swing ankle gets none."""

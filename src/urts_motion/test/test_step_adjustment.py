@@ -1,12 +1,18 @@
 """Step adjustment (core.step_adjustment, walking.move_landing), each law against its closed form, without pybullet."""
+
 import numpy as np
 import pytest
 
 from urts_motion.core.footsteps import make_foothold, step_is_safe, within_stride
 from urts_motion.core.gait import ankle_of
 from urts_motion.core.stabilizer import StabilizerOutput
-from urts_motion.core.step_adjustment import (StepAdjuster, StepAdjustmentParams, fitted_landing,
-                                              predicted_dcm_error, yaw_to_world)
+from urts_motion.core.step_adjustment import (
+    StepAdjuster,
+    StepAdjustmentParams,
+    fitted_landing,
+    predicted_dcm_error,
+    yaw_to_world,
+)
 from urts_motion.core.walking import move_landing, plan_walk
 
 
@@ -35,9 +41,16 @@ def test_yaw_to_world_turns_the_pelvis_frame_by_its_yaw():
 
 def test_a_move_that_fits_is_taken_whole(walking_model, walk):
     step = walk.timeline.steps[5]
-    landing, carried = fitted_landing(step.stance, step.swing_to, walk.timeline.steps[6].swing_to, [-0.03, 0.005],
-                                      StepAdjustmentParams(), walking_model.params.footsteps, walking_model.robot,
-                                      walking_model.ground)
+    landing, carried = fitted_landing(
+        step.stance,
+        step.swing_to,
+        walk.timeline.steps[6].swing_to,
+        [-0.03, 0.005],
+        StepAdjustmentParams(),
+        walking_model.params.footsteps,
+        walking_model.robot,
+        walking_model.ground,
+    )
     np.testing.assert_allclose(landing.position[:2] - step.swing_to.position[:2], [-0.03, 0.005], atol=1e-12)
     np.testing.assert_allclose(carried, [-0.03, 0.0], atol=1e-12)  # the walk heads along +x
 
@@ -48,10 +61,19 @@ def test_a_move_beyond_the_legs_reach_keeps_what_fits_of_each_component(walking_
     params, steps = walking_model.params.footsteps, walk.timeline.steps
     step, following = steps[5], steps[6].swing_to
     outward = -0.05 if step.swing_to.side == "right" else 0.05
-    landing, carried = fitted_landing(step.stance, step.swing_to, following, [-0.03, outward],
-                                      StepAdjustmentParams(), params, walking_model.robot, walking_model.ground)
-    following = make_foothold(following.side, following.position[:2] + carried, following.yaw, following.path_s,
-                              walking_model.ground)
+    landing, carried = fitted_landing(
+        step.stance,
+        step.swing_to,
+        following,
+        [-0.03, outward],
+        StepAdjustmentParams(),
+        params,
+        walking_model.robot,
+        walking_model.ground,
+    )
+    following = make_foothold(
+        following.side, following.position[:2] + carried, following.yaw, following.path_s, walking_model.ground
+    )
     move = landing.position[:2] - step.swing_to.position[:2]
     assert move[0] == pytest.approx(-0.03)
     assert 0.0 < move[1] / outward < 1.0
@@ -62,17 +84,31 @@ def test_a_move_beyond_the_legs_reach_keeps_what_fits_of_each_component(walking_
 def test_an_inward_move_onto_the_stance_foot_finds_none_that_fits(walking_model, walk):
     step = walk.timeline.steps[5]
     inward = 0.2 if step.swing_to.side == "right" else -0.2
-    assert fitted_landing(step.stance, step.swing_to, None, [0.0, inward],
-                          StepAdjustmentParams(max_move=0.2, move_resolution=4), walking_model.params.footsteps,
-                          walking_model.robot, walking_model.ground) == (None, None)
+    assert fitted_landing(
+        step.stance,
+        step.swing_to,
+        None,
+        [0.0, inward],
+        StepAdjustmentParams(max_move=0.2, move_resolution=4),
+        walking_model.params.footsteps,
+        walking_model.robot,
+        walking_model.ground,
+    ) == (None, None)
 
 
 def test_move_landing_keeps_the_past_lands_on_the_new_foothold_and_stays_smooth(walking_model, walk):
     step = walk.timeline.steps[5]
     t_move = step.t_land - 0.12
-    landing, carried = fitted_landing(step.stance, step.swing_to, walk.timeline.steps[6].swing_to, [-0.02, 0.01],
-                                      StepAdjustmentParams(), walking_model.params.footsteps, walking_model.robot,
-                                      walking_model.ground)
+    landing, carried = fitted_landing(
+        step.stance,
+        step.swing_to,
+        walk.timeline.steps[6].swing_to,
+        [-0.02, 0.01],
+        StepAdjustmentParams(),
+        walking_model.params.footsteps,
+        walking_model.robot,
+        walking_model.ground,
+    )
     moved = move_landing(walking_model, walk, t_move, landing, carried)
     k = walk.index_at(t_move)
     np.testing.assert_array_equal(moved.q[:k], walk.q[:k])
@@ -85,8 +121,8 @@ def test_move_landing_keeps_the_past_lands_on_the_new_foothold_and_stays_smooth(
     assert moved.footholds[7] is landing and moved.timeline.steps[6].stance is landing
     assert moved.timeline.steps[7].swing_from is landing and moved.timeline.steps[6].swing_to is moved.footholds[8]
     # No jump at the splice: the joint steps there are of the size of the plan's own.
-    dq = np.abs(np.diff(moved.q[k - 5:k + 5], axis=0)).max()
-    assert dq < 2.0 * np.abs(np.diff(walk.q[k - 5:k + 5], axis=0)).max() + 1e-4
+    dq = np.abs(np.diff(moved.q[k - 5 : k + 5], axis=0)).max()
+    assert dq < 2.0 * np.abs(np.diff(walk.q[k - 5 : k + 5], axis=0)).max() + 1e-4
     with pytest.raises(ValueError, match="moved already"):
         move_landing(walking_model, moved, t_move + 0.02, landing)
     with pytest.raises(ValueError, match="no step is in swing"):
@@ -109,7 +145,7 @@ def test_the_adjuster_decides_each_landing_once_and_only_past_the_deadband(walki
     assert quiet.pattern is walk and quiet.moves == []
     pushed = StepAdjuster(walking_model, walk, omega=6.9)
     adjusted = pushed.update(t, _output([-0.008, 0.0], support), 0.0)
-    (t_move, index, move), = pushed.moves
+    ((t_move, index, move),) = pushed.moves
     assert index == 5 and adjusted is pushed.pattern
     expected = predicted_dcm_error([-0.008, 0.0], [0.0, 0.0], 6.9, step.t_land - t)
     np.testing.assert_allclose(move, expected, atol=1e-9)  # backward by the predicted error, within reach

@@ -1,17 +1,28 @@
 """The UAV's behaviours as references (core.uav_reference), without DDS."""
+
 import numpy as np
 import pytest
 
 from urts_motion.core.flight import FlightParams
-from urts_motion.core.uav_reference import (FLY, HOVER, LOOK_AROUND, LOOK_AROUND_TURN, VERTICAL, UavReference,
-                                            UavReferenceParams)
+from urts_motion.core.uav_reference import (
+    FLY,
+    HOVER,
+    LOOK_AROUND,
+    LOOK_AROUND_TURN,
+    VERTICAL,
+    UavReference,
+    UavReferenceParams,
+)
 
 
 def test_the_flight_limits_default_to_flight_params_and_a_bad_yaw_mode_is_refused():
     params = UavReferenceParams()
     defaults = FlightParams()
-    assert (params.flight.max_speed, params.flight.max_acceleration, params.flight.max_yaw_rate) == \
-        (defaults.max_speed, defaults.max_acceleration, defaults.max_yaw_rate)
+    assert (params.flight.max_speed, params.flight.max_acceleration, params.flight.max_yaw_rate) == (
+        defaults.max_speed,
+        defaults.max_acceleration,
+        defaults.max_yaw_rate,
+    )
     with pytest.raises(ValueError, match="yaw_mode"):
         UavReferenceParams(yaw_mode="sideways")
 

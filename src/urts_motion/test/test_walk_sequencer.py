@@ -1,9 +1,18 @@
 """core.walk_sequencer: final windows, take-over times from the decisions' stamps, deferral, late decisions."""
+
 import numpy as np
 import pytest
 
-from urts_motion.core.walk_sequencer import (TURN, WALK, Decision, SequencerParams, WalkSequencer, from_frame, stand_up,
-                                            to_frame)
+from urts_motion.core.walk_sequencer import (
+    TURN,
+    WALK,
+    Decision,
+    SequencerParams,
+    WalkSequencer,
+    from_frame,
+    stand_up,
+    to_frame,
+)
 from urts_motion.core.walking import WalkingModel, WalkingPattern
 
 PERIOD = 0.01  # the control period: odometry stamps
@@ -22,7 +31,7 @@ def pelvis_of(seq, t, drift=(0.0, 0.0, 0.0)):
     if not isinstance(plan, WalkingPattern):
         return np.zeros(2), 0.0
     k = plan.index_at(t)
-    return from_frame(np.asarray(drift), plan.pelvis[k:k + 1, :2])[0], float(plan.pelvis_yaw[k] + drift[2])
+    return from_frame(np.asarray(drift), plan.pelvis[k : k + 1, :2])[0], float(plan.pelvis_yaw[k] + drift[2])
 
 
 def run(model, decisions, until, arrive_after=0.0, params=SequencerParams(), odometry=pelvis_of):
@@ -69,8 +78,9 @@ def test_stand_up_blends_from_the_measured_posture_to_the_walking_posture_at_res
 def test_a_walk_takes_over_at_its_stamp_plus_the_lead_and_windows_are_never_changed(model):
     path = np.array([[0.0, 0.0], [1.5, 0.0]])
     splice = np.array([[0.3, 0.0], [1.3, 0.55]])  # from about where the robot is at its stamp, 29 deg to the left
-    seq, windows, logs = run(model, [Decision(1.2, WALK, path, name="walk"), Decision(3.3, WALK, splice, name="turn left")],
-                             until=6.0)
+    seq, windows, logs = run(
+        model, [Decision(1.2, WALK, path, name="walk"), Decision(3.3, WALK, splice, name="turn left")], until=6.0
+    )
     got = samples(windows)
     lead = SequencerParams().decision_lead
     plans = [text for level, text in logs if text.startswith("walk of")]
@@ -82,8 +92,10 @@ def test_a_walk_takes_over_at_its_stamp_plus_the_lead_and_windows_are_never_chan
 
 
 def test_the_reference_depends_on_the_stamps_not_on_when_the_decisions_arrive(model):
-    decisions = [Decision(0.5, WALK, np.array([[0.0, 0.0], [0.6, 0.2]]), name="a"),
-                 Decision(2.6, WALK, np.array([[0.2, 0.0], [0.9, -0.2]]), name="b")]
+    decisions = [
+        Decision(0.5, WALK, np.array([[0.0, 0.0], [0.6, 0.2]]), name="a"),
+        Decision(2.6, WALK, np.array([[0.2, 0.0], [0.9, -0.2]]), name="b"),
+    ]
     prompt = samples(run(model, decisions, until=5.0)[1])
     params = SequencerParams()
     slack = params.decision_lead - params.window - params.commit_margin  # how late a decision may come
@@ -93,8 +105,9 @@ def test_the_reference_depends_on_the_stamps_not_on_when_the_decisions_arrive(mo
 
 
 def test_a_late_decision_is_reported_and_taken_over_where_the_reference_ends(model):
-    seq, windows, logs = run(model, [Decision(1.0, WALK, np.array([[0.0, 0.0], [0.5, 0.0]]), name="late")], until=3.0,
-                             arrive_after=0.4)
+    seq, windows, logs = run(
+        model, [Decision(1.0, WALK, np.array([[0.0, 0.0], [0.5, 0.0]]), name="late")], until=3.0, arrive_after=0.4
+    )
     samples(windows)  # still final
     warnings = [text for level, text in logs if level == "warn"]
     assert len(warnings) == 1 and "no longer reproducible" in warnings[0]

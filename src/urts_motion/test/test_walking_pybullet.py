@@ -12,15 +12,16 @@ for >= 99 % of single-support samples, final error < 0.2 m, a steady
 speed >= 0.24 m/s on a straight path and >= 0.19 m/s over a whole walk
 with a corner.
 """
+
 from dataclasses import replace
 
 import numpy as np
 import pytest
+from walking_sim import Push, StabilizedReference, simulate_walk
 
 from urts_common.robots import BipedParams
 from urts_motion.core.stabilizer import BalanceStabilizer
 from urts_motion.core.walking import plan_walk
-from walking_sim import Push, StabilizedReference, simulate_walk
 
 MIN_BASE_HEIGHT = 0.25
 #: m/s: steady on a straight path (middle half of the steps), and over a whole walk with a corner: issue 10's
@@ -62,8 +63,9 @@ def second_solver_design(tmp_path_factory):
 
 def scaled_robot(mass_scale: float) -> BipedParams:
     robot = BipedParams()
-    return replace(robot, torso_mass=robot.torso_mass * mass_scale,
-                   leg_masses=tuple(m * mass_scale for m in robot.leg_masses))
+    return replace(
+        robot, torso_mass=robot.torso_mass * mass_scale, leg_masses=tuple(m * mass_scale for m in robot.leg_masses)
+    )
 
 
 def steady_speed(rec, pattern) -> float:
@@ -82,8 +84,12 @@ def assert_walked(rec, pattern, path, walking_model, label):
     error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
     inside = rec.zmp_inside_fraction()
     steady = steady_speed(rec, pattern)
-    print(f"{label}: speed {speed:.3f} m/s (steady {steady:.3f}), final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
-          f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * inside:.2f} % of {rec.single_support.sum()} SS samples")
+    print(
+        f"{label}: speed {speed:.3f} m/s (steady {steady:.3f}), final error {error * 100:.1f} cm, min base z "
+        f"{rec.base[:, 2].min():.3f} m, "
+        f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * inside:.2f} % of "
+        f"{rec.single_support.sum()} SS samples"
+    )
     assert not rec.fell
     assert rec.base[:, 2].min() > MIN_BASE_HEIGHT
     assert np.degrees(rec.tilt.max()) < 20.0
@@ -100,8 +106,16 @@ def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams(), pu
     from urts_control.core.servo_outer_loop import ServoOuterLoop
 
     stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model))
-    return simulate_walk(pattern, robot=robot, physics_hz=1000.0, implicit=True, outer_loop=ServoOuterLoop(design, 0.01),
-                         control_period=0.01, stabilizer=stabilizer, pushes=pushes)
+    return simulate_walk(
+        pattern,
+        robot=robot,
+        physics_hz=1000.0,
+        implicit=True,
+        outer_loop=ServoOuterLoop(design, 0.01),
+        control_period=0.01,
+        stabilizer=stabilizer,
+        pushes=pushes,
+    )
 
 
 @pytest.mark.parametrize("name", sorted(PATHS))
@@ -129,19 +143,26 @@ def test_biped_walks_the_path_stabilized_under_the_hinf_outer_loop_with_margin(w
 
 
 def test_biped_walks_straight_stabilized_under_the_hinf_outer_loop_with_the_second_solvers_gains(
-        walking_model, second_solver_design):
+    walking_model, second_solver_design
+):
     path = np.array(PATHS["straight_3m"])
     pattern = plan_walk(walking_model, path)
     rec = stabilized_hinf_walk(walking_model, second_solver_design, pattern)
-    assert_walked(rec, pattern, path, walking_model,
-                  f"straight_3m (stabilized, H-infinity outer loop, SDPA gains: rho {second_solver_design.rho:.4f})")
+    assert_walked(
+        rec,
+        pattern,
+        path,
+        walking_model,
+        f"straight_3m (stabilized, H-infinity outer loop, SDPA gains: rho {second_solver_design.rho:.4f})",
+    )
 
 
 @pytest.mark.parametrize("degrees", [90, 120])
 def test_biped_turns_on_the_spot_then_walks_when_the_path_starts_sideways(walking_model, design, degrees):
     """The behaviour layer hands a walk that leaves up to 120 deg off the robot's heading to the motion planner
     (no TURNING segment), and the walk turns in its first steps; under the integrated structure (open loop, with
-    0.11 m steps and a start shortened to 0.5 s, it fell or not as the start's timing changed by 50 ms: docs/motion.md)."""
+    0.11 m steps and a start shortened to 0.5 s, it fell or not as the start's timing changed by 50 ms:
+    docs/motion.md)."""
     from urts_motion.core.walking import standing_feet
 
     heading = np.radians(degrees)
@@ -151,14 +172,15 @@ def test_biped_turns_on_the_spot_then_walks_when_the_path_starts_sideways(walkin
     assert pattern.ik.ok, pattern.ik.problems()
     rec = stabilized_hinf_walk(walking_model, design, pattern)
     error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
-    print(f"start {degrees} deg off: final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
-          f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} %")
+    print(
+        f"start {degrees} deg off: final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
+        f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} %"
+    )
     assert not rec.fell
     assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 20.0
     assert rec.zmp_inside_fraction() >= 0.99
     assert error < 0.2
     assert abs(pattern.footholds[-1].yaw - heading) < 0.05  # it ends facing along the path
-
 
 
 @pytest.mark.parametrize("change", ["same_path", "stop"])
@@ -177,8 +199,10 @@ def test_a_walk_spliced_mid_step_keeps_walking_in_pybullet(walking_model, change
         assert spliced.t[-1] < 8.0 < walk.t[-1]  # standing within a few steps
     assert spliced.ik.ok, spliced.ik.problems()
     rec = simulate_walk(spliced, physics_hz=1000.0, implicit=True)
-    print(f"{change}: min base z {rec.base[:, 2].min():.3f} m, max tilt {np.degrees(rec.tilt.max()):.2f} deg, "
-          f"ZMP inside {100 * rec.zmp_inside_fraction():.2f} %, final x {rec.base[-1, 0]:.3f} m")
+    print(
+        f"{change}: min base z {rec.base[:, 2].min():.3f} m, max tilt {np.degrees(rec.tilt.max()):.2f} deg, "
+        f"ZMP inside {100 * rec.zmp_inside_fraction():.2f} %, final x {rec.base[-1, 0]:.3f} m"
+    )
     assert not rec.fell
     assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 5.0
     assert rec.zmp_inside_fraction() >= 0.99
@@ -228,8 +252,15 @@ def pushed_walks(walking_model, design, stabilized):
         for phase in PUSH_PHASES:
             push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(PUSH_IMPULSE * np.array(unit)))
             stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model)) if stabilized else None
-            rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True, outer_loop=ServoOuterLoop(design, 0.01),
-                                control_period=0.01, stabilizer=stabilizer, pushes=(push,))
+            rec = simulate_walk(
+                pattern,
+                physics_hz=1000.0,
+                implicit=True,
+                outer_loop=ServoOuterLoop(design, 0.01),
+                control_period=0.01,
+                stabilizer=stabilizer,
+                pushes=(push,),
+            )
             yield direction, phase, rec
 
 
@@ -241,8 +272,10 @@ def test_pushes_during_walking_fell_the_robot_far_less_often_with_the_stabilizer
         label = "stabilized" if stabilized else "open loop"
         falls[label] = []
         for direction, phase, rec in pushed_walks(walking_model, design, stabilized):
-            print(f"{label}, {PUSH_IMPULSE} N s {direction} at phase {phase}: {'FELL' if rec.fell else 'up'}, "
-                  f"max tilt {np.degrees(rec.tilt.max()):.1f} deg")
+            print(
+                f"{label}, {PUSH_IMPULSE} N s {direction} at phase {phase}: {'FELL' if rec.fell else 'up'}, "
+                f"max tilt {np.degrees(rec.tilt.max()):.1f} deg"
+            )
             if rec.fell:
                 falls[label].append((direction, phase))
             if not stabilized and len(falls[label]) >= MIN_FALLS_OPEN_LOOP:
@@ -266,10 +299,20 @@ def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk
     for pushes in ((), (Push(step.t_start + 0.5 * (step.t_land - step.t_start), (-PUSH_IMPULSE, 0.0)),)):
         stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model))
         stepper = StepAdjuster(walking_model, pattern, stabilizer.stabilizer.omega)
-        rec = simulate_walk(pattern, physics_hz=1000.0, implicit=True, outer_loop=ServoOuterLoop(design, 0.01),
-                            control_period=0.01, stabilizer=stabilizer, pushes=pushes, stepper=stepper)
-        print(f"pushes {len(pushes)}: {'FELL' if rec.fell else 'up'}, max tilt {np.degrees(rec.tilt.max()):.1f} deg, "
-              f"moves {[(round(t, 2), i, np.round(1000 * m, 1).tolist()) for t, i, m in stepper.moves]}")
+        rec = simulate_walk(
+            pattern,
+            physics_hz=1000.0,
+            implicit=True,
+            outer_loop=ServoOuterLoop(design, 0.01),
+            control_period=0.01,
+            stabilizer=stabilizer,
+            pushes=pushes,
+            stepper=stepper,
+        )
+        print(
+            f"pushes {len(pushes)}: {'FELL' if rec.fell else 'up'}, max tilt {np.degrees(rec.tilt.max()):.1f} deg, "
+            f"moves {[(round(t, 2), i, np.round(1000 * m, 1).tolist()) for t, i, m in stepper.moves]}"
+        )
         assert not rec.fell and np.degrees(rec.tilt.max()) < 15.0
         if not pushes:
             assert stepper.moves == [] and stepper.pattern is pattern
@@ -285,8 +328,10 @@ def test_a_back_walk_steps_backward_to_its_goal_in_pybullet(walking_model, desig
         pattern = plan_walk(walking_model, path, facing=np.pi)
         rec = stabilized_hinf_walk(walking_model, design, pattern)
         error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
-        print(f"back walk to {path[-1].tolist()}: final error {100 * error:.1f} cm, max tilt "
-              f"{np.degrees(rec.tilt.max()):.1f} deg, ZMP inside {rec.zmp_inside_fraction():.3f}")
+        print(
+            f"back walk to {path[-1].tolist()}: final error {100 * error:.1f} cm, max tilt "
+            f"{np.degrees(rec.tilt.max()):.1f} deg, ZMP inside {rec.zmp_inside_fraction():.3f}"
+        )
         assert abs(np.sin(pattern.pelvis_yaw[0])) < 1e-9 and np.cos(pattern.pelvis_yaw[0]) > 0  # facing +x
         assert pattern.footholds[2].position[0] < 0.0  # stepping toward -x
         assert not rec.fell and np.degrees(rec.tilt.max()) < 5.0
@@ -301,8 +346,10 @@ def test_side_steps_reach_a_goal_beside_the_robot_in_pybullet(walking_model, des
         pattern = plan_walk(walking_model, path, facing=facing)
         rec = stabilized_hinf_walk(walking_model, design, pattern)
         error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
-        print(f"side walk to {goal}: {len(pattern.timeline.steps)} steps, final error {100 * error:.1f} cm, max tilt "
-              f"{np.degrees(rec.tilt.max()):.1f} deg")
+        print(
+            f"side walk to {goal}: {len(pattern.timeline.steps)} steps, final error {100 * error:.1f} cm, max tilt "
+            f"{np.degrees(rec.tilt.max()):.1f} deg"
+        )
         assert abs(np.sin(pattern.pelvis_yaw).max()) < 1e-6 and np.cos(pattern.pelvis_yaw[0]) > 0  # facing +x
         lead = pattern.footholds[2]
         assert lead.side == ("left" if goal[1] > 0 else "right") and abs(lead.position[0]) < 1e-9

@@ -18,6 +18,7 @@ measured ZMP as the centre of pressure of the foot-ground contact normal
 forces, which feet are in contact, and whether the ZMP lies inside the
 support polygon (the sole rectangles of the feet in contact).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -60,7 +61,11 @@ class WalkRecord:
 
 def _sole_polygon(foot_pos, foot_rot, robot: BipedParams) -> np.ndarray:
     hl, hw = robot.foot_length / 2, robot.foot_width / 2
-    local = np.array([[hl, hw, 0], [hl, -hw, 0], [-hl, -hw, 0], [-hl, hw, 0]]) + [robot.foot_x_offset, 0, -robot.ankle_to_sole]
+    local = np.array([[hl, hw, 0], [hl, -hw, 0], [-hl, -hw, 0], [-hl, hw, 0]]) + [
+        robot.foot_x_offset,
+        0,
+        -robot.ankle_to_sole,
+    ]
     return (foot_pos + local @ foot_rot.T)[:, :2]
 
 
@@ -118,13 +123,13 @@ class SupportAwareBipedModel:
         weight = np.array([0.0, 0.0, -total * GRAVITY])
         torque, inertia = np.zeros(self.n_dof), np.zeros(self.n_dof)
         for side, offset in (("left", 0), ("right", 6)):
-            frames = leg_fk(self.robot, side, q[offset:offset + 6])
+            frames = leg_fk(self.robot, side, q[offset : offset + 6])
             axes = frames.rotations[np.arange(6), :, [2, 0, 1, 1, 1, 0]]  # joint axes z x y y y x, world
             arm = com - frames.positions
             share = self.weight_share[side]
-            torque[offset:offset + 6] = share * np.einsum("ji,ji->j", axes, np.cross(arm, weight))
+            torque[offset : offset + 6] = share * np.einsum("ji,ji->j", axes, np.cross(arm, weight))
             off_axis = arm - np.einsum("ji,ji->j", arm, axes)[:, None] * axes
-            inertia[offset:offset + 6] = share * total * np.einsum("ji,ji->j", off_axis, off_axis)
+            inertia[offset : offset + 6] = share * total * np.einsum("ji,ji->j", off_axis, off_axis)
         return torque, inertia
 
     def mass_matrix(self, q) -> np.ndarray:
@@ -184,17 +189,34 @@ class StabilizedReference:
         from urts_motion.core.stabilizer import relative_to_pelvis
 
         roll, pitch, yaw = pb.getEulerFromQuaternion(orientation)
-        zmp = None if zmp_world is None or not np.isfinite(zmp_world).all() else \
-            relative_to_pelvis(zmp_world, base_position, yaw)
+        zmp = (
+            None
+            if zmp_world is None or not np.isfinite(zmp_world).all()
+            else relative_to_pelvis(zmp_world, base_position, yaw)
+        )
         out = self.stabilizer.step(q_ref, q, (roll, pitch), zmp)
         self.outputs.append(out)
         return out.q
 
 
-def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float = 1000.0, extra_time: float = 0.5,
-                  min_base_height: float = 0.18, record_every: int = 1, gui: bool = False, gain_scale: float = 1.0, implicit: bool = False,
-                  controller=None, control_period: float = 0.01, servo=None, outer_loop=None, stabilizer=None,
-                  pushes=(), stepper=None) -> WalkRecord:
+def simulate_walk(
+    pattern,
+    robot: BipedParams = BipedParams(),
+    physics_hz: float = 1000.0,
+    extra_time: float = 0.5,
+    min_base_height: float = 0.18,
+    record_every: int = 1,
+    gui: bool = False,
+    gain_scale: float = 1.0,
+    implicit: bool = False,
+    controller=None,
+    control_period: float = 0.01,
+    servo=None,
+    outer_loop=None,
+    stabilizer=None,
+    pushes=(),
+    stepper=None,
+) -> WalkRecord:
     """Run ``pattern`` (a walking.WalkingPattern) closed-loop; stop early on a fall.
 
     With ``controller`` (an object with urts_control's JointTrackingController.step signature) the
@@ -211,11 +233,18 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
     try:
         pb.setGravity(0, 0, -GRAVITY, physicsClientId=client)
         pb.setPhysicsEngineParameter(fixedTimeStep=1.0 / physics_hz, numSolverIterations=50, physicsClientId=client)
-        plane = pb.createMultiBody(0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client), physicsClientId=client)
+        plane = pb.createMultiBody(
+            0, pb.createCollisionShape(pb.GEOM_PLANE, physicsClientId=client), physicsClientId=client
+        )
         pb.changeDynamics(plane, -1, lateralFriction=robot.foot_friction, physicsClientId=client)
         yaw0 = float(pattern.pelvis_yaw[0])
-        body = pb.loadURDF(biped_urdf_file(robot), pattern.pelvis[0].tolist(), pb.getQuaternionFromEuler([0, 0, yaw0]),
-                           flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=client)
+        body = pb.loadURDF(
+            biped_urdf_file(robot),
+            pattern.pelvis[0].tolist(),
+            pb.getQuaternionFromEuler([0, 0, yaw0]),
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=client,
+        )
         n = len(BIPED_JOINT_NAMES)
         joints = list(range(n))
         for j in joints:
@@ -258,7 +287,9 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
                 if i % per_control == 0:
                     qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
                     tau = servo.torque(q, qd, q_ref, qd_ref, qdd_ref)
-                pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+                pb.setJointMotorControlArray(
+                    body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client
+                )
             elif controller is not None:
                 if i % per_control == 0:
                     qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
@@ -269,21 +300,42 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
                     if hasattr(controller.model, "observe_contacts") and rec["contact"]:  # foot contact switches
                         controller.model.observe_contacts(rec["contact"][-1])
                     tau = controller.step(q, qd, q_ref, qd_ref, qdd_ref).command
-                pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+                pb.setJointMotorControlArray(
+                    body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client
+                )
             elif outer_loop is not None:
                 if i % per_control == 0:
                     qdd_ref = _linear(pattern.t, pattern.qdd, min(t, pattern.t[-1]))
                     outer_loop.step(q, qd, q_ref, qd_ref, qdd_ref)
                 c, c_rate = outer_loop.correction_at((i % per_control) * dt)
-                pb.setJointMotorControlArray(body, joints, pb.POSITION_CONTROL, targetPositions=(q_ref + c).tolist(),
-                                             targetVelocities=(qd_ref + c_rate).tolist(), positionGains=[IMPLICIT_KP] * n,
-                                             velocityGains=[IMPLICIT_KD] * n, forces=effort.tolist(), physicsClientId=client)
+                pb.setJointMotorControlArray(
+                    body,
+                    joints,
+                    pb.POSITION_CONTROL,
+                    targetPositions=(q_ref + c).tolist(),
+                    targetVelocities=(qd_ref + c_rate).tolist(),
+                    positionGains=[IMPLICIT_KP] * n,
+                    velocityGains=[IMPLICIT_KD] * n,
+                    forces=effort.tolist(),
+                    physicsClientId=client,
+                )
             elif implicit:
-                pb.setJointMotorControlArray(body, joints, pb.POSITION_CONTROL, targetPositions=q_ref.tolist(), targetVelocities=qd_ref.tolist(),
-                                             positionGains=[IMPLICIT_KP] * n, velocityGains=[IMPLICIT_KD] * n, forces=effort.tolist(), physicsClientId=client)
+                pb.setJointMotorControlArray(
+                    body,
+                    joints,
+                    pb.POSITION_CONTROL,
+                    targetPositions=q_ref.tolist(),
+                    targetVelocities=qd_ref.tolist(),
+                    positionGains=[IMPLICIT_KP] * n,
+                    velocityGains=[IMPLICIT_KD] * n,
+                    forces=effort.tolist(),
+                    physicsClientId=client,
+                )
             else:
                 tau = np.clip(kp * (q_ref - q) + kd * (qd_ref - qd), -effort, effort)
-                pb.setJointMotorControlArray(body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client)
+                pb.setJointMotorControlArray(
+                    body, joints, pb.TORQUE_CONTROL, forces=tau.tolist(), physicsClientId=client
+                )
             pb.stepSimulation(physicsClientId=client)
             if i % record_every:
                 continue
@@ -297,8 +349,17 @@ def simulate_walk(pattern, robot: BipedParams = BipedParams(), physics_hz: float
             if pos[2] < min_base_height or tilt > np.radians(45):
                 fell = True
                 break
-        return WalkRecord(np.array(rec["t"]), np.array(rec["base"]), np.array(rec["tilt"]), np.array(rec["zmp"]),
-                          np.array(rec["contact"]), np.array(rec["inside"]), np.array(rec["margin"]), np.array(rec["qerr"]), fell)
+        return WalkRecord(
+            np.array(rec["t"]),
+            np.array(rec["base"]),
+            np.array(rec["tilt"]),
+            np.array(rec["zmp"]),
+            np.array(rec["contact"]),
+            np.array(rec["inside"]),
+            np.array(rec["margin"]),
+            np.array(rec["qerr"]),
+            fell,
+        )
     finally:
         pb.disconnect(client)
 

@@ -17,6 +17,7 @@ time:
 Footholds, the ZMP reference and the CoM path go out once per plan as
 nav_msgs/Path for viewing.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -37,8 +38,13 @@ from urts_motion.core.walk_sequencer import TURN, WALK, Decision, SequencerParam
 from urts_motion.core.walking import WalkingModel
 
 #: UAV behaviours that get a reference, and as what (core.uav_reference); the others (LANDED, the exceptions) none.
-UAV_BEHAVIORS = {BehaviorState.FLYING: FLY, BehaviorState.TAKE_OFF: VERTICAL, BehaviorState.LANDING: VERTICAL,
-                 BehaviorState.HOVERING: HOVER, BehaviorState.UAV_LOOK_AROUND: LOOK_AROUND}
+UAV_BEHAVIORS = {
+    BehaviorState.FLYING: FLY,
+    BehaviorState.TAKE_OFF: VERTICAL,
+    BehaviorState.LANDING: VERTICAL,
+    BehaviorState.HOVERING: HOVER,
+    BehaviorState.UAV_LOOK_AROUND: LOOK_AROUND,
+}
 #: Biped behaviours that get a walking pattern, and as what.
 BIPED_DECISIONS = {BehaviorState.WALKING: WALK, BehaviorState.TURNING: TURN}
 
@@ -46,7 +52,9 @@ BIPED_DECISIONS = {BehaviorState.WALKING: WALK, BehaviorState.TURNING: TURN}
 class MotionPlanner(Node):
     def __init__(self, **node_kwargs):
         super().__init__("motion_planner", **node_kwargs)
-        self.declare_parameter("agent_kind", "", ParameterDescriptor(description="uav | biped; empty: from the namespace"))
+        self.declare_parameter(
+            "agent_kind", "", ParameterDescriptor(description="uav | biped; empty: from the namespace")
+        )
         kind = self.get_parameter("agent_kind").value or topics.parse_namespace(self.get_namespace())[2]
         self.kind = kind
         if kind == "uav":
@@ -57,16 +65,19 @@ class MotionPlanner(Node):
         self.create_subscription(BehaviorState, topics.BEHAVIOR, self._on_behavior, qos["decisions"])
         msg_type = MultiDOFJointTrajectory if kind == "uav" else JointTrajectory
         self.reference_pub = self.create_publisher(msg_type, topics.REFERENCE, qos["lockstep"])
-        self.view_pubs = {name: self.create_publisher(Path, name, qos["latched"])
-                          for name in (topics.FOOTSTEPS, topics.ZMP_REFERENCE, topics.COM_PATH)}
+        self.view_pubs = {
+            name: self.create_publisher(Path, name, qos["latched"])
+            for name in (topics.FOOTSTEPS, topics.ZMP_REFERENCE, topics.COM_PATH)
+        }
         self.odom = None
         if kind == "biped":
             self.last_window = None
             self.sequencer = WalkSequencer(WalkingModel(), declare_dataclass(self, SequencerParams), self._log)
             # every period's odometry, in order: windows are cut at its stamps and walks start from it
             self.create_subscription(Odometry, topics.ODOM, self._on_biped_odom, qos["events"])
-            self.posture_sub = self.create_subscription(JointState, topics.MEASUREMENT, self._on_first_posture,
-                                                        qos["lockstep"])
+            self.posture_sub = self.create_subscription(
+                JointState, topics.MEASUREMENT, self._on_first_posture, qos["lockstep"]
+            )
             return
         self.create_subscription(Odometry, topics.ODOM, self._on_uav_odom, qos["sensor"])
         self.pending = None  # a behaviour that arrived before the first odometry
@@ -92,8 +103,16 @@ class MotionPlanner(Node):
             stamp = cv.stamp_ns(msg.header.stamp) * 1e-9
             if msg.behavior in BIPED_DECISIONS:
                 points = cv.path_to_array(msg.segment)[:, :2]
-                self.sequencer.decide(Decision(stamp, BIPED_DECISIONS[msg.behavior], points, float(msg.target_yaw),
-                                               msg.name, facing=walk_facing(points, float(msg.target_yaw))))
+                self.sequencer.decide(
+                    Decision(
+                        stamp,
+                        BIPED_DECISIONS[msg.behavior],
+                        points,
+                        float(msg.target_yaw),
+                        msg.name,
+                        facing=walk_facing(points, float(msg.target_yaw)),
+                    )
+                )
                 self._publish_biped()
             elif msg.category == BehaviorState.CATEGORY_EXCEPTION:
                 self.sequencer.abandon(stamp, msg.name)
@@ -105,13 +124,19 @@ class MotionPlanner(Node):
         self.pending = None
         points = cv.path_to_array(msg.segment)
         try:
-            self.uav.behave(UAV_BEHAVIORS.get(msg.behavior), points, cv.odometry_to_arrays(self.odom)[1],
-                            cv.odometry_yaw(self.odom), self._now())
+            self.uav.behave(
+                UAV_BEHAVIORS.get(msg.behavior),
+                points,
+                cv.odometry_to_arrays(self.odom)[1],
+                cv.odometry_yaw(self.odom),
+                self._now(),
+            )
         except (RuntimeError, ValueError) as exc:
             here = cv.odometry_to_arrays(self.odom)[1]
             self.get_logger().error(
                 f"no motion for behaviour {msg.name!r}: {exc} (robot at {np.round(here, 3).tolist()}, yaw "
-                f"{cv.odometry_yaw(self.odom):.3f}; segment {np.round(points, 3).tolist()})")
+                f"{cv.odometry_yaw(self.odom):.3f}; segment {np.round(points, 3).tolist()})"
+            )
 
     # ------------------------------------------------------------------ biped
     def _on_first_posture(self, msg: JointState):
@@ -131,8 +156,9 @@ class MotionPlanner(Node):
             if self.last_window is not None:
                 self.reference_pub.publish(self.last_window)
             return
-        self.sequencer.add_odometry(cv.stamp_ns(msg.header.stamp) * 1e-9, cv.odometry_to_arrays(msg)[1][:2],
-                                    cv.odometry_yaw(msg))
+        self.sequencer.add_odometry(
+            cv.stamp_ns(msg.header.stamp) * 1e-9, cv.odometry_to_arrays(msg)[1][:2], cv.odometry_yaw(msg)
+        )
         self._publish_biped()
 
     def _publish_biped(self):
@@ -143,8 +169,9 @@ class MotionPlanner(Node):
             self._publish_views(plan, t)
         window = self.sequencer.window(t)
         if window is not None:
-            self.last_window = cv.make_joint_trajectory(float(window.t[0]), BIPED_JOINT_NAMES, window.t, window.q,
-                                                        window.qd, window.qdd)
+            self.last_window = cv.make_joint_trajectory(
+                float(window.t[0]), BIPED_JOINT_NAMES, window.t, window.q, window.qd, window.qdd
+            )
             self.reference_pub.publish(self.last_window)
 
     def _publish_views(self, p, now: float):
@@ -164,8 +191,11 @@ class MotionPlanner(Node):
     def _publish_uav_window(self):
         w = self.uav.window(self._now())
         if w is not None:
-            self.reference_pub.publish(cv.make_uav_trajectory(float(w.t[0]), w.t, w.position, w.yaw, w.velocity,
-                                                              w.yaw_rate, w.acceleration, w.yaw_acceleration))
+            self.reference_pub.publish(
+                cv.make_uav_trajectory(
+                    float(w.t[0]), w.t, w.position, w.yaw, w.velocity, w.yaw_rate, w.acceleration, w.yaw_acceleration
+                )
+            )
 
 
 def main(args=None) -> int:

@@ -1,4 +1,5 @@
 """Shared map fixtures; puts this folder on sys.path so tests can import planning_maps."""
+
 import os
 import sys
 
@@ -24,4 +25,3 @@ def door_map():
 def closed_map():
     """Wall at x = 10 from edge to edge: left and right halves are not connected."""
     return wall_map(gap_y=None)
-

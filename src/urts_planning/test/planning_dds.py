@@ -1,9 +1,10 @@
 """Run urts_planning nodes as real processes over loopback DDS, with a sim clock driven by the test."""
+
 import os
 
 from rosgraph_msgs.msg import Clock
-
 from support import RosProbe, start_node, stop_node  # noqa: F401  (shared: tests/support.py)
+
 from urts_common.conversions import to_time
 
 

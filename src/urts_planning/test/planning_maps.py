@@ -1,11 +1,14 @@
 """Small maps with known answers for the urts_planning tests."""
+
 import numpy as np
 
 from urts_planning.core.occupancy import OccupancyGridMap
 
 
 def empty_map(width_m=20.0, height_m=10.0, resolution=0.1):
-    return OccupancyGridMap(np.zeros((int(round(height_m / resolution)), int(round(width_m / resolution))), np.int8), resolution)
+    return OccupancyGridMap(
+        np.zeros((int(round(height_m / resolution)), int(round(width_m / resolution))), np.int8), resolution
+    )
 
 
 def wall_map(gap_y=None, width_m=20.0, height_m=10.0, resolution=0.1, wall_x=(9.5, 10.5)):
@@ -32,7 +35,9 @@ def true_clearance(grid, points):
     k = min(32, len(lo))
     _, nearest = cKDTree(lo + 0.5 * grid.resolution).query(points, k=k)
     nearest = nearest.reshape(len(points), k)
-    gap = np.maximum(np.maximum(lo[nearest] - points[:, None, :], points[:, None, :] - (lo[nearest] + grid.resolution)), 0.0)
+    gap = np.maximum(
+        np.maximum(lo[nearest] - points[:, None, :], points[:, None, :] - (lo[nearest] + grid.resolution)), 0.0
+    )
     return np.minimum(np.linalg.norm(gap, axis=-1).min(axis=1), border)
 
 

@@ -1,4 +1,5 @@
 """Allocator state machine: rescue preemption, dropouts, commander overrides (Section II.A, Remark 1)."""
+
 import numpy as np
 import pytest
 
@@ -17,9 +18,15 @@ def team():
     allocator.add_agent(Agent("/team_1/biped_2", AgentType.BIPED, (0, 0, 0), speed=0.2, payload=1))
     allocator.add_agent(Agent("/team_1/biped_3", AgentType.BIPED, (0, 20, 0), speed=0.2, payload=1))
     allocator.add_agent(Agent("/team_1/uav", AgentType.UAV, (0, 10, 10), speed=4.0))
-    allocator.add_task(Task("south", TaskType.SEARCH, waypoints=route(0, 20, 0), required_type=AgentType.BIPED, priority=1))
-    allocator.add_task(Task("north", TaskType.SEARCH, waypoints=route(0, 20, 20), required_type=AgentType.BIPED, priority=1))
-    allocator.add_task(Task("sky", TaskType.SEARCH, waypoints=route(0, 20, 10) + [0, 0, 10], required_type=AgentType.UAV, priority=1))
+    allocator.add_task(
+        Task("south", TaskType.SEARCH, waypoints=route(0, 20, 0), required_type=AgentType.BIPED, priority=1)
+    )
+    allocator.add_task(
+        Task("north", TaskType.SEARCH, waypoints=route(0, 20, 20), required_type=AgentType.BIPED, priority=1)
+    )
+    allocator.add_task(
+        Task("sky", TaskType.SEARCH, waypoints=route(0, 20, 10) + [0, 0, 10], required_type=AgentType.UAV, priority=1)
+    )
     allocator.reassign()
     for name in allocator.agents:
         allocator.update_agent(name, 0.0, task_id=allocator.current_task(name).id, progress=0.2)
@@ -161,8 +168,10 @@ def test_only_as_many_bipeds_fetch_supplies_as_victims_wait_the_nearest_to_the_d
     assert [t.agent for t in errands] == ["/team_1/biped_3"]  # one victim waits: one errand, the nearer biped
     team.on_detection("v2", (15.0, 2.0, 0.0))
     team.reassign()
-    assert sorted(t.agent for t in team.tasks.values() if t.type == TaskType.GET_SUPPLIES) == \
-        ["/team_1/biped_2", "/team_1/biped_3"]
+    assert sorted(t.agent for t in team.tasks.values() if t.type == TaskType.GET_SUPPLIES) == [
+        "/team_1/biped_2",
+        "/team_1/biped_3",
+    ]
 
 
 def test_a_silent_agent_s_tasks_go_to_the_others_until_it_reports_again(team):

@@ -1,4 +1,5 @@
 """Optimal assignment checked against brute force, and capability constraints."""
+
 import itertools
 
 import numpy as np
@@ -33,12 +34,16 @@ def test_assignment_is_optimal_on_small_instances(seed):
 
 
 def test_capabilities_and_costs_from_agents_and_tasks():
-    agents = [Agent("/team_1/uav", AgentType.UAV, (0, 0, 10), speed=5.0),
-              Agent("/team_1/biped_2", AgentType.BIPED, (0, 0, 0), speed=0.2, payload=1),
-              Agent("/team_1/biped_3", AgentType.BIPED, (10, 0, 0), speed=0.2, payload=0)]
-    tasks = [Task("rescue", TaskType.RESCUE, goal=(8, 0, 0), priority=10),
-             Task("confirm", TaskType.CONFIRM, goal=(8, 0, 0), priority=5),
-             Task("walk", TaskType.SEARCH, waypoints=[(9, 0, 0), (20, 0, 0)], required_type=AgentType.BIPED, priority=1)]
+    agents = [
+        Agent("/team_1/uav", AgentType.UAV, (0, 0, 10), speed=5.0),
+        Agent("/team_1/biped_2", AgentType.BIPED, (0, 0, 0), speed=0.2, payload=1),
+        Agent("/team_1/biped_3", AgentType.BIPED, (10, 0, 0), speed=0.2, payload=0),
+    ]
+    tasks = [
+        Task("rescue", TaskType.RESCUE, goal=(8, 0, 0), priority=10),
+        Task("confirm", TaskType.CONFIRM, goal=(8, 0, 0), priority=5),
+        Task("walk", TaskType.SEARCH, waypoints=[(9, 0, 0), (20, 0, 0)], required_type=AgentType.BIPED, priority=1),
+    ]
     model = CostModel()
     cost = cost_matrix(agents, tasks, model)
     assert np.isinf(cost[0, 0]) and np.isinf(cost[0, 2])  # a UAV neither carries supplies nor walks
@@ -50,7 +55,10 @@ def test_capabilities_and_costs_from_agents_and_tasks():
 
 def test_continuation_bonus_keeps_the_current_task_against_a_slightly_better_one():
     agents = [Agent("a", AgentType.BIPED, (0, 0, 0), speed=1.0)]
-    tasks = [Task("near", TaskType.SEARCH, waypoints=[(1, 0, 0)]), Task("mine", TaskType.SEARCH, waypoints=[(50, 0, 0)])]
+    tasks = [
+        Task("near", TaskType.SEARCH, waypoints=[(1, 0, 0)]),
+        Task("mine", TaskType.SEARCH, waypoints=[(50, 0, 0)]),
+    ]
     model = CostModel(continuation_bonus=300.0)
     assert solve_assignment(cost_matrix(agents, tasks, model)) == [(0, 0)]
     assert solve_assignment(cost_matrix(agents, tasks, model, current={"a": "mine"})) == [(0, 1)]

@@ -1,20 +1,28 @@
 """Search routes cover >= 98 % of each team area's free space, measured on the grid."""
+
 import numpy as np
 import pytest
+from planning_maps import true_clearance
 
-from urts_planning.core.coverage import (biped_route, camera_half_width, disc_footprint, footprint_coverage, lawnmower,
-                                         square_footprint)
+from urts_planning.core.coverage import (
+    biped_route,
+    camera_half_width,
+    disc_footprint,
+    footprint_coverage,
+    lawnmower,
+    square_footprint,
+)
 from urts_planning.core.occupancy import random_box_map
 from urts_planning.core.partition import Region, partition_teams, split_equal_free
 from urts_planning.core.search_tasks import SearchConfig, make_search_tasks, plan_teams
 from urts_planning.core.tasks import AgentType
 from urts_planning.core.validity import GridValidity
 
-from planning_maps import true_clearance
-
-TEAMS = {1: ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3"],
-         2: ["/team_2/uav", "/team_2/biped_2", "/team_2/biped_3"],
-         3: ["/team_3/uav", "/team_3/biped_2"]}
+TEAMS = {
+    1: ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3"],
+    2: ["/team_2/uav", "/team_2/biped_2", "/team_2/biped_3"],
+    3: ["/team_3/uav", "/team_3/biped_2"],
+}
 
 
 @pytest.fixture(scope="module")

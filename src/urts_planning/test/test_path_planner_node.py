@@ -1,18 +1,18 @@
 """path_planner over real DDS: plan on a task, replan when the map blocks the path, action error codes,
 and two bipeds on crossing routes keeping their minimum separation."""
+
 import numpy as np
 import pytest
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from planning_dds import SimClockProbe, start_node, stop_node
+from planning_maps import densify, true_clearance
 from rclpy.action import ActionClient
+from support import free_domain_id
 
 from urts_common import topics
 from urts_common.conversions import make_occupancy_grid, make_odometry, make_point, make_pose_stamped, path_to_array
 from urts_interfaces.action import ComputePathToPose
 from urts_interfaces.msg import Task
-
-from planning_dds import SimClockProbe, start_node, stop_node
-from support import free_domain_id
-from planning_maps import densify, true_clearance
 from urts_planning.core.occupancy import OccupancyGridMap
 
 RADIUS = 0.25
@@ -30,10 +30,14 @@ class Harness:
         self.probe = probe
         self.map_pub = probe.node.create_publisher(OccupancyGrid, topics.MAP, qos["map"])
         self.task_pub = {n: probe.node.create_publisher(Task, f"{n}/task", qos["latched"]) for n in names}
-        self.odom_pub = {n: probe.node.create_publisher(Odometry, f"{n}/{topics.ODOM_THROTTLED}", qos["sensor"]) for n in names}
+        self.odom_pub = {
+            n: probe.node.create_publisher(Odometry, f"{n}/{topics.ODOM_THROTTLED}", qos["sensor"]) for n in names
+        }
         self.plans = {n: [] for n in names}
         for n in names:
-            probe.node.create_subscription(Path, f"{n}/plan", lambda m, n=n: self.plans[n].append(path_to_array(m)), qos["events"])
+            probe.node.create_subscription(
+                Path, f"{n}/plan", lambda m, n=n: self.plans[n].append(path_to_array(m)), qos["events"]
+            )
 
 
 @pytest.fixture
@@ -42,8 +46,13 @@ def domain():
 
 
 def test_plan_replan_on_map_change_and_action_errors(domain):
-    proc = start_node("urts_planning.path_planner_node", "path_planner", domain, namespace=ME,
-                      params={"robot_radius": RADIUS, "check_period": 0.25})
+    proc = start_node(
+        "urts_planning.path_planner_node",
+        "path_planner",
+        domain,
+        namespace=ME,
+        params={"robot_radius": RADIUS, "check_period": 0.25},
+    )
     probe = SimClockProbe(domain)
     try:
         h = Harness(probe, [ME])
@@ -70,7 +79,9 @@ def test_plan_replan_on_map_change_and_action_errors(domain):
         assert client.wait_for_server(timeout_sec=10.0)
 
         def call(goal_xy, planner_id=""):
-            goal = ComputePathToPose.Goal(goal=make_pose_stamped(0.0, (goal_xy[0], goal_xy[1], 0.0)), planner_id=planner_id)
+            goal = ComputePathToPose.Goal(
+                goal=make_pose_stamped(0.0, (goal_xy[0], goal_xy[1], 0.0)), planner_id=planner_id
+            )
             sent = client.send_goal_async(goal)
             probe.advance_until(sent.done, 10.0, on_step=tick)
             result = sent.result().get_result_async()
@@ -91,10 +102,23 @@ def test_plan_replan_on_map_change_and_action_errors(domain):
 
 def test_two_bipeds_on_crossing_routes_keep_the_minimum_separation(domain):
     separation, speed = 1.0, 0.5
-    procs = [start_node("urts_planning.path_planner_node", "path_planner", domain, namespace=name,
-                        params={"other_agents": [ME, OTHER], "robot_radius": RADIUS, "min_separation": separation,
-                                "speed": speed, "horizon": 6.0, "check_period": 0.25})
-             for name in (ME, OTHER)]
+    procs = [
+        start_node(
+            "urts_planning.path_planner_node",
+            "path_planner",
+            domain,
+            namespace=name,
+            params={
+                "other_agents": [ME, OTHER],
+                "robot_radius": RADIUS,
+                "min_separation": separation,
+                "speed": speed,
+                "horizon": 6.0,
+                "check_period": 0.25,
+            },
+        )
+        for name in (ME, OTHER)
+    ]
     probe = SimClockProbe(domain)
     try:
         h = Harness(probe, [ME, OTHER])
@@ -118,7 +142,7 @@ def test_two_bipeds_on_crossing_routes_keep_the_minimum_separation(domain):
                 step = np.zeros(2)
                 if len(plan):
                     nearest = int(np.argmin(np.linalg.norm(plan[:, :2] - position[n], axis=1)))
-                    ahead = np.vstack([position[n], plan[nearest + 1:, :2]])
+                    ahead = np.vstack([position[n], plan[nearest + 1 :, :2]])
                     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ahead, axis=0), axis=1))])
                     if s[-1] > 1e-6:
                         d = min(speed * dt, s[-1])
@@ -136,8 +160,9 @@ def test_two_bipeds_on_crossing_routes_keep_the_minimum_separation(domain):
             raise AssertionError(f"not both arrived: {position}\n{logs}")
         assert min(gaps) >= separation - 0.05, f"closest approach {min(gaps):.2f} m"
         # the route of the one that yielded (larger namespace) is not the straight line
-        assert any(np.abs(p[:, 0] - 6.0).max() > 0.3 for p in h.plans[OTHER] if len(p)) or \
-            any(len(p) and np.linalg.norm(p[-1, :2] - goal[OTHER][:2]) > 0.3 for p in h.plans[OTHER])
+        assert any(np.abs(p[:, 0] - 6.0).max() > 0.3 for p in h.plans[OTHER] if len(p)) or any(
+            len(p) and np.linalg.norm(p[-1, :2] - goal[OTHER][:2]) > 0.3 for p in h.plans[OTHER]
+        )
     finally:
         probe.close()
         outputs = [stop_node(p) for p in procs]

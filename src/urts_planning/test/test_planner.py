@@ -1,13 +1,13 @@
 """Planner on maps with known answers, and every failure with its error code."""
+
 import time
 
 import numpy as np
 import pytest
+from planning_maps import densify, empty_map, true_clearance, wall_map
 
 from urts_planning.core.errors import PlanError
 from urts_planning.core.planner import PLANNER_IDS, GridPlanner, PlannerConfig, plan_path
-
-from planning_maps import densify, empty_map, true_clearance, wall_map
 
 CONFIG = PlannerConfig(robot_radius=0.25, timeout=2.0, path_resolution=0.1)
 
@@ -53,14 +53,17 @@ def test_a_door_wider_than_the_robot_is_found_and_a_narrower_one_is_not():
     assert plan_path(grid, (2.0, 5.0), (18.0, 5.0), wide).error == PlanError.NO_VALID_PATH
 
 
-@pytest.mark.parametrize("start, goal, code", [
-    ((-1.0, 5.0), (18.0, 5.0), PlanError.START_OUTSIDE_MAP),
-    ((2.0, 5.0), (25.0, 5.0), PlanError.GOAL_OUTSIDE_MAP),
-    ((10.0, 5.0), (18.0, 5.0), PlanError.START_OCCUPIED),  # inside the wall
-    ((2.0, 5.0), (10.3, 2.0), PlanError.GOAL_OCCUPIED),
-    ((2.0, 5.0), (9.3, 2.0), PlanError.GOAL_OCCUPIED),  # free cell but within the footprint radius
-    ((2.0, 5.0), (18.0, 5.0), PlanError.NO_VALID_PATH),  # the wall closes the map
-])
+@pytest.mark.parametrize(
+    "start, goal, code",
+    [
+        ((-1.0, 5.0), (18.0, 5.0), PlanError.START_OUTSIDE_MAP),
+        ((2.0, 5.0), (25.0, 5.0), PlanError.GOAL_OUTSIDE_MAP),
+        ((10.0, 5.0), (18.0, 5.0), PlanError.START_OCCUPIED),  # inside the wall
+        ((2.0, 5.0), (10.3, 2.0), PlanError.GOAL_OCCUPIED),
+        ((2.0, 5.0), (9.3, 2.0), PlanError.GOAL_OCCUPIED),  # free cell but within the footprint radius
+        ((2.0, 5.0), (18.0, 5.0), PlanError.NO_VALID_PATH),  # the wall closes the map
+    ],
+)
 def test_failures_have_their_error_code_and_answer_at_once(closed_map, start, goal, code):
     t0 = time.perf_counter()
     result = plan_path(closed_map, start, goal, CONFIG)
@@ -69,10 +72,13 @@ def test_failures_have_their_error_code_and_answer_at_once(closed_map, start, go
     assert time.perf_counter() - t0 < 1.0  # never waits for the 2 s timeout
 
 
-@pytest.mark.parametrize("start, goal, code", [
-    ((float("nan"), 5.0), (18.0, 5.0), PlanError.START_OUTSIDE_MAP),
-    ((2.0, 5.0), (18.0, float("inf")), PlanError.GOAL_OUTSIDE_MAP),
-])
+@pytest.mark.parametrize(
+    "start, goal, code",
+    [
+        ((float("nan"), 5.0), (18.0, 5.0), PlanError.START_OUTSIDE_MAP),
+        ((2.0, 5.0), (18.0, float("inf")), PlanError.GOAL_OUTSIDE_MAP),
+    ],
+)
 def test_a_point_that_is_not_a_number_is_named_so(closed_map, start, goal, code):
     result = plan_path(closed_map, start, goal, CONFIG)
     assert result.error == code and "is not finite" in result.message, result.message

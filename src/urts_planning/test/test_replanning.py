@@ -1,12 +1,22 @@
 """Replanning decisions k_n (Section II.B): goal change, map change on the path, predicted conflicts."""
+
 import numpy as np
+from planning_maps import densify, empty_map, true_clearance
 
 from urts_planning.core.planner import GridPlanner, PlannerConfig
-from urts_planning.core.replanning import (AgentPrediction, ReplanLog, ReplanReason, conflict_discs, detour_around, first_conflict,
-                                           goal_changed, hold_short, path_blocked, predict_along_path)
+from urts_planning.core.replanning import (
+    AgentPrediction,
+    ReplanLog,
+    ReplanReason,
+    conflict_discs,
+    detour_around,
+    first_conflict,
+    goal_changed,
+    hold_short,
+    path_blocked,
+    predict_along_path,
+)
 from urts_planning.core.validity import GridValidity
-
-from planning_maps import densify, empty_map, true_clearance
 
 CONFIG = PlannerConfig(robot_radius=0.25, timeout=2.0)
 

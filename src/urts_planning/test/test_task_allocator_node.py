@@ -1,14 +1,14 @@
 """task_allocator over real DDS: search tasks from /map, rescue preemption, dropout reassigned within 2 s sim time."""
+
 import numpy as np
 import pytest
+from planning_dds import SimClockProbe, start_node, stop_node
+from support import free_domain_id
 
 from urts_common import topics
 from urts_common.conversions import make_occupancy_grid, make_pose
 from urts_interfaces.msg import AgentStatus, TargetDetection, TargetDetectionArray, Task, TaskArray
 from urts_interfaces.srv import ManageTask
-
-from planning_dds import SimClockProbe, start_node, stop_node
-from support import free_domain_id
 
 AGENTS = ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3", "/team_2/uav", "/team_2/biped_2"]
 
@@ -16,15 +16,23 @@ AGENTS = ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3", "/team_2/uav", "/
 @pytest.fixture
 def graph():
     domain = free_domain_id()
-    proc = start_node("urts_planning.task_allocator_node", "task_allocator", domain,
-                      params={"agents": AGENTS, "status_timeout": 3.0, "period": 0.25})
+    proc = start_node(
+        "urts_planning.task_allocator_node",
+        "task_allocator",
+        domain,
+        params={"agents": AGENTS, "status_timeout": 3.0, "period": 0.25},
+    )
     probe = SimClockProbe(domain)
     qos = topics.qos_profiles()
     seen = {"tasks": None, "agent": {}}
     probe.node.create_subscription(TaskArray, topics.TASKS, lambda m: seen.__setitem__("tasks", m), qos["latched"])
     for name in AGENTS:
-        probe.node.create_subscription(Task, f"{name}/task", lambda m, n=name: seen["agent"].__setitem__(n, m), qos["latched"])
-    probe.map_pub = probe.node.create_publisher(type(make_occupancy_grid(0.0, np.zeros((1, 1)), 1.0)), topics.MAP, qos["map"])
+        probe.node.create_subscription(
+            Task, f"{name}/task", lambda m, n=name: seen["agent"].__setitem__(n, m), qos["latched"]
+        )
+    probe.map_pub = probe.node.create_publisher(
+        type(make_occupancy_grid(0.0, np.zeros((1, 1)), 1.0)), topics.MAP, qos["map"]
+    )
     probe.status_pub = probe.node.create_publisher(AgentStatus, topics.AGENT_STATUS_ALL, qos["events"])
     probe.detect_pub = probe.node.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
     probe.seen = seen
@@ -36,8 +44,15 @@ def graph():
 
 def status(name, health=AgentStatus.HEALTH_OK, task_id="", progress=0.0, position=(5.0, 5.0, 0.0)):
     kind = AgentStatus.TYPE_UAV if name.endswith("/uav") else AgentStatus.TYPE_BIPED
-    return AgentStatus(agent=name, agent_type=kind, pose=make_pose(position), health=health, task_id=task_id,
-                       task_progress=progress, payload=0 if kind == AgentStatus.TYPE_UAV else 1)
+    return AgentStatus(
+        agent=name,
+        agent_type=kind,
+        pose=make_pose(position),
+        health=health,
+        task_id=task_id,
+        task_progress=progress,
+        payload=0 if kind == AgentStatus.TYPE_UAV else 1,
+    )
 
 
 def tasks_by_id(probe):
@@ -56,7 +71,9 @@ def test_allocation_preemption_and_dropout_over_dds(graph):
             for name in AGENTS:
                 if name not in failed:
                     current = probe.seen["agent"].get(name)
-                    probe.status_pub.publish(status(name, task_id=current.id if current else "", progress=reporting.get(name, 0.0)))
+                    probe.status_pub.publish(
+                        status(name, task_id=current.id if current else "", progress=reporting.get(name, 0.0))
+                    )
 
     def all_busy():
         return len(probe.seen["agent"]) == len(AGENTS) and all(m.id for m in probe.seen["agent"].values())
@@ -71,7 +88,9 @@ def test_allocation_preemption_and_dropout_over_dds(graph):
     # a victim near team 1's bipeds: a rescue preempts one biped, a confirm one UAV
     probe.detect_pub.publish(TargetDetectionArray(detections=[TargetDetection(victim_id="v1", agent="/team_1/uav")]))
     probe.detect_pub.publish(TargetDetectionArray(detections=[TargetDetection(victim_id="v1", agent="/team_1/uav")]))
-    probe.advance_until(lambda: any(t.type == Task.TYPE_RESCUE for t in tasks_by_id(probe).values()), 5.0, on_step=heartbeat)
+    probe.advance_until(
+        lambda: any(t.type == Task.TYPE_RESCUE for t in tasks_by_id(probe).values()), 5.0, on_step=heartbeat
+    )
     tasks = tasks_by_id(probe)
     rescue = [t for t in tasks.values() if t.type == Task.TYPE_RESCUE]
     assert len(rescue) == 1 and rescue[0].agent.startswith("/team_") and "biped" in rescue[0].agent
@@ -103,6 +122,8 @@ def test_allocation_preemption_and_dropout_over_dds(graph):
     assert future.result().success, future.result().message
     probe.advance_until(lambda: tasks_by_id(probe)[preempted].state == Task.STATE_CANCELLED, 5.0, on_step=heartbeat)
     assert tasks_by_id(probe)[preempted].state == Task.STATE_CANCELLED
-    bad = client.call_async(ManageTask.Request(operation=ManageTask.Request.PIN, task=Task(id="nope", agent="/team_1/uav")))
+    bad = client.call_async(
+        ManageTask.Request(operation=ManageTask.Request.PIN, task=Task(id="nope", agent="/team_1/uav"))
+    )
     probe.advance_until(bad.done, 10.0, on_step=heartbeat)
     assert not bad.result().success and "nope" in bad.result().message

@@ -1,15 +1,14 @@
 """urts_planning's own message <-> core conversions (the general ones live in urts_common.conversions)."""
-from __future__ import annotations
 
-from typing import Dict, Optional
+from __future__ import annotations
 
 import numpy as np
 from nav_msgs.msg import OccupancyGrid, Path
 
 from urts_common.conversions import make_header, make_path, make_point, occupancy_grid_to_array, point_to_array
 from urts_common.frames import euler_from_quaternion
-from urts_interfaces.msg import MissionStatus, Task as TaskMsg, TaskArray
-
+from urts_interfaces.msg import MissionStatus, TaskArray
+from urts_interfaces.msg import Task as TaskMsg
 from urts_planning.core.occupancy import OccupancyGridMap
 from urts_planning.core.tasks import Task, TaskState, TaskType
 
@@ -23,20 +22,35 @@ def grid_from_msg(msg: OccupancyGrid, unknown_is_free: bool = True) -> Occupancy
     return OccupancyGridMap(data, resolution, origin, unknown_is_free=unknown_is_free)
 
 
-def task_to_msg(task: Task, waypoints: Optional[np.ndarray] = None, goal: Optional[np.ndarray] = None) -> TaskMsg:
+def task_to_msg(task: Task, waypoints: np.ndarray | None = None, goal: np.ndarray | None = None) -> TaskMsg:
     """urts_interfaces/Task; ``waypoints``/``goal`` override the task's (the issued route, raised UAV layers)."""
     waypoints = task.waypoints if waypoints is None else waypoints
     goal = task.goal if goal is None else goal
-    return TaskMsg(id=task.id, type=int(task.type), state=int(task.state), agent=task.agent,
-                   waypoints=[make_point(p) for p in waypoints], goal=make_point(goal),
-                   victim_id=task.victim_id, priority=float(task.priority), pinned=bool(task.pinned))
+    return TaskMsg(
+        id=task.id,
+        type=int(task.type),
+        state=int(task.state),
+        agent=task.agent,
+        waypoints=[make_point(p) for p in waypoints],
+        goal=make_point(goal),
+        victim_id=task.victim_id,
+        priority=float(task.priority),
+        pinned=bool(task.pinned),
+    )
 
 
 def task_from_msg(msg: TaskMsg) -> Task:
     """A core Task from a commander's message (state and progress start afresh)."""
-    return Task(msg.id, TaskType(msg.type), waypoints=[point_to_array(p) for p in msg.waypoints],
-                goal=point_to_array(msg.goal), agent=msg.agent, victim_id=msg.victim_id,
-                priority=float(msg.priority), pinned=bool(msg.pinned))
+    return Task(
+        msg.id,
+        TaskType(msg.type),
+        waypoints=[point_to_array(p) for p in msg.waypoints],
+        goal=point_to_array(msg.goal),
+        agent=msg.agent,
+        victim_id=msg.victim_id,
+        priority=float(msg.priority),
+        pinned=bool(msg.pinned),
+    )
 
 
 def task_array_msg(stamp, tasks) -> TaskArray:
@@ -48,13 +62,20 @@ def idle_task_msg(agent: str) -> TaskMsg:
     return TaskMsg(id="", type=int(TaskType.SEARCH), state=int(TaskState.DONE), agent=agent)
 
 
-def mission_msg(stamp, summary: Dict, agents: Dict) -> MissionStatus:
-    return MissionStatus(header=make_header(stamp), victims_total=summary["victims_total"],
-                         victims_found=summary["victims_found"], victims_rescued=summary["victims_rescued"],
-                         tasks_pending=summary["tasks_pending"], tasks_active=summary["tasks_active"],
-                         tasks_done=summary["tasks_done"], coverage=float(summary["coverage"]),
-                         agents=list(agents), agent_health=[a.health.name for a in agents.values()],
-                         complete=bool(summary["complete"]))
+def mission_msg(stamp, summary: dict, agents: dict) -> MissionStatus:
+    return MissionStatus(
+        header=make_header(stamp),
+        victims_total=summary["victims_total"],
+        victims_found=summary["victims_found"],
+        victims_rescued=summary["victims_rescued"],
+        tasks_pending=summary["tasks_pending"],
+        tasks_active=summary["tasks_active"],
+        tasks_done=summary["tasks_done"],
+        coverage=float(summary["coverage"]),
+        agents=list(agents),
+        agent_health=[a.health.name for a in agents.values()],
+        complete=bool(summary["complete"]),
+    )
 
 
 def task_targets(msg: TaskMsg) -> np.ndarray:

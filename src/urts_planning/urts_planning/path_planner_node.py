@@ -12,10 +12,10 @@ publishes an empty plan (stop) and is retried every ``check_period``. Before
 the first map and odometry it only reports: a planner that the launcher
 respawned mid-run takes its task (latched) again and plans once it can.
 """
+
 from __future__ import annotations
 
 import sys
-from typing import Dict, List, Optional
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -26,18 +26,25 @@ from rclpy.node import Node
 from std_msgs.msg import Empty
 
 from urts_common import topics
-from urts_common.node_main import run_node
 from urts_common.conversions import make_header, odometry_to_arrays, point_to_array, to_duration
 from urts_common.frames import euler_from_quaternion
+from urts_common.node_main import run_node
 from urts_common.scenario import load_scenario
 from urts_interfaces.action import ComputePathToPose
 from urts_interfaces.msg import Task as TaskMsg
-
 from urts_planning import conversions
 from urts_planning.core.errors import PlanError
 from urts_planning.core.planner import GridPlanner, PlannerConfig, PlanResult
-from urts_planning.core.replanning import (AgentPrediction, ReplanLog, ReplanReason, conflict_discs, detour_around,
-                                           first_conflict, goal_changed, path_blocked)
+from urts_planning.core.replanning import (
+    AgentPrediction,
+    ReplanLog,
+    ReplanReason,
+    conflict_discs,
+    detour_around,
+    first_conflict,
+    goal_changed,
+    path_blocked,
+)
 from urts_planning.core.validity import GridValidity
 
 PARAMETERS = {
@@ -61,10 +68,17 @@ PARAMETERS = {
 class PathPlannerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("path_planner", **node_kwargs)
-        p = {name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
-             for name, (default, text) in PARAMETERS.items()}
-        self.config = PlannerConfig(planner_id=p["planner_id"], space=p["space"], timeout=p["timeout"],
-                                    robot_radius=p["robot_radius"], path_resolution=p["path_resolution"])
+        p = {
+            name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
+            for name, (default, text) in PARAMETERS.items()
+        }
+        self.config = PlannerConfig(
+            planner_id=p["planner_id"],
+            space=p["space"],
+            timeout=p["timeout"],
+            robot_radius=p["robot_radius"],
+            path_resolution=p["path_resolution"],
+        )
         self.allow_unknown = p["allow_unknown"]
         self.min_separation, self.horizon, self.speed = p["min_separation"], p["horizon"], p["speed"]
         self.tolerance = p["waypoint_tolerance"]
@@ -72,30 +86,36 @@ class PathPlannerNode(Node):
         self.me = self.get_namespace()
         self.log = ReplanLog()
 
-        self.planner: Optional[GridPlanner] = None
+        self.planner: GridPlanner | None = None
         self.targets = np.zeros((0, 3))
         self.next_target = 0
         self.task_id = ""
-        self.position: Optional[np.ndarray] = None
-        self.others: Dict[str, tuple] = {}  # name -> (sim time received, AgentPrediction)
+        self.position: np.ndarray | None = None
+        self.others: dict[str, tuple] = {}  # name -> (sim time received, AgentPrediction)
         self.path = np.zeros((0, 3))
         self.holding = False
         self.last_error = PlanError.NONE
 
         qos = topics.qos_profiles()
-        self.plan_pub = self.create_publisher(Path, topics.PLAN, qos["latched"])  # late-matching subscribers get the current plan
+        self.plan_pub = self.create_publisher(
+            Path, topics.PLAN, qos["latched"]
+        )  # late-matching subscribers get the current plan
         self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
         self.create_subscription(TaskMsg, topics.TASK, self._on_task, qos["latched"])
         self.create_subscription(Odometry, topics.ODOM_THROTTLED, self._on_odom, qos["sensor"])
         self.create_subscription(Empty, topics.REPLAN, lambda _: self.replan(ReplanReason.REQUESTED), qos["events"])
         for other in self._other_bipeds(p):
-            self.create_subscription(Odometry, f"{other}/{topics.ODOM_THROTTLED}",
-                                     lambda msg, name=other: self._on_other_odom(name, msg), qos["sensor"])
+            self.create_subscription(
+                Odometry,
+                f"{other}/{topics.ODOM_THROTTLED}",
+                lambda msg, name=other: self._on_other_odom(name, msg),
+                qos["sensor"],
+            )
         self.action = ActionServer(self, ComputePathToPose, topics.COMPUTE_PATH, self._on_compute_path)
         self.create_timer(p["check_period"], self._on_timer)
 
-    def _other_bipeds(self, p) -> List[str]:
+    def _other_bipeds(self, p) -> list[str]:
         if p["scenario_file"]:
             names = [a.namespace for a in load_scenario(p["scenario_file"]).agents() if a.kind == "biped"]
         else:
@@ -113,7 +133,11 @@ class PathPlannerNode(Node):
             self._report(PlanError.NO_MAP, f"/map ignored: {exc}")
             return
         self.planner = GridPlanner(GridValidity(grid, self.config.robot_radius), self.config)
-        if len(self.path) and self.position is not None and path_blocked(self.planner.validity, self.path, self.position):
+        if (
+            len(self.path)
+            and self.position is not None
+            and path_blocked(self.planner.validity, self.path, self.position)
+        ):
             self.replan(ReplanReason.MAP_CHANGED)
         elif not len(self.path) and len(self.targets):
             self.replan(ReplanReason.NO_PLAN)
@@ -131,8 +155,10 @@ class PathPlannerNode(Node):
     def _on_odom(self, msg: Odometry) -> None:
         _, position, _, _, _ = odometry_to_arrays(msg)
         self.position = position[:2]
-        while self.next_target < len(self.targets) and \
-                np.linalg.norm(self.targets[self.next_target, :2] - self.position) < self.tolerance:
+        while (
+            self.next_target < len(self.targets)
+            and np.linalg.norm(self.targets[self.next_target, :2] - self.position) < self.tolerance
+        ):
             self.next_target += 1
 
     def _on_other_odom(self, name: str, msg: Odometry) -> None:
@@ -146,18 +172,23 @@ class PathPlannerNode(Node):
             self.replan(ReplanReason.NO_PLAN if not self.holding else ReplanReason.AGENT_CONFLICT)
             return
         yield_to = self._higher_priority()
-        if yield_to and first_conflict(self.path, self.position, self.speed, yield_to, self.horizon, self.min_separation):
+        if yield_to and first_conflict(
+            self.path, self.position, self.speed, yield_to, self.horizon, self.min_separation
+        ):
             self.replan(ReplanReason.AGENT_CONFLICT)
 
-    def _higher_priority(self) -> List[AgentPrediction]:
+    def _higher_priority(self) -> list[AgentPrediction]:
         """Agents we yield to: smaller namespaces (the other agent keeps its path).
 
         An agent not heard from for ``stale_after`` is predicted where it was
         last seen, standing still, rather than sweeping on with an old velocity.
         """
         now = self._now()
-        return [a if now - seen <= self.stale_after else AgentPrediction(a.name, a.position)
-                for name, (seen, a) in self.others.items() if name < self.me]
+        return [
+            a if now - seen <= self.stale_after else AgentPrediction(a.name, a.position)
+            for name, (seen, a) in self.others.items()
+            if name < self.me
+        ]
 
     # ---------------------------------------------------------- planning
     def replan(self, reason: ReplanReason) -> None:
@@ -170,7 +201,7 @@ class PathPlannerNode(Node):
         if self.position is None:
             self._not_ready(PlanError.TF_ERROR, "no odometry yet: the start pose is unknown", reason)
             return
-        result = self.planner.plan_route(self.position, self.targets[self.next_target:])
+        result = self.planner.plan_route(self.position, self.targets[self.next_target :])
         if not result.ok:
             self._fail(result.error, result.message, reason)
             return
@@ -209,10 +240,17 @@ class PathPlannerNode(Node):
             self.get_logger().warn(f"{error.name} ({int(error)}): {message}")
         self.last_error = error
         level = DiagnosticStatus.OK if error == PlanError.NONE else DiagnosticStatus.ERROR
-        status = DiagnosticStatus(level=level, name=f"{self.me}/path_planner", message=message,
-                                  hardware_id=self.me, values=[KeyValue(key="error_code", value=str(int(error))),
-                                                               KeyValue(key="error", value=error.name),
-                                                               KeyValue(key="task_id", value=self.task_id)])
+        status = DiagnosticStatus(
+            level=level,
+            name=f"{self.me}/path_planner",
+            message=message,
+            hardware_id=self.me,
+            values=[
+                KeyValue(key="error_code", value=str(int(error))),
+                KeyValue(key="error", value=error.name),
+                KeyValue(key="task_id", value=self.task_id),
+            ],
+        )
         self.diag_pub.publish(DiagnosticArray(header=make_header(self._now()), status=[status]))
 
     # ------------------------------------------------------------ action

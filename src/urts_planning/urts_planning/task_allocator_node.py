@@ -7,24 +7,24 @@ Subscribes /map (transient-local), /coverage (the area seen, from the sim),
 commander's add / cancel / pin). The maths is in core.allocator,
 core.search_tasks and core.deconfliction.
 """
+
 from __future__ import annotations
 
 import sys
-from typing import Dict, List
 
 import numpy as np
+from nav_msgs.msg import OccupancyGrid
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from nav_msgs.msg import OccupancyGrid
 from urts_common import topics
-from urts_common.node_main import run_node
 from urts_common.conversions import pose_to_arrays
 from urts_common.coverage_grid import seen_fraction
+from urts_common.node_main import run_node
 from urts_common.scenario import load_scenario
-from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, Task as TaskMsg, TaskArray
+from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, TaskArray
+from urts_interfaces.msg import Task as TaskMsg
 from urts_interfaces.srv import ManageTask
-
 from urts_planning import conversions
 from urts_planning.core.allocator import AllocatorConfig, TaskAllocator
 from urts_planning.core.deconfliction import altitude_layers, apply_layers
@@ -40,17 +40,23 @@ class TaskAllocatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("task_allocator", **node_kwargs)
         p = self._declare_parameters()
-        self.allocator = TaskAllocator(AllocatorConfig(silent_after=p["silent_after"],
-                                                       status_timeout=p["status_timeout"],
-                                                       fallen_timeout=p["fallen_timeout"]))
+        self.allocator = TaskAllocator(
+            AllocatorConfig(
+                silent_after=p["silent_after"], status_timeout=p["status_timeout"], fallen_timeout=p["fallen_timeout"]
+            )
+        )
         # first: the scenario's flight altitude and sensors replace the parameters' values for the search routes
         specs = list(self._agent_specs(p))
-        self.search = SearchConfig(uav_altitude=p["uav_altitude"], uav_fov=np.radians(p["uav_fov_deg"]),
-                                   biped_sensor_range=p["biped_sensor_range"], overlap=p["overlap"],
-                                   robot_radius=p["robot_radius"])
+        self.search = SearchConfig(
+            uav_altitude=p["uav_altitude"],
+            uav_fov=np.radians(p["uav_fov_deg"]),
+            biped_sensor_range=p["biped_sensor_range"],
+            overlap=p["overlap"],
+            robot_radius=p["robot_radius"],
+        )
         self.layer_spacing = p["uav_layer_spacing"]
         self.uav_separation = p["uav_min_separation"]
-        self.teams: Dict[int, List[str]] = {}
+        self.teams: dict[int, list[str]] = {}
         for name, kind, position in specs:
             team, _, _ = topics.parse_namespace(name)
             self.teams.setdefault(team, []).append(name)
@@ -63,9 +69,11 @@ class TaskAllocatorNode(Node):
         qos = topics.qos_profiles()
         self.tasks_pub = self.create_publisher(TaskArray, topics.TASKS, qos["latched"])
         self.mission_pub = self.create_publisher(MissionStatus, topics.MISSION, qos["latched"])
-        self.task_pubs = {name: self.create_publisher(TaskMsg, f"{name}/{topics.TASK}", qos["latched"])
-                          for name in self.allocator.agents}
-        self.last_sent: Dict[str, tuple] = {}
+        self.task_pubs = {
+            name: self.create_publisher(TaskMsg, f"{name}/{topics.TASK}", qos["latched"])
+            for name in self.allocator.agents
+        }
+        self.last_sent: dict[str, tuple] = {}
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
         self.create_subscription(OccupancyGrid, topics.COVERAGE, self._on_coverage, qos["map"])
         self.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["detections"])
@@ -77,7 +85,10 @@ class TaskAllocatorNode(Node):
     # ------------------------------------------------------------ set-up
     def _declare_parameters(self) -> dict:
         specs = {
-            "scenario_file": ("", "Scenario YAML: agents, spawn points, sensors, flight altitude (empty: use 'agents')"),
+            "scenario_file": (
+                "",
+                "Scenario YAML: agents, spawn points, sensors, flight altitude (empty: use 'agents')",
+            ),
             "agents": ([""], "Agent namespaces when no scenario is given, e.g. /team_1/uav, /team_1/biped_2"),
             "uav_speed": (3.0, "UAV cruise speed for the cost estimate, m/s"),
             "biped_speed": (0.15, "Biped walking speed for the cost estimate, m/s"),
@@ -89,8 +100,10 @@ class TaskAllocatorNode(Node):
             "robot_radius": (0.25, "Biped footprint radius for the free-space routes, m"),
             "uav_layer_spacing": (2.0, "Height between UAV altitude layers when routes cross, m"),
             "uav_min_separation": (3.0, "UAV routes closer than this in the plane are deconflicted, m"),
-            "silent_after": (AllocatorConfig.silent_after,
-                             "Sim seconds without a status before an agent's tasks go to others (until it reports)"),
+            "silent_after": (
+                AllocatorConfig.silent_after,
+                "Sim seconds without a status before an agent's tasks go to others (until it reports)",
+            ),
             "status_timeout": (AllocatorConfig.status_timeout, "Sim seconds without a status before an agent is lost"),
             "fallen_timeout": (AllocatorConfig.fallen_timeout, "Sim seconds fallen before an agent counts as failed"),
             "period": (0.25, "Allocation and publishing period, sim s"),
@@ -159,8 +172,15 @@ class TaskAllocatorNode(Node):
         if msg.agent not in self.allocator.agents:
             return
         position, _ = pose_to_arrays(msg.pose)
-        dirty = self.allocator.update_agent(msg.agent, self._now(), position=position, health=Health(msg.health),
-                                            payload=msg.payload, task_id=msg.task_id, progress=msg.task_progress)
+        dirty = self.allocator.update_agent(
+            msg.agent,
+            self._now(),
+            position=position,
+            health=Health(msg.health),
+            payload=msg.payload,
+            task_id=msg.task_id,
+            progress=msg.task_progress,
+        )
         if dirty and self.allocator.agents[msg.agent].dropped:
             self.get_logger().warn(f"{msg.agent} is {Health(msg.health).name}: its tasks are reassigned")
             self._reassign_and_publish()  # at once: the 2 s budget for reassignment starts now
@@ -205,7 +225,7 @@ class TaskAllocatorNode(Node):
         self.dirty = False
         self._publish()
 
-    def _uav_routes(self) -> Dict[str, np.ndarray]:
+    def _uav_routes(self) -> dict[str, np.ndarray]:
         """Each UAV's current route at search altitude, raised by its layer where routes cross."""
         routes = {}
         for name, agent in self.allocator.agents.items():
@@ -231,11 +251,20 @@ class TaskAllocatorNode(Node):
             elif name in uav_routes:
                 route = uav_routes[name]
                 goal = route[-1] if task.type != TaskType.SEARCH else task.goal
-                msg = conversions.task_to_msg(task, waypoints=route if len(task.waypoints) else np.zeros((0, 3)), goal=goal)
+                msg = conversions.task_to_msg(
+                    task, waypoints=route if len(task.waypoints) else np.zeros((0, 3)), goal=goal
+                )
             else:
                 msg = conversions.task_to_msg(task, waypoints=task.issued_waypoints())
-            key = (msg.id, msg.state, len(msg.waypoints), msg.goal.x, msg.goal.y, msg.goal.z,
-                   msg.waypoints[0].z if msg.waypoints else 0.0)
+            key = (
+                msg.id,
+                msg.state,
+                len(msg.waypoints),
+                msg.goal.x,
+                msg.goal.y,
+                msg.goal.z,
+                msg.waypoints[0].z if msg.waypoints else 0.0,
+            )
             if self.last_sent.get(name) != key:  # latched: send changes only
                 publisher.publish(msg)
                 self.last_sent[name] = key

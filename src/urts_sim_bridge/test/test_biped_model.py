@@ -1,4 +1,5 @@
 """The pybullet biped: 12 torque-controlled joints as documented, ~23 kg, stands under PD."""
+
 import math
 
 import numpy as np
@@ -16,7 +17,9 @@ def make_client(solver_iterations: int = 50) -> int:
     c = pybullet.connect(pybullet.DIRECT)
     pybullet.setGravity(0, 0, -GRAVITY, physicsClientId=c)
     pybullet.setPhysicsEngineParameter(fixedTimeStep=DT, numSolverIterations=solver_iterations, physicsClientId=c)
-    ground = pybullet.createMultiBody(0, pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c), physicsClientId=c)
+    ground = pybullet.createMultiBody(
+        0, pybullet.createCollisionShape(pybullet.GEOM_PLANE, physicsClientId=c), physicsClientId=c
+    )
     pybullet.changeDynamics(ground, -1, lateralFriction=1.0, physicsClientId=c)
     return c
 
@@ -59,7 +62,9 @@ def test_default_velocity_motors_are_off(client):
     """With zero torque and no motors, a leg lifted off the ground swings freely under gravity."""
     robot = Biped(client, BipedParams(), (0.0, 0.0))
     pybullet.resetBasePositionAndOrientation(robot.body, [0, 0, 2.0], [0, 0, 0, 1], physicsClientId=client)
-    pybullet.createConstraint(robot.body, -1, -1, -1, pybullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [0, 0, 2.0], physicsClientId=client)
+    pybullet.createConstraint(
+        robot.body, -1, -1, -1, pybullet.JOINT_FIXED, [0, 0, 0], [0, 0, 0], [0, 0, 2.0], physicsClientId=client
+    )
     q_start, _ = robot.joints()
     for _ in range(300):
         robot.apply(np.zeros(12))
@@ -106,7 +111,11 @@ def test_stands_five_seconds_under_joint_pd(client):
     assert contact.zmp_valid and abs(contact.zmp[2]) < 1e-3
     half_width = 0.5 * params.hip_width + 0.5 * params.foot_width
     assert abs(contact.zmp[1]) < half_width
-    assert -0.5 * params.foot_length + params.foot_x_offset < contact.zmp[0] < 0.5 * params.foot_length + params.foot_x_offset
+    assert (
+        -0.5 * params.foot_length + params.foot_x_offset
+        < contact.zmp[0]
+        < 0.5 * params.foot_length + params.foot_x_offset
+    )
 
 
 def test_unpowered_biped_falls(client):

@@ -1,4 +1,5 @@
 """Fault profiles reach the measurements and commands on the right channels only."""
+
 import numpy as np
 import pytest
 
@@ -38,7 +39,10 @@ def test_actuator_and_coupling_add_on_commands_not_sensors():
     faults = AgentFaults(
         NAMES,
         COMMANDS,
-        [ChannelFault("actuator", (0,), {"kind": "bias", "value": -2.0}), ChannelFault("coupling", (0, 1), {"kind": "bias", "value": 0.5})],
+        [
+            ChannelFault("actuator", (0,), {"kind": "bias", "value": -2.0}),
+            ChannelFault("coupling", (0, 1), {"kind": "bias", "value": 0.5}),
+        ],
     )
     assert faults.affects_commands
     np.testing.assert_allclose(faults.command(1.0, np.array([10.0, 0.0])), [8.5, 0.5])

@@ -1,4 +1,5 @@
 """Lockstep bookkeeping: one period per full answer set, misses counted on watchdog expiry."""
+
 import pytest
 
 from urts_sim_bridge.core.lockstep import Lockstep

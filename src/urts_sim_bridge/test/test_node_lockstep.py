@@ -4,6 +4,7 @@ The node runs in its own process (lockstep on, watchdog 0.3 s) on a private
 domain; this test is the "controllers": it answers each measurement with a
 command echoing its stamp, then stops answering (all agents, then one).
 """
+
 import math
 import os
 import signal
@@ -19,12 +20,14 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import OccupancyGrid, Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-
 from support import free_domain_id  # noqa: E402
+
 from urts_common import topics  # noqa: E402
-from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
+from urts_common.robots import (  # noqa: E402
+    BIPED_JOINT_NAMES,  # noqa: E402
+    UAV_COMMAND_NAMES,  # noqa: E402
+)
 from urts_interfaces.msg import ActuatorCommand, ContactState  # noqa: E402
-from urts_common.robots import UAV_COMMAND_NAMES  # noqa: E402
 
 UAV, BIPED = "/team_1/uav", "/team_1/biped_2"
 PERIOD_NS = 10_000_000
@@ -60,13 +63,23 @@ class FakeControllers:
         self.clock, self.odom, self.contact, self.maps = [], {UAV: 0, BIPED: 0}, [], []
         self.throttled_odom = {UAV: [], BIPED: []}  # t_k ns of each odom/throttled
         self.names = {UAV: list(UAV_COMMAND_NAMES), BIPED: list(BIPED_JOINT_NAMES)}
-        self.pubs = {ns: self.node.create_publisher(ActuatorCommand, f"{ns}/{topics.COMMAND}", qos["lockstep"]) for ns in self.names}
+        self.pubs = {
+            ns: self.node.create_publisher(ActuatorCommand, f"{ns}/{topics.COMMAND}", qos["lockstep"])
+            for ns in self.names
+        }
         for ns, kind in ((UAV, Odometry), (BIPED, JointState)):
-            self.node.create_subscription(kind, f"{ns}/{topics.MEASUREMENT}", lambda m, ns=ns: self._on_measurement(ns, m), qos["lockstep"])
-            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM}", lambda m, ns=ns: self._on_odom(ns, m), qos["sensor"])
-            self.node.create_subscription(Odometry, f"{ns}/{topics.ODOM_THROTTLED}",
-                                          lambda m, ns=ns: self.throttled_odom[ns].append(ns_of(m.header.stamp)),
-                                          qos["sensor"])
+            self.node.create_subscription(
+                kind, f"{ns}/{topics.MEASUREMENT}", lambda m, ns=ns: self._on_measurement(ns, m), qos["lockstep"]
+            )
+            self.node.create_subscription(
+                Odometry, f"{ns}/{topics.ODOM}", lambda m, ns=ns: self._on_odom(ns, m), qos["sensor"]
+            )
+            self.node.create_subscription(
+                Odometry,
+                f"{ns}/{topics.ODOM_THROTTLED}",
+                lambda m, ns=ns: self.throttled_odom[ns].append(ns_of(m.header.stamp)),
+                qos["sensor"],
+            )
         self.node.create_subscription(ContactState, f"{BIPED}/{topics.CONTACT}", self.contact.append, qos["sensor"])
         self.node.create_subscription(Clock, topics.CLOCK, lambda m: self.clock.append(ns_of(m.clock)), qos["sensor"])
         self.node.create_subscription(OccupancyGrid, topics.MAP, self.maps.append, qos["map"])
@@ -129,7 +142,18 @@ def sim_and_controllers(tmp_path):
     scenario = tmp_path / "lockstep.yaml"
     scenario.write_text(yaml.safe_dump(SCENARIO))
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    cmd = [sys.executable, "-m", "urts_sim_bridge.node", "--ros-args", "-p", f"scenario_file:={scenario}", "-p", "lockstep:=true", "-p", "use_sim_time:=true"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "urts_sim_bridge.node",
+        "--ros-args",
+        "-p",
+        f"scenario_file:={scenario}",
+        "-p",
+        "lockstep:=true",
+        "-p",
+        "use_sim_time:=true",
+    ]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     controllers = FakeControllers(domain_id)
     try:
@@ -151,7 +175,9 @@ def consecutive(stamps):
 def test_lockstep_answers_and_watchdog(sim_and_controllers):
     proc, ctl = sim_and_controllers
     matched = ctl.spin_until(
-        lambda: all(ctl.stamps[ns] for ns in ctl.names) and all(p.get_subscription_count() > 0 for p in ctl.pubs.values()),
+        lambda: (
+            all(ctl.stamps[ns] for ns in ctl.names) and all(p.get_subscription_count() > 0 for p in ctl.pubs.values())
+        ),
         timeout=60,
     )
     assert matched, f"sim_bridge never showed up: {proc.poll()} {proc.stdout.read() if proc.poll() is not None else ''}"
@@ -213,7 +239,9 @@ def test_lockstep_answers_and_watchdog(sim_and_controllers):
 def test_non_finite_commands_are_answers_but_never_reach_the_physics(sim_and_controllers):
     proc, ctl = sim_and_controllers
     assert ctl.spin_until(
-        lambda: all(ctl.stamps[ns] for ns in ctl.names) and all(p.get_subscription_count() > 0 for p in ctl.pubs.values()),
+        lambda: (
+            all(ctl.stamps[ns] for ns in ctl.names) and all(p.get_subscription_count() > 0 for p in ctl.pubs.values())
+        ),
         timeout=60,
     ), "sim_bridge never showed up"
     ctl.effort = float("nan")

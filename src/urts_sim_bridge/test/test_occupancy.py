@@ -1,4 +1,5 @@
 """Occupancy grid: obstacles marked (conservatively), free space free, OccupancyGrid layout."""
+
 import numpy as np
 
 from urts_common.scenario import Obstacle

@@ -1,10 +1,11 @@
 """Footprints and once-only victim reports."""
+
 import math
 
 import numpy as np
 
-from urts_sim_bridge.core.perception import ConeFootprint, SectorFootprint, VictimDetector, cone_ranges, sector_ranges
 from urts_common.frames import rotation_from_quaternion as quaternion_matrix
+from urts_sim_bridge.core.perception import ConeFootprint, SectorFootprint, VictimDetector, cone_ranges, sector_ranges
 
 LEVEL = np.eye(3)
 CONE = ConeFootprint(half_angle=math.radians(30.0), max_range=15.0)

@@ -7,13 +7,14 @@ Tolerance: 1e-6 relative to the acceleration scale (float rounding of
 pybullet's single step), i.e. the model is reproduced exactly, including
 the gyroscopic term omega x J omega and both damping terms.
 """
+
 import numpy as np
 import pybullet
 import pytest
 
+from urts_common.frames import rotation_from_quaternion as quaternion_matrix
 from urts_common.robots import QUADROTOR_PRESETS
 from urts_sim_bridge.core.quadrotor import Quadrotor
-from urts_common.frames import rotation_from_quaternion as quaternion_matrix
 
 DT = 1e-3
 G = 9.81
@@ -70,7 +71,9 @@ def test_inputs_saturate_at_limits(client):
     params = QUADROTOR_PRESETS["default"]
     quad = Quadrotor(client, params, [0.0, 0.0, 10.0])
     u = quad.saturate([1e3, -1e3, 1e3, 1e3])
-    np.testing.assert_allclose(u, [params.thrust_max, -params.torque_max[0], params.torque_max[1], params.torque_max[2]])
+    np.testing.assert_allclose(
+        u, [params.thrust_max, -params.torque_max[0], params.torque_max[1], params.torque_max[2]]
+    )
     assert quad.saturate([-5.0, 0, 0, 0])[0] == params.thrust_min
 
 

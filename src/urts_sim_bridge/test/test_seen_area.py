@@ -1,4 +1,5 @@
 """Coverage as area seen (issue 11, item 2): footprints rasterised on the map grid, occlusion, the published grid."""
+
 import copy
 import math
 
@@ -6,10 +7,10 @@ import numpy as np
 import pytest
 import yaml
 
+from urts_common.coverage_grid import NOT_FREE, SEEN, UNSEEN, seen_fraction
 from urts_common.scenario import default_scenario_path, parse_scenario
 from urts_sim_bridge.core.occupancy import OCCUPIED, rasterize
 from urts_sim_bridge.core.perception import ConeFootprint, SectorFootprint
-from urts_common.coverage_grid import NOT_FREE, SEEN, UNSEEN, seen_fraction
 from urts_sim_bridge.core.seen_area import SeenArea
 from urts_sim_bridge.core.world import SarWorld
 

@@ -4,6 +4,7 @@ The per-period command is 12 joint position targets that the joints' position se
 rate. A servo biped with no command holds its spawn posture; one fed a planned walking pattern
 (urts_motion.core.walking) sample by sample at the control period walks it.
 """
+
 import copy
 
 import numpy as np
@@ -75,8 +76,10 @@ def test_a_servo_biped_tracking_a_walking_pattern_walks_it(one_biped_data):
             state = world.odom(BIPED)
             min_height, max_tilt = min(min_height, state.position[2]), max(max_tilt, tilt_deg(state))
         walked = np.linalg.norm(state.position[:2] - start)
-        print(f"walked {walked:.3f} m of {np.linalg.norm(goal - start):.2f} in {pattern.duration:.1f} s, "
-              f"{len(pattern.timeline.steps)} steps, min base z {min_height:.3f} m, max tilt {max_tilt:.1f} deg")
+        print(
+            f"walked {walked:.3f} m of {np.linalg.norm(goal - start):.2f} in {pattern.duration:.1f} s, "
+            f"{len(pattern.timeline.steps)} steps, min base z {min_height:.3f} m, max tilt {max_tilt:.1f} deg"
+        )
         assert len(pattern.timeline.steps) >= 3
         assert min_height > 0.25 and max_tilt < MAX_TILT_DEG
         assert np.linalg.norm(state.position[:2] - goal) < 0.1

@@ -1,4 +1,5 @@
 """Wind force: mean plus per-axis sinusoidal gusts with seeded phases."""
+
 import numpy as np
 
 from urts_sim_bridge.core.wind import WindField

@@ -1,4 +1,5 @@
 """The world built from a scenario: contents, stepping, faults, perception, map."""
+
 import copy
 
 import numpy as np
@@ -106,7 +107,10 @@ def test_occupancy_grid_marks_the_scenario_obstacles(default_data):
         grid = world.occupancy_grid()
         area = world.scenario.area
         assert grid.resolution == area.map_resolution
-        assert (grid.width, grid.height) == (round(area.size_x / area.map_resolution), round(area.size_y / area.map_resolution))
+        assert (grid.width, grid.height) == (
+            round(area.size_x / area.map_resolution),
+            round(area.size_y / area.map_resolution),
+        )
         for obstacle in world.scenario.obstacles:
             cx, cy = np.mean(obstacle.footprint(), axis=0)
             assert grid.data[grid.cell(cx, cy)] == OCCUPIED
@@ -116,7 +120,12 @@ def test_occupancy_grid_marks_the_scenario_obstacles(default_data):
 
 def test_wind_is_reproducible_from_the_seed(default_data):
     def drift(seed):
-        with make_world(default_data, seed=seed, faults=[], wind={"mean": [0, 0, 0], "gust_amplitude": [2.0, 2.0, 0.0], "gust_period": 1.0}) as world:
+        with make_world(
+            default_data,
+            seed=seed,
+            faults=[],
+            wind={"mean": [0, 0, 0], "gust_amplitude": [2.0, 2.0, 0.0], "gust_period": 1.0},
+        ) as world:
             params = world.agents[UAV].body.params
             world.set_command(UAV, [1.05 * params.mass * 9.81, 0, 0, 0])
             for _ in range(60):

@@ -44,6 +44,7 @@ biped, ``positions`` (joint targets) for a servo-actuated biped (scenario
 ``control.biped_actuation``); one without the field its agent needs is
 ignored with a warning, the last command then held.
 """
+
 from __future__ import annotations
 
 import sys
@@ -96,17 +97,23 @@ def _stamp(ns: int) -> Time:
 class SimBridge(Node):
     def __init__(self):
         super().__init__("sim_bridge")
-        scenario_file = self.declare_parameter(
-            "scenario_file",
-            "",
-            ParameterDescriptor(description="Scenario YAML to simulate; empty = the built-in default", read_only=True),
-        ).value or default_scenario_path()
+        scenario_file = (
+            self.declare_parameter(
+                "scenario_file",
+                "",
+                ParameterDescriptor(
+                    description="Scenario YAML to simulate; empty = the built-in default", read_only=True
+                ),
+            ).value
+            or default_scenario_path()
+        )
         self.lockstep_enabled = bool(
             self.declare_parameter(
                 "lockstep",
                 False,
                 ParameterDescriptor(
-                    description="Wait each control period for every agent's command (true) or free-run with held commands (false)",
+                    description="Wait each control period for every agent's command (true) or free-run with held "
+                    "commands (false)",
                     read_only=True,
                 ),
             ).value
@@ -116,7 +123,8 @@ class SimBridge(Node):
                 "startup_timeout",
                 300.0,
                 ParameterDescriptor(
-                    description="Wall s the first period (t_0) waits for every controller's first command before the watchdog applies",
+                    description="Wall s the first period (t_0) waits for every controller's first command before the "
+                    "watchdog applies",
                     read_only=True,
                 ),
             ).value
@@ -133,8 +141,9 @@ class SimBridge(Node):
         self.world = SarWorld(self.scenario)
         physics = self.scenario.physics
         self.period_ns = int(round(physics.control_period * 1e9))
-        self.lockstep = Lockstep(list(self.world.agents), self.period_ns, physics.watchdog_s,
-                                 max(startup_timeout, physics.watchdog_s))
+        self.lockstep = Lockstep(
+            list(self.world.agents), self.period_ns, physics.watchdog_s, max(startup_timeout, physics.watchdog_s)
+        )
 
         qos = topics.qos_profiles()
         self.clock_pub = self.create_publisher(Clock, topics.CLOCK, _CLOCK_QOS)
@@ -143,8 +152,10 @@ class SimBridge(Node):
         self.tf_pub = self.create_publisher(TFMessage, topics.TF, qos["tf"])
         self.tf_static_pub = self.create_publisher(TFMessage, topics.TF_STATIC, qos["tf_static"])
         self.tf_steps = self._steps(TF_PERIOD_S)
-        self.description_pubs = {ns: self.create_publisher(String, f"{ns}/{topics.ROBOT_DESCRIPTION}", qos["latched"])
-                                 for ns in self.world.agents}
+        self.description_pubs = {
+            ns: self.create_publisher(String, f"{ns}/{topics.ROBOT_DESCRIPTION}", qos["latched"])
+            for ns in self.world.agents
+        }
         self.coverage_observe_steps = self._steps(COVERAGE_OBSERVE_PERIOD_S)
         self.coverage_publish_steps = self._steps(COVERAGE_PUBLISH_PERIOD_S)
         self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
@@ -156,13 +167,16 @@ class SimBridge(Node):
         for ns, agent in self.world.agents.items():
             # odom and contact are reliable (best-effort readers still match): a biped controller's balance
             # stabilizer answers t_k only once it has both of t_k
-            self.odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM}", qos["lockstep"],
-                                                       event_callbacks=self._watch_joins(ns))
-            self.throttled_odom_pubs[ns] = self.create_publisher(Odometry, f"{ns}/{topics.ODOM_THROTTLED}",
-                                                                 qos["sensor"])
+            self.odom_pubs[ns] = self.create_publisher(
+                Odometry, f"{ns}/{topics.ODOM}", qos["lockstep"], event_callbacks=self._watch_joins(ns)
+            )
+            self.throttled_odom_pubs[ns] = self.create_publisher(
+                Odometry, f"{ns}/{topics.ODOM_THROTTLED}", qos["sensor"]
+            )
             kind = Odometry if agent.is_uav else JointState
-            self.measurement_pubs[ns] = self.create_publisher(kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"],
-                                                              event_callbacks=self._watch_joins(ns))
+            self.measurement_pubs[ns] = self.create_publisher(
+                kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"], event_callbacks=self._watch_joins(ns)
+            )
             if not agent.is_uav:
                 self.contact_pubs[ns] = self.create_publisher(ContactState, f"{ns}/{topics.CONTACT}", qos["lockstep"])
             self.create_subscription(
@@ -174,7 +188,11 @@ class SimBridge(Node):
         self.get_logger().info(
             f"scenario {self.scenario.name!r} ({scenario_file}): {len(self.world.agents)} agents, "
             f"dt {physics.dt * 1e3:g} ms, control period {physics.control_period * 1e3:g} ms, "
-            f"{'lockstep, watchdog %g s' % physics.watchdog_s if self.lockstep_enabled else 'free-running (no lockstep)'}"
+            + (
+                f"lockstep, watchdog {physics.watchdog_s:g} s"
+                if self.lockstep_enabled
+                else "free-running (no lockstep)"
+            )
         )
 
     def _steps(self, seconds: float) -> int:
@@ -185,6 +203,7 @@ class SimBridge(Node):
         def matched(status) -> None:
             if status.current_count_change > 0:
                 self.rejoining.add(ns)
+
         return PublisherEventCallbacks(matched=matched)
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
@@ -205,13 +224,17 @@ class SimBridge(Node):
         except KeyError as exc:
             self.get_logger().warn(f"{ns}: command ignored: {exc.args[0]}", throttle_duration_sec=5.0)
             return
-        if self.lockstep_enabled and not self.lockstep.answer(ns, conversions.stamp_ns(msg.header.stamp), time.monotonic()):
+        if self.lockstep_enabled and not self.lockstep.answer(
+            ns, conversions.stamp_ns(msg.header.stamp), time.monotonic()
+        ):
             return  # stale (or early) answer: t_k has already been closed by the watchdog
         if not np.all(np.isfinite(command)):
             # A diverged controller must not put NaN into the physics (it poisons every body in the world).
             self.invalid_commands[ns] += 1
-            self.get_logger().error(f"{ns}: non-finite command ignored, holding the last one "
-                                    f"({self.invalid_commands[ns]} so far)", throttle_duration_sec=5.0)
+            self.get_logger().error(
+                f"{ns}: non-finite command ignored, holding the last one ({self.invalid_commands[ns]} so far)",
+                throttle_duration_sec=5.0,
+            )
             return
         self.world.set_command(ns, command)
 
@@ -227,8 +250,9 @@ class SimBridge(Node):
                 continue
             s = world.odom(ns)
             base = topics.base_frame(ns)
-            odom = conversions.make_odometry(stamp, s.position, s.orientation, s.linear_velocity, s.angular_velocity,
-                                             child_frame_id=base)
+            odom = conversions.make_odometry(
+                stamp, s.position, s.orientation, s.linear_velocity, s.angular_velocity, child_frame_id=base
+            )
             self.odom_pubs[ns].publish(odom)
             if world.step_index % self.throttled_odom_steps == 0:
                 self.throttled_odom_pubs[ns].publish(odom)
@@ -261,13 +285,21 @@ class SimBridge(Node):
                 TargetDetectionArray(
                     header=header,
                     detections=[
-                        TargetDetection(header=header, victim_id=d.victim_id, position=conversions.make_point(d.position), agent=d.agent, range=float(d.range))
+                        TargetDetection(
+                            header=header,
+                            victim_id=d.victim_id,
+                            position=conversions.make_point(d.position),
+                            agent=d.agent,
+                            range=float(d.range),
+                        )
                         for d in found
                     ],
                 )
             )
             for d in found:
-                self.get_logger().info(f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m")
+                self.get_logger().info(
+                    f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m"
+                )
 
     def publish_map(self) -> None:
         grid = self.world.occupancy_grid()
@@ -278,11 +310,16 @@ class SimBridge(Node):
         stamp, static = _stamp(0), []
         for ns in self.world.agents:
             self.description_pubs[ns].publish(String(data=self.world.robot_description(ns)))
-            static.append(conversions.make_transform_stamped(stamp, topics.MAP_FRAME, topics.odom_frame(ns), np.zeros(3)))
+            static.append(
+                conversions.make_transform_stamped(stamp, topics.MAP_FRAME, topics.odom_frame(ns), np.zeros(3))
+            )
             root = self.world.root_link(ns)
             if topics.agent_frame(ns, root) != topics.base_frame(ns):
-                static.append(conversions.make_transform_stamped(stamp, topics.base_frame(ns), topics.agent_frame(ns, root),
-                                                                 np.zeros(3)))
+                static.append(
+                    conversions.make_transform_stamped(
+                        stamp, topics.base_frame(ns), topics.agent_frame(ns, root), np.zeros(3)
+                    )
+                )
         self.tf_static_pub.publish(TFMessage(transforms=static))
 
     def _publish_tf(self, stamp_ns: int) -> None:
@@ -291,12 +328,16 @@ class SimBridge(Node):
         stamp, transforms = _stamp(stamp_ns), []
         for ns in self.world.agents:
             s = self.world.odom(ns)
-            transforms.append(conversions.make_transform_stamped(stamp, topics.odom_frame(ns), topics.base_frame(ns),
-                                                                 s.position, s.orientation))
+            transforms.append(
+                conversions.make_transform_stamped(
+                    stamp, topics.odom_frame(ns), topics.base_frame(ns), s.position, s.orientation
+                )
+            )
             root = topics.agent_frame(ns, self.world.root_link(ns))
-            transforms += [conversions.make_transform_stamped(stamp, root, topics.agent_frame(ns, link), position,
-                                                              orientation)
-                           for link, position, orientation in self.world.link_poses(ns)]
+            transforms += [
+                conversions.make_transform_stamped(stamp, root, topics.agent_frame(ns, link), position, orientation)
+                for link, position, orientation in self.world.link_poses(ns)
+            ]
         self.tf_pub.publish(TFMessage(transforms=transforms))
 
     def _observe_coverage(self) -> None:
@@ -307,8 +348,11 @@ class SimBridge(Node):
         seen = self.world.observe_area()
         if k % self.coverage_publish_steps == 0:
             grid = seen.grid
-            self.coverage_pub.publish(conversions.make_occupancy_grid(_stamp(k * self.period_ns), seen.grid_values(),
-                                                                      grid.resolution, grid.origin))
+            self.coverage_pub.publish(
+                conversions.make_occupancy_grid(
+                    _stamp(k * self.period_ns), seen.grid_values(), grid.resolution, grid.origin
+                )
+            )
 
     def _maybe_publish_diagnostics(self, wall_now: float) -> None:
         elapsed = wall_now - self._diag_wall
@@ -319,16 +363,21 @@ class SimBridge(Node):
         self._diag_wall, self._diag_sim = wall_now, sim_now
         misses = self.lockstep.misses
         level = DiagnosticStatus.OK if self.lockstep.total_misses == 0 else DiagnosticStatus.WARN
-        values = [
-            KeyValue(key="sim_time", value=f"{sim_now:.3f}"),
-            KeyValue(key="step", value=str(self.world.step_index)),
-            KeyValue(key="real_time_factor", value=f"{rtf:.3f}"),
-            KeyValue(key="lockstep", value=str(self.lockstep_enabled).lower()),
-            KeyValue(key="missed_steps", value=str(self.lockstep.total_misses)),
-        ] + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()] \
-          + [KeyValue(key=f"mean_answer_wait_ms{ns}", value=f"{1e3 * self.lockstep.mean_answer_wait_s(ns):.3f}")
-             for ns in misses] \
-          + [KeyValue(key=f"invalid_commands{ns}", value=str(n)) for ns, n in self.invalid_commands.items() if n]
+        values = (
+            [
+                KeyValue(key="sim_time", value=f"{sim_now:.3f}"),
+                KeyValue(key="step", value=str(self.world.step_index)),
+                KeyValue(key="real_time_factor", value=f"{rtf:.3f}"),
+                KeyValue(key="lockstep", value=str(self.lockstep_enabled).lower()),
+                KeyValue(key="missed_steps", value=str(self.lockstep.total_misses)),
+            ]
+            + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()]
+            + [
+                KeyValue(key=f"mean_answer_wait_ms{ns}", value=f"{1e3 * self.lockstep.mean_answer_wait_s(ns):.3f}")
+                for ns in misses
+            ]
+            + [KeyValue(key=f"invalid_commands{ns}", value=str(n)) for ns, n in self.invalid_commands.items() if n]
+        )
         status = DiagnosticStatus(
             level=level,
             name="sim_bridge: lockstep",
@@ -336,7 +385,11 @@ class SimBridge(Node):
             message=f"rtf {rtf:.2f}, {self.lockstep.total_misses} missed steps",
             values=values,
         )
-        self.diagnostics_pub.publish(DiagnosticArray(header=conversions.make_header(_stamp(self.world.step_index * self.period_ns), ""), status=[status]))
+        self.diagnostics_pub.publish(
+            DiagnosticArray(
+                header=conversions.make_header(_stamp(self.world.step_index * self.period_ns), ""), status=[status]
+            )
+        )
 
     # ---------------------------------------------------------- main loop
 
@@ -357,20 +410,29 @@ class SimBridge(Node):
                 while not self.lockstep.ready(time.monotonic()) and rclpy.ok(context=self.context):
                     executor.spin_once(timeout_sec=0.01)
                     self._maybe_publish_diagnostics(time.monotonic())
-                    waiting = self.lockstep.missing() if self.lockstep.starting else \
-                        sorted(self.rejoining.intersection(self.lockstep.missing()))
+                    waiting = (
+                        self.lockstep.missing()
+                        if self.lockstep.starting
+                        else sorted(self.rejoining.intersection(self.lockstep.missing()))
+                    )
                     if waiting and time.monotonic() - last_publish >= REPUBLISH_PERIOD_S:
                         # a node that has just subscribed, or one whose first answer needs another node's reply to
                         # this period (a biped controller's reference), gets it again until the agent answers
                         self._publish_period(stamp_ns)
                         last_publish = time.monotonic()
-                        self.get_logger().info(f"t = {stamp_ns * 1e-9:.3f} s published again, waiting for the "
-                                               f"{'first ' if self.lockstep.starting else ''}command from "
-                                               f"{', '.join(waiting)}", throttle_duration_sec=10.0)
+                        self.get_logger().info(
+                            f"t = {stamp_ns * 1e-9:.3f} s published again, waiting for the "
+                            f"{'first ' if self.lockstep.starting else ''}command from "
+                            f"{', '.join(waiting)}",
+                            throttle_duration_sec=10.0,
+                        )
                 missed = self.lockstep.advance()
                 self.rejoining.intersection_update(missed)  # an answer ends the rejoin (t_0's: the start-up's)
                 if missed:
-                    self.get_logger().warn(f"t = {stamp_ns * 1e-9:.3f} s: no command from {', '.join(missed)}; holding the last one", throttle_duration_sec=5.0)
+                    self.get_logger().warn(
+                        f"t = {stamp_ns * 1e-9:.3f} s: no command from {', '.join(missed)}; holding the last one",
+                        throttle_duration_sec=5.0,
+                    )
             elif time.monotonic() - last_spin >= FREE_RUN_SPIN_PERIOD_S:
                 executor.spin_once(timeout_sec=0.0)
                 last_spin = time.monotonic()
@@ -386,8 +448,10 @@ class SimBridge(Node):
             if self.world.disabled(ns):
                 self.lockstep.retire(ns)
                 self.rejoining.discard(ns)
-                self.get_logger().warn(f"t = {stamp_ns * 1e-9:.3f} s: {ns} disabled (scenario fault): motors off, "
-                                       f"no more sensor streams, no period waits for it")
+                self.get_logger().warn(
+                    f"t = {stamp_ns * 1e-9:.3f} s: {ns} disabled (scenario fault): motors off, "
+                    f"no more sensor streams, no period waits for it"
+                )
 
     def destroy_node(self):
         self.world.close()

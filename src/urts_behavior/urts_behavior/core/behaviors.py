@@ -12,11 +12,11 @@ apart as "exceptions" (the message's CATEGORY_EXCEPTION) because they are
 entered from any behaviour and never by the plan. Turning in place is an
 action: the position does not change, only the heading.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Dict, FrozenSet
 
 
 class Category(IntEnum):
@@ -87,12 +87,12 @@ class BehaviorInfo:
     #: False where the motion planner has no motion design for it yet
     #: (BehaviorState.supported); the FSM never maps such a behaviour to another.
     supported: bool
-    kinds: FrozenSet[AgentKind]
+    kinds: frozenset[AgentKind]
 
 
 _M, _A, _E = Category.MOVING, Category.ACTION, Category.EXCEPTION
 
-BEHAVIOR_INFO: Dict[Behavior, BehaviorInfo] = {
+BEHAVIOR_INFO: dict[Behavior, BehaviorInfo] = {
     Behavior.TAKE_OFF: BehaviorInfo(_M, True, _UAV),
     Behavior.FLYING: BehaviorInfo(_M, True, _UAV),
     Behavior.HOVERING: BehaviorInfo(_A, True, _UAV),
@@ -124,7 +124,7 @@ def is_supported(behavior: Behavior) -> bool:
     return BEHAVIOR_INFO[behavior].supported
 
 
-def behaviors_of(kind: AgentKind) -> FrozenSet[Behavior]:
+def behaviors_of(kind: AgentKind) -> frozenset[Behavior]:
     """Every behaviour an agent of this kind may be in."""
     return frozenset(b for b, info in BEHAVIOR_INFO.items() if kind in info.kinds)
 

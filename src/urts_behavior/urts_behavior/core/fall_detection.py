@@ -8,11 +8,11 @@ stumble or one noisy sample from toggling the behaviour. A UAV uses the tilt
 alone (``fallen_height=None``): a quadrotor beyond ~70 degrees has crashed or
 flipped.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
-from typing import Optional
 
 from urts_common.robots import BIPED_PRESETS, BipedParams
 
@@ -28,8 +28,8 @@ def nominal_biped_base_height(biped: BipedParams = BIPED_PRESETS["default"]) -> 
 class FallThresholds:
     fallen_tilt: float  # rad
     upright_tilt: float  # rad
-    fallen_height: Optional[float]  # m above ground; None: height not used
-    upright_height: Optional[float]  # m above ground
+    fallen_height: float | None  # m above ground; None: height not used
+    upright_height: float | None  # m above ground
     confirm_time: float = 0.2  # s the condition must hold
 
     def __post_init__(self):
@@ -43,13 +43,13 @@ class FallThresholds:
             raise ValueError("confirm_time must be >= 0")
 
     @staticmethod
-    def biped(nominal_height: Optional[float] = None) -> "FallThresholds":
+    def biped(nominal_height: float | None = None) -> FallThresholds:
         """Half the straight-leg base height is down; three quarters is back up."""
         h = nominal_biped_base_height() if nominal_height is None else nominal_height
         return FallThresholds(fallen_tilt=0.8, upright_tilt=0.3, fallen_height=0.5 * h, upright_height=0.75 * h)
 
     @staticmethod
-    def uav() -> "FallThresholds":
+    def uav() -> FallThresholds:
         return FallThresholds(fallen_tilt=1.2, upright_tilt=0.5, fallen_height=None, upright_height=None)
 
 
@@ -64,7 +64,7 @@ class FallDetector:
     def __init__(self, thresholds: FallThresholds):
         self.thresholds = thresholds
         self.posture = Posture.UPRIGHT
-        self._candidate_since: Optional[float] = None
+        self._candidate_since: float | None = None
 
     def _looks_fallen(self, tilt: float, height: float) -> bool:
         th = self.thresholds
@@ -74,9 +74,10 @@ class FallDetector:
         th = self.thresholds
         return tilt < th.upright_tilt and (th.upright_height is None or height > th.upright_height)
 
-    def update(self, tilt: float, height: float, now: float) -> Optional[Posture]:
-        flips = (self._looks_fallen(tilt, height) if self.posture == Posture.UPRIGHT
-                 else self._looks_upright(tilt, height))
+    def update(self, tilt: float, height: float, now: float) -> Posture | None:
+        flips = (
+            self._looks_fallen(tilt, height) if self.posture == Posture.UPRIGHT else self._looks_upright(tilt, height)
+        )
         if not flips:
             self._candidate_since = None
             return None

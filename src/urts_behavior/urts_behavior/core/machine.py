@@ -6,22 +6,30 @@ of ``transitions.py``; it never leaves an agent without a behaviour. All times
 are float seconds of sim time passed in by the caller, so the machine runs
 the same inside a node, a test or a notebook.
 """
+
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
 from enum import Enum
-from typing import List, Optional, Tuple
 
 import numpy as np
 
-from urts_behavior.core.behaviors import (AgentKind, Behavior, Category, Health, TaskKind, behaviors_of,
-                                          category_of, health_of, is_supported)
+from urts_behavior.core.behaviors import (
+    AgentKind,
+    Behavior,
+    Category,
+    Health,
+    TaskKind,
+    behaviors_of,
+    category_of,
+    health_of,
+    is_supported,
+)
 from urts_behavior.core.fall_detection import FallDetector, FallThresholds, Posture
 from urts_behavior.core.segmentation import Segment, SegmentationConfig, length_ahead, segment_plan
 from urts_behavior.core.task import TaskSpec, final_action
-from urts_behavior.core.transitions import (EXCEPTIONS, ON_ENTRY, TIMED, Effect, Event, Guard, Target,
-                                            find_transition)
+from urts_behavior.core.transitions import EXCEPTIONS, ON_ENTRY, TIMED, Effect, Event, Guard, Target, find_transition
 from urts_common.frames import wrap_angle
 
 B = Behavior
@@ -69,21 +77,34 @@ class MachineConfig:
     def __post_init__(self):
         if self.goal_tolerance < self.arrival_tolerance:
             raise ValueError("goal_tolerance must be >= arrival_tolerance")
-        for name in ("arrival_tolerance", "yaw_tolerance", "altitude_tolerance", "measurement_timeout_s",
-                     "lost_control_fail_s", "min_walk_speed", "min_yaw_rate"):
+        for name in (
+            "arrival_tolerance",
+            "yaw_tolerance",
+            "altitude_tolerance",
+            "measurement_timeout_s",
+            "lost_control_fail_s",
+            "min_walk_speed",
+            "min_yaw_rate",
+        ):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"{name} must be > 0")
         if self.max_recovery_attempts < 0 or self.initial_payload < 0 or self.payload_capacity < self.initial_payload:
             raise ValueError("need max_recovery_attempts >= 0 and 0 <= initial_payload <= payload_capacity")
 
     @staticmethod
-    def for_kind(kind: AgentKind, **overrides) -> "MachineConfig":
+    def for_kind(kind: AgentKind, **overrides) -> MachineConfig:
         if kind == AgentKind.UAV:
-            base = MachineConfig(arrival_tolerance=0.3, goal_tolerance=0.5, max_recovery_attempts=0,
-                                 initial_payload=0, payload_capacity=0, look_around_at_search_waypoints=False,
-                                 plan_from_task=True, segmentation=SegmentationConfig(turn_threshold=None,
-                                                                                     max_walk_slope=None),
-                                 fall=FallThresholds.uav())
+            base = MachineConfig(
+                arrival_tolerance=0.3,
+                goal_tolerance=0.5,
+                max_recovery_attempts=0,
+                initial_payload=0,
+                payload_capacity=0,
+                look_around_at_search_waypoints=False,
+                plan_from_task=True,
+                segmentation=SegmentationConfig(turn_threshold=None, max_walk_slope=None),
+                fall=FallThresholds.uav(),
+            )
         else:
             base = MachineConfig()
         return replace(base, **overrides)
@@ -136,9 +157,9 @@ class Status:
 class Step:
     """What one input did: behaviours entered (in order), effects applied, rows fired."""
 
-    entered: List[Snapshot] = field(default_factory=list)
-    effects: List[Effect] = field(default_factory=list)
-    rows: List[str] = field(default_factory=list)
+    entered: list[Snapshot] = field(default_factory=list)
+    effects: list[Effect] = field(default_factory=list)
+    rows: list[str] = field(default_factory=list)
 
     @property
     def replan_requested(self) -> bool:
@@ -153,33 +174,32 @@ class StreamLoss(Enum):
 class BehaviorMachine:
     """Behaviour FSM of one agent. Feed it with ``on_*`` and ``tick``; read ``snapshot`` and ``status``."""
 
-    def __init__(self, kind: AgentKind, now: float, config: Optional[MachineConfig] = None,
-                 pose: Optional[AgentPose] = None):
+    def __init__(self, kind: AgentKind, now: float, config: MachineConfig | None = None, pose: AgentPose | None = None):
         self.kind = AgentKind(kind)
         self.config = config or MachineConfig.for_kind(self.kind)
         self._fall = FallDetector(self.config.fall)
         self._now = float(now)
         self.pose = pose or AgentPose(np.zeros(3))
-        self.task: Optional[TaskSpec] = None
+        self.task: TaskSpec | None = None
         self.payload = self.config.initial_payload
         self._airborne = False
-        self._plan: Optional[np.ndarray] = None
-        self._segments: List[Segment] = []
+        self._plan: np.ndarray | None = None
+        self._segments: list[Segment] = []
         self._length_from = np.zeros(0)
         self._index = 0
-        self._stop_waypoints: List[int] = []  # task waypoint index of each segmentation stop
+        self._stop_waypoints: list[int] = []  # task waypoint index of each segmentation stop
         self._visited: set = set()
         self._uav_next_waypoint = 0
         self._no_path = False
-        self._no_path_since: Optional[float] = None
+        self._no_path_since: float | None = None
         self._last_replan_request = -math.inf
         self._task_since = self._now
-        self._queued_task: Optional[TaskSpec] = None
-        self._queued_plan: Optional[np.ndarray] = None
+        self._queued_task: TaskSpec | None = None
+        self._queued_plan: np.ndarray | None = None
         self._recovery_attempts = 0
         self._last_odom = self._now
         self._last_reference = -math.inf
-        self._loss: Optional[StreamLoss] = None
+        self._loss: StreamLoss | None = None
         self._progress = 0.0
         self._plan_length = 0.0
         self._report_task_id = ""
@@ -188,13 +208,13 @@ class BehaviorMachine:
         self._step = Step()
         self.state = B.LANDED if self.kind == AgentKind.UAV else B.STANDING
         self._entered_at = self._now
-        self._segment: Optional[Segment] = None
+        self._segment: Segment | None = None
         self._segment_points = _EMPTY
         self._segment_budget = math.inf
         self._target_yaw = self.pose.yaw
 
     # ------------------------------------------------------------ inputs
-    def on_task(self, task: Optional[TaskSpec], now: float) -> Step:
+    def on_task(self, task: TaskSpec | None, now: float) -> Step:
         """The current assignment (None: none). A re-publication of the same task changes nothing."""
         self._begin(now)
         current = self._queued_task or self.task
@@ -253,7 +273,7 @@ class BehaviorMachine:
             self._fire(event)
         return self._end()
 
-    def fire(self, event: Event, payload=None, now: Optional[float] = None) -> Step:
+    def fire(self, event: Event, payload=None, now: float | None = None) -> Step:
         """Run one raw event through the table (tests and tools; the ``on_*`` inputs derive events)."""
         self._begin(self._now if now is None else now)
         self._fire(event, payload)
@@ -269,15 +289,23 @@ class BehaviorMachine:
         if health == Health.OK and self._degraded:
             health = Health.DEGRADED
         task_id = self.task.id if self.task is not None else self._report_task_id
-        return Status(self.pose.position.copy(), self.pose.yaw, self.state, task_id, self._progress, health,
-                      self.payload, self._message)
+        return Status(
+            self.pose.position.copy(),
+            self.pose.yaw,
+            self.state,
+            task_id,
+            self._progress,
+            health,
+            self.payload,
+            self._message,
+        )
 
     @property
-    def segments(self) -> Tuple[Segment, ...]:
+    def segments(self) -> tuple[Segment, ...]:
         return tuple(self._segments)
 
     @property
-    def queued_task(self) -> Optional[TaskSpec]:
+    def queued_task(self) -> TaskSpec | None:
         return self._queued_task
 
     # ------------------------------------------------------- the engine
@@ -308,7 +336,7 @@ class BehaviorMachine:
         left = self._recovery_attempts < self.config.max_recovery_attempts
         return left if guard == Guard.RECOVERY_ATTEMPTS_LEFT else not left
 
-    def _enter(self, behavior: Behavior, segment: Optional[Segment]) -> None:
+    def _enter(self, behavior: Behavior, segment: Segment | None) -> None:
         assert behavior in behaviors_of(self.kind), f"{behavior.name} is not a {self.kind.name} behaviour"
         self.state = behavior
         self._entered_at = self._now
@@ -324,7 +352,7 @@ class BehaviorMachine:
         if not is_supported(behavior) and behavior not in EXCEPTIONS:
             self._fire(Event.UNSUPPORTED)
 
-    def _motion_for(self, behavior: Behavior, segment: Optional[Segment]) -> Tuple[np.ndarray, float]:
+    def _motion_for(self, behavior: Behavior, segment: Segment | None) -> tuple[np.ndarray, float]:
         """The path slice and heading BehaviorState carries for ``behavior``."""
         here, yaw = self.pose.position, self.pose.yaw
         if behavior == B.TAKE_OFF:
@@ -337,7 +365,7 @@ class BehaviorMachine:
             return _EMPTY, segment.target_yaw
         return _EMPTY, yaw
 
-    def _what_next(self) -> Tuple[Behavior, Optional[Segment], Tuple[Effect, ...]]:
+    def _what_next(self) -> tuple[Behavior, Segment | None, tuple[Effect, ...]]:
         """CONTINUE: the "what next" rule documented in transitions.py, steps 1-6."""
         uav = self.kind == AgentKind.UAV
         idle = (B.HOVERING if self._airborne else B.LANDED) if uav else B.STANDING
@@ -353,8 +381,11 @@ class BehaviorMachine:
             return segment.behavior, segment, ()
         had_plan = self._plan is not None
         self._clear_plan()
-        if task is not None and task.destination is not None and \
-                self._within(task.destination, self.config.goal_tolerance, horizontal=True):
+        if (
+            task is not None
+            and task.destination is not None
+            and self._within(task.destination, self.config.goal_tolerance, horizontal=True)
+        ):
             action = final_action(self.kind, task.kind)  # 4
             if action is None:
                 return idle, None, (Effect.TASK_DONE,)
@@ -457,7 +488,7 @@ class BehaviorMachine:
         self._plan = np.asarray(points, dtype=float).reshape(-1, 3)
         task = self.task
         stops, self._stop_waypoints = _EMPTY, []
-        if (task is not None and task.kind == TaskKind.SEARCH and self.config.look_around_at_search_waypoints):
+        if task is not None and task.kind == TaskKind.SEARCH and self.config.look_around_at_search_waypoints:
             self._stop_waypoints = [i for i in range(len(task.waypoints)) if i not in self._visited]
             stops = task.waypoints[self._stop_waypoints]
         if self.kind == AgentKind.UAV:
@@ -465,9 +496,14 @@ class BehaviorMachine:
         else:
             urgent = task is not None and task.priority >= self.config.run_priority
             moving = B.RUNNING if urgent else B.WALKING
-        self._segments = segment_plan(self._plan, moving=moving, start_yaw=self.pose.yaw,
-                                      config=self.config.segmentation, stops=stops,
-                                      look_around=B.UAV_LOOK_AROUND if self.kind == AgentKind.UAV else B.LOOK_AROUND)
+        self._segments = segment_plan(
+            self._plan,
+            moving=moving,
+            start_yaw=self.pose.yaw,
+            config=self.config.segmentation,
+            stops=stops,
+            look_around=B.UAV_LOOK_AROUND if self.kind == AgentKind.UAV else B.LOOK_AROUND,
+        )
         self._index = 0
         lengths = [seg.length() for seg in self._segments]
         self._length_from = np.cumsum(lengths[::-1])[::-1]  # path length from segment k to the end
@@ -492,7 +528,7 @@ class BehaviorMachine:
                 self._no_path = True
 
     # ------------------------------------------------------ derivations
-    def _due_events(self) -> List[Event]:
+    def _due_events(self) -> list[Event]:
         """Timer and watchdog events due now, most urgent first (at most one acts per tick)."""
         cfg, state, age = self.config, self.state, self._now - self._entered_at
         events = []
@@ -501,16 +537,22 @@ class BehaviorMachine:
                 self._loss = StreamLoss.MEASUREMENT
                 events.append(Event.STREAM_LOST)
             elif self._needs_reference() and self._now - max(self._last_reference, self._entered_at) > (
-                    cfg.reference_timeout_s if self._last_reference > -math.inf
-                    else max(cfg.reference_timeout_s, cfg.first_reference_timeout_s)):
+                cfg.reference_timeout_s
+                if self._last_reference > -math.inf
+                else max(cfg.reference_timeout_s, cfg.first_reference_timeout_s)
+            ):
                 self._loss = StreamLoss.REFERENCE
                 events.append(Event.STREAM_LOST)
         if state in TIMED:
             name, event = TIMED[state]
             if age >= getattr(cfg, name):
                 events.append(event)
-        if state == B.STANDING and self.task is not None and self._plan is None \
-                and self._now - max(self._entered_at, self._task_since) >= cfg.plan_wait_s:
+        if (
+            state == B.STANDING
+            and self.task is not None
+            and self._plan is None
+            and self._now - max(self._entered_at, self._task_since) >= cfg.plan_wait_s
+        ):
             events.append(Event.PLAN_TIMEOUT)
         if state == B.NO_PATH:
             if self._no_path_since is not None and self._now - self._no_path_since >= cfg.no_path_escalate_s:
@@ -524,10 +566,13 @@ class BehaviorMachine:
         return events[:1]
 
     def _needs_reference(self) -> bool:
-        return (self.config.reference_timeout_s > 0.0 and category_of(self.state) == Category.MOVING
-                and is_supported(self.state))
+        return (
+            self.config.reference_timeout_s > 0.0
+            and category_of(self.state) == Category.MOVING
+            and is_supported(self.state)
+        )
 
-    def _budget_for(self, behavior: Behavior, segment: Optional[Segment]) -> float:
+    def _budget_for(self, behavior: Behavior, segment: Segment | None) -> float:
         """Time allowed for a walking or turning segment before it counts as stuck."""
         cfg = self.config
         if segment is None or behavior not in (B.WALKING, B.TURNING):
@@ -536,7 +581,7 @@ class BehaviorMachine:
             return cfg.segment_margin_s + abs(float(wrap_angle(segment.target_yaw - self.pose.yaw))) / cfg.min_yaw_rate
         return cfg.segment_margin_s + segment.length() / cfg.min_walk_speed
 
-    def _arrival_event(self) -> Optional[Event]:
+    def _arrival_event(self) -> Event | None:
         cfg, state = self.config, self.state
         if state in (B.WALKING, B.FLYING) and len(self._segment_points):
             if self._within(self._segment_points[-1], cfg.arrival_tolerance):
@@ -561,8 +606,12 @@ class BehaviorMachine:
 
     def _plan_ends_at(self, task: TaskSpec) -> bool:
         end = task.destination
-        return end is not None and self._plan is not None and len(self._plan) > 0 and \
-            float(np.linalg.norm((self._plan[-1] - end)[:2])) <= self.config.goal_tolerance
+        return (
+            end is not None
+            and self._plan is not None
+            and len(self._plan) > 0
+            and float(np.linalg.norm((self._plan[-1] - end)[:2])) <= self.config.goal_tolerance
+        )
 
     def _takeoff_altitude(self) -> float:
         """The first flight altitude of the plan (or the task route), else the configured one."""
@@ -579,15 +628,16 @@ class BehaviorMachine:
 
     def _uav_remaining_route(self) -> np.ndarray:
         """From here through the task's waypoints not yet passed (Assumption 2.4: UAVs need no planner)."""
-        route = self._uav_route()[self._uav_next_waypoint:]
+        route = self._uav_route()[self._uav_next_waypoint :]
         return np.vstack([self.pose.position, route]) if len(route) else self.pose.position.reshape(1, 3)
 
     def _track_uav_waypoints(self) -> None:
         if self.kind != AgentKind.UAV or self.task is None or self.state != B.FLYING:
             return
         route = self._uav_route()
-        if self._uav_next_waypoint < len(route) and \
-                self._within(route[self._uav_next_waypoint], self.config.arrival_tolerance):
+        if self._uav_next_waypoint < len(route) and self._within(
+            route[self._uav_next_waypoint], self.config.arrival_tolerance
+        ):
             self._uav_next_waypoint += 1
 
     def _remaining_plan(self) -> np.ndarray:
@@ -595,9 +645,9 @@ class BehaviorMachine:
         if self._index >= len(self._segments):
             return self._plan[-1:]
         seg = self._segments[self._index]
-        window = self._plan[seg.start_index:seg.end_index + 1]
+        window = self._plan[seg.start_index : seg.end_index + 1]
         nearest = int(np.argmin(np.linalg.norm((window - self.pose.position)[:, :2], axis=1)))
-        return self._plan[seg.start_index + nearest:]
+        return self._plan[seg.start_index + nearest :]
 
     def _remaining_length(self) -> float:
         """Path length from the agent's place on the current segment to the plan's end."""

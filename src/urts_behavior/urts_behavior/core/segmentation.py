@@ -13,10 +13,11 @@ turn, while each moving segment keeps the dense points of sigma_n it covers,
 with their indices (``start_index``..``end_index``) so beta_n stays aligned
 with sigma_n.
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import List, Optional, Sequence
 
 import numpy as np
 
@@ -31,11 +32,11 @@ class SegmentationConfig:
     #: rad; None: never turn in place (UAV). Up to this heading change the walk turns as it goes (its footstep
     #: plan shortens the steps through a corner, and turns on the spot at a start that faces away): walked through
     #: 90 and 120 deg corners and started 120 and 150 deg off in pybullet (docs/motion.md).
-    turn_threshold: Optional[float] = 2 * np.pi / 3
+    turn_threshold: float | None = 2 * np.pi / 3
     #: m; Douglas-Peucker tolerance used to find corners.
     simplify_tolerance: float = 0.05
     #: |dz| / horizontal length above which an edge needs climbing; None: never.
-    max_walk_slope: Optional[float] = 0.15
+    max_walk_slope: float | None = 0.15
     #: m; a stop point this close to a path vertex becomes a look-around there.
     stop_tolerance: float = 0.3
     #: m; a plan of one stretch no longer than this that leaves more than ``turn_threshold`` off the agent's
@@ -59,7 +60,7 @@ class Segment:
     start_index: int
     end_index: int
     target_yaw: float = 0.0
-    stop_index: Optional[int] = None
+    stop_index: int | None = None
 
     def length(self) -> float:
         return float(np.sum(np.linalg.norm(np.diff(self.points, axis=0), axis=1))) if len(self.points) > 1 else 0.0
@@ -76,14 +77,14 @@ def length_ahead(points: np.ndarray, position: np.ndarray) -> float:
         return 0.0
     starts, edges = points[:-1], np.diff(points, axis=0)
     edge_lengths = np.linalg.norm(edges, axis=1)
-    squared = np.maximum(edge_lengths ** 2, 1e-18)
+    squared = np.maximum(edge_lengths**2, 1e-18)
     t = np.clip(np.einsum("ij,ij->i", np.asarray(position, dtype=float) - starts, edges) / squared, 0.0, 1.0)
     nearest = starts + t[:, None] * edges
     k = int(np.argmin(np.linalg.norm(nearest - position, axis=1)))
-    return float((1.0 - t[k]) * edge_lengths[k] + edge_lengths[k + 1:].sum())
+    return float((1.0 - t[k]) * edge_lengths[k] + edge_lengths[k + 1 :].sum())
 
 
-def douglas_peucker(points: np.ndarray, tolerance: float) -> List[int]:
+def douglas_peucker(points: np.ndarray, tolerance: float) -> list[int]:
     """Indices of the vertices kept by the Douglas-Peucker simplification (first and last always)."""
     n = len(points)
     if n <= 2:
@@ -96,7 +97,7 @@ def douglas_peucker(points: np.ndarray, tolerance: float) -> List[int]:
         if b - a < 2:
             continue
         chord = points[b] - points[a]
-        rel = points[a + 1:b] - points[a]
+        rel = points[a + 1 : b] - points[a]
         norm = np.linalg.norm(chord)
         if norm < _SAME_POINT:
             dist = np.linalg.norm(rel, axis=1)
@@ -122,7 +123,7 @@ def _heading(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.arctan2(b[1] - a[1], b[0] - a[0]))
 
 
-def _steep_edges(pts: np.ndarray, max_slope: Optional[float]) -> List[bool]:
+def _steep_edges(pts: np.ndarray, max_slope: float | None) -> list[bool]:
     """For each edge, whether |dz| / horizontal length exceeds ``max_slope``."""
     d = np.diff(pts, axis=0)
     if max_slope is None:
@@ -130,9 +131,15 @@ def _steep_edges(pts: np.ndarray, max_slope: Optional[float]) -> List[bool]:
     return list(np.abs(d[:, 2]) > max_slope * np.linalg.norm(d[:, :2], axis=1))
 
 
-def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
-                 config: SegmentationConfig = SegmentationConfig(), stops: Sequence = (),
-                 look_around: Behavior = Behavior.LOOK_AROUND) -> List[Segment]:
+def segment_plan(
+    points,
+    *,
+    moving: Behavior,
+    start_yaw: float | None = None,
+    config: SegmentationConfig = SegmentationConfig(),
+    stops: Sequence = (),
+    look_around: Behavior = Behavior.LOOK_AROUND,
+) -> list[Segment]:
     """beta_n for the path ``points`` (N, 3), eq. (2).
 
     ``moving`` is the behaviour for ordinary stretches (WALKING, RUNNING or
@@ -151,8 +158,11 @@ def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
     pts = raw[distinct]
     stop_at = _match_stops(pts, np.asarray(stops, dtype=float).reshape(-1, 3), config.stop_tolerance)
     if len(pts) == 1:
-        return [Segment(look_around, np.zeros((0, 3)), distinct[0], distinct[0], start_yaw or 0.0, stop_at[0])] \
-            if 0 in stop_at else []
+        return (
+            [Segment(look_around, np.zeros((0, 3)), distinct[0], distinct[0], start_yaw or 0.0, stop_at[0])]
+            if 0 in stop_at
+            else []
+        )
 
     steep = _steep_edges(pts, config.max_walk_slope)
     turning = config.turn_threshold is not None
@@ -174,7 +184,7 @@ def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
         corners = {k for k in kept[1:-1] if abs(wrap_angle(out_heading(k) - in_heading(k))) > config.turn_threshold}
     cuts = sorted({0, len(pts) - 1} | corners | set(stop_at) | slope_changes)
 
-    segments: List[Segment] = []
+    segments: list[Segment] = []
     yaw = start_yaw if start_yaw is not None else out_heading(0)
     if turning and len(cuts) == 2 and not stop_at and not steep[0] and moving == Behavior.WALKING:
         back = Segment(moving, pts.copy(), distinct[0], distinct[-1], float(wrap_angle(_end_heading(pts) + np.pi)))
@@ -187,7 +197,9 @@ def segment_plan(points, *, moving: Behavior, start_yaw: Optional[float] = None,
         if turning and (a in corners or (a == 0 and abs(wrap_angle(leave - yaw)) > config.turn_threshold)):
             segments.append(Segment(Behavior.TURNING, np.zeros((0, 3)), distinct[a], distinct[a], leave))
         behavior = Behavior.CLIMBING if steep[a] else moving
-        segments.append(Segment(behavior, pts[a:b + 1].copy(), distinct[a], distinct[b], _end_heading(pts[a:b + 1])))
+        segments.append(
+            Segment(behavior, pts[a : b + 1].copy(), distinct[a], distinct[b], _end_heading(pts[a : b + 1]))
+        )
         yaw = in_heading(b)
     last = cuts[-1]
     if last in stop_at:

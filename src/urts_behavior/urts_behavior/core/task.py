@@ -1,8 +1,8 @@
 """The task as the behaviour layer sees it (paper Section II.A hands it down)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 
@@ -16,7 +16,7 @@ class TaskSpec:
     id: str
     kind: TaskKind
     waypoints: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
-    goal: Optional[np.ndarray] = None
+    goal: np.ndarray | None = None
     priority: float = 0.0
 
     def __post_init__(self):
@@ -25,7 +25,7 @@ class TaskSpec:
             object.__setattr__(self, "goal", np.asarray(self.goal, dtype=float).reshape(3))
 
     @property
-    def destination(self) -> Optional[np.ndarray]:
+    def destination(self) -> np.ndarray | None:
         """Where the task ends: the goal, or for a search the last waypoint."""
         if self.kind == TaskKind.SEARCH and len(self.waypoints):
             return self.waypoints[-1]
@@ -41,16 +41,20 @@ class TaskSpec:
             points.append(end)
         return np.array(points).reshape(-1, 3)
 
-    def same_as(self, other: "TaskSpec") -> bool:
+    def same_as(self, other: TaskSpec) -> bool:
         """Same assignment (a re-publication with a new state is not a new task)."""
         a, b = self.destination, other.destination
         same_end = (a is None and b is None) or (a is not None and b is not None and np.allclose(a, b))
-        return (self.id == other.id and self.kind == other.kind and same_end
-                and self.waypoints.shape == other.waypoints.shape
-                and np.allclose(self.waypoints, other.waypoints))
+        return (
+            self.id == other.id
+            and self.kind == other.kind
+            and same_end
+            and self.waypoints.shape == other.waypoints.shape
+            and np.allclose(self.waypoints, other.waypoints)
+        )
 
 
-def final_action(kind: AgentKind, task: TaskKind) -> Optional[Behavior]:
+def final_action(kind: AgentKind, task: TaskKind) -> Behavior | None:
     """The action that completes a task at its destination; None when arriving completes it."""
     if kind == AgentKind.UAV:
         return Behavior.UAV_LOOK_AROUND if task == TaskKind.CONFIRM else None

@@ -27,11 +27,11 @@ Two targets are not behaviours:
 Entering some behaviours has its own effects (``ON_ENTRY``); entering a
 non-exception behaviour whose motion is not supported posts ``UNSUPPORTED``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum, auto
-from typing import Dict, FrozenSet, Optional, Tuple, Union
 
 from urts_behavior.core.behaviors import AgentKind, Behavior, behaviors_of
 
@@ -109,11 +109,11 @@ class Guard(Enum):
 @dataclass(frozen=True)
 class Transition:
     name: str
-    sources: FrozenSet[Behavior]
+    sources: frozenset[Behavior]
     event: Event
-    target: Union[Behavior, Target]
-    effects: Tuple[Effect, ...] = ()
-    guard: Optional[Guard] = None
+    target: Behavior | Target
+    effects: tuple[Effect, ...] = ()
+    guard: Guard | None = None
 
 
 def _row(name, sources, event, target, *effects, guard=None) -> Transition:
@@ -128,7 +128,7 @@ RECOVERABLE = frozenset({B.FALLEN, B.RECOVERING, B.LOST_CONTROL})
 EXCEPTIONS = RECOVERABLE | {B.FAILED}
 
 
-def _live(kind: AgentKind) -> FrozenSet[Behavior]:
+def _live(kind: AgentKind) -> frozenset[Behavior]:
     """Behaviours in which a fall or a lost stream is detected."""
     return behaviors_of(kind) - {B.FALLEN, B.RECOVERING, B.FAILED}
 
@@ -146,18 +146,32 @@ BIPED_ROWS = (
     _row("biped.arrived", B.WALKING, E.ARRIVED, CONTINUE, F.ADVANCE_SEGMENT),
     _row("biped.turned", B.TURNING, E.HEADING_REACHED, CONTINUE, F.ADVANCE_SEGMENT),
     _row("biped.segment_timeout", {B.WALKING, B.TURNING}, E.SEGMENT_TIMEOUT, CONTINUE, F.MARK_NO_PATH),
-    _row("biped.unsupported", {B.RUNNING, B.CLIMBING}, E.UNSUPPORTED, CONTINUE,
-         F.REPORT_UNSUPPORTED, F.MARK_NO_PATH),
+    _row("biped.unsupported", {B.RUNNING, B.CLIMBING}, E.UNSUPPORTED, CONTINUE, F.REPORT_UNSUPPORTED, F.MARK_NO_PATH),
     _row("biped.action.task", _B_TIMED, E.TASK_ASSIGNED, STAY, F.QUEUE_TASK),
     _row("biped.action.plan", _B_TIMED, E.PLAN_RECEIVED, STAY, F.QUEUE_PLAN),
     _row("biped.action.plan_empty", _B_TIMED, E.PLAN_EMPTY, STAY, F.QUEUE_PLAN),
     _row("biped.action.cancel", _B_TIMED, E.TASK_CLEARED, B.STANDING, F.CLEAR_TASK, F.CLEAR_PLAN, F.CLEAR_QUEUE),
-    _row("biped.look_around.done", B.LOOK_AROUND, E.ACTION_DONE, CONTINUE,
-         F.MARK_WAYPOINT_VISITED, F.ADVANCE_SEGMENT, F.ADOPT_QUEUED),
-    _row("biped.get_supplies.done", B.GET_SUPPLIES, E.ACTION_DONE, CONTINUE,
-         F.LOAD_SUPPLIES, F.TASK_DONE, F.ADOPT_QUEUED),
-    _row("biped.put_supplies.done", B.PUT_SUPPLIES, E.ACTION_DONE, CONTINUE,
-         F.UNLOAD_SUPPLIES, F.TASK_DONE, F.ADOPT_QUEUED),
+    _row(
+        "biped.look_around.done",
+        B.LOOK_AROUND,
+        E.ACTION_DONE,
+        CONTINUE,
+        F.MARK_WAYPOINT_VISITED,
+        F.ADVANCE_SEGMENT,
+        F.ADOPT_QUEUED,
+    ),
+    _row(
+        "biped.get_supplies.done", B.GET_SUPPLIES, E.ACTION_DONE, CONTINUE, F.LOAD_SUPPLIES, F.TASK_DONE, F.ADOPT_QUEUED
+    ),
+    _row(
+        "biped.put_supplies.done",
+        B.PUT_SUPPLIES,
+        E.ACTION_DONE,
+        CONTINUE,
+        F.UNLOAD_SUPPLIES,
+        F.TASK_DONE,
+        F.ADOPT_QUEUED,
+    ),
     _row("biped.no_path.retry", B.NO_PATH, E.REPLAN_RETRY, STAY, F.REQUEST_REPLAN),
     _row("biped.no_path.escalate", B.NO_PATH, E.NO_PATH_TIMEOUT, B.STANDING, F.REPORT_NO_PATH, F.ABANDON_TASK),
 )
@@ -169,8 +183,9 @@ UAV_ROWS = (
     _row("uav.task", _U_FOLLOW, E.TASK_ASSIGNED, CONTINUE, F.SET_TASK),
     _row("uav.take_off.task", B.TAKE_OFF, E.TASK_ASSIGNED, STAY, F.SET_TASK),
     _row("uav.task_cleared", {B.HOVERING, B.FLYING}, E.TASK_CLEARED, CONTINUE, F.CLEAR_TASK, F.CLEAR_PLAN),
-    _row("uav.grounded.task_cleared", {B.LANDED, B.LANDING, B.TAKE_OFF}, E.TASK_CLEARED, STAY,
-         F.CLEAR_TASK, F.CLEAR_PLAN),
+    _row(
+        "uav.grounded.task_cleared", {B.LANDED, B.LANDING, B.TAKE_OFF}, E.TASK_CLEARED, STAY, F.CLEAR_TASK, F.CLEAR_PLAN
+    ),
     _row("uav.plan", _U_FOLLOW, E.PLAN_RECEIVED, CONTINUE, F.SET_PLAN),
     _row("uav.take_off.plan", B.TAKE_OFF, E.PLAN_RECEIVED, STAY, F.SET_PLAN),
     _row("uav.plan_empty", {B.HOVERING, B.FLYING}, E.PLAN_EMPTY, CONTINUE, F.MARK_NO_PATH),
@@ -181,8 +196,15 @@ UAV_ROWS = (
     _row("uav.look_around.task", B.UAV_LOOK_AROUND, E.TASK_ASSIGNED, STAY, F.QUEUE_TASK),
     _row("uav.look_around.plan", B.UAV_LOOK_AROUND, E.PLAN_RECEIVED, STAY, F.QUEUE_PLAN),
     _row("uav.look_around.plan_empty", B.UAV_LOOK_AROUND, E.PLAN_EMPTY, STAY, F.QUEUE_PLAN),
-    _row("uav.look_around.cancel", B.UAV_LOOK_AROUND, E.TASK_CLEARED, B.HOVERING,
-         F.CLEAR_TASK, F.CLEAR_PLAN, F.CLEAR_QUEUE),
+    _row(
+        "uav.look_around.cancel",
+        B.UAV_LOOK_AROUND,
+        E.TASK_CLEARED,
+        B.HOVERING,
+        F.CLEAR_TASK,
+        F.CLEAR_PLAN,
+        F.CLEAR_QUEUE,
+    ),
     _row("uav.look_around.done", B.UAV_LOOK_AROUND, E.ACTION_DONE, CONTINUE, F.TASK_DONE, F.ADOPT_QUEUED),
 )
 
@@ -194,15 +216,26 @@ def _exception_rows(kind: AgentKind):
     return (
         _row(f"{prefix}.fall", live, E.FALL_DETECTED, B.FALLEN),
         _row(f"{prefix}.fallen.upright", B.FALLEN, E.UPRIGHT, CONTINUE, F.CLEAR_PLAN, F.REQUEST_REPLAN),
-        _row(f"{prefix}.fallen.recover", B.FALLEN, E.FALL_SETTLED, B.RECOVERING, F.USE_RECOVERY_ATTEMPT,
-             guard=Guard.RECOVERY_ATTEMPTS_LEFT),
-        _row(f"{prefix}.fallen.fail", B.FALLEN, E.FALL_SETTLED, B.FAILED, F.REPORT_FAILURE,
-             guard=Guard.NO_RECOVERY_ATTEMPTS_LEFT),
+        _row(
+            f"{prefix}.fallen.recover",
+            B.FALLEN,
+            E.FALL_SETTLED,
+            B.RECOVERING,
+            F.USE_RECOVERY_ATTEMPT,
+            guard=Guard.RECOVERY_ATTEMPTS_LEFT,
+        ),
+        _row(
+            f"{prefix}.fallen.fail",
+            B.FALLEN,
+            E.FALL_SETTLED,
+            B.FAILED,
+            F.REPORT_FAILURE,
+            guard=Guard.NO_RECOVERY_ATTEMPTS_LEFT,
+        ),
         _row(f"{prefix}.recovered", B.RECOVERING, E.UPRIGHT, CONTINUE, F.CLEAR_PLAN, F.REQUEST_REPLAN),
         _row(f"{prefix}.recovery_timeout", B.RECOVERING, E.RECOVERY_TIMEOUT, B.FALLEN),
         _row(f"{prefix}.lost_control", live - {B.LOST_CONTROL}, E.STREAM_LOST, B.LOST_CONTROL),
-        _row(f"{prefix}.control_restored", B.LOST_CONTROL, E.STREAM_RESTORED, CONTINUE,
-             F.CLEAR_PLAN, F.REQUEST_REPLAN),
+        _row(f"{prefix}.control_restored", B.LOST_CONTROL, E.STREAM_RESTORED, CONTINUE, F.CLEAR_PLAN, F.REQUEST_REPLAN),
         _row(f"{prefix}.lost_control.fail", B.LOST_CONTROL, E.LOST_CONTROL_TIMEOUT, B.FAILED, F.REPORT_FAILURE),
         _row(f"{prefix}.exception.task", RECOVERABLE, E.TASK_ASSIGNED, STAY, F.SET_TASK),
         _row(f"{prefix}.exception.task_cleared", RECOVERABLE, E.TASK_CLEARED, STAY, F.CLEAR_TASK, F.CLEAR_PLAN),
@@ -210,18 +243,18 @@ def _exception_rows(kind: AgentKind):
 
 
 #: The table of each agent kind: exceptions first, so they win over everything.
-TABLES: Dict[AgentKind, Tuple[Transition, ...]] = {
+TABLES: dict[AgentKind, tuple[Transition, ...]] = {
     AgentKind.BIPED: _exception_rows(AgentKind.BIPED) + BIPED_ROWS,
     AgentKind.UAV: _exception_rows(AgentKind.UAV) + UAV_ROWS,
 }
 
 #: Effects of entering a behaviour, whichever row led there.
-ON_ENTRY: Dict[Behavior, Tuple[Effect, ...]] = {
+ON_ENTRY: dict[Behavior, tuple[Effect, ...]] = {
     B.NO_PATH: (F.REQUEST_REPLAN,),
 }
 
 #: Behaviours that end by themselves after a fixed time: (config field, event).
-TIMED: Dict[Behavior, Tuple[str, Event]] = {
+TIMED: dict[Behavior, tuple[str, Event]] = {
     B.LOOK_AROUND: ("look_around_s", E.ACTION_DONE),
     B.GET_SUPPLIES: ("get_supplies_s", E.ACTION_DONE),
     B.PUT_SUPPLIES: ("put_supplies_s", E.ACTION_DONE),
@@ -232,7 +265,7 @@ TIMED: Dict[Behavior, Tuple[str, Event]] = {
 }
 
 
-def find_transition(kind: AgentKind, state: Behavior, event: Event, guard_holds) -> Optional[Transition]:
+def find_transition(kind: AgentKind, state: Behavior, event: Event, guard_holds) -> Transition | None:
     """The first row of ``kind``'s table for (state, event) whose guard holds."""
     for row in TABLES[kind]:
         if row.event == event and state in row.sources and (row.guard is None or guard_holds(row.guard)):

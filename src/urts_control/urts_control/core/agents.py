@@ -17,6 +17,7 @@ Two agents share the form:
   URDF as the simulator, through a private pybullet DIRECT client used only
   as a dynamics library.
 """
+
 from __future__ import annotations
 
 import math
@@ -54,11 +55,13 @@ def euler_rate_matrix_derivative(roll: float, pitch: float, roll_rate: float, pi
     """dW/dt along the motion."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
-    return np.array([
-        [0.0, 0.0, -cp * pitch_rate],
-        [0.0, -sr * roll_rate, cr * cp * roll_rate - sr * sp * pitch_rate],
-        [0.0, -cr * roll_rate, -sr * cp * roll_rate - cr * sp * pitch_rate],
-    ])
+    return np.array(
+        [
+            [0.0, 0.0, -cp * pitch_rate],
+            [0.0, -sr * roll_rate, cr * cp * roll_rate - sr * sp * pitch_rate],
+            [0.0, -cr * roll_rate, -sr * cp * roll_rate - cr * sp * pitch_rate],
+        ]
+    )
 
 
 def _gyroscopic(w, inertia_diag) -> np.ndarray:
@@ -167,11 +170,15 @@ class BipedModel(OwnsPybulletClient):
         self._client = pybullet.connect(pybullet.DIRECT)
         pybullet.setGravity(0.0, 0.0, -9.81, physicsClientId=self._client)
         self._body = pybullet.loadURDF(
-            urdf_path or biped_urdf_file(params), useFixedBase=True,
-            flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self._client,
+            urdf_path or biped_urdf_file(params),
+            useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=self._client,
         )
-        names = [pybullet.getJointInfo(self._body, j, physicsClientId=self._client)[1].decode()
-                 for j in range(pybullet.getNumJoints(self._body, physicsClientId=self._client))]
+        names = [
+            pybullet.getJointInfo(self._body, j, physicsClientId=self._client)[1].decode()
+            for j in range(pybullet.getNumJoints(self._body, physicsClientId=self._client))
+        ]
         movable = [n for n in names if n in BIPED_JOINT_NAMES]
         if tuple(movable) != BIPED_JOINT_NAMES:
             raise ValueError(f"URDF joints {movable} are not BIPED_JOINT_NAMES in order")
@@ -185,8 +192,10 @@ class BipedModel(OwnsPybulletClient):
 
     def bias_forces(self, q, qd) -> np.ndarray:
         torques = self._pb.calculateInverseDynamics(
-            self._body, list(map(float, q)), list(map(float, qd)), self._zero_acceleration,
+            self._body,
+            list(map(float, q)),
+            list(map(float, qd)),
+            self._zero_acceleration,
             physicsClientId=self._client,
         )
         return np.asarray(torques) + self._damping * np.asarray(qd)
-

@@ -18,6 +18,7 @@ A_bar is block upper-triangular with nilpotent diagonal blocks (A0 (x) I_n and
 the finite-difference models, see smoothing_model), so its only eigenvalue is
 0 and the PBH rank test at 0 is necessary and sufficient.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -204,7 +205,7 @@ def agent_error_system(
         disturbance_blocks.append(fault_disturbance(n_f2, p2, h))
 
     A_bar = block_diag(*blocks_A)
-    A_bar[: 3 * n, 3 * n:] = np.hstack(coupling_rows)  # B C1 of eq. (16)
+    A_bar[: 3 * n, 3 * n :] = np.hstack(coupling_rows)  # B C1 of eq. (16)
     B_bar = np.vstack([B, np.zeros((A_bar.shape[0] - 3 * n, n))])
     C_bar = np.hstack(blocks_C)
     n_fault_channels = sum(block.shape[1] for block in disturbance_blocks)
@@ -229,16 +230,31 @@ def agent_error_system(
         + tuple(f"f2[y{r}](t-{k}h)" for k in range(p2 if n_f2 else 0) for r in sensor_fault_rows)
     )
     aug = AugmentedSystem(
-        A=A_bar, B=B_bar, C=C_bar, E=E, n_dof=n, C0=C0, p1=p1, p2=p2, h=h,
-        actuator_faults=bool(actuator_faults), sensor_fault_rows=sensor_fault_rows,
-        plant=plant, f1=f1, f2=f2, state_labels=state_labels, measurement_labels=measurement_labels,
+        A=A_bar,
+        B=B_bar,
+        C=C_bar,
+        E=E,
+        n_dof=n,
+        C0=C0,
+        p1=p1,
+        p2=p2,
+        h=h,
+        actuator_faults=bool(actuator_faults),
+        sensor_fault_rows=sensor_fault_rows,
+        plant=plant,
+        f1=f1,
+        f2=f2,
+        state_labels=state_labels,
+        measurement_labels=measurement_labels,
     )
     check_observability(aug)
     return aug
 
 
 def _measurement_label(c0_row: np.ndarray, dof: int) -> str:
-    terms = [f"{w:g}*{name}[{dof}]" if w != 1 else f"{name}[{dof}]" for w, name in zip(c0_row, PLANT_STATE_NAMES) if w != 0]
+    terms = [
+        f"{w:g}*{name}[{dof}]" if w != 1 else f"{name}[{dof}]" for w, name in zip(c0_row, PLANT_STATE_NAMES) if w != 0
+    ]
     return " + ".join(terms) if terms else "0"
 
 
@@ -296,10 +312,15 @@ def check_observability(aug: AugmentedSystem) -> None:
         )
     more = f"\n  ... and {kernel.shape[1] - 4} more" if kernel.shape[1] > 4 else ""
     hint = ""
-    if any(np.atleast_2d(aug.C0)[a, 0] != 0 and a * aug.n_dof + i in aug.sensor_fault_rows
-           for a in range(aug.C0.shape[0]) for i in range(aug.n_dof)):
-        hint = ("\n  A constant bias on a measurement of int e is indistinguishable from an offset of int e: "
-                "drop the sensor fault channel on that row (the default keeps faults off integral rows).")
+    if any(
+        np.atleast_2d(aug.C0)[a, 0] != 0 and a * aug.n_dof + i in aug.sensor_fault_rows
+        for a in range(aug.C0.shape[0])
+        for i in range(aug.n_dof)
+    ):
+        hint = (
+            "\n  A constant bias on a measurement of int e is indistinguishable from an offset of int e: "
+            "drop the sensor fault channel on that row (the default keeps faults off integral rows)."
+        )
     if np.all(np.atleast_2d(aug.C0)[:, 0] == 0):
         hint += "\n  No measurement reads int e: its offset is invisible; add a C0 row with a nonzero first column."
     raise UnobservableError(

@@ -25,6 +25,7 @@ so that r, r', r'' of the attitude channels are consistent.
 Gains come from :func:`design_gains` (A1's synthesis, core/synthesis.py),
 cached on disk by a hash of the :class:`DesignSpec`.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -110,8 +111,13 @@ class DesignSpec:
         """Eq. (16) for this spec (raises UnobservableError naming the mode)."""
         ftc = self.mode == "ftc"
         return agent_error_system(
-            self.n_dof, np.array(self.C0, dtype=float), p1=self.p1, p2=self.p2, h=self.h,
-            actuator_faults=ftc, sensor_fault_rows=self.sensor_fault_rows if ftc else (),
+            self.n_dof,
+            np.array(self.C0, dtype=float),
+            p1=self.p1,
+            p2=self.p2,
+            h=self.h,
+            actuator_faults=ftc,
+            sensor_fault_rows=self.sensor_fault_rows if ftc else (),
         )
 
 
@@ -147,16 +153,33 @@ def load_cached_design(spec: DesignSpec, cache_dir: Path | str | None = None) ->
     with np.load(path) as stored:
         if stored["K"].shape != (aug.n_inputs, aug.n_states) or stored["L"].shape != (aug.n_states, aug.n_outputs):
             return None
-        return GainDesign(aug, stored["K"], stored["L"], float(stored["rho"]), float(stored["hinf_norm"]),
-                          float(stored["synthesis_time_s"]), str(stored["method"]), str(stored["solver"]), True)
+        return GainDesign(
+            aug,
+            stored["K"],
+            stored["L"],
+            float(stored["rho"]),
+            float(stored["hinf_norm"]),
+            float(stored["synthesis_time_s"]),
+            str(stored["method"]),
+            str(stored["solver"]),
+            True,
+        )
 
 
 def store_design(spec: DesignSpec, design: GainDesign, cache_dir: Path | str | None = None) -> Path:
     path = cached_design_path(spec, cache_dir)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(f".{os.getpid()}.tmp.npz")
-    np.savez(tmp, K=design.K, L=design.L, rho=design.rho, hinf_norm=design.hinf_norm,
-             synthesis_time_s=design.synthesis_time_s, method=design.method, solver=design.solver)
+    np.savez(
+        tmp,
+        K=design.K,
+        L=design.L,
+        rho=design.rho,
+        hinf_norm=design.hinf_norm,
+        synthesis_time_s=design.synthesis_time_s,
+        method=design.method,
+        solver=design.solver,
+    )
     os.replace(tmp, path)  # atomic: a concurrent reader sees all of it or nothing
     return path
 
@@ -182,16 +205,36 @@ def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cach
         from .synthesis import synthesize_decomposed
 
         result = synthesize_decomposed(
-            aug, Q1_per_dof=[Q1[np.ix_(own, own)] for own in (np.arange(3) * n + i for i in range(n))],
-            Q2_per_dof=[spec.q2] * n, R_per_dof=[R[i:i + 1, i:i + 1] for i in range(n)],
-            rho_per_dof=None if rho is None else [rho] * n, solver=spec.solver,
-            measurement_noise=spec.measurement_noise, observer_decay_rate=spec.observer_decay_rate,
+            aug,
+            Q1_per_dof=[Q1[np.ix_(own, own)] for own in (np.arange(3) * n + i for i in range(n))],
+            Q2_per_dof=[spec.q2] * n,
+            R_per_dof=[R[i : i + 1, i : i + 1] for i in range(n)],
+            rho_per_dof=None if rho is None else [rho] * n,
+            solver=spec.solver,
+            measurement_noise=spec.measurement_noise,
+            observer_decay_rate=spec.observer_decay_rate,
         )
     else:
-        result = synthesize(aug, Q1=Q1, Q2=Q2, R=R, rho=rho, solver=spec.solver,
-                            measurement_noise=spec.measurement_noise, observer_decay_rate=spec.observer_decay_rate)
-    design = GainDesign(aug, result.K, result.L, float(result.rho), float(result.hinf_norm),
-                        time.perf_counter() - start, spec.method, str(result.solver))
+        result = synthesize(
+            aug,
+            Q1=Q1,
+            Q2=Q2,
+            R=R,
+            rho=rho,
+            solver=spec.solver,
+            measurement_noise=spec.measurement_noise,
+            observer_decay_rate=spec.observer_decay_rate,
+        )
+    design = GainDesign(
+        aug,
+        result.K,
+        result.L,
+        float(result.rho),
+        float(result.hinf_norm),
+        time.perf_counter() - start,
+        spec.method,
+        str(result.solver),
+    )
     if use_cache:
         store_design(spec, design, cache_dir)
     return design
@@ -239,8 +282,11 @@ def sample_reference(times, values, rates, accelerations, t: float):
     if times.size == 0:
         raise ValueError("empty reference")
     if t >= times[-1] - SAME_INSTANT_S:
-        return np.array(values[-1], dtype=float), np.zeros_like(values[-1], dtype=float), \
-            np.zeros_like(values[-1], dtype=float)
+        return (
+            np.array(values[-1], dtype=float),
+            np.zeros_like(values[-1], dtype=float),
+            np.zeros_like(values[-1], dtype=float),
+        )
     i = max(int(np.searchsorted(times, t + SAME_INSTANT_S, side="right")) - 1, 0)
     dt = max(t - times[i], 0.0)
     r, rd, rdd = (np.asarray(v[i], dtype=float) for v in (values, rates, accelerations))
@@ -262,10 +308,10 @@ class ObserverPid:
         self.observer = DiscreteObserver.from_continuous(aug.A, aug.B, aug.C, design.L, period)
         self.K = np.asarray(design.K, dtype=float)
         self.C = aug.C
-        self.measurement_map = aug.C[:, aug.plant]           # C0 (x) I_n
+        self.measurement_map = aug.C[:, aug.plant]  # C0 (x) I_n
         self._plant_pinv = np.linalg.pinv(self.measurement_map)
         self._integral_gain = np.diag(self.K[:, :n]).copy()  # K_I,ii
-        self._f1_selector = aug.C1                             # f1 = C1 F1
+        self._f1_selector = aug.C1  # f1 = C1 F1
         self._f1 = aug.f1
         self._f2 = slice(aug.f2.start, aug.f2.start + aug.n_sensor_faults)  # f2(t) is the window's first block
         self.integrator = ErrorIntegrator(n, period)
@@ -315,11 +361,11 @@ class ObserverPid:
 
     @property
     def error_estimate(self) -> np.ndarray:
-        return self.estimate[self.n_dof: 2 * self.n_dof]
+        return self.estimate[self.n_dof : 2 * self.n_dof]
 
     @property
     def error_rate_estimate(self) -> np.ndarray:
-        return self.estimate[2 * self.n_dof: 3 * self.n_dof]
+        return self.estimate[2 * self.n_dof : 3 * self.n_dof]
 
     @property
     def actuator_fault(self) -> np.ndarray:
@@ -364,8 +410,15 @@ def _check_choice(name, value, allowed):
 class JointTrackingController:
     """Fully actuated agent (the biped's joints): the reference generator is the identity."""
 
-    def __init__(self, model: BipedModel, design: GainDesign, period: float, effort_limit,
-                 feedforward: str = "estimated", anti_windup: bool = True):
+    def __init__(
+        self,
+        model: BipedModel,
+        design: GainDesign,
+        period: float,
+        effort_limit,
+        feedforward: str = "estimated",
+        anti_windup: bool = True,
+    ):
         _check_choice("feedforward", feedforward, FEEDFORWARDS)
         self.model = model
         self.pid = ObserverPid(design, period, anti_windup)
@@ -375,8 +428,9 @@ class JointTrackingController:
     def reset(self) -> None:
         self.pid.reset()
 
-    def step(self, position, velocity, reference, reference_rate, reference_acceleration,
-             position_integral=None) -> ControlStep:
+    def step(
+        self, position, velocity, reference, reference_rate, reference_acceleration, position_integral=None
+    ) -> ControlStep:
         """``position_integral``: int q from an integral sensor (eq. (9)), if there is one."""
         r, rd, rdd = (np.asarray(v, dtype=float) for v in (reference, reference_rate, reference_acceleration))
         error = np.asarray(position, dtype=float) - r
@@ -392,10 +446,18 @@ class JointTrackingController:
         realized = realized_feedback(mass, bias, rdd, command) if clipped.any() else feedback
         self.pid.commit(feedback, realized, error, clipped)
         return ControlStep(
-            command=command, virtual_input=torque, feedback=feedback, reference=r, reference_rate=rd,
-            reference_acceleration=rdd, state_estimate=x_e, rate_estimate=xd_e,
-            actuator_fault=-(mass @ self.pid.actuator_fault), sensor_fault=self.pid.sensor_fault,
-            residual=self.pid.residual, saturated=clipped,
+            command=command,
+            virtual_input=torque,
+            feedback=feedback,
+            reference=r,
+            reference_rate=rd,
+            reference_acceleration=rdd,
+            state_estimate=x_e,
+            rate_estimate=xd_e,
+            actuator_fault=-(mass @ self.pid.actuator_fault),
+            sensor_fault=self.pid.sensor_fault,
+            residual=self.pid.residual,
+            saturated=clipped,
         )
 
 
@@ -407,8 +469,16 @@ class UavTrackingController:
     Commands are [F, tau_x, tau_y, tau_z], clipped to QuadrotorParams limits.
     """
 
-    def __init__(self, model: UavModel, design: GainDesign, period: float, feedforward: str = "estimated",
-                 attitude_bandwidth: float = 25.0, guard: ThrustGuard | None = None, anti_windup: bool = True):
+    def __init__(
+        self,
+        model: UavModel,
+        design: GainDesign,
+        period: float,
+        feedforward: str = "estimated",
+        attitude_bandwidth: float = 25.0,
+        guard: ThrustGuard | None = None,
+        anti_windup: bool = True,
+    ):
         _check_choice("feedforward", feedforward, FEEDFORWARDS)
         p = model.params
         self.model = model
@@ -424,9 +494,18 @@ class UavTrackingController:
         self.pid.reset()
         self._started = False
 
-    def step(self, pose, rates, position_ref, velocity_ref, acceleration_ref,
-             yaw_ref: float, yaw_rate_ref: float = 0.0, yaw_acceleration_ref: float = 0.0,
-             pose_integral=None) -> ControlStep:
+    def step(
+        self,
+        pose,
+        rates,
+        position_ref,
+        velocity_ref,
+        acceleration_ref,
+        yaw_ref: float,
+        yaw_rate_ref: float = 0.0,
+        yaw_acceleration_ref: float = 0.0,
+        pose_integral=None,
+    ) -> ControlStep:
         """``pose`` = [x y z roll pitch yaw], ``rates`` = its time derivative (Euler rates, see UavModel.euler_rates).
 
         ``pose_integral``: int of the (unwrapped) pose from an integral sensor (eq. (9)), if there is one.
@@ -470,9 +549,18 @@ class UavTrackingController:
         clipped = np.array([position_clipped] * 3 + list(clipped_channels[1:]))
         self.pid.commit(feedback, realized, error, clipped)
         return ControlStep(
-            command=command, virtual_input=np.concatenate((force, torque)), feedback=feedback, reference=r,
-            reference_rate=rd, reference_acceleration=rdd, state_estimate=x_e, rate_estimate=xd_e,
-            actuator_fault=-(mass @ self.pid.actuator_fault), sensor_fault=self.pid.sensor_fault,
-            residual=self.pid.residual, saturated=clipped_channels, guarded=solved.guarded,
+            command=command,
+            virtual_input=np.concatenate((force, torque)),
+            feedback=feedback,
+            reference=r,
+            reference_rate=rd,
+            reference_acceleration=rdd,
+            state_estimate=x_e,
+            rate_estimate=xd_e,
+            actuator_fault=-(mass @ self.pid.actuator_fault),
+            sensor_fault=self.pid.sensor_fault,
+            residual=self.pid.residual,
+            saturated=clipped_channels,
+            guarded=solved.guarded,
             extras={"raw_tilt": raw_tilt},
         )

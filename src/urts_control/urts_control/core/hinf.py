@@ -20,6 +20,7 @@ largest part's: an identity, not an approximation. Parts with identical matrices
 are computed once. The bisection, the split and the cross-check are shared with
 the discrete-time norm of sampled_data.py.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -37,8 +38,8 @@ class UnstableSystemError(ValueError):
 
 @dataclass(frozen=True)
 class HinfNorm:
-    value: float          # bisection upper bound within rtol of the norm (Hamiltonian; sampled_data: symplectic pencil)
-    sweep_peak: float     # dense-sweep lower bound
+    value: float  # bisection upper bound within rtol of the norm (Hamiltonian; sampled_data: symplectic pencil)
+    sweep_peak: float  # dense-sweep lower bound
     peak_frequency: float  # rad/s where the sweep peaks
 
 
@@ -52,10 +53,10 @@ def transfer_gain(A, B, C, points) -> np.ndarray:
     gains = np.empty(len(points))
     chunk = max(1, int(2e6 // max(1, size * size)))
     for start in range(0, len(points), chunk):
-        s = points[start:start + chunk]
+        s = points[start : start + chunk]
         pencils = s[:, None, None] * np.eye(size) - hess[None]
         responses = c_h[None] @ np.linalg.solve(pencils, np.broadcast_to(b_h, (len(s),) + b_h.shape))
-        gains[start:start + len(s)] = np.linalg.norm(responses, ord=2, axis=(1, 2))
+        gains[start : start + len(s)] = np.linalg.norm(responses, ord=2, axis=(1, 2))
     return gains
 
 
@@ -84,7 +85,9 @@ def peak_gain_sweep(A, B, C, n_points: int = 2000) -> tuple[float, float]:
     if 0 < best < len(omegas) - 1:
         refined = minimize_scalar(
             lambda w: -frequency_response_gain(A, B, C, [w])[0],
-            bounds=(omegas[best - 1], omegas[best + 1]), method="bounded", options={"xatol": 1e-9 * omegas[best]},
+            bounds=(omegas[best - 1], omegas[best + 1]),
+            method="bounded",
+            options={"xatol": 1e-9 * omegas[best]},
         )
         if -refined.fun > gains[best]:
             return float(-refined.fun), float(refined.x)
@@ -166,7 +169,11 @@ def decoupled_parts(A, B, C) -> list:
     parts = []
     for label in np.unique(labels):
         nodes = np.flatnonzero(labels == label)
-        states, inputs, outputs = nodes[nodes < n], nodes[(nodes >= n) & (nodes < n + m)] - n, nodes[nodes >= n + m] - n - m
+        states, inputs, outputs = (
+            nodes[nodes < n],
+            nodes[(nodes >= n) & (nodes < n + m)] - n,
+            nodes[nodes >= n + m] - n - m,
+        )
         if states.size and inputs.size and outputs.size:
             parts.append((states, inputs, outputs))
     return parts

@@ -27,6 +27,7 @@ conditional integration: while a DOF's input is saturated in the direction
 its integral term pushes, its integral is frozen and the observer's integral
 estimate is held at the frozen value, so the K_I term stops growing.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -39,20 +40,20 @@ from scipy.linalg import expm
 class DiscreteObserver:
     """Exact ZOH discretization of eq. (28); ``step`` is one control period."""
 
-    transition: np.ndarray   # Phi, N x N
-    input_gain: np.ndarray   # [Gamma_u, Gamma_y], N x (m + l)
+    transition: np.ndarray  # Phi, N x N
+    input_gain: np.ndarray  # [Gamma_u, Gamma_y], N x (m + l)
     n_inputs: int
     period: float
 
     @classmethod
-    def from_continuous(cls, A, B, C, L, period: float) -> "DiscreteObserver":
+    def from_continuous(cls, A, B, C, L, period: float) -> DiscreteObserver:
         if period <= 0:
             raise ValueError(f"control period must be positive, got {period}")
         n, m, l = A.shape[0], B.shape[1], C.shape[0]
         generator = np.zeros((n + m + l, n + m + l))
         generator[:n, :n] = A - L @ C
-        generator[:n, n:n + m] = B
-        generator[:n, n + m:] = L
+        generator[:n, n : n + m] = B
+        generator[:n, n + m :] = L
         step = expm(generator * period)
         return cls(step[:n, :n].copy(), step[:n, n:].copy(), m, float(period))
 
@@ -99,14 +100,18 @@ def sampled_loop(A, B, C, K, L, period: float, E, D) -> tuple[np.ndarray, np.nda
     observer = DiscreteObserver.from_continuous(A, B, C, L, period)
     gamma_u, gamma_y = observer.input_gain[:, :m], observer.input_gain[:, m:]
     # x_{k+1} = Pp x + Gp K xhat + Gv v ; xhat_{k+1} = Phi xhat + Gu K xhat + Gy (C x_{k+1} + D eta_{k+1})
-    transition = np.block([
-        [plant_step, plant_input @ K],
-        [gamma_y @ C @ plant_step, observer.transition + (gamma_u + gamma_y @ C @ plant_input) @ K],
-    ])
-    inputs = np.block([
-        [plant_disturbance, np.zeros((n, D.shape[1]))],
-        [gamma_y @ C @ plant_disturbance, gamma_y @ D],
-    ])
+    transition = np.block(
+        [
+            [plant_step, plant_input @ K],
+            [gamma_y @ C @ plant_step, observer.transition + (gamma_u + gamma_y @ C @ plant_input) @ K],
+        ]
+    )
+    inputs = np.block(
+        [
+            [plant_disturbance, np.zeros((n, D.shape[1]))],
+            [gamma_y @ C @ plant_disturbance, gamma_y @ D],
+        ]
+    )
     to_error = np.block([[np.eye(n), np.zeros((n, n))], [np.eye(n), -np.eye(n)]])  # its own inverse
     return to_error @ transition @ to_error, to_error @ inputs
 
@@ -154,7 +159,9 @@ class ErrorIntegrator:
         return self.value
 
 
-def windup_mask(commanded: np.ndarray, realized: np.ndarray, integral_push: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+def windup_mask(
+    commanded: np.ndarray, realized: np.ndarray, integral_push: np.ndarray, tol: float = 1e-9
+) -> np.ndarray:
     """DOFs whose integral should stop: the input is clipped and integrating further would push it deeper.
 
     ``commanded`` and ``realized`` are the feedback u_fb asked for and the one

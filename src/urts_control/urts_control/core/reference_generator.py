@@ -19,6 +19,7 @@ the same b3 = f/|f| as the b3/c1/b2/b1 construction of the shared notes, but
 that construction's R has a ZYX yaw that differs from psi_r at second order
 in the tilt; the closed form keeps psi_r exact, as the paper asks.
 """
+
 from __future__ import annotations
 
 import math
@@ -51,11 +52,11 @@ class ThrustGuard:
 
 @dataclass(frozen=True)
 class ThrustAttitude:
-    thrust: float       # F >= 0 (N), before actuator saturation
-    roll: float         # phi_r (rad)
-    pitch: float        # theta_r (rad)
-    force: tuple        # the force the attitude realizes (f after the guard), world frame
-    guarded: bool       # True when the guard changed f
+    thrust: float  # F >= 0 (N), before actuator saturation
+    roll: float  # phi_r (rad)
+    pitch: float  # theta_r (rad)
+    force: tuple  # the force the attitude realizes (f after the guard), world frame
+    guarded: bool  # True when the guard changed f
 
 
 def thrust_and_attitude(force, yaw: float, guard: ThrustGuard, body_z=None) -> ThrustAttitude:
@@ -76,7 +77,7 @@ def thrust_and_attitude(force, yaw: float, guard: ThrustGuard, body_z=None) -> T
         scale = max_horizontal / horizontal
         fx, fy, guarded = fx * scale, fy * scale, True
     c_psi, s_psi = math.cos(yaw), math.sin(yaw)
-    a = c_psi * fx + s_psi * fy      # f in the yaw frame
+    a = c_psi * fx + s_psi * fy  # f in the yaw frame
     b = -s_psi * fx + c_psi * fy
     pitch = math.atan2(a, fz)
     roll = math.atan2(-b, math.hypot(a, fz))

@@ -24,6 +24,7 @@ held over a period while the fault moves: a constant fault still drops out
 exactly, but a ramp leaves a steady offset of order T (:func:`fault_rate_offsets`),
 so the gain from v = f^(p) to z, fault states counted, is unbounded for p >= 2.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -41,8 +42,9 @@ def _require_schur_stable(A) -> np.ndarray:
     poles = np.linalg.eigvals(A)
     if poles.size and np.max(np.abs(poles)) >= 1:
         worst = poles[np.argmax(np.abs(poles))]
-        raise UnstableSystemError(f"A is not Schur stable (eigenvalue {worst:.4g}, modulus {abs(worst):.6g}): "
-                                  "the H-infinity norm is infinite")
+        raise UnstableSystemError(
+            f"A is not Schur stable (eigenvalue {worst:.4g}, modulus {abs(worst):.6g}): the H-infinity norm is infinite"
+        )
     return poles
 
 
@@ -61,14 +63,18 @@ def peak_gain_unit_circle(A, B, C, n_points: int = 2000) -> tuple[float, float]:
     poles = _require_schur_stable(A)
     rates = np.abs(np.log(poles[np.abs(poles) > 0].astype(complex)))
     low = min(1e-3 * (rates.min() if rates.size else 1.0), 1e-3 * np.pi)
-    thetas = np.unique(np.concatenate([[0.0, np.pi], np.abs(np.angle(poles)),
-                                       np.logspace(np.log10(low), np.log10(np.pi), n_points)]))
+    thetas = np.unique(
+        np.concatenate([[0.0, np.pi], np.abs(np.angle(poles)), np.logspace(np.log10(low), np.log10(np.pi), n_points)])
+    )
     gains = unit_circle_gain(A, B, C, thetas)
     best = int(np.argmax(gains))
     if 0 < best < len(thetas) - 1:
-        refined = minimize_scalar(lambda theta: -unit_circle_gain(A, B, C, [theta])[0],
-                                  bounds=(thetas[best - 1], thetas[best + 1]), method="bounded",
-                                  options={"xatol": 1e-10 * max(thetas[best], 1e-3)})
+        refined = minimize_scalar(
+            lambda theta: -unit_circle_gain(A, B, C, [theta])[0],
+            bounds=(thetas[best - 1], thetas[best + 1]),
+            method="bounded",
+            options={"xatol": 1e-10 * max(thetas[best], 1e-3)},
+        )
         if -refined.fun > gains[best]:
             return float(-refined.fun), float(refined.x)
     return float(gains[best]), float(thetas[best])
@@ -174,11 +180,11 @@ class SampledDataCertificate:
     """The continuous certificate beside the sampled loop's figures at ``period``."""
 
     period: float
-    rho: float                  # the synthesis' attenuation level of (20)
-    continuous: ChannelNorms    # closed loop (19), from hinf.py
-    sampled: ChannelNorms       # the discretised loop as it runs
-    spectral_radius: float      # of the sampled loop, fault states left out
-    fault_rate_offset: float    # worst steady |z| per unit/s of fault rate (fault_rate_offsets)
+    rho: float  # the synthesis' attenuation level of (20)
+    continuous: ChannelNorms  # closed loop (19), from hinf.py
+    sampled: ChannelNorms  # the discretised loop as it runs
+    spectral_radius: float  # of the sampled loop, fault states left out
+    fault_rate_offset: float  # worst steady |z| per unit/s of fault rate (fault_rate_offsets)
 
     @property
     def within_rho(self) -> bool:
@@ -192,19 +198,33 @@ class SampledDataCertificate:
 
     def as_dict(self) -> dict:
         def channels(norms: ChannelNorms) -> dict:
-            return {"total": norms.total, "from_disturbance": norms.disturbance, "from_noise": norms.noise,
-                    "peak_frequency_rad_s": norms.peak_frequency}
+            return {
+                "total": norms.total,
+                "from_disturbance": norms.disturbance,
+                "from_noise": norms.noise,
+                "peak_frequency_rad_s": norms.peak_frequency,
+            }
 
-        return {"period_s": self.period, "rho": self.rho, "continuous": channels(self.continuous),
-                "sampled": channels(self.sampled), "sampled_within_rho": self.within_rho,
-                "gap_sampled_vs_continuous": self.gap, "spectral_radius": self.spectral_radius,
-                "fault_rate_offset": self.fault_rate_offset}
+        return {
+            "period_s": self.period,
+            "rho": self.rho,
+            "continuous": channels(self.continuous),
+            "sampled": channels(self.sampled),
+            "sampled_within_rho": self.within_rho,
+            "gap_sampled_vs_continuous": self.gap,
+            "spectral_radius": self.spectral_radius,
+            "fault_rate_offset": self.fault_rate_offset,
+        }
 
 
 def _channel_norms(norm, A, G, C_z, n_disturbances: int) -> ChannelNorms:
     total = norm(A, G, C_z)
-    return ChannelNorms(total.value, norm(A, G[:, :n_disturbances], C_z).value,
-                        norm(A, G[:, n_disturbances:], C_z).value, total.peak_frequency)
+    return ChannelNorms(
+        total.value,
+        norm(A, G[:, :n_disturbances], C_z).value,
+        norm(A, G[:, n_disturbances:], C_z).value,
+        total.peak_frequency,
+    )
 
 
 def _fault_states(aug) -> np.ndarray:
@@ -227,14 +247,17 @@ def fault_rate_offsets(aug, K, L, period: float, output_map) -> np.ndarray:
     fault = _fault_states(aug)
     if fault.size == 0:
         return np.zeros(0)
-    transition, _ = sampled_loop(aug.A, aug.B, aug.C, K, L, period, np.zeros((aug.n_states, 0)),
-                                 np.zeros((aug.n_outputs, 0)))
+    transition, _ = sampled_loop(
+        aug.A, aug.B, aug.C, K, L, period, np.zeros((aug.n_states, 0)), np.zeros((aug.n_outputs, 0))
+    )
     rest = np.setdiff1d(np.arange(transition.shape[0]), fault)
     loop, coupling = transition[np.ix_(rest, rest)], transition[np.ix_(rest, fault)]
-    channels = [(aug.f1.start + np.arange(aug.p1) * aug.n_dof + i, aug.p1) for i in range(aug.n_dof)
-                if aug.actuator_faults]
-    channels += [(aug.f2.start + np.arange(aug.p2) * aug.n_sensor_faults + j, aug.p2)
-                 for j in range(aug.n_sensor_faults)]
+    channels = [
+        (aug.f1.start + np.arange(aug.p1) * aug.n_dof + i, aug.p1) for i in range(aug.n_dof) if aug.actuator_faults
+    ]
+    channels += [
+        (aug.f2.start + np.arange(aug.p2) * aug.n_sensor_faults + j, aug.p2) for j in range(aug.n_sensor_faults)
+    ]
     offsets = []
     resolvent = np.eye(rest.size) - loop
     for rows, window in channels:
@@ -246,8 +269,9 @@ def fault_rate_offsets(aug, K, L, period: float, output_map) -> np.ndarray:
     return np.array(offsets)
 
 
-def certify_sampled_loop(aug, K, L, Q1, Q2, R, D, rho: float, period: float,
-                         rtol: float = HINF_RTOL / 10) -> SampledDataCertificate:
+def certify_sampled_loop(
+    aug, K, L, Q1, Q2, R, D, rho: float, period: float, rtol: float = HINF_RTOL / 10
+) -> SampledDataCertificate:
     """Continuous and sampled H-infinity norms of the closed loop, in total and per input channel.
 
     Parameters
@@ -277,11 +301,15 @@ def certify_sampled_loop(aug, K, L, Q1, Q2, R, D, rho: float, period: float,
     # without the fault rows of x_bar, s_k = [x_bar_k; e_hat_k] is x_t = [e; e_hat] at the sample, as C_z reads it
     kept = np.setdiff1d(np.arange(transition.shape[0]), _fault_states(aug))
     loop, loop_inputs = transition[np.ix_(kept, kept)], inputs[kept]
-    sampled = _channel_norms(lambda a, g, c: discrete_hinf_norm(a, g, c, period, rtol=rtol),
-                             loop, loop_inputs, C_z, n_v)
+    sampled = _channel_norms(
+        lambda a, g, c: discrete_hinf_norm(a, g, c, period, rtol=rtol), loop, loop_inputs, C_z, n_v
+    )
     offsets = fault_rate_offsets(aug, K, L, period, C_z)
     return SampledDataCertificate(
-        period=float(period), rho=float(rho), continuous=continuous, sampled=sampled,
+        period=float(period),
+        rho=float(rho),
+        continuous=continuous,
+        sampled=sampled,
         spectral_radius=float(np.max(np.abs(np.linalg.eigvals(loop)))),
         fault_rate_offset=float(offsets.max()) if offsets.size else 0.0,
     )
@@ -291,5 +319,6 @@ def certify_design(spec, design, period: float) -> SampledDataCertificate:
     """:func:`certify_sampled_loop` for a controller.DesignSpec and the GainDesign solved from it."""
     aug = design.aug
     Q1, Q2, R = spec.weights(aug.n_states)
-    return certify_sampled_loop(aug, design.K, design.L, Q1, Q2, R,
-                                noise_matrix(aug.n_outputs, spec.measurement_noise), design.rho, period)
+    return certify_sampled_loop(
+        aug, design.K, design.L, Q1, Q2, R, noise_matrix(aug.n_outputs, spec.measurement_noise), design.rho, period
+    )

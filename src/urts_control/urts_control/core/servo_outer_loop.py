@@ -21,6 +21,7 @@ so the target's acceleration is v and the error e = q - r follows e'' = u_fb + f
 as in the linearised error system (27). Only the correction is integrated, not
 r'', so nothing drifts from the reference the pattern planned.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -48,8 +49,9 @@ class ServoOuterLoop:
 
     def __init__(self, design, period: float, acceleration_limit: float = 2000.0, correction_limit: float = 0.5):
         n = design.aug.n_dof
-        self.controller = JointTrackingController(ServoedJointModel(n), design, period, acceleration_limit,
-                                                  feedforward="reference")
+        self.controller = JointTrackingController(
+            ServoedJointModel(n), design, period, acceleration_limit, feedforward="reference"
+        )
         self.period = float(period)
         self.correction_limit = float(correction_limit)
         self.correction = np.zeros(n)

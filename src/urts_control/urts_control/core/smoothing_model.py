@@ -39,6 +39,7 @@ Two exact facts used downstream:
   per channel, the p-th derivative of the fault, which is the disturbance the
   design attenuates.
 """
+
 from __future__ import annotations
 
 from fractions import Fraction
@@ -100,7 +101,12 @@ def taylor_fault_model(n_f: int, p: int, h: float) -> tuple[np.ndarray, np.ndarr
     direction = _solve_exact(vandermonde, moments)  # V^-1 (sum_k a_jk (j-k)^p)_j
     residual = np.array([-float(direction[m]) * factorial(m) / factorial(p) * h ** (p - 1 - m) for m in range(p)])
     transform, _ = taylor_transform(p, h)
-    return np.kron(shift, identity), np.kron(selector, identity), np.kron(residual[:, None], identity), np.kron(transform, identity)
+    return (
+        np.kron(shift, identity),
+        np.kron(selector, identity),
+        np.kron(residual[:, None], identity),
+        np.kron(transform, identity),
+    )
 
 
 def _solve_exact(matrix: list, rhs: list) -> list:

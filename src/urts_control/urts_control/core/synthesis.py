@@ -28,6 +28,7 @@ Every solution is verified before it is returned: closed-loop eigenvalues,
 the unsplit inequality's largest eigenvalue at the solution, and the
 H-infinity norm from v to z computed independently (hinf.py).
 """
+
 from __future__ import annotations
 
 import time
@@ -81,18 +82,18 @@ class SynthesisVerificationError(RuntimeError):
 
 @dataclass
 class SynthesisResult:
-    K: np.ndarray                 # m x N, u_fb = K x_hat (eq. (18)); K = [K_I K_P K_D K_F1 K_F2]
-    L: np.ndarray                 # N x l, observer gain of eq. (17)
-    rho: float                    # certified attenuation level of (20)
-    hinf_norm: float              # independently computed ||T_{v -> z}||_inf (Hamiltonian bisection)
+    K: np.ndarray  # m x N, u_fb = K x_hat (eq. (18)); K = [K_I K_P K_D K_F1 K_F2]
+    L: np.ndarray  # N x l, observer gain of eq. (17)
+    rho: float  # certified attenuation level of (20)
+    hinf_norm: float  # independently computed ||T_{v -> z}||_inf (Hamiltonian bisection)
     closed_loop_eigs: np.ndarray  # eigenvalues of the stabilised loop [e; e_hat] (fault modes excluded: exogenous)
-    lmi_residual: float           # largest eigenvalue of the unsplit Riccati-like inequality at the solution (< 0)
+    lmi_residual: float  # largest eigenvalue of the unsplit Riccati-like inequality at the solution (< 0)
     solver: str
-    solve_time_s: float           # time inside the SDP solves (cvxpy compile + solver)
+    solve_time_s: float  # time inside the SDP solves (cvxpy compile + solver)
     status: str
     P1: np.ndarray = None
     P2: np.ndarray = None
-    hinf_sweep_peak: float = float("nan")   # dense-sweep lower bound, cross-check of hinf_norm
+    hinf_sweep_peak: float = float("nan")  # dense-sweep lower bound, cross-check of hinf_norm
     verify_time_s: float = float("nan")
     total_time_s: float = float("nan")
     Q1: np.ndarray = None
@@ -103,7 +104,7 @@ class SynthesisResult:
     measurement_noise: np.ndarray = None
     observer_pole_radius: float = DEFAULT_OBSERVER_POLE_RADIUS
     observer_decay_rate: float = 0.0
-    rho_per_dof: np.ndarray = None          # set by synthesize_decomposed
+    rho_per_dof: np.ndarray = None  # set by synthesize_decomposed
     details: dict = field(default_factory=dict)
 
     @property
@@ -151,7 +152,7 @@ def derivative_coordinates(aug: AugmentedSystem) -> DesignModel:
         # The coupling B C1 and the sensor placement C2 read f = F[first block] = psi[first block]: unchanged.
         columns = np.flatnonzero(np.any(aug.E[rows] != 0, axis=0))
         E[rows] = 0.0
-        E[rows, columns[0]:columns[-1] + 1] = residual
+        E[rows, columns[0] : columns[-1] + 1] = residual
         transform[rows, rows] = window_transform
     return DesignModel(A=A, B=aug.B, C=C, E=E, plant=aug.plant, transform=transform)
 
@@ -179,7 +180,9 @@ def noise_matrix(n_outputs: int, measurement_noise) -> np.ndarray:
     """D = diag(sigma): y = C_bar x_bar + D eta, eta the (unit-weighted) measurement noise channel."""
     sigma = np.broadcast_to(np.asarray(measurement_noise, dtype=float), (n_outputs,))
     if np.any(sigma <= 0):
-        raise ValueError("measurement_noise must be positive: without it the minimal rho is approached only as L -> inf")
+        raise ValueError(
+            "measurement_noise must be positive: without it the minimal rho is approached only as L -> inf"
+        )
     return np.diag(sigma)
 
 
@@ -201,11 +204,13 @@ def closed_loop(model, K: np.ndarray, L: np.ndarray, Q1, Q2, R, D):
     n_eta = D.shape[1]
     G_t = np.block([[model.E[p], np.zeros((n_e, n_eta))], [model.E, -L @ D]])
     R_half = np.real(sqrtm(R))
-    C_z = np.block([
-        [np.real(sqrtm(Q1)), np.zeros((n_e, N))],
-        [np.zeros((N, n_e)), np.real(sqrtm(Q2))],
-        [R_half @ K_e, -R_half @ K],
-    ])
+    C_z = np.block(
+        [
+            [np.real(sqrtm(Q1)), np.zeros((n_e, N))],
+            [np.zeros((N, n_e)), np.real(sqrtm(Q2))],
+            [R_half @ K_e, -R_half @ K],
+        ]
+    )
     return A_t, G_t, C_z
 
 
@@ -274,11 +279,13 @@ def _controller_lmi(A, B, G1, Q1, R, alpha, inv_rho2, solver, margin):
     Q_half = np.real(sqrtm(Q1 + alpha * np.eye(n_e)))
     R_half = np.real(sqrtm(R))
     core = A @ W1 + B @ Y1 + (A @ W1 + B @ Y1).T + inv_rho2 * (G1 @ G1.T) + margin * np.eye(n_e)
-    lmi = cp.bmat([
-        [core, W1 @ Q_half, Y1.T @ R_half],
-        [Q_half @ W1, -np.eye(n_e), np.zeros((n_e, m))],
-        [R_half @ Y1, np.zeros((m, n_e)), -np.eye(m)],
-    ])
+    lmi = cp.bmat(
+        [
+            [core, W1 @ Q_half, Y1.T @ R_half],
+            [Q_half @ W1, -np.eye(n_e), np.zeros((n_e, m))],
+            [R_half @ Y1, np.zeros((m, n_e)), -np.eye(m)],
+        ]
+    )
     trace_bound = cp.bmat([[Z, np.eye(n_e)], [np.eye(n_e), W1]])
     problem = cp.Problem(cp.Minimize(cp.trace(Z)), [_sym(lmi) << 0, W1 >> margin * np.eye(n_e), _sym(trace_bound) >> 0])
     used, seconds = _solve(problem, solver, "step 1 (controller LMI in W1, Y1)")
@@ -286,8 +293,9 @@ def _controller_lmi(A, B, G1, Q1, R, alpha, inv_rho2, solver, margin):
     return Y1.value @ np.linalg.inv(W1_value), np.linalg.inv(W1_value), used, seconds
 
 
-def _observer_lmi(model, K, coupling, Q2, R, D, alpha, young_factor, rho2_bound, pole_radius, decay_rate, solver,
-                  margin):
+def _observer_lmi(
+    model, K, coupling, Q2, R, D, alpha, young_factor, rho2_bound, pole_radius, decay_rate, solver, margin
+):
     """Step 2: L from the LMI in P2, Y2 = P2 L with K fixed.
 
     P2 A_bar - Y2 C_bar + (.)' + Q2 + K'RK + S'S/alpha
@@ -306,11 +314,13 @@ def _observer_lmi(model, K, coupling, Q2, R, D, alpha, young_factor, rho2_bound,
     gamma = cp.Variable(nonneg=True)
     fixed = Q2 + K.T @ R @ K + coupling.T @ coupling / alpha + margin * np.eye(N)
     injected = P2 @ model.A - Y2 @ model.C
-    lmi = cp.bmat([
-        [injected + injected.T + fixed, P2 @ model.E, -Y2 @ D],
-        [model.E.T @ P2, -(gamma / young_factor) * np.eye(n_v), np.zeros((n_v, D.shape[1]))],
-        [-(Y2 @ D).T, np.zeros((D.shape[1], n_v)), -(gamma / young_factor) * np.eye(D.shape[1])],
-    ])
+    lmi = cp.bmat(
+        [
+            [injected + injected.T + fixed, P2 @ model.E, -Y2 @ D],
+            [model.E.T @ P2, -(gamma / young_factor) * np.eye(n_v), np.zeros((n_v, D.shape[1]))],
+            [-(Y2 @ D).T, np.zeros((D.shape[1], n_v)), -(gamma / young_factor) * np.eye(D.shape[1])],
+        ]
+    )
     disk = cp.bmat([[-pole_radius * P2, injected], [injected.T, -pole_radius * P2]])
     constraints = [_sym(lmi) << 0, _sym(disk) << 0, P2 >> margin * np.eye(N)]
     if decay_rate > 0:
@@ -340,14 +350,20 @@ def _weights(aug: AugmentedSystem, Q1, Q2, R):
         Q1 = Q1[aug.plant, aug.plant]
     Q2 = np.eye(aug.n_states) if Q2 is None else np.atleast_2d(np.asarray(Q2, dtype=float))
     R = np.eye(aug.n_inputs) if R is None else np.atleast_2d(np.asarray(R, dtype=float))
-    for name, matrix, size, strict in (("Q1", Q1, n_e, False), ("Q2", Q2, aug.n_states, True), ("R", R, aug.n_inputs, True)):
+    for name, matrix, size, strict in (
+        ("Q1", Q1, n_e, False),
+        ("Q2", Q2, aug.n_states, True),
+        ("R", R, aug.n_inputs, True),
+    ):
         if matrix.shape != (size, size):
             raise ValueError(f"{name} must be {size} x {size}, got {matrix.shape}")
         if not np.allclose(matrix, matrix.T):
             raise ValueError(f"{name} must be symmetric")
         smallest = np.min(np.linalg.eigvalsh(matrix))
         if smallest < 0 or (strict and smallest <= 0):
-            raise ValueError(f"{name} must be positive {'definite' if strict else 'semidefinite'} (min eigenvalue {smallest:.3g})")
+            raise ValueError(
+                f"{name} must be positive {'definite' if strict else 'semidefinite'} (min eigenvalue {smallest:.3g})"
+            )
     return Q1, Q2, R
 
 
@@ -405,8 +421,20 @@ def synthesize(
 
     def observer(K, coupling, rho2_bound):
         L_model, P2, rho2, used, seconds = _observer_lmi(
-            model, K, coupling, Q2_model, R, D, alpha, young_factor, rho2_bound, observer_pole_radius,
-            observer_decay_rate, solver, margin)
+            model,
+            K,
+            coupling,
+            Q2_model,
+            R,
+            D,
+            alpha,
+            young_factor,
+            rho2_bound,
+            observer_pole_radius,
+            observer_decay_rate,
+            solver,
+            margin,
+        )
         timing["solve"] += seconds
         solvers.append(used)
         return L_model, P2, rho2
@@ -434,10 +462,24 @@ def synthesize(
     else:
         K, L_model, P1, P2, rho2 = _bisect_rho(two_steps)
     result = SynthesisResult(
-        K=K, L=T @ L_model, rho=float(np.sqrt(rho2)), hinf_norm=float("nan"), closed_loop_eigs=np.array([]),
-        lmi_residual=float("nan"), solver="+".join(sorted(set(solvers))), solve_time_s=timing["solve"],
-        status="solved", P1=P1, P2=P2, Q1=Q1, Q2=Q2, R=R, coupling_weight=alpha, margin=margin,
-        measurement_noise=np.diag(D).copy(), observer_pole_radius=float(observer_pole_radius),
+        K=K,
+        L=T @ L_model,
+        rho=float(np.sqrt(rho2)),
+        hinf_norm=float("nan"),
+        closed_loop_eigs=np.array([]),
+        lmi_residual=float("nan"),
+        solver="+".join(sorted(set(solvers))),
+        solve_time_s=timing["solve"],
+        status="solved",
+        P1=P1,
+        P2=P2,
+        Q1=Q1,
+        Q2=Q2,
+        R=R,
+        coupling_weight=alpha,
+        margin=margin,
+        measurement_noise=np.diag(D).copy(),
+        observer_pole_radius=float(observer_pole_radius),
         observer_decay_rate=float(observer_decay_rate),
     )
     result.details["L_derivative_coordinates"] = L_model
@@ -482,8 +524,17 @@ def verify_result(aug: AugmentedSystem, result: SynthesisResult) -> SynthesisRes
     model = derivative_coordinates(aug)
     T = model.transform
     result.lmi_residual = riccati_residual(
-        model, result.K, result.details["L_derivative_coordinates"], result.P1, result.P2, result.rho,
-        result.Q1, T.T @ result.Q2 @ T, result.R, D)
+        model,
+        result.K,
+        result.details["L_derivative_coordinates"],
+        result.P1,
+        result.P2,
+        result.rho,
+        result.Q1,
+        T.T @ result.Q2 @ T,
+        result.R,
+        D,
+    )
     failures = []
     if np.max(result.closed_loop_eigs.real) >= 0:
         failures.append(f"closed loop not Hurwitz (max real part {np.max(result.closed_loop_eigs.real):.3g})")
@@ -492,8 +543,9 @@ def verify_result(aug: AugmentedSystem, result: SynthesisResult) -> SynthesisRes
     if result.observer_decay_rate > 0:
         slowest = np.max(np.linalg.eigvals(aug.A - result.L @ aug.C).real)
         if slowest > -result.observer_decay_rate * (1 - 1e-6):
-            failures.append(f"an observer pole has real part {slowest:.4g} > -{result.observer_decay_rate:g} "
-                            "(the asked decay rate)")
+            failures.append(
+                f"an observer pole has real part {slowest:.4g} > -{result.observer_decay_rate:g} (the asked decay rate)"
+            )
     if result.lmi_residual >= 0:
         failures.append(f"Riccati-like inequality violated at the solution (max eigenvalue {result.lmi_residual:.3g})")
     if not failures:
@@ -550,8 +602,9 @@ def dof_blocks(aug: AugmentedSystem) -> list:
             states += [aug.f2.start + k * n_f2 + c for k in range(aug.p2) for c in channels]
         # v = [f1^(p1) (n) ; f2^(p2) (n_f2)] for ftc, [d3 (n)] for the baseline: DOF i's first column is i
         disturbances = [i] + [n + fault_rows.index(r) for r in own_rows]
-        block = DofBlock(np.array(states), np.arange(aug.C0.shape[0]) * n + i, np.array([i]), np.array(disturbances),
-                         sub)
+        block = DofBlock(
+            np.array(states), np.arange(aug.C0.shape[0]) * n + i, np.array([i]), np.array(disturbances), sub
+        )
         _check_block(aug, block)
         blocks.append(block)
     covered = np.sort(np.concatenate([b.states for b in blocks]))
@@ -563,8 +616,12 @@ def dof_blocks(aug: AugmentedSystem) -> list:
 def _check_block(aug: AugmentedSystem, block: DofBlock) -> None:
     s, o, u, v, sub = block.states, block.outputs, block.inputs, block.disturbances, block.subsystem
     others = np.setdiff1d(np.arange(aug.n_states), s)
-    for name, full, own in (("A", aug.A[np.ix_(s, s)], sub.A), ("B", aug.B[np.ix_(s, u)], sub.B),
-                            ("C", aug.C[np.ix_(o, s)], sub.C), ("E", aug.E[np.ix_(s, v)], sub.E)):
+    for name, full, own in (
+        ("A", aug.A[np.ix_(s, s)], sub.A),
+        ("B", aug.B[np.ix_(s, u)], sub.B),
+        ("C", aug.C[np.ix_(o, s)], sub.C),
+        ("E", aug.E[np.ix_(s, v)], sub.E),
+    ):
         if full.shape != own.shape or not np.allclose(full, own, rtol=0, atol=1e-12):
             raise ValueError(f"DOF block does not reproduce the per-DOF subsystem's {name}: eq. (29) does not apply")
     if np.any(aug.A[np.ix_(s, others)]) or np.any(aug.A[np.ix_(others, s)]) or np.any(aug.C[np.ix_(o, others)]):
@@ -620,8 +677,10 @@ def synthesize_decomposed(
         return list(values)
 
     Q1s = [np.atleast_2d(np.asarray(q, dtype=float)) for q in per_dof(Q1_per_dof, "Q1_per_dof", lambda b: np.eye(3))]
-    Q2s = [np.atleast_2d(np.asarray(q, dtype=float)) * (np.eye(b.subsystem.n_states) if np.size(q) == 1 else 1.0)
-           for q, b in zip(per_dof(Q2_per_dof, "Q2_per_dof", lambda b: 1.0), blocks)]
+    Q2s = [
+        np.atleast_2d(np.asarray(q, dtype=float)) * (np.eye(b.subsystem.n_states) if np.size(q) == 1 else 1.0)
+        for q, b in zip(per_dof(Q2_per_dof, "Q2_per_dof", lambda b: 1.0), blocks)
+    ]
     Rs = [np.atleast_2d(np.asarray(r, dtype=float)) for r in per_dof(R_per_dof, "R_per_dof", lambda b: np.eye(1))]
     rhos = per_dof(rho_per_dof, "rho_per_dof", lambda b: None)
     noise = np.broadcast_to(np.asarray(measurement_noise, dtype=float), (aug.n_outputs,))
@@ -632,13 +691,30 @@ def synthesize_decomposed(
         results = []
         for i, block in enumerate(blocks):
             sub = block.subsystem
-            key = (sub.sensor_fault_rows, Q1s[i].tobytes(), Q2s[i].tobytes(), Rs[i].tobytes(), levels[i],
-                   noise[block.outputs].tobytes())
+            key = (
+                sub.sensor_fault_rows,
+                Q1s[i].tobytes(),
+                Q2s[i].tobytes(),
+                Rs[i].tobytes(),
+                levels[i],
+                noise[block.outputs].tobytes(),
+            )
             if not (reuse_identical and key in solved):
                 try:
-                    solved[key] = synthesize(sub, Q1s[i], Q2s[i], Rs[i], levels[i], solver, noise[block.outputs],
-                                             coupling_weight, observer_pole_radius, margin, verify,
-                                             observer_decay_rate)
+                    solved[key] = synthesize(
+                        sub,
+                        Q1s[i],
+                        Q2s[i],
+                        Rs[i],
+                        levels[i],
+                        solver,
+                        noise[block.outputs],
+                        coupling_weight,
+                        observer_pole_radius,
+                        margin,
+                        verify,
+                        observer_decay_rate,
+                    )
                 except InfeasibleSynthesisError as exc:
                     raise InfeasibleSynthesisError(f"DOF {i} subsystem (29): {exc}") from exc
                 solve_count[0] += 1
@@ -659,8 +735,13 @@ def synthesize_decomposed(
     plant_of = lambda b: b.states[:3]  # noqa: E731 -- index helpers for the reassembly
     K = _blockwise(blocks, [r.K for r in results], lambda b: b.inputs, lambda b: b.states, (m, N))
     L = _blockwise(blocks, [r.L for r in results], lambda b: b.states, lambda b: b.outputs, (N, l))
-    L_model = _blockwise(blocks, [r.details["L_derivative_coordinates"] for r in results],
-                         lambda b: b.states, lambda b: b.outputs, (N, l))
+    L_model = _blockwise(
+        blocks,
+        [r.details["L_derivative_coordinates"] for r in results],
+        lambda b: b.states,
+        lambda b: b.outputs,
+        (N, l),
+    )
     # P1 lives on e = [int e; e; de] (3n), indexed like the plant block of x_bar
     P1 = _blockwise(blocks, [r.P1 for r in results], plant_of, plant_of, (3 * n, 3 * n))
     P2 = _blockwise(blocks, [r.P2 for r in results], lambda b: b.states, lambda b: b.states, (N, N))
@@ -669,15 +750,32 @@ def synthesize_decomposed(
     R = _blockwise(blocks, [r.R for r in results], lambda b: b.inputs, lambda b: b.inputs, (m, m))
     rho_i = np.array([r.rho for r in results])
     result = SynthesisResult(
-        K=K, L=L, rho=float(np.max(rho_i)), hinf_norm=float("nan"), closed_loop_eigs=np.array([]),
-        lmi_residual=float("nan"), solver="+".join(sorted({r.solver for r in results})),
-        solve_time_s=float(sum(r.solve_time_s for r in solved.values())), status="solved", P1=P1, P2=P2,
-        Q1=Q1, Q2=Q2, R=R, coupling_weight=coupling_weight, margin=margin, measurement_noise=noise.copy(),
-        observer_pole_radius=float(observer_pole_radius), observer_decay_rate=float(observer_decay_rate),
+        K=K,
+        L=L,
+        rho=float(np.max(rho_i)),
+        hinf_norm=float("nan"),
+        closed_loop_eigs=np.array([]),
+        lmi_residual=float("nan"),
+        solver="+".join(sorted({r.solver for r in results})),
+        solve_time_s=float(sum(r.solve_time_s for r in solved.values())),
+        status="solved",
+        P1=P1,
+        P2=P2,
+        Q1=Q1,
+        Q2=Q2,
+        R=R,
+        coupling_weight=coupling_weight,
+        margin=margin,
+        measurement_noise=noise.copy(),
+        observer_pole_radius=float(observer_pole_radius),
+        observer_decay_rate=float(observer_decay_rate),
         rho_per_dof=rho_i,
     )
-    result.details.update(L_derivative_coordinates=L_model, subproblems_solved=solves,
-                          per_dof_hinf_norm=np.array([r.hinf_norm for r in results]))
+    result.details.update(
+        L_derivative_coordinates=L_model,
+        subproblems_solved=solves,
+        per_dof_hinf_norm=np.array([r.hinf_norm for r in results]),
+    )
     if verify:
         verify_result(aug, result)
     result.total_time_s = time.perf_counter() - start

@@ -19,6 +19,7 @@ int x sensor only. The velocity noise reaches those modes directly, the faults'
 derivatives only through the faults' motion within a period
 (:func:`certify_velocity_integral` says below which frequency each matters).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -159,19 +160,29 @@ def certify_velocity_integral(spec, design, period: float) -> dict:
     loop, loop_inputs = transition[np.ix_(kept, kept)], inputs[kept]
     output = np.hstack((C_z, np.zeros((C_z.shape[0], 2 * aug.n_dof))))
     moduli = np.abs(np.linalg.eigvals(loop))
-    channels = {"total": slice(None), "from_disturbance": slice(0, aug.n_disturbances),
-                "from_noise": slice(aug.n_disturbances, None)}
+    channels = {
+        "total": slice(None),
+        "from_disturbance": slice(0, aug.n_disturbances),
+        "from_noise": slice(aug.n_disturbances, None),
+    }
     without, dominate = {}, {}
     for name, columns in channels.items():
         figures, computed = [], {}
         for states, ins, outs in decoupled_parts(loop, loop_inputs[:, columns], output):
-            part = (loop[np.ix_(states, states)], loop_inputs[:, columns][np.ix_(states, ins)],
-                    output[np.ix_(outs, states)])
+            part = (
+                loop[np.ix_(states, states)],
+                loop_inputs[:, columns][np.ix_(states, ins)],
+                output[np.ix_(outs, states)],
+            )
             key = tuple(m.tobytes() for m in part) + tuple(m.shape for m in part)
             if key not in computed:
                 computed[key] = _inside_and_on_unit_circle(*part, period)
             figures.append(computed[key])
         without[name] = max(norm for norm, _ in figures)
         dominate[name] = max(residue for _, residue in figures) / (period * without[name])
-    return {"spectral_radius": float(moduli.max()), "modes_on_unit_circle": int(np.sum(moduli > 1 - UNIT_CIRCLE_TOL)),
-            "sampled_without_unit_circle_modes": without, "unit_circle_modes_dominate_below_rad_s": dominate}
+    return {
+        "spectral_radius": float(moduli.max()),
+        "modes_on_unit_circle": int(np.sum(moduli > 1 - UNIT_CIRCLE_TOL)),
+        "sampled_without_unit_circle_modes": without,
+        "unit_circle_modes_dominate_below_rad_s": dominate,
+    }

@@ -52,6 +52,7 @@ Joint damping of the URDF is added to H (pybullet's inverse dynamics leaves it
 out, its forward simulation applies it); ``joint_armature`` is added to the
 joint diagonal of M (pybullet has none), as in BipedModel.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -65,9 +66,14 @@ from urts_common.robots import BIPED_JOINT_NAMES, GRAVITY, BipedParams
 from .agents import OwnsPybulletClient
 
 #: Virtual base joints, in chain order: world x, y, z, then ZYX Euler yaw, pitch, roll.
-VIRTUAL_JOINTS = (("base_x", "prismatic", "1 0 0"), ("base_y", "prismatic", "0 1 0"), ("base_z", "prismatic", "0 0 1"),
-                  ("base_yaw", "continuous", "0 0 1"), ("base_pitch", "continuous", "0 1 0"),
-                  ("base_roll", "continuous", "1 0 0"))
+VIRTUAL_JOINTS = (
+    ("base_x", "prismatic", "1 0 0"),
+    ("base_y", "prismatic", "0 1 0"),
+    ("base_z", "prismatic", "0 0 1"),
+    ("base_yaw", "continuous", "0 0 1"),
+    ("base_pitch", "continuous", "0 1 0"),
+    ("base_roll", "continuous", "1 0 0"),
+)
 N_BASE = len(VIRTUAL_JOINTS)
 SIDES = ("left", "right")
 _FOOT_JOINT = {"left": "l_ankle_roll", "right": "r_ankle_roll"}
@@ -84,17 +90,25 @@ def floating_base_urdf(params: BipedParams = BipedParams(), cache_dir: str | Pat
     for i, (name, kind, axis) in enumerate(VIRTUAL_JOINTS):
         child = "pelvis" if i == N_BASE - 1 else f"virtual_{name}"
         if child != "pelvis":
-            links.append(f'  <link name="{child}"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="1e-6"/>'
-                         f'<inertia ixx="1e-10" ixy="0" ixz="0" iyy="1e-10" iyz="0" izz="1e-10"/></inertial></link>')
+            links.append(
+                f'  <link name="{child}"><inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="1e-6"/>'
+                f'<inertia ixx="1e-10" ixy="0" ixz="0" iyy="1e-10" iyz="0" izz="1e-10"/></inertial></link>'
+            )
         limit = '<limit lower="-1000" upper="1000" effort="0" velocity="1000"/>' if kind == "prismatic" else ""
-        joints.append(f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
-                      f'<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>{limit}'
-                      f'<dynamics damping="0" friction="0"/></joint>')
+        joints.append(
+            f'  <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+            f'<origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="{axis}"/>{limit}'
+            f'<dynamics damping="0" friction="0"/></joint>'
+        )
         parent = child
     head = text.index("<link ")
     wrapped = text[:head] + "\n".join(links + joints) + "\n  " + text[head:]
     digest = hashlib.sha256(wrapped.encode()).hexdigest()[:16]
-    root = Path(cache_dir) if cache_dir else Path(os.environ.get("URTS_CACHE_DIR", Path.home() / ".cache" / "urts")) / "urdf"
+    root = (
+        Path(cache_dir)
+        if cache_dir
+        else Path(os.environ.get("URTS_CACHE_DIR", Path.home() / ".cache" / "urts")) / "urdf"
+    )
     root.mkdir(parents=True, exist_ok=True)
     path = root / f"biped_floating_{digest}.urdf"
     if not path.exists():
@@ -107,7 +121,9 @@ def floating_base_urdf(params: BipedParams = BipedParams(), cache_dir: str | Pat
 def euler_zyx(rotation: np.ndarray) -> np.ndarray:
     """(yaw, pitch, roll) with R = Rz(yaw) Ry(pitch) Rx(roll): the virtual joints' angles."""
     r = np.asarray(rotation, float)
-    return np.array([np.arctan2(r[1, 0], r[0, 0]), np.arcsin(np.clip(-r[2, 0], -1.0, 1.0)), np.arctan2(r[2, 1], r[2, 2])])
+    return np.array(
+        [np.arctan2(r[1, 0], r[0, 0]), np.arcsin(np.clip(-r[2, 0], -1.0, 1.0)), np.arctan2(r[2, 1], r[2, 2])]
+    )
 
 
 class ContactConsistentBipedModel(OwnsPybulletClient):
@@ -126,18 +142,29 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
     dof_names = BIPED_JOINT_NAMES
     n_dof = len(BIPED_JOINT_NAMES)
 
-    def __init__(self, params: BipedParams = BipedParams(), moment_length: float = 0.05, min_share: float = 1e-3,
-                 jdot_step: float = 1e-4):
+    def __init__(
+        self,
+        params: BipedParams = BipedParams(),
+        moment_length: float = 0.05,
+        min_share: float = 1e-3,
+        jdot_step: float = 1e-4,
+    ):
         import pybullet
 
         self.params = params
         self._pb = pybullet
         self._client = pybullet.connect(pybullet.DIRECT)
         pybullet.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=self._client)
-        self._body = pybullet.loadURDF(str(floating_base_urdf(params)), useFixedBase=True,
-                                       flags=pybullet.URDF_USE_INERTIA_FROM_FILE, physicsClientId=self._client)
-        names = [pybullet.getJointInfo(self._body, j, physicsClientId=self._client)[1].decode()
-                 for j in range(pybullet.getNumJoints(self._body, physicsClientId=self._client))]
+        self._body = pybullet.loadURDF(
+            str(floating_base_urdf(params)),
+            useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=self._client,
+        )
+        names = [
+            pybullet.getJointInfo(self._body, j, physicsClientId=self._client)[1].decode()
+            for j in range(pybullet.getNumJoints(self._body, physicsClientId=self._client))
+        ]
         movable = [n for n in names if n != "torso_fixed"]
         expected = [v[0] for v in VIRTUAL_JOINTS] + list(BIPED_JOINT_NAMES)
         if movable != expected:
@@ -189,8 +216,15 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
         return np.concatenate((np.zeros(3), self.base_angles, np.asarray(q, float)))
 
     def _jacobian(self, side: str, q_full) -> np.ndarray:
-        lin, ang = self._pb.calculateJacobian(self._body, self._foot_link[side], self._sole_local[side], q_full.tolist(),
-                                              self._zeros, self._zeros, physicsClientId=self._client)
+        lin, ang = self._pb.calculateJacobian(
+            self._body,
+            self._foot_link[side],
+            self._sole_local[side],
+            q_full.tolist(),
+            self._zeros,
+            self._zeros,
+            physicsClientId=self._client,
+        )
         return np.vstack((np.array(lin), np.array(ang)))
 
     def _contact_jacobian(self, q_full) -> np.ndarray:
@@ -205,16 +239,21 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
     def full_bias_forces(self, q, qd, base_rate) -> np.ndarray:
         """Floating-base h = C v + g + damping (18), base velocity ``base_rate`` in virtual-joint rates."""
         v = np.concatenate((base_rate, qd))
-        h = self._pb.calculateInverseDynamics(self._body, self._full(q).tolist(), v.tolist(), self._zeros,
-                                              physicsClientId=self._client)
+        h = self._pb.calculateInverseDynamics(
+            self._body, self._full(q).tolist(), v.tolist(), self._zeros, physicsClientId=self._client
+        )
         return np.asarray(h) + self._damping * v
 
     # ------------------------------------------------------------------ constrained model
 
     def _kinematics(self, q):
         """Per q (cached): M, J_c, the base map P = J_b^+ and the torque selector S (12x18)."""
-        key = (np.asarray(q, float).tobytes(), self.base_angles.tobytes(), tuple(self.contact.items()),
-               tuple(self.share.items()))
+        key = (
+            np.asarray(q, float).tobytes(),
+            self.base_angles.tobytes(),
+            tuple(self.contact.items()),
+            tuple(self.share.items()),
+        )
         if key == self._cache_key:
             return self._cache
         q_full = self._full(q)
@@ -245,9 +284,9 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
         desired = np.zeros((n_c, N_BASE))  # each foot: its share of the total force (g_b[:3]), no moment
         weight = np.zeros(n_c)
         for k, side in enumerate(sides):
-            desired[6 * k:6 * k + 3, :3] = self.share[side] * np.eye(3)
-            per = np.r_[np.ones(3), np.full(3, 1.0 / self.moment_length ** 2)]
-            weight[6 * k:6 * k + 6] = per / max(self.share[side], self.min_share)
+            desired[6 * k : 6 * k + 3, :3] = self.share[side] * np.eye(3)
+            per = np.r_[np.ones(3), np.full(3, 1.0 / self.moment_length**2)]
+            weight[6 * k : 6 * k + 6] = per / max(self.share[side], self.min_share)
         w_inv_jb = jb / weight[:, None]
         correction = w_inv_jb @ np.linalg.solve(jb.T @ w_inv_jb, np.eye(N_BASE) - jb.T @ desired)
         return desired + correction
@@ -291,7 +330,7 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
         g = mass @ vdot + self.full_bias_forces(q, qd, v[:N_BASE])
         lam = self._wrench_map(jc[:, :N_BASE]) @ g[:N_BASE]
         sides = [s for s in SIDES if self.contact[s]]
-        return {side: lam[6 * k:6 * k + 6] for k, side in enumerate(sides)}
+        return {side: lam[6 * k : 6 * k + 6] for k, side in enumerate(sides)}
 
     def _feet_relative(self, q):
         """Right sole pose relative to the left one in the pelvis frame: (position difference, R_L R_R^T),
@@ -301,8 +340,9 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
             self._pb.resetJointState(self._body, j, float(value), 0.0, physicsClientId=self._client)
         poses = []
         for side in SIDES:
-            state = self._pb.getLinkState(self._body, self._foot_link[side], computeForwardKinematics=True,
-                                          physicsClientId=self._client)
+            state = self._pb.getLinkState(
+                self._body, self._foot_link[side], computeForwardKinematics=True, physicsClientId=self._client
+            )
             rot = np.array(self._pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
             sole = np.array([self.params.foot_x_offset, 0.0, -self.params.ankle_to_sole])
             poses.append((np.array(state[4]) + rot @ sole, rot))

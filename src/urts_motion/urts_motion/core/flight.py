@@ -23,6 +23,7 @@ paper leaves open, decided here:
 * Yaw: ``heading`` mode takes psi_r from the horizontal tangent (with its
   rate and acceleration from the curve), ``fixed`` mode holds ``fixed_yaw``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

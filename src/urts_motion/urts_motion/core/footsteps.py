@@ -28,11 +28,12 @@ the path's end, facing its final heading, or raises a
 ``FootstepPlanningError`` whose ``code`` (``FootstepErrorCode``) says what
 the caller can do about it.
 """
+
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Callable, List, Optional
 
 import numpy as np
 
@@ -90,7 +91,7 @@ def body_frames(path: SmoothPath, s) -> np.ndarray:
     """
     s = np.atleast_1d(np.asarray(s, float))
     pts = path.point_at(np.clip(np.concatenate([s - 1e-4, s + 1e-4]), 0.0, path.length))
-    d = pts[len(s):, :2] - pts[: len(s), :2]  # finite difference of sigma'
+    d = pts[len(s) :, :2] - pts[: len(s), :2]  # finite difference of sigma'
     norm = np.linalg.norm(d, axis=1, keepdims=True)
     x_b = np.where(norm > 1e-12, d / np.maximum(norm, 1e-12), np.array([1.0, 0.0]))
     yaw = np.arctan2(x_b[:, 1], x_b[:, 0])
@@ -171,8 +172,11 @@ def within_stride(stance: Foothold, foot: Foothold, params: FootstepParams, robo
     lateral = SIDES[foot.side] * dy
     hip = 0.5 * robot.hip_width
     reach = np.hypot(params.max_stride, params.foot_spacing - hip)
-    return abs(dx) <= params.max_stride and lateral <= params.max_lateral + 1e-9 and \
-        np.hypot(dx, lateral - hip) <= reach + 1e-9
+    return (
+        abs(dx) <= params.max_stride
+        and lateral <= params.max_lateral + 1e-9
+        and np.hypot(dx, lateral - hip) <= reach + 1e-9
+    )
 
 
 class FootstepErrorCode(IntEnum):
@@ -254,8 +258,17 @@ def _advance(path: SmoothPath, s_cur: float, body_yaw: float, params: FootstepPa
     return failed, failed
 
 
-def _envelope_foothold(path: SmoothPath, stance: Foothold, side: str, s: float, yaw_scale: float, final_yaw: float,
-                       params: FootstepParams, ground: GroundHeight, facing: float = 0.0) -> Foothold:
+def _envelope_foothold(
+    path: SmoothPath,
+    stance: Foothold,
+    side: str,
+    s: float,
+    yaw_scale: float,
+    final_yaw: float,
+    params: FootstepParams,
+    ground: GroundHeight,
+    facing: float = 0.0,
+) -> Foothold:
     """The ``side`` foot on its envelope at ``s``, turned toward the path's heading there (plus ``facing``) as far
     as the yaw limits relative to the stance foot allow (times ``yaw_scale``)."""
     sign = SIDES[side]
@@ -271,8 +284,9 @@ def _fits(stance: Foothold, foot: Foothold, params: FootstepParams, robot: Biped
     return step_is_safe(stance, foot, params, robot) and within_stride(stance, foot, params, robot)
 
 
-def _pushed_beside(stance: Foothold, foot: Foothold, params: FootstepParams, robot: BipedParams,
-                   ground: GroundHeight) -> Optional[Foothold]:
+def _pushed_beside(
+    stance: Foothold, foot: Foothold, params: FootstepParams, robot: BipedParams, ground: GroundHeight
+) -> Foothold | None:
     """``foot`` set outward along the stance foot's lateral axis by the least multiple of PUSH_INCREMENT (at most
     ``max_lateral_push``) that makes the step fit; None if none does.
 
@@ -301,8 +315,18 @@ def _drawn_in(stance: Foothold, foot: Foothold, params: FootstepParams, ground: 
     return make_foothold(foot.side, foot.position[:2] + excess * inward, foot.yaw, foot.path_s, ground)
 
 
-def _next_foothold(path: SmoothPath, stance: Foothold, swing: str, s_from: float, s_next: float, final_yaw: float,
-                   params: FootstepParams, robot: BipedParams, ground: GroundHeight, facing: float = 0.0):
+def _next_foothold(
+    path: SmoothPath,
+    stance: Foothold,
+    swing: str,
+    s_from: float,
+    s_next: float,
+    final_yaw: float,
+    params: FootstepParams,
+    robot: BipedParams,
+    ground: GroundHeight,
+    facing: float = 0.0,
+):
     """(foothold, its arc length) of the next step, or (None, s_from) if no candidate fits.
 
     Candidates: on the envelope, the advance halved while it is at least MIN_ADVANCE, then the turn halved in
@@ -313,8 +337,12 @@ def _next_foothold(path: SmoothPath, stance: Foothold, swing: str, s_from: float
     for push in (False, True):
         s, yaw_scale = s_next, 1.0
         for _shrink in range(SHRINKS):
-            foot = _drawn_in(stance, _envelope_foothold(path, stance, swing, s, yaw_scale, final_yaw, params, ground,
-                                                        facing), params, ground)
+            foot = _drawn_in(
+                stance,
+                _envelope_foothold(path, stance, swing, s, yaw_scale, final_yaw, params, ground, facing),
+                params,
+                ground,
+            )
             if push:
                 foot = _pushed_beside(stance, foot, params, robot, ground)
                 if foot is not None:
@@ -339,16 +367,20 @@ def _standing_at_end(feet, path: SmoothPath, final_yaw: float, params: FootstepP
     end = path.point_at(path.length)[:2]
     y_axis = np.array([-np.sin(final_yaw), np.cos(final_yaw)])
     places = {side: end + SIDES[side] * 0.5 * params.foot_spacing * y_axis for side in feet}
-    return all(abs(float(wrap_angle(foot.yaw - final_yaw))) < END_TOLERANCE
-               and float(np.linalg.norm(foot.position[:2] - places[side])) < END_TOLERANCE
-               for side, foot in feet.items())
+    return all(
+        abs(float(wrap_angle(foot.yaw - final_yaw))) < END_TOLERANCE
+        and float(np.linalg.norm(foot.position[:2] - places[side])) < END_TOLERANCE
+        for side, foot in feet.items()
+    )
 
 
 def _check_inputs(path: SmoothPath, start_left: Foothold, start_right: Foothold) -> None:
     values = [path.control, path.s_table, start_left.position, start_right.position, [start_left.yaw, start_right.yaw]]
     if len(path.control) == 0 or not all(np.isfinite(v).all() for v in values):
-        raise FootstepPlanningError(FootstepErrorCode.INVALID_INPUT, "footstep plan needs a non-empty path and "
-                                    "start feet of finite numbers (odometry not valid yet?)")
+        raise FootstepPlanningError(
+            FootstepErrorCode.INVALID_INPUT,
+            "footstep plan needs a non-empty path and start feet of finite numbers (odometry not valid yet?)",
+        )
 
 
 def plan_footholds(
@@ -358,10 +390,10 @@ def plan_footholds(
     params: FootstepParams = FootstepParams(),
     robot: BipedParams = BipedParams(),
     ground: GroundHeight = flat_ground,
-    first_swing: Optional[str] = None,
+    first_swing: str | None = None,
     start_s: float = 0.0,
     facing: float = 0.0,
-) -> List[Foothold]:
+) -> list[Foothold]:
     """Alternating footholds from the current stance to standing at the path's end.
 
     Returns the sequence of placed feet, starting with the two current feet
@@ -399,14 +431,18 @@ def plan_footholds(
         foot, s_next = _next_foothold(path, stance, swing, s_from, s_next, final_yaw, params, robot, ground, facing)
         if foot is None:
             off = np.linalg.norm(0.5 * (stance.position + feet[swing].position)[:2] - path.point_at(s_cur)[:2])
-            raise FootstepPlanningError(FootstepErrorCode.NO_SAFE_FOOTHOLD,
-                                        f"no safe foothold for the {swing} foot at s = {s_cur:.3f} m (the feet stand "
-                                        f"{off:.3f} m off the path there)")
+            raise FootstepPlanningError(
+                FootstepErrorCode.NO_SAFE_FOOTHOLD,
+                f"no safe foothold for the {swing} foot at s = {s_cur:.3f} m (the feet stand "
+                f"{off:.3f} m off the path there)",
+            )
         placed.append(foot)
         feet[swing] = foot
         s_cur = s_next
         swing = _other(swing)
     if _standing_at_end(feet, path, final_yaw, params):
         return placed
-    raise FootstepPlanningError(FootstepErrorCode.STEP_LIMIT, f"footstep plan did not reach the end of the "
-                                f"{length:.1f} m path in {len(placed) - 2} steps")
+    raise FootstepPlanningError(
+        FootstepErrorCode.STEP_LIMIT,
+        f"footstep plan did not reach the end of the {length:.1f} m path in {len(placed) - 2} steps",
+    )

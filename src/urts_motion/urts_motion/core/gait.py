@@ -23,11 +23,11 @@ last double support that brings the ZMP back between the feet, and standing.
   to the landing, so the ankle's path, velocity and acceleration stay
   continuous.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import List, Optional
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
@@ -80,7 +80,7 @@ class Step:
     swing_from: Foothold
     swing_to: Foothold
     stance: Foothold
-    planned_to: Optional[Foothold] = None
+    planned_to: Foothold | None = None
     moved_at: float = 0.0
 
     @property
@@ -91,14 +91,16 @@ class Step:
 
 @dataclass(frozen=True)
 class Timeline:
-    steps: List[Step]
+    steps: list[Step]
     start_feet: tuple  # (first, second) footholds standing at t = t0
     t0: float
     duration: float  # end of the walk, including the final hold (absolute time)
     t_end_transfer: float  # start of the last double support
 
 
-def build_timeline(footholds: List[Foothold], gait: GaitParams, t0: float = 0.0, first_transfer: float | None = None) -> Timeline:
+def build_timeline(
+    footholds: list[Foothold], gait: GaitParams, t0: float = 0.0, first_transfer: float | None = None
+) -> Timeline:
     """Phases for ``footholds`` as returned by ``plan_footholds``."""
     last = {footholds[0].side: footholds[0], footholds[1].side: footholds[1]}
     t = t0
@@ -160,7 +162,9 @@ def _swing_basis():
     return make_interp_spline([0.0, 0.5, 1.0], np.eye(3), k=5, bc_type=([(1, zero), (2, zero)], [(1, zero), (2, zero)]))
 
 
-def sample_gait(timeline: Timeline, t: np.ndarray, robot: BipedParams, gait: GaitParams, ground: GroundHeight = flat_ground) -> GaitSamples:
+def sample_gait(
+    timeline: Timeline, t: np.ndarray, robot: BipedParams, gait: GaitParams, ground: GroundHeight = flat_ground
+) -> GaitSamples:
     """ZMP reference, ankle poses and support state at times ``t``."""
     t = np.asarray(t, float)
     k = len(t)

@@ -46,6 +46,7 @@ the stiffness it needs to hold the body. omega T must stay well below 1 for
 the held torque not to destabilise the joint (a double integrator under a
 ZOH PD is unstable for K_d T / I >= 2 even without K_p).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -119,8 +120,9 @@ class JointServo:
 
     n_dof = len(BIPED_JOINT_NAMES)
 
-    def __init__(self, fixed_base_model, period: float, robot: BipedParams = BipedParams(),
-                 gains: ServoGains = ServoGains()):
+    def __init__(
+        self, fixed_base_model, period: float, robot: BipedParams = BipedParams(), gains: ServoGains = ServoGains()
+    ):
         self.model = fixed_base_model
         self.period = float(period)
         self.gains = gains
@@ -147,6 +149,10 @@ class JointServo:
 
     def torque(self, q, qd, q_ref, qd_ref, qdd_ref) -> np.ndarray:
         kp, kd, g_stance, limit = self.gains_at(q_ref)
-        tau_ff = self.model.mass_matrix(q_ref) @ np.asarray(qdd_ref, float) + self.model.bias_forces(q_ref, qd_ref) + g_stance
+        tau_ff = (
+            self.model.mass_matrix(q_ref) @ np.asarray(qdd_ref, float)
+            + self.model.bias_forces(q_ref, qd_ref)
+            + g_stance
+        )
         tau = kp @ (np.asarray(q_ref) - q) + kd @ (np.asarray(qd_ref) - qd) + tau_ff
         return np.clip(tau, -limit, limit)

@@ -13,6 +13,7 @@ All functions broadcast over leading sample dimensions, so one call solves a
 whole walking pattern; ``biped_ik`` on a single sample runs the same IK
 formulas on Python floats instead (the IK benchmark times both forms).
 """
+
 from __future__ import annotations
 
 import math
@@ -98,7 +99,11 @@ def leg_fk(params: BipedParams, side: str, q, pelvis_pos=None, pelvis_rot=None) 
     q = np.asarray(q, dtype=float)
     batch = q.shape[:-1]
     p0 = np.zeros(batch + (3,)) if pelvis_pos is None else np.broadcast_to(pelvis_pos, batch + (3,))
-    r0 = np.broadcast_to(np.eye(3), batch + (3, 3)) if pelvis_rot is None else np.broadcast_to(pelvis_rot, batch + (3, 3))
+    r0 = (
+        np.broadcast_to(np.eye(3), batch + (3, 3))
+        if pelvis_rot is None
+        else np.broadcast_to(pelvis_rot, batch + (3, 3))
+    )
     offset = hip_offset(params, side)
     hip = p0 + r0[..., :, 1] * offset[1] + r0[..., :, 2] * offset[2]
     # The three pitch joints share the y axis: thigh, shank and ankle-pitch
@@ -208,8 +213,15 @@ def leg_ik(params: BipedParams, side: str, pelvis_pos, pelvis_rot, ankle_pos, fo
     comes out straight and ``reachable`` is False: the caller is told, the
     numbers are not silently bent.
     """
-    terms, reachable = _leg_ik_terms(_Vectorised, params, side, _components(pelvis_pos, (3,)), _components(pelvis_rot, (3, 3)),
-                                     _components(ankle_pos, (3,)), _components(foot_rot, (3, 3)))
+    terms, reachable = _leg_ik_terms(
+        _Vectorised,
+        params,
+        side,
+        _components(pelvis_pos, (3,)),
+        _components(pelvis_rot, (3, 3)),
+        _components(ankle_pos, (3,)),
+        _components(foot_rot, (3, 3)),
+    )
     q = np.stack(np.broadcast_arrays(*terms), axis=-1)
     return q, np.broadcast_to(reachable, q.shape[:-1])
 
@@ -276,13 +288,17 @@ def biped_ik(params: BipedParams, pelvis_pos, pelvis_rot, left_ankle, left_rot, 
     )
 
 
-def _biped_ik_single(params: BipedParams, pelvis_pos, pelvis_rot, left_ankle, left_rot, right_ankle, right_rot) -> IKSolution:
+def _biped_ik_single(
+    params: BipedParams, pelvis_pos, pelvis_rot, left_ankle, left_rot, right_ankle, right_rot
+) -> IKSolution:
     """biped_ik for one sample, on Python floats (lists in, arrays of the batched shapes out)."""
     ql, ok_l = _leg_ik_terms(_Scalar, params, "left", pelvis_pos, pelvis_rot, left_ankle, left_rot)
     qr, ok_r = _leg_ik_terms(_Scalar, params, "right", pelvis_pos, pelvis_rot, right_ankle, right_rot)
     q = ql + qr
-    outside = [v < lo - LIMIT_TOLERANCE or v > hi + LIMIT_TOLERANCE
-               for v, lo, hi in zip(q, params.joint_lower * 2, params.joint_upper * 2)]
+    outside = [
+        v < lo - LIMIT_TOLERANCE or v > hi + LIMIT_TOLERANCE
+        for v, lo, hi in zip(q, params.joint_lower * 2, params.joint_upper * 2)
+    ]
     return IKSolution(
         q=np.array(q),
         outside_limits=np.array(outside),

@@ -15,6 +15,7 @@ with the gains from the discrete algebraic Riccati equation of the
 incremental system [e; dx] (weights Q_e on the tracking error, Q_x on the
 state increment, R on the jerk increment). x and y share the gains.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -106,7 +107,7 @@ class PreviewGains:
         impulse = powers[:block] @ n  # M^i N, (B, 4, 2)
         forced = np.zeros((block + 1, 4, 2 * block))
         for i in range(1, block + 1):
-            forced[i, :, : 2 * i] = np.moveaxis(impulse[i - 1::-1], 0, 1).reshape(4, 2 * i)
+            forced[i, :, : 2 * i] = np.moveaxis(impulse[i - 1 :: -1], 0, 1).reshape(4, 2 * i)
         return powers.reshape(4 * (block + 1), 4), forced.reshape(4 * (block + 1), 2 * block)
 
 
@@ -141,7 +142,7 @@ class LipmState:
     error_sum: np.ndarray
 
     @staticmethod
-    def at_rest(position) -> "LipmState":
+    def at_rest(position) -> LipmState:
         pos = np.atleast_1d(np.asarray(position, float))
         x = np.zeros((3, pos.size))
         x[0] = pos
@@ -183,7 +184,9 @@ def track_zmp(gains: PreviewGains, zmp_ref, start: LipmState) -> CoMTrajectory:
     padded = np.vstack([ref, np.repeat(ref[-1:], n, axis=0)])
     # The preview term does not depend on the state: compute it for every k at once,
     # preview[k] = sum_j G_d[j] p_ref[k+1+j].
-    preview = np.column_stack([np.correlate(padded[1:, axis], gains.g_preview, "valid")[:k_total] for axis in range(n_axes)])
+    preview = np.column_stack(
+        [np.correlate(padded[1:, axis], gains.g_preview, "valid")[:k_total] for axis in range(n_axes)]
+    )
     # The closed loop is linear and time-invariant in z = [x_bar; e_sum]:
     # z[k+1] = M z[k] + N [p_ref[k]; preview[k]]. It runs block by block with
     # precomputed powers of M (exact, no truncation), a few matrix products
@@ -196,8 +199,8 @@ def track_zmp(gains: PreviewGains, zmp_ref, start: LipmState) -> CoMTrajectory:
     for k0 in range(0, k_total, block):
         n_in = min(block, k_total - k0)
         rows = 4 * (n_in + 1)
-        out = m_powers[:rows] @ z + forced[:rows, : 2 * n_in] @ inputs[2 * k0:2 * (k0 + n_in)]
-        states[4 * k0:4 * k0 + rows] = out
+        out = m_powers[:rows] @ z + forced[:rows, : 2 * n_in] @ inputs[2 * k0 : 2 * (k0 + n_in)]
+        states[4 * k0 : 4 * k0 + rows] = out
         z = out[-4:]
     states = states.reshape(k_total + 1, 4, n_axes)
     history = states[:k_total, :3]

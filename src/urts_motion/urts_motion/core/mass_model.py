@@ -6,6 +6,7 @@ leg moves, so the pelvis is solved for: the link masses and CoM offsets come
 from the URDF that the simulator loads (``urts_common.urdf.biped_urdf``), the
 link chain of ``kinematics.leg_fk``.
 """
+
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
@@ -46,7 +47,7 @@ class MassModel:
         return float(self.body_masses.sum() + 2 * self.leg_masses.sum())
 
     @staticmethod
-    def from_urdf_text(params: BipedParams, text: str) -> "MassModel":
+    def from_urdf_text(params: BipedParams, text: str) -> MassModel:
         root = ET.fromstring(text)
         links = {}
         for link in root.findall("link"):
@@ -73,7 +74,7 @@ class MassModel:
         return MassModel(params, np.array(body_m), np.array(body_o), leg_masses, leg_offsets)
 
     @staticmethod
-    def from_params(params: BipedParams = BipedParams()) -> "MassModel":
+    def from_params(params: BipedParams = BipedParams()) -> MassModel:
         """The model of the URDF that ``urts_common.urdf`` builds from ``params``."""
         return MassModel.from_urdf_text(params, biped_urdf(params))
 

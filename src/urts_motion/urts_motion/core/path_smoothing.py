@@ -13,6 +13,7 @@ rounds each corner over a few control spacings (segment length / D). Degree
 5 makes the curve C4, so the UAV reference's velocity, acceleration and yaw
 rate derivatives are continuous.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

@@ -41,6 +41,7 @@ Step adjustment (when |xi_e| is more than the polygon can absorb) is
 reported by :attr:`StabilizerOutput.capturable`; moving the next foothold is
 the motion planner's job (not done yet: docs/STATUS.md).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -87,7 +88,11 @@ def desired_zmp(zmp_ref, dcm_error, omega: float, gain: float, integral=0.0, int
 
     With p = p_d the DCM dynamics xi' = omega (xi - p) leave xi_e' = -k xi_e.
     """
-    return np.asarray(zmp_ref, float) + (1.0 + gain / omega) * np.asarray(dcm_error, float) + integral_gain * np.asarray(integral)
+    return (
+        np.asarray(zmp_ref, float)
+        + (1.0 + gain / omega) * np.asarray(dcm_error, float)
+        + integral_gain * np.asarray(integral)
+    )
 
 
 def clip_to_polygon(point, polygon: np.ndarray) -> np.ndarray:
@@ -173,10 +178,16 @@ class BodyModel:
         rot = np.array([rotation_from_euler(roll, pitch, 0.0) for roll, pitch in tilts])
         origin = np.zeros((len(q), 3))
         com = self.mass.com(origin, rot, q)
-        frames = {side: leg_fk(self.robot, side, q[:, offset:offset + 6], origin, rot)
-                  for side, offset in (("left", 0), ("right", 6))}
-        return [BodyState(com[i], {s: f.ankle[i] for s, f in frames.items()},
-                          {s: f.foot_rotation[i] for s, f in frames.items()}) for i in range(len(q))]
+        frames = {
+            side: leg_fk(self.robot, side, q[:, offset : offset + 6], origin, rot)
+            for side, offset in (("left", 0), ("right", 6))
+        }
+        return [
+            BodyState(
+                com[i], {s: f.ankle[i] for s, f in frames.items()}, {s: f.foot_rotation[i] for s, f in frames.items()}
+            )
+            for i in range(len(q))
+        ]
 
 
 def relative_to_pelvis(point_xy, pelvis_xy, pelvis_yaw: float) -> np.ndarray:
@@ -187,7 +198,7 @@ def relative_to_pelvis(point_xy, pelvis_xy, pelvis_yaw: float) -> np.ndarray:
 
 
 def support_of(reference: BodyState) -> str:
-    """"left", "right" (the stance foot) or "double", from how high each reference ankle is."""
+    """ "left", "right" (the stance foot) or "double", from how high each reference ankle is."""
     dz = reference.ankles["left"][2] - reference.ankles["right"][2]
     if dz > SWING_CLEARANCE:
         return "right"
@@ -198,6 +209,7 @@ def support_of(reference: BodyState) -> str:
 
 def support_point(body: BodyState, support: str, robot: BipedParams) -> np.ndarray:
     """xy of the support: the stance sole centre, or the midpoint of both in double support."""
+
     def sole(side):
         yaw = body.foot_yaw[side]
         return body.ankles[side][:2] + robot.foot_x_offset * np.array([np.cos(yaw), np.sin(yaw)])
@@ -243,7 +255,7 @@ class BalanceStabilizer:
         self.reset()
 
     @classmethod
-    def for_walking(cls, model, params: StabilizerParams = StabilizerParams()) -> "BalanceStabilizer":
+    def for_walking(cls, model, params: StabilizerParams = StabilizerParams()) -> BalanceStabilizer:
         """The stabilizer of the patterns ``model`` (a walking.WalkingModel) plans."""
         return cls(params, model.robot, model.com_height, model.com_gain)
 
@@ -286,11 +298,22 @@ class BalanceStabilizer:
         zmp_error = np.zeros(2) if measured_zmp is None else p_d - (np.asarray(measured_zmp, float)[:2] - s_meas)
         self._ankle_strategy(support, zmp_error)
         self._com_admittance(zmp_error)
-        # With no CoM offset (com_admittance 0, the default) the shift is the identity: skip its leg IK (15 % of a step).
-        q_base = shift_pelvis(robot, reference, self.offset, self.com_gain) if self.offset.any() else np.array(q_ref, float)
+        # With no CoM offset (com_admittance 0, the default) the shift is the identity: skip its leg IK (15 % of a
+        # step).
+        q_base = (
+            shift_pelvis(robot, reference, self.offset, self.com_gain) if self.offset.any() else np.array(q_ref, float)
+        )
         q_cmd = apply_ankle_offset(q_base, self.ankle)
-        return StabilizerOutput(q_cmd, self.offset.copy(), {k: v.copy() for k, v in self.ankle.items()}, error,
-                                xi_error, p_d, support, capturable)
+        return StabilizerOutput(
+            q_cmd,
+            self.offset.copy(),
+            {k: v.copy() for k, v in self.ankle.items()},
+            error,
+            xi_error,
+            p_d,
+            support,
+            capturable,
+        )
 
     def _ankle_strategy(self, support: str, zmp_error: np.ndarray) -> None:
         """Foot damping control on the stance foot: a ZMP behind the desired one gets more ankle pitch (toes

@@ -17,10 +17,10 @@ one. The timing stays (walking.move_landing); the later footholds take the move'
 back costs the walk that much ground: the stride is near its limit, no later step can catch up) and not its
 sideways part (the next step goes back to the path).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -58,8 +58,16 @@ def along(vector_xy, yaw: float) -> np.ndarray:
     return float(np.dot(vector_xy, heading)) * heading
 
 
-def fitted_landing(stance: Foothold, planned: Foothold, following: Optional[Foothold], move_xy,
-                   params: StepAdjustmentParams, footsteps, robot, ground):
+def fitted_landing(
+    stance: Foothold,
+    planned: Foothold,
+    following: Foothold | None,
+    move_xy,
+    params: StepAdjustmentParams,
+    footsteps,
+    robot,
+    ground,
+):
     """(landing, carried): ``planned`` moved as near to ``move_xy`` (capped at ``max_move``) as the footstep
     planner's rules allow beside ``stance``, and the move's part along the stance foot's heading, which the
     later footholds take too (walking.move_landing); (None, None) when no move toward it fits.
@@ -81,8 +89,14 @@ def fitted_landing(stance: Foothold, planned: Foothold, following: Optional[Foot
         carried = along(shift, stance.yaw)
         steps = [(stance, foot)]
         if following is not None:
-            steps.append((foot, make_foothold(following.side, following.position[:2] + carried, following.yaw,
-                                              following.path_s, ground)))
+            steps.append(
+                (
+                    foot,
+                    make_foothold(
+                        following.side, following.position[:2] + carried, following.yaw, following.path_s, ground
+                    ),
+                )
+            )
         if all(step_is_safe(a, b, footsteps, robot) and within_stride(a, b, footsteps, robot) for a, b in steps):
             return foot, carried
     return None, None
@@ -127,8 +141,16 @@ class StepAdjuster:
             return None
         steps = pattern.timeline.steps
         following = steps[i + 1].swing_to if i + 1 < len(steps) else None
-        landing, carried = fitted_landing(step.stance, step.swing_to, following, move, self.params,
-                                          self.model.params.footsteps, self.model.robot, self.model.ground)
+        landing, carried = fitted_landing(
+            step.stance,
+            step.swing_to,
+            following,
+            move,
+            self.params,
+            self.model.params.footsteps,
+            self.model.robot,
+            self.model.ground,
+        )
         if landing is None:
             return None
         self.pattern = move_landing(self.model, pattern, t, landing, carried)

@@ -6,10 +6,10 @@ following, or turn once all the way round (a look-around). LANDED and the except
 controller holds. The motion planner node streams :meth:`UavReference.window` of it every
 ``publish_period``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Optional
 
 import numpy as np
 
@@ -31,16 +31,23 @@ class UavReferenceParams:
     #: takes about 0.3 s wall to plan, more under load) the sim and the controller run on, and a window shorter
     #: than that lag runs dry and stops the UAV abruptly (seen: a UAV at 2 m/s crashed). A UAV window is small
     #: (20 ms samples, 4 DOF).
-    window: float = field(default=4.0, metadata={"doc": "Seconds of reference per published message (a rolling "
-                                                        "window)"})
+    window: float = field(
+        default=4.0, metadata={"doc": "Seconds of reference per published message (a rolling window)"}
+    )
     publish_period: float = field(default=0.1, metadata={"doc": "Period of the reference window, sim s"})
     max_speed: float = field(default=FlightParams.max_speed, metadata={"doc": "Flight speed limit, m/s"})
     max_acceleration: float = field(default=FlightParams.max_acceleration, metadata={"doc": "Bound on |r''|, m/s^2"})
-    max_yaw_rate: float = field(default=FlightParams.max_yaw_rate,
-                                metadata={"doc": "Yaw-rate limit (heading mode, look-around), rad/s"})
-    yaw_mode: str = field(default="fixed", metadata={"doc": "Yaw while flying: fixed (hold the heading at the "
-                                                            "segment start: a downward camera does not need to "
-                                                            "face the way) | heading (face the path tangent)"})
+    max_yaw_rate: float = field(
+        default=FlightParams.max_yaw_rate, metadata={"doc": "Yaw-rate limit (heading mode, look-around), rad/s"}
+    )
+    yaw_mode: str = field(
+        default="fixed",
+        metadata={
+            "doc": "Yaw while flying: fixed (hold the heading at the "
+            "segment start: a downward camera does not need to "
+            "face the way) | heading (face the path tangent)"
+        },
+    )
 
     def __post_init__(self):
         if self.yaw_mode not in ("fixed", "heading"):
@@ -48,8 +55,12 @@ class UavReferenceParams:
 
     @property
     def flight(self) -> FlightParams:
-        return FlightParams(max_speed=self.max_speed, max_acceleration=self.max_acceleration,
-                            max_yaw_rate=self.max_yaw_rate, yaw_mode=self.yaw_mode)
+        return FlightParams(
+            max_speed=self.max_speed,
+            max_acceleration=self.max_acceleration,
+            max_yaw_rate=self.max_yaw_rate,
+            yaw_mode=self.yaw_mode,
+        )
 
 
 @dataclass(frozen=True)
@@ -70,7 +81,7 @@ class UavReference:
 
     def __init__(self, params: UavReferenceParams = UavReferenceParams()):
         self.params = params
-        self.plan: Optional[FlightReference] = None  # times from t0
+        self.plan: FlightReference | None = None  # times from t0
         self.t0 = 0.0
 
     def pose(self, position, yaw: float):
@@ -89,7 +100,7 @@ class UavReference:
             return self.plan.position[-1], float(self.plan.yaw[-1])
         return self.pose(position, yaw)
 
-    def behave(self, kind: Optional[str], points: np.ndarray, position, yaw: float, now: float) -> bool:
+    def behave(self, kind: str | None, points: np.ndarray, position, yaw: float, now: float) -> bool:
         """Plan the reference of a behaviour of ``kind`` (None: none, the controller holds) along ``points``
         (N, 3), from the UAV at ``position`` and ``yaw``, starting at ``now``; whether a reference was planned.
         Raises what core.flight raises (RuntimeError, ValueError) for a segment it cannot fly."""
@@ -111,7 +122,7 @@ class UavReference:
         self.plan, self.t0 = plan, now
         return True
 
-    def window(self, now: float) -> Optional[UavWindow]:
+    def window(self, now: float) -> UavWindow | None:
         """The next ``window`` seconds of the reference from ``now`` (its last sample once it has ended)."""
         if self.plan is None:
             return None
@@ -119,5 +130,12 @@ class UavReference:
         t = ref.t + self.t0
         k0 = int(np.clip(np.searchsorted(t, now), 0, len(t) - 1))
         k = slice(k0, min(len(t), k0 + int(np.ceil(self.params.window / self.params.flight.dt)) + 1))
-        return UavWindow(t[k], ref.position[k], ref.yaw[k], ref.velocity[k], ref.yaw_rate[k], ref.acceleration[k],
-                         ref.yaw_acceleration[k])
+        return UavWindow(
+            t[k],
+            ref.position[k],
+            ref.yaw[k],
+            ref.velocity[k],
+            ref.yaw_rate[k],
+            ref.acceleration[k],
+            ref.yaw_acceleration[k],
+        )

@@ -37,11 +37,12 @@ decisions, their stamps and the measured state at those stamps:
 Windows stop ``commit_margin`` short of the next take-over: a splice
 recomputes q', q'' of the two samples before it (central differences).
 """
+
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Deque, List, Optional, Tuple
 
 import numpy as np
 
@@ -57,35 +58,57 @@ WALK, TURN, POSTURE = "walk", "turn", "posture"
 class SequencerParams:
     """Timing of the sequenced reference (sim s)."""
 
-    window: float = field(default=0.25, metadata={"doc": "Reference handed out past the latest odometry, final once "
-                                                        "handed out, sim s"})
-    publish_every: float = field(default=0.1, metadata={"doc": "A new window once the stream can grow this much "
-                                                               "(or reaches a take-over), sim s"})
-    decision_lead: float = field(default=0.35, metadata={"doc": "From a behaviour's stamp to its plan taking over, "
-                                                               "sim s; more than window + commit_margin"})
-    handover_lead: float = field(default=0.05, metadata={"doc": "From the end of a pattern to the plan that waited "
-                                                                "for it taking over, sim s"})
+    window: float = field(
+        default=0.25, metadata={"doc": "Reference handed out past the latest odometry, final once handed out, sim s"}
+    )
+    publish_every: float = field(
+        default=0.1, metadata={"doc": "A new window once the stream can grow this much (or reaches a take-over), sim s"}
+    )
+    decision_lead: float = field(
+        default=0.35,
+        metadata={"doc": "From a behaviour's stamp to its plan taking over, sim s; more than window + commit_margin"},
+    )
+    handover_lead: float = field(
+        default=0.05, metadata={"doc": "From the end of a pattern to the plan that waited for it taking over, sim s"}
+    )
     commit_margin: float = 0.02  # windows end this far before a take-over (a splice recomputes q', q'' before it)
-    splice_margin: float = field(default=0.3, metadata={"doc": "A walk spliced less than this before the running "
-                                                               "pattern's end waits for the end, sim s"})
-    splice_turn: float = field(default=np.pi / 4, metadata={"doc": "A new path that leaves more than this off the "
-                                                                   "running walk's heading stops the walk and is "
-                                                                   "walked from standing, rad"})
-    turn_path: float = field(default=0.05, metadata={"doc": "A turn in place steps onto a path this long in the "
-                                                           "target heading, m"})
-    stand_up: float = field(default=1.0, metadata={"doc": "From the first measured posture to the walking posture, "
-                                                         "sim s"})
-    drift_check_every: float = field(default=1.0, metadata={"doc": "While walking, how often the measured pelvis "
-                                                                   "pose is compared with the pattern's, sim s; 0: never"})
-    drift_tolerance: float = field(default=0.03, metadata={"doc": "Pelvis position off its pattern that starts a "
-                                                                  "drift correction, m"})
-    drift_yaw_tolerance: float = field(default=0.03, metadata={"doc": "Pelvis yaw off its pattern that starts a "
-                                                                      "drift correction, rad"})
+    splice_margin: float = field(
+        default=0.3,
+        metadata={"doc": "A walk spliced less than this before the running pattern's end waits for the end, sim s"},
+    )
+    splice_turn: float = field(
+        default=np.pi / 4,
+        metadata={
+            "doc": "A new path that leaves more than this off the "
+            "running walk's heading stops the walk and is "
+            "walked from standing, rad"
+        },
+    )
+    turn_path: float = field(
+        default=0.05, metadata={"doc": "A turn in place steps onto a path this long in the target heading, m"}
+    )
+    stand_up: float = field(
+        default=1.0, metadata={"doc": "From the first measured posture to the walking posture, sim s"}
+    )
+    drift_check_every: float = field(
+        default=1.0,
+        metadata={
+            "doc": "While walking, how often the measured pelvis pose is compared with the pattern's, sim s; 0: never"
+        },
+    )
+    drift_tolerance: float = field(
+        default=0.03, metadata={"doc": "Pelvis position off its pattern that starts a drift correction, m"}
+    )
+    drift_yaw_tolerance: float = field(
+        default=0.03, metadata={"doc": "Pelvis yaw off its pattern that starts a drift correction, rad"}
+    )
 
     def __post_init__(self):
         if not self.decision_lead > self.window + self.commit_margin:
-            raise ValueError(f"decision_lead ({self.decision_lead} s) must exceed window + commit_margin "
-                             f"({self.window + self.commit_margin} s): a decision would be late on arrival")
+            raise ValueError(
+                f"decision_lead ({self.decision_lead} s) must exceed window + commit_margin "
+                f"({self.window + self.commit_margin} s): a decision would be late on arrival"
+            )
 
 
 @dataclass(frozen=True)
@@ -168,29 +191,36 @@ class WalkSequencer:
     ``log(level, text)`` gets one line per plan, deferral, failure and late decision.
     """
 
-    def __init__(self, model: WalkingModel, params: SequencerParams = SequencerParams(),
-                 log: Callable[[str, str], None] = lambda level, text: None):
+    def __init__(
+        self,
+        model: WalkingModel,
+        params: SequencerParams = SequencerParams(),
+        log: Callable[[str, str], None] = lambda level, text: None,
+    ):
         self.model = model
         self.params = params
         self.log = log
         #: References in time order (Posture or WalkingPattern, absolute times); each runs until the next starts.
-        self.segments: List = []
+        self.segments: list = []
         self.plan_kind = None  # of the last segment: WALK, TURN or POSTURE
         self.committed_end = -np.inf
         self.last_effect = -np.inf
-        self.pending: Deque[_Pending] = deque()
-        self.odometry: Deque[Tuple[float, np.ndarray, float]] = deque(maxlen=400)
-        self.new_plans: List[WalkingPattern] = []  # planned since the last take_new_plans()
+        self.pending: deque[_Pending] = deque()
+        self.odometry: deque[tuple[float, np.ndarray, float]] = deque(maxlen=400)
+        self.new_plans: list[WalkingPattern] = []  # planned since the last take_new_plans()
         #: The running walk's route (world xy) and its pattern frame: world = frame(pattern), (x, y, yaw).
-        self.route: Optional[np.ndarray] = None
+        self.route: np.ndarray | None = None
         self.frame = np.zeros(3)
 
     # ------------------------------------------------------------------ inputs
     def start(self, t: float, q_measured) -> None:
         """Stand up from the first measured posture (call once, with the measurement of the first period)."""
         if not self.segments:
-            self.segments.append(stand_up(np.asarray(q_measured, float), self.model.standing_q, t,
-                                          self.params.stand_up, self.model.params.dt))
+            self.segments.append(
+                stand_up(
+                    np.asarray(q_measured, float), self.model.standing_q, t, self.params.stand_up, self.model.params.dt
+                )
+            )
             self.plan_kind = POSTURE
 
     def add_odometry(self, t: float, position_xy, yaw: float) -> None:
@@ -205,14 +235,19 @@ class WalkSequencer:
         # anyway, that depends on when it came
         waits_anyway = self.plan_kind in (POSTURE, TURN) and floor < float(self.plan.t[-1])
         if effect < floor and not waits_anyway:
-            self.log("warn", f"{decision.name}: decided at {decision.stamp:.3f} s, received after the reference was "
-                             f"committed to {self.committed_end:.3f} s: it takes over at {floor:.3f} s instead of "
-                             f"{effect:.3f} s (this run is no longer reproducible)")
+            self.log(
+                "warn",
+                f"{decision.name}: decided at {decision.stamp:.3f} s, received after the reference was "
+                f"committed to {self.committed_end:.3f} s: it takes over at {floor:.3f} s instead of "
+                f"{effect:.3f} s (this run is no longer reproducible)",
+            )
         effect = max(effect, floor)
         # in stamp order: a drift correction decided at the odometry of t goes before a decision stamped after t
         # that reached the planner first, so that the queue does not depend on which came first
-        after = next((i for i, p in enumerate(self.pending) if not p.deferred and p.decided_at > decision.stamp + 1e-9),
-                     len(self.pending))
+        after = next(
+            (i for i, p in enumerate(self.pending) if not p.deferred and p.decided_at > decision.stamp + 1e-9),
+            len(self.pending),
+        )
         self.pending.insert(after, _Pending(decision, effect, decision.stamp))
         self._process()
 
@@ -227,7 +262,7 @@ class WalkSequencer:
             self.log("info", f"{why}: walk stopped at {effect:.2f} s, standing at {self.plan.t[-1]:.2f} s")
 
     # ------------------------------------------------------------------ output
-    def window(self, t: float) -> Optional[Window]:
+    def window(self, t: float) -> Window | None:
         """The reference from ``t`` (the latest odometry) on, or None when the committed stream need not grow."""
         if self.plan is None:
             return None
@@ -237,7 +272,11 @@ class WalkSequencer:
         if end <= self.committed_end + 1e-9:
             return None
         limited = bool(self.pending) and end < t + self.params.window
-        if end - self.committed_end < self.params.publish_every - 1e-9 and not limited and np.isfinite(self.committed_end):
+        if (
+            end - self.committed_end < self.params.publish_every - 1e-9
+            and not limited
+            and np.isfinite(self.committed_end)
+        ):
             return None
         window = self._samples(t, end)
         self.committed_end = max(self.committed_end, float(window.t[-1]))
@@ -248,7 +287,7 @@ class WalkSequencer:
         """The latest reference (None before start())."""
         return self.segments[-1] if self.segments else None
 
-    def take_new_plans(self) -> List[WalkingPattern]:
+    def take_new_plans(self) -> list[WalkingPattern]:
         plans, self.new_plans = self.new_plans, []
         return plans
 
@@ -272,8 +311,11 @@ class WalkSequencer:
         pieces = []
         for i, ref in enumerate(self.segments):
             a = max(t, float(ref.t[0])) if i else t
-            b = end if i + 1 == len(self.segments) else \
-                min(end, float(self.segments[i + 1].t[0]) - 0.5 * self.model.params.dt)
+            b = (
+                end
+                if i + 1 == len(self.segments)
+                else min(end, float(self.segments[i + 1].t[0]) - 0.5 * self.model.params.dt)
+            )
             if a <= b:
                 pieces.append(_piece(ref, a, b, self.model.params.dt, b == end))
         return Window(*(np.concatenate([piece[j] for piece in pieces]) for j in range(4)))
@@ -297,9 +339,12 @@ class WalkSequencer:
             try:
                 self._apply(item)
             except (RuntimeError, ValueError) as exc:
-                self.log("error", f"no motion for behaviour {item.decision.name!r}: {exc} (decided at "
-                                  f"{item.decided_at:.3f} s, robot at {self._pose_text(item.decided_at)}; segment "
-                                  f"{np.round(item.decision.points, 3).tolist()})")
+                self.log(
+                    "error",
+                    f"no motion for behaviour {item.decision.name!r}: {exc} (decided at "
+                    f"{item.decided_at:.3f} s, robot at {self._pose_text(item.decided_at)}; segment "
+                    f"{np.round(item.decision.points, 3).tolist()})",
+                )
 
     def _pose_text(self, t: float) -> str:
         pose = self._odometry_at(t) or (self.odometry[-1][1:] if self.odometry else None)
@@ -347,8 +392,11 @@ class WalkSequencer:
                 # a turn waits for the walk to end: end it in a few steps, unless the walk ends sooner by itself
                 # (a stop splice in a walk's last steps only added steps: seen before a fall, seed 3)
                 if self._stop(item.effect, only_if_sooner=True):
-                    self.log("info", f"{d.name}: walk stopped at {item.effect:.2f} s for a turn, standing at "
-                                     f"{self.plan.t[-1]:.2f} s")
+                    self.log(
+                        "info",
+                        f"{d.name}: walk stopped at {item.effect:.2f} s for a turn, standing at "
+                        f"{self.plan.t[-1]:.2f} s",
+                    )
             self._defer(item)
             return
         if self._running(item.effect):  # a walk spliced onto the running walk, its route in the pattern's frame
@@ -356,15 +404,21 @@ class WalkSequencer:
             in_frame = to_frame(frame, d.points)
             turn = self._turn_onto(in_frame, item.effect, d.facing)
             if not d.correction and d.facing != self.plan.facing:
-                self.log("info", f"{d.name}: the new path is walked facing {np.degrees(d.facing):.0f} deg from its "
-                                 f"heading, the running walk {np.degrees(self.plan.facing):.0f}; stopping the walk at "
-                                 f"{item.effect:.2f} s and walking it from standing")
+                self.log(
+                    "info",
+                    f"{d.name}: the new path is walked facing {np.degrees(d.facing):.0f} deg from its "
+                    f"heading, the running walk {np.degrees(self.plan.facing):.0f}; stopping the walk at "
+                    f"{item.effect:.2f} s and walking it from standing",
+                )
                 self._stop(item.effect)
                 self._defer(item)
                 return
             if not d.correction and turn > self.params.splice_turn:
-                self.log("info", f"{d.name}: the new path leaves {np.degrees(turn):.0f} deg off the walk's heading; "
-                                 f"stopping the walk at {item.effect:.2f} s and walking it from standing")
+                self.log(
+                    "info",
+                    f"{d.name}: the new path leaves {np.degrees(turn):.0f} deg off the walk's heading; "
+                    f"stopping the walk at {item.effect:.2f} s and walking it from standing",
+                )
                 self._stop(item.effect)
                 self._defer(item)
                 return
@@ -376,8 +430,11 @@ class WalkSequencer:
             elif d.correction:
                 self.log("warn", f"{d.name} at {item.effect:.2f} s left out: {why}")
             else:
-                self.log("warn", f"{d.name}: the running walk cannot be spliced onto the new path ({why}); stopping "
-                                 f"it and planning from standing")
+                self.log(
+                    "warn",
+                    f"{d.name}: the running walk cannot be spliced onto the new path ({why}); stopping "
+                    f"it and planning from standing",
+                )
                 self._stop(item.effect)
                 self._defer(item)
             return
@@ -388,18 +445,25 @@ class WalkSequencer:
         else:
             points = d.points  # plan_walk joins it from the feet (walking.joined_path)
         start = standing_feet(position, yaw, self.model.params.footsteps.foot_spacing)
-        pattern = plan_walk(self.model, points, start_feet=start, t0=item.effect,
-                            facing=d.facing if d.kind == WALK else 0.0)
+        pattern = plan_walk(
+            self.model, points, start_feet=start, t0=item.effect, facing=d.facing if d.kind == WALK else 0.0
+        )
         if not pattern.ik.ok:  # played, the knee goes straight and the robot falls: stand instead (logged)
-            raise ValueError(f"the legs do not reach the footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})")
+            raise ValueError(
+                f"the legs do not reach the footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})"
+            )
         self.segments.append(pattern)
         self.route, self.frame = (points if d.kind == WALK else None), np.zeros(3)
-        self._planned(d.kind, f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
-                              f"(odometry of {item.decided_at:.3f} s) along {_brief(points)}")
+        self._planned(
+            d.kind,
+            f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
+            f"(odometry of {item.decided_at:.3f} s) along {_brief(points)}",
+        )
 
     def _turn_onto(self, points: np.ndarray, effect: float, facing: float = 0.0) -> float:
         """|heading change| (rad) from the running walk's pelvis at ``effect`` to ``points`` (pattern frame), walked
-        at ``facing``, where the pelvis meets them. Splices onto paths turned by 60 deg and more had no safe first foothold in the
+        at ``facing``, where the pelvis meets them. Splices onto paths turned by 60 deg and more had no safe first
+        foothold in the
         harness (the path runs off sideways faster than a step brings the feet over), turned by 30 deg they walk."""
         k = self.plan.index_at(effect)
         heading = heading_near(points, self.plan.pelvis[k, :2])
@@ -413,7 +477,10 @@ class WalkSequencer:
         except FootstepPlanningError as exc:
             return None, str(exc)
         if not pattern.ik.ok:
-            return None, f"the legs do not reach the new footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})"
+            return (
+                None,
+                f"the legs do not reach the new footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})",
+            )
         return pattern, ""
 
     def _frame_at(self, t: float) -> np.ndarray:
@@ -442,25 +509,43 @@ class WalkSequencer:
         period = self.params.drift_check_every
         # a decision stamped after t does not count: whether it has arrived yet depends on wall timing
         waiting = any(p.deferred or p.decided_at <= t + 1e-9 for p in self.pending)
-        if (period <= 0 or self.plan_kind != WALK or self.route is None or waiting
-                or abs(t / period - round(t / period)) > 1e-6 or not self._running(t) or t < float(self.plan.t[0])):
+        if (
+            period <= 0
+            or self.plan_kind != WALK
+            or self.route is None
+            or waiting
+            or abs(t / period - round(t / period)) > 1e-6
+            or not self._running(t)
+            or t < float(self.plan.t[0])
+        ):
             return
         frame = self._frame_at(t)
         k = self.plan.index_at(t)
-        off = np.linalg.norm(from_frame(frame, self.plan.pelvis[k:k + 1, :2]) -
-                             from_frame(self.frame, self.plan.pelvis[k:k + 1, :2]))
+        off = np.linalg.norm(
+            from_frame(frame, self.plan.pelvis[k : k + 1, :2]) - from_frame(self.frame, self.plan.pelvis[k : k + 1, :2])
+        )
         turn = abs(float(wrap_angle(frame[2] - self.frame[2])))
         if off > self.params.drift_tolerance or turn > self.params.drift_yaw_tolerance:
-            self.decide(Decision(t, WALK, self.route, name=f"drift correction ({100 * off:.1f} cm, "
-                                                         f"{np.degrees(turn):.1f} deg)", correction=True,
-                                 facing=self.plan.facing))
+            self.decide(
+                Decision(
+                    t,
+                    WALK,
+                    self.route,
+                    name=f"drift correction ({100 * off:.1f} cm, {np.degrees(turn):.1f} deg)",
+                    correction=True,
+                    facing=self.plan.facing,
+                )
+            )
 
     def _planned(self, kind: str, how: str) -> None:
         self.plan_kind, pattern = kind, self.plan
         self.new_plans.append(pattern)
         # one line per plan: the integrated runs' falls are diagnosed from these
-        self.log("info", f"walk of {len(pattern.timeline.steps)} steps over {pattern.path.length:.2f} m, {how}, ends "
-                         f"at {pattern.t[-1]:.2f} s")
+        self.log(
+            "info",
+            f"walk of {len(pattern.timeline.steps)} steps over {pattern.path.length:.2f} m, {how}, ends "
+            f"at {pattern.t[-1]:.2f} s",
+        )
 
 
 def _piece(ref, a: float, b: float, dt: float, window_end: bool):

@@ -28,17 +28,26 @@ Decisions beyond the paper, each for a reason:
   construction and stay local (replanning changes only samples after the
   splice and two before it).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import List, Optional
 
 import numpy as np
 
 from urts_common.robots import BipedParams
 
-from .footsteps import (Foothold, FootstepErrorCode, FootstepParams, FootstepPlanningError, GroundHeight, flat_ground,
-                        make_foothold, plan_footholds, wrap_angle)
+from .footsteps import (
+    Foothold,
+    FootstepErrorCode,
+    FootstepParams,
+    FootstepPlanningError,
+    GroundHeight,
+    flat_ground,
+    make_foothold,
+    plan_footholds,
+    wrap_angle,
+)
 from .gait import GaitParams, GaitSamples, Timeline, build_timeline, sample_gait, sole_centre
 from .kinematics import IKSolution, biped_ik, rot_z
 from .lipm_preview import CoMTrajectory, LipmState, PreviewGains, PreviewParams, preview_gains, track_zmp
@@ -65,7 +74,12 @@ class WalkingModel:
     every plan and replan reuses it.
     """
 
-    def __init__(self, params: WalkingParams = WalkingParams(), robot: BipedParams = BipedParams(), ground: GroundHeight = flat_ground):
+    def __init__(
+        self,
+        params: WalkingParams = WalkingParams(),
+        robot: BipedParams = BipedParams(),
+        ground: GroundHeight = flat_ground,
+    ):
         self.params = params
         self.robot = robot
         self.ground = ground
@@ -75,22 +89,28 @@ class WalkingModel:
         self.pelvis_height = robot.ankle_to_sole + hip_to_ankle + robot.hip_drop
         left, right = standing_feet(np.zeros(2), 0.0, params.footsteps.foot_spacing, flat_ground)
         pelvis = np.array([0.0, 0.0, self.pelvis_height])
-        ik = self._ik(pelvis[None], np.zeros(1), {"left": _ankles(left, robot), "right": _ankles(right, robot)},
-                      {"left": left.rotation[None], "right": right.rotation[None]})
+        ik = self._ik(
+            pelvis[None],
+            np.zeros(1),
+            {"left": _ankles(left, robot), "right": _ankles(right, robot)},
+            {"left": left.rotation[None], "right": right.rotation[None]},
+        )
         com = self.mass.com(pelvis[None], np.eye(3)[None], ik.q)[0]
         self.com_height = float(com[2])
         # dCoM_x/dpelvis_x with the feet fixed (the xy block is ~ this times I).
         shifted = pelvis + np.array([1e-4, 0.0, 0.0])
-        ik_shifted = self._ik(shifted[None], np.zeros(1), {"left": _ankles(left, robot), "right": _ankles(right, robot)},
-                              {"left": left.rotation[None], "right": right.rotation[None]})
+        ik_shifted = self._ik(
+            shifted[None],
+            np.zeros(1),
+            {"left": _ankles(left, robot), "right": _ankles(right, robot)},
+            {"left": left.rotation[None], "right": right.rotation[None]},
+        )
         self.com_gain = float((self.mass.com(shifted[None], np.eye(3)[None], ik_shifted.q)[0, 0] - com[0]) / 1e-4)
         #: CoM minus pelvis position when standing, the start of the pelvis iteration.
         self.com_offset = com - pelvis
         #: The joints of a standing walk (the CoM over the middle of the soles), where every pattern starts and ends.
         self.standing_q = self._standing_posture(left, right)
-        self.gains: PreviewGains = preview_gains(
-            PreviewParams(self.com_height, params.dt)
-        )
+        self.gains: PreviewGains = preview_gains(PreviewParams(self.com_height, params.dt))
 
     def _standing_posture(self, left: Foothold, right: Foothold) -> np.ndarray:
         middle = 0.5 * (sole_centre(left, self.robot) + sole_centre(right, self.robot))
@@ -100,7 +120,15 @@ class WalkingModel:
         return ik.q[0]
 
     def _ik(self, pelvis_pos, pelvis_yaw, ankle, foot_rot) -> IKSolution:
-        return biped_ik(self.robot, pelvis_pos, rot_z(pelvis_yaw), ankle["left"], foot_rot["left"], ankle["right"], foot_rot["right"])
+        return biped_ik(
+            self.robot,
+            pelvis_pos,
+            rot_z(pelvis_yaw),
+            ankle["left"],
+            foot_rot["left"],
+            ankle["right"],
+            foot_rot["right"],
+        )
 
     def body_from_com(self, com_xy, ground_z, pelvis_yaw, ankle, foot_rot, guess=None, updates=None, links_wanted=True):
         """Pelvis positions (K, 3) whose whole-body CoM is ``com_xy``, the IK there and the link CoMs (K, L, 3).
@@ -161,10 +189,10 @@ class WalkingPattern:
     pelvis_yaw: np.ndarray  # (K,)
     gait: GaitSamples
     ik: IKSolution
-    footholds: List[Foothold]
+    footholds: list[Foothold]
     timeline: Timeline
     lipm: CoMTrajectory
-    corrections: List[CoMTrajectory]  # dynamics-filter passes (CoM shifts subtracted from lipm)
+    corrections: list[CoMTrajectory]  # dynamics-filter passes (CoM shifts subtracted from lipm)
     path: SmoothPath
     facing: float = 0.0  # rad, the body's yaw from the path's heading (pi: walked backward)
 
@@ -196,13 +224,27 @@ def _join(old, new, k: int):
 
 
 def _join_lipm(old: CoMTrajectory, new: CoMTrajectory, k: int) -> CoMTrajectory:
-    return CoMTrajectory(_join(old.position, new.position, k), _join(old.velocity, new.velocity, k),
-                         _join(old.acceleration, new.acceleration, k), _join(old.zmp, new.zmp, k),
-                         _join(old.error_sum, new.error_sum, k), new.final)
+    return CoMTrajectory(
+        _join(old.position, new.position, k),
+        _join(old.velocity, new.velocity, k),
+        _join(old.acceleration, new.acceleration, k),
+        _join(old.zmp, new.zmp, k),
+        _join(old.error_sum, new.error_sum, k),
+        new.final,
+    )
 
 
-def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Timeline, t: np.ndarray, start: LipmState,
-                  keep: Optional[WalkingPattern] = None, k_keep: int = 0, facing: float = 0.0) -> WalkingPattern:
+def _pattern_from(
+    model: WalkingModel,
+    path: SmoothPath,
+    footholds,
+    timeline: Timeline,
+    t: np.ndarray,
+    start: LipmState,
+    keep: WalkingPattern | None = None,
+    k_keep: int = 0,
+    facing: float = 0.0,
+) -> WalkingPattern:
     """Pattern samples at ``t``; with ``keep``, joined after ``keep``'s first ``k_keep`` samples.
 
     Every tracker (the LIPM one and each dynamics-filter pass) resumes from
@@ -229,27 +271,65 @@ def _pattern_from(model: WalkingModel, path: SmoothPath, footholds, timeline: Ti
         corr = track_zmp(model.gains, zmp_mb - gait.zmp_ref, resume)
         com_xy = com_xy - corr.position
         last_pass = j == model.params.dynamics_filter_passes - 1
-        pelvis, ik, links = model.body_from_com(com_xy, ground_z, pelvis_yaw, gait.ankle, gait.foot_rotation,
-                                                guess=pelvis[:, :2] - corr.position / model.com_gain,
-                                                updates=model.params.filter_pass_updates, links_wanted=not last_pass)
+        pelvis, ik, links = model.body_from_com(
+            com_xy,
+            ground_z,
+            pelvis_yaw,
+            gait.ankle,
+            gait.foot_rotation,
+            guess=pelvis[:, :2] - corr.position / model.com_gain,
+            updates=model.params.filter_pass_updates,
+            links_wanted=not last_pass,
+        )
         corrections.append(corr)
     com = np.column_stack([lipm.position, ground_z + model.com_height])
     if keep is not None and k_keep > 0:
         k = k_keep
         t = _join(keep.t, t, k)
-        ik = IKSolution(_join(keep.q, ik.q, k), _join(keep.ik.outside_limits, ik.outside_limits, k),
-                        _join(keep.ik.unreachable, ik.unreachable, k), _join(keep.ik.near_straight_knee, ik.near_straight_knee, k))
-        gait = GaitSamples(t, _join(keep.gait.zmp_ref, gait.zmp_ref, k),
-                           {s: _join(keep.gait.ankle[s], gait.ankle[s], k) for s in gait.ankle},
-                           {s: _join(keep.gait.foot_rotation[s], gait.foot_rotation[s], k) for s in gait.ankle},
-                           {s: _join(keep.gait.foot_yaw[s], gait.foot_yaw[s], k) for s in gait.ankle},
-                           _join(keep.gait.support, gait.support, k), _join(keep.gait.step_index, gait.step_index, k))
+        ik = IKSolution(
+            _join(keep.q, ik.q, k),
+            _join(keep.ik.outside_limits, ik.outside_limits, k),
+            _join(keep.ik.unreachable, ik.unreachable, k),
+            _join(keep.ik.near_straight_knee, ik.near_straight_knee, k),
+        )
+        gait = GaitSamples(
+            t,
+            _join(keep.gait.zmp_ref, gait.zmp_ref, k),
+            {s: _join(keep.gait.ankle[s], gait.ankle[s], k) for s in gait.ankle},
+            {s: _join(keep.gait.foot_rotation[s], gait.foot_rotation[s], k) for s in gait.ankle},
+            {s: _join(keep.gait.foot_yaw[s], gait.foot_yaw[s], k) for s in gait.ankle},
+            _join(keep.gait.support, gait.support, k),
+            _join(keep.gait.step_index, gait.step_index, k),
+        )
         lipm = _join_lipm(keep.lipm, lipm, k)
         corrections = [_join_lipm(old, new, k) for old, new in zip(keep.corrections, corrections)]
-        pelvis, pelvis_yaw, com = _join(keep.pelvis, pelvis, k), _join(keep.pelvis_yaw, pelvis_yaw, k), _join(keep.com, com, k)
+        pelvis, pelvis_yaw, com = (
+            _join(keep.pelvis, pelvis, k),
+            _join(keep.pelvis_yaw, pelvis_yaw, k),
+            _join(keep.com, com, k),
+        )
     qd, qdd = _differentiate(ik.q, dt)
-    return WalkingPattern(t, ik.q, qd, qdd, com, lipm.velocity, lipm.acceleration, gait.zmp_ref, lipm.zmp, pelvis,
-                          pelvis_yaw, gait, ik, list(footholds), timeline, lipm, corrections, path, facing)
+    return WalkingPattern(
+        t,
+        ik.q,
+        qd,
+        qdd,
+        com,
+        lipm.velocity,
+        lipm.acceleration,
+        gait.zmp_ref,
+        lipm.zmp,
+        pelvis,
+        pelvis_yaw,
+        gait,
+        ik,
+        list(footholds),
+        timeline,
+        lipm,
+        corrections,
+        path,
+        facing,
+    )
 
 
 def _times(t0: float, t_end: float, dt: float) -> np.ndarray:
@@ -330,7 +410,9 @@ def heading_near(path_points, position, ahead: float = 0.3) -> float:
     return float(np.arctan2(direction[1], direction[0]))
 
 
-def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0, facing: float = 0.0) -> WalkingPattern:
+def plan_walk(
+    model: WalkingModel, path_points, start_feet=None, t0: float = 0.0, facing: float = 0.0
+) -> WalkingPattern:
     """Plan a walk along ``path_points`` (N, 2|3) from standing to standing, the body turned ``facing`` (rad) from
     the path's heading (pi: backward; footsteps.plan_footholds).
 
@@ -345,11 +427,20 @@ def plan_walk(model: WalkingModel, path_points, start_feet=None, t0: float = 0.0
         path_points = joined_path(path_points, 0.5 * (start_feet[0].position + start_feet[1].position))
     path = _walk_path(model, path_points)
     if start_feet is None:
-        start_feet = standing_feet(path.point_at(0.0)[:2], float(path.heading_at(0.0)) + facing, p.footsteps.foot_spacing,
-                                   model.ground)
+        start_feet = standing_feet(
+            path.point_at(0.0)[:2], float(path.heading_at(0.0)) + facing, p.footsteps.foot_spacing, model.ground
+        )
     left, right = start_feet
-    footholds = plan_footholds(path, left, right, p.footsteps, model.robot, model.ground,
-                               start_s=path.project(0.5 * (left.position + right.position)), facing=facing)
+    footholds = plan_footholds(
+        path,
+        left,
+        right,
+        p.footsteps,
+        model.robot,
+        model.ground,
+        start_s=path.project(0.5 * (left.position + right.position)),
+        facing=facing,
+    )
     timeline = build_timeline(footholds, p.gait, t0)
     t = _times(t0, timeline.duration, p.dt)
     start = LipmState.at_rest(0.5 * (sole_centre(left, model.robot) + sole_centre(right, model.robot)))
@@ -383,8 +474,9 @@ def stop_walk(model: WalkingModel, pattern: WalkingPattern, t_stop: float) -> Wa
     left, right = feet["left"], feet["right"]
     middle = 0.5 * (left.position[:2] + right.position[:2])
     heading = float(left.yaw + 0.5 * wrap_angle(right.yaw - left.yaw)) - pattern.facing  # the path's, not the body's
-    return replan_walk(model, pattern,
-                       np.array([middle, middle + STOP_PATH * np.array([np.cos(heading), np.sin(heading)])]), t_stop)
+    return replan_walk(
+        model, pattern, np.array([middle, middle + STOP_PATH * np.array([np.cos(heading), np.sin(heading)])]), t_stop
+    )
 
 
 def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_replan: float) -> WalkingPattern:
@@ -407,25 +499,44 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
     if i < len(steps):
         last = committed[-1]
         first_swing = "right" if last.swing_to.side == "left" else "left"
-        new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground, first_swing=first_swing,
-                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
-                             facing=pattern.facing)
+        new = plan_footholds(
+            path,
+            feet["left"],
+            feet["right"],
+            p.footsteps,
+            model.robot,
+            model.ground,
+            first_swing=first_swing,
+            start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
+            facing=pattern.facing,
+        )
         tail = build_timeline(new, p.gait, last.t_land, first_transfer=p.gait.double_support)
-        timeline = Timeline(committed + tail.steps, pattern.timeline.start_feet, pattern.timeline.t0, tail.duration, tail.t_end_transfer)
+        timeline = Timeline(
+            committed + tail.steps, pattern.timeline.start_feet, pattern.timeline.t0, tail.duration, tail.t_end_transfer
+        )
         footholds = pattern.footholds[: len(committed) + 2] + new[2:]
     else:
-        new = plan_footholds(path, feet["left"], feet["right"], p.footsteps, model.robot, model.ground,
-                             start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
-                             facing=pattern.facing)
+        new = plan_footholds(
+            path,
+            feet["left"],
+            feet["right"],
+            p.footsteps,
+            model.robot,
+            model.ground,
+            start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
+            facing=pattern.facing,
+        )
         timeline = build_timeline(new, p.gait, t_splice)
         footholds = new
     t = _times(t_splice, timeline.duration, p.dt)
-    return _pattern_from(model, path, footholds, timeline, t, pattern.lipm.state(k_r), keep=pattern, k_keep=k_r,
-                         facing=pattern.facing)
+    return _pattern_from(
+        model, path, footholds, timeline, t, pattern.lipm.state(k_r), keep=pattern, k_keep=k_r, facing=pattern.facing
+    )
 
 
-def move_landing(model: WalkingModel, pattern: WalkingPattern, t_move: float, landing: Foothold,
-                 carried=(0.0, 0.0)) -> WalkingPattern:
+def move_landing(
+    model: WalkingModel, pattern: WalkingPattern, t_move: float, landing: Foothold, carried=(0.0, 0.0)
+) -> WalkingPattern:
     """``pattern`` with the step in swing at ``t_move`` landing on ``landing`` instead (step adjustment).
 
     The swing foot moves over from ``t_move`` to its landing (gait.Step.planned_to); every later foothold moves
@@ -444,16 +555,31 @@ def move_landing(model: WalkingModel, pattern: WalkingPattern, t_move: float, la
     if steps[i].planned_to is not None:
         raise ValueError(f"the landing of step {i} was moved already")
     shift = np.asarray(carried, float)
-    footholds = list(pattern.footholds[: i + 2]) + [landing] + [
-        make_foothold(f.side, f.position[:2] + shift, f.yaw, f.path_s, model.ground) for f in pattern.footholds[i + 3:]]
-    moved = [replace(steps[i], planned_to=steps[i].swing_to, moved_at=t_splice)] + list(steps[i + 1:])
+    footholds = (
+        list(pattern.footholds[: i + 2])
+        + [landing]
+        + [
+            make_foothold(f.side, f.position[:2] + shift, f.yaw, f.path_s, model.ground)
+            for f in pattern.footholds[i + 3 :]
+        ]
+    )
+    moved = [replace(steps[i], planned_to=steps[i].swing_to, moved_at=t_splice)] + list(steps[i + 1 :])
     timeline = replace(pattern.timeline, steps=list(steps[:i]) + _stepped_onto(moved, footholds, i))
     t = _times(t_splice, timeline.duration, model.params.dt)
-    return _pattern_from(model, pattern.path, footholds, timeline, t, pattern.lipm.state(k), keep=pattern, k_keep=k,
-                         facing=pattern.facing)
+    return _pattern_from(
+        model,
+        pattern.path,
+        footholds,
+        timeline,
+        t,
+        pattern.lipm.state(k),
+        keep=pattern,
+        k_keep=k,
+        facing=pattern.facing,
+    )
 
 
-def _stepped_onto(steps, footholds: List[Foothold], first: int) -> list:
+def _stepped_onto(steps, footholds: list[Foothold], first: int) -> list:
     """``steps`` (the timeline's from index ``first`` on) re-pointed at ``footholds`` (the pattern's list: the two
     start feet, then step j's landing at j + 2): each step's landing, stance and swing foot are the footholds
     placed last before it, the times kept."""
@@ -463,8 +589,9 @@ def _stepped_onto(steps, footholds: List[Foothold], first: int) -> list:
     out = []
     for j, step in enumerate(steps, start=first):
         target = footholds[j + 2]
-        out.append(replace(step, swing_from=placed[target.side], swing_to=target,
-                           stance=placed[_other_side(target.side)]))
+        out.append(
+            replace(step, swing_from=placed[target.side], swing_to=target, stance=placed[_other_side(target.side)])
+        )
         placed[target.side] = target
     return out
 

@@ -26,11 +26,12 @@ team's depot, pinned to it, so it goes first. The mission is complete (``summary
 the area seen (``coverage``, from the sim's /coverage) reaches
 ``complete_coverage`` and every victim found so far is served.
 """
+
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Dict, Iterable, List, Optional, Tuple
 
 import numpy as np
 
@@ -67,13 +68,13 @@ class TaskAllocator:
     """Pure-Python allocator state; the node feeds it messages and publishes ``tasks`` and ``queues``."""
 
     config: AllocatorConfig = AllocatorConfig()
-    agents: Dict[str, Agent] = field(default_factory=dict)
-    tasks: Dict[str, Task] = field(default_factory=dict)
-    queues: Dict[str, List[str]] = field(default_factory=dict)
-    victims: Dict[str, Victim] = field(default_factory=dict)
+    agents: dict[str, Agent] = field(default_factory=dict)
+    tasks: dict[str, Task] = field(default_factory=dict)
+    queues: dict[str, list[str]] = field(default_factory=dict)
+    victims: dict[str, Victim] = field(default_factory=dict)
     _ids: Iterable[int] = field(default_factory=lambda: itertools.count(1))
-    _working_on: Dict[str, str] = field(default_factory=dict)  # agent -> task it reports as its own
-    depots: Dict[int, np.ndarray] = field(default_factory=dict)  # team -> where its bipeds get supplies
+    _working_on: dict[str, str] = field(default_factory=dict)  # agent -> task it reports as its own
+    depots: dict[int, np.ndarray] = field(default_factory=dict)  # team -> where its bipeds get supplies
     coverage: float = 0.0  # seen fraction of the free area, as last reported
 
     # ------------------------------------------------------------- agents
@@ -81,8 +82,16 @@ class TaskAllocator:
         self.agents[agent.name] = agent
         self.queues.setdefault(agent.name, [])
 
-    def update_agent(self, name: str, now: float, position=None, health: Optional[Health] = None,
-                     payload: Optional[int] = None, task_id: str = "", progress: float = 0.0) -> bool:
+    def update_agent(
+        self,
+        name: str,
+        now: float,
+        position=None,
+        health: Health | None = None,
+        payload: int | None = None,
+        task_id: str = "",
+        progress: float = 0.0,
+    ) -> bool:
         """Apply one status report; True if the queues need rebuilding."""
         agent = self.agents.get(name)
         if agent is None or agent.dropped:
@@ -112,7 +121,7 @@ class TaskAllocator:
                 dirty = True
         return dirty
 
-    def check_timeouts(self, now: float) -> List[str]:
+    def check_timeouts(self, now: float) -> list[str]:
         """Agents that can no longer work, each named once: silent for ``silent_after`` (until they report
         again), and dropped: silent for ``status_timeout`` or fallen for ``fallen_timeout``."""
         changed = []
@@ -162,7 +171,7 @@ class TaskAllocator:
         self.tasks[task.id] = task
         return task.id
 
-    def cancel(self, task_id: str) -> Tuple[bool, str]:
+    def cancel(self, task_id: str) -> tuple[bool, str]:
         task = self.tasks.get(task_id)
         if task is None:
             return False, f"no task {task_id!r}"
@@ -171,7 +180,7 @@ class TaskAllocator:
         self._finish(task, TaskState.CANCELLED)
         return True, f"task {task_id!r} cancelled"
 
-    def pin(self, task_id: str, agent_name: str) -> Tuple[bool, str]:
+    def pin(self, task_id: str, agent_name: str) -> tuple[bool, str]:
         """Commander's override: this agent does this task next, whatever the optimiser thinks."""
         task = self.tasks.get(task_id)
         agent = self.agents.get(agent_name)
@@ -184,7 +193,7 @@ class TaskAllocator:
         task.pinned, task.agent = True, agent_name
         return True, f"task {task_id!r} pinned to {agent_name}"
 
-    def on_detection(self, victim_id: str, position, detected_by: str = "") -> List[str]:
+    def on_detection(self, victim_id: str, position, detected_by: str = "") -> list[str]:
         """A victim seen: new rescue (and confirm) tasks unless it is already known; their ids."""
         position = np.asarray(position, float).reshape(3)
         for victim in self.victims.values():
@@ -194,11 +203,17 @@ class TaskAllocator:
         victim_id = victim_id or f"victim_{len(self.victims) + 1}"
         self.victims[victim_id] = Victim(victim_id, position)
         ground = np.array([position[0], position[1], 0.0])
-        created = [self.add_task(Task("", TaskType.RESCUE, goal=ground, victim_id=victim_id,
-                                      priority=self.config.rescue_priority))]
+        created = [
+            self.add_task(
+                Task("", TaskType.RESCUE, goal=ground, victim_id=victim_id, priority=self.config.rescue_priority)
+            )
+        ]
         if self.config.confirm_with_uav:
-            created.append(self.add_task(Task("", TaskType.CONFIRM, goal=ground, victim_id=victim_id,
-                                              priority=self.config.confirm_priority)))
+            created.append(
+                self.add_task(
+                    Task("", TaskType.CONFIRM, goal=ground, victim_id=victim_id, priority=self.config.confirm_priority)
+                )
+            )
         return created
 
     def _finish(self, task: Task, state: TaskState) -> None:
@@ -226,9 +241,14 @@ class TaskAllocator:
         need = waiting - sum(a.payload for a in bipeds) - len(fetching)
         empty = [a for a in bipeds if a.payload == 0 and a.name not in fetching and a.team in self.depots]
         empty.sort(key=lambda a: float(np.linalg.norm(a.position[:2] - self.depots[a.team][:2])))
-        for agent in empty[:max(need, 0)]:
-            task = Task(self.new_id("get_supplies"), TaskType.GET_SUPPLIES, goal=self.depots[agent.team],
-                        team=agent.team, priority=self.config.rescue_priority)
+        for agent in empty[: max(need, 0)]:
+            task = Task(
+                self.new_id("get_supplies"),
+                TaskType.GET_SUPPLIES,
+                goal=self.depots[agent.team],
+                team=agent.team,
+                priority=self.config.rescue_priority,
+            )
             self.add_task(task)
             task.pinned, task.agent = True, agent.name
 
@@ -236,7 +256,7 @@ class TaskAllocator:
         """Rebuild every queue (see the module docstring)."""
         self._resupply()
         agents = [a for a in self.agents.values() if a.available]
-        queues: Dict[str, List[str]] = {a.name: [] for a in agents}
+        queues: dict[str, list[str]] = {a.name: [] for a in agents}
         open_tasks = [t for t in self.tasks.values() if t.is_open]
         for task in open_tasks:
             if task.pinned and task.agent in queues:
@@ -248,8 +268,13 @@ class TaskAllocator:
         first_round = True
         while pool and agents:
             current = self._working_on if first_round else {}
-            cost = cost_matrix(agents, pool, self.config.costs,
-                               positions=np.array([positions[a.name] for a in agents]), current=current)
+            cost = cost_matrix(
+                agents,
+                pool,
+                self.config.costs,
+                positions=np.array([positions[a.name] for a in agents]),
+                current=current,
+            )
             pairs = solve_assignment(cost)
             if not pairs:
                 break
@@ -261,13 +286,18 @@ class TaskAllocator:
             first_round = False
         for task in pool:
             task.agent = ""
-            task.state = TaskState.PREEMPTED if task.state in (TaskState.ACTIVE, TaskState.PREEMPTED) else TaskState.PENDING
+            task.state = (
+                TaskState.PREEMPTED if task.state in (TaskState.ACTIVE, TaskState.PREEMPTED) else TaskState.PENDING
+            )
         for name, queue in queues.items():
             for position, task_id in enumerate(queue):
                 self._place(self.tasks[task_id], name, head=position == 0)
         self.queues = {name: queues.get(name, []) for name in self.queues}
-        self._working_on = {name: task_id for name, task_id in self._working_on.items()
-                            if self.queues.get(name) and self.queues[name][0] == task_id}
+        self._working_on = {
+            name: task_id
+            for name, task_id in self._working_on.items()
+            if self.queues.get(name) and self.queues[name][0] == task_id
+        }
 
     @staticmethod
     def _place(task: Task, agent: str, head: bool) -> None:
@@ -284,14 +314,14 @@ class TaskAllocator:
             task.state = TaskState.ASSIGNED
 
     # ------------------------------------------------------------- output
-    def current_task(self, agent_name: str) -> Optional[Task]:
+    def current_task(self, agent_name: str) -> Task | None:
         queue = self.queues.get(agent_name) or []
         return self.tasks[queue[0]] if queue else None
 
-    def open_tasks(self) -> List[Task]:
+    def open_tasks(self) -> list[Task]:
         return [t for t in self.tasks.values() if t.is_open]
 
-    def summary(self) -> Dict[str, float]:
+    def summary(self) -> dict[str, float]:
         """Counts for /mission; coverage is the area seen (``coverage``)."""
         states = [t.state for t in self.tasks.values()]
         served = all(v.rescued for v in self.victims.values())

@@ -17,10 +17,11 @@ and each task with at most one agent. Appending one zero-cost "idle" column
 per agent turns this into a rectangular linear assignment problem, solved
 exactly by scipy's ``linear_sum_assignment`` (a Jonker-Volgenant variant).
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -46,9 +47,13 @@ def travel_time(agent: Agent, target, model: CostModel) -> float:
     return detour * distance / max(agent.speed, 1e-6)
 
 
-def cost_matrix(agents: Sequence[Agent], tasks: Sequence[Task], model: CostModel = CostModel(),
-                positions: Optional[np.ndarray] = None,
-                current: Optional[Dict[str, str]] = None) -> np.ndarray:
+def cost_matrix(
+    agents: Sequence[Agent],
+    tasks: Sequence[Task],
+    model: CostModel = CostModel(),
+    positions: np.ndarray | None = None,
+    current: dict[str, str] | None = None,
+) -> np.ndarray:
     """c_ij as above; ``positions`` overrides where each agent starts (for later queue rounds)."""
     current = current or {}
     cost = np.full((len(agents), len(tasks)), FORBIDDEN)
@@ -64,7 +69,7 @@ def cost_matrix(agents: Sequence[Agent], tasks: Sequence[Task], model: CostModel
     return cost
 
 
-def solve_assignment(cost: np.ndarray) -> List[Tuple[int, int]]:
+def solve_assignment(cost: np.ndarray) -> list[tuple[int, int]]:
     """Minimum-cost matching as (agent index, task index) pairs; forbidden pairs never appear."""
     cost = np.asarray(cost, dtype=float)
     n_agents, n_tasks = cost.shape
@@ -80,9 +85,11 @@ def solve_assignment(cost: np.ndarray) -> List[Tuple[int, int]]:
     return [(int(i), int(j)) for i, j in zip(rows, cols) if j < n_tasks and finite[i, j]]
 
 
-def matching_cost(cost: np.ndarray, pairs: Sequence[Tuple[int, int]]) -> float:
+def matching_cost(cost: np.ndarray, pairs: Sequence[tuple[int, int]]) -> float:
     return float(sum(cost[i, j] for i, j in pairs))
 
 
 def _moved(agent: Agent, position) -> Agent:
-    return Agent(agent.name, agent.type, np.asarray(position, float), agent.speed, agent.health, agent.payload, agent.team)
+    return Agent(
+        agent.name, agent.type, np.asarray(position, float), agent.speed, agent.health, agent.payload, agent.team
+    )

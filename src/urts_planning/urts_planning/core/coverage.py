@@ -16,9 +16,8 @@
 ``footprint_coverage`` measures the result on the grid: the union of the
 footprints along the route over the known-free cells of the area.
 """
-from __future__ import annotations
 
-from typing import Optional
+from __future__ import annotations
 
 import numpy as np
 from scipy import ndimage
@@ -55,8 +54,14 @@ def lawnmower(region: Region, altitude: float, fov: float, overlap: float = 0.2)
     return np.asarray(points, dtype=float)
 
 
-def biped_route(validity: GridValidity, region: Region, sensor_range: float, overlap: float = 0.2,
-                component: Optional[int] = None, repair: bool = True) -> np.ndarray:
+def biped_route(
+    validity: GridValidity,
+    region: Region,
+    sensor_range: float,
+    overlap: float = 0.2,
+    component: int | None = None,
+    repair: bool = True,
+) -> np.ndarray:
     """Biped waypoints (N, 3) at z = 0 covering the free space of ``region``; may be empty.
 
     ``component``: the label (``validity.components``) of C_free the robot
@@ -122,7 +127,10 @@ def _fill_gaps(validity, labels, component, region, route, sensor_range) -> np.n
         centre = cells.mean(axis=0).round().astype(int)
         r, c = near_r[centre[0], centre[1]], near_c[centre[0], centre[1]]
         point = np.array([xs[r, c], ys[r, c]])
-        if np.min(np.hypot(xs[cells[:, 0], cells[:, 1]] - point[0], ys[cells[:, 0], cells[:, 1]] - point[1])) > sensor_range:
+        if (
+            np.min(np.hypot(xs[cells[:, 0], cells[:, 1]] - point[0], ys[cells[:, 0], cells[:, 1]] - point[1]))
+            > sensor_range
+        ):
             continue  # no reachable spot sees this cluster
         route = _insert_cheapest(route, point)
     return route
@@ -154,7 +162,7 @@ def _drop_collinear(validity: GridValidity, route: np.ndarray) -> np.ndarray:
     return np.asarray(keep)
 
 
-def _route_samples(route: np.ndarray, validity: Optional[GridValidity], spacing: float) -> np.ndarray:
+def _route_samples(route: np.ndarray, validity: GridValidity | None, spacing: float) -> np.ndarray:
     """Points along the route every ``spacing``; legs that are not straight-valid count only at their ends."""
     route = np.asarray(route, float)[:, :2]
     if len(route) < 2:
@@ -174,7 +182,9 @@ def _rasterise(grid: OccupancyGridMap, points: np.ndarray) -> np.ndarray:
     return marked
 
 
-def disc_footprint(grid: OccupancyGridMap, route, sensor_range: float, validity: Optional[GridValidity] = None) -> np.ndarray:
+def disc_footprint(
+    grid: OccupancyGridMap, route, sensor_range: float, validity: GridValidity | None = None
+) -> np.ndarray:
     """Cells within ``sensor_range`` of the route (a ground robot's disc sensor)."""
     marked = _rasterise(grid, _route_samples(route, validity, 0.5 * grid.resolution))
     if not marked.any():

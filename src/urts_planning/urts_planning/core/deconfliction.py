@@ -6,9 +6,10 @@ the plane form the edges of a conflict graph; a greedy colouring gives each
 UAV a layer, and layer k flies ``k * layer_spacing`` above the base
 altitude (a higher camera sees more, so coverage only grows).
 """
+
 from __future__ import annotations
 
-from typing import Dict, Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -27,17 +28,19 @@ def routes_conflict(a, b, min_separation: float) -> bool:
     return False
 
 
-def altitude_layers(routes: Mapping[str, np.ndarray], min_separation: float) -> Dict[str, int]:
+def altitude_layers(routes: Mapping[str, np.ndarray], min_separation: float) -> dict[str, int]:
     """Layer index per UAV: the smallest not used by a UAV whose route conflicts (names in sorted order)."""
     names = sorted(routes)
-    layers: Dict[str, int] = {}
+    layers: dict[str, int] = {}
     for name in names:
         taken = {layers[other] for other in layers if routes_conflict(routes[name], routes[other], min_separation)}
         layers[name] = next(k for k in range(len(names) + 1) if k not in taken)
     return layers
 
 
-def apply_layers(routes: Mapping[str, np.ndarray], layers: Mapping[str, int], layer_spacing: float) -> Dict[str, np.ndarray]:
+def apply_layers(
+    routes: Mapping[str, np.ndarray], layers: Mapping[str, int], layer_spacing: float
+) -> dict[str, np.ndarray]:
     """Routes with z raised by their layer."""
     out = {}
     for name, route in routes.items():

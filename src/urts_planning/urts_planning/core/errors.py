@@ -3,6 +3,7 @@
 Errors are values in the result, never exceptions across the graph (Nav2's
 convention): every entry point of the planner returns one of these.
 """
+
 from __future__ import annotations
 
 from enum import IntEnum

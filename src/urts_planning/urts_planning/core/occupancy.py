@@ -11,11 +11,11 @@ counts as occupied), -1 unknown. ``origin`` is the world (x, y) of the
 corner of cell (0, 0); the grid is axis-aligned with the map frame (a rotated
 origin is rejected by the message conversion).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Optional, Tuple
 
 import numpy as np
 from scipy import ndimage
@@ -31,7 +31,7 @@ class OccupancyGridMap:
 
     data: np.ndarray
     resolution: float
-    origin: Tuple[float, float] = (0.0, 0.0)
+    origin: tuple[float, float] = (0.0, 0.0)
     occupied_threshold: int = 50
     unknown_is_free: bool = True
 
@@ -47,7 +47,7 @@ class OccupancyGridMap:
 
     # ------------------------------------------------------------ geometry
     @property
-    def shape(self) -> Tuple[int, int]:
+    def shape(self) -> tuple[int, int]:
         return self.data.shape
 
     @property
@@ -59,7 +59,7 @@ class OccupancyGridMap:
         return self.data.shape[0] * self.resolution
 
     @property
-    def bounds(self) -> Tuple[float, float, float, float]:
+    def bounds(self) -> tuple[float, float, float, float]:
         """(x_min, x_max, y_min, y_max) of the map in metres."""
         x0, y0 = self.origin
         return x0, x0 + self.width_m, y0, y0 + self.height_m
@@ -78,7 +78,7 @@ class OccupancyGridMap:
         rows, cols = self.data.shape
         return np.stack([np.clip(row, 0, rows - 1), np.clip(col, 0, cols - 1)], axis=-1)
 
-    def cell_centres(self) -> Tuple[np.ndarray, np.ndarray]:
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
         """World x and y of every cell centre, each shaped like the grid."""
         rows, cols = self.data.shape
         xs = self.origin[0] + (np.arange(cols) + 0.5) * self.resolution
@@ -124,18 +124,18 @@ class OccupancyGridMap:
         value = self.clearance[rc[..., 0], rc[..., 1]]
         return np.where(self.contains(xy), value, -np.inf)
 
-    def with_data(self, data: np.ndarray) -> "OccupancyGridMap":
+    def with_data(self, data: np.ndarray) -> OccupancyGridMap:
         """Same geometry and policy, new cell values (a map update)."""
         return OccupancyGridMap(data, self.resolution, self.origin, self.occupied_threshold, self.unknown_is_free)
 
-    def with_obstacles(self, mask: np.ndarray) -> "OccupancyGridMap":
+    def with_obstacles(self, mask: np.ndarray) -> OccupancyGridMap:
         """A copy with the cells of ``mask`` marked occupied."""
         data = self.data.copy()
         data[mask] = OCCUPIED
         return self.with_data(data)
 
 
-def changed_cells(old: Optional[OccupancyGridMap], new: OccupancyGridMap) -> np.ndarray:
+def changed_cells(old: OccupancyGridMap | None, new: OccupancyGridMap) -> np.ndarray:
     """Mask of cells whose obstacle status differs between two maps (all, if geometry differs)."""
     if old is None or old.shape != new.shape or old.resolution != new.resolution or old.origin != new.origin:
         return np.ones(new.shape, dtype=bool)
@@ -148,8 +148,9 @@ def disc_mask(grid: OccupancyGridMap, centre, radius: float) -> np.ndarray:
     return (xs - centre[0]) ** 2 + (ys - centre[1]) ** 2 <= radius**2
 
 
-def random_box_map(size_m: float, resolution: float, fill: float, rng: np.random.Generator,
-                   box_range_m=(1.0, 4.0), keep_free=()) -> OccupancyGridMap:
+def random_box_map(
+    size_m: float, resolution: float, fill: float, rng: np.random.Generator, box_range_m=(1.0, 4.0), keep_free=()
+) -> OccupancyGridMap:
     """A square map with random axis-aligned boxes until ``fill`` of the cells are occupied.
 
     ``keep_free`` is a list of (x, y, radius) discs left free (starts and goals).

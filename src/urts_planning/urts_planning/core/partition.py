@@ -5,10 +5,10 @@ Regions are axis-aligned rectangles. A split puts the cuts so that every
 part holds the same number of free cells, so teams get equal work rather
 than equal ground.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import List, Tuple
 
 import numpy as np
 
@@ -43,14 +43,19 @@ class Region:
 
     def contains(self, xy) -> np.ndarray:
         xy = np.asarray(xy, float)
-        return (xy[..., 0] >= self.x_min) & (xy[..., 0] < self.x_max) & (xy[..., 1] >= self.y_min) & (xy[..., 1] < self.y_max)
+        return (
+            (xy[..., 0] >= self.x_min)
+            & (xy[..., 0] < self.x_max)
+            & (xy[..., 1] >= self.y_min)
+            & (xy[..., 1] < self.y_max)
+        )
 
 
 def map_region(grid: OccupancyGridMap) -> Region:
     return Region(*grid.bounds)
 
 
-def split_equal_free(grid: OccupancyGridMap, region: Region, parts: int, axis: int) -> List[Region]:
+def split_equal_free(grid: OccupancyGridMap, region: Region, parts: int, axis: int) -> list[Region]:
     """``parts`` strips of ``region`` cut across ``axis`` (0: cuts at x values, 1: at y) with equal free area."""
     if parts < 1:
         raise ValueError(f"parts must be >= 1, got {parts}")
@@ -71,7 +76,7 @@ def split_equal_free(grid: OccupancyGridMap, region: Region, parts: int, axis: i
     return [Region(region.x_min, region.x_max, cuts[k], cuts[k + 1]) for k in range(parts)]
 
 
-def grid_shape(parts: int, width: float, height: float) -> Tuple[int, int]:
+def grid_shape(parts: int, width: float, height: float) -> tuple[int, int]:
     """(columns, rows) with columns * rows == parts whose cells are the most nearly square."""
     best = None
     for cols in range(1, parts + 1):
@@ -84,7 +89,7 @@ def grid_shape(parts: int, width: float, height: float) -> Tuple[int, int]:
     return best[1], best[2]
 
 
-def partition_teams(grid: OccupancyGridMap, teams: int, region: Region = None) -> List[Region]:
+def partition_teams(grid: OccupancyGridMap, teams: int, region: Region = None) -> list[Region]:
     """N team areas: columns of equal free area, each cut into rows of equal free area."""
     region = region or map_region(grid)
     cols, rows = grid_shape(teams, region.width, region.height)

@@ -1,4 +1,5 @@
 """Polyline helpers for paths sigma_n (Section II.B, eq. (1)): length, resampling, headings."""
+
 from __future__ import annotations
 
 import numpy as np

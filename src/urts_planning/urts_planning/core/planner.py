@@ -12,13 +12,14 @@ checks that need no search (map, bounds, occupied start or goal, start and
 goal in different connected components of C_free) answer at once, and the
 search itself is bounded by ``timeout``.
 """
+
 from __future__ import annotations
 
 import atexit
 import os
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Dict, Optional, Sequence
 
 import numpy as np
 
@@ -37,6 +38,7 @@ def _hide_nanobind_exit_report() -> None:
     atexit handlers run before that report, so pointing fd 2 at /dev/null
     there keeps it out of user-facing output without touching stderr earlier.
     """
+
     def silence():
         try:
             devnull = os.open(os.devnull, os.O_WRONLY)
@@ -116,12 +118,13 @@ class GridPlanner:
             raise ValueError(f"space must be one of {SPACES}, got {config.space!r}")
         self.validity = validity
         self.config = config
-        self._setups: Dict[str, object] = {}
+        self._setups: dict[str, object] = {}
         self._keep_alive = []  # OMPL holds raw pointers to these Python objects
 
     @classmethod
-    def for_map(cls, grid: OccupancyGridMap, config: PlannerConfig = PlannerConfig(),
-                discs: Sequence[Disc] = ()) -> "GridPlanner":
+    def for_map(
+        cls, grid: OccupancyGridMap, config: PlannerConfig = PlannerConfig(), discs: Sequence[Disc] = ()
+    ) -> GridPlanner:
         return cls(GridValidity(grid, config.robot_radius, discs), config)
 
     # ----------------------------------------------------------------- OMPL
@@ -176,31 +179,43 @@ class GridPlanner:
         return np.asarray(points, dtype=float)
 
     # -------------------------------------------------------------- queries
-    def check_endpoints(self, start, goal) -> Optional[PlanResult]:
+    def check_endpoints(self, start, goal) -> PlanResult | None:
         """The failures that need no search, or None if a search is worth starting."""
         grid, validity = self.validity.grid, self.validity
         # a NaN is outside every map; the code stays the action's (it has none for "not a number"), the text says why
-        for error, name, point in ((PlanError.START_OUTSIDE_MAP, "start", start), (PlanError.GOAL_OUTSIDE_MAP, "goal", goal)):
+        for error, name, point in (
+            (PlanError.START_OUTSIDE_MAP, "start", start),
+            (PlanError.GOAL_OUTSIDE_MAP, "goal", goal),
+        ):
             if not np.isfinite(np.asarray(point, dtype=float)).all():
                 return PlanResult(error, f"{name} {_fmt(point)} is not finite")
         if not grid.contains(np.asarray(start[:2], dtype=float)):
-            return PlanResult(PlanError.START_OUTSIDE_MAP, f"start {_fmt(start)} is outside the map {_fmt(grid.bounds)}")
+            return PlanResult(
+                PlanError.START_OUTSIDE_MAP, f"start {_fmt(start)} is outside the map {_fmt(grid.bounds)}"
+            )
         if not grid.contains(np.asarray(goal[:2], dtype=float)):
             return PlanResult(PlanError.GOAL_OUTSIDE_MAP, f"goal {_fmt(goal)} is outside the map {_fmt(grid.bounds)}")
         if not validity.point_valid(start[0], start[1]):
-            return PlanResult(PlanError.START_OCCUPIED, f"start {_fmt(start)} is within {validity.robot_radius} m of an obstacle")
+            return PlanResult(
+                PlanError.START_OCCUPIED, f"start {_fmt(start)} is within {validity.robot_radius} m of an obstacle"
+            )
         if not validity.point_valid(goal[0], goal[1]):
-            return PlanResult(PlanError.GOAL_OCCUPIED, f"goal {_fmt(goal)} is within {validity.robot_radius} m of an obstacle")
+            return PlanResult(
+                PlanError.GOAL_OCCUPIED, f"goal {_fmt(goal)} is within {validity.robot_radius} m of an obstacle"
+            )
         if validity.component_of(start) != validity.component_of(goal):
-            return PlanResult(PlanError.NO_VALID_PATH, f"no collision-free path joins start {_fmt(start)} and goal {_fmt(goal)}")
+            return PlanResult(
+                PlanError.NO_VALID_PATH, f"no collision-free path joins start {_fmt(start)} and goal {_fmt(goal)}"
+            )
         return None
 
-    def plan(self, start, goal, planner_id: str = "", timeout: Optional[float] = None) -> PlanResult:
+    def plan(self, start, goal, planner_id: str = "", timeout: float | None = None) -> PlanResult:
         """Plan from ``start`` (x, y[, yaw]) to ``goal`` (x, y[, yaw]); never raises."""
         t0 = time.perf_counter()
         try:
-            result = self._plan(start, goal, planner_id or self.config.planner_id,
-                                self.config.timeout if timeout is None else timeout)
+            result = self._plan(
+                start, goal, planner_id or self.config.planner_id, self.config.timeout if timeout is None else timeout
+            )
         except Exception as exc:  # OMPL or numpy failure: an error code, never a crash
             result = PlanResult(PlanError.UNKNOWN, f"planner failed: {type(exc).__name__}: {exc}")
         result.planning_time = time.perf_counter() - t0
@@ -208,7 +223,9 @@ class GridPlanner:
 
     def _plan(self, start, goal, planner_id: str, timeout: float) -> PlanResult:
         if planner_id not in PLANNER_IDS:
-            return PlanResult(PlanError.INVALID_PLANNER, f"unknown planner {planner_id!r}; choose one of {', '.join(PLANNER_IDS)}")
+            return PlanResult(
+                PlanError.INVALID_PLANNER, f"unknown planner {planner_id!r}; choose one of {', '.join(PLANNER_IDS)}"
+            )
         start = np.asarray(start, dtype=float)
         goal = np.asarray(goal, dtype=float)
         failure = self.check_endpoints(start, goal)
@@ -237,7 +254,7 @@ class GridPlanner:
     def _finish(self, points: np.ndarray, final_yaw) -> np.ndarray:
         return with_headings(resample(points, self.config.path_resolution), final_yaw)
 
-    def plan_route(self, start, waypoints, planner_id: str = "", timeout: Optional[float] = None) -> PlanResult:
+    def plan_route(self, start, waypoints, planner_id: str = "", timeout: float | None = None) -> PlanResult:
         """One path from ``start`` through every reachable waypoint in order (a coverage route).
 
         Straight legs are taken as they are; others are planned. A waypoint
@@ -251,7 +268,12 @@ class GridPlanner:
         error, message = PlanError.NONE, ""
         for i, waypoint in enumerate(np.asarray(waypoints, dtype=float)):
             leg = self.plan(here, waypoint[:2], planner_id, timeout)
-            if leg.error in (PlanError.START_OUTSIDE_MAP, PlanError.START_OCCUPIED, PlanError.INVALID_PLANNER, PlanError.UNKNOWN):
+            if leg.error in (
+                PlanError.START_OUTSIDE_MAP,
+                PlanError.START_OCCUPIED,
+                PlanError.INVALID_PLANNER,
+                PlanError.UNKNOWN,
+            ):
                 return PlanResult(leg.error, leg.message, planning_time=time.perf_counter() - t0)
             if not leg.ok:
                 skipped.append(i)
@@ -260,16 +282,25 @@ class GridPlanner:
             legs.append(leg.poses[:, :2] if not legs else leg.poses[1:, :2])
             here = waypoint[:2]
         if not legs:
-            return PlanResult(error, f"no waypoint reachable: {message}", planning_time=time.perf_counter() - t0,
-                              skipped=tuple(skipped))
+            return PlanResult(
+                error,
+                f"no waypoint reachable: {message}",
+                planning_time=time.perf_counter() - t0,
+                skipped=tuple(skipped),
+            )
         poses = with_headings(np.concatenate(legs))
         note = f"{len(skipped)} waypoint(s) skipped" if skipped else "route"
         return PlanResult(PlanError.NONE, note, poses, time.perf_counter() - t0, tuple(skipped))
 
 
-
-def plan_path(grid: Optional[OccupancyGridMap], start, goal, config: PlannerConfig = PlannerConfig(),
-              planner_id: str = "", discs: Sequence[Disc] = ()) -> PlanResult:
+def plan_path(
+    grid: OccupancyGridMap | None,
+    start,
+    goal,
+    config: PlannerConfig = PlannerConfig(),
+    planner_id: str = "",
+    discs: Sequence[Disc] = (),
+) -> PlanResult:
     """One-shot planning; ``grid`` None gives NO_MAP."""
     if grid is None:
         return PlanResult(PlanError.NO_MAP, "no map received yet")

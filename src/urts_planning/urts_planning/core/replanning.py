@@ -17,11 +17,12 @@ agent keeps its velocity. The swept discs of the other agent then become
 temporary obstacles for the new plan. To avoid both agents swerving, only
 the agent of lower priority yields (the caller decides who that is).
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -43,12 +44,15 @@ class AgentPrediction:
     """Another agent seen through its odometry: map-frame position and velocity."""
 
     name: str
-    position: Tuple[float, float]
-    velocity: Tuple[float, float] = (0.0, 0.0)
+    position: tuple[float, float]
+    velocity: tuple[float, float] = (0.0, 0.0)
 
     def at(self, times: np.ndarray) -> np.ndarray:
         """Constant-velocity prediction, (len(times), 2)."""
-        return np.asarray(self.position, float)[None, :] + np.asarray(times, float)[:, None] * np.asarray(self.velocity, float)[None, :]
+        return (
+            np.asarray(self.position, float)[None, :]
+            + np.asarray(times, float)[:, None] * np.asarray(self.velocity, float)[None, :]
+        )
 
 
 def goal_changed(old_goal, new_goal, tolerance: float = 0.05) -> bool:
@@ -70,7 +74,7 @@ def remaining_path(path, position) -> np.ndarray:
     path = np.asarray(path, float)
     if len(path) == 0:
         return path
-    return path[closest_index(path, position):]
+    return path[closest_index(path, position) :]
 
 
 def path_blocked(validity: GridValidity, path, position) -> bool:
@@ -98,8 +102,15 @@ def prediction_times(horizon: float, step: float) -> np.ndarray:
     return np.arange(0.0, horizon + 1e-9, step)
 
 
-def first_conflict(path, position, speed: float, others: Sequence[AgentPrediction], horizon: float,
-                   min_separation: float, step: float = 0.25) -> Optional[Tuple[str, float]]:
+def first_conflict(
+    path,
+    position,
+    speed: float,
+    others: Sequence[AgentPrediction],
+    horizon: float,
+    min_separation: float,
+    step: float = 0.25,
+) -> tuple[str, float] | None:
     """(agent name, time) of the earliest predicted loss of separation within the horizon, or None."""
     times = prediction_times(horizon, step)
     own = predict_along_path(path, position, speed, times)
@@ -112,8 +123,14 @@ def first_conflict(path, position, speed: float, others: Sequence[AgentPredictio
     return best
 
 
-def conflict_discs(others: Sequence[AgentPrediction], position, robot_radius: float, horizon: float,
-                   min_separation: float, step: float = 0.25) -> List[Disc]:
+def conflict_discs(
+    others: Sequence[AgentPrediction],
+    position,
+    robot_radius: float,
+    horizon: float,
+    min_separation: float,
+    step: float = 0.25,
+) -> list[Disc]:
     """Discs that keep our centre ``min_separation`` from each other agent's predicted centres.
 
     A disc that already contains our position is shrunk to just exclude it,
@@ -121,7 +138,7 @@ def conflict_discs(others: Sequence[AgentPrediction], position, robot_radius: fl
     """
     times = prediction_times(horizon, step)
     here = np.asarray(position, float)[:2]
-    discs: List[Disc] = []
+    discs: list[Disc] = []
     for other in others:
         for centre in other.at(times):
             radius = max(min_separation - robot_radius, 0.0)
@@ -155,7 +172,7 @@ def without_repeats(path, tolerance: float = 1e-6) -> np.ndarray:
     return path[keep]
 
 
-def detour_around(planner, route) -> Tuple[np.ndarray, bool]:
+def detour_around(planner, route) -> tuple[np.ndarray, bool]:
     """(path, holding): ``route`` with each stretch that enters the planner's discs replaced by a detour.
 
     ``planner`` is a GridPlanner whose validity holds the other agents'
@@ -166,7 +183,7 @@ def detour_around(planner, route) -> Tuple[np.ndarray, bool]:
     return without_repeats(path), holding
 
 
-def _detour_around(planner, route) -> Tuple[np.ndarray, bool]:
+def _detour_around(planner, route) -> tuple[np.ndarray, bool]:
     validity = planner.validity
     path = route[:1]
     rest = route
@@ -175,14 +192,14 @@ def _detour_around(planner, route) -> Tuple[np.ndarray, bool]:
         bad = np.flatnonzero(~ok)
         if len(bad) == 0:
             return np.vstack([path, rest[1:]]) if len(path) else rest, False
-        clear_after = np.flatnonzero(ok[bad[0]:])
+        clear_after = np.flatnonzero(ok[bad[0] :])
         if bad[0] == 0 or len(clear_after) == 0:
-            return np.vstack([path, rest[1:bad[0]]]) if bad[0] > 1 else path, True
+            return np.vstack([path, rest[1 : bad[0]]]) if bad[0] > 1 else path, True
         rejoin = bad[0] + clear_after[0]
         detour = planner.plan(rest[bad[0] - 1], rest[rejoin])
         if not detour.ok:
-            return np.vstack([path, rest[1:bad[0]]]), True
-        path = np.vstack([path, rest[1:bad[0] - 1], detour.poses])
+            return np.vstack([path, rest[1 : bad[0]]]), True
+        path = np.vstack([path, rest[1 : bad[0] - 1], detour.poses])
         rest = rest[rejoin:]
     return path, False
 
@@ -191,19 +208,29 @@ def _detour_around(planner, route) -> Tuple[np.ndarray, bool]:
 class ReplanLog:
     """The decision steps k_n and their reasons, for diagnostics and tests."""
 
-    decisions: List[Tuple[float, ReplanReason]] = field(default_factory=list)
+    decisions: list[tuple[float, ReplanReason]] = field(default_factory=list)
 
     def record(self, stamp: float, reason: ReplanReason) -> None:
         if reason != ReplanReason.NONE:
             self.decisions.append((stamp, reason))
 
-    def segments(self, end: float) -> List[Tuple[float, float, ReplanReason]]:
+    def segments(self, end: float) -> list[tuple[float, float, ReplanReason]]:
         """[k_n, k_{n+1}) intervals with the reason that opened each."""
         stamps = [s for s, _ in self.decisions] + [end]
         return [(stamps[i], stamps[i + 1], r) for i, (_, r) in enumerate(self.decisions)]
 
 
 __all__ = [
-    "ReplanReason", "AgentPrediction", "goal_changed", "remaining_path", "path_blocked", "predict_along_path",
-    "prediction_times", "first_conflict", "conflict_discs", "hold_short", "detour_around", "ReplanLog",
+    "ReplanReason",
+    "AgentPrediction",
+    "goal_changed",
+    "remaining_path",
+    "path_blocked",
+    "predict_along_path",
+    "prediction_times",
+    "first_conflict",
+    "conflict_discs",
+    "hold_short",
+    "detour_around",
+    "ReplanLog",
 ]

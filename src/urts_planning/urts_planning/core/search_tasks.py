@@ -1,8 +1,9 @@
 """The initial search tasks of a mission: one route per agent over its team's area (Section II)."""
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Dict, List, Sequence
 
 import numpy as np
 
@@ -30,7 +31,7 @@ class TeamPlan:
     sub_regions: tuple  # one per biped, in the order of the biped names
 
 
-def plan_teams(grid: OccupancyGridMap, bipeds_per_team: Dict[int, int]) -> List[TeamPlan]:
+def plan_teams(grid: OccupancyGridMap, bipeds_per_team: dict[int, int]) -> list[TeamPlan]:
     """Team areas (equal free area), each cut into one sub-region per biped."""
     teams = sorted(bipeds_per_team)
     areas = partition_teams(grid, len(teams))
@@ -42,8 +43,12 @@ def plan_teams(grid: OccupancyGridMap, bipeds_per_team: Dict[int, int]) -> List[
     return plans
 
 
-def make_search_tasks(grid: OccupancyGridMap, team_agents: Dict[int, Sequence[str]],
-                      config: SearchConfig = SearchConfig(), validity: GridValidity = None) -> List[Task]:
+def make_search_tasks(
+    grid: OccupancyGridMap,
+    team_agents: dict[int, Sequence[str]],
+    config: SearchConfig = SearchConfig(),
+    validity: GridValidity = None,
+) -> list[Task]:
     """One SEARCH task per agent: the UAV's lawnmower over the team area, each biped's route over its strip.
 
     ``team_agents`` maps a team number to its agents' namespaces; an agent
@@ -57,12 +62,27 @@ def make_search_tasks(grid: OccupancyGridMap, team_agents: Dict[int, Sequence[st
     for plan in plan_teams(grid, {team: len(b) for team, b in bipeds.items()}):
         for name in team_agents[plan.team]:
             if name.endswith("/uav"):
-                tasks.append(Task(f"search_{plan.team}_uav", TaskType.SEARCH,
-                                  waypoints=lawnmower(plan.area, config.uav_altitude, config.uav_fov, config.overlap),
-                                  priority=config.priority, required_type=AgentType.UAV, team=plan.team))
+                tasks.append(
+                    Task(
+                        f"search_{plan.team}_uav",
+                        TaskType.SEARCH,
+                        waypoints=lawnmower(plan.area, config.uav_altitude, config.uav_fov, config.overlap),
+                        priority=config.priority,
+                        required_type=AgentType.UAV,
+                        team=plan.team,
+                    )
+                )
         for name, sub in zip(bipeds[plan.team], plan.sub_regions):
             route = biped_route(validity, sub, config.biped_sensor_range, config.overlap)
             if len(route):
-                tasks.append(Task(f"search_{plan.team}_{name.rsplit('/', 1)[-1]}", TaskType.SEARCH, waypoints=route,
-                                  priority=config.priority, required_type=AgentType.BIPED, team=plan.team))
+                tasks.append(
+                    Task(
+                        f"search_{plan.team}_{name.rsplit('/', 1)[-1]}",
+                        TaskType.SEARCH,
+                        waypoints=route,
+                        priority=config.priority,
+                        required_type=AgentType.BIPED,
+                        team=plan.team,
+                    )
+                )
     return tasks

@@ -3,11 +3,11 @@
 Enum values equal the constants of urts_interfaces/msg/Task.msg and
 AgentStatus.msg, so the node converts by value.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import IntEnum
-from typing import Optional
 
 import numpy as np
 
@@ -63,7 +63,7 @@ class Task:
     victim_id: str = ""
     priority: float = 0.0
     pinned: bool = False
-    required_type: Optional[AgentType] = None  # None: whatever the task type allows
+    required_type: AgentType | None = None  # None: whatever the task type allows
     team: int = 0  # the team area a search route covers (0: none)
     progress: float = 0.0  # 0..1, fraction of the whole route's waypoints passed
     resume_from: float = 0.0  # progress when the current assignee was handed the task
@@ -118,8 +118,8 @@ class Agent:
     health: Health = Health.OK
     payload: int = 0
     team: int = 0
-    last_seen: Optional[float] = None  # s, sim time of the last status; None: never heard from
-    fallen_since: Optional[float] = None
+    last_seen: float | None = None  # s, sim time of the last status; None: never heard from
+    fallen_since: float | None = None
     dropped: bool = False  # failed for good: its tasks went elsewhere
     silent: bool = False  # not heard from for a while: its tasks went elsewhere until it reports again
 

@@ -9,10 +9,11 @@ the segment is within ``resolution / 4`` of a sample, and the clearance is
 1-Lipschitz, so the extra quarter cell in the threshold makes the whole
 segment keep ``robot_radius`` from the obstacles.
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from functools import cached_property
-from typing import Sequence, Tuple
 
 import numpy as np
 from scipy import ndimage
@@ -20,7 +21,7 @@ from scipy import ndimage
 from .occupancy import OccupancyGridMap
 
 #: (x, y, radius) of a disc to avoid, in map-frame metres.
-Disc = Tuple[float, float, float]
+Disc = tuple[float, float, float]
 
 
 class GridValidity:
@@ -34,7 +35,7 @@ class GridValidity:
         self.discs = np.asarray(discs, dtype=float).reshape(-1, 3)
         self._static_valid = grid.valid_mask(self.robot_radius + grid.resolution / 4.0)
 
-    def with_discs(self, discs: Sequence[Disc]) -> "GridValidity":
+    def with_discs(self, discs: Sequence[Disc]) -> GridValidity:
         """The same map and radius with other dynamic obstacle discs (static part shared)."""
         other = object.__new__(GridValidity)
         other.grid, other.robot_radius = self.grid, self.robot_radius

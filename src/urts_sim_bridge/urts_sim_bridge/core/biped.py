@@ -22,6 +22,7 @@ normal force. On flat ground this equals the multibody ZMP of eq. (5)
 (the ground reaction balances the whole-body dynamics), which differs from
 the cart-table ZMP of the LIPM.
 """
+
 from __future__ import annotations
 
 import math
@@ -89,7 +90,13 @@ class Biped:
     SPAWN_KNEE_BEND = 0.6
 
     def __init__(
-        self, client: int, params: BipedParams, position_xy, yaw: float = 0.0, knee_bend: float = SPAWN_KNEE_BEND, may_sleep: bool = False,
+        self,
+        client: int,
+        params: BipedParams,
+        position_xy,
+        yaw: float = 0.0,
+        knee_bend: float = SPAWN_KNEE_BEND,
+        may_sleep: bool = False,
         actuation: str = "torque",
     ):
         if actuation not in BIPED_ACTUATIONS:
@@ -119,7 +126,9 @@ class Biped:
         # No Bullet velocity damping on the base: eq. (4) has only the joints' own damping.
         pybullet.changeDynamics(self.body, -1, linearDamping=0.0, angularDamping=0.0, physicsClientId=client)
         if may_sleep:  # the owner must call wake_up() whenever it applies torque (see SarWorld.step)
-            pybullet.changeDynamics(self.body, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=client)
+            pybullet.changeDynamics(
+                self.body, -1, activationState=pybullet.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=client
+            )
         self.left_foot, self.right_foot = 5, 11  # child links of the ankle-roll joints
         for foot in (self.left_foot, self.right_foot):
             pybullet.changeDynamics(self.body, foot, lateralFriction=params.foot_friction, physicsClientId=client)
@@ -139,7 +148,9 @@ class Biped:
 
     def apply_saturated(self, torques) -> None:
         """:meth:`apply` for torques already within the limits (a list: this runs every physics step)."""
-        pybullet.setJointMotorControlArray(self.body, _JOINTS, pybullet.TORQUE_CONTROL, forces=torques, physicsClientId=self.client)
+        pybullet.setJointMotorControlArray(
+            self.body, _JOINTS, pybullet.TORQUE_CONTROL, forces=torques, physicsClientId=self.client
+        )
 
     def apply_servo_targets(self, positions, velocities) -> None:
         """Servo actuation: joint position (rad) and velocity (rad/s) targets, BIPED_JOINT_NAMES order.
@@ -147,16 +158,22 @@ class Biped:
         The motors track them from this physics step on, each with at most ``joint_effort``.
         """
         pybullet.setJointMotorControlArray(
-            self.body, _JOINTS, pybullet.POSITION_CONTROL,
-            targetPositions=[float(p) for p in positions], targetVelocities=[float(v) for v in velocities],
-            positionGains=self._servo_position_gains, velocityGains=self._servo_velocity_gains,
-            forces=self._servo_forces, physicsClientId=self.client,
+            self.body,
+            _JOINTS,
+            pybullet.POSITION_CONTROL,
+            targetPositions=[float(p) for p in positions],
+            targetVelocities=[float(v) for v in velocities],
+            positionGains=self._servo_position_gains,
+            velocityGains=self._servo_velocity_gains,
+            forces=self._servo_forces,
+            physicsClientId=self.client,
         )
 
     def _free_joints(self) -> None:
         """pybullet's default velocity motors (and a servo's position motors) off: only torques set each step act."""
-        pybullet.setJointMotorControlArray(self.body, _JOINTS, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(_JOINTS),
-                                           physicsClientId=self.client)
+        pybullet.setJointMotorControlArray(
+            self.body, _JOINTS, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(_JOINTS), physicsClientId=self.client
+        )
 
     def go_limp(self) -> None:
         """Motors off for good (a disabled agent): every joint free, the body awake so that it collapses."""
@@ -165,7 +182,9 @@ class Biped:
 
     def wake_up(self) -> None:
         """Keep the body awake for at least Bullet's deactivation time (2 s): torques act only on awake bodies."""
-        pybullet.changeDynamics(self.body, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client)
+        pybullet.changeDynamics(
+            self.body, -1, activationState=pybullet.ACTIVATION_STATE_WAKE_UP, physicsClientId=self.client
+        )
 
     def joints(self):
         """(positions, velocities) in BIPED_JOINT_NAMES order."""

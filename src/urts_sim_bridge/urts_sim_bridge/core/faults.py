@@ -13,10 +13,11 @@ Order on the command path: command + coupling + actuator, then the
 actuator limits (the motors cannot exceed them whatever corrupts the
 command). Ground-truth odometry is never faulted.
 """
+
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence, Tuple
 
 import numpy as np
 
@@ -30,7 +31,7 @@ class ChannelFault:
     """One profile added to some channels (indices) of one target."""
 
     target: str
-    channels: Tuple[int, ...]
+    channels: tuple[int, ...]
     profile: dict
 
 
@@ -60,7 +61,9 @@ class _AdditiveChannels:
 class AgentFaults:
     """The sensor, coupling and actuator faults of one agent."""
 
-    def __init__(self, measurement_names: Sequence[str], command_names: Sequence[str], faults: Sequence[ChannelFault] = ()):
+    def __init__(
+        self, measurement_names: Sequence[str], command_names: Sequence[str], faults: Sequence[ChannelFault] = ()
+    ):
         for fault in faults:
             if fault.target not in TARGETS:
                 raise ValueError(f"fault target {fault.target!r} unknown (expected one of {', '.join(TARGETS)})")

@@ -18,14 +18,16 @@ would depend on how fast the machine is.
 Wall time is passed in by the caller, so this class is deterministic and
 testable without sleeping.
 """
+
 from __future__ import annotations
 
-from typing import Dict, Iterable, Optional, Tuple
+from collections.abc import Iterable
 
 
 class Lockstep:
-    def __init__(self, agents: Iterable[str], control_period_ns: int, watchdog_s: float,
-                 startup_timeout_s: Optional[float] = None):
+    def __init__(
+        self, agents: Iterable[str], control_period_ns: int, watchdog_s: float, startup_timeout_s: float | None = None
+    ):
         if control_period_ns <= 0 or watchdog_s <= 0:
             raise ValueError("control period and watchdog must be positive")
         if startup_timeout_s is not None and startup_timeout_s < watchdog_s:
@@ -37,13 +39,13 @@ class Lockstep:
         self.control_period_ns = int(control_period_ns)
         self.watchdog_s = float(watchdog_s)
         self.step = 0
-        self.misses: Dict[str, int] = {a: 0 for a in self.agents}
+        self.misses: dict[str, int] = {a: 0 for a in self.agents}
         #: Wall seconds from each period's open to each agent's answer, summed over the answered periods after
         #: t_0 (whose wait is the controllers' start-up), and how many periods that sums.
-        self.answer_wait_s: Dict[str, float] = {a: 0.0 for a in self.agents}
-        self.answers_timed: Dict[str, int] = {a: 0 for a in self.agents}
+        self.answer_wait_s: dict[str, float] = {a: 0.0 for a in self.agents}
+        self.answers_timed: dict[str, int] = {a: 0 for a in self.agents}
         self._answered: set = set()
-        self._opened_at: Optional[float] = None
+        self._opened_at: float | None = None
 
     @property
     def stamp_ns(self) -> int:
@@ -60,7 +62,7 @@ class Lockstep:
         self._answered.clear()
         return self.stamp_ns
 
-    def answer(self, agent: str, stamp_ns: int, wall_now: Optional[float] = None) -> bool:
+    def answer(self, agent: str, stamp_ns: int, wall_now: float | None = None) -> bool:
         """Record a command; True only for a known agent answering the pending t_k. With ``wall_now``, its wait
         since the open is added to :attr:`answer_wait_s` (the first answer per period, t_0 excluded)."""
         if not self.is_open or agent not in self.awaited or stamp_ns != self.stamp_ns:
@@ -93,7 +95,7 @@ class Lockstep:
         """Waiting for the first answer set (t_0), under the start-up timeout."""
         return self.step == 0 and self.startup_timeout_s is not None
 
-    def missing(self) -> Tuple[str, ...]:
+    def missing(self) -> tuple[str, ...]:
         return tuple(a for a in self.awaited if a not in self._answered)
 
     def expired(self, wall_now: float) -> bool:
@@ -104,7 +106,7 @@ class Lockstep:
         """May the sim step now?"""
         return self.is_open and (self.complete or self.expired(wall_now))
 
-    def advance(self) -> Tuple[str, ...]:
+    def advance(self) -> tuple[str, ...]:
         """Close period k (the sim has stepped); count and return the agents that missed it."""
         if not self.is_open:
             raise RuntimeError("advance() without open(): publish the measurements first")

@@ -12,11 +12,12 @@ c lies in the Minkowski sum P + S, which is P's edges pushed out by
 h (|n_x| + |n_y|) (n the unit outward normal) intersected with P's bounding
 box grown by h. Touching along an edge does not count.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence, Tuple
 
 import numpy as np
 
@@ -29,7 +30,7 @@ _TOUCH = 1e-9
 class OccupancyGrid:
     data: np.ndarray  # int8, shape (height, width)
     resolution: float
-    origin: Tuple[float, float]
+    origin: tuple[float, float]
 
     @property
     def width(self) -> int:
@@ -39,9 +40,11 @@ class OccupancyGrid:
     def height(self) -> int:
         return int(self.data.shape[0])
 
-    def cell(self, x: float, y: float) -> Tuple[int, int]:
+    def cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, col) of the cell holding map point (x, y)."""
-        return int(math.floor((y - self.origin[1]) / self.resolution)), int(math.floor((x - self.origin[0]) / self.resolution))
+        return int(math.floor((y - self.origin[1]) / self.resolution)), int(
+            math.floor((x - self.origin[0]) / self.resolution)
+        )
 
 
 def _cells(extent: float, resolution: float) -> int:
@@ -49,7 +52,9 @@ def _cells(extent: float, resolution: float) -> int:
     return max(1, int(round(n)) if abs(n - round(n)) < 1e-6 else int(math.ceil(n)))
 
 
-def rasterize(size_x: float, size_y: float, resolution: float, footprints: Sequence[Sequence[Tuple[float, float]]]) -> OccupancyGrid:
+def rasterize(
+    size_x: float, size_y: float, resolution: float, footprints: Sequence[Sequence[tuple[float, float]]]
+) -> OccupancyGrid:
     """Grid of the area [0, size_x] x [0, size_y] with the given convex footprints marked."""
     width, height = _cells(size_x, resolution), _cells(size_y, resolution)
     half = 0.5 * resolution
@@ -66,7 +71,9 @@ def rasterize(size_x: float, size_y: float, resolution: float, footprints: Seque
             & (cy < pts[:, 1].max() + half - _TOUCH)
         )
         edges = np.roll(pts, -1, axis=0) - pts
-        orientation = 1.0 if np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]) > 0 else -1.0
+        orientation = (
+            1.0 if np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]) > 0 else -1.0
+        )
         for start, edge in zip(pts, edges):
             length = math.hypot(edge[0], edge[1])
             if length == 0.0:

@@ -14,11 +14,12 @@ Either way the ray must not pass through an obstacle (``line_of_sight``,
 provided by the world). Each victim is reported once, to the first agent
 that sees it; later sightings are not news for the ground station.
 """
+
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -44,7 +45,7 @@ class SectorFootprint:
 @dataclass(frozen=True)
 class Detection:
     victim_id: str
-    position: Tuple[float, float, float]
+    position: tuple[float, float, float]
     agent: str
     range: float
     time: float
@@ -79,19 +80,21 @@ def footprint_ranges(sensor: np.ndarray, rotation: np.ndarray, targets: np.ndarr
 class VictimDetector:
     """Reports each victim once, when it first falls in some agent's footprint."""
 
-    def __init__(self, victims: Dict[str, Sequence[float]], line_of_sight: Optional[LineOfSight] = None):
-        self._victims = {vid: np.array([p[0], p[1], p[2] if len(p) > 2 else 0.0], dtype=float) for vid, p in victims.items()}
+    def __init__(self, victims: dict[str, Sequence[float]], line_of_sight: LineOfSight | None = None):
+        self._victims = {
+            vid: np.array([p[0], p[1], p[2] if len(p) > 2 else 0.0], dtype=float) for vid, p in victims.items()
+        }
         self._line_of_sight = line_of_sight
-        self._reported: Dict[str, Detection] = {}
+        self._reported: dict[str, Detection] = {}
 
     @property
-    def reported(self) -> Dict[str, Detection]:
+    def reported(self) -> dict[str, Detection]:
         return dict(self._reported)
 
     def _visible(self, sensor: np.ndarray, target: np.ndarray) -> bool:
         return self._line_of_sight is None or self._line_of_sight(sensor, target)
 
-    def observe(self, t: float, agent: str, sensor: np.ndarray, rotation: np.ndarray, footprint) -> List[Detection]:
+    def observe(self, t: float, agent: str, sensor: np.ndarray, rotation: np.ndarray, footprint) -> list[Detection]:
         """New detections by one agent whose sensor sits at ``sensor`` with body rotation ``rotation``."""
         found = []
         for vid, target in self._victims.items():

@@ -14,6 +14,7 @@ eq. (3) with the body rates omega_b in place of Thetadot (the usual reading
 of the paper's compact notation; the two agree near hover). External forces
 in pybullet last one step, hence the per-step call.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -73,7 +74,9 @@ class Quadrotor:
         force = [r[3 * i + 2] * thrust - kf[i] * v[i] + wind_force[i] for i in range(3)]
         rates = [r[i] * w[0] + r[3 + i] * w[1] + r[6 + i] * w[2] for i in range(3)]  # omega_b = R^T omega
         torque_body = [u[1 + i] - kt[i] * rates[i] for i in range(3)]
-        torque = [r[3 * i] * torque_body[0] + r[3 * i + 1] * torque_body[1] + r[3 * i + 2] * torque_body[2] for i in range(3)]
+        torque = [
+            r[3 * i] * torque_body[0] + r[3 * i + 1] * torque_body[1] + r[3 * i + 2] * torque_body[2] for i in range(3)
+        ]
         pybullet.applyExternalForce(self.body, -1, force, position, pybullet.WORLD_FRAME, physicsClientId=c)
         # World frame on purpose: LINK_FRAME torques on a multibody base are unreliable across pybullet versions.
         pybullet.applyExternalTorque(self.body, -1, torque, pybullet.WORLD_FRAME, physicsClientId=c)

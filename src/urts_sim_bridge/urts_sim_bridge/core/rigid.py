@@ -1,4 +1,5 @@
 """Ground-truth state of a pybullet body (rotation maths: urts_common.frames)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass

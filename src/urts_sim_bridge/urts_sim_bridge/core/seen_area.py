@@ -8,9 +8,10 @@ free cells; occupied cells (obstacles) are not area to search.
 
 ``grid_values`` is the ``/coverage`` grid (``urts_common.coverage_grid``).
 """
+
 from __future__ import annotations
 
-from typing import Callable, Optional
+from collections.abc import Callable
 
 import numpy as np
 
@@ -26,14 +27,19 @@ LinesOfSight = Callable[[np.ndarray, np.ndarray], np.ndarray]
 class SeenArea:
     """Which free cells of ``grid`` some footprint has covered."""
 
-    def __init__(self, grid: OccupancyGrid, lines_of_sight: Optional[LinesOfSight] = None):
+    def __init__(self, grid: OccupancyGrid, lines_of_sight: LinesOfSight | None = None):
         self.grid = grid
         self.free = grid.data == FREE
         self._lines_of_sight = lines_of_sight
         rows, cols = np.nonzero(self.free)
         self._rows, self._cols = rows, cols
-        self._centres = np.column_stack(((cols + 0.5) * grid.resolution + grid.origin[0],
-                                         (rows + 0.5) * grid.resolution + grid.origin[1], np.zeros(len(rows))))
+        self._centres = np.column_stack(
+            (
+                (cols + 0.5) * grid.resolution + grid.origin[0],
+                (rows + 0.5) * grid.resolution + grid.origin[1],
+                np.zeros(len(rows)),
+            )
+        )
         self._unseen = np.ones(len(rows), dtype=bool)  # per free cell, in the order of _centres
 
     @property

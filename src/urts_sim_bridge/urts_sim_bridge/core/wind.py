@@ -12,6 +12,7 @@ with phases phi_i drawn once from the scenario seed (and the agent's index,
 so UAVs of different teams do not feel identical gusts), so a run is
 reproducible. The force is smooth (C-infinity) in time.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,7 +21,14 @@ import numpy as np
 
 
 class WindField:
-    def __init__(self, mean=(0.0, 0.0, 0.0), gust_amplitude=(0.0, 0.0, 0.0), gust_period: float = 4.0, seed: int = 0, stream: int = 0):
+    def __init__(
+        self,
+        mean=(0.0, 0.0, 0.0),
+        gust_amplitude=(0.0, 0.0, 0.0),
+        gust_period: float = 4.0,
+        seed: int = 0,
+        stream: int = 0,
+    ):
         if gust_period <= 0.0:
             raise ValueError("gust_period must be positive")
         self.mean = np.asarray(mean, dtype=float)

@@ -37,12 +37,12 @@ free and it collapses), its commands and command faults are ignored, and it
 neither sees victims nor adds to the area seen. Its body stays in the world.
 The sim bridge also stops its sensor streams (:meth:`SarWorld.disabled`).
 """
+
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence, Tuple
-
 import math
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import pybullet
@@ -54,9 +54,9 @@ from .biped import Biped, FootContact
 from .faults import AgentFaults, ChannelFault
 from .occupancy import OccupancyGrid, rasterize
 from .perception import ConeFootprint, Detection, SectorFootprint, VictimDetector
-from .seen_area import SeenArea
 from .quadrotor import Quadrotor
 from .rigid import BodyState
+from .seen_area import SeenArea
 from .wind import WindField
 
 VICTIM_MARKER_RADIUS = 0.15
@@ -101,7 +101,7 @@ class Agent:
     when that period is stepped.
     """
 
-    def __init__(self, spec, body, faults: AgentFaults, footprint, disabled_from_step: Optional[int] = None):
+    def __init__(self, spec, body, faults: AgentFaults, footprint, disabled_from_step: int | None = None):
         self.spec = spec
         self.disabled_from_step = disabled_from_step
         self.powered = True
@@ -124,7 +124,7 @@ class Agent:
 class SarWorld:
     """pybullet DIRECT world of the scenario's area, obstacles, victims and teams."""
 
-    def __init__(self, scenario, options: Optional[PhysicsOptions] = None):
+    def __init__(self, scenario, options: PhysicsOptions | None = None):
         physics = scenario.physics
         self.options = options or PhysicsOptions(
             dt=physics.dt,
@@ -139,18 +139,20 @@ class SarWorld:
             self._add_obstacle(obstacle)
         for victim in scenario.victims:
             self._add_victim_marker(victim.position)
-        self.agents: Dict[str, Agent] = {}
-        self._wind: Dict[str, WindField] = {}
+        self.agents: dict[str, Agent] = {}
+        self._wind: dict[str, WindField] = {}
         for spec in scenario.agents():
             self.agents[spec.namespace] = self._spawn(spec)
             if spec.kind == "uav":
                 w = scenario.wind
-                self._wind[spec.namespace] = WindField(w.mean, w.gust_amplitude, w.gust_period, scenario.seed, spec.team)
+                self._wind[spec.namespace] = WindField(
+                    w.mean, w.gust_amplitude, w.gust_period, scenario.seed, spec.team
+                )
         self.detector = VictimDetector({v.id: v.position for v in scenario.victims}, self.line_of_sight)
         self.step_index = 0
-        self._grid: Optional[OccupancyGrid] = None
-        self._seen: Optional[SeenArea] = None
-        self._links: Dict[str, Tuple[str, List[str]]] = {}
+        self._grid: OccupancyGrid | None = None
+        self._seen: SeenArea | None = None
+        self._links: dict[str, tuple[str, list[str]]] = {}
 
     # ------------------------------------------------------------- building
 
@@ -185,7 +187,9 @@ class SarWorld:
         visual = pybullet.createVisualShape(
             pybullet.GEOM_SPHERE, radius=VICTIM_MARKER_RADIUS, rgbaColor=[1, 0, 0, 1], physicsClientId=self.client
         )
-        pybullet.createMultiBody(0.0, -1, visual, [position[0], position[1], VICTIM_MARKER_RADIUS], physicsClientId=self.client)
+        pybullet.createMultiBody(
+            0.0, -1, visual, [position[0], position[1], VICTIM_MARKER_RADIUS], physicsClientId=self.client
+        )
 
     def _spawn(self, spec) -> Agent:
         x, y, yaw = spec.spawn
@@ -201,7 +205,9 @@ class SarWorld:
             body = Biped(self.client, spec.params, (x, y), yaw, may_sleep=may_sleep, actuation=actuation)
             footprint = SectorFootprint(spec.sensor.range, np.radians(spec.sensor.fov_deg))
             names = (BIPED_MEASUREMENT_NAMES, tuple(BIPED_JOINT_NAMES))
-        faults = [ChannelFault(f.target, tuple(f.channels), f.profile) for f in self.scenario.faults_for(spec.namespace)]
+        faults = [
+            ChannelFault(f.target, tuple(f.channels), f.profile) for f in self.scenario.faults_for(spec.namespace)
+        ]
         disabled_at = self.scenario.disabled_at(spec.namespace)
         # the first period whose t_k is not before the fault's start (1e-9: a start on a period's float stamp)
         first_step = None if disabled_at is None else math.ceil(disabled_at / self.options.control_period - 1e-9)
@@ -224,7 +230,9 @@ class SarWorld:
         agent = self.agents[namespace]
         command = np.asarray(command, dtype=float)
         if command.shape != agent.command.shape:
-            raise ValueError(f"{namespace}: command needs {len(agent.command_names)} values ({', '.join(agent.command_names)})")
+            raise ValueError(
+                f"{namespace}: command needs {len(agent.command_names)} values ({', '.join(agent.command_names)})"
+            )
         agent.command = command
 
     def step(self) -> None:
@@ -241,7 +249,9 @@ class SarWorld:
         torque_driven = [a for a in powered if not a.servo]
         servo_driven = [a for a in powered if a.servo]
         # Without command faults the saturated input is constant over the period: compute it once.
-        held = {a.namespace: a.body.saturate(a.command).tolist() for a in torque_driven if not a.faults.affects_commands}
+        held = {
+            a.namespace: a.body.saturate(a.command).tolist() for a in torque_driven if not a.faults.affects_commands
+        }
         if o.sleep_unpowered_bipeds:
             for agent in torque_driven:
                 if not agent.is_uav and (agent.namespace not in held or any(held[agent.namespace])):
@@ -293,7 +303,7 @@ class SarWorld:
             raise ValueError(f"{namespace} is a UAV: it has no feet")
         return agent.body.contact()
 
-    def detect(self) -> List[Detection]:
+    def detect(self) -> list[Detection]:
         """Victims seen for the first time now, by any agent."""
         found = []
         for agent in self.agents.values():
@@ -303,7 +313,7 @@ class SarWorld:
             found += self.detector.observe(self.time, agent.namespace, s.position, s.rotation, agent.footprint)
         return found
 
-    def link_poses(self, namespace: str) -> List[Tuple[str, np.ndarray, np.ndarray]]:
+    def link_poses(self, namespace: str) -> list[tuple[str, np.ndarray, np.ndarray]]:
         """(URDF link name, position, quaternion x y z w) of each link of the agent's body after its root, in
         the root link's frame (the base: its inertial frame is the link frame), for /tf."""
         body, c = self.agents[namespace].body.body, self.client
@@ -311,8 +321,7 @@ class SarWorld:
         if not names:
             return []
         base = pybullet.invertTransform(*pybullet.getBasePositionAndOrientation(body, physicsClientId=c))
-        states = pybullet.getLinkStates(body, list(range(len(names))), computeForwardKinematics=True,
-                                        physicsClientId=c)
+        states = pybullet.getLinkStates(body, list(range(len(names))), computeForwardKinematics=True, physicsClientId=c)
         poses = []
         for name, state in zip(names, states):
             position, orientation = pybullet.multiplyTransforms(*base, state[4], state[5])
@@ -328,13 +337,18 @@ class SarWorld:
         """The URDF name of the agent body's root link."""
         return self._link_names(namespace)[0]
 
-    def _link_names(self, namespace: str) -> Tuple[str, List[str]]:
+    def _link_names(self, namespace: str) -> tuple[str, list[str]]:
         """(root link, the other links in pybullet's joint order) of the agent's body, as its URDF names them."""
         if namespace not in self._links:
             body, c = self.agents[namespace].body.body, self.client
             root = pybullet.getBodyInfo(body, physicsClientId=c)[0].decode()
-            self._links[namespace] = (root, [pybullet.getJointInfo(body, j, physicsClientId=c)[12].decode()
-                                             for j in range(pybullet.getNumJoints(body, physicsClientId=c))])
+            self._links[namespace] = (
+                root,
+                [
+                    pybullet.getJointInfo(body, j, physicsClientId=c)[12].decode()
+                    for j in range(pybullet.getNumJoints(body, physicsClientId=c))
+                ],
+            )
         return self._links[namespace]
 
     def observe_area(self) -> SeenArea:
@@ -356,10 +370,11 @@ class SarWorld:
         """(N,) bool: no obstacle on the segment from ``sensor`` to each of ``targets`` (N, 3)."""
         clear = np.ones(len(targets), dtype=bool)
         for start in range(0, len(targets), RAY_BATCH):
-            chunk = targets[start:start + RAY_BATCH].tolist()
-            hits = pybullet.rayTestBatch([sensor.tolist()] * len(chunk), chunk, collisionFilterMask=OBSTACLE_GROUP,
-                                         physicsClientId=self.client)
-            clear[start:start + len(chunk)] = [hit[0] == -1 for hit in hits]  # only obstacles are in OBSTACLE_GROUP
+            chunk = targets[start : start + RAY_BATCH].tolist()
+            hits = pybullet.rayTestBatch(
+                [sensor.tolist()] * len(chunk), chunk, collisionFilterMask=OBSTACLE_GROUP, physicsClientId=self.client
+            )
+            clear[start : start + len(chunk)] = [hit[0] == -1 for hit in hits]  # only obstacles are in OBSTACLE_GROUP
         return clear
 
     def occupancy_grid(self) -> OccupancyGrid:
