@@ -59,7 +59,8 @@ def test_ftc_settles_within_two_seconds_and_estimates_the_faults(short_runs):
 
 def test_ftc_tracking_rms_is_several_times_smaller_than_the_baseline(short_runs):
     """Over 2-4 s the ratio is about 3.5 (the FTC's early ringing is inside the window); the issue's 5x is met on
-    the full 12 s spec (8.9x, docs/BENCHMARKS.md), which is too long for a unit test."""
+    the full 12 s spec (8.3x with the spec's velocity integral, 8.9x with the int x sensor: docs/RESULTS.md), which
+    is too long for a unit test."""
     ftc, baseline = short_runs["ftc"][1], short_runs["baseline"][1]
     ratio = baseline["tracking_rms_steady"] / ftc["tracking_rms_steady"]
     print(
