@@ -112,7 +112,7 @@ def velocity_integral_loop(aug, K, L, period: float, E, D) -> tuple[np.ndarray, 
     p_next, p_next_w = p_next + half * mu_next, p_next_w + half * mu_next_w
     x_next[int_e] = half * p_next
     x_next[int_e, int_e] += 1.0
-    x_next[int_e, 2 * N + np.arange(n)] += half
+    x_next[int_e, np.r_[p]] += half  # each DOF's int e with its own p
     x_next_w[int_e] = half * p_next_w
     noise[integral_rows] = 0.0
     y_next, y_next_w = aug.C @ x_next, aug.C @ x_next_w + noise
