@@ -176,7 +176,7 @@ def test_a_child_dying_under_the_shutdown_policy_stops_the_rest_and_names_it(ros
         while victim is None and time.monotonic() < deadline:
             line = launcher.stdout.readline()
             lines.append(line)
-            if "/team_1/biped_3/behavior (pid" in line:
+            if "started /team_1/biped_3 (pid" in line:  # the agent's process (--compose agent, the default)
                 victim = int(re.search(r"\(pid (\d+)\)", line).group(1))
         assert victim is not None, "".join(lines)
         os.kill(victim, signal.SIGKILL)
@@ -188,7 +188,7 @@ def test_a_child_dying_under_the_shutdown_policy_stops_the_rest_and_names_it(ros
     out = "".join(lines) + rest
     assert launcher.returncode == 1, out
     assert re.search(
-        r"/team_1/biped_3/behavior \(pid \d+\) killed by SIGKILL at [\d.]+ sim s: stopping the run "
+        r"/team_1/biped_3 \(pid \d+\) killed by SIGKILL at [\d.]+ sim s: stopping the run "
         r"\(policy shutdown\)",
         out,
     ), out

@@ -71,8 +71,9 @@ class LauncherOutput:
 
 
 def start(env, tmp_path, *args) -> LauncherOutput:
+    """The short mission with each node its own process: the policies here are the nodes' own."""
     proc = subprocess.Popen(
-        launcher_cmd(SHORT_SCENARIO, "--out", str(tmp_path), *args),
+        launcher_cmd(SHORT_SCENARIO, "--out", str(tmp_path), "--compose", "none", *args),
         env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,

@@ -6,7 +6,8 @@
 Runs ``./urts run`` once (recording on, as users run it) and reports:
 
 * CPU seconds and the share of all CPU per process, read from /proc every second for every descendant of the
-  launcher (the last reading before a process exits; the launcher itself included);
+  launcher (the last reading before a process exits; the launcher itself included), each named as the launcher
+  names it (a node's label, an agent's namespace or ``all-but-sim`` for a composed process, ``--compose``);
 * per topic: messages and bytes per sim second, from the run's ``run.mcap`` (every topic is recorded), and the
   nodes that subscribe, read from the ROS graph by a probe node in this process half-way through the run (the
   recorder, which subscribes to everything, is left out);
@@ -15,11 +16,13 @@ Runs ``./urts run`` once (recording on, as users run it) and reports:
 
 Not a CI test: the figures depend on the machine and its load (``nproc`` and the load average are printed).
 """
+
 from __future__ import annotations
 
 import argparse
 import json
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -64,12 +67,17 @@ def label_of(pid: int) -> str:
     return " ".join(Path(a).name for a in args[:3])
 
 
+#: The launcher's line for each child it starts (again): its label and pid.
+STARTED = re.compile(r"started (\S+) \(pid (\d+)\)")
+
+
 class CpuSampler(threading.Thread):
-    """The last CPU reading of every process under ``root`` (pid -> (label, CPU s)), once a second."""
+    """The last CPU reading of every process under ``root`` (pid -> (label, CPU s)), once a second; ``labels``
+    (pid -> label, from the launcher's output) name the children, ``label_of`` the rest."""
 
     def __init__(self, root: int):
         super().__init__(daemon=True)
-        self.root, self.readings, self.done = root, {}, threading.Event()
+        self.root, self.readings, self.labels, self.done = root, {}, {}, threading.Event()
 
     def run(self) -> None:
         while not self.done.wait(1.0):
@@ -82,8 +90,9 @@ class CpuSampler(threading.Thread):
 
     def per_label(self) -> dict:
         totals = defaultdict(float)
-        for label, cpu in self.readings.values():
-            if label.startswith("/") or "launcher" in label or "urts" in label:
+        for pid, (label, cpu) in self.readings.items():
+            label = self.labels.get(pid, label)
+            if pid in self.labels or "launcher" in label or "urts" in label:
                 totals[label] += cpu
         return dict(totals)
 
@@ -102,9 +111,11 @@ def subscribers_by_topic(domain_id: int, wait_s: float) -> dict:
             rclpy.spin_once(node, timeout_sec=0.2)
         graph = {}
         for topic, _ in node.get_topic_names_and_types():
-            names = sorted(f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                           for i in node.get_subscriptions_info_by_topic(topic)
-                           if i.node_name not in ("recorder", "urts_profile_probe"))
+            names = sorted(
+                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                for i in node.get_subscriptions_info_by_topic(topic)
+                if i.node_name not in ("recorder", "urts_profile_probe")
+            )
             graph[topic] = names
         return graph
     finally:
@@ -130,8 +141,11 @@ def read_recording(mcap_path: Path, sim_seconds: float):
                         last = {kv.key: kv.value for kv in status.values}
     traffic = {t: (counts[t] / sim_seconds, sizes[t] / sim_seconds) for t in counts}
     prefix = "mean_answer_wait_ms"
-    waits = {key[len(prefix):]: (float(value), int(last.get("missed_steps" + key[len(prefix):], 0)))
-             for key, value in last.items() if key.startswith(prefix)}
+    waits = {
+        key[len(prefix) :]: (float(value), int(last.get("missed_steps" + key[len(prefix) :], 0)))
+        for key, value in last.items()
+        if key.startswith(prefix)
+    }
     return traffic, waits
 
 
@@ -145,8 +159,20 @@ def main(argv=None) -> int:
     parser.add_argument("--json", type=Path, help="write the figures here too")
     parser.add_argument("--launcher-args", default="", help="more arguments for ./urts run (one string)")
     args = parser.parse_args(argv)
-    cmd = [str(ROOT / "urts"), "run", *([args.scenario] if args.scenario else []), "--duration", str(args.duration),
-           "--seed", str(args.seed), "--domain-id", str(args.domain_id), "--out", str(args.out), *args.launcher_args.split()]
+    cmd = [
+        str(ROOT / "urts"),
+        "run",
+        *([args.scenario] if args.scenario else []),
+        "--duration",
+        str(args.duration),
+        "--seed",
+        str(args.seed),
+        "--domain-id",
+        str(args.domain_id),
+        "--out",
+        str(args.out),
+        *args.launcher_args.split(),
+    ]
     print("profile:", " ".join(cmd), f"(nproc {os.cpu_count()}, load {os.getloadavg()[0]:.2f})", flush=True)
     started = time.monotonic()
     launcher = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -158,6 +184,8 @@ def main(argv=None) -> int:
     tail = []
     for line in launcher.stdout:
         tail = (tail + [line])[-40:]
+        if line.startswith("[launcher] started") and (child := STARTED.search(line)):
+            sampler.labels[int(child.group(2))] = child.group(1)
         if "summary:" in line or "progress" in line.lower():
             print(line.rstrip(), flush=True)
     code = launcher.wait()
@@ -174,8 +202,10 @@ def main(argv=None) -> int:
     total_cpu = sum(cpu.values())
     traffic, waits = read_recording(args.out / "run.mcap", sim_s)
 
-    print(f"\n{sim_s:.1f} sim s in {summary['wall_time_s']:.1f} wall s (RTF {summary['real_time_factor']:.3f}x), "
-          f"exit {code}; CPU {total_cpu:.1f} s of {wall * (os.cpu_count() or 1):.0f} available")
+    print(
+        f"\n{sim_s:.1f} sim s in {summary['wall_time_s']:.1f} wall s (RTF {summary['real_time_factor']:.3f}x), "
+        f"exit {code}; CPU {total_cpu:.1f} s of {wall * (os.cpu_count() or 1):.0f} available"
+    )
     print("\n| process | CPU s | share | CPU s per sim s |\n|---|---|---|---|")
     for label, seconds in sorted(cpu.items(), key=lambda kv: -kv[1]):
         print(f"| {label} | {seconds:.1f} | {100 * seconds / total_cpu:.1f} % | {seconds / sim_s:.3f} |")
@@ -188,8 +218,19 @@ def main(argv=None) -> int:
         print(f"| {ns} | {wait_ms:.2f} | {missed} |")
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"command": cmd, "summary": summary, "cpu_s": cpu, "traffic": traffic,
-                                         "subscribers": graph, "lockstep_waits": waits}, indent=1))
+        args.json.write_text(
+            json.dumps(
+                {
+                    "command": cmd,
+                    "summary": summary,
+                    "cpu_s": cpu,
+                    "traffic": traffic,
+                    "subscribers": graph,
+                    "lockstep_waits": waits,
+                },
+                indent=1,
+            )
+        )
     return 0
 
 

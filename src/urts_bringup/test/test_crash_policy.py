@@ -1,14 +1,24 @@
 """The launcher's crash policies (issue 13, item 2): parsing, defaults and overrides, the decision after an exit,
 and the supervisor's respawn with the same arguments."""
+
 import os
 import sys
 import time
 
 import pytest
-
 from support import DEFAULT_SCENARIO
-from urts_bringup.crash_policy import (CONTINUE, DEFAULT_POLICIES, RESPAWN, SHUTDOWN, CrashPolicy, after_exit,
-                                       parse_override, policies_for)
+
+from urts_bringup.crash_policy import (
+    CONTINUE,
+    DEFAULT_POLICIES,
+    RESPAWN,
+    SHUTDOWN,
+    CrashPolicy,
+    after_exit,
+    parse_override,
+    policies_for,
+    process_policy,
+)
 from urts_bringup.launcher import parse_args
 from urts_bringup.node_plan import plan_nodes
 from urts_bringup.processes import Supervisor
@@ -21,19 +31,32 @@ def test_policies_parse_and_print_back():
     assert CrashPolicy.parse(" respawn:5 ") == CrashPolicy(RESPAWN, 5)
 
 
-@pytest.mark.parametrize("text, reason", [
-    ("respawn", "respawn needs a count"), ("respawn:0", "respawn needs a count"),
-    ("respawn:x", "respawn needs a count"), ("respawn:-1", "respawn needs a count"),
-    ("shutdown:2", "only respawn takes a count"),
-    ("restart", "must be respawn:N, shutdown or continue"), ("", "must be respawn:N")])
+@pytest.mark.parametrize(
+    "text, reason",
+    [
+        ("respawn", "respawn needs a count"),
+        ("respawn:0", "respawn needs a count"),
+        ("respawn:x", "respawn needs a count"),
+        ("respawn:-1", "respawn needs a count"),
+        ("shutdown:2", "only respawn takes a count"),
+        ("restart", "must be respawn:N, shutdown or continue"),
+        ("", "must be respawn:N"),
+    ],
+)
 def test_a_bad_policy_names_the_reason(text, reason):
     with pytest.raises(ValueError, match=reason):
         CrashPolicy.parse(text)
 
 
-@pytest.mark.parametrize("text, reason", [
-    ("controller", "expected NODE=POLICY"), ("=shutdown", "expected NODE=POLICY"),
-    ("planner=shutdown", "no node named 'planner'"), ("controller=respawn", "respawn needs a count")])
+@pytest.mark.parametrize(
+    "text, reason",
+    [
+        ("controller", "expected NODE=POLICY"),
+        ("=shutdown", "expected NODE=POLICY"),
+        ("planner=shutdown", "no node named 'planner'"),
+        ("controller=respawn", "respawn needs a count"),
+    ],
+)
 def test_a_bad_override_names_the_reason(text, reason):
     with pytest.raises(ValueError, match=reason):
         parse_override(text)
@@ -69,6 +92,13 @@ def test_respawn_up_to_the_limit_never_after_a_refused_configuration():
     assert after_exit(policy, 2, 0) == (SHUTDOWN, "it refused its configuration: a respawn would too")
     assert after_exit(CrashPolicy(SHUTDOWN), -9, 0) == (SHUTDOWN, "policy shutdown")
     assert after_exit(CrashPolicy(CONTINUE), 0, 0) == (CONTINUE, "policy continue")
+
+
+def test_a_composed_process_takes_the_strictest_of_its_nodes_policies():
+    respawn_3, respawn_1 = CrashPolicy(RESPAWN, 3), CrashPolicy(RESPAWN, 1)
+    assert process_policy([respawn_3, CrashPolicy(SHUTDOWN), CrashPolicy(CONTINUE)]) == CrashPolicy(SHUTDOWN)
+    assert process_policy([respawn_3, respawn_1, CrashPolicy(CONTINUE)]) == respawn_1
+    assert process_policy([CrashPolicy(CONTINUE)] * 2) == CrashPolicy(CONTINUE)
 
 
 def test_a_respawned_child_runs_again_with_the_same_arguments_and_niceness():

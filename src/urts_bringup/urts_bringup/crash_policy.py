@@ -10,10 +10,11 @@ Per node, one of:
 The defaults (``DEFAULT_POLICIES``) respawn the nodes whose state the rest of the graph holds or can rebuild, and
 stop the run for the ones whose state is the mission itself. ROS-free.
 """
+
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Dict, Iterable, Tuple
 
 RESPAWN, SHUTDOWN, CONTINUE = "respawn", "shutdown", "continue"
 ACTIONS = (RESPAWN, SHUTDOWN, CONTINUE)
@@ -31,7 +32,7 @@ class CrashPolicy:
         return f"{RESPAWN}:{self.max_respawns}" if self.action == RESPAWN else self.action
 
     @classmethod
-    def parse(cls, text: str) -> "CrashPolicy":
+    def parse(cls, text: str) -> CrashPolicy:
         """``respawn:N`` (N >= 1), ``shutdown`` or ``continue``; ValueError with the reason otherwise."""
         action, _, count = text.strip().partition(":")
         if action not in ACTIONS:
@@ -52,7 +53,7 @@ DEFAULT_RESPAWNS = 3
 #: its state), the task allocator (the tasks and who has them) and the behaviour layer (a new one would start its
 #: agent as standing or landed wherever it is; not tried). The recorder goes on without: a second one would start
 #: run.mcap again.
-DEFAULT_POLICIES: Dict[str, CrashPolicy] = {
+DEFAULT_POLICIES: dict[str, CrashPolicy] = {
     "path_planner": CrashPolicy(RESPAWN, DEFAULT_RESPAWNS),
     "motion_planner": CrashPolicy(RESPAWN, DEFAULT_RESPAWNS),
     "controller": CrashPolicy(RESPAWN, DEFAULT_RESPAWNS),
@@ -64,7 +65,7 @@ DEFAULT_POLICIES: Dict[str, CrashPolicy] = {
 }
 
 
-def parse_override(text: str) -> Tuple[str, CrashPolicy]:
+def parse_override(text: str) -> tuple[str, CrashPolicy]:
     """``NODE=POLICY`` -> (NODE, policy). NODE is a node name (every agent's, e.g. ``controller``) or one node's
     label (``/team_1/biped_2/controller``)."""
     node, sep, policy = text.partition("=")
@@ -72,13 +73,16 @@ def parse_override(text: str) -> Tuple[str, CrashPolicy]:
     if not sep or not node:
         raise ValueError(f"{text!r}: expected NODE=POLICY, e.g. controller=respawn:3 or /sim_bridge=shutdown")
     if not node.startswith("/") and node not in DEFAULT_POLICIES:
-        raise ValueError(f"{text!r}: no node named {node!r} (names: {', '.join(DEFAULT_POLICIES)}; or a label "
-                         f"such as /team_1/biped_2/controller)")
+        raise ValueError(
+            f"{text!r}: no node named {node!r} (names: {', '.join(DEFAULT_POLICIES)}; or a label "
+            f"such as /team_1/biped_2/controller)"
+        )
     return node, CrashPolicy.parse(policy)
 
 
-def policies_for(nodes: Iterable[Tuple[str, str]], overrides: Iterable[Tuple[str, CrashPolicy]] = ()
-                 ) -> Dict[str, CrashPolicy]:
+def policies_for(
+    nodes: Iterable[tuple[str, str]], overrides: Iterable[tuple[str, CrashPolicy]] = ()
+) -> dict[str, CrashPolicy]:
     """label -> policy for ``nodes`` ((name, label) pairs): the default of the name, then the overrides in order
     (a later one wins). ValueError for an override's label that names none of the nodes."""
     nodes = list(nodes)
@@ -86,15 +90,27 @@ def policies_for(nodes: Iterable[Tuple[str, str]], overrides: Iterable[Tuple[str
     labels = set(policies)
     for node, policy in overrides:
         if node.startswith("/") and node not in labels:
-            raise ValueError(f"--on-crash {node}={policy}: no such node in this run "
-                             f"(nodes: {', '.join(sorted(labels))})")
+            raise ValueError(
+                f"--on-crash {node}={policy}: no such node in this run (nodes: {', '.join(sorted(labels))})"
+            )
         for name, label in nodes:
             if node in (name, label):
                 policies[label] = policy
     return policies
 
 
-def after_exit(policy: CrashPolicy, exit_code: int, respawns: int) -> Tuple[str, str]:
+def process_policy(policies: Iterable[CrashPolicy]) -> CrashPolicy:
+    """The policy of a process of several nodes (``--compose``), the strictest of theirs: the process is the unit
+    (one node's death ends them all, a respawn starts them all again), so it is stopped if one node would stop the
+    run, respawned (at most as often as the least-respawned node allows) if one would be, and else let go."""
+    policies = list(policies)
+    if any(p.action == SHUTDOWN for p in policies):
+        return CrashPolicy(SHUTDOWN)
+    respawns = [p.max_respawns for p in policies if p.action == RESPAWN]
+    return CrashPolicy(RESPAWN, min(respawns)) if respawns else CrashPolicy(CONTINUE)
+
+
+def after_exit(policy: CrashPolicy, exit_code: int, respawns: int) -> tuple[str, str]:
     """(action, why) for a child that has exited with ``exit_code`` after ``respawns`` respawns this run."""
     if policy.action != RESPAWN:
         return policy.action, f"policy {policy}"
@@ -105,5 +121,16 @@ def after_exit(policy: CrashPolicy, exit_code: int, respawns: int) -> Tuple[str,
     return RESPAWN, f"respawn {respawns + 1} of {policy.max_respawns}"
 
 
-__all__ = ["ACTIONS", "CONTINUE", "CrashPolicy", "DEFAULT_POLICIES", "DEFAULT_RESPAWNS", "RESPAWN", "SHUTDOWN",
-           "after_exit", "parse_override", "policies_for"]
+__all__ = [
+    "ACTIONS",
+    "CONTINUE",
+    "CrashPolicy",
+    "DEFAULT_POLICIES",
+    "DEFAULT_RESPAWNS",
+    "RESPAWN",
+    "SHUTDOWN",
+    "after_exit",
+    "parse_override",
+    "policies_for",
+    "process_policy",
+]

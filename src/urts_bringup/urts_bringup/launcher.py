@@ -11,12 +11,19 @@ A child that dies during the run is noticed within a tenth of a second
 crash policy (``urts_bringup.crash_policy``, ``--on-crash``): started again
 with the same arguments, the run stopped, or the run going on without it.
 
+``--compose`` runs several nodes in one process, spun by one executor
+(``urts_common.node_main.run_composed``): one per agent, or every node but the
+sim bridge and the recorder in one. Each is still its own node on the graph,
+with its own name, namespace and parameters. Such a process is the unit of the
+crash policy: the strictest of its nodes' (``crash_policy.process_policy``).
+
 Exit codes: 0 the mission completed; 3 it did not (the duration ran out
 first, or no agent could finish it; summary.json says which);
 2 a bad scenario or bad arguments (nothing started); 1 a child died and its
 policy (or its respawn limit) stopped the run; 130 / 143 interrupted by
 SIGINT / SIGTERM.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -26,14 +33,22 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import List, Optional
 
-from urts_bringup.crash_policy import CONTINUE, DEFAULT_POLICIES, RESPAWN, after_exit, parse_override, policies_for
+from urts_bringup.crash_policy import (
+    CONTINUE,
+    DEFAULT_POLICIES,
+    RESPAWN,
+    after_exit,
+    parse_override,
+    policies_for,
+    process_policy,
+)
 from urts_bringup.mission_end import mission_end
-from urts_bringup.node_plan import RECORDER, plan_nodes
+from urts_bringup.node_plan import COMPOSE_AGENT, COMPOSE_MODES, RECORDER, group_nodes, plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
 from urts_bringup.report import build_report
 from urts_bringup.run_report import write_report
+from urts_common.node_main import composed_args
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 
 #: Wall seconds to wait for the sim's first /clock before calling the start failed.
@@ -46,6 +61,13 @@ RECORDING_FILE = "run.mcap"
 #: Nice increment of the children no lockstep period waits for, and of the launcher once it has started them: on
 #: a saturated 2-core machine the sim was off its core about half of each period (docs/BENCHMARKS.md, "Session 9").
 BACKGROUND_NICENESS = 5
+#: How the nodes are put into processes (node_plan.COMPOSE_MODES): one per agent gave a higher real-time factor than
+#: a process per node in every quiet run, for 8-28 % less CPU (docs/BENCHMARKS.md, "Session 10: composition").
+DEFAULT_COMPOSE = COMPOSE_AGENT
+#: A child's log lines as the launcher prints them after its label; a composed child's also name their node
+#: (rcutils' logger name, e.g. team_1.biped_2.controller). RCUTILS_CONSOLE_OUTPUT_FORMAT, when set, wins.
+LOG_FORMAT = "[{severity}] {message}"
+COMPOSED_LOG_FORMAT = "[{severity}] [{name}] {message}"
 
 
 class Console:
@@ -81,29 +103,61 @@ class Console:
             self.status = ""
 
 
-def parse_args(argv: Optional[List[str]]) -> argparse.Namespace:
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="urts run", description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", help="scenario YAML (default: the built-in default scenario)")
-    parser.add_argument("--duration", type=float,
-                        help="sim seconds at most: a mission not complete by then stops with exit 3 "
-                             "(default: the scenario's)")
+    parser.add_argument(
+        "--duration",
+        type=float,
+        help="sim seconds at most: a mission not complete by then stops with exit 3 (default: the scenario's)",
+    )
     parser.add_argument("--domain-id", type=int, help="ROS_DOMAIN_ID for every node (default: $ROS_DOMAIN_ID or 0)")
-    parser.add_argument("--seed", type=int, help="seed for wind gusts and the sampling planners (default: the "
-                                                 "scenario's); the run's scenario is then written to the --out folder")
-    parser.add_argument("--out", type=Path,
-                        help="folder for report.json, mission.png and run.mcap (default: out/run-<scenario>-<date-time>)")
+    parser.add_argument(
+        "--seed",
+        type=int,
+        help="seed for wind gusts and the sampling planners (default: the "
+        "scenario's); the run's scenario is then written to the --out folder",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        help="folder for report.json, mission.png and run.mcap (default: out/run-<scenario>-<date-time>)",
+    )
     parser.add_argument("--no-record", action="store_true", help="do not record the run's topics to run.mcap")
-    parser.add_argument("--record-topics", default="", metavar="T1,T2",
-                        help="record only these topics (comma-separated; default: every topic)")
-    parser.add_argument("--background-niceness", type=int, default=BACKGROUND_NICENESS, metavar="N",
-                        help="nice increment of the nodes no lockstep period waits for (recorder, viewer, behaviour, "
-                             f"path planners, task allocator) and of the launcher itself; 0: none (default: "
-                             f"{BACKGROUND_NICENESS})")
-    parser.add_argument("--on-crash", action="append", default=[], metavar="NODE=POLICY",
-                        help="what to do when NODE dies: respawn:N (start it again, at most N times), shutdown (stop "
-                             "the run) or continue (go on without it). NODE: a node name, for every agent's (e.g. "
-                             "controller), or one node's label (/team_1/biped_2/controller); repeatable, a later one "
-                             "wins. Defaults: " + ", ".join(f"{n}={p}" for n, p in DEFAULT_POLICIES.items()))
+    parser.add_argument(
+        "--record-topics",
+        default="",
+        metavar="T1,T2",
+        help="record only these topics (comma-separated; default: every topic)",
+    )
+    parser.add_argument(
+        "--background-niceness",
+        type=int,
+        default=BACKGROUND_NICENESS,
+        metavar="N",
+        help="nice increment of the processes without a node that a lockstep period waits for "
+        "(recorder, viewer, task allocator; with --compose none also behaviour, path planners) "
+        f"and of the launcher itself; 0: none (default: {BACKGROUND_NICENESS})",
+    )
+    parser.add_argument(
+        "--on-crash",
+        action="append",
+        default=[],
+        metavar="NODE=POLICY",
+        help="what to do when NODE dies: respawn:N (start it again, at most N times), shutdown (stop "
+        "the run) or continue (go on without it). NODE: a node name, for every agent's (e.g. "
+        "controller), or one node's label (/team_1/biped_2/controller); repeatable, a later one "
+        "wins. Defaults: " + ", ".join(f"{n}={p}" for n, p in DEFAULT_POLICIES.items()),
+    )
+    parser.add_argument(
+        "--compose",
+        choices=COMPOSE_MODES,
+        default=DEFAULT_COMPOSE,
+        help="nodes per process: none (each node its own), agent (one process per agent), all-but-sim "
+        "(every node but the sim bridge and the recorder in one); a composed process is "
+        "respawned, stopped or let go as a whole, by the strictest of its nodes' policies "
+        f"(default: {DEFAULT_COMPOSE})",
+    )
     args = parser.parse_args(argv)
     try:
         args.on_crash = [parse_override(text) for text in args.on_crash]
@@ -137,18 +191,33 @@ def reseeded(path: str, seed: int, out_dir: Path) -> str:
     return str(copy.resolve())
 
 
-def child_env(domain_id: Optional[int]) -> dict:
+def child_env(domain_id: int | None) -> dict:
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     if domain_id is not None:
         env["ROS_DOMAIN_ID"] = str(domain_id)
     env.setdefault("ROS_DOMAIN_ID", "0")
     env["PYTHONUNBUFFERED"] = "1"
-    env.setdefault("RCUTILS_CONSOLE_OUTPUT_FORMAT", "[{severity}] {message}")
+    env.setdefault("RCUTILS_CONSOLE_OUTPUT_FORMAT", LOG_FORMAT)
     return env
 
 
-def main(argv: Optional[List[str]] = None) -> int:
+def start_process(supervisor: Supervisor, label: str, members, policies, env: dict, background_niceness: int):
+    """Start the process of the nodes ``members`` (node_plan.group_nodes): one node's own main, or several nodes
+    composed. Only a process without a node that a lockstep period waits for runs nicer."""
+    niceness = 0 if any(spec.on_lockstep_path for spec in members) else background_niceness
+    if len(members) == 1:
+        spec = members[0]
+        return supervisor.start(label, python_argv(spec.module, spec.ros_args()), policies[spec.label], niceness)
+    argv = python_argv(
+        "urts_common.node_main", composed_args([(s.code, s.ros_args()) for s in members]), "run_composed"
+    )
+    if env["RCUTILS_CONSOLE_OUTPUT_FORMAT"] == LOG_FORMAT:
+        env = dict(env, RCUTILS_CONSOLE_OUTPUT_FORMAT=COMPOSED_LOG_FORMAT)
+    return supervisor.start(label, argv, process_policy(policies[s.label] for s in members), niceness, env)
+
+
+def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     path = str(Path(args.scenario).resolve()) if args.scenario else default_scenario_path()
     try:
@@ -175,9 +244,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         out_dir.mkdir(parents=True, exist_ok=True)
     console = Console()
     agents = scenario.agents()
-    console.line(f"[launcher] scenario {scenario.name!r} ({path}): {len(scenario.teams)} team(s), "
-                 f"{len(agents)} agents, {len(scenario.victims)} victims; duration {duration:g} sim s; "
-                 f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}")
+    console.line(
+        f"[launcher] scenario {scenario.name!r} ({path}): {len(scenario.teams)} team(s), "
+        f"{len(agents)} agents, {len(scenario.victims)} victims; duration {duration:g} sim s; "
+        f"ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}"
+    )
     if missing:
         console.line(f"[launcher] not implemented yet, not started: {', '.join(missing)}")
 
@@ -190,17 +261,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     signal.signal(signal.SIGTERM, on_signal)
 
     from urts_bringup.monitor import Monitor  # rclpy import after validation: bad input fails fast
+
     monitor = Monitor([a.namespace for a in agents])
     supervisor = Supervisor(env, console.line)
     wall0 = time.monotonic()
     code = 0
-    crashes: List[str] = []  # one line per child that died during the run, for summary.json
+    crashes: list[str] = []  # one line per child that died during the run, for summary.json
     try:
-        for spec in nodes:
-            niceness = 0 if spec.on_lockstep_path else args.background_niceness
-            child = supervisor.start(spec.label, python_argv(spec.module, spec.ros_args()), policies[spec.label],
-                                     niceness)
-            console.line(f"[launcher] started {spec.label} (pid {child.pid}), on crash: {child.policy}")
+        for label, members in group_nodes(nodes, args.compose):
+            child = start_process(supervisor, label, members, policies, env, args.background_niceness)
+            composed = f"; nodes {', '.join(s.label for s in members)}" if len(members) > 1 else ""
+            console.line(f"[launcher] started {label} (pid {child.pid}), on crash: {child.policy}{composed}")
         os.nice(args.background_niceness)
         code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes)
         monitor.drain(MONITOR_DRAIN_S)
@@ -212,13 +283,30 @@ def main(argv: Optional[List[str]] = None) -> int:
         progress = monitor.progress
         wall = time.monotonic() - wall0
         console.line(summary(scenario, progress, monitor.recording, wall, stop_reason["end"], crashes))
-        written = write_report(out_dir, scenario, monitor.recording, progress.sim_time, wall, code, progress.mission,
-                               stop_reason["end"], crashes)
+        written = write_report(
+            out_dir,
+            scenario,
+            monitor.recording,
+            progress.sim_time,
+            wall,
+            code,
+            progress.mission,
+            stop_reason["end"],
+            crashes,
+        )
         if record_to and Path(record_to).exists():
             if stop_reason["signal"] is None:
                 console.line("[launcher] building report.html and summary.json from run.mcap ...")
-                written += build_report(out_dir, scenario, {"exit_code": code, "end_reason": stop_reason["end"],
-                                                            "wall_time_s": round(wall, 3), "crashes": crashes})
+                written += build_report(
+                    out_dir,
+                    scenario,
+                    {
+                        "exit_code": code,
+                        "end_reason": stop_reason["end"],
+                        "wall_time_s": round(wall, 3),
+                        "crashes": crashes,
+                    },
+                )
             else:  # interrupted: out at once (reading the recording takes seconds)
                 console.line(f"[launcher] interrupted: report.html not built; ./urts report {out_dir} builds it")
             written.append(Path(record_to))
@@ -227,7 +315,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     return code
 
 
-def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes: List[str]) -> int:
+def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes: list[str]) -> int:
     last_report = 0.0
     while True:
         monitor.spin_once(0.1)
@@ -254,16 +342,18 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
         mission = progress.mission
         served = f"{mission.victims_rescued}" if mission is not None else "0"
         coverage = f"{100 * mission.coverage:3.0f}%" if mission is not None else "  0%"
-        status = (f"sim {progress.sim_time:7.2f} / {duration:g} s | RTF {progress.real_time_factor():5.2f}x | "
-                  f"agents {len(agents)} | seen {coverage} | victims found {len(monitor.recording.detections)}, "
-                  f"served {served}")
+        status = (
+            f"sim {progress.sim_time:7.2f} / {duration:g} s | RTF {progress.real_time_factor():5.2f}x | "
+            f"agents {len(agents)} | seen {coverage} | victims found {len(monitor.recording.detections)}, "
+            f"served {served}"
+        )
         console.progress(status)
         if not console.tty and progress.sim_time - last_report >= 10.0:
             last_report = progress.sim_time
             console.line(f"[launcher] {status}")
 
 
-def apply_crash_policy(supervisor, child, console, sim_time: float, crashes: List[str]) -> Optional[str]:
+def apply_crash_policy(supervisor, child, console, sim_time: float, crashes: list[str]) -> str | None:
     """Log ``child``'s death and apply its policy; the run's end reason when the run must stop, else None."""
     death = f"{child.label} (pid {child.pid}) {exit_description(child.poll())}"
     action, why = after_exit(child.policy, child.poll(), child.respawns)
@@ -281,19 +371,27 @@ def apply_crash_policy(supervisor, child, console, sim_time: float, crashes: Lis
     return f"{death} ({why})"
 
 
-def summary(scenario, progress, recording, wall: float, end_reason: str, crashes: List[str]) -> str:
+def summary(scenario, progress, recording, wall: float, end_reason: str, crashes: list[str]) -> str:
     mission = progress.mission
     found, served = recording.found_by_victim, recording.served_by_victim
-    victims = ", ".join(f"{v.id} " + (f"found {found[v.id]['t']:.1f} s" if v.id in found else "not found")
-                        + (f", served {served[v.id]['t']:.1f} s" if v.id in served else "") for v in scenario.victims)
-    lines = [f"[launcher] summary: {end_reason or 'stopped'}; {progress.sim_time:.2f} sim s in {wall:.1f} wall s "
-             f"(real-time factor {progress.real_time_factor():.2f}x)",
-             f"[launcher]   victims: {len(found)}/{len(scenario.victims)} found, {len(served)} served ({victims})",
-             f"[launcher]   falls {recording.falls}, lockstep misses {recording.lockstep_misses}"]
+    victims = ", ".join(
+        f"{v.id} "
+        + (f"found {found[v.id]['t']:.1f} s" if v.id in found else "not found")
+        + (f", served {served[v.id]['t']:.1f} s" if v.id in served else "")
+        for v in scenario.victims
+    )
+    lines = [
+        f"[launcher] summary: {end_reason or 'stopped'}; {progress.sim_time:.2f} sim s in {wall:.1f} wall s "
+        f"(real-time factor {progress.real_time_factor():.2f}x)",
+        f"[launcher]   victims: {len(found)}/{len(scenario.victims)} found, {len(served)} served ({victims})",
+        f"[launcher]   falls {recording.falls}, lockstep misses {recording.lockstep_misses}",
+    ]
     lines += [f"[launcher]   crash: {line}" for line in crashes]
     if mission is not None:
-        lines.append(f"[launcher]   area seen {100 * mission.coverage:.1f}%; tasks: {mission.tasks_done} done, "
-                     f"{mission.tasks_active} active, {mission.tasks_pending} pending")
+        lines.append(
+            f"[launcher]   area seen {100 * mission.coverage:.1f}%; tasks: {mission.tasks_done} done, "
+            f"{mission.tasks_active} active, {mission.tasks_pending} pending"
+        )
     return "\n".join(lines)
 
 

@@ -4,6 +4,7 @@ Each child gets its own process group (so the launcher decides the order of
 shutdown and a terminal Ctrl-C does not race it) and PR_SET_PDEATHSIG, so the
 kernel kills it even if the launcher itself is SIGKILLed.
 """
+
 from __future__ import annotations
 
 import ctypes
@@ -13,8 +14,8 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, List, Optional, Sequence
 
 from urts_bringup.crash_policy import SHUTDOWN, CrashPolicy
 
@@ -38,17 +39,20 @@ def _child_setup(niceness: int) -> Callable[[], None]:
         _die_with_parent()
         if niceness:
             os.nice(niceness)
+
     return setup
 
 
 @dataclass
 class Child:
     label: str
-    argv: List[str]
+    argv: list[str]
     policy: CrashPolicy
     niceness: int = 0
-    proc: Optional[subprocess.Popen] = None
-    reader: Optional[threading.Thread] = None
+    #: The child's environment, when not the supervisor's.
+    env: dict[str, str] | None = None
+    proc: subprocess.Popen | None = None
+    reader: threading.Thread | None = None
     respawns: int = 0
     #: Exited, and the run goes on without it (policy continue).
     gone: bool = False
@@ -57,7 +61,7 @@ class Child:
     def pid(self) -> int:
         return self.proc.pid if self.proc else -1
 
-    def poll(self) -> Optional[int]:
+    def poll(self) -> int | None:
         return self.proc.poll() if self.proc else None
 
 
@@ -67,13 +71,19 @@ class Supervisor:
     def __init__(self, env: dict, emit: Callable[[str], None]):
         self.env = env
         self.emit = emit
-        self.children: List[Child] = []
+        self.children: list[Child] = []
 
-    def start(self, label: str, argv: List[str], policy: CrashPolicy = CrashPolicy(SHUTDOWN),
-              niceness: int = 0) -> Child:
+    def start(
+        self,
+        label: str,
+        argv: list[str],
+        policy: CrashPolicy = CrashPolicy(SHUTDOWN),
+        niceness: int = 0,
+        env: dict[str, str] | None = None,
+    ) -> Child:
         """Start a child; ``niceness`` is added to its nice value (a lower CPU priority), ``policy`` says what the
-        launcher does when it dies (urts_bringup.crash_policy)."""
-        child = Child(label=label, argv=argv, policy=policy, niceness=niceness)
+        launcher does when it dies (urts_bringup.crash_policy), ``env`` replaces the supervisor's environment."""
+        child = Child(label=label, argv=argv, policy=policy, niceness=niceness, env=env)
         self._spawn(child)
         self.children.append(child)
         return child
@@ -85,10 +95,18 @@ class Supervisor:
         self._spawn(child)
 
     def _spawn(self, child: Child) -> None:
-        child.proc = subprocess.Popen(child.argv, env=self.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                      stdin=subprocess.DEVNULL, start_new_session=True,
-                                      preexec_fn=_child_setup(child.niceness), bufsize=1, text=True,
-                                      errors="replace")
+        child.proc = subprocess.Popen(
+            child.argv,
+            env=child.env or self.env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+            preexec_fn=_child_setup(child.niceness),
+            bufsize=1,
+            text=True,
+            errors="replace",
+        )
         child.reader = threading.Thread(target=self._pump, args=(child.label, child.proc), daemon=True)
         child.reader.start()
 
@@ -99,11 +117,11 @@ class Supervisor:
                 continue
             self.emit(f"[{label}] {line}")
 
-    def exited(self) -> List[Child]:
+    def exited(self) -> list[Child]:
         """The children that have exited and are neither respawned nor gone yet."""
         return [child for child in self.children if not child.gone and child.poll() is not None]
 
-    def stop_all(self, last: Sequence[str] = ()) -> List[str]:
+    def stop_all(self, last: Sequence[str] = ()) -> list[str]:
         """SIGINT, then SIGTERM, then SIGKILL each child's process group; return what each step did. The
         children labelled in ``last`` are stopped once the others are gone (a recorder then sees the end)."""
         report = []
@@ -119,7 +137,7 @@ class Supervisor:
         return report
 
 
-def _stop(children: List[Child], steps) -> List[str]:
+def _stop(children: list[Child], steps) -> list[str]:
     """The escalation of ``steps`` (signal, grace s) on ``children``; what each step after SIGINT was sent to."""
     report = []
     for sig, grace in steps:
@@ -157,13 +175,21 @@ def exit_description(code: int) -> str:
     return f"exited with code {code}"
 
 
-def python_argv(module: str, ros_args: List[str]) -> List[str]:
-    """Run ``module.main()`` in a fresh interpreter (works from src/ and from a colcon install).
+def python_argv(module: str, args: list[str], function: str = "main") -> list[str]:
+    """Run ``module.function()``, which reads ``args`` from sys.argv, in a fresh interpreter (works from src/ and
+    from a colcon install).
 
     Until ``run_node`` hands SIGINT to rclpy, a SIGINT ends the process at once: it is still importing, with
     nothing to clean up. Raised there as KeyboardInterrupt, it surfaced as tracebacks from importlib's
     callbacks or as "ImportError: initialization failed" of a C extension (scipy), and blocking it instead
     held every stop during the start-up's imports to the SIGTERM that follows 2 s later."""
-    program = "; ".join(["import os, signal", "signal.signal(signal.SIGINT, lambda *_: os._exit(0))", "import sys",
-                         f"from {module} import main", "sys.exit(main())"])
-    return [sys.executable, "-c", program, *ros_args]
+    program = "; ".join(
+        [
+            "import os, signal",
+            "signal.signal(signal.SIGINT, lambda *_: os._exit(0))",
+            "import sys",
+            f"from {module} import {function}",
+            f"sys.exit({function}())",
+        ]
+    )
+    return [sys.executable, "-c", program, *args]

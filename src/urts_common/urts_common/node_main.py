@@ -1,23 +1,29 @@
-"""The one ``main`` of every URTS node process: build the node, spin it, shut down quietly.
+"""The one ``main`` of every URTS node process: build the node (or nodes), spin, shut down quietly.
 
 A node whose parameters or scenario cannot work raises at construction; the
 process then prints ``<program>: error: <cause>`` and exits with code 2 (bad input, as the
 launcher does), before it has published anything. Ctrl-C and the launcher's
 SIGINT / SIGTERM end the spin, or the node's construction, without a traceback.
+
+``run_composed`` runs several nodes in one process, spun by one executor (the launcher's ``--compose``): each
+is built with its own ``--ros-args`` (name, namespace, parameters) and without the process's global arguments,
+so each is still its own node on the graph.
 """
+
 from __future__ import annotations
 
+import importlib
 import signal
 import sys
-from typing import Callable, Optional, Tuple, Type
+from collections.abc import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from urts_common.scenario import ScenarioError
 
 EXIT_BAD_INPUT = 2
-CONFIG_ERRORS: Tuple[Type[BaseException], ...] = (ScenarioError, ValueError, KeyError)
+CONFIG_ERRORS: tuple[type[BaseException], ...] = (ScenarioError, ValueError, KeyError)
 INTERRUPTED_TAKE = "Unable to convert call argument"
 
 
@@ -31,12 +37,72 @@ def _shutdown() -> None:
             raise
 
 
-def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable] = None,
-             config_errors: Tuple[Type[BaseException], ...] = CONFIG_ERRORS) -> int:
+def run_node(
+    factory: Callable,
+    program: str,
+    args=None,
+    spin: Callable | None = None,
+    config_errors: tuple[type[BaseException], ...] = CONFIG_ERRORS,
+) -> int:
     """Exit code of a node process: 0 after a normal shutdown, 2 when ``factory()`` refused its configuration.
 
     ``spin(node)`` replaces ``rclpy.spin(node)`` for nodes with their own loop (the sim bridge).
     """
+    return _run([(program, factory)], args, lambda nodes: (spin or rclpy.spin)(nodes[0]), config_errors)
+
+
+#: Ends the ROS arguments of one node in ``run_composed``'s command line (rcl's own terminator).
+END_OF_NODE = "--"
+
+
+def composed_args(nodes: Sequence[tuple[str, list[str]]]) -> list[str]:
+    """``run_composed``'s command line for ``nodes``: (``package.module:NodeClass``, the node's ``--ros-args``)."""
+    return [word for code, ros_args in nodes for word in (code, *ros_args, END_OF_NODE)]
+
+
+def run_composed(argv: Sequence[str] | None = None) -> int:
+    """Exit code of a process of several nodes (``composed_args``; default: ``sys.argv[1:]``), spun by one
+    SingleThreadedExecutor. A node's ``NodeClass`` must pass its keyword arguments on to ``Node.__init__``.
+
+    The process is the unit: an exception in any node's callback ends them all (the launcher's crash policy then
+    applies to the process). A node refusing its configuration exits the process with code 2, naming it."""
+    words = list(sys.argv[1:] if argv is None else argv)
+    factories = []
+    while words:
+        end = words.index(END_OF_NODE)
+        code, ros_args, words = words[0], words[1:end], words[end + 1 :]
+        factories.append((_node_label(ros_args), _node_factory(code, ros_args)))
+    return _run(factories, [], _spin_together)
+
+
+def _node_factory(code: str, ros_args: list[str]) -> Callable:
+    """The node's class is imported now, while a SIGINT still ends the process at once (python_argv)."""
+    module, _, name = code.partition(":")
+    node_class = getattr(importlib.import_module(module), name)
+    # The node's own arguments only: the process's would rename every node in it.
+    return lambda: node_class(cli_args=ros_args, use_global_arguments=False)
+
+
+def _node_label(ros_args: list[str]) -> str:
+    """``/ns/name`` from a node's ``-r __node:=name -r __ns:=/ns`` (for its error messages)."""
+    remaps = dict(word.split(":=", 1) for word in ros_args if word.startswith(("__node:=", "__ns:=")))
+    return f"{remaps.get('__ns', '').rstrip('/')}/{remaps['__node']}"
+
+
+def _spin_together(nodes) -> None:
+    executor = SingleThreadedExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    executor.spin()
+
+
+def _run(
+    factories: Sequence[tuple[str, Callable]],
+    args,
+    spin: Callable,
+    config_errors: tuple[type[BaseException], ...] = CONFIG_ERRORS,
+) -> int:
+    """Build each (program, factory)'s node in order, ``spin(nodes)``, shut down: the exit code (``run_node``)."""
     try:
         # The launcher's children end at once on a SIGINT while they import (urts_bringup.processes.python_argv);
         # from here on it is Python's KeyboardInterrupt again, which rclpy's handler chains to.
@@ -45,10 +111,14 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
     except KeyboardInterrupt:
         _shutdown()
         return 0
+    nodes = []
     try:
-        node = factory()
+        for program, factory in factories:
+            nodes.append(factory())
     except BaseException as exc:
         rclpy_was_ok = rclpy.ok()
+        for node in nodes:
+            node.destroy_node()
         _shutdown()
         if isinstance(exc, KeyboardInterrupt) or not rclpy_was_ok:
             return 0  # a stop signal came while the node was being built: whatever failed, it was told to stop
@@ -57,7 +127,7 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
             return EXIT_BAD_INPUT
         raise
     try:
-        (spin or rclpy.spin)(node)
+        spin(nodes)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError as exc:
@@ -67,6 +137,7 @@ def run_node(factory: Callable, program: str, args=None, spin: Optional[Callable
         if rclpy.ok() and INTERRUPTED_TAKE not in str(exc):
             raise
     finally:
-        node.destroy_node()
+        for node in nodes:
+            node.destroy_node()
         _shutdown()
     return 0
