@@ -2,6 +2,7 @@
 
 A failure prints what ruff found; ``./urts exec ruff check --fix . && ./urts exec ruff format .`` fixes most.
 """
+
 import shutil
 import subprocess
 import sys
