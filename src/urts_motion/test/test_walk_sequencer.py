@@ -245,3 +245,22 @@ def test_walk_facing_snaps_the_target_yaw_off_the_path_to_quarter_turns():
     assert walk_facing(path, np.pi) == pytest.approx(np.pi / 2)
     assert walk_facing(path, -np.pi / 2) == pytest.approx(np.pi)
     assert walk_facing(np.zeros((1, 2)), 1.0) == 0.0
+
+
+def test_a_decision_older_than_the_planner_walks_from_where_the_robot_stands_when_it_started(model):
+    """A motion planner started again mid-run (crash policy respawn) gets the behaviour's latched decision,
+    stamped seconds before it started: the walk starts from the odometry of its start, not of that stamp."""
+    logs = []
+    seq = WalkSequencer(model, SequencerParams(), lambda level, text: logs.append((level, text)))
+    for k in range(0, 101):  # odometry from 4.0 s: the robot stood at x = 0 until 5 s, at x = 0.3 since
+        t = 4.0 + k * PERIOD
+        seq.odometry.append((t, np.array([0.0 if t < 5.0 - 1e-9 else 0.3, 0.0]), 0.0))
+    seq.start(5.0, CROUCH)
+    seq.decide(Decision(3.6, WALK, np.array([[0.3, 0.0], [1.3, 0.0]]), 0.0, "old"))
+    for k in range(101, 400):
+        t = 4.0 + k * PERIOD
+        seq.add_odometry(t, [0.3, 0.0], 0.0)
+        seq.window(t)
+    walks = [p for p in seq.take_new_plans() if isinstance(p, WalkingPattern)]
+    assert walks and walks[0].footholds[0].position[0] == pytest.approx(0.3, abs=1e-6)
+    assert any("before this planner started at 5.000 s" in text for _, text in logs)

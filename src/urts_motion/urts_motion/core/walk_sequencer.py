@@ -42,7 +42,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -203,6 +203,7 @@ class WalkSequencer:
         #: References in time order (Posture or WalkingPattern, absolute times); each runs until the next starts.
         self.segments: list = []
         self.plan_kind = None  # of the last segment: WALK, TURN or POSTURE
+        self.started_at = None  # sim time of the first measured posture (start)
         self.committed_end = -np.inf
         self.last_effect = -np.inf
         self.pending: deque[_Pending] = deque()
@@ -216,6 +217,11 @@ class WalkSequencer:
     def start(self, t: float, q_measured) -> None:
         """Stand up from the first measured posture (call once, with the measurement of the first period)."""
         if not self.segments:
+            self.started_at = t
+            for item in self.pending:
+                item.decision = self._restamped(item.decision)
+                item.decided_at = max(item.decided_at, t)
+                item.effect = max(item.effect, self._on_time_effect(t))
             self.segments.append(
                 stand_up(
                     np.asarray(q_measured, float), self.model.standing_q, t, self.params.stand_up, self.model.params.dt
@@ -230,6 +236,7 @@ class WalkSequencer:
 
     def decide(self, decision: Decision) -> None:
         """Queue a decision; it takes over ``decision_lead`` after its stamp (or, late, at the committed end)."""
+        decision = self._restamped(decision)
         effect, floor = self._on_time_effect(decision.stamp), self._first_free()
         # late, it takes over where the committed stream ends; unless it waits for the stand-up or a turn to end
         # anyway, that depends on when it came
@@ -250,6 +257,20 @@ class WalkSequencer:
         )
         self.pending.insert(after, _Pending(decision, effect, decision.stamp))
         self._process()
+
+    def _restamped(self, decision: Decision) -> Decision:
+        """A decision stamped before this sequencer started (a motion planner started again mid-run gets the
+        behaviour's latched decision of seconds ago) as if decided when it started: a walk from standing then
+        starts from the feet where they are, not where the odometry of that old stamp had them (a respawned
+        planner walked from 2 s old odometry and the biped fell)."""
+        if self.started_at is None or decision.stamp >= self.started_at:
+            return decision
+        self.log(
+            "info",
+            f"{decision.name}: decided at {decision.stamp:.3f} s, before this planner started at "
+            f"{self.started_at:.3f} s: taken as decided then",
+        )
+        return replace(decision, stamp=self.started_at)
 
     def abandon(self, stamp: float, why: str) -> None:
         """The robot fell or the behaviour gave up (decided at ``stamp``): drop the pending decisions, stop
