@@ -140,4 +140,17 @@ def _run(
         for node in nodes:
             node.destroy_node()
         _shutdown()
+        sys.unraisablehook = quiet_half_built_task
     return 0
+
+
+def quiet_half_built_task(unraisable) -> None:
+    """``sys.unraisablehook`` for a node process's exit: quiet about the one message of an rclpy Task whose
+    construction the shutdown cut short (its ``__del__`` then lacks ``_exception``: "Exception ignored in
+    Future.__del__", seen once at the end of a composed agent process, tests/test_lost_agent.py); anything else
+    goes to Python's hook."""
+    exc = unraisable.exc_value
+    where = getattr(unraisable.object, "__qualname__", "")
+    if isinstance(exc, AttributeError) and "_exception" in str(exc) and where == "Future.__del__":
+        return
+    sys.__unraisablehook__(unraisable)
