@@ -102,7 +102,8 @@ def assert_walked(rec, pattern, path, walking_model, label):
         assert speed >= MIN_CURVED_SPEED, f"speed {speed:.3f} m/s on a path with a corner"
 
 
-def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams(), pushes=()):
+def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams(), pushes=(), stepper=None):
+    """The integrated structure's walk; ``stepper`` a step_adjustment.StepAdjuster over ``pattern``, or None."""
     from urts_control.core.servo_outer_loop import ServoOuterLoop
 
     stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model))
@@ -115,6 +116,7 @@ def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams(), pu
         control_period=0.01,
         stabilizer=stabilizer,
         pushes=pushes,
+        stepper=stepper,
     )
 
 
@@ -291,24 +293,14 @@ def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk
     sway that the next steps take: about 14 mm inward on every other step); the same walk unpushed moves
     nothing, so it is the stabilized walk. (Backward at phase 0.5 stood at every decision lead tried, 0.10 to
     0.16 s, and fell without step adjustment; single pushes elsewhere flip with the lead: docs/motion.md.)"""
-    from urts_control.core.servo_outer_loop import ServoOuterLoop
     from urts_motion.core.step_adjustment import StepAdjuster
 
     pattern = plan_walk(walking_model, np.array([[0.0, 0.0], [1.2, 0.0]]))
     step = pattern.timeline.steps[4]
+    omega = BalanceStabilizer.for_walking(walking_model).omega
     for pushes in ((), (Push(step.t_start + 0.5 * (step.t_land - step.t_start), (-PUSH_IMPULSE, 0.0)),)):
-        stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model))
-        stepper = StepAdjuster(walking_model, pattern, stabilizer.stabilizer.omega)
-        rec = simulate_walk(
-            pattern,
-            physics_hz=1000.0,
-            implicit=True,
-            outer_loop=ServoOuterLoop(design, 0.01),
-            control_period=0.01,
-            stabilizer=stabilizer,
-            pushes=pushes,
-            stepper=stepper,
-        )
+        stepper = StepAdjuster(walking_model, pattern, omega)
+        rec = stabilized_hinf_walk(walking_model, design, pattern, pushes=pushes, stepper=stepper)
         print(
             f"pushes {len(pushes)}: {'FELL' if rec.fell else 'up'}, max tilt {np.degrees(rec.tilt.max()):.1f} deg, "
             f"moves {[(round(t, 2), i, np.round(1000 * m, 1).tolist()) for t, i, m in stepper.moves]}"

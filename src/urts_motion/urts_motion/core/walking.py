@@ -495,37 +495,28 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
     steps = pattern.timeline.steps
     i = int(pattern.gait.step_index[k_r])
     feet, committed = _feet_after_commit(pattern, k_r)
-    path = _walk_path(model, joined_path(path_points, 0.5 * (feet["left"].position + feet["right"].position)))
-    if i < len(steps):
+    middle = 0.5 * (feet["left"].position + feet["right"].position)
+    path = _walk_path(model, joined_path(path_points, middle))
+    running = i < len(steps)
+    new = plan_footholds(
+        path,
+        feet["left"],
+        feet["right"],
+        p.footsteps,
+        model.robot,
+        model.ground,
+        first_swing=_other_side(committed[-1].swing_to.side) if running else None,
+        start_s=path.project(middle),
+        facing=pattern.facing,
+    )
+    if running:
         last = committed[-1]
-        first_swing = "right" if last.swing_to.side == "left" else "left"
-        new = plan_footholds(
-            path,
-            feet["left"],
-            feet["right"],
-            p.footsteps,
-            model.robot,
-            model.ground,
-            first_swing=first_swing,
-            start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
-            facing=pattern.facing,
-        )
         tail = build_timeline(new, p.gait, last.t_land, first_transfer=p.gait.double_support)
         timeline = Timeline(
             committed + tail.steps, pattern.timeline.start_feet, pattern.timeline.t0, tail.duration, tail.t_end_transfer
         )
         footholds = pattern.footholds[: len(committed) + 2] + new[2:]
     else:
-        new = plan_footholds(
-            path,
-            feet["left"],
-            feet["right"],
-            p.footsteps,
-            model.robot,
-            model.ground,
-            start_s=path.project(0.5 * (feet["left"].position + feet["right"].position)),
-            facing=pattern.facing,
-        )
         timeline = build_timeline(new, p.gait, t_splice)
         footholds = new
     t = _times(t_splice, timeline.duration, p.dt)
