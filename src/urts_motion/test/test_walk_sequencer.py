@@ -264,3 +264,22 @@ def test_a_decision_older_than_the_planner_walks_from_where_the_robot_stands_whe
     walks = [p for p in seq.take_new_plans() if isinstance(p, WalkingPattern)]
     assert walks and walks[0].footholds[0].position[0] == pytest.approx(0.3, abs=1e-6)
     assert any("before this planner started at 5.000 s" in text for _, text in logs)
+
+
+def test_a_decision_and_odometry_before_the_first_posture_wait_for_the_stand_up(model):
+    """A respawned motion planner may get the latched decision and the sim's re-published odometry before its
+    first joint measurement: nothing is planned before start(), and the walk then starts after the stand-up, not
+    at the old stamp plus the lead (a pattern already seconds under way: the biped fell, session 11)."""
+    logs = []
+    seq = WalkSequencer(model, SequencerParams(), lambda level, text: logs.append((level, text)))
+    seq.decide(Decision(1.0, WALK, np.array([[0.3, 0.0], [1.3, 0.0]]), 0.0, "old"))
+    seq.add_odometry(6.15, [0.3, 0.0], 0.0)
+    assert seq.take_new_plans() == [] and seq.window(6.15) is None
+    seq.start(6.15, CROUCH)
+    for k in range(0, 300):
+        t = 6.15 + k * PERIOD
+        seq.add_odometry(t, [0.3, 0.0], 0.0)
+        seq.window(t)
+    walks = [p for p in seq.take_new_plans() if isinstance(p, WalkingPattern)]
+    assert walks and walks[0].t[0] >= 6.15 + SequencerParams().stand_up - 1e-9
+    assert walks[0].footholds[0].position[0] == pytest.approx(0.3, abs=1e-6)

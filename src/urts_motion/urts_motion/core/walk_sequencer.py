@@ -349,6 +349,8 @@ class WalkSequencer:
         return (before[-1] if before else self.odometry[0])[1:]
 
     def _process(self) -> None:
+        if self.started_at is None:
+            return  # before the stand-up a walk would start at an old stamp (start() restamps the queue)
         while self.pending:
             item = self.pending[0]
             # take-overs keep the decisions' order: one never starts before the one decided before it
