@@ -44,10 +44,11 @@ from urts_bringup.crash_policy import (
     process_policy,
 )
 from urts_bringup.mission_end import mission_end
-from urts_bringup.node_plan import COMPOSE_AGENT, COMPOSE_MODES, RECORDER, group_nodes, plan_nodes
+from urts_bringup.node_plan import COMPOSE_AGENT, COMPOSE_MODES, LOCKSTEP_NODES, RECORDER, group_nodes, plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
 from urts_bringup.report import build_report
 from urts_bringup.run_report import write_report
+from urts_common import topics
 from urts_common.node_main import composed_args
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 
@@ -326,7 +327,7 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
             console.line(f"[launcher] {name} received, stopping every node")
             return 128 + stop_reason["signal"]
         for dead in supervisor.exited():
-            fatal = apply_crash_policy(supervisor, dead, console, progress.sim_time, crashes)
+            fatal = apply_crash_policy(supervisor, dead, console, progress.sim_time, crashes, monitor)
             if fatal:
                 stop_reason["end"] = fatal
                 return 1
@@ -353,13 +354,18 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
             console.line(f"[launcher] {status}")
 
 
-def apply_crash_policy(supervisor, child, console, sim_time: float, crashes: list[str]) -> str | None:
-    """Log ``child``'s death and apply its policy; the run's end reason when the run must stop, else None."""
+def apply_crash_policy(supervisor, child, console, sim_time: float, crashes: list[str], monitor) -> str | None:
+    """Log ``child``'s death and apply its policy; the run's end reason when the run must stop, else None. A
+    respawn of a process that holds a node the lockstep waits for is announced first (``monitor``), so that the
+    sim waits for the new one as for a starting one instead of stepping on with a held command."""
     death = f"{child.label} (pid {child.pid}) {exit_description(child.poll())}"
     action, why = after_exit(child.policy, child.poll(), child.respawns)
     crashes.append(f"{sim_time:.2f} sim s: {death}: {action} ({why})")
     if action == RESPAWN:
         console.line(f"[launcher] {death} at {sim_time:.2f} sim s: starting it again ({why})")
+        agent = topics.agent_of(child.label)
+        if agent is not None and (child.label == agent or child.label.rsplit("/", 1)[1] in LOCKSTEP_NODES):
+            monitor.announce_restart(agent)
         supervisor.respawn(child)
         console.line(f"[launcher] started {child.label} (pid {child.pid}) again, respawn {child.respawns}")
         return None
@@ -386,6 +392,11 @@ def summary(scenario, progress, recording, wall: float, end_reason: str, crashes
         f"[launcher]   victims: {len(found)}/{len(scenario.victims)} found, {len(served)} served ({victims})",
         f"[launcher]   falls {recording.falls}, lockstep misses {recording.lockstep_misses}",
     ]
+    if not scenario.links.nominal:
+        lines.append(
+            f"[launcher]   links: {recording.best_effort['dropped']} of {recording.best_effort['sent']} best-effort "
+            f"messages lost (drop {scenario.links.drop:g}), the rest {scenario.links.delay:g} s late"
+        )
     lines += [f"[launcher]   crash: {line}" for line in crashes]
     if mission is not None:
         lines.append(

@@ -11,6 +11,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
 
 from urts_bringup.run_report import Recording
 from urts_common import topics
@@ -52,6 +53,7 @@ class Monitor:
         self.node.create_subscription(TaskArray, topics.TASKS, self.recording.on_tasks, qos["latched"])
         self.node.create_subscription(OccupancyGrid, topics.COVERAGE, self.recording.on_coverage, qos["map"])
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.recording.on_diagnostics, qos["events"])
+        self.restarting_pub = self.node.create_publisher(String, topics.RESTARTING, qos["events"])
         for ns in agents:
             self.node.create_subscription(
                 Odometry,
@@ -76,6 +78,10 @@ class Monitor:
     def _on_mission(self, msg) -> None:
         self.progress.mission = msg
         self.recording.on_mission(msg)
+
+    def announce_restart(self, agent: str) -> None:
+        """Tell the sim that a node of ``agent`` on its lockstep path is starting again."""
+        self.restarting_pub.publish(String(data=agent))
 
     def spin_once(self, timeout: float) -> None:
         rclpy.spin_once(self.node, timeout_sec=timeout)

@@ -24,6 +24,9 @@ TASKS = "/tasks"
 MISSION = "/mission"
 DIAGNOSTICS = "/diagnostics"
 AGENT_STATUS_ALL = "/agent_status"  # every agent's status, for the ground station
+#: std_msgs/String, the agent namespace: a supervisor (the launcher) is starting one of that agent's nodes again,
+#: and the sim's lockstep waits for it as for a starting controller (urts_sim_bridge.core.lockstep)
+RESTARTING = "/restarting"
 
 # Per-agent topics (relative: resolved in the agent's namespace).
 ODOM = "odom"
@@ -84,6 +87,14 @@ def biped_namespace(team: int, index: int) -> str:
 
 
 _NS = re.compile(r"^/team_(\d+)/(uav|biped_(\d+))$")
+
+
+def agent_of(name: str) -> str | None:
+    """The agent namespace a node or process name lies in (``/team_1/biped_2/controller`` -> ``/team_1/biped_2``),
+    or None for a global one."""
+    parts = name.split("/")
+    candidate = "/".join(parts[:3])
+    return candidate if _NS.match(candidate) else None
 
 
 def parse_namespace(namespace: str):

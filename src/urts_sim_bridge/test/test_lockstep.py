@@ -103,3 +103,51 @@ def test_a_retired_agent_is_no_longer_waited_for_and_misses_nothing():
     assert ls.answer(AGENTS[0], PERIOD_NS) and ls.ready(wall_now=1.0)  # at once, no watchdog
     assert ls.advance() == ()
     assert ls.misses == {AGENTS[0]: 0, AGENTS[1]: 1}  # the miss before it was retired stays
+
+
+def full_period(ls, wall, agents=AGENTS):
+    ls.open(wall_now=wall)
+    for agent in agents:
+        ls.answer(agent, ls.stamp_ns)
+    assert ls.ready(wall_now=wall)
+    return ls.advance()
+
+
+def test_a_restarting_agent_is_waited_for_as_at_the_start_until_it_answers_after_rejoining():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=30.0)
+    full_period(ls, 0.0)
+    biped = AGENTS[1]
+    ls.restart(biped)  # its motion planner died: its controller still answers from the reference it has
+    assert full_period(ls, 1.0) == () and biped in ls.restarting
+    ls.open(wall_now=2.0)
+    ls.answer(AGENTS[0], ls.stamp_ns)
+    assert not ls.ready(wall_now=2.0 + 25.0)  # far past the watchdog: the new node is still starting
+    ls.rejoined(biped)  # it subscribed; its answer comes
+    ls.answer(biped, ls.stamp_ns)
+    assert ls.ready(wall_now=28.0) and ls.advance() == () and not ls.restarting
+    ls.open(wall_now=30.0)
+    ls.answer(AGENTS[0], ls.stamp_ns)
+    assert ls.ready(wall_now=30.5) and ls.advance() == (biped,)  # back to the watchdog
+
+
+def test_a_restart_that_never_comes_back_costs_one_long_wait():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=30.0)
+    full_period(ls, 0.0)
+    ls.restart(AGENTS[1])
+    ls.open(wall_now=1.0)
+    ls.answer(AGENTS[0], ls.stamp_ns)
+    assert not ls.ready(wall_now=30.9) and ls.ready(wall_now=31.0)
+    assert ls.advance() == (AGENTS[1],) and not ls.restarting
+    ls.open(wall_now=32.0)
+    ls.answer(AGENTS[0], ls.stamp_ns)
+    assert ls.ready(wall_now=32.5)
+
+
+def test_a_restart_is_ignored_without_a_start_up_timeout_or_for_a_retired_agent():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5)
+    ls.restart(AGENTS[1])
+    assert not ls.restarting
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=30.0)
+    ls.retire(AGENTS[1])
+    ls.restart(AGENTS[1])
+    assert not ls.restarting

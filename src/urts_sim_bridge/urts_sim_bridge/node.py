@@ -71,6 +71,7 @@ from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
 from urts_common.node_main import run_node
 from urts_common.scenario import default_scenario_path, load_scenario
 from urts_interfaces.msg import ActuatorCommand, ContactState, TargetDetection, TargetDetectionArray
+from urts_sim_bridge.core.links import DegradedLink
 from urts_sim_bridge.core.lockstep import Lockstep
 from urts_sim_bridge.core.world import SarWorld
 
@@ -162,6 +163,11 @@ class SimBridge(Node):
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.odom_pubs, self.throttled_odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}, {}
         self.throttled_odom_steps = self._steps(topics.ODOM_THROTTLED_PERIOD_S)
+        #: The best-effort stream of each agent, through the scenario's links (lossless by default).
+        self.links = {
+            ns: DegradedLink(self.scenario.links, self.scenario.seed, stream)
+            for stream, ns in enumerate(self.world.agents)
+        }
         #: Agents whose lockstep streams got a new subscriber and which have not answered a period since.
         self.rejoining = set()
         for ns, agent in self.world.agents.items():
@@ -182,6 +188,7 @@ class SimBridge(Node):
             self.create_subscription(
                 ActuatorCommand, f"{ns}/{topics.COMMAND}", lambda msg, ns=ns: self._on_command(ns, msg), qos["lockstep"]
             )
+        self.create_subscription(String, topics.RESTARTING, self._on_restarting, qos["events"])
         self.invalid_commands = {ns: 0 for ns in self.world.agents}
         self._diag_wall = time.monotonic()
         self._diag_sim = 0.0
@@ -203,8 +210,18 @@ class SimBridge(Node):
         def matched(status) -> None:
             if status.current_count_change > 0:
                 self.rejoining.add(ns)
+                self.lockstep.rejoined(ns)
 
         return PublisherEventCallbacks(matched=matched)
+
+    def _on_restarting(self, msg: String) -> None:
+        if msg.data in self.world.agents and not self.world.disabled(msg.data):
+            self.lockstep.restart(msg.data)
+            self.rejoining.add(msg.data)
+            self.get_logger().info(
+                f"{msg.data} is starting a node again: periods wait up to {self.lockstep.startup_timeout_s:g} s "
+                f"for it until it answers"
+            )
 
     def _on_set_parameters(self, parameters) -> SetParametersResult:
         for parameter in parameters:
@@ -255,7 +272,9 @@ class SimBridge(Node):
             )
             self.odom_pubs[ns].publish(odom)
             if world.step_index % self.throttled_odom_steps == 0:
-                self.throttled_odom_pubs[ns].publish(odom)
+                self.links[ns].send(stamp_ns * 1e-9, odom)
+            for held in self.links[ns].due(stamp_ns * 1e-9):
+                self.throttled_odom_pubs[ns].publish(held)
             y = world.measurement(ns)
             if agent.is_uav:
                 q = quaternion_from_euler(*y[3:6])
@@ -370,6 +389,8 @@ class SimBridge(Node):
                 KeyValue(key="real_time_factor", value=f"{rtf:.3f}"),
                 KeyValue(key="lockstep", value=str(self.lockstep_enabled).lower()),
                 KeyValue(key="missed_steps", value=str(self.lockstep.total_misses)),
+                KeyValue(key="best_effort_sent", value=str(sum(link.sent for link in self.links.values()))),
+                KeyValue(key="best_effort_dropped", value=str(sum(link.dropped for link in self.links.values()))),
             ]
             + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()]
             + [

@@ -15,6 +15,12 @@ synthesise their gains at start-up, and a run whose first seconds are
 watchdog steps with no controller (bipeds collapsing under zero torque)
 would depend on how fast the machine is.
 
+An agent one of whose nodes is starting again (a respawn after a crash, :meth:`Lockstep.restart`) gets the
+same start-up timeout: the periods it is missing from wait for it that long, until it answers one after a new
+node of it has subscribed (:meth:`Lockstep.rejoined`) or misses one even so. With the watchdog alone, a
+respawned controller or motion planner that took longer than the watchdog to start (5 s under load) cost a
+held command mid-stride.
+
 Wall time is passed in by the caller, so this class is deterministic and
 testable without sleeping.
 """
@@ -46,6 +52,9 @@ class Lockstep:
         self.answers_timed: dict[str, int] = {a: 0 for a in self.agents}
         self._answered: set = set()
         self._opened_at: float | None = None
+        #: Agents a node of which is starting again: the periods wait for them up to the start-up timeout.
+        self.restarting: set = set()
+        self._rejoined: set = set()
 
     @property
     def stamp_ns(self) -> int:
@@ -82,6 +91,19 @@ class Lockstep:
         """No period waits for ``agent`` from now on (it is out of the run); its misses so far stay counted."""
         self.awaited = tuple(a for a in self.awaited if a != agent)
         self._answered.discard(agent)
+        self.restarting.discard(agent)
+        self._rejoined.discard(agent)
+
+    def restart(self, agent: str) -> None:
+        """A node of ``agent`` is starting again: wait for it as for a starting one until it is back."""
+        if agent in self.awaited and self.startup_timeout_s is not None:
+            self.restarting.add(agent)
+            self._rejoined.discard(agent)
+
+    def rejoined(self, agent: str) -> None:
+        """A new node of ``agent`` has subscribed to its streams: its next answer ends its restart."""
+        if agent in self.restarting:
+            self._rejoined.add(agent)
 
     def answered(self, agent: str) -> bool:
         return agent in self._answered
@@ -99,7 +121,8 @@ class Lockstep:
         return tuple(a for a in self.awaited if a not in self._answered)
 
     def expired(self, wall_now: float) -> bool:
-        limit = self.startup_timeout_s if self.starting else self.watchdog_s
+        waiting_for_a_start = self.starting or not self.restarting.isdisjoint(self.missing())
+        limit = self.startup_timeout_s if waiting_for_a_start else self.watchdog_s
         return self.is_open and wall_now - self._opened_at >= limit
 
     def ready(self, wall_now: float) -> bool:
@@ -113,6 +136,9 @@ class Lockstep:
         missed = self.missing()
         for agent in missed:
             self.misses[agent] += 1
+        back = {a for a in self._rejoined if a in self._answered}
+        self.restarting.difference_update(back | set(missed))
+        self._rejoined.difference_update(back | set(missed))
         self.step += 1
         self._opened_at = None
         self._answered.clear()
