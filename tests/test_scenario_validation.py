@@ -251,6 +251,11 @@ BAD_CASES = {
         "wind.gust_period",
         "at least two physics steps",
     ),
+    "link_drop_certain": (mutate(lambda d: d.update(links={"drop": 1.0})), "links.drop", "must be below 1"),
+    "link_drop_negative": (mutate(lambda d: d.update(links={"drop": -0.1})), "links.drop", "must not be negative"),
+    "link_delay_nan": (mutate(lambda d: d.update(links={"delay": float("nan")})), "links.delay", "must be finite"),
+    "link_delay_huge": (mutate(lambda d: d.update(links={"delay": 60.0})), "links.delay", "at most 5 s"),
+    "link_unknown_field": (mutate(lambda d: d.update(links={"jitter": 0.1})), "links", "jitter"),
     "fov_over_360": (
         mutate(lambda d: biped(d)["sensor"].update(fov_deg=720.0)),
         "teams[0].agents[1].sensor.fov_deg",
@@ -382,7 +387,7 @@ BAD_CASES = {
 }
 
 
-@pytest.mark.parametrize("name", ["default", "short", "paper", "lost_agent"])
+@pytest.mark.parametrize("name", ["default", "short", "paper", "lost_agent", "degraded_links"])
 def test_every_shipped_scenario_is_valid(name):
     scenario = load_scenario(str(DEFAULT_SCENARIO.parent / f"{name}.yaml"))
     assert scenario.name == name and all(team.depot is not None for team in scenario.teams)

@@ -95,3 +95,7 @@ faults:
     target: sensor
     channels: [0]
     profile: {kind: attack, value: 0.5, start: 20.0, stop: 25.0, rise: 0.2}
+
+# Degraded links (optional; lossless when left out): each of the sim's best-effort messages (every agent's
+# odom/throttled) is lost with probability `drop`, in [0, 1), and the others are held `delay` sim seconds (at most
+# 5). The reliable streams are left alone. Example (scenarios/degraded_links.yaml): links: {drop: 0.1, delay: 0.2}

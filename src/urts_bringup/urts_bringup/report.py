@@ -19,6 +19,7 @@ import base64
 import html
 import io
 import json
+import math
 import sys
 from collections import defaultdict
 from pathlib import Path
@@ -125,6 +126,27 @@ def _planned_soles(messages, ns) -> np.ndarray:
 
     paths = [path_to_array(m)[:, :2] for m in messages.get(f"{ns}/{topics.FOOTSTEPS}", []) if m.poses]
     return np.vstack(paths) if paths else np.zeros((0, 2))
+
+
+def tracking_errors(scenario, messages) -> dict:
+    """Each agent's tracking error |e| as its controller reports it (controller_status): max and RMS over the run,
+    and the max after its first 2 sim s (a biped's stand-up and a UAV's first answer start far off)."""
+    out = {}
+    for agent in scenario.agents():
+        status = [
+            (stamp_seconds(m), m.tracking_error)
+            for m in messages.get(f"{agent.namespace}/{topics.CONTROLLER_STATUS}", [])
+        ]
+        errors = np.array([e for _, e in status if math.isfinite(e)])
+        settled = [e for t, e in status if t >= 2.0 and math.isfinite(e)]
+        if len(errors):
+            out[agent.namespace] = {
+                "max": round(float(errors.max()), 4),
+                "rms": round(float(np.sqrt(np.mean(errors**2))), 4),
+                "max_after_2s": round(float(max(settled)), 4) if settled else None,
+                "samples": len(errors),
+            }
+    return out
 
 
 def tracking_figure(scenario, messages) -> str:
@@ -386,6 +408,7 @@ def build_report(run_dir: Path, scenario, info: dict) -> list[Path]:
         mission,
         info.get("crashes", ()),
     )
+    summary["tracking_error"] = tracking_errors(scenario, messages)
     figures = {
         "Map: area seen, tracks, planned soles, victims": map_figure(scenario, recording, messages),
         "Reference and actual, tracking error": tracking_figure(scenario, messages),

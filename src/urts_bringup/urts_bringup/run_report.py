@@ -51,6 +51,8 @@ class Recording:
     #: (values (height, width) int8 as on /coverage, resolution m, origin (x, y)) or None
     coverage: tuple[object, float, tuple[float, float]] | None = None
     lockstep_misses: int = 0
+    #: The sim's best-effort messages sent and lost to the scenario's links (urts_sim_bridge.core.links).
+    best_effort: dict[str, int] = field(default_factory=lambda: {"sent": 0, "dropped": 0})
     task_holders: dict[str, list[tuple[float, str, int]]] = field(default_factory=dict)
     task_types: dict[str, int] = field(default_factory=dict)
     health: dict[str, list[tuple[float, str]]] = field(default_factory=dict)
@@ -111,6 +113,8 @@ class Recording:
             for kv in status.values:
                 if kv.key == "missed_steps":
                     self.lockstep_misses = int(kv.value)
+                elif kv.key in ("best_effort_sent", "best_effort_dropped"):
+                    self.best_effort[kv.key.removeprefix("best_effort_")] = int(kv.value)
 
     def add_served(self, t: float, victim_id: str, agent: str) -> None:
         if all(d["victim"] != victim_id for d in self.served):
@@ -274,6 +278,7 @@ def summary_dict(
         "victims": victims,
         "falls": recording.falls,
         "lockstep_misses": recording.lockstep_misses,
+        "links": {"drop": scenario.links.drop, "delay_s": scenario.links.delay, **recording.best_effort},
         "lost_agents": recording.lost_agents(),
         "crashes": list(crashes),
         "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,

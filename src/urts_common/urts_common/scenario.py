@@ -218,6 +218,26 @@ class AgentDisable:
 
 
 @dataclass(frozen=True)
+class Links:
+    """Degraded best-effort links (issue 13, item 4; the sim applies them: urts_sim_bridge.core.links).
+
+    Attributes
+    ----------
+    drop : float
+        Probability that a message of a best-effort stream is lost, in [0, 1).
+    delay : float
+        Sim seconds each kept message is held, at most ``MAX_LINK_DELAY_S``.
+    """
+
+    drop: float = 0.0
+    delay: float = 0.0
+
+    @property
+    def nominal(self) -> bool:
+        return self.drop == 0.0 and self.delay == 0.0
+
+
+@dataclass(frozen=True)
 class Control:
     mode: str
     biped_actuation: str = "servo"
@@ -238,6 +258,7 @@ class Scenario:
     victims: tuple[Victim, ...]
     faults: tuple[FaultSpec, ...]
     disables: tuple[AgentDisable, ...] = ()
+    links: Links = Links()
 
     def agents(self) -> list[AgentSpec]:
         return [a for team in self.teams for a in team.agents]
@@ -417,7 +438,10 @@ TOP_FIELDS = (
     "obstacles",
     "victims",
     "faults",
+    "links",
 )
+#: A held message older than this is no message to a node that plans on it (sim s).
+MAX_LINK_DELAY_S = 5.0
 
 
 def default_scenario_path() -> str:
@@ -482,6 +506,7 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     victims = _victims(r, top)
     agents = [a for t in teams for a in t.agents]
     faults, disables = _faults(r, top, {a.namespace: a.kind for a in agents}, teams_valid, duration or 120.0)
+    links = _links(r, top)
 
     if area is not None:
         _check_geometry(r, area, teams, obstacles, victims)
@@ -501,7 +526,21 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
         victims=tuple(v for _, v in victims),
         faults=tuple(faults),
         disables=tuple(disables),
+        links=links,
     )
+
+
+def _links(r: _Reader, top: dict) -> Links:
+    node = r.mapping(top.get("links", {}), "links", ("drop", "delay"))
+    drop = r.number(node, "drop", "links", default=Links.drop, nonnegative=True)
+    if drop is not None and drop >= 1.0:
+        r.problem("links.drop", f"must be below 1 (a probability; 1 loses every message), got {drop:g}")
+        drop = None
+    delay = r.number(node, "delay", "links", default=Links.delay, nonnegative=True)
+    if delay is not None and delay > MAX_LINK_DELAY_S:
+        r.problem("links.delay", f"must be at most {MAX_LINK_DELAY_S:g} s, got {delay:g}")
+        delay = None
+    return Links(drop=Links.drop if drop is None else drop, delay=Links.delay if delay is None else delay)
 
 
 def _area(r: _Reader, top: dict) -> Area | None:
