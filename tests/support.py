@@ -137,6 +137,69 @@ class RosProbe:
         self.close()
 
 
+class SimClockProbe(RosProbe):
+    """A probe that owns /clock: ``advance`` steps sim time while spinning.
+
+    ``real_time_factor`` caps the pace (sim s per wall s; None: as fast as the probe spins). A cap matters where
+    a node under test judges silence in sim time: uncapped, a starved node process wakes to a clock far ahead of
+    the messages still queued for it."""
+
+    def __init__(self, domain_id: int, name: str = "urts_test_clock", real_time_factor: float | None = None):
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        super().__init__(domain_id, name)
+        from rosgraph_msgs.msg import Clock
+
+        from urts_common import topics
+
+        self._clock_msg = Clock
+        self.sim_time = 0.0
+        self.real_time_factor = real_time_factor
+        self.clock_pub = self.node.create_publisher(Clock, topics.CLOCK, 10)
+
+    def on_step(self, sim_time: float) -> None:
+        """Called after each clock step is published (subclasses publish the world's streams here)."""
+
+    def advance(self, seconds: float, step: float = 0.05, on_step=None) -> None:
+        """Sim time forward by ``seconds`` in steps of ``step``; ``on_step(t)`` after each step's clock."""
+        from urts_common.conversions import to_time
+
+        end = self.sim_time + seconds
+        while self.sim_time < end - 1e-9:
+            paced = time.monotonic() + (step / self.real_time_factor if self.real_time_factor else 0.0)
+            self.sim_time += step
+            self.clock_pub.publish(self._clock_msg(clock=to_time(self.sim_time)))
+            self.on_step(self.sim_time)
+            if on_step is not None:
+                on_step(self.sim_time)
+            self.executor.spin_once(timeout_sec=0.01)
+            while time.monotonic() < paced:
+                self.executor.spin_once(timeout_sec=max(paced - time.monotonic(), 0.0))
+
+    def advance_until(self, predicate, limit: float, step: float = 0.05, on_step=None) -> float:
+        """Advance until ``predicate()``; the sim time it took, or inf."""
+        start = self.sim_time
+        while self.sim_time - start < limit:
+            self.advance(step, step, on_step)
+            if predicate():
+                return self.sim_time - start
+        return float("inf")
+
+
+def run_mission(scenario, out_dir, env, *args, timeout: float = 600) -> tuple[str, dict]:
+    """Run the launcher on ``scenario`` until it ends; (its output, the run's summary.json). Asserts a clean
+    run: exit 0, no traceback, no child left."""
+    import json
+
+    result = subprocess.run(
+        launcher_cmd(scenario, "--out", str(out_dir), *args), env=env, capture_output=True, text=True, timeout=timeout
+    )
+    out = result.stdout + result.stderr
+    assert result.returncode == 0, out[-6000:]
+    assert "Traceback" not in out, out[out.index("Traceback") - 2000 :][:6000]
+    assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"
+    return out, json.loads((Path(out_dir) / "summary.json").read_text())
+
+
 def child_pids(launcher_output: str) -> list:
     """The pids the launcher reported as started ("started <label> (pid N)")."""
     import re

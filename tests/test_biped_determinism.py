@@ -17,6 +17,8 @@ so a whole mission is not reproducible yet (docs/STATUS.md).
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 rclpy = pytest.importorskip("rclpy")
 from biped_lockstep import run_biped, scenario  # noqa: E402
 

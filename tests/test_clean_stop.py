@@ -10,6 +10,8 @@ import time
 import pytest
 from support import SHORT_SCENARIO, check_recording_readable, child_pids, launcher_cmd, pid_alive
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 RUNS = 10
 #: Wall seconds after the start at which a run is stopped: from the nodes starting up to the mission running.
 STOP_AFTER = (1.0, 14.0)

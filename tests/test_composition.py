@@ -6,10 +6,13 @@ import signal
 import subprocess
 import time
 
+import pytest
 from support import SHORT_SCENARIO, RosProbe, child_pids, launcher_cmd, pid_alive
 
 from urts_bringup.node_plan import COMPOSE_ALL_BUT_SIM, plan_nodes
 from urts_common.scenario import load_scenario
+
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
 #: Nodes on the graph that the plan does not list: the recorder's reader and the launcher's monitor.
 HELPER_NODES = {"/recorder_reader", "/urts_launcher"}

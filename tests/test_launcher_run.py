@@ -4,7 +4,10 @@ import signal
 import subprocess
 import time
 
+import pytest
 from support import DEFAULT_SCENARIO, RosProbe, child_pids, launcher_cmd, pid_alive
+
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
 
 def start_launcher(env, *args):

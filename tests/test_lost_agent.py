@@ -6,12 +6,12 @@ another agent within 2 s of sim time after the fault; the mission completes (exi
 biped_3; no lockstep miss (no period waits for the disabled agent), no traceback, no orphan process.
 """
 
-import json
-import subprocess
-
-from support import SHORT_SCENARIO, child_pids, launcher_cmd, pid_alive
+import pytest
+from support import SHORT_SCENARIO, run_mission
 
 from urts_common.scenario import load_scenario
+
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
 LOST_AGENT_SCENARIO = SHORT_SCENARIO.parent / "lost_agent.yaml"
 #: Sim seconds from the fault to the moment each of the lost agent's tasks has another agent (issue 13, item 3)
@@ -20,18 +20,7 @@ REASSIGN_LIMIT_S = 2.0
 
 def test_a_disabled_biped_s_tasks_go_to_the_others_within_2_s_and_the_mission_completes(ros_env, tmp_path):
     (disable,) = load_scenario(LOST_AGENT_SCENARIO).disables
-    result = subprocess.run(
-        launcher_cmd(LOST_AGENT_SCENARIO, "--out", str(tmp_path), "--no-record"),
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    out = result.stdout + result.stderr
-    assert result.returncode == 0, out[-6000:]
-    assert "Traceback" not in out, out[out.index("Traceback") - 2000 :][:6000]
-    assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"
-    summary = json.loads((tmp_path / "summary.json").read_text())
+    _, summary = run_mission(LOST_AGENT_SCENARIO, tmp_path, ros_env, "--no-record")
     (lost,) = summary["lost_agents"]
     delays = {t["id"]: round(t["reassigned_s"] - disable.start, 3) for t in lost["tasks"] if t["reassigned_s"]}
     print(

@@ -6,24 +6,14 @@ and served, no fall, no lockstep miss, and the end well before the scenario's du
 checked by the launcher's duration test (test_launcher_run.check_recording).
 """
 
-import json
-import subprocess
+import pytest
+from support import SHORT_SCENARIO, run_mission
 
-from support import SHORT_SCENARIO, child_pids, launcher_cmd, pid_alive
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
 
 def test_the_short_mission_completes_with_every_victim_served_and_no_fall(ros_env, tmp_path):
-    result = subprocess.run(
-        launcher_cmd(SHORT_SCENARIO, "--out", str(tmp_path), "--no-record"),
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    out = result.stdout + result.stderr
-    assert result.returncode == 0, out[-6000:]
-    assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"
-    summary = json.loads((tmp_path / "summary.json").read_text())
+    _, summary = run_mission(SHORT_SCENARIO, tmp_path, ros_env, "--no-record")
     print(
         f"\nshort mission: {summary['end_reason']}; {summary['sim_time_s']} sim s in {summary['wall_time_s']} wall s "
         f"(RTF {summary['real_time_factor']}); area seen {100 * summary['coverage']:.1f} %; "

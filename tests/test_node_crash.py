@@ -3,7 +3,9 @@ crash policy (urts_bringup.crash_policy).
 
 * respawn: one biped's path planner, then its motion planner, then its controller are killed, one after the other
   once the previous one is back. Each comes back on the graph (a new publisher of its output topic), the controller
-  with its gains from the design cache, and the short mission still completes.
+  with its gains from the design cache, and the biped walks on to its victim and serves it without a fall or a
+  lockstep miss. The run stops at ``RESPAWN_RUN_S`` (the rest of the short mission completing is
+  tests/test_mission_end_to_end.py's, without kills: the whole mission with the kills took 3.5 min of the suite).
 * shutdown: with ``--on-crash controller=shutdown``, killing a controller stops every child within 5 s and the
   recording is finalised and readable.
 """
@@ -16,7 +18,10 @@ import subprocess
 import threading
 import time
 
+import pytest
 from support import SHORT_SCENARIO, RosProbe, check_recording_readable, child_pids, launcher_cmd, pid_alive
+
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
 AGENT = "/team_1/biped_2"
 #: The nodes killed, in this order, each with a topic it publishes (a new publisher there is the respawn on the graph)
@@ -26,8 +31,10 @@ KILLED = (("path_planner", "plan", 3.0), ("motion_planner", "reference", 6.0), (
 SHUTDOWN_KILL_AT = 1.5
 DETECT_LIMIT_S = 1.0
 STOP_LIMIT_S = 5.0
-#: Wall seconds for the whole respawn run: the short mission takes 2.5-3.5 min on a 2-core machine.
-MISSION_TIMEOUT_S = 420
+#: Sim seconds of the respawn run: biped_2 serves its victim at about 13.8 s, 14.2-16.2 s after the kills.
+RESPAWN_RUN_S = 20.0
+#: Wall seconds for the respawn run (about 1.5 min on a 2-core machine).
+MISSION_TIMEOUT_S = 300
 
 
 class LauncherOutput:
@@ -159,10 +166,16 @@ def stop(out: LauncherOutput) -> None:
     out.reader.join(timeout=5)
 
 
-def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_mission_completes(
+def events(log: str) -> str:
+    """The lines that tell a failed run's story: kills, respawns, falls."""
+    pattern = r"FALLEN|killed by|\] started .*pid|no command from|starting a node again"
+    return "\n".join(line for line in log.splitlines() if re.search(pattern, line))
+
+
+def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_biped_serves_its_victim(
     ros_env, domain_id, tmp_path
 ):
-    out = start(ros_env, tmp_path, "--no-record")
+    out = start(ros_env, tmp_path, "--no-record", "--duration", str(RESPAWN_RUN_S))
     detections = {}
     try:
         with RosProbe(domain_id) as probe:
@@ -192,7 +205,7 @@ def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_m
     log = out.text()
     (tmp_path / "launcher.log").write_text(log)
     assert max(detections.values()) < DETECT_LIMIT_S, detections
-    assert out.proc.returncode == 0, log[-6000:]
+    assert out.proc.returncode == 3, f"{events(log)}\n...\n{log[-4000:]}"  # 3: stopped at RESPAWN_RUN_S
     assert "Traceback" not in log, log[-6000:]
     assert f"[{AGENT}/behavior] [INFO] NO_PATH" not in log, "a respawn stopped the biped for want of a plan"
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -200,7 +213,9 @@ def test_a_respawned_path_planner_motion_planner_and_controller_resume_and_the_m
         f"mission: {summary['end_reason']}; {summary['sim_time_s']} sim s in {summary['wall_time_s']} wall s, "
         f"falls {summary['falls']}, lockstep misses {summary['lockstep_misses']}; crashes: {summary['crashes']}"
     )
-    assert summary["complete"] and summary["victims_served"] == summary["victims_total"]
+    served = {v["id"]: v for v in summary["victims"]}
+    assert served["victim_1"].get("served_by") == AGENT, (served, events(log))
+    assert summary["falls"] == 0 and summary["lockstep_misses"] == 0, events(log)
     assert [re.search(r"s: (\S+) \(", c).group(1) for c in summary["crashes"]] == [f"{AGENT}/{n}" for n, _, _ in KILLED]
     assert all(": respawn (respawn 1 of 3)" in c for c in summary["crashes"]), summary["crashes"]
     assert not [p for p in child_pids(log) if pid_alive(p)] and not domain_processes(domain_id), "orphan processes"

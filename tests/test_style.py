@@ -22,3 +22,26 @@ def ruff(*args: str) -> subprocess.CompletedProcess:
 def test_ruff_is_clean(check):
     result = ruff(*check)
     assert result.returncode == 0, result.stdout + result.stderr
+
+
+#: Calls that start node processes or DDS graphs paced by wall time: a test file using one is a system test.
+SYSTEM_CALLS = (
+    "start_node(",
+    "RosProbe(",
+    "SimClockProbe(",
+    "open_quiet_world(",
+    "run_biped(",
+    "launcher_cmd(",
+    "run_mission(",
+)
+
+
+def test_every_test_that_starts_nodes_is_marked_system():
+    """./urts test runs unmarked tests in parallel: a mission beside a unit test loses a core and its timing."""
+    unmarked = []
+    for path in sorted([*ROOT.glob("src/*/test/test_*.py"), *ROOT.glob("tests/test_*.py")]):
+        text = path.read_text()
+        if path.name != "test_style.py" and any(call in text for call in SYSTEM_CALLS):
+            if "pytestmark = pytest.mark.system" not in text:
+                unmarked.append(str(path.relative_to(ROOT)))
+    assert not unmarked, f"start nodes or DDS without pytestmark = pytest.mark.system: {unmarked}"

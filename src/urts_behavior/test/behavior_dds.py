@@ -1,15 +1,11 @@
 """Run nodes as real processes over loopback DDS, with a sim clock and an agent's odom driven by the test."""
 
-import os
-import time
-
 import numpy as np
 from nav_msgs.msg import Odometry
-from rosgraph_msgs.msg import Clock
-from support import RosProbe, free_domain_id, start_node, stop_node  # noqa: F401  (shared: tests/support.py)
+from support import SimClockProbe, free_domain_id, start_node, stop_node  # noqa: F401  (shared: tests/support.py)
 
 from urts_common import topics
-from urts_common.conversions import make_joint_state, make_odometry, to_time
+from urts_common.conversions import make_joint_state, make_odometry
 from urts_common.frames import quaternion_from_euler
 from urts_common.robots import BIPED_JOINT_NAMES
 
@@ -25,24 +21,20 @@ def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwar
     raise RuntimeError(f"no quiet ROS domain found in {tries} tries")
 
 
-class AgentWorld(RosProbe):
+class AgentWorld(SimClockProbe):
     """Owns /clock and one agent's odom (and its throttled copy): ``advance`` steps sim time and publishes the pose
     each step."""
 
     def __init__(self, domain_id: int, namespace: str, position=(0.0, 0.0, 0.3), name="urts_behavior_probe"):
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         super().__init__(domain_id, name)
         self.domain_id = domain_id
         self.namespace = namespace
-        self.sim_time = 0.0
         self.position = np.array(position, dtype=float)
         self.yaw = 0.0
         self.tilt = 0.0
         self.odom_on = True
         self.extra_step = None  # called each step with the sim time (e.g. to stream references)
-        self.real_time_factor = None  # None: as fast as the nodes keep up
         qos = topics.qos_profiles()
-        self.clock_pub = self.node.create_publisher(Clock, topics.CLOCK, 10)
         # as the sim publishes them: reliable odom, its throttled copy (here every step), and a biped's joints (its
         # motion planner stands up from them)
         self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["lockstep"])
@@ -57,45 +49,25 @@ class AgentWorld(RosProbe):
                 JointState, f"{namespace}/{topics.MEASUREMENT}", qos["lockstep"]
             )
 
-    def advance(self, seconds: float, step: float = 0.05) -> None:
-        """Sim time forward; with ``real_time_factor`` set, no faster than that many sim s per wall s."""
-        end = self.sim_time + seconds
-        while self.sim_time < end - 1e-9:
-            paced = time.monotonic() + (step / self.real_time_factor if self.real_time_factor else 0.0)
-            self.sim_time += step
-            self.clock_pub.publish(Clock(clock=to_time(self.sim_time)))
-            if self.odom_on:
-                q = quaternion_from_euler(self.tilt, 0.0, self.yaw)
-                odom = make_odometry(
-                    self.sim_time,
-                    self.position,
-                    q,
-                    np.zeros(3),
-                    np.zeros(3),
-                    child_frame_id=topics.base_frame(self.namespace),
-                )
-                self.odom_pub.publish(odom)
-                self.throttled_odom_pub.publish(odom)
-            if self.joints_pub is not None:
-                self.joints_pub.publish(
-                    make_joint_state(
-                        self.sim_time, BIPED_JOINT_NAMES, position=np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)
-                    )
-                )
-            if self.extra_step is not None:
-                self.extra_step(self.sim_time)
-            self.executor.spin_once(timeout_sec=0.01)
-            while time.monotonic() < paced:
-                self.executor.spin_once(timeout_sec=max(paced - time.monotonic(), 0.0))
-
-    def advance_until(self, predicate, limit: float, step: float = 0.05) -> float:
-        """Advance until ``predicate()``; the sim time it took, or inf."""
-        start = self.sim_time
-        while self.sim_time - start < limit:
-            self.advance(step, step)
-            if predicate():
-                return self.sim_time - start
-        return float("inf")
+    def on_step(self, sim_time: float) -> None:
+        if self.odom_on:
+            q = quaternion_from_euler(self.tilt, 0.0, self.yaw)
+            odom = make_odometry(
+                sim_time,
+                self.position,
+                q,
+                np.zeros(3),
+                np.zeros(3),
+                child_frame_id=topics.base_frame(self.namespace),
+            )
+            self.odom_pub.publish(odom)
+            self.throttled_odom_pub.publish(odom)
+        if self.joints_pub is not None:
+            self.joints_pub.publish(
+                make_joint_state(sim_time, BIPED_JOINT_NAMES, position=np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2))
+            )
+        if self.extra_step is not None:
+            self.extra_step(sim_time)
 
     def wait_matched(self, publisher, timeout: float = 20.0) -> bool:
         """Spin (sim time running) until ``publisher`` has a subscriber."""

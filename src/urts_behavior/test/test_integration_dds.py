@@ -12,6 +12,8 @@ import numpy as np
 import pytest
 from behavior_dds import open_quiet_world, start_node, stop_node
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 NS = "/team_1/biped_2"
 NODES = {"path_planner": "urts_planning.path_planner_node", "motion_planner": "urts_motion.node"}
 

@@ -12,6 +12,8 @@ from urts_common import topics
 from urts_common.conversions import make_path, make_point, path_to_array
 from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 NS = "/team_1/biped_2"
 
 

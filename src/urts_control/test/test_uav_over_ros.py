@@ -32,6 +32,8 @@ import numpy as np
 import pytest
 import yaml
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 rclpy = pytest.importorskip("rclpy")
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402

@@ -6,6 +6,8 @@ import time
 import numpy as np
 import pytest
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry, Path  # noqa: E402
 from support import free_domain_id  # noqa: E402

@@ -15,6 +15,8 @@ from urts_interfaces.action import ComputePathToPose
 from urts_interfaces.msg import Task
 from urts_planning.core.occupancy import OccupancyGridMap
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 RADIUS = 0.25
 ME = "/team_1/biped_2"
 OTHER = "/team_1/biped_3"

@@ -10,6 +10,8 @@ from urts_common.conversions import make_occupancy_grid, make_pose
 from urts_interfaces.msg import AgentStatus, TargetDetection, TargetDetectionArray, Task, TaskArray
 from urts_interfaces.srv import ManageTask
 
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
 AGENTS = ["/team_1/uav", "/team_1/biped_2", "/team_1/biped_3", "/team_2/uav", "/team_2/biped_2"]
 
 
@@ -22,7 +24,9 @@ def graph():
         domain,
         params={"agents": AGENTS, "status_timeout": 3.0, "period": 0.25},
     )
-    probe = SimClockProbe(domain)
+    # twice real time at most: the allocator judges silence in sim time (1.5 s), and a probe that races ahead of a
+    # starved allocator process makes heartbeats look late
+    probe = SimClockProbe(domain, real_time_factor=2.0)
     qos = topics.qos_profiles()
     seen = {"tasks": None, "agent": {}}
     probe.node.create_subscription(TaskArray, topics.TASKS, lambda m: seen.__setitem__("tasks", m), qos["latched"])
