@@ -52,7 +52,7 @@ MIN_BASE_HEIGHT = 0.25  # test_walking_pybullet.py's threshold (nominal 0.292 m)
 
 
 def design_for(weights: str):
-    from urts_control.node import DEFAULT_WEIGHTS, PARAMETERS, design_spec
+    from urts_control.core.deployment import DEFAULT_WEIGHTS, PARAMETERS, design_spec
     from urts_control.simulate import load_spec
 
     if weights.startswith("stiff"):

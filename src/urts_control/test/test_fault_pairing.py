@@ -13,7 +13,7 @@ import yaml
 
 from urts_common.signals import make_profile
 from urts_control.core.augmented_system import agent_error_system, sensor_fault_channels
-from urts_control.node import default_parameters, design_spec
+from urts_control.core.deployment import default_parameters, design_spec
 from urts_control.simulate import metrics, parse_spec, simulate
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"

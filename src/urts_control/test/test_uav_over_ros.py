@@ -46,7 +46,7 @@ from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
 from urts_control.core.controller import design_gains, sample_reference  # noqa: E402
-from urts_control.node import default_parameters, design_spec  # noqa: E402
+from urts_control.core.deployment import default_parameters, design_spec  # noqa: E402
 from urts_interfaces.msg import ControllerStatus, FaultEstimate  # noqa: E402
 from urts_motion.core.flight import FlightParams, plan_flight  # noqa: E402
 

@@ -56,17 +56,14 @@ from urts_common import topics
 from urts_common.frames import euler_from_quaternion, nearest_branch
 from urts_common.node_main import run_node
 from urts_common.robots import BIPED_JOINT_NAMES, UAV_COMMAND_NAMES
-from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.stamp_sync import StampSync
 from urts_common.urdf import QUAD_LANDING_HEIGHT
 from urts_interfaces.msg import ActuatorCommand, ContactState, ControllerStatus, FaultEstimate
 
 from .conversions import make_controller_status, make_fault_estimate, uav_state_from_odometry
-from .core.agents import UAV_DOF_NAMES, BipedModel, UavModel
-from .core.augmented_system import sensor_fault_channels
+from .core.agents import BipedModel, UavModel
 from .core.controller import (
     SAME_INSTANT_S,
-    DesignSpec,
     JointTrackingController,
     UavTrackingController,
     check_sampled_loop,
@@ -74,191 +71,33 @@ from .core.controller import (
     sample_reference,
     yaw_on_branch,
 )
+from .core.deployment import (
+    ALL_MEASUREMENTS,
+    PARAMETERS,
+    SERVO_MEASUREMENTS,
+    ControllerConfigError,
+    default_parameters,
+    design_spec,
+    scenario_agent,
+)
 from .core.servo_outer_loop import ServoOuterLoop
-from .core.velocity_integral import DEPLOYED_INTEGRAL_SOURCE, INTEGRAL_SOURCES, VelocityIntegralSensor
+from .core.velocity_integral import INTEGRAL_SOURCES, VelocityIntegralSensor
 
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
-UAV_DEFAULT_SENSOR_FAULTS = ("position.x", "position.y", "position.z")
 #: A UAV whose measured CoM height is below this at start-up is landed (its CoM rests at QUAD_LANDING_HEIGHT).
 LANDED_HEIGHT = QUAD_LANDING_HEIGHT + 0.05
 
 
-def _range(low, high, integer=False):
-    if integer:
-        return {"integer_range": [IntegerRange(from_value=low, to_value=high, step=1)]}
-    return {"floating_point_range": [FloatingPointRange(from_value=low, to_value=high, step=0.0)]}
-
-
-#: Q1, R weights per agent kind, per DOF (UAV [x y z roll pitch yaw]: the attitude loop must be faster than the
-#: position loop); the values of the standalone runs, src/urts_control/specs/*.yaml.
-DEFAULT_WEIGHTS = {
-    "uav": {
-        "q1_int_e": [1.0, 1.0, 1.0, 10.0, 10.0, 10.0],
-        "q1_e": [10.0, 10.0, 10.0, 100.0, 100.0, 100.0],
-        "q1_de": [1.0],
-        "r": [0.1],
-    },
-    "biped": {"q1_int_e": [10.0], "q1_e": [100.0], "q1_de": [1.0], "r": [0.1]},
-}
-
-# name: (default, description, extra descriptor fields); None: the agent kind's DEFAULT_WEIGHTS.
-# All are read-only: they fix the gains at start-up.
-PARAMETERS = {
-    "scenario_file": (
-        "",
-        "scenario YAML the sim runs (model parameters, control period, watchdog); empty: the built-in default",
-        {},
-    ),
-    "agent_kind": ("", "uav | biped; empty: from the namespace", {}),
-    "mode": ("ftc", "ftc (fault-tolerant, eqs. (16)-(18)) | baseline (same controller without F1, F2)", {}),
-    "feedforward": ("estimated", "M, H of eq. (21) at x_e = r + e_hat (estimated) or at r (reference)", {}),
-    "rotational_model": (
-        "rigid_body",
-        "UAV attitude dynamics for eq. (21): rigid_body | paper (eq. (3) literally)",
-        {},
-    ),
-    "attitude_bandwidth": (25.0, "rad/s, UAV roll/pitch command filter (Section IV.C)", _range(1.0, 200.0)),
-    "p1": (3, "actuator fault smoothing window, eqs. (12)-(14)", _range(1, 8, integer=True)),
-    "p2": (3, "sensor fault smoothing window", _range(1, 8, integer=True)),
-    "h": (0.01, "s, finite-difference grid of the fault model, eq. (12)", _range(1e-4, 10.0)),
-    "sensor_faults": (
-        [""],
-        "measurement rows with a fault channel, <integral|position|velocity>.<dof>, e.g. "
-        "position.z; ['none'] for none; [''] = the agent's default (UAV: position.x, position.y, "
-        "position.z; biped: none)",
-        {},
-    ),
-    "q1_int_e": (None, "Q1 weight on int e per DOF (one value: every DOF)", {}),
-    "q1_e": (None, "Q1 weight on e per DOF", {}),
-    "q1_de": (None, "Q1 weight on e' per DOF", {}),
-    "q2": (DesignSpec.q2, "Q2 = q2 I on the estimation error", _range(1e-9, 1e9)),
-    "r": (None, "R weight per input (one value: every input)", {}),
-    "rho": (0.0, "attenuation level of eq. (20); 0: minimise", _range(0.0, 1e9)),
-    "measurement_noise": (
-        DesignSpec.measurement_noise,
-        "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
-        "smaller: faster fault estimates, larger L",
-        _range(1e-6, 1.0),
-    ),
-    "observer_decay_rate": (
-        DesignSpec.observer_decay_rate,
-        "1/s, every observer pole left of -this (an LMI region); 0: no bound",
-        _range(0.0, 1e3),
-    ),
-    "synthesis_method": (
-        "decomposed",
-        "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the whole system)",
-        {},
-    ),
-    "solver": ("CLARABEL", "cvxpy SDP solver", {}),
-    "servo_outer_loop": (
-        True,
-        "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
-        "servos (core.servo_outer_loop) on the stabilized reference; false: send the "
-        "(stabilized) reference itself",
-        {},
-    ),
-    "stabilizer": (
-        True,
-        "servo-actuated biped: balance stabilizer (urts_motion.core.stabilizer: DCM tracking with "
-        "ZMP feedback on the stance ankle) on the reference, from the measured joints, pelvis "
-        "attitude (odom) and centre of pressure (contact)",
-        {},
-    ),
-    "reference_lockstep": (
-        False,
-        "servo-actuated biped: answer t_k only once the latest reference reaches t_k + T. "
-        "With a motion planner whose windows are final (urts_motion.core.walk_sequencer; "
-        "the launcher sets this) the sim never runs past a reference still being planned",
-        {},
-    ),
-    "integral_source": (
-        DEPLOYED_INTEGRAL_SOURCE,
-        "the int x row of eq. (9): velocity (twice-integrated velocity measurement, independent of "
-        "position-sensor faults) | position (integrated measured position, a constant position bias "
-        "is then only seen while it changes)",
-        {},
-    ),
-}
-
-
-class ControllerConfigError(ValueError):
-    """The parameters describe a controller that cannot work; the message names the parameter and the cause."""
-
-
-def default_parameters(kind: str) -> dict:
-    """The node's parameter values when none is given, for ``kind`` (uav | biped)."""
-    return {
-        name: DEFAULT_WEIGHTS[kind].get(name, default) if default is None else default
-        for name, (default, _, _) in PARAMETERS.items()
-    }
-
-
-#: y = [int e; e] without e': the servoed joints' measured velocities jump at every foot contact, and an
-#: observer that trusts them drives the outer loop's correction with them (bench/motion/walk_servo_ftc.py).
-SERVO_MEASUREMENTS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
-ALL_MEASUREMENTS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
-
-
-def design_spec(kind: str, parameters: dict, C0=ALL_MEASUREMENTS):
-    """(DesignSpec, sensor-fault channel names in x_bar order) from the node's parameter values (no ROS needed).
-
-    ``C0``: the measured rows of [int e; e; e'] (eq. (26)).
-    """
-    dof_names = UAV_DOF_NAMES if kind == "uav" else BIPED_JOINT_NAMES
-    n = len(dof_names)
-
-    def per_dof(name):
-        values = [float(v) for v in parameters[name]]
-        if len(values) == 1:
-            return values * n
-        if len(values) != n:
-            raise ControllerConfigError(f"{name}: needs 1 or {n} values, got {len(values)}")
-        return values
-
-    faults = [f for f in parameters["sensor_faults"] if f and f != "none"]
-    if list(parameters["sensor_faults"]) == [""] and kind == "uav":
-        faults = list(UAV_DEFAULT_SENSOR_FAULTS)
-    mode = parameters["mode"]
-    try:
-        rows, estimate_index = sensor_fault_channels(faults, dof_names, C0)
-    except ValueError as exc:
-        raise ControllerConfigError(f"sensor_faults: {exc}") from exc
-    rho = float(parameters["rho"])
-    try:
-        spec = DesignSpec(
-            n_dof=n,
-            mode=mode,
-            C0=C0,
-            p1=int(parameters["p1"]),
-            p2=int(parameters["p2"]),
-            h=float(parameters["h"]),
-            sensor_fault_rows=rows if mode == "ftc" else (),
-            q1=tuple(per_dof("q1_int_e") + per_dof("q1_e") + per_dof("q1_de")),
-            q2=float(parameters["q2"]),
-            r=tuple(per_dof("r")),
-            rho=rho if rho > 0 else None,
-            method=parameters["synthesis_method"],
-            solver=parameters["solver"],
-            measurement_noise=float(parameters["measurement_noise"]),
-            observer_decay_rate=float(parameters["observer_decay_rate"]),
-        )
-    except ValueError as exc:
-        raise ControllerConfigError(str(exc)) from exc
-    channels = tuple(label for _, label in sorted(zip(estimate_index, faults))) if mode == "ftc" else ()
-    return spec, channels
-
-
-def scenario_agent(scenario_file: str, namespace: str):
-    """(AgentSpec, Physics, Control) of ``namespace`` in the scenario the sim runs."""
-    path = scenario_file or default_scenario_path()
-    try:
-        scenario = load_scenario(path)
-        return scenario.agent(namespace), scenario.physics, scenario.control
-    except ScenarioError as exc:
-        raise ControllerConfigError(f"scenario_file: {exc}") from exc
-    except (KeyError, ValueError) as exc:
-        raise ControllerConfigError(f"scenario_file: {path} has no agent {namespace!r}") from exc
+def _descriptor(text: str, limits) -> ParameterDescriptor:
+    """A read-only parameter (they fix the gains at start-up) with its range, if it has one."""
+    ranges = {}
+    if limits is not None and limits.integer:
+        ranges["integer_range"] = [IntegerRange(from_value=int(limits.low), to_value=int(limits.high), step=1)]
+    elif limits is not None:
+        ranges["floating_point_range"] = [
+            FloatingPointRange(from_value=float(limits.low), to_value=float(limits.high), step=0.0)
+        ]
+    return ParameterDescriptor(description=text, read_only=True, **ranges)
 
 
 class ControllerNode(Node):
@@ -266,8 +105,7 @@ class ControllerNode(Node):
         super().__init__("controller", **node_kwargs)
 
         def declare(name, default=None):
-            text, limits = PARAMETERS[name][1:]
-            descriptor = ParameterDescriptor(description=text, read_only=True, **limits)
+            descriptor = _descriptor(*PARAMETERS[name][1:])
             return self.declare_parameter(name, PARAMETERS[name][0] if default is None else default, descriptor).value
 
         namespace = self.get_namespace()

@@ -3,7 +3,7 @@
 The vehicle is urts_sim_bridge's quadrotor (eq. (3) forces applied every
 physics step, core/quadrotor.py), the controller urts_control's
 UavTrackingController with the gains the controller node designs for a UAV
-(urts_control.node.design_spec with the node's default parameters, so the
+(urts_control.core.deployment.design_spec with the node's default parameters, so the
 same H-infinity design and on-disk gain cache). The loop is the node's: every
 control period the controller reads the pose and Euler rates (as
 urts_control.conversions derives them from odometry) and samples the
@@ -25,7 +25,7 @@ import pybullet as pb
 from urts_common.robots import QUADROTOR_PRESETS
 from urts_control.core.agents import UavModel
 from urts_control.core.controller import UavTrackingController, check_sampled_loop, design_gains, sample_reference
-from urts_control.node import DEFAULT_WEIGHTS, PARAMETERS, design_spec
+from urts_control.core.deployment import DEFAULT_WEIGHTS, PARAMETERS, design_spec
 from urts_sim_bridge.core.quadrotor import Quadrotor
 from urts_sim_bridge.core.world import PhysicsOptions
 
