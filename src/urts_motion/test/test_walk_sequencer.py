@@ -283,3 +283,21 @@ def test_a_decision_and_odometry_before_the_first_posture_wait_for_the_stand_up(
     walks = [p for p in seq.take_new_plans() if isinstance(p, WalkingPattern)]
     assert walks and walks[0].t[0] >= 6.15 + SequencerParams().stand_up - 1e-9
     assert walks[0].footholds[0].position[0] == pytest.approx(0.3, abs=1e-6)
+
+
+def test_a_correction_that_would_take_over_in_the_closing_step_is_left_out(model):
+    """Spliced into the swing of a walk's closing step, a drift correction added two steps of 1-2 cm in place and
+    the biped fell (a mission, 2 runs in 5; the same splice replayed in pybullet fell at 10.29 s): from the start of
+    the last step on, the walk ends as planned."""
+    path = np.array([[0.0, 0.0], [1.2, 0.0]])
+    seq, _, logs = run(model, [Decision(0.5, WALK, path, name="walk")], until=3.0)
+    closing = seq.plan.timeline.steps[-1]
+    lead = SequencerParams().decision_lead
+    planned = seq.plan
+    t = 3.0
+    while t < closing.t_start - lead + 0.1:  # the correction's take-over falls 0.1 s into the closing step
+        t = round(t + PERIOD, 9)
+        seq.add_odometry(t, *pelvis_of(seq, t))
+        seq.window(t)
+    seq.decide(Decision(t, WALK, path, name="drift correction (2.0 cm, 1.0 deg)", correction=True))
+    assert seq.plan is planned and not [p for p in seq.take_new_plans() if p is not planned]

@@ -377,12 +377,14 @@ class WalkSequencer:
         return self.plan is not None and effect < float(self.plan.t[-1])
 
     def _ends_soon(self, effect: float) -> bool:
-        """Whether the running pattern ends within ``splice_margin`` of ``effect``, or has taken its last step
-        by then: a splice in the final double support starts a new walk's timeline while the CoM is still on its
-        way between the feet (two integrated falls followed stops spliced there, seeds 3 and 4)."""
+        """Whether the running pattern ends within ``splice_margin`` of ``effect``, or has begun its last step (the
+        closing one) by then. A splice in the final double support starts a new walk's timeline while the CoM is
+        still on its way between the feet (two integrated falls followed stops spliced there, seeds 3 and 4); a
+        drift correction spliced into the closing step's swing turned it into two more steps of 1-2 cm in place,
+        and the biped fell 0.9 s later (2 of 5 runs of a mission; replayed in pybullet, decisions.md session 11)."""
         steps = getattr(getattr(self.plan, "timeline", None), "steps", None)
-        last_landing = float(steps[-1].t_land) if steps else -np.inf
-        return effect + self.params.splice_margin >= float(self.plan.t[-1]) or effect >= last_landing
+        last_step = float(steps[-1].t_start) if steps else -np.inf
+        return effect + self.params.splice_margin >= float(self.plan.t[-1]) or effect >= last_step
 
     def _must_wait(self, item: _Pending) -> bool:
         """A turn, anything during a turn or the stand-up, and a walk whose splice would fall in the running
