@@ -44,11 +44,10 @@ from urts_bringup.crash_policy import (
     process_policy,
 )
 from urts_bringup.mission_end import mission_end
-from urts_bringup.node_plan import COMPOSE_AGENT, COMPOSE_MODES, LOCKSTEP_NODES, RECORDER, group_nodes, plan_nodes
+from urts_bringup.node_plan import COMPOSE_AGENT, COMPOSE_MODES, RECORDER, group_nodes, plan_nodes
 from urts_bringup.processes import Supervisor, exit_description, python_argv
 from urts_bringup.report import build_report
 from urts_bringup.run_report import write_report
-from urts_common import topics
 from urts_common.node_main import composed_args
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 
@@ -207,15 +206,18 @@ def start_process(supervisor: Supervisor, label: str, members, policies, env: di
     """Start the process of the nodes ``members`` (node_plan.group_nodes): one node's own main, or several nodes
     composed. Only a process without a node that a lockstep period waits for runs nicer."""
     niceness = 0 if any(spec.on_lockstep_path for spec in members) else background_niceness
+    agent = next((spec.namespace for spec in members if spec.on_lockstep_path and spec.namespace), None)
     if len(members) == 1:
         spec = members[0]
-        return supervisor.start(label, python_argv(spec.module, spec.ros_args()), policies[spec.label], niceness)
+        argv = python_argv(spec.module, spec.ros_args())
+        return supervisor.start(label, argv, policies[spec.label], niceness, lockstep_agent=agent)
     argv = python_argv(
         "urts_common.node_main", composed_args([(s.code, s.ros_args()) for s in members]), "run_composed"
     )
     if env["RCUTILS_CONSOLE_OUTPUT_FORMAT"] == LOG_FORMAT:
         env = dict(env, RCUTILS_CONSOLE_OUTPUT_FORMAT=COMPOSED_LOG_FORMAT)
-    return supervisor.start(label, argv, process_policy(policies[s.label] for s in members), niceness, env)
+    policy = process_policy(policies[s.label] for s in members)
+    return supervisor.start(label, argv, policy, niceness, env, lockstep_agent=agent)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -363,9 +365,8 @@ def apply_crash_policy(supervisor, child, console, sim_time: float, crashes: lis
     crashes.append(f"{sim_time:.2f} sim s: {death}: {action} ({why})")
     if action == RESPAWN:
         console.line(f"[launcher] {death} at {sim_time:.2f} sim s: starting it again ({why})")
-        agent = topics.agent_of(child.label)
-        if agent is not None and (child.label == agent or child.label.rsplit("/", 1)[1] in LOCKSTEP_NODES):
-            monitor.announce_restart(agent)
+        if child.lockstep_agent is not None:
+            monitor.announce_restart(child.lockstep_agent)
         supervisor.respawn(child)
         console.line(f"[launcher] started {child.label} (pid {child.pid}) again, respawn {child.respawns}")
         return None

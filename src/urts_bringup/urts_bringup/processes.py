@@ -51,6 +51,8 @@ class Child:
     niceness: int = 0
     #: The child's environment, when not the supervisor's.
     env: dict[str, str] | None = None
+    #: The agent whose lockstep periods wait for a node of this child (its controller or motion planner), if any.
+    lockstep_agent: str | None = None
     proc: subprocess.Popen | None = None
     reader: threading.Thread | None = None
     respawns: int = 0
@@ -80,10 +82,12 @@ class Supervisor:
         policy: CrashPolicy = CrashPolicy(SHUTDOWN),
         niceness: int = 0,
         env: dict[str, str] | None = None,
+        lockstep_agent: str | None = None,
     ) -> Child:
         """Start a child; ``niceness`` is added to its nice value (a lower CPU priority), ``policy`` says what the
-        launcher does when it dies (urts_bringup.crash_policy), ``env`` replaces the supervisor's environment."""
-        child = Child(label=label, argv=argv, policy=policy, niceness=niceness, env=env)
+        launcher does when it dies (urts_bringup.crash_policy), ``env`` replaces the supervisor's environment,
+        ``lockstep_agent`` is the agent whose lockstep waits for one of its nodes."""
+        child = Child(label=label, argv=argv, policy=policy, niceness=niceness, env=env, lockstep_agent=lockstep_agent)
         self._spawn(child)
         self.children.append(child)
         return child

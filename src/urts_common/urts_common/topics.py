@@ -89,14 +89,6 @@ def biped_namespace(team: int, index: int) -> str:
 _NS = re.compile(r"^/team_(\d+)/(uav|biped_(\d+))$")
 
 
-def agent_of(name: str) -> str | None:
-    """The agent namespace a node or process name lies in (``/team_1/biped_2/controller`` -> ``/team_1/biped_2``),
-    or None for a global one."""
-    parts = name.split("/")
-    candidate = "/".join(parts[:3])
-    return candidate if _NS.match(candidate) else None
-
-
 def parse_namespace(namespace: str):
     """``/team_1/biped_2`` -> (team=1, index=2, kind='biped'); UAV index is 1."""
     match = _NS.match(namespace)
