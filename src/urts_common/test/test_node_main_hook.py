@@ -3,7 +3,7 @@
 import gc
 import sys
 
-from urts_common.node_main import quiet_half_built_task
+from urts_common.node_main import quiet_half_built_task, run_node
 
 
 class Future:
@@ -29,3 +29,23 @@ def test_only_the_half_built_task_message_is_quiet(capsys):
         assert "a real problem" in capsys.readouterr().err
     finally:
         sys.unraisablehook = previous
+
+
+class StubNode:
+    def destroy_node(self):
+        pass
+
+
+def test_the_hook_is_in_force_while_the_node_spins():
+    hooks_seen = []
+
+    def spin_until_interrupted(node):
+        hooks_seen.append(sys.unraisablehook)
+        raise KeyboardInterrupt
+
+    previous = sys.unraisablehook
+    try:
+        assert run_node(StubNode, "stub", args=[], spin=spin_until_interrupted) == 0
+    finally:
+        sys.unraisablehook = previous
+    assert hooks_seen == [quiet_half_built_task]

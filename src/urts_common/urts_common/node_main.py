@@ -103,6 +103,9 @@ def _run(
     config_errors: tuple[type[BaseException], ...] = CONFIG_ERRORS,
 ) -> int:
     """Build each (program, factory)'s node in order, ``spin(nodes)``, shut down: the exit code (``run_node``)."""
+    # Before the spin, not at its end: a Task cut short by a signal in the spin is collected with the interrupt's
+    # traceback, before the spin's ``finally`` runs.
+    sys.unraisablehook = quiet_half_built_task
     try:
         # The launcher's children end at once on a SIGINT while they import (urts_bringup.processes.python_argv);
         # from here on it is Python's KeyboardInterrupt again, which rclpy's handler chains to.
@@ -140,12 +143,11 @@ def _run(
         for node in nodes:
             node.destroy_node()
         _shutdown()
-        sys.unraisablehook = quiet_half_built_task
     return 0
 
 
 def quiet_half_built_task(unraisable) -> None:
-    """``sys.unraisablehook`` for a node process's exit: quiet about the one message of an rclpy Task whose
+    """``sys.unraisablehook`` of a node process: quiet about the one message of an rclpy Task whose
     construction the shutdown cut short (its ``__del__`` then lacks ``_exception``: "Exception ignored in
     Future.__del__", seen once at the end of a composed agent process, tests/test_lost_agent.py); anything else
     goes to Python's hook."""
