@@ -34,8 +34,9 @@ from urts_behavior.core.fall_detection import FallThresholds, nominal_biped_base
 from urts_behavior.core.machine import BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.segmentation import SegmentationConfig
 from urts_common import topics
-from urts_common.conversions import path_to_array
+from urts_common.conversions import InvalidMessage, check_task, odometry_to_arrays, path_to_array, route_to_array
 from urts_common.node_main import run_node
+from urts_common.rejections import InputRejections
 from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 
@@ -110,9 +111,17 @@ class BehaviorNode(Node):
         self.status_pub = self.create_publisher(AgentStatus, topics.STATUS, qos["events"])
         self.status_all_pub = self.create_publisher(AgentStatus, topics.AGENT_STATUS_ALL, qos["events"])
         self.replan_pub = self.create_publisher(Empty, topics.REPLAN, qos["events"])
-        self.create_subscription(Task, topics.TASK, lambda m: self._input("task", m), qos["latched"])
-        self.create_subscription(Path, topics.PLAN, lambda m: self._input("plan", m), qos["latched"])
-        self.create_subscription(Odometry, topics.ODOM_THROTTLED, lambda m: self._input("odom", m), qos["sensor"])
+        # a task, plan or pose that cannot be used is rejected on arrival (urts_common.rejections): the machine goes
+        # on with what it had
+        self.rejections = InputRejections(self)
+        for msg_type, topic, what, profile in (
+            (Task, topics.TASK, "task", "latched"),
+            (Path, topics.PLAN, "plan", "latched"),
+            (Odometry, topics.ODOM_THROTTLED, "odom", "sensor"),
+        ):
+            self.create_subscription(
+                msg_type, topic, self.rejections.guard(topic, lambda m, w=what: self._input(w, m)), qos[profile]
+            )
         reference_type = MultiDOFJointTrajectory if self.kind == AgentKind.UAV else JointTrajectory
         # Best effort subscribes to reliable and best-effort publishers alike; only arrival times matter.
         self.create_subscription(reference_type, topics.REFERENCE, lambda m: self._input("reference", m), qos["sensor"])
@@ -171,6 +180,7 @@ class BehaviorNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _input(self, what: str, msg) -> None:
+        _check(what, msg)
         now = self._now()
         # The machine starts with the first odometry after sim time has started: a task turned into
         # motion before the agent's pose is known would start its segment at the origin. Until then
@@ -194,9 +204,6 @@ class BehaviorNode(Node):
         if what == "task":
             step = self._on_task(msg, now)
         elif what == "plan":
-            if msg.header.frame_id not in ("", topics.MAP_FRAME):
-                self.get_logger().warn(f"plan in frame '{msg.header.frame_id}' ignored: expected '{topics.MAP_FRAME}'")
-                return
             step = m.on_plan(path_to_array(msg), now)
         elif what == "odom":
             step = m.on_odom(pose_from_odometry(msg), now)
@@ -234,6 +241,20 @@ class BehaviorNode(Node):
         msg = agent_status_msg(self.machine.status(), self._now(), self.agent, self.kind)
         self.status_pub.publish(msg)
         self.status_all_pub.publish(msg)
+
+
+def _check(what: str, msg) -> None:
+    """InvalidMessage for an input the machine cannot take: a Task no agent can act on, a plan outside the map
+    frame, not finite or repeating a pose (an empty plan is the path planner's "no path"), odometry not finite."""
+    if what == "task":
+        check_task(msg)
+    elif what == "plan":
+        if msg.header.frame_id not in ("", topics.MAP_FRAME):
+            raise InvalidMessage(f"Path.header.frame_id is '{msg.header.frame_id}', not '{topics.MAP_FRAME}'")
+        if msg.poses:
+            route_to_array(msg)
+    elif what == "odom":
+        odometry_to_arrays(msg)
 
 
 def _off_as(value, off):

@@ -398,6 +398,11 @@ def summary(scenario, progress, recording, wall: float, end_reason: str, crashes
             f"[launcher]   links: {recording.best_effort['dropped']} of {recording.best_effort['sent']} best-effort "
             f"messages lost (drop {scenario.links.drop:g}), the rest {scenario.links.delay:g} s late"
         )
+    lines += [
+        f"[launcher]   {node} rejected {n} message(s) on {topic} (its log says why)"
+        for node, counts in sorted(recording.rejected_inputs.items())
+        for topic, n in sorted(counts.items())
+    ]
     lines += [f"[launcher]   crash: {line}" for line in crashes]
     if mission is not None:
         lines.append(

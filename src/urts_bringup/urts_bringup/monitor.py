@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass
 
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
@@ -16,6 +17,9 @@ from std_msgs.msg import String
 from urts_bringup.run_report import Recording
 from urts_common import topics
 from urts_common.conversions import seconds
+
+#: Wall seconds a supervisor round spends at most on queued messages (the rest of the round watches the children).
+MAX_TAKEN_S = 0.05
 
 
 @dataclass
@@ -42,26 +46,27 @@ class Monitor:
 
         rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = Node("urts_launcher")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self.taken = 0  # callbacks run: spin_once goes on while the last call ran one
         self.progress = Progress()
         self.recording = Recording()
         qos = topics.qos_profiles()
-        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos_profile_sensor_data)
-        self.node.create_subscription(
-            TargetDetectionArray, topics.DETECTIONS, self.recording.on_detections, qos["detections"]
-        )
-        self.node.create_subscription(MissionStatus, topics.MISSION, self._on_mission, qos["latched"])
-        self.node.create_subscription(TaskArray, topics.TASKS, self.recording.on_tasks, qos["latched"])
-        self.node.create_subscription(OccupancyGrid, topics.COVERAGE, self.recording.on_coverage, qos["map"])
-        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self.recording.on_diagnostics, qos["events"])
+        self._subscribe(Clock, topics.CLOCK, self._on_clock, qos_profile_sensor_data)
+        self._subscribe(TargetDetectionArray, topics.DETECTIONS, self.recording.on_detections, qos["detections"])
+        self._subscribe(MissionStatus, topics.MISSION, self._on_mission, qos["latched"])
+        self._subscribe(TaskArray, topics.TASKS, self.recording.on_tasks, qos["latched"])
+        self._subscribe(OccupancyGrid, topics.COVERAGE, self.recording.on_coverage, qos["map"])
+        self._subscribe(DiagnosticArray, topics.DIAGNOSTICS, self.recording.on_diagnostics, qos["events"])
         self.restarting_pub = self.node.create_publisher(String, topics.RESTARTING, qos["events"])
         for ns in agents:
-            self.node.create_subscription(
+            self._subscribe(
                 Odometry,
                 f"{ns}/{topics.ODOM_THROTTLED}",
                 lambda msg, ns=ns: self.recording.on_odom(ns, msg),
                 qos["sensor"],
             )
-            self.node.create_subscription(
+            self._subscribe(
                 BehaviorState,
                 f"{ns}/{topics.BEHAVIOR}",
                 lambda msg, ns=ns: self.recording.on_behavior(ns, msg),
@@ -83,16 +88,33 @@ class Monitor:
         """Tell the sim that a node of ``agent`` on its lockstep path is starting again."""
         self.restarting_pub.publish(String(data=agent))
 
+    def _subscribe(self, msg_type, topic, callback, qos) -> None:
+        def counted(msg):
+            self.taken += 1
+            callback(msg)
+
+        self.node.create_subscription(msg_type, topic, counted, qos)
+
     def spin_once(self, timeout: float) -> None:
-        rclpy.spin_once(self.node, timeout_sec=timeout)
+        """Wait up to ``timeout`` for a message, then take every one already queued (at most ``MAX_TAKEN_S`` of
+        wall time): one message per supervisor round fell behind /clock and the odometry, and the keep-last
+        queues then dropped what the summary counts (a node's rejected inputs)."""
+        self.executor.spin_once(timeout_sec=timeout)
+        end = time.monotonic() + MAX_TAKEN_S
+        while time.monotonic() < end:
+            before = self.taken
+            self.executor.spin_once(timeout_sec=0.0)
+            if self.taken == before:
+                return
 
     def drain(self, seconds: float) -> None:
         """Take what is still queued (for up to ``seconds``): the /tasks that served the last victim may
         come after the /mission that called the mission complete."""
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            rclpy.spin_once(self.node, timeout_sec=0.02)
+            self.executor.spin_once(timeout_sec=0.02)
 
     def close(self) -> None:
+        self.executor.shutdown()
         self.node.destroy_node()
         rclpy.try_shutdown()

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from urts_bringup.mission_end import GONE
+from urts_common import topics
 from urts_common.coverage_grid import SEEN
 from urts_planning.core.tasks import TERMINAL_STATES, TaskState, TaskType
 
@@ -53,6 +54,8 @@ class Recording:
     lockstep_misses: int = 0
     #: The sim's best-effort messages sent and lost to the scenario's links (urts_sim_bridge.core.links).
     best_effort: dict[str, int] = field(default_factory=lambda: {"sent": 0, "dropped": 0})
+    #: node -> {topic: messages it rejected} (urts_common.rejections)
+    rejected_inputs: dict[str, dict[str, int]] = field(default_factory=dict)
     task_holders: dict[str, list[tuple[float, str, int]]] = field(default_factory=dict)
     task_types: dict[str, int] = field(default_factory=dict)
     health: dict[str, list[tuple[float, str]]] = field(default_factory=dict)
@@ -110,6 +113,11 @@ class Recording:
 
     def on_diagnostics(self, msg) -> None:
         for status in msg.status:
+            node, _, what = status.name.rpartition(": ")
+            if what == topics.REJECTED_INPUT_STATUS:
+                self.rejected_inputs[node] = {
+                    kv.key.removeprefix(topics.REJECTED_COUNT_KEY): int(kv.value) for kv in status.values
+                }
             for kv in status.values:
                 if kv.key == "missed_steps":
                     self.lockstep_misses = int(kv.value)
@@ -278,6 +286,7 @@ def summary_dict(
         "victims": victims,
         "falls": recording.falls,
         "lockstep_misses": recording.lockstep_misses,
+        "rejected_inputs": recording.rejected_inputs,
         "links": {"drop": scenario.links.drop, "delay_s": scenario.links.delay, **recording.best_effort},
         "lost_agents": recording.lost_agents(),
         "crashes": list(crashes),

@@ -15,9 +15,9 @@ def test_positions_round_trip_reordered_and_effort_empty():
     np.testing.assert_allclose(cv.command_to_array(msg, reversed_names, "positions"), targets[::-1])
 
 
-def test_asking_for_the_field_the_command_does_not_carry_is_a_key_error():
+def test_asking_for_the_field_the_command_does_not_carry_is_invalid():
     msg = cv.make_command(2.0, BIPED_JOINT_NAMES, positions=np.zeros(12))
-    with pytest.raises(KeyError, match="0 effort for 12 names"):
+    with pytest.raises(cv.InvalidMessage, match="0 effort for 12 names"):
         cv.command_to_array(msg, BIPED_JOINT_NAMES)
     with pytest.raises(ValueError, match="field"):
         cv.command_to_array(msg, BIPED_JOINT_NAMES, "velocity")

@@ -71,7 +71,7 @@ def test_joint_state_reorders_by_name_and_names_missing_joint():
     np.testing.assert_allclose(q, [1, 2])
     np.testing.assert_allclose(qd, [10, 20])
     np.testing.assert_allclose(eff, [0, 0])
-    with pytest.raises(KeyError, match="'c'"):
+    with pytest.raises(cv.InvalidMessage, match="'c'"):
         cv.joint_state_to_arrays(msg, ["a", "c"])
 
 
@@ -118,7 +118,7 @@ def test_uav_trajectory_round_trip():
 def test_command_round_trip_and_missing_channel():
     msg = cv.make_command(1.0, ["thrust", "torque_x"], [10.0, 0.5])
     np.testing.assert_allclose(cv.command_to_array(msg, ["torque_x", "thrust"]), [0.5, 10.0])
-    with pytest.raises(KeyError, match="torque_z"):
+    with pytest.raises(cv.InvalidMessage, match="torque_z"):
         cv.command_to_array(msg, ["torque_z"])
 
 

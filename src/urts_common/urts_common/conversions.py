@@ -3,6 +3,11 @@
 Functions named ``make_*`` build messages from arrays; ``*_to_arrays`` /
 ``*_to_array`` read them back. Times are float seconds of sim time; a stamp
 argument may be a float or a builtin_interfaces/Time.
+
+Readers of what other nodes send (trajectories, paths, commands, joint states, odometry) raise
+:class:`InvalidMessage`, naming the field and why, for content that no node can use: values that are not finite,
+rows of the wrong length, times that do not increase, missing or repeated names. A node rejects such a message
+(urts_common.rejections) and keeps what it had (issue 13, item 6).
 """
 
 from __future__ import annotations
@@ -25,6 +30,51 @@ from trajectory_msgs.msg import (
 
 from urts_common.frames import euler_from_quaternion, rotation_from_quaternion, yaw_quaternion
 from urts_common.topics import MAP_FRAME
+
+
+class InvalidMessage(ValueError):
+    """A message whose content cannot be used; the text names the field and why."""
+
+
+def finite_values(field: str, values) -> np.ndarray:
+    """``values`` as a float array; InvalidMessage naming ``field`` when one is not finite."""
+    array = np.asarray(values, dtype=float)
+    if not np.isfinite(array).all():
+        bad = np.argwhere(~np.isfinite(array))[0]
+        where = "".join(f"[{i}]" for i in bad) if array.ndim else ""
+        raise InvalidMessage(f"{field}{where} is {array[tuple(bad)]}, not finite")
+    return array
+
+
+def rotation(field: str, quaternion) -> np.ndarray:
+    """``quaternion`` (x, y, z, w) as an array; InvalidMessage naming ``field`` unless it is finite with a norm
+    near 1 (between 0.5 and 2: a publisher's rounding is fine, (0, 0, 0, 0) is no rotation)."""
+    q = finite_values(field, quaternion)
+    if not 0.5 < np.linalg.norm(q) < 2.0:
+        raise InvalidMessage(f"{field} {q.tolist()} is not a rotation (norm {np.linalg.norm(q):.3g})")
+    return q
+
+
+def _names(field: str, names: Sequence[str], expected: Sequence[str]) -> list[int]:
+    """Index in ``names`` of each of ``expected``; InvalidMessage for a repeated or missing name."""
+    names = list(names)
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise InvalidMessage(f"{field} repeats {', '.join(map(repr, repeated))}")
+    missing = [n for n in expected if n not in names]
+    if missing:
+        raise InvalidMessage(f"{field} lacks {', '.join(map(repr, missing))} (has {len(names)} of {len(expected)})")
+    return [names.index(n) for n in expected]
+
+
+def _increasing(field: str, times: np.ndarray) -> np.ndarray:
+    if len(times) == 0:
+        raise InvalidMessage(f"{field}: no points")
+    finite_values(field, times)
+    if len(times) > 1 and not np.all(np.diff(times) > 0.0):
+        raise InvalidMessage(f"{field}: the points' times do not increase")
+    return times
+
 
 # ------------------------------------------------------------------ time
 
@@ -152,17 +202,20 @@ def make_odometry(
     return msg
 
 
-def odometry_to_arrays(msg: Odometry):
-    """(t, position (3,), quaternion (4,), world linear velocity (3,), world angular velocity (3,))."""
-    p, q = pose_to_arrays(msg.pose.pose)
+def odometry_to_arrays(msg: Odometry, finite: bool = True):
+    """(t, position (3,), quaternion (4,), world linear velocity (3,), world angular velocity (3,)); InvalidMessage
+    for a value that is not finite or an orientation that is no rotation, unless ``finite`` is False (a
+    controller answers such a measurement with its own safe command rather than not at all)."""
+    position, orientation = pose_to_arrays(msg.pose.pose)
+    twist = np.array([vector3_to_array(msg.twist.twist.linear), vector3_to_array(msg.twist.twist.angular)])
+    if finite:
+        p = finite_values("Odometry.pose.position", position)
+        q = rotation("Odometry.pose.orientation", orientation)
+        twist = finite_values("Odometry.twist", twist)
+    else:
+        p, q = position, orientation
     R = rotation_from_quaternion(q)
-    return (
-        seconds(msg.header.stamp),
-        p,
-        q,
-        R @ vector3_to_array(msg.twist.twist.linear),
-        R @ vector3_to_array(msg.twist.twist.angular),
-    )
+    return seconds(msg.header.stamp), p, q, R @ twist[0], R @ twist[1]
 
 
 def odometry_yaw(msg: Odometry) -> float:
@@ -190,14 +243,54 @@ def make_path(stamp, points, yaws: Sequence[float] | None = None, frame_id: str 
 
 
 def path_to_array(msg: Path) -> np.ndarray:
-    """(N, 3) positions."""
-    return np.array([point_to_array(ps.pose.position) for ps in msg.poses]).reshape(-1, 3)
+    """(N, 3) positions (N = 0 for an empty path); InvalidMessage for one that is not finite."""
+    return finite_values("path.poses", [point_to_array(ps.pose.position) for ps in msg.poses]).reshape(-1, 3)
+
+
+def route_to_array(msg: Path, min_step: float = 1e-6) -> np.ndarray:
+    """(N >= 1, 3) positions of a path an agent is to follow: InvalidMessage for an empty one, one that is not
+    finite, or one that repeats a point (two poses closer than ``min_step``, m: no heading between them)."""
+    points = path_to_array(msg)
+    if len(points) == 0:
+        raise InvalidMessage("path.poses: empty")
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    if np.any(steps < min_step):
+        i = int(np.argmax(steps < min_step))
+        raise InvalidMessage(f"path.poses[{i + 1}] repeats the pose before it ({np.round(points[i], 6).tolist()})")
+    return points
 
 
 def path_to_planar_poses(msg: Path) -> np.ndarray:
     """(N, 3) x, y, yaw of a path's poses."""
     poses = [pose_to_arrays(ps.pose) for ps in msg.poses]
     return np.array([[p[0], p[1], euler_from_quaternion(q)[2]] for p, q in poses]).reshape(-1, 3)
+
+
+# ------------------------------------------------------------------ tasks
+
+
+def check_task(msg, new: bool = False) -> None:
+    """InvalidMessage for a urts_interfaces/Task that no agent can act on: a type or state out of its constants,
+    a goal, waypoint or priority that is not finite, a search without waypoints, or an empty id on anything but
+    the idle message (id "" and state DONE: nothing to do). A ``new`` task (a commander's ADD) may have no id:
+    the ground station makes one."""
+    from urts_interfaces.msg import Task
+
+    if not msg.id and not new:
+        if msg.state != Task.STATE_DONE:
+            raise InvalidMessage(
+                f"Task.id is empty with state {msg.state}: only the idle message (state DONE) has none"
+            )
+        return
+    if msg.type not in (Task.TYPE_SEARCH, Task.TYPE_RESCUE, Task.TYPE_CONFIRM, Task.TYPE_GET_SUPPLIES):
+        raise InvalidMessage(f"Task.type {msg.type} of {msg.id!r} is not a task type")
+    if msg.state > Task.STATE_PREEMPTED:
+        raise InvalidMessage(f"Task.state {msg.state} of {msg.id!r} is not a task state")
+    finite_values("Task.goal", point_to_array(msg.goal))
+    finite_values("Task.waypoints", [point_to_array(p) for p in msg.waypoints])
+    finite_values("Task.priority", msg.priority)
+    if msg.type == Task.TYPE_SEARCH and not msg.waypoints:
+        raise InvalidMessage(f"Task.waypoints: search task {msg.id!r} has none")
 
 
 # ------------------------------------------------------------------ joints
@@ -211,21 +304,24 @@ def make_joint_state(stamp, names, position=None, velocity=None, effort=None) ->
     return msg
 
 
-def joint_state_to_arrays(msg: JointState, names: Sequence[str]):
+def joint_state_to_arrays(msg: JointState, names: Sequence[str], finite: bool = True):
     """(t, q, qd, effort) reordered to ``names``; missing fields come back as zeros.
 
-    Raises KeyError naming a joint the message lacks.
+    Raises InvalidMessage naming a joint the message lacks or repeats, a field of the wrong length, or (unless
+    ``finite`` is False: a controller answers such a measurement with a safe command) a value that is not finite.
     """
-    index = {n: i for i, n in enumerate(msg.name)}
-    try:
-        order = [index[n] for n in names]
-    except KeyError as exc:
-        raise KeyError(f"JointState lacks joint {exc.args[0]!r}") from None
+    order = _names("JointState.name", msg.name, names)
 
-    def pick(values):
-        return np.array([values[i] for i in order]) if len(values) else np.zeros(len(names))
+    def pick(field):
+        values = getattr(msg, field)
+        if not len(values):
+            return np.zeros(len(names))
+        if len(values) != len(msg.name):
+            raise InvalidMessage(f"JointState.{field} has {len(values)} values for {len(msg.name)} names")
+        picked = np.array([values[i] for i in order], dtype=float)
+        return finite_values(f"JointState.{field}", picked) if finite else picked
 
-    return seconds(msg.header.stamp), pick(msg.position), pick(msg.velocity), pick(msg.effort)
+    return seconds(msg.header.stamp), pick("position"), pick("velocity"), pick("effort")
 
 
 def make_joint_trajectory(stamp, names, times, positions, velocities=None, accelerations=None) -> JointTrajectory:
@@ -245,16 +341,27 @@ def make_joint_trajectory(stamp, names, times, positions, velocities=None, accel
     return msg
 
 
-def joint_trajectory_to_arrays(msg: JointTrajectory):
-    """(absolute times (K,), q (K, n), qd (K, n), qdd (K, n)); absent derivatives are zeros."""
+def joint_trajectory_to_arrays(msg: JointTrajectory, names: Sequence[str] | None = None):
+    """(absolute times (K,), q (K, n), qd (K, n), qdd (K, n)); absent derivatives are zeros. With ``names``,
+    the columns in that order (a joint missing or repeated is invalid, one not in ``names`` is dropped).
+
+    Raises InvalidMessage for no points, times that do not increase, a row of the wrong length, positions
+    missing, or a value that is not finite.
+    """
     n = len(msg.joint_names)
-    times = _point_times(msg)
+    order = list(range(n)) if names is None else _names("JointTrajectory.joint_names", msg.joint_names, names)
+    times = _increasing("JointTrajectory.points", _point_times(msg))
 
-    def stack(field):
-        rows = [getattr(p, field) for p in msg.points]
-        return np.array([r if len(r) else np.zeros(n) for r in rows], dtype=float).reshape(-1, n)
+    def stack(field, required=False):
+        rows = []
+        for k, p in enumerate(msg.points):
+            row = getattr(p, field)
+            if len(row) != n and (required or len(row)):
+                raise InvalidMessage(f"JointTrajectory.points[{k}].{field} has {len(row)} values for {n} joints")
+            rows.append(row if len(row) else np.zeros(n))
+        return finite_values(f"JointTrajectory.points[].{field}", rows).reshape(-1, n)[:, order]
 
-    return times, stack("positions"), stack("velocities"), stack("accelerations")
+    return times, stack("positions", required=True), stack("velocities"), stack("accelerations")
 
 
 # ------------------------------------------------------------------ UAV trajectory
@@ -292,18 +399,32 @@ def make_uav_trajectory(
 
 
 def uav_trajectory_to_arrays(msg: MultiDOFJointTrajectory):
-    """(times (K,), position (K,3), yaw (K,), velocity (K,3), yaw_rate (K,), acceleration (K,3), yaw_acc (K,))."""
-    times = _point_times(msg)
+    """(times (K,), position (K,3), yaw (K,), velocity (K,3), yaw_rate (K,), acceleration (K,3), yaw_acc (K,)).
+
+    Raises InvalidMessage for no points, times that do not increase, a point without its transform, or a value
+    that is not finite."""
+    times = _increasing("MultiDOFJointTrajectory.points", _point_times(msg))
     pos, yaw, vel, yaw_rate, acc, yaw_acc = [], [], [], [], [], []
-    for p in msg.points:
+    for k, p in enumerate(msg.points):
+        if len(p.transforms) != 1:
+            raise InvalidMessage(f"MultiDOFJointTrajectory.points[{k}] has {len(p.transforms)} transforms, not 1")
+        q = rotation(f"MultiDOFJointTrajectory.points[{k}].rotation", quaternion_to_array(p.transforms[0].rotation))
         pos.append(vector3_to_array(p.transforms[0].translation))
-        yaw.append(euler_from_quaternion(quaternion_to_array(p.transforms[0].rotation))[2])
+        yaw.append(euler_from_quaternion(q)[2])
         v = p.velocities[0] if p.velocities else Twist()
         a = p.accelerations[0] if p.accelerations else Twist()
         vel.append(vector3_to_array(v.linear))
         yaw_rate.append(v.angular.z)
         acc.append(vector3_to_array(a.linear))
         yaw_acc.append(a.angular.z)
+    for field, values in (
+        ("translation", pos),
+        ("velocities.linear", vel),
+        ("accelerations.linear", acc),
+        ("velocities.angular.z", yaw_rate),
+        ("accelerations.angular.z", yaw_acc),
+    ):
+        finite_values(f"MultiDOFJointTrajectory.points[].{field}", values)
     return (
         np.array(times),
         np.array(pos).reshape(-1, 3),
@@ -335,17 +456,15 @@ def make_command(stamp, names, effort=(), positions=()):
 
 
 def command_to_array(msg, names: Sequence[str], field: str = "effort") -> np.ndarray:
-    """``field`` (effort | positions) reordered to ``names``; raises KeyError naming a missing channel or value."""
+    """``field`` (effort | positions) reordered to ``names``; raises InvalidMessage naming a missing or repeated
+    channel or a count that does not match (values that are not finite come back as they are: the sim answers
+    the lockstep with them and holds the last command)."""
     if field not in COMMAND_FIELDS:
         raise ValueError(f"field must be one of {COMMAND_FIELDS}, got {field!r}")
     values = getattr(msg, field)
     if len(values) != len(msg.name):
-        raise KeyError(f"ActuatorCommand has {len(values)} {field} for {len(msg.name)} names")
-    index = {n: i for i, n in enumerate(msg.name)}
-    try:
-        return np.array([values[index[n]] for n in names])
-    except KeyError as exc:
-        raise KeyError(f"ActuatorCommand lacks channel {exc.args[0]!r}") from None
+        raise InvalidMessage(f"ActuatorCommand has {len(values)} {field} for {len(msg.name)} names")
+    return np.array([values[i] for i in _names("ActuatorCommand.name", msg.name, names)], dtype=float)
 
 
 # ------------------------------------------------------------------ occupancy grid

@@ -28,6 +28,11 @@ AGENT_STATUS_ALL = "/agent_status"  # every agent's status, for the ground stati
 #: and the sim's lockstep waits for it as for a starting controller (urts_sim_bridge.core.lockstep)
 RESTARTING = "/restarting"
 
+#: /diagnostics: the name suffix of a node's status of the messages it rejected, and the key prefix of its count per
+#: topic (urts_common.rejections)
+REJECTED_INPUT_STATUS = "rejected input"
+REJECTED_COUNT_KEY = "rejected:"
+
 # Per-agent topics (relative: resolved in the agent's namespace).
 ODOM = "odom"
 #: The same odometry every ODOM_THROTTLED_PERIOD_S of sim time (best-effort): for the nodes that only need the

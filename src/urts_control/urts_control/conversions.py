@@ -16,8 +16,9 @@ from .core.agents import UavModel
 
 
 def uav_state_from_odometry(msg):
-    """(t, pose [x y z roll pitch yaw], rates [vx vy vz roll' pitch' yaw']) from an Odometry message."""
-    t, position, quaternion, velocity, angular_velocity = odometry_to_arrays(msg)
+    """(t, pose [x y z roll pitch yaw], rates [vx vy vz roll' pitch' yaw']) from an Odometry message; values that
+    are not finite come back as they are (the controller answers them with a zero command and a reset)."""
+    t, position, quaternion, velocity, angular_velocity = odometry_to_arrays(msg, finite=False)
     angles = euler_from_quaternion(quaternion)
     body_rates = rotation_from_quaternion(quaternion).T @ angular_velocity
     return t, np.concatenate((position, angles)), np.concatenate((velocity, UavModel.euler_rates(angles, body_rates)))

@@ -55,6 +55,7 @@ from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.frames import euler_from_quaternion, nearest_branch
 from urts_common.node_main import run_node
+from urts_common.rejections import InputRejections
 from urts_common.robots import BIPED_JOINT_NAMES, UAV_COMMAND_NAMES
 from urts_common.stamp_sync import StampSync
 from urts_common.urdf import QUAD_LANDING_HEIGHT
@@ -128,6 +129,9 @@ class ControllerNode(Node):
         self.period = physics.control_period
         self.watchdog_s = physics.watchdog_s
         self.mode = values["mode"]
+        # an invalid reference or measurement leaves the reference and the loop's state as they were: the UAV goes on
+        # tracking (or hovering at the end of) its last reference, the biped holding its last posture
+        self.rejections = InputRejections(self)
         self.servo = kind == "biped" and control.biped_actuation == "servo"
         self.reference = None  # (times, r, r', r'') from the latest reference message
         self.hold = None  # what is held until a reference arrives (see the module docstring)
@@ -150,7 +154,12 @@ class ControllerNode(Node):
                 f"{' through the balance stabilizer' if self.balance else ''}, no H-infinity "
                 f"synthesis, period {self.period * 1e3:g} ms"
             )
-            self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
+            self.create_subscription(
+                JointTrajectory,
+                topics.REFERENCE,
+                self.rejections.guard(topics.REFERENCE, self._on_joint_reference),
+                qos["lockstep"],
+            )
             return
         if values["integral_source"] not in INTEGRAL_SOURCES:
             raise ControllerConfigError(
@@ -191,12 +200,32 @@ class ControllerNode(Node):
         )
 
         if kind == "uav":
-            self.create_subscription(MultiDOFJointTrajectory, topics.REFERENCE, self._on_uav_reference, qos["lockstep"])
-            self.create_subscription(Odometry, topics.MEASUREMENT, self._on_uav_measurement, qos["lockstep"])
+            self.create_subscription(
+                MultiDOFJointTrajectory,
+                topics.REFERENCE,
+                self.rejections.guard(topics.REFERENCE, self._on_uav_reference),
+                qos["lockstep"],
+            )
+            self.create_subscription(
+                Odometry,
+                topics.MEASUREMENT,
+                self.rejections.guard(topics.MEASUREMENT, self._on_uav_measurement),
+                qos["lockstep"],
+            )
         else:
-            self.create_subscription(JointTrajectory, topics.REFERENCE, self._on_joint_reference, qos["lockstep"])
+            self.create_subscription(
+                JointTrajectory,
+                topics.REFERENCE,
+                self.rejections.guard(topics.REFERENCE, self._on_joint_reference),
+                qos["lockstep"],
+            )
             if not self.servo:
-                self.create_subscription(JointState, topics.MEASUREMENT, self._on_joint_measurement, qos["lockstep"])
+                self.create_subscription(
+                    JointState,
+                    topics.MEASUREMENT,
+                    self.rejections.guard(topics.MEASUREMENT, self._on_joint_measurement),
+                    qos["lockstep"],
+                )
         self.fault_pub = self.create_publisher(FaultEstimate, topics.FAULT_ESTIMATE, qos["sensor"])
 
     def _servo_inputs(self, robot, stabilized: bool, qos) -> None:
@@ -210,13 +239,22 @@ class ControllerNode(Node):
 
             self.balance = BalanceStabilizer.for_walking(WalkingModel(robot=robot))
             self.create_subscription(
-                Odometry, topics.ODOM, lambda m: self._on_servo_input("odom", m, None), qos["lockstep"]
+                Odometry,
+                topics.ODOM,
+                self.rejections.guard(topics.ODOM, lambda m: self._on_servo_input("odom", m, None)),
+                qos["lockstep"],
             )
             self.create_subscription(
-                ContactState, topics.CONTACT, lambda m: self._on_servo_input("contact", m, None), qos["lockstep"]
+                ContactState,
+                topics.CONTACT,
+                self.rejections.guard(topics.CONTACT, lambda m: self._on_servo_input("contact", m, None)),
+                qos["lockstep"],
             )
         self.create_subscription(
-            JointState, topics.MEASUREMENT, lambda m, info: self._on_servo_input("joints", m, info), qos["lockstep"]
+            JointState,
+            topics.MEASUREMENT,
+            self.rejections.guard(topics.MEASUREMENT, lambda m, info: self._on_servo_input("joints", m, info)),
+            qos["lockstep"],
         )
 
     def _on_servo_input(self, stream: str, msg, info) -> None:
@@ -242,31 +280,20 @@ class ControllerNode(Node):
     # ---------------------------------------------------------- references
 
     def _on_uav_reference(self, msg: MultiDOFJointTrajectory) -> None:
-        if msg.points:
-            times, position, yaw, velocity, yaw_rate, acceleration, yaw_acc = cv.uav_trajectory_to_arrays(msg)
-            # The message carries yaw as a quaternion, i.e. wrapped. The integral of the yaw error (eq. (9))
-            # runs on the unwrapped measured yaw, so each window goes on the branch the vehicle is on:
-            # otherwise a window that starts past +-pi (a look-around) is off by 2 pi and winds the integral up.
-            yaw = np.unwrap(yaw) if self.measured_yaw is None else yaw_on_branch(yaw, self.measured_yaw)
-            self.reference = (
-                times,
-                np.column_stack((position, yaw)),
-                np.column_stack((velocity, yaw_rate)),
-                np.column_stack((acceleration, yaw_acc)),
-            )
+        times, position, yaw, velocity, yaw_rate, acceleration, yaw_acc = cv.uav_trajectory_to_arrays(msg)
+        # The message carries yaw as a quaternion, i.e. wrapped. The integral of the yaw error (eq. (9))
+        # runs on the unwrapped measured yaw, so each window goes on the branch the vehicle is on:
+        # otherwise a window that starts past +-pi (a look-around) is off by 2 pi and winds the integral up.
+        yaw = np.unwrap(yaw) if self.measured_yaw is None else yaw_on_branch(yaw, self.measured_yaw)
+        self.reference = (
+            times,
+            np.column_stack((position, yaw)),
+            np.column_stack((velocity, yaw_rate)),
+            np.column_stack((acceleration, yaw_acc)),
+        )
 
     def _on_joint_reference(self, msg: JointTrajectory) -> None:
-        if not msg.points:
-            return
-        try:
-            order = [list(msg.joint_names).index(name) for name in BIPED_JOINT_NAMES]
-        except ValueError:
-            self.get_logger().warn(
-                f"reference ignored: joints {list(msg.joint_names)} are not the biped's", throttle_duration_sec=5.0
-            )
-            return
-        times, q, qd, qdd = cv.joint_trajectory_to_arrays(msg)
-        self.reference = (times, q[:, order], qd[:, order], qdd[:, order])
+        self.reference = cv.joint_trajectory_to_arrays(msg, BIPED_JOINT_NAMES)
         if self.servo:
             self._answer_when_referenced()
 
@@ -302,9 +329,10 @@ class ControllerNode(Node):
     def _joint_state(self, msg: JointState):
         """(t, q, q') in BIPED_JOINT_NAMES order, or None (logged) for a message that lacks a joint."""
         try:
-            return cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES)[:3]
-        except KeyError as exc:
-            self.get_logger().warn(f"measurement ignored: {exc.args[0]}", throttle_duration_sec=5.0)
+            # a value that is not finite is the servo path's to answer (it holds the last targets): no rejection
+            return cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES, finite=False)[:3]
+        except cv.InvalidMessage as exc:
+            self.rejections.reject(topics.MEASUREMENT, str(exc))
             return None
 
     def _joint_reference(self, t: float):
@@ -400,7 +428,7 @@ class ControllerNode(Node):
         """The stabilized joint targets for ``q_ref`` (urts_motion.core.stabilizer)."""
         from urts_motion.core.stabilizer import relative_to_pelvis
 
-        _, position, orientation, _, _ = cv.odometry_to_arrays(odom)
+        _, position, orientation, _, _ = cv.odometry_to_arrays(odom, finite=False)  # NaN: the caller holds
         roll, pitch, yaw = euler_from_quaternion(orientation)
         zmp = relative_to_pelvis(cv.point_to_array(contact.zmp), position, yaw) if contact.zmp_valid else None
         return self.balance.step(q_ref, q, (roll, pitch), zmp).q

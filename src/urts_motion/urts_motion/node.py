@@ -31,6 +31,7 @@ from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
+from urts_common.rejections import InputRejections
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_interfaces.msg import BehaviorState
 from urts_motion.core.uav_reference import FLY, HOVER, LOOK_AROUND, VERTICAL, UavReference, UavReferenceParams
@@ -62,7 +63,12 @@ class MotionPlanner(Node):
         qos = topics.qos_profiles()
         # Latched like its publisher: a motion planner that matches the behaviour layer late (discovery between
         # processes takes seconds under load) still gets the current behaviour instead of never walking.
-        self.create_subscription(BehaviorState, topics.BEHAVIOR, self._on_behavior, qos["decisions"])
+        # a decision that cannot be followed is rejected (urts_common.rejections): the walk, stand or hover under
+        # way goes on
+        self.rejections = InputRejections(self)
+        self.create_subscription(
+            BehaviorState, topics.BEHAVIOR, self.rejections.guard(topics.BEHAVIOR, self._on_behavior), qos["decisions"]
+        )
         msg_type = MultiDOFJointTrajectory if kind == "uav" else JointTrajectory
         self.reference_pub = self.create_publisher(msg_type, topics.REFERENCE, qos["lockstep"])
         self.view_pubs = {
@@ -74,12 +80,19 @@ class MotionPlanner(Node):
             self.last_window = None
             self.sequencer = WalkSequencer(WalkingModel(), declare_dataclass(self, SequencerParams), self._log)
             # every period's odometry, in order: windows are cut at its stamps and walks start from it
-            self.create_subscription(Odometry, topics.ODOM, self._on_biped_odom, qos["events"])
+            self.create_subscription(
+                Odometry, topics.ODOM, self.rejections.guard(topics.ODOM, self._on_biped_odom), qos["events"]
+            )
             self.posture_sub = self.create_subscription(
-                JointState, topics.MEASUREMENT, self._on_first_posture, qos["lockstep"]
+                JointState,
+                topics.MEASUREMENT,
+                self.rejections.guard(topics.MEASUREMENT, self._on_first_posture),
+                qos["lockstep"],
             )
             return
-        self.create_subscription(Odometry, topics.ODOM, self._on_uav_odom, qos["sensor"])
+        self.create_subscription(
+            Odometry, topics.ODOM, self.rejections.guard(topics.ODOM, self._on_uav_odom), qos["sensor"]
+        )
         self.pending = None  # a behaviour that arrived before the first odometry
         self.create_timer(self.uav.params.publish_period, self._publish_uav_window)
 
@@ -102,7 +115,7 @@ class MotionPlanner(Node):
         if self.kind == "biped":
             stamp = cv.stamp_ns(msg.header.stamp) * 1e-9
             if msg.behavior in BIPED_DECISIONS:
-                points = cv.path_to_array(msg.segment)[:, :2]
+                points = _segment(msg, BIPED_DECISIONS[msg.behavior] == WALK)[:, :2]
                 self.sequencer.decide(
                     Decision(
                         stamp,
@@ -122,7 +135,7 @@ class MotionPlanner(Node):
             self.pending = msg
             return
         self.pending = None
-        points = cv.path_to_array(msg.segment)
+        points = _segment(msg, UAV_BEHAVIORS.get(msg.behavior) == FLY)
         try:
             self.uav.behave(
                 UAV_BEHAVIORS.get(msg.behavior),
@@ -143,22 +156,20 @@ class MotionPlanner(Node):
         if self.posture_sub is None:
             return
         t, q, _ = cv.joint_state_to_arrays(msg, BIPED_JOINT_NAMES)[:3]
-        if np.isfinite(q).all():
-            self.sequencer.start(t, q)
-            self.destroy_subscription(self.posture_sub)
-            self.posture_sub = None
-            self._publish_biped()
+        self.sequencer.start(t, q)
+        self.destroy_subscription(self.posture_sub)
+        self.posture_sub = None
+        self._publish_biped()
 
     def _on_biped_odom(self, msg: Odometry):
+        position = cv.odometry_to_arrays(msg)[1]
         again = self.odom is not None and msg.header.stamp == self.odom.header.stamp
         self.odom = msg
         if again:  # the sim re-publishes t_0 until every controller answers: the window may have gone unmatched
             if self.last_window is not None:
                 self.reference_pub.publish(self.last_window)
             return
-        self.sequencer.add_odometry(
-            cv.stamp_ns(msg.header.stamp) * 1e-9, cv.odometry_to_arrays(msg)[1][:2], cv.odometry_yaw(msg)
-        )
+        self.sequencer.add_odometry(cv.stamp_ns(msg.header.stamp) * 1e-9, position[:2], cv.odometry_yaw(msg))
         self._publish_biped()
 
     def _publish_biped(self):
@@ -183,6 +194,7 @@ class MotionPlanner(Node):
 
     # ------------------------------------------------------------------ UAV
     def _on_uav_odom(self, msg: Odometry):
+        cv.odometry_to_arrays(msg)  # rejects one that is not finite before it is kept
         first = self.odom is None
         self.odom = msg
         if first and self.pending is not None:
@@ -196,6 +208,14 @@ class MotionPlanner(Node):
                     float(w.t[0]), w.t, w.position, w.yaw, w.velocity, w.yaw_rate, w.acceleration, w.yaw_acceleration
                 )
             )
+
+
+def _segment(msg: BehaviorState, route: bool) -> np.ndarray:
+    """(N, 3) points of a decision's segment: a route to follow (``route``: at least one point, none repeated) or
+    whatever it carries; InvalidMessage for those and for a target yaw that is not finite."""
+    if not np.isfinite(msg.target_yaw):
+        raise cv.InvalidMessage(f"BehaviorState.target_yaw is {msg.target_yaw}, not finite")
+    return cv.route_to_array(msg.segment) if route else cv.path_to_array(msg.segment)
 
 
 def main(args=None) -> int:

@@ -26,9 +26,10 @@ from rclpy.node import Node
 from std_msgs.msg import Empty
 
 from urts_common import topics
-from urts_common.conversions import make_header, odometry_to_arrays, point_to_array, to_duration
+from urts_common.conversions import check_task, make_header, odometry_to_arrays, point_to_array, to_duration
 from urts_common.frames import euler_from_quaternion
 from urts_common.node_main import run_node
+from urts_common.rejections import InputRejections
 from urts_common.scenario import load_scenario
 from urts_interfaces.action import ComputePathToPose
 from urts_interfaces.msg import Task as TaskMsg
@@ -102,14 +103,22 @@ class PathPlannerNode(Node):
         )  # late-matching subscribers get the current plan
         self.diag_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
-        self.create_subscription(TaskMsg, topics.TASK, self._on_task, qos["latched"])
-        self.create_subscription(Odometry, topics.ODOM_THROTTLED, self._on_odom, qos["sensor"])
+        # a task or pose that cannot be used is rejected (urts_common.rejections): the planner keeps its route
+        self.rejections = InputRejections(self)
+        self.create_subscription(
+            TaskMsg, topics.TASK, self.rejections.guard(topics.TASK, self._on_task), qos["latched"]
+        )
+        self.create_subscription(
+            Odometry, topics.ODOM_THROTTLED, self.rejections.guard(topics.ODOM_THROTTLED, self._on_odom), qos["sensor"]
+        )
         self.create_subscription(Empty, topics.REPLAN, lambda _: self.replan(ReplanReason.REQUESTED), qos["events"])
         for other in self._other_bipeds(p):
             self.create_subscription(
                 Odometry,
                 f"{other}/{topics.ODOM_THROTTLED}",
-                lambda msg, name=other: self._on_other_odom(name, msg),
+                self.rejections.guard(
+                    f"{other}/{topics.ODOM_THROTTLED}", lambda msg, name=other: self._on_other_odom(name, msg)
+                ),
                 qos["sensor"],
             )
         self.action = ActionServer(self, ComputePathToPose, topics.COMPUTE_PATH, self._on_compute_path)
@@ -143,6 +152,7 @@ class PathPlannerNode(Node):
             self.replan(ReplanReason.NO_PLAN)
 
     def _on_task(self, msg: TaskMsg) -> None:
+        check_task(msg)
         targets = conversions.task_targets(msg) if msg.id else np.zeros((0, 3))
         if msg.id == self.task_id and not goal_changed(self.targets, targets):
             return

@@ -18,9 +18,10 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from urts_common import topics
-from urts_common.conversions import pose_to_arrays
+from urts_common.conversions import InvalidMessage, check_task, finite_values, point_to_array
 from urts_common.coverage_grid import seen_fraction
 from urts_common.node_main import run_node
+from urts_common.rejections import InputRejections
 from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, TaskArray
 from urts_interfaces.msg import Task as TaskMsg
@@ -76,8 +77,20 @@ class TaskAllocatorNode(Node):
         self.last_sent: dict[str, tuple] = {}
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
         self.create_subscription(OccupancyGrid, topics.COVERAGE, self._on_coverage, qos["map"])
-        self.create_subscription(TargetDetectionArray, topics.DETECTIONS, self._on_detections, qos["detections"])
-        self.create_subscription(AgentStatus, topics.AGENT_STATUS_ALL, self._on_status, qos["events"])
+        # a detection or status that cannot be used is rejected (urts_common.rejections); the tasks stay as they are
+        self.rejections = InputRejections(self)
+        self.create_subscription(
+            TargetDetectionArray,
+            topics.DETECTIONS,
+            self.rejections.guard(topics.DETECTIONS, self._on_detections),
+            qos["detections"],
+        )
+        self.create_subscription(
+            AgentStatus,
+            topics.AGENT_STATUS_ALL,
+            self.rejections.guard(topics.AGENT_STATUS_ALL, self._on_status),
+            qos["events"],
+        )
         self.create_service(ManageTask, topics.MANAGE_TASK, self._on_manage)
         self.create_timer(p["period"], self._on_timer)
         self.get_logger().info(f"ground station for {len(self.allocator.agents)} agents in {len(self.teams)} team(s)")
@@ -160,6 +173,10 @@ class TaskAllocatorNode(Node):
         self.allocator.coverage = seen_fraction(msg.data)
 
     def _on_detections(self, msg: TargetDetectionArray) -> None:
+        for detection in msg.detections:
+            if not detection.victim_id:
+                raise InvalidMessage("TargetDetection.victim_id is empty")
+            finite_values("TargetDetection.position", point_to_array(detection.position))
         created = []
         for detection in msg.detections:
             p = detection.position
@@ -170,8 +187,11 @@ class TaskAllocatorNode(Node):
 
     def _on_status(self, msg: AgentStatus) -> None:
         if msg.agent not in self.allocator.agents:
-            return
-        position, _ = pose_to_arrays(msg.pose)
+            raise InvalidMessage(f"AgentStatus.agent {msg.agent!r} is not an agent of this mission")
+        if msg.health not in set(Health):
+            raise InvalidMessage(f"AgentStatus.health {msg.health} of {msg.agent} is not a health value")
+        position = finite_values("AgentStatus.pose.position", point_to_array(msg.pose.position))
+        finite_values("AgentStatus.task_progress", msg.task_progress)
         dirty = self.allocator.update_agent(
             msg.agent,
             self._now(),
@@ -191,6 +211,7 @@ class TaskAllocatorNode(Node):
         task_id = request.task.id
         if request.operation == ManageTask.Request.ADD:
             try:
+                check_task(request.task, new=True)
                 task_id = self.allocator.add_task(conversions.task_from_msg(request.task))
                 ok, text = True, f"task {task_id!r} added"
                 if request.task.pinned and request.task.agent:

@@ -262,4 +262,4 @@ def test_non_finite_commands_are_answers_but_never_reach_the_physics(sim_and_con
         assert all(math.isfinite(v) for v in values), f"{ns}: NaN reached the physics: {values}"
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=10)
-    assert "non-finite command ignored" in out
+    assert "command: message rejected" in out and "is not finite: the last command is held" in out

@@ -69,6 +69,7 @@ from tf2_msgs.msg import TFMessage
 from urts_common import conversions, topics
 from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
 from urts_common.node_main import run_node
+from urts_common.rejections import InputRejections
 from urts_common.scenario import default_scenario_path, load_scenario
 from urts_interfaces.msg import ActuatorCommand, ContactState, TargetDetection, TargetDetectionArray
 from urts_sim_bridge.core.links import DegradedLink
@@ -189,7 +190,7 @@ class SimBridge(Node):
                 ActuatorCommand, f"{ns}/{topics.COMMAND}", lambda msg, ns=ns: self._on_command(ns, msg), qos["lockstep"]
             )
         self.create_subscription(String, topics.RESTARTING, self._on_restarting, qos["events"])
-        self.invalid_commands = {ns: 0 for ns in self.world.agents}
+        self.rejections = InputRejections(self)
         self._diag_wall = time.monotonic()
         self._diag_sim = 0.0
         self.get_logger().info(
@@ -235,25 +236,23 @@ class SimBridge(Node):
 
     def _on_command(self, ns: str, msg: ActuatorCommand) -> None:
         agent = self.world.agents[ns]
+        topic = f"{ns}/{topics.COMMAND}"
         try:
             # a servo-actuated biped takes joint position targets, every other agent efforts (docs/sim.md)
             command = conversions.command_to_array(msg, agent.command_names, agent.command_field)
-        except KeyError as exc:
-            self.get_logger().warn(f"{ns}: command ignored: {exc.args[0]}", throttle_duration_sec=5.0)
+        except conversions.InvalidMessage as exc:
+            self.rejections.reject(topic, str(exc))
             return
-        if self.lockstep_enabled and not self.lockstep.answer(
+        # stale (or early): t_k has already been closed by the watchdog
+        current = not self.lockstep_enabled or self.lockstep.answer(
             ns, conversions.stamp_ns(msg.header.stamp), time.monotonic()
-        ):
-            return  # stale (or early) answer: t_k has already been closed by the watchdog
+        )
         if not np.all(np.isfinite(command)):
-            # A diverged controller must not put NaN into the physics (it poisons every body in the world).
-            self.invalid_commands[ns] += 1
-            self.get_logger().error(
-                f"{ns}: non-finite command ignored, holding the last one ({self.invalid_commands[ns]} so far)",
-                throttle_duration_sec=5.0,
-            )
-            return
-        self.world.set_command(ns, command)
+            # A diverged controller must not put NaN into the physics (it poisons every body in the world); the
+            # answer still counts, so the lockstep goes on with the last command held.
+            self.rejections.reject(topic, f"{command.tolist()} is not finite: the last command is held")
+        elif current:
+            self.world.set_command(ns, command)
 
     # ---------------------------------------------------------- publishing
 
@@ -397,7 +396,6 @@ class SimBridge(Node):
                 KeyValue(key=f"mean_answer_wait_ms{ns}", value=f"{1e3 * self.lockstep.mean_answer_wait_s(ns):.3f}")
                 for ns in misses
             ]
-            + [KeyValue(key=f"invalid_commands{ns}", value=str(n)) for ns, n in self.invalid_commands.items() if n]
         )
         status = DiagnosticStatus(
             level=level,

@@ -184,10 +184,12 @@ class TaskAllocator:
         """Commander's override: this agent does this task next, whatever the optimiser thinks."""
         task = self.tasks.get(task_id)
         agent = self.agents.get(agent_name)
+        if agent is None:
+            return False, f"no agent {agent_name!r} in this mission"
         if task is None or not task.is_open:
             return False, f"no open task {task_id!r}"
-        if agent is None or not agent.available:
-            return False, f"agent {agent_name!r} is unknown or unavailable"
+        if not agent.available:
+            return False, f"agent {agent_name!r} is unavailable"
         if not can_do(agent, task):
             return False, f"agent {agent_name!r} cannot do a {task.type.name} task"
         task.pinned, task.agent = True, agent_name
