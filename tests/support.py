@@ -185,16 +185,16 @@ class SimClockProbe(RosProbe):
         return float("inf")
 
 
-def run_mission(scenario, out_dir, env, *args, timeout: float = 600) -> tuple[str, dict]:
+def run_mission(scenario, out_dir, env, *args, timeout: float = 600, exit_code: int = 0) -> tuple[str, dict]:
     """Run the launcher on ``scenario`` until it ends; (its output, the run's summary.json). Asserts a clean
-    run: exit 0, no traceback, no child left."""
+    run: ``exit_code`` (0: complete; 3: stopped at --duration), no traceback, no child left."""
     import json
 
     result = subprocess.run(
         launcher_cmd(scenario, "--out", str(out_dir), *args), env=env, capture_output=True, text=True, timeout=timeout
     )
     out = result.stdout + result.stderr
-    assert result.returncode == 0, out[-6000:]
+    assert result.returncode == exit_code, out[-6000:]
     assert "Traceback" not in out, out[out.index("Traceback") - 2000 :][:6000]
     assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"
     return out, json.loads((Path(out_dir) / "summary.json").read_text())

@@ -10,8 +10,9 @@ empty or repeats a pose, a task of no type or with an empty id, a status from an
   (``<node>: rejected input``, a count per topic) within a few seconds, logging why.
 - The path planner's action and the ground station's service answer a bad goal or request with their error code
   and a message that names the cause (``not finite``, ``outside the map``, ``unknown``).
-- Afterwards the mission completes as it does without them: exit 0, no fall, no lockstep miss, no traceback, and
-  the run's summary counts the rejections.
+- Afterwards the agents go on as before (the UAV in the air, no fall, no lockstep miss, no node crashed), the run
+  stops cleanly on SIGINT (no traceback, no orphan), and its summary counts the rejections. (The short mission's
+  completion is tests/test_mission_end_to_end.py's: waiting for it here would add a minute.)
 """
 
 import json
@@ -31,7 +32,7 @@ pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README,
 rclpy = pytest.importorskip("rclpy")
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from geometry_msgs.msg import Point, Quaternion  # noqa: E402
-from nav_msgs.msg import Path  # noqa: E402
+from nav_msgs.msg import Odometry, Path  # noqa: E402
 from rclpy.action import ActionClient  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from support import RosProbe  # noqa: E402
@@ -270,7 +271,7 @@ def call(probe, future, timeout=REJECTION_TIMEOUT_S):
     return future.result()
 
 
-def test_bad_messages_to_every_node_type_are_rejected_and_the_mission_completes(ros_env, domain_id, tmp_path):
+def test_bad_messages_to_every_node_type_are_rejected_and_the_agents_go_on(ros_env, domain_id, tmp_path):
     out_dir = tmp_path / "run"
     launcher = subprocess.Popen(
         launcher_cmd(SHORT_SCENARIO, "--out", out_dir, "--no-record"),
@@ -342,22 +343,28 @@ def test_bad_messages_to_every_node_type_are_rejected_and_the_mission_completes(
             answer = call(probe, manage.call_async(ManageTask.Request(operation=operation, task=task)))
             assert not answer.success and cause in answer.message, (operation, task, answer)
 
+        # the agents went on as before: the UAV takes off (or is in the air), no node of the run ended
+        heights = []
+        probe.node.create_subscription(
+            Odometry, f"{UAV}/{topics.ODOM_THROTTLED}", lambda m: heights.append(m.pose.pose.position.z), qos["sensor"]
+        )
+        assert spin_until(probe, lambda: heights and heights[-1] > 2.0, 90), heights[-5:]
         assert launcher.poll() is None, "the mission ended before the barrage did: fewer examples, or a longer mission"
+        time.sleep(2.0)  # the rejection statuses again (every second) for the launcher's summary
     except BaseException:
-        if launcher.poll() is None:
-            launcher.send_signal(signal.SIGINT)
-        out, _ = launcher.communicate(timeout=60)
-        print(out[-6000:])
+        launcher.send_signal(signal.SIGINT)
+        print(launcher.communicate(timeout=60)[0][-6000:])
         raise
     finally:
         probe.close()
-    out, _ = launcher.communicate(timeout=600)
+    launcher.send_signal(signal.SIGINT)
+    out, _ = launcher.communicate(timeout=60)
     (tmp_path / "launcher.log").write_text(out)
     print(f"\nrejected by kind: {sent}")
-    assert launcher.returncode == 0, out[-6000:]
+    assert launcher.returncode == 128 + signal.SIGINT, out[-6000:]
     assert "Traceback" not in out, out[out.index("Traceback") - 2000 :][:6000]
     assert not [p for p in child_pids(out) if pid_alive(p)], "orphan child processes"
     summary = json.loads((out_dir / "summary.json").read_text())
-    assert summary["complete"] and summary["falls"] == 0 and summary["lockstep_misses"] == 0, summary
+    assert summary["falls"] == 0 and summary["lockstep_misses"] == 0 and not summary["crashes"], summary
     for (node, topic), n in sent.items():
         assert summary["rejected_inputs"].get(node, {}).get(topic, 0) >= n, (node, topic, summary["rejected_inputs"])

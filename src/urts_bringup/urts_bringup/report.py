@@ -26,16 +26,17 @@ from pathlib import Path
 
 import numpy as np
 
+from urts_bringup.ground_truth import estimate_channel, estimate_series, fault_estimation, true_uav_errors
 from urts_bringup.run_report import Recording, plot_mission, stamp_seconds, summary_dict
 from urts_common import topics
-from urts_common.robots import BIPED_JOINT_NAMES, UAV_MEASUREMENT_NAMES
+from urts_common.robots import BIPED_JOINT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.signals import sample
 from urts_planning.core.tasks import TaskState, TaskType
 
 EXIT_BAD_INPUT = 2
-#: UAV measurement channels (scenario sensor faults) -> the controller's sensor-fault estimate channels
-ESTIMATED_AS = {"x": "position.x", "y": "position.y", "z": "position.z"}
+#: sim s after which tracking errors count as settled (a biped's stand-up and a UAV's first answer start far off)
+SETTLED_AFTER_S = 2.0
 #: the joint whose reference and measurement the report plots per biped
 SHOWN_JOINT = "l_knee"
 
@@ -122,15 +123,16 @@ def map_figure(scenario, recording, messages) -> str:
 
 def _planned_soles(messages, ns) -> np.ndarray:
     """Every sole position the biped's walks planned, (N, 2)."""
-    from urts_common.conversions import path_to_array
+    from urts_common import conversions as cv
 
-    paths = [path_to_array(m)[:, :2] for m in messages.get(f"{ns}/{topics.FOOTSTEPS}", []) if m.poses]
+    paths = [p[:, :2] for p in cv.readable(cv.path_to_array, messages.get(f"{ns}/{topics.FOOTSTEPS}", [])) if len(p)]
     return np.vstack(paths) if paths else np.zeros((0, 2))
 
 
 def tracking_errors(scenario, messages) -> dict:
     """Each agent's tracking error |e| as its controller reports it (controller_status): max and RMS over the run,
-    and the max after its first 2 sim s (a biped's stand-up and a UAV's first answer start far off)."""
+    and the max after its first 2 sim s (a biped's stand-up and a UAV's first answer start far off); for a UAV
+    also its true position error (ground_truth.true_uav_errors: a sensor attack fools the first, not this)."""
     out = {}
     for agent in scenario.agents():
         status = [
@@ -138,7 +140,7 @@ def tracking_errors(scenario, messages) -> dict:
             for m in messages.get(f"{agent.namespace}/{topics.CONTROLLER_STATUS}", [])
         ]
         errors = np.array([e for _, e in status if math.isfinite(e)])
-        settled = [e for t, e in status if t >= 2.0 and math.isfinite(e)]
+        settled = [e for t, e in status if t >= SETTLED_AFTER_S and math.isfinite(e)]
         if len(errors):
             out[agent.namespace] = {
                 "max": round(float(errors.max()), 4),
@@ -146,6 +148,13 @@ def tracking_errors(scenario, messages) -> dict:
                 "max_after_2s": round(float(max(settled)), 4) if settled else None,
                 "samples": len(errors),
             }
+            if agent.kind == "uav":
+                true = true_uav_errors(agent.namespace, messages, SETTLED_AFTER_S)[:, 1]
+                if len(true):
+                    out[agent.namespace] |= {
+                        "true_position_max_after_2s": round(float(true.max()), 4),
+                        "true_position_rms_after_2s": round(float(np.sqrt(np.mean(true**2))), 4),
+                    }
     return out
 
 
@@ -160,9 +169,9 @@ def tracking_figure(scenario, messages) -> str:
         ns = agent.namespace
         left, right = row
         if agent.kind == "uav":
-            odom = [(stamp_seconds(m), *cv.odometry_to_arrays(m)[1]) for m in messages.get(f"{ns}/{topics.ODOM}", [])]
+            odom = [(o[0], *o[1]) for o in cv.readable(cv.odometry_to_arrays, messages.get(f"{ns}/{topics.ODOM}", []))]
             refs = [
-                cv.uav_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", []) if m.points
+                r[:2] for r in cv.readable(cv.uav_trajectory_to_arrays, messages.get(f"{ns}/{topics.REFERENCE}", []))
             ]
             if odom:
                 odom = np.array(odom)
@@ -175,11 +184,18 @@ def tracking_figure(scenario, messages) -> str:
         else:
             j = BIPED_JOINT_NAMES.index(SHOWN_JOINT)
             measured = [
-                (stamp_seconds(m), cv.joint_state_to_arrays(m, BIPED_JOINT_NAMES)[1][j])
-                for m in messages.get(f"{ns}/{topics.MEASUREMENT}", [])
+                (t, q[j])
+                for t, q, *_ in cv.readable(
+                    lambda m: cv.joint_state_to_arrays(m, BIPED_JOINT_NAMES, finite=False),
+                    messages.get(f"{ns}/{topics.MEASUREMENT}", []),
+                )
             ]
             refs = [
-                cv.joint_trajectory_to_arrays(m)[:2] for m in messages.get(f"{ns}/{topics.REFERENCE}", []) if m.points
+                r[:2]
+                for r in cv.readable(
+                    lambda m: cv.joint_trajectory_to_arrays(m, BIPED_JOINT_NAMES),
+                    messages.get(f"{ns}/{topics.REFERENCE}", []),
+                )
             ]
             if measured:
                 measured = np.array(measured)
@@ -205,7 +221,7 @@ def tracking_figure(scenario, messages) -> str:
 def faults_figure(scenario, messages) -> str | None:
     import matplotlib.pyplot as plt
 
-    faults = [f for f in scenario.faults if f.target == "sensor"]
+    faults = [f for f in scenario.faults if f.target in ("sensor", "actuator")]
     if not faults:
         return None
     fig, axes = plt.subplots(len(faults), 1, figsize=(11, 2.6 * len(faults)), squeeze=False)
@@ -215,15 +231,12 @@ def faults_figure(scenario, messages) -> str | None:
             np.array([stamp_seconds(m) for m in estimates]) if estimates else np.linspace(0.0, scenario.duration, 200)
         )
         for channel in fault.channels:
-            name = UAV_MEASUREMENT_NAMES[channel] if fault.agent.endswith("/uav") else str(channel)
+            name, estimated = estimate_channel(fault, channel)
             ax.plot(times, sample(fault.profile, times), "k--", label=f"{name}: injected")
-            estimated = ESTIMATED_AS.get(name)
-            values = [
-                m.sensor[list(m.sensor_channels).index(estimated)] for m in estimates if estimated in m.sensor_channels
-            ]
-            if len(values) == len(times):
-                ax.plot(times, values, label=f"{estimated}: estimated (f2_hat)")
-        ax.set_title(f"{fault.agent}: sensor fault, injected and estimated", fontsize=9)
+            series = estimate_series(fault, estimated, estimates)
+            if len(series):
+                ax.plot(series[:, 0], series[:, 1], label=f"{estimated}: estimated")
+        ax.set_title(f"{fault.agent}: {fault.target} fault, injected and estimated", fontsize=9)
         ax.set_xlabel("sim s")
         _legend(ax)
         ax.grid(alpha=0.3)
@@ -409,6 +422,7 @@ def build_report(run_dir: Path, scenario, info: dict) -> list[Path]:
         info.get("crashes", ()),
     )
     summary["tracking_error"] = tracking_errors(scenario, messages)
+    summary["fault_estimation"] = fault_estimation(scenario, messages)
     figures = {
         "Map: area seen, tracks, planned soles, victims": map_figure(scenario, recording, messages),
         "Reference and actual, tracking error": tracking_figure(scenario, messages),

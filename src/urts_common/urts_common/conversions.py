@@ -55,6 +55,18 @@ def rotation(field: str, quaternion) -> np.ndarray:
     return q
 
 
+def readable(convert, messages) -> list:
+    """``convert(m)`` of each of ``messages`` that it reads; one it raises InvalidMessage for is left out (a
+    recording holds the messages its nodes rejected too)."""
+    out = []
+    for m in messages:
+        try:
+            out.append(convert(m))
+        except InvalidMessage:
+            continue
+    return out
+
+
 def _names(field: str, names: Sequence[str], expected: Sequence[str]) -> list[int]:
     """Index in ``names`` of each of ``expected``; InvalidMessage for a repeated or missing name."""
     names = list(names)

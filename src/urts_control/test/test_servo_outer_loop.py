@@ -54,3 +54,6 @@ def test_a_sagging_servo_is_corrected_and_the_sag_shows_as_an_actuator_fault(des
     assert np.max(np.abs(errors[100:110, 1])) > 0.005  # it did show when it appeared
     assert np.abs(loop.correction[1] - 0.03) < 3e-3  # by raising the target by the sag
     assert np.all(np.isfinite(faults))
+    # the estimate of that offset on the servo target is -c, in rad; f1 (rad/s^2) has gone back to about zero
+    assert np.abs(loop.target_offset_estimate()[1] - (-0.03)) < 3e-3
+    assert np.abs(faults[-1][1]) < 0.05 * np.max(np.abs(np.array(faults)[:, 1]))

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 from nav_msgs.msg import Odometry
@@ -407,6 +408,9 @@ class ControllerNode(Node):
         self._publish_command(cv.make_command(msg.header.stamp, BIPED_JOINT_NAMES, positions=target))
         self._count_missed(t, info)
         if out is not None:
+            # the actuator channels are the servo targets (rad): the estimate of an offset on them is the
+            # correction the loop has absorbed, not f1 (rad/s^2, nonzero only while it moves; core.servo_outer_loop)
+            out = replace(out, actuator_fault=self.outer_loop.target_offset_estimate())
             self._publish_estimates(msg.header.stamp, BIPED_JOINT_NAMES, out, mode, started)
             return
         error = target - q

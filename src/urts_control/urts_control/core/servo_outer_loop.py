@@ -20,6 +20,11 @@ measured joints:
 so the target's acceleration is v and the error e = q - r follows e'' = u_fb + f1
 as in the linearised error system (27). Only the correction is integrated, not
 r'', so nothing drifts from the reference the pattern planned.
+
+A constant offset d on a servo's target (an actuator fault of the servoed joint, in rad) makes e jump by d
+and is then absorbed by the correction: c settles at -d, while f1 = e'' - u_fb is nonzero only during the
+transient. So the loop's estimate of such a fault, in the units of the servo's input, is
+:meth:`ServoOuterLoop.target_offset_estimate`, -c (it also holds what the servo sags under load).
 """
 
 from __future__ import annotations
@@ -73,6 +78,10 @@ class ServoOuterLoop:
         # the realised u_fb (after the acceleration limit) is what the target gets
         self._feedback = out.command - np.asarray(reference_acceleration, dtype=float)
         return out
+
+    def target_offset_estimate(self) -> np.ndarray:
+        """The offset on each servo's target that the loop has absorbed, rad: -c (see the module docstring)."""
+        return -self.correction
 
     def correction_at(self, elapsed: float) -> tuple[np.ndarray, np.ndarray]:
         """(c, c') ``elapsed`` seconds after the last step, under its constant u_fb."""

@@ -1,0 +1,82 @@
+"""The attack scenario under the H-infinity FTC and under the baseline controller, side by side (issue 13, item 5).
+
+    ./urts exec python bench/mission/attack.py [--modes ftc baseline] [--domain-id 175] [--out out/attack]
+
+Each run is ``./urts run`` (recording on: the summary's fault and ground-truth scores come from run.mcap) of
+src/urts_bringup/scenarios/attack.yaml with ``control.mode`` set to each mode in turn. Printed per mode: the
+mission's end, falls, the estimate of each fault against its injected truth (RMS error / RMS truth; the baseline
+has no fault states, so nothing), and the UAV's ground-truth position error (max and RMS after its first second)
+next to the error its controller believes (controller_status). Not a CI test (tests/test_attack.py runs the FTC
+half); figures in docs/BENCHMARKS.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import tempfile
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIO = ROOT / "src" / "urts_bringup" / "scenarios" / "attack.yaml"
+
+
+def scenario_for(mode: str, folder: Path) -> Path:
+    doc = yaml.safe_load(SCENARIO.read_text())
+    doc["control"]["mode"] = mode
+    path = folder / f"attack_{mode}.yaml"
+    path.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def run(mode: str, domain_id: int, out: Path, folder: Path) -> dict:
+    run_dir = out / mode
+    cmd = [str(ROOT / "urts"), "run", str(scenario_for(mode, folder)), "--domain-id", str(domain_id)]
+    cmd += ["--out", str(run_dir)]
+    print(f"$ {' '.join(cmd)}", flush=True)
+    code = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT).returncode
+    summary = json.loads((run_dir / "summary.json").read_text())
+    uav = summary["tracking_error"]["/team_1/uav"]
+    print(
+        f"  {mode}: exit {code}, {summary['end_reason']}, falls {summary['falls']}, "
+        f"{summary['sim_time_s']} sim s in {summary['wall_time_s']} wall s",
+        flush=True,
+    )
+    for entry in summary["fault_estimation"]:
+        if "rms_error" in entry:
+            ratio = entry["rms_error"] / entry["rms_truth"]
+            print(
+                f"    {entry['agent']} {entry['target']} {entry['channel']}: estimate RMS error "
+                f"{entry['rms_error']:.4f} for RMS truth {entry['rms_truth']:.4f} ({ratio:.1%}), "
+                f"max error {entry['max_error']:.4f}",
+                flush=True,
+            )
+        else:
+            print(f"    {entry['agent']} {entry['target']} {entry['channel']}: not estimated", flush=True)
+    print(
+        f"    UAV ground-truth position error: max {uav.get('true_position_max_after_2s')} m, RMS "
+        f"{uav.get('true_position_rms_after_2s')} m; its controller's own |e|: max after 2 s {uav['max_after_2s']}",
+        flush=True,
+    )
+    return {"mode": mode, "exit": code, "summary": summary}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--modes", nargs="+", default=["ftc", "baseline"], choices=["ftc", "baseline"])
+    parser.add_argument("--domain-id", type=int, default=175)
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "attack")
+    parser.add_argument("--json", type=Path, help="write the results here")
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as folder:
+        results = [run(mode, args.domain_id + i, args.out, Path(folder)) for i, mode in enumerate(args.modes)]
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,36 @@
+"""Issue 13, item 5: a sensor attack and an actuator fault during a mission (src/urts_bringup/scenarios/attack.yaml).
+
+A false-data injection of +0.5 m on the UAV's measured x (4-14 s) and a +0.05 rad bias on biped_2's left-knee servo
+target (from 3 s), with the H-infinity FTC on every agent, for 20 sim s (both victims are served by about 15 s;
+the rest of the mission is the short mission's, tests/test_mission_end_to_end.py). Asserted from the run's
+summary.json (built from its recording): both victims served, no fall; the UAV's estimate of the attack and
+biped_2's estimate of the knee offset follow the injected truth (RMS error a fraction of the fault's RMS); the
+UAV's ground-truth position stays near its reference through the attack (the baseline controller, measured in
+bench/mission/attack.py, is off by twice as much during it and seven times as much as it ends; BENCHMARKS.md).
+"""
+
+import pytest
+from support import SHORT_SCENARIO, run_mission
+
+pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
+
+ATTACK_SCENARIO = SHORT_SCENARIO.parent / "attack.yaml"
+#: RMS of an estimate's error over the RMS of its fault, while the fault acts (from 1 s after its onset)
+ESTIMATE_ERROR_LIMIT = {"x": 0.05, "l_knee": 0.15}
+#: m, RMS of the UAV's ground-truth distance to its reference from 2 to 20 s (the attack is 0.5 m for 10 s); the
+#: FTC's was about 0.05 over the whole mission, the baseline's 0.10
+TRUE_POSITION_RMS_LIMIT_M = 0.09
+DURATION_S = 20.0
+
+
+def test_the_ftc_estimates_an_attack_and_a_knee_fault_while_the_victims_are_served(ros_env, tmp_path):
+    _, summary = run_mission(ATTACK_SCENARIO, tmp_path, ros_env, "--duration", DURATION_S, exit_code=3)
+    estimates = {e["channel"]: e for e in summary["fault_estimation"]}
+    uav = summary["tracking_error"]["/team_1/uav"]
+    print(f"\nfault estimation: {summary['fault_estimation']}\nUAV tracking: {uav}")
+    assert summary["victims_served"] == 2 and summary["falls"] == 0, summary
+    for channel, limit in ESTIMATE_ERROR_LIMIT.items():
+        entry = estimates[channel]
+        assert entry["samples"] > 100, entry
+        assert entry["rms_error"] <= limit * entry["rms_truth"], entry
+    assert uav["true_position_rms_after_2s"] <= TRUE_POSITION_RMS_LIMIT_M, uav
