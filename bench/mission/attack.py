@@ -6,8 +6,10 @@ Each run is ``./urts run`` (recording on: the summary's fault and ground-truth s
 src/urts_bringup/scenarios/attack.yaml with ``control.mode`` set to each mode in turn. Printed per mode: the
 mission's end, falls, the estimate of each fault against its injected truth (RMS error / RMS truth; the baseline
 has no fault states, so nothing), and the UAV's ground-truth position error (max and RMS after its first second)
-next to the error its controller believes (controller_status). Not a CI test (tests/test_attack.py runs the FTC
-half); figures in docs/BENCHMARKS.md.
+next to the error its controller believes (controller_status). With ``--figures DIR``: the UAV's ground-truth
+error of every mode over time, the attack's window shaded (``attack_uav_true_error.png``), and each mode's fault
+estimates against the truth as the run's report draws them (``attack_faults_<mode>.png``). Not a CI test
+(tests/test_attack.py runs the FTC half); figures in docs/BENCHMARKS.md and docs/RESULTS.md.
 """
 
 from __future__ import annotations
@@ -70,12 +72,48 @@ def main(argv=None) -> int:
     parser.add_argument("--domain-id", type=int, default=175)
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "attack")
     parser.add_argument("--json", type=Path, help="write the results here")
+    parser.add_argument("--figures", type=Path, help="write the figures to this folder")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as folder:
         results = [run(mode, args.domain_id + i, args.out, Path(folder)) for i, mode in enumerate(args.modes)]
     if args.json:
         args.json.write_text(json.dumps(results, indent=2))
+    if args.figures:
+        write_figures(args.modes, args.out, args.figures)
     return 0
+
+
+def write_figures(modes, out: Path, folder: Path) -> None:
+    import base64
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from urts_bringup.ground_truth import true_uav_errors
+    from urts_bringup.report import faults_figure, read_recording
+    from urts_common.scenario import load_scenario
+
+    folder.mkdir(parents=True, exist_ok=True)
+    scenario = load_scenario(str(SCENARIO))
+    attack = next(f for f in scenario.faults if f.agent.endswith("/uav"))
+    fig, ax = plt.subplots(figsize=(10, 3.2))
+    ax.axvspan(attack.profile["start"], attack.profile["stop"], color="tab:red", alpha=0.12, label="attack on x")
+    for mode in modes:
+        messages = read_recording(out / mode / "run.mcap", lambda topic: "/uav/" in topic or "fault" in topic)
+        errors = true_uav_errors("/team_1/uav", messages, 2.0)
+        ax.plot(errors[:, 0], errors[:, 1], label=mode, linewidth=0.9)
+        png = faults_figure(scenario, messages)
+        (folder / f"attack_faults_{mode}.png").write_bytes(base64.b64decode(png))
+    ax.set_xlabel("sim s")
+    ax.set_ylabel("m")
+    ax.set_title("UAV: ground-truth distance to its reference (the attack moves its measured x by +0.5 m)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(folder / "attack_uav_true_error.png", dpi=110)
+    print(f"figures in {folder}", flush=True)
 
 
 if __name__ == "__main__":
