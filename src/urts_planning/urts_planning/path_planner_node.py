@@ -29,6 +29,7 @@ from urts_common import topics
 from urts_common.conversions import check_task, make_header, odometry_to_arrays, point_to_array, to_duration
 from urts_common.frames import euler_from_quaternion
 from urts_common.node_main import run_node
+from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.scenario import load_scenario
 from urts_interfaces.action import ComputePathToPose
@@ -51,11 +52,6 @@ from urts_planning.core.validity import GridValidity
 PARAMETERS = {
     "scenario_file": ("", "Scenario YAML; the other bipeds' namespaces come from it (empty: use 'other_agents')"),
     "other_agents": ([""], "Namespaces of the other bipeds to keep separation from, when no scenario is given"),
-    "planner_id": ("RRTConnect", "Default OMPL planner: RRTConnect | RRT | RRTstar | PRM"),
-    "space": ("R2", "OMPL state space: R2 | SE2 (the footprint is a disc, so yaw never changes validity)"),
-    "timeout": (1.0, "Budget of one OMPL solve, s (wall clock)"),
-    "robot_radius": (0.25, "Disc enclosing the biped's footprint, m"),
-    "path_resolution": (0.1, "Spacing of the output poses, m"),
     "allow_unknown": (True, "Plan through unknown (-1) cells"),
     "min_separation": (1.0, "Minimum centre-to-centre distance to another biped, m"),
     "horizon": (8.0, "Prediction horizon for the separation check, s"),
@@ -73,13 +69,7 @@ class PathPlannerNode(Node):
             name: self.declare_parameter(name, default, ParameterDescriptor(description=text)).value
             for name, (default, text) in PARAMETERS.items()
         }
-        self.config = PlannerConfig(
-            planner_id=p["planner_id"],
-            space=p["space"],
-            timeout=p["timeout"],
-            robot_radius=p["robot_radius"],
-            path_resolution=p["path_resolution"],
-        )
+        self.config = declare_dataclass(self, PlannerConfig)
         self.allow_unknown = p["allow_unknown"]
         self.min_separation, self.horizon, self.speed = p["min_separation"], p["horizon"], p["speed"]
         self.tolerance = p["waypoint_tolerance"]

@@ -11,6 +11,7 @@ core.search_tasks and core.deconfliction.
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 
 import numpy as np
 from nav_msgs.msg import OccupancyGrid
@@ -21,6 +22,7 @@ from urts_common import topics
 from urts_common.conversions import InvalidMessage, check_task, finite_values, point_to_array
 from urts_common.coverage_grid import seen_fraction
 from urts_common.node_main import run_node
+from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, TaskArray
@@ -28,7 +30,7 @@ from urts_interfaces.msg import Task as TaskMsg
 from urts_interfaces.srv import ManageTask
 from urts_planning import conversions
 from urts_planning.core.allocator import AllocatorConfig, TaskAllocator
-from urts_planning.core.deconfliction import altitude_layers, apply_layers
+from urts_planning.core.deconfliction import LayerConfig, altitude_layers, apply_layers
 from urts_planning.core.search_tasks import SearchConfig, make_search_tasks
 from urts_planning.core.tasks import Agent, AgentType, Health, TaskType
 
@@ -41,22 +43,11 @@ class TaskAllocatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("task_allocator", **node_kwargs)
         p = self._declare_parameters()
-        self.allocator = TaskAllocator(
-            AllocatorConfig(
-                silent_after=p["silent_after"], status_timeout=p["status_timeout"], fallen_timeout=p["fallen_timeout"]
-            )
-        )
-        # first: the scenario's flight altitude and sensors replace the parameters' values for the search routes
+        self.allocator = TaskAllocator(declare_dataclass(self, AllocatorConfig))
+        self.layers = declare_dataclass(self, LayerConfig, prefix="uav_")
+        # the search parameters first: the scenario (in _agent_specs) replaces some of their values
+        self.search = declare_dataclass(self, SearchConfig)
         specs = list(self._agent_specs(p))
-        self.search = SearchConfig(
-            uav_altitude=p["uav_altitude"],
-            uav_fov=np.radians(p["uav_fov_deg"]),
-            biped_sensor_range=p["biped_sensor_range"],
-            overlap=p["overlap"],
-            robot_radius=p["robot_radius"],
-        )
-        self.layer_spacing = p["uav_layer_spacing"]
-        self.uav_separation = p["uav_min_separation"]
         self.teams: dict[int, list[str]] = {}
         for name, kind, position in specs:
             team, _, _ = topics.parse_namespace(name)
@@ -106,19 +97,6 @@ class TaskAllocatorNode(Node):
             "uav_speed": (3.0, "UAV cruise speed for the cost estimate, m/s"),
             "biped_speed": (0.15, "Biped walking speed for the cost estimate, m/s"),
             "biped_payload": (1, "Supply units each biped starts with"),
-            "uav_altitude": (10.0, "Search altitude, m (the scenario's flight_altitude wins)"),
-            "uav_fov_deg": (60.0, "Downward camera full field of view, deg (the scenario's 2 x half_angle_deg wins)"),
-            "biped_sensor_range": (2.0, "Effective biped sensor radius, m (the scenario's range x sin(fov / 2) wins)"),
-            "overlap": (0.2, "Fraction of a footprint shared by neighbouring search lanes"),
-            "robot_radius": (0.25, "Biped footprint radius for the free-space routes, m"),
-            "uav_layer_spacing": (2.0, "Height between UAV altitude layers when routes cross, m"),
-            "uav_min_separation": (3.0, "UAV routes closer than this in the plane are deconflicted, m"),
-            "silent_after": (
-                AllocatorConfig.silent_after,
-                "Sim seconds without a status before an agent's tasks go to others (until it reports)",
-            ),
-            "status_timeout": (AllocatorConfig.status_timeout, "Sim seconds without a status before an agent is lost"),
-            "fallen_timeout": (AllocatorConfig.fallen_timeout, "Sim seconds fallen before an agent counts as failed"),
             "period": (0.25, "Allocation and publishing period, sim s"),
         }
         values = {}
@@ -129,16 +107,20 @@ class TaskAllocatorNode(Node):
         return values
 
     def _agent_specs(self, p: dict):
-        """(namespace, type, spawn position) of every agent, from the scenario or the 'agents' list."""
+        """(namespace, type, spawn position) of every agent, from the scenario or the 'agents' list; a scenario's
+        flight altitude and sensors replace the search parameters' values."""
         if p["scenario_file"]:
             scenario = load_scenario(p["scenario_file"])
             for team in scenario.teams:
                 uav = team.uav
-                p["uav_altitude"] = uav.flight_altitude or p["uav_altitude"]
-                p["uav_fov_deg"] = 2.0 * uav.sensor.half_angle_deg
+                self.search = replace(
+                    self.search,
+                    uav_altitude=uav.flight_altitude or self.search.uav_altitude,
+                    uav_fov_deg=2.0 * uav.sensor.half_angle_deg,
+                )
                 for biped in team.bipeds:
                     half = np.radians(min(biped.sensor.fov_deg, 180.0)) / 2.0
-                    p["biped_sensor_range"] = biped.sensor.range * np.sin(half)
+                    self.search = replace(self.search, biped_sensor_range=biped.sensor.range * np.sin(half))
             for team in scenario.teams:
                 if team.depot is not None:
                     self.allocator.depots[team.index] = np.array([team.depot[0], team.depot[1], 0.0])
@@ -257,8 +239,8 @@ class TaskAllocatorNode(Node):
             route = np.array(route, dtype=float)
             route[:, 2] = self.search.uav_altitude
             routes[name] = np.vstack([np.append(agent.position[:2], self.search.uav_altitude), route])
-        layers = altitude_layers(routes, self.uav_separation)
-        return {name: route[1:] for name, route in apply_layers(routes, layers, self.layer_spacing).items()}
+        layers = altitude_layers(routes, self.layers.min_separation)
+        return {name: route[1:] for name, route in apply_layers(routes, layers, self.layers.layer_spacing).items()}
 
     def _publish(self) -> None:
         stamp = self._now()

@@ -47,11 +47,14 @@ class AllocatorConfig:
     confirm_priority: float = 5.0
     confirm_with_uav: bool = True  # a UAV flies over each new victim and loiters
     victim_merge_radius: float = 2.0  # m: detections closer than this are one victim
-    # s without a status: its tasks go to the others until it reports again. 3 statuses (0.5 s apart) missed;
-    # the largest gap measured between two statuses of a mission is 0.52 s (docs/planning.md)
-    silent_after: float = 1.5
-    status_timeout: float = 3.0  # s without a status: the agent is lost for good
-    fallen_timeout: float = 5.0  # s fallen: fallen for good
+    # 3 statuses (0.5 s apart) missed; the largest gap measured between two statuses of a mission is 0.52 s
+    # (docs/planning.md)
+    silent_after: float = field(
+        default=1.5,
+        metadata={"doc": "Sim seconds without a status before an agent's tasks go to others (until it reports)"},
+    )
+    status_timeout: float = field(default=3.0, metadata={"doc": "Sim seconds without a status before an agent is lost"})
+    fallen_timeout: float = field(default=5.0, metadata={"doc": "Sim seconds fallen before an agent counts as failed"})
     done_progress: float = 0.999  # reported progress that completes a task
     complete_coverage: float = 0.95  # seen fraction of the free area that, with every found victim served, ends it
 

@@ -64,13 +64,20 @@ ob, og = _import_ompl()
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """What the path_planner node's parameters set."""
+    """The planner's settings; the documented fields are the path_planner node's parameters."""
 
-    planner_id: str = "RRTConnect"
-    space: str = "R2"
-    timeout: float = 1.0  # s, budget of one OMPL solve (RRTstar uses all of it)
-    robot_radius: float = 0.25  # m, disc enclosing the footprint
-    path_resolution: float = 0.1  # m between output poses
+    planner_id: str = field(
+        default="RRTConnect", metadata={"doc": "Default OMPL planner: RRTConnect | RRT | RRTstar | PRM"}
+    )
+    space: str = field(
+        default="R2",
+        metadata={"doc": "OMPL state space: R2 | SE2 (the footprint is a disc, so yaw never changes validity)"},
+    )
+    timeout: float = field(
+        default=1.0, metadata={"doc": "Budget of one OMPL solve, s (wall clock; RRTstar uses all of it)"}
+    )
+    robot_radius: float = field(default=0.25, metadata={"doc": "Disc enclosing the biped's footprint, m"})
+    path_resolution: float = field(default=0.1, metadata={"doc": "Spacing of the output poses, m"})
     simplify_time: float = 0.1  # s, budget of OMPL's path simplification
     range: float = 0.0  # m, planner step (0: OMPL's default, a fifth of the map's extent)
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -16,12 +16,20 @@ from .validity import GridValidity
 
 @dataclass(frozen=True)
 class SearchConfig:
-    uav_altitude: float = 10.0  # m
-    uav_fov: float = np.radians(60.0)  # rad, downward camera
-    biped_sensor_range: float = 2.0  # m
-    overlap: float = 0.2  # fraction of a footprint shared by neighbouring lanes
-    robot_radius: float = 0.25  # m, biped footprint disc
+    """The search routes' geometry; the documented fields are the ground station's parameters (a scenario's
+    flight altitude and sensors replace the first three)."""
+
+    uav_altitude: float = field(default=10.0, metadata={"doc": "Search altitude, m"})
+    uav_fov_deg: float = field(default=60.0, metadata={"doc": "Downward camera full field of view, deg"})
+    biped_sensor_range: float = field(default=2.0, metadata={"doc": "Effective biped sensor radius, m"})
+    overlap: float = field(default=0.2, metadata={"doc": "Fraction of a footprint shared by neighbouring lanes"})
+    robot_radius: float = field(default=0.25, metadata={"doc": "Biped footprint radius for the free routes, m"})
     priority: float = 1.0
+
+    @property
+    def uav_fov(self) -> float:
+        """rad"""
+        return float(np.radians(self.uav_fov_deg))
 
 
 @dataclass(frozen=True)
