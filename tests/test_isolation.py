@@ -19,12 +19,15 @@ from support import SHORT_SCENARIO, RosProbe, free_domain_id, launcher_cmd
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
 #: A LAN-like interface in the namespace: an address, the default route, no IPv6 (its router and neighbour
-#: solicitations would be counted too).
+#: solicitations would be counted too; switched off before the links come up, which is when they are sent: a
+#: fresh clone's run counted one packet when the switch came after).
 PRIVATE_NETWORK = (
-    "ip link set lo up && ip link add v0 type veth peer name v1 && ip addr add 10.200.0.1/24 dev v0 && "
-    "ip link set v0 up && ip link set v1 up && "
-    "sysctl -qw net.ipv6.conf.v0.disable_ipv6=1 net.ipv6.conf.v1.disable_ipv6=1 && ip route add default dev v0"
+    "ip link set lo up && ip link add v0 type veth peer name v1 && "
+    "sysctl -qw net.ipv6.conf.v0.disable_ipv6=1 net.ipv6.conf.v1.disable_ipv6=1 && "
+    "ip addr add 10.200.0.1/24 dev v0 && ip link set v0 up && ip link set v1 up && ip route add default dev v0"
 )
+#: The interface's transmitted packets (/proc/net/dev: 8 receive fields, then transmit bytes, transmit packets)
+SENT = "grep ' v0:' /proc/net/dev | cut -d: -f2 | awk '{print $10}'"
 #: A node that talks for 3 s: publishes, and so announces itself, on its discovery range.
 TALKER = (
     "import rclpy, time; from std_msgs.msg import String; rclpy.init(); n = rclpy.create_node('talker'); "
@@ -42,13 +45,14 @@ def private_network_available() -> bool:
 
 
 def run_in_private_network(command: list, env: dict, timeout: float) -> tuple:
-    """(completed process, packets sent on the LAN-like interface) of ``command`` run in a new network namespace."""
-    script = f"{PRIVATE_NETWORK} && {shlex.join(map(str, command))}; rc=$?; grep ' v0:' /proc/net/dev; exit $rc"
+    """(completed process, packets sent on the LAN-like interface while ``command`` ran) of ``command`` run in a new
+    network namespace."""
+    script = f"{PRIVATE_NETWORK} && {SENT} && {shlex.join(map(str, command))}; rc=$?; {SENT}; exit $rc"
     done = subprocess.run(
         ["unshare", "-n", "sh", "-c", script], env=env, capture_output=True, text=True, timeout=timeout
     )
-    counters = done.stdout.strip().splitlines()[-1].split(":", 1)[1].split()
-    return done, int(counters[9])  # /proc/net/dev: 8 receive fields, then transmit bytes, transmit packets
+    lines = done.stdout.strip().splitlines()
+    return done, int(lines[-1]) - int(lines[0])
 
 
 def env_without_discovery_range(domain_id: int) -> dict:
