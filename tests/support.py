@@ -233,3 +233,45 @@ def check_recording_readable(path, label, expect_messages: bool):
             reader.deserialize(raw, connection.msgtype)
             count += 1
     assert count > 0 or not expect_messages, f"{label}: run.mcap holds no message"
+
+
+def check_recording(path, sim_time: float, agents: list):
+    """run.mcap, read back by the mcap_ros2 decoder (not ours): the map once, and every lockstep period of
+    the run in /clock and in each agent's odom and measurement, in order, the first period 0. A period is
+    published more than once only at t_0 (the sim re-publishes it until every controller answers), and the
+    last one or two may be cut short by the stop."""
+    from mcap_ros2.reader import read_ros2_messages
+
+    stamps = {}
+    with open(path, "rb") as stream:
+        for m in read_ros2_messages(
+            stream, topics=["/clock", "/map"] + [f"{ns}/{kind}" for ns in agents for kind in ("odom", "measurement")]
+        ):
+            stamp = m.ros_msg.clock if m.channel.topic == "/clock" else m.ros_msg.header.stamp
+            stamps.setdefault(m.channel.topic, []).append(round(stamp.sec + stamp.nanosec * 1e-9, 3))
+    assert len(stamps.pop("/map")) == 1
+    periods = round(sim_time / 0.01)
+    for topic, got in stamps.items():
+        repeats = len(got) - len(set(got))
+        unique = sorted(set(got))
+        assert got == sorted(got) and unique[0] == 0.0 and got.count(0.0) == repeats + 1, (topic, got[:10])
+        assert unique == [round(0.01 * k, 3) for k in range(len(unique))], f"{topic}: a period is missing"
+        assert periods - 2 <= len(unique) - 1 <= periods + 1, (topic, len(unique), periods)
+    check_rosbags_reads(path, {topic: len(got) for topic, got in stamps.items()}, agents)
+
+
+def check_rosbags_reads(path, counts, agents: list):
+    """The rosbags package (another independent reader, with its own parser of the file's ros2msg schemas)
+    opens run.mcap: the same message count on each lockstep topic as mcap_ros2 found, the map once, and our
+    own message types decoded."""
+    from rosbags.highlevel import AnyReader
+
+    seen, mission = {}, None
+    with AnyReader([path]) as reader:
+        for connection, _, raw in reader.messages():
+            seen[connection.topic] = seen.get(connection.topic, 0) + 1
+            if connection.topic == "/mission" and mission is None:
+                mission = reader.deserialize(raw, connection.msgtype)
+    assert {topic: seen.get(topic, 0) for topic in counts} == counts
+    assert seen["/map"] == 1
+    assert mission is not None and mission.agents == agents

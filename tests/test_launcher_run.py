@@ -1,4 +1,5 @@
-"""The launcher on the default scenario: the topic graph over real DDS, --duration, and clean interruption."""
+"""The launcher on the default scenario: the topic graph over real DDS, and clean interruption. (--duration, its
+exit 3, summary, report and recording: tests/test_attack.py.)"""
 
 import signal
 import subprocess
@@ -97,74 +98,6 @@ def check_viewer_topics(probe, latched):
     coverage = probe.wait_for_message(OccupancyGrid, "/coverage", latched, timeout=10)
     assert coverage is not None and (coverage.info.width, coverage.info.height) == (200, 200)
     assert set(coverage.data) <= {SEEN, UNSEEN, NOT_FREE} and SEEN in coverage.data
-
-
-def test_duration_ends_an_unfinished_mission_with_exit_3_summary_and_report(ros_env, tmp_path):
-    import json
-
-    result = subprocess.run(
-        launcher_cmd(DEFAULT_SCENARIO, "--duration", "10", "--out", str(tmp_path)),
-        env=ros_env,
-        capture_output=True,
-        text=True,
-        timeout=240,
-    )
-    out = result.stdout + result.stderr
-    assert result.returncode == 3, out
-    assert "reached 10 sim s before the mission completed" in out and "summary:" in out
-    assert not [p for p in child_pids(out) if pid_alive(p)]
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    assert not summary["complete"] and summary["exit_code"] == 3 and summary["sim_time_s"] >= 10.0
-    assert 0.0 < summary["coverage"] < 0.95  # the area seen grows from the first footprints on
-    report = json.loads((tmp_path / "report.json").read_text())
-    assert report["exit_code"] == 3 and report["sim_time_s"] >= 10.0
-    assert sorted(report["agents"]) == sorted(AGENTS)
-    for ns, agent in report["agents"].items():  # odometry recorded all along, a behaviour for every agent
-        assert agent["final_position"] is not None and agent["behaviors"], (ns, agent)
-    assert (tmp_path / "mission.png").stat().st_size > 10_000
-    check_recording(tmp_path / "run.mcap", report["sim_time_s"])
-
-
-def check_recording(path, sim_time: float):
-    """run.mcap, read back by the mcap_ros2 decoder (not ours): the map once, and every lockstep period of
-    the run in /clock and in each agent's odom and measurement, in order, the first period 0. A period is
-    published more than once only at t_0 (the sim re-publishes it until every controller answers), and the
-    last one or two may be cut short by the stop."""
-    from mcap_ros2.reader import read_ros2_messages
-
-    stamps = {}
-    with open(path, "rb") as stream:
-        for m in read_ros2_messages(
-            stream, topics=["/clock", "/map"] + [f"{ns}/{kind}" for ns in AGENTS for kind in ("odom", "measurement")]
-        ):
-            stamp = m.ros_msg.clock if m.channel.topic == "/clock" else m.ros_msg.header.stamp
-            stamps.setdefault(m.channel.topic, []).append(round(stamp.sec + stamp.nanosec * 1e-9, 3))
-    assert len(stamps.pop("/map")) == 1
-    periods = round(sim_time / 0.01)
-    for topic, got in stamps.items():
-        repeats = len(got) - len(set(got))
-        unique = sorted(set(got))
-        assert got == sorted(got) and unique[0] == 0.0 and got.count(0.0) == repeats + 1, (topic, got[:10])
-        assert unique == [round(0.01 * k, 3) for k in range(len(unique))], f"{topic}: a period is missing"
-        assert periods - 2 <= len(unique) - 1 <= periods + 1, (topic, len(unique), periods)
-    check_rosbags_reads(path, {topic: len(got) for topic, got in stamps.items()})
-
-
-def check_rosbags_reads(path, counts):
-    """The rosbags package (another independent reader, with its own parser of the file's ros2msg schemas)
-    opens run.mcap: the same message count on each lockstep topic as mcap_ros2 found, the map once, and our
-    own message types decoded."""
-    from rosbags.highlevel import AnyReader
-
-    seen, mission = {}, None
-    with AnyReader([path]) as reader:
-        for connection, _, raw in reader.messages():
-            seen[connection.topic] = seen.get(connection.topic, 0) + 1
-            if connection.topic == "/mission" and mission is None:
-                mission = reader.deserialize(raw, connection.msgtype)
-    assert {topic: seen.get(topic, 0) for topic in counts} == counts
-    assert seen["/map"] == 1
-    assert mission is not None and mission.agents == AGENTS
 
 
 def test_a_child_dying_under_the_shutdown_policy_stops_the_rest_and_names_it(ros_env):

@@ -3,7 +3,7 @@ victims, one UAV and two bipeds) runs until the ground station reports it comple
 
 Asserted from the run's summary.json: complete, the area seen >= 95 % of the free area, every victim found
 and served, no fall, no lockstep miss, and the end well before the scenario's duration. The recording is
-checked by the launcher's duration test (test_launcher_run.check_recording).
+checked on the attack mission (tests/test_attack.py, support.check_recording).
 """
 
 import pytest

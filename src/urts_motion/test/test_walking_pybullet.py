@@ -266,25 +266,28 @@ def pushed_walks(walking_model, design, stabilized):
             yield direction, phase, rec
 
 
-def test_pushes_during_walking_fell_the_robot_far_less_often_with_the_stabilizer(walking_model, design):
+@pytest.mark.heavy
+@pytest.mark.parametrize("stabilized", [True, False], ids=["stabilized", "open_loop"])
+def test_pushes_during_walking_fell_the_robot_far_less_often_with_the_stabilizer(walking_model, design, stabilized):
     """The integrated structure (stabilizer + H-infinity outer loop) against the outer loop alone, under the same
-    16 pushes: forward, backward and sideways at four phases of a step."""
-    falls = {}
-    for stabilized in (True, False):
-        label = "stabilized" if stabilized else "open loop"
-        falls[label] = []
-        for direction, phase, rec in pushed_walks(walking_model, design, stabilized):
-            print(
-                f"{label}, {PUSH_IMPULSE} N s {direction} at phase {phase}: {'FELL' if rec.fell else 'up'}, "
-                f"max tilt {np.degrees(rec.tilt.max()):.1f} deg"
-            )
-            if rec.fell:
-                falls[label].append((direction, phase))
-            if not stabilized and len(falls[label]) >= MIN_FALLS_OPEN_LOOP:
-                break  # enough to show the pushes are not too soft
-    print({label: len(f) for label, f in falls.items()})
-    assert len(falls["stabilized"]) <= MAX_FALLS_STABILIZED, falls
-    assert len(falls["open loop"]) >= MIN_FALLS_OPEN_LOOP, falls
+    16 pushes: forward, backward and sideways at four phases of a step. Each structure's count is held to its
+    own bound, so the two halves are two tests (the parallel unit tests run them side by side)."""
+    label = "stabilized" if stabilized else "open loop"
+    falls = []
+    for direction, phase, rec in pushed_walks(walking_model, design, stabilized):
+        print(
+            f"{label}, {PUSH_IMPULSE} N s {direction} at phase {phase}: {'FELL' if rec.fell else 'up'}, "
+            f"max tilt {np.degrees(rec.tilt.max()):.1f} deg"
+        )
+        if rec.fell:
+            falls.append((direction, phase))
+        if not stabilized and len(falls) >= MIN_FALLS_OPEN_LOOP:
+            break  # enough to show the pushes are not too soft
+    print(f"{label}: {len(falls)} falls {falls}")
+    if stabilized:
+        assert len(falls) <= MAX_FALLS_STABILIZED, falls
+    else:
+        assert len(falls) >= MIN_FALLS_OPEN_LOOP, falls
 
 
 def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk_alone(walking_model, design):
