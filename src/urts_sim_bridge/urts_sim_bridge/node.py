@@ -396,6 +396,7 @@ class SimBridge(Node):
                 KeyValue(key=f"mean_answer_wait_ms{ns}", value=f"{1e3 * self.lockstep.mean_answer_wait_s(ns):.3f}")
                 for ns in misses
             ]
+            + [KeyValue(key=f"answered_periods{ns}", value=str(n)) for ns, n in self.lockstep.answers_timed.items()]
         )
         status = DiagnosticStatus(
             level=level,
