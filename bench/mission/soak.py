@@ -24,7 +24,8 @@ first's by more than ``LATENCY_RATIO_LIMIT``; exit 1 otherwise. Writes ``soak.js
 ``soak.png`` (RSS, latency and RTF against sim time) to ``--out``.
 
 Not a CI test: half an hour of sim time is about an hour of wall time on a 2-core machine, and the latency depends
-on the machine's load (``nproc`` and the load average are printed).
+on the machine's load (``nproc`` and the load average are printed, and the share of CPU time the hypervisor gave
+to other machines, /proc/stat's steal, per third: at 35-40 % steal every process's CPU per sim s doubled).
 """
 
 from __future__ import annotations
@@ -93,6 +94,12 @@ class LockstepProbe(threading.Thread):
             rclpy.try_shutdown(context=context)
 
 
+def machine_jiffies() -> tuple[int, int]:
+    """(steal, total) CPU jiffies of the machine so far (/proc/stat): the share the hypervisor gave to others."""
+    fields = [int(x) for x in Path("/proc/stat").read_text().splitlines()[0].split()[1:9]]
+    return fields[7], sum(fields)
+
+
 def read_process(pid: int) -> tuple[float, float] | None:
     """(RSS MiB, CPU s) of ``pid``, or None once it is gone."""
     try:
@@ -119,7 +126,14 @@ def sample(launcher_pid: int, labels: dict, lockstep: dict, started: float) -> d
             ns: [float(lockstep[f"mean_answer_wait_ms{ns}"]), int(lockstep[f"answered_periods{ns}"])] for ns in agents
         },
         "processes": processes,
+        "steal_total_jiffies": list(machine_jiffies()),
     }
+
+
+def steal_share(first: dict, last: dict) -> float:
+    """The machine's CPU time stolen by the hypervisor between two samples, as a share of all its CPU time."""
+    (s0, t0), (s1, t1) = first["steal_total_jiffies"], last["steal_total_jiffies"]
+    return (s1 - s0) / (t1 - t0) if t1 > t0 else float("nan")
 
 
 def window_mean_wait(first: dict, last: dict, ns: str) -> float:
@@ -176,6 +190,7 @@ def analyse(rows: list, warm_up: float) -> dict:
         if not last <= LATENCY_RATIO_LIMIT * first:
             problems.append(f"{ns}: mean answer wait {first:.2f} -> {last:.2f} ms")
     rtf = [float(np.median([r["rtf"] for r in window[i[0] : i[-1] + 1]])) for i in (thirds[0], thirds[2])]
+    steal = [steal_share(window[i[0]], window[i[-1]]) for i in (thirds[0], thirds[2])]
     return {
         "window_sim_s": [window[0]["sim_s"], window[-1]["sim_s"]],
         "window_sim_min": round(span_min, 2),
@@ -183,6 +198,8 @@ def analyse(rows: list, warm_up: float) -> dict:
         "answer_wait": latency,
         "rtf_first_third": round(rtf[0], 3),
         "rtf_last_third": round(rtf[1], 3),
+        "steal_first_third": round(steal[0], 3),
+        "steal_last_third": round(steal[1], 3),
         "problems": problems,
     }
 
@@ -279,7 +296,9 @@ def main(argv=None) -> int:
     print(
         f"\nsoak: {rows[-1]['sim_s']:.0f} sim s in {rows[-1]['wall_s']:.0f} wall s, exit {code}; judged "
         f"{figures['window_sim_s'][0]:.0f}-{figures['window_sim_s'][1]:.0f} sim s; RTF "
-        f"{figures['rtf_first_third']}x first third, {figures['rtf_last_third']}x last"
+        f"{figures['rtf_first_third']}x first third, {figures['rtf_last_third']}x last; CPU stolen by the "
+        f"hypervisor {100 * figures['steal_first_third']:.0f} % first third, {100 * figures['steal_last_third']:.0f} % "
+        "last (a loaded host slows every process: compare CPU shares, not seconds, across runs)"
     )
     print("\n| process | RSS start MiB | RSS end MiB | slope MiB/sim min | CPU s per sim s, first / last third |")
     print("|---|---|---|---|---|")

@@ -301,3 +301,43 @@ def test_a_correction_that_would_take_over_in_the_closing_step_is_left_out(model
         seq.window(t)
     seq.decide(Decision(t, WALK, path, name="drift correction (2.0 cm, 1.0 deg)", correction=True))
     assert seq.plan is planned and not [p for p in seq.take_new_plans() if p is not planned]
+
+
+def test_a_long_route_is_walked_in_parts_extended_as_it_goes_with_bounded_plans(model):
+    """A 12 m route under a 4 m planning horizon: the first walk is planned over the part ahead only, extended
+    (spliced along the route's next part) every time less than 2 m of it is left, and the robot reaches the
+    route's end; every plan stays the size of a part plus the history kept, not of the route. Without a horizon
+    the same route is one plan."""
+    route = np.array([[0.0, 0.0], [6.0, 0.0], [12.0, 0.0]])
+    params = SequencerParams(plan_horizon=4.0, extend_within=2.0, splice_history=1.0)
+    sizes = []
+
+    def tracked(seq, t):
+        if isinstance(seq.plan, WalkingPattern):
+            sizes.append(len(seq.plan.t))
+        return pelvis_of(seq, t)
+
+    seq, windows, logs = run(
+        model, [Decision(1.0, WALK, route, name="walk")], until=50.0, params=params, odometry=tracked
+    )
+    samples(windows)  # nothing handed out was changed by an extension
+    plans = [text for level, text in logs if text.startswith("walk of")]
+    extensions = [text for text in plans if "route extension" in text]
+    assert len(extensions) >= 3, plans
+    assert float(plans[0].split(" over ")[1].split(" m")[0]) < 5.0, plans[0]
+    assert not [text for level, text in logs if level != "info"], logs
+    np.testing.assert_allclose(seq.plan.pelvis[-1, :2], route[-1], atol=0.05)
+    part_samples = len(model_plan_over(model, 4.5).t)
+    history_samples = int(round(params.splice_history / model.params.dt))
+    assert max(sizes) < 1.5 * (part_samples + history_samples), (max(sizes), part_samples, history_samples)
+
+    whole_route = SequencerParams(plan_horizon=0.0)
+    _, _, whole_logs = run(model, [Decision(1.0, WALK, route, name="walk")], until=3.0, params=whole_route)
+    whole_plans = [text for level, text in whole_logs if text.startswith("walk of")]
+    assert len(whole_plans) == 1 and " over 12.0" in whole_plans[0], whole_plans
+
+
+def model_plan_over(model, length: float) -> WalkingPattern:
+    from urts_motion.core.walking import plan_walk
+
+    return plan_walk(model, np.array([[0.0, 0.0], [length, 0.0]]))

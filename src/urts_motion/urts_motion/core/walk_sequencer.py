@@ -31,6 +31,13 @@ decisions, their stamps and the measured state at those stamps:
   spliced again in the new frame (a decision stamped at that odometry), and
   so is every new path of the behaviour layer.
 
+* Horizon: a walk is planned over at most ``plan_horizon`` of its route ahead of the robot (walking.route_ahead),
+  and extended on the drift check's grid once less than ``extend_within`` of that part is left ahead of it: a
+  splice along the route's next part, decided at that odometry like a drift correction (and dropped, like one,
+  when it cannot be spliced: the next check tries again; a walk whose every extension failed stops at its
+  part's end). A splice keeps ``splice_history`` of the reference before it. So planning time and memory are
+  bounded by the horizon, not by the route: a 137 m search route was a 4.3 s plan of 90 000 samples, and one
+  walk extended for half an hour would otherwise hold all of it.
 * An exception of the behaviour layer (the robot fell) abandons the walk: pending decisions are dropped,
   drift is no longer corrected, and a running walk is stopped (``abandon``).
 
@@ -49,9 +56,21 @@ import numpy as np
 from .footsteps import FootstepPlanningError, wrap_angle
 from .gait import smoothstep5
 from .kinematics import rot_z
-from .walking import WalkingModel, WalkingPattern, heading_near, plan_walk, replan_walk, standing_feet, stop_walk
+from .walking import (
+    WalkingModel,
+    WalkingPattern,
+    heading_near,
+    plan_walk,
+    replan_walk,
+    route_ahead,
+    route_progress,
+    standing_feet,
+    stop_walk,
+)
 
 WALK, TURN, POSTURE = "walk", "turn", "posture"
+#: m of a route kept behind the robot in the part planned (a splice finds where the pelvis meets the path)
+ROUTE_KEPT_BEHIND = 0.5
 
 
 @dataclass(frozen=True)
@@ -102,12 +121,34 @@ class SequencerParams:
     drift_yaw_tolerance: float = field(
         default=0.03, metadata={"doc": "Pelvis yaw off its pattern that starts a drift correction, rad"}
     )
+    plan_horizon: float = field(
+        default=10.0,
+        metadata={
+            "doc": "A walk is planned over at most this much of its route past the robot, and extended as it "
+            "goes, m; 0: the whole route at once"
+        },
+    )
+    extend_within: float = field(
+        default=4.0,
+        metadata={
+            "doc": "A walk planned short of its route's end is extended once less than this of it is left "
+            "ahead of the pelvis (checked with the drift), m"
+        },
+    )
+    splice_history: float = field(
+        default=3.0,
+        metadata={"doc": "Reference kept before a splice (the drift check reads the last gait cycle), sim s"},
+    )
 
     def __post_init__(self):
         if not self.decision_lead > self.window + self.commit_margin:
             raise ValueError(
                 f"decision_lead ({self.decision_lead} s) must exceed window + commit_margin "
                 f"({self.window + self.commit_margin} s): a decision would be late on arrival"
+            )
+        if self.plan_horizon > 0.0 and not 0.0 < self.extend_within < self.plan_horizon:
+            raise ValueError(
+                f"extend_within ({self.extend_within} m) must be between 0 and plan_horizon ({self.plan_horizon} m)"
             )
 
 
@@ -212,6 +253,8 @@ class WalkSequencer:
         #: The running walk's route (world xy) and its pattern frame: world = frame(pattern), (x, y, yaw).
         self.route: np.ndarray | None = None
         self.frame = np.zeros(3)
+        #: Arc lengths along the route where the running walk's planned part starts and ends (plan_horizon).
+        self.route_part = (0.0, 0.0)
 
     # ------------------------------------------------------------------ inputs
     def start(self, t: float, q_measured) -> None:
@@ -424,9 +467,10 @@ class WalkSequencer:
                     )
             self._defer(item)
             return
+        part, part_s = self._part_of(d, item.decided_at) if d.kind == WALK else (d.points, (0.0, 0.0, 0.0))
         if self._running(item.effect):  # a walk spliced onto the running walk, its route in the pattern's frame
             frame = self._frame_at(item.decided_at)
-            in_frame = to_frame(frame, d.points)
+            in_frame = to_frame(frame, part)
             turn = self._turn_onto(in_frame, item.effect, d.facing)
             if not d.correction and d.facing != self.plan.facing:
                 self.log(
@@ -449,7 +493,7 @@ class WalkSequencer:
                 return
             pattern, why = self._splice(in_frame, item.effect)
             if pattern is not None:
-                self.segments[-1], self.route, self.frame = pattern, d.points, frame
+                self.segments[-1], self.route, self.frame, self.route_part = pattern, d.points, frame, part_s
                 drift = f"pattern frame {np.round(frame[:2], 3).tolist()}, {np.degrees(frame[2]):.1f} deg"
                 self._planned(WALK, f"spliced at {item.effect:.2f} s for {d.name} along {_brief(d.points)} ({drift})")
             elif d.correction:
@@ -468,7 +512,7 @@ class WalkSequencer:
             heading = np.array([np.cos(d.target_yaw), np.sin(d.target_yaw)])
             points = np.array([position, position + self.params.turn_path * heading])
         else:
-            points = d.points  # plan_walk joins it from the feet (walking.joined_path)
+            points = part  # plan_walk joins it from the feet (walking.joined_path)
         start = standing_feet(position, yaw, self.model.params.footsteps.foot_spacing)
         pattern = plan_walk(
             self.model, points, start_feet=start, t0=item.effect, facing=d.facing if d.kind == WALK else 0.0
@@ -478,7 +522,7 @@ class WalkSequencer:
                 f"the legs do not reach the footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})"
             )
         self.segments.append(pattern)
-        self.route, self.frame = (points if d.kind == WALK else None), np.zeros(3)
+        self.route, self.frame, self.route_part = (d.points if d.kind == WALK else None), np.zeros(3), part_s
         self._planned(
             d.kind,
             f"from standing at {np.round(position, 3).tolist()}, yaw {yaw:.3f} "
@@ -498,7 +542,7 @@ class WalkSequencer:
         """(the running walk spliced onto ``points`` at ``effect``, None) or (None, why not): no footholds, or
         joints the legs do not reach (a pattern that would make the robot fall)."""
         try:
-            pattern = replan_walk(self.model, self.plan, points, effect)
+            pattern = replan_walk(self.model, self.plan, points, effect, history=self.params.splice_history)
         except FootstepPlanningError as exc:
             return None, str(exc)
         if not pattern.ik.ok:
@@ -507,6 +551,24 @@ class WalkSequencer:
                 f"the legs do not reach the new footholds ({(pattern.ik.problems() or ['a knee straight'])[0]})",
             )
         return pattern, ""
+
+    def _part_of(self, d: Decision, t: float):
+        """(points, (start, end, length)) of ``d``'s route to plan at ``t``: the part of it ahead of the robot's
+        odometry of ``t`` (walking.route_ahead, ``plan_horizon``), searched from the running part's start when
+        ``d`` continues the running route (a drift correction or an extension)."""
+        from_s = self.route_part[0] if d.points is self.route else 0.0
+        points, start, end, length = route_ahead(
+            d.points, self._odometry_at(t)[0], self.params.plan_horizon, ROUTE_KEPT_BEHIND, from_s
+        )
+        return points, (start, end, length)
+
+    def _left_to_walk(self, t: float) -> float:
+        """Metres of the running walk's planned part still ahead of the robot's odometry of ``t``; inf when the
+        part reaches the route's end (nothing to extend)."""
+        start, end, length = self.route_part
+        if end >= length - 1e-6:
+            return np.inf
+        return end - route_progress(self.route, self._odometry_at(t)[0], start)
 
     def _frame_at(self, t: float) -> np.ndarray:
         """The pattern frame (x, y, yaw) that puts the running walk's pelvis where the odometry measures it, over
@@ -550,17 +612,14 @@ class WalkSequencer:
             from_frame(frame, self.plan.pelvis[k : k + 1, :2]) - from_frame(self.frame, self.plan.pelvis[k : k + 1, :2])
         )
         turn = abs(float(wrap_angle(frame[2] - self.frame[2])))
+        left = self._left_to_walk(t)
         if off > self.params.drift_tolerance or turn > self.params.drift_yaw_tolerance:
-            self.decide(
-                Decision(
-                    t,
-                    WALK,
-                    self.route,
-                    name=f"drift correction ({100 * off:.1f} cm, {np.degrees(turn):.1f} deg)",
-                    correction=True,
-                    facing=self.plan.facing,
-                )
-            )
+            name = f"drift correction ({100 * off:.1f} cm, {np.degrees(turn):.1f} deg)"
+        elif left < self.params.extend_within:
+            name = f"route extension ({left:.1f} m of the planned part left)"
+        else:
+            return
+        self.decide(Decision(t, WALK, self.route, name=name, correction=True, facing=self.plan.facing))
 
     def _planned(self, kind: str, how: str) -> None:
         self.plan_kind, pattern = kind, self.plan

@@ -219,17 +219,17 @@ def _differentiate(q: np.ndarray, dt: float):
     return qd, np.gradient(qd, dt, axis=0)
 
 
-def _join(old, new, k: int):
-    return np.concatenate([old[:k], new])
+def _join(old, new, k: int, k_from: int = 0):
+    return np.concatenate([old[k_from:k], new])
 
 
-def _join_lipm(old: CoMTrajectory, new: CoMTrajectory, k: int) -> CoMTrajectory:
+def _join_lipm(old: CoMTrajectory, new: CoMTrajectory, k: int, k_from: int = 0) -> CoMTrajectory:
     return CoMTrajectory(
-        _join(old.position, new.position, k),
-        _join(old.velocity, new.velocity, k),
-        _join(old.acceleration, new.acceleration, k),
-        _join(old.zmp, new.zmp, k),
-        _join(old.error_sum, new.error_sum, k),
+        _join(old.position, new.position, k, k_from),
+        _join(old.velocity, new.velocity, k, k_from),
+        _join(old.acceleration, new.acceleration, k, k_from),
+        _join(old.zmp, new.zmp, k, k_from),
+        _join(old.error_sum, new.error_sum, k, k_from),
         new.final,
     )
 
@@ -244,8 +244,9 @@ def _pattern_from(
     keep: WalkingPattern | None = None,
     k_keep: int = 0,
     facing: float = 0.0,
+    k_from: int = 0,
 ) -> WalkingPattern:
-    """Pattern samples at ``t``; with ``keep``, joined after ``keep``'s first ``k_keep`` samples.
+    """Pattern samples at ``t``; with ``keep``, joined after ``keep``'s samples ``k_from`` .. ``k_keep`` - 1.
 
     Every tracker (the LIPM one and each dynamics-filter pass) resumes from
     its own state at the splice, which is what keeps a replan continuous.
@@ -283,30 +284,30 @@ def _pattern_from(
         )
         corrections.append(corr)
     com = np.column_stack([lipm.position, ground_z + model.com_height])
-    if keep is not None and k_keep > 0:
-        k = k_keep
-        t = _join(keep.t, t, k)
+    if keep is not None and k_keep > k_from:
+        k, k0 = k_keep, k_from
+        t = _join(keep.t, t, k, k0)
         ik = IKSolution(
-            _join(keep.q, ik.q, k),
-            _join(keep.ik.outside_limits, ik.outside_limits, k),
-            _join(keep.ik.unreachable, ik.unreachable, k),
-            _join(keep.ik.near_straight_knee, ik.near_straight_knee, k),
+            _join(keep.q, ik.q, k, k0),
+            _join(keep.ik.outside_limits, ik.outside_limits, k, k0),
+            _join(keep.ik.unreachable, ik.unreachable, k, k0),
+            _join(keep.ik.near_straight_knee, ik.near_straight_knee, k, k0),
         )
         gait = GaitSamples(
             t,
-            _join(keep.gait.zmp_ref, gait.zmp_ref, k),
-            {s: _join(keep.gait.ankle[s], gait.ankle[s], k) for s in gait.ankle},
-            {s: _join(keep.gait.foot_rotation[s], gait.foot_rotation[s], k) for s in gait.ankle},
-            {s: _join(keep.gait.foot_yaw[s], gait.foot_yaw[s], k) for s in gait.ankle},
-            _join(keep.gait.support, gait.support, k),
-            _join(keep.gait.step_index, gait.step_index, k),
+            _join(keep.gait.zmp_ref, gait.zmp_ref, k, k0),
+            {s: _join(keep.gait.ankle[s], gait.ankle[s], k, k0) for s in gait.ankle},
+            {s: _join(keep.gait.foot_rotation[s], gait.foot_rotation[s], k, k0) for s in gait.ankle},
+            {s: _join(keep.gait.foot_yaw[s], gait.foot_yaw[s], k, k0) for s in gait.ankle},
+            _join(keep.gait.support, gait.support, k, k0),
+            _join(keep.gait.step_index, gait.step_index, k, k0),
         )
-        lipm = _join_lipm(keep.lipm, lipm, k)
-        corrections = [_join_lipm(old, new, k) for old, new in zip(keep.corrections, corrections)]
+        lipm = _join_lipm(keep.lipm, lipm, k, k0)
+        corrections = [_join_lipm(old, new, k, k0) for old, new in zip(keep.corrections, corrections)]
         pelvis, pelvis_yaw, com = (
-            _join(keep.pelvis, pelvis, k),
-            _join(keep.pelvis_yaw, pelvis_yaw, k),
-            _join(keep.com, com, k),
+            _join(keep.pelvis, pelvis, k, k0),
+            _join(keep.pelvis_yaw, pelvis_yaw, k, k0),
+            _join(keep.com, com, k, k0),
         )
     qd, qdd = _differentiate(ik.q, dt)
     return WalkingPattern(
@@ -356,7 +357,7 @@ JOIN_AHEAD = 0.3
 def _nearest_on(points: np.ndarray, position: np.ndarray):
     """(arc length, distance) of the point of the polyline ``points`` (N, 2) nearest to ``position``, and the
     polyline's cumulative arc length (N,)."""
-    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    s = _arc_lengths(points)
     edges = np.diff(points, axis=0)
     lengths = np.diff(s)
     along = np.clip(np.einsum("ij,ij->i", position - points[:-1], edges) / np.maximum(lengths**2, 1e-18), 0.0, 1.0)
@@ -392,6 +393,54 @@ def joined_path(path_points, position, beside: float = JOIN_BESIDE, ahead: float
     join = min(s_near + ahead, float(s[-1]))
     at_join = np.array([np.interp(join, s, points[:, j]) for j in range(2)])
     return np.vstack([position, at_join, points[s > join + 1e-9]])
+
+
+def route_ahead(route, position, horizon: float, behind: float, from_s: float = 0.0):
+    """The part of the polyline ``route`` (N, 2) to walk next from ``position``: (points, s_start, s_end, length).
+
+    From ``behind`` before the route's point nearest to ``position`` (searched from arc length ``from_s`` on, so a
+    route that comes back near itself is not taken up where it returns) to ``horizon`` after it, or to its end
+    when that is nearer; ``route`` itself, whole, when its rest fits the horizon or ``horizon`` is 0. ``s_start``
+    and ``s_end`` are the arc lengths of the part's ends along ``route``, ``length`` the route's.
+
+    A walk is planned over the part only, and extended as it goes (core.walk_sequencer): planning and splicing
+    cost time and memory in proportion to the path (a 137 m search route: 4.3 s and 90 000 samples per plan).
+    """
+    points = np.atleast_2d(np.asarray(route, float))[:, :2]
+    s = _arc_lengths(points)
+    length = float(s[-1])
+    if len(points) < 2 or horizon <= 0.0:
+        return points, 0.0, length, length
+    s_near = route_progress(points, position, from_s)
+    if length - s_near <= horizon:
+        return points, 0.0, length, length
+    s_start, s_end = max(0.0, s_near - behind), s_near + horizon
+    return _polyline_between(points, s, s_start, s_end), s_start, s_end, length
+
+
+def route_progress(route, position, from_s: float = 0.0) -> float:
+    """Arc length along ``route`` of its point nearest to ``position``, searched from ``from_s`` on."""
+    points = np.atleast_2d(np.asarray(route, float))[:, :2]
+    s = _arc_lengths(points)
+    if len(points) < 2:
+        return 0.0
+    from_s = float(np.clip(from_s, 0.0, s[-1]))
+    return from_s + _nearest_on(_polyline_between(points, s, from_s, float(s[-1])), np.asarray(position, float)[:2])[0]
+
+
+def _arc_lengths(points: np.ndarray) -> np.ndarray:
+    return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+
+
+def _polyline_between(points: np.ndarray, s: np.ndarray, a: float, b: float) -> np.ndarray:
+    """The polyline ``points`` (cumulative arc length ``s``) from arc length ``a`` to ``b``: its vertices inside,
+    its ends interpolated."""
+
+    def at(x):
+        return np.array([np.interp(x, s, points[:, j]) for j in range(2)])
+
+    inside = points[(s > a + 1e-9) & (s < b - 1e-9)]
+    return np.vstack([at(a), inside, at(b)])
 
 
 def heading_near(path_points, position, ahead: float = 0.3) -> float:
@@ -479,10 +528,14 @@ def stop_walk(model: WalkingModel, pattern: WalkingPattern, t_stop: float) -> Wa
     )
 
 
-def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_replan: float) -> WalkingPattern:
+def replan_walk(
+    model: WalkingModel, pattern: WalkingPattern, path_points, t_replan: float, history: float | None = None
+) -> WalkingPattern:
     """Splice a walk along a new path onto ``pattern`` at ``t_replan`` without a jump, facing as ``pattern`` does.
 
-    Samples before ``t_replan`` are kept. The step in progress (or about to
+    Samples before ``t_replan`` are kept: all of them, or with ``history`` (s) those of the last ``history``
+    before it (a walk extended again and again must not grow with all it has walked; its timeline and
+    footholds are kept whole, they are a few numbers a step). The step in progress (or about to
     start) is kept, new footholds start from the feet it leaves, and the
     preview tracker resumes from its own state at the splice, so the CoM, and
     with it q, stays continuous with continuous velocity and acceleration.
@@ -520,9 +573,9 @@ def replan_walk(model: WalkingModel, pattern: WalkingPattern, path_points, t_rep
         timeline = build_timeline(new, p.gait, t_splice)
         footholds = new
     t = _times(t_splice, timeline.duration, p.dt)
-    return _pattern_from(
-        model, path, footholds, timeline, t, pattern.lipm.state(k_r), keep=pattern, k_keep=k_r, facing=pattern.facing
-    )
+    kept = {"keep": pattern, "k_keep": k_r, "facing": pattern.facing}
+    kept["k_from"] = 0 if history is None else max(0, k_r - int(round(history / p.dt)))
+    return _pattern_from(model, path, footholds, timeline, t, pattern.lipm.state(k_r), **kept)
 
 
 def move_landing(
