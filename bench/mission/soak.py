@@ -4,9 +4,10 @@
         [--record] [--sample-s 10] [--warm-up 120]
 
 Runs ``./urts run`` on ``SCENARIO`` (default bench/mission/soak.yaml: one UAV and one biped searching a 140 m x
-140 m area, which neither finishes in 30 sim minutes) to ``--duration`` sim s, without the recorder unless
-``--record`` (30 sim minutes of every topic is about 0.5 GB, and the end-of-run report reads it all back). The
-launcher's progress lines are shown as it goes. Every ``--sample-s`` wall seconds it reads:
+140 m area, which neither finishes in 30 sim minutes) to ``--duration`` sim s (Ctrl-C ends it early and judges
+what ran), without the recorder unless ``--record`` (30 sim minutes of every topic is about 0.5 GB, and the
+end-of-run report reads it all back). The launcher's progress lines are shown as it goes. Every ``--sample-s``
+wall seconds it reads:
 
 * the resident set (VmRSS, /proc) and CPU seconds of every process the launcher started, by the launcher's label
   (``/sim_bridge``, ``/team_1/uav`` for a composed agent, ...), and of the launcher itself;
@@ -33,6 +34,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import subprocess
 import sys
 import threading
@@ -274,20 +276,21 @@ def main(argv=None) -> int:
 
     reader = threading.Thread(target=follow, daemon=True)
     reader.start()
-    rows = []
+    rows, interrupted = [], False
     try:
         while not ending.wait(args.sample_s) and launcher.poll() is None:
             row = sample(launcher.pid, dict(labels), dict(probe.latest), started)
             if row is not None:
                 rows.append(row)
-    except KeyboardInterrupt:
-        launcher.send_signal(2)
+    except KeyboardInterrupt:  # judged on what ran so far
+        interrupted = True
+        launcher.send_signal(signal.SIGINT)
     code = launcher.wait()
     reader.join(timeout=10)
     probe.done.set()
     probe.join(timeout=10)
     args.out.mkdir(parents=True, exist_ok=True)
-    if code not in (0, 3):
+    if code not in (0, 3) and not interrupted:
         print("".join(tail), file=sys.stderr)
         sys.exit(f"soak: the run ended with exit {code}")
     figures = analyse(rows, args.warm_up)

@@ -255,10 +255,13 @@ def main(argv: list[str] | None = None) -> int:
     if missing:
         console.line(f"[launcher] not implemented yet, not started: {', '.join(missing)}")
 
-    stop_reason = {"signal": None, "end": ""}
+    #: why the run ends, and when the stop began (the signal's arrival, or the supervisor's decision)
+    stop_reason = {"signal": None, "end": "", "at": None}
 
     def on_signal(signum, _frame):
         stop_reason["signal"] = signum
+        if stop_reason["at"] is None:
+            stop_reason["at"] = time.monotonic()
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
@@ -280,9 +283,11 @@ def main(argv: list[str] | None = None) -> int:
         monitor.drain(MONITOR_DRAIN_S)
     finally:
         console.clear()
+        stopping_since = stop_reason["at"] or time.monotonic()
         report = supervisor.stop_all(last=[spec.label for spec in nodes if spec.name == RECORDER])
         for line in report:
             console.line(f"[launcher] {line}")
+        console.line(f"[launcher] every node stopped {time.monotonic() - stopping_since:.2f} s after the stop began")
         progress = monitor.progress
         wall = time.monotonic() - wall0
         console.line(summary(scenario, progress, monitor.recording, wall, stop_reason["end"], crashes))
