@@ -286,6 +286,7 @@ def main(argv=None) -> int:
         interrupted = True
         launcher.send_signal(signal.SIGINT)
     code = launcher.wait()
+    interrupted = interrupted or code in (128 + signal.SIGINT, 128 + signal.SIGTERM)  # stopped from outside
     reader.join(timeout=10)
     probe.done.set()
     probe.join(timeout=10)
