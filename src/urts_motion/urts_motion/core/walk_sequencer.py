@@ -253,8 +253,9 @@ class WalkSequencer:
         #: The running walk's route (world xy) and its pattern frame: world = frame(pattern), (x, y, yaw).
         self.route: np.ndarray | None = None
         self.frame = np.zeros(3)
-        #: Arc lengths along the route where the running walk's planned part starts and ends (plan_horizon).
-        self.route_part = (0.0, 0.0)
+        #: Arc lengths along the route where the running walk's planned part starts and ends, and the route's
+        #: length (plan_horizon; set with the route).
+        self.route_part = (0.0, 0.0, 0.0)
 
     # ------------------------------------------------------------------ inputs
     def start(self, t: float, q_measured) -> None:
