@@ -39,6 +39,7 @@ from urts_planning.core.errors import PlanError
 from urts_planning.core.planner import GridPlanner, PlannerConfig, PlanResult
 from urts_planning.core.replanning import (
     AgentPrediction,
+    FollowConfig,
     ReplanLog,
     ReplanReason,
     conflict_discs,
@@ -52,13 +53,6 @@ from urts_planning.core.validity import GridValidity
 PARAMETERS = {
     "scenario_file": ("", "Scenario YAML; the other bipeds' namespaces come from it (empty: use 'other_agents')"),
     "other_agents": ([""], "Namespaces of the other bipeds to keep separation from, when no scenario is given"),
-    "allow_unknown": (True, "Plan through unknown (-1) cells"),
-    "min_separation": (1.0, "Minimum centre-to-centre distance to another biped, m"),
-    "horizon": (8.0, "Prediction horizon for the separation check, s"),
-    "speed": (0.15, "Own walking speed for the prediction, m/s"),
-    "waypoint_tolerance": (0.3, "A waypoint counts as reached within this distance, m"),
-    "check_period": (0.5, "Period of the conflict check and of retries, sim s"),
-    "stale_after": (1.0, "Another agent's odom older than this (sim s) is predicted standing still"),
 }
 
 
@@ -70,10 +64,7 @@ class PathPlannerNode(Node):
             for name, (default, text) in PARAMETERS.items()
         }
         self.config = declare_dataclass(self, PlannerConfig)
-        self.allow_unknown = p["allow_unknown"]
-        self.min_separation, self.horizon, self.speed = p["min_separation"], p["horizon"], p["speed"]
-        self.tolerance = p["waypoint_tolerance"]
-        self.stale_after = p["stale_after"]
+        self.follow = declare_dataclass(self, FollowConfig)
         self.me = self.get_namespace()
         self.log = ReplanLog()
 
@@ -112,7 +103,7 @@ class PathPlannerNode(Node):
                 qos["sensor"],
             )
         self.action = ActionServer(self, ComputePathToPose, topics.COMPUTE_PATH, self._on_compute_path)
-        self.create_timer(p["check_period"], self._on_timer)
+        self.create_timer(self.follow.check_period, self._on_timer)
 
     def _other_bipeds(self, p) -> list[str]:
         if p["scenario_file"]:
@@ -127,7 +118,7 @@ class PathPlannerNode(Node):
 
     def _on_map(self, msg: OccupancyGrid) -> None:
         try:
-            grid = conversions.grid_from_msg(msg, unknown_is_free=self.allow_unknown)
+            grid = conversions.grid_from_msg(msg, unknown_is_free=self.follow.allow_unknown)
         except ValueError as exc:
             self._report(PlanError.NO_MAP, f"/map ignored: {exc}")
             return
@@ -157,7 +148,7 @@ class PathPlannerNode(Node):
         self.position = position[:2]
         while (
             self.next_target < len(self.targets)
-            and np.linalg.norm(self.targets[self.next_target, :2] - self.position) < self.tolerance
+            and np.linalg.norm(self.targets[self.next_target, :2] - self.position) < self.follow.waypoint_tolerance
         ):
             self.next_target += 1
 
@@ -173,7 +164,7 @@ class PathPlannerNode(Node):
             return
         yield_to = self._higher_priority()
         if yield_to and first_conflict(
-            self.path, self.position, self.speed, yield_to, self.horizon, self.min_separation
+            self.path, self.position, self.follow.speed, yield_to, self.follow.horizon, self.follow.min_separation
         ):
             self.replan(ReplanReason.AGENT_CONFLICT)
 
@@ -185,7 +176,7 @@ class PathPlannerNode(Node):
         """
         now = self._now()
         return [
-            a if now - seen <= self.stale_after else AgentPrediction(a.name, a.position)
+            a if now - seen <= self.follow.stale_after else AgentPrediction(a.name, a.position)
             for name, (seen, a) in self.others.items()
             if name < self.me
         ]
@@ -209,7 +200,9 @@ class PathPlannerNode(Node):
         path, self.holding = result.poses, False
         yield_to = self._higher_priority()
         if yield_to:
-            discs = conflict_discs(yield_to, self.position, self.config.robot_radius, self.horizon, self.min_separation)
+            discs = conflict_discs(
+                yield_to, self.position, self.config.robot_radius, self.follow.horizon, self.follow.min_separation
+            )
             path, self.holding = detour_around(GridPlanner(self.planner.validity.with_discs(discs), self.config), path)
         if reason == ReplanReason.REQUESTED and was_holding and self.holding and _same_path(path, self.path):
             # the behaviour layer asks again because the hold plan ends short of its goal: the same hold again

@@ -30,6 +30,26 @@ from .paths import closest_index, point_at_distance, resample
 from .validity import Disc, GridValidity
 
 
+@dataclass(frozen=True)
+class FollowConfig:
+    """How a biped's path planner follows its route and keeps clear of the others; the documented fields are the
+    path_planner node's parameters."""
+
+    allow_unknown: bool = field(default=True, metadata={"doc": "Plan through unknown (-1) cells"})
+    min_separation: float = field(
+        default=1.0, metadata={"doc": "Minimum centre-to-centre distance to another biped, m"}
+    )
+    horizon: float = field(default=8.0, metadata={"doc": "Prediction horizon for the separation check, s"})
+    speed: float = field(default=0.15, metadata={"doc": "Own walking speed for the prediction, m/s"})
+    waypoint_tolerance: float = field(
+        default=0.3, metadata={"doc": "A waypoint counts as reached within this distance, m"}
+    )
+    check_period: float = field(default=0.5, metadata={"doc": "Period of the conflict check and of retries, sim s"})
+    stale_after: float = field(
+        default=1.0, metadata={"doc": "Another agent's odom older than this (sim s) is predicted standing still"}
+    )
+
+
 class ReplanReason(IntEnum):
     NONE = 0
     NO_PLAN = 1
@@ -221,6 +241,7 @@ class ReplanLog:
 
 
 __all__ = [
+    "FollowConfig",
     "ReplanReason",
     "AgentPrediction",
     "goal_changed",

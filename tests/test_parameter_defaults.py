@@ -1,0 +1,58 @@
+"""One home per default (issue 15): every node parameter declared from a core dataclass has that dataclass's default
+and its documentation as the parameter's description, read back from the running node."""
+
+from dataclasses import MISSING, fields
+from pathlib import Path
+
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+
+from support import free_domain_id  # noqa: E402
+
+from urts_motion.core.uav_reference import UavReferenceParams  # noqa: E402
+from urts_motion.core.walk_sequencer import SequencerParams  # noqa: E402
+from urts_motion.node import MotionPlanner  # noqa: E402
+from urts_planning.core.allocator import AllocatorConfig  # noqa: E402
+from urts_planning.core.deconfliction import LayerConfig  # noqa: E402
+from urts_planning.core.planner import PlannerConfig  # noqa: E402
+from urts_planning.core.replanning import FollowConfig  # noqa: E402
+from urts_planning.core.search_tasks import SearchConfig  # noqa: E402
+from urts_planning.path_planner_node import PathPlannerNode  # noqa: E402
+from urts_planning.task_allocator_node import TaskAllocatorNode  # noqa: E402
+
+SCENARIO = Path(__file__).resolve().parents[1] / "src" / "urts_bringup" / "scenarios" / "default.yaml"
+
+NODES = [
+    (PathPlannerNode, "/team_1/biped_2", [(PlannerConfig, ""), (FollowConfig, "")]),
+    (TaskAllocatorNode, "/", [(AllocatorConfig, ""), (LayerConfig, "uav_"), (SearchConfig, "")]),
+    (MotionPlanner, "/team_1/biped_2", [(SequencerParams, "")]),
+    (MotionPlanner, "/team_1/uav", [(UavReferenceParams, "")]),
+]
+
+
+@pytest.mark.parametrize(("node_class", "namespace", "configs"), NODES, ids=lambda v: getattr(v, "__name__", None))
+def test_every_documented_field_is_a_parameter_with_the_core_default_and_its_description(
+    node_class, namespace, configs
+):
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=free_domain_id())
+    args = ["--ros-args", "-r", f"__ns:={namespace}", "-p", f"scenario_file:={SCENARIO}"]
+    node = node_class(context=context, cli_args=args)
+    try:
+        checked = 0
+        for config, prefix in configs:
+            for f in fields(config):
+                doc = f.metadata.get("doc")
+                if doc is None:
+                    continue
+                default = f.default if f.default is not MISSING else f.default_factory()
+                name = prefix + f.name
+                value = node.get_parameter(name).value
+                assert value == (list(default) if isinstance(default, tuple) else default), name
+                assert node.describe_parameter(name).description == doc, name
+                checked += 1
+        assert checked >= len(configs), "a config without a documented field"
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
