@@ -39,7 +39,7 @@ AGENT_SPECS = {"uav": "uav_helix.yaml", "biped": "biped_joints.yaml"}
 
 
 def _problem(design):
-    """(aug, per-DOF weights, full weights) of a DesignSpec, as controller.design_gains builds them."""
+    """(aug, per-DOF weights, full weights) of a DesignSpec, as design.design_gains builds them."""
     aug = design.error_system()
     n = design.n_dof
     q1 = np.asarray(design.q1 or np.ones(3 * n), dtype=float)

@@ -58,8 +58,8 @@ import ompl.util as ou  # noqa: E402
 from walking_sim import StabilizedReference, simulate_walk  # noqa: E402
 
 from urts_common.scenario import default_scenario_path, load_scenario  # noqa: E402
-from urts_control.core.controller import design_gains  # noqa: E402
 from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec  # noqa: E402
+from urts_control.core.design import design_gains  # noqa: E402
 from urts_control.core.servo_outer_loop import ServoOuterLoop  # noqa: E402
 from urts_motion.core.footsteps import FootstepPlanningError  # noqa: E402
 from urts_motion.core.stabilizer import BalanceStabilizer  # noqa: E402

@@ -35,8 +35,9 @@ from walking_sim import SupportAwareBipedModel, simulate_walk  # noqa: E402
 
 from urts_common.robots import BipedParams  # noqa: E402
 from urts_control.core.agents import BipedModel  # noqa: E402
-from urts_control.core.controller import JointTrackingController, check_sampled_loop, design_gains  # noqa: E402
+from urts_control.core.controller import JointTrackingController  # noqa: E402
 from urts_control.core.deployment import DEFAULT_WEIGHTS, PARAMETERS, design_spec  # noqa: E402
+from urts_control.core.design import check_sampled_loop, design_gains  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
 
 

@@ -14,7 +14,7 @@ pattern's planned support (``--support planned``) or from pybullet's measured
 foot contacts (``--support measured``, a contact sensor); the pelvis orientation
 is the simulator's (an IMU's).
 
-Weights (the H-infinity design, core/controller.design_gains):
+Weights (the H-infinity design, core/design.design_gains):
 * ``stiff``: src/urts_control/specs/biped_joints.yaml's design (Q1 e 100, int e 10,
   R 0.001: K_P ~ 335 1/s^2; measurement noise 5e-4, observer poles left of -10 1/s);
 * ``stiff,r=<R>,beta=<observer decay rate>,noise=<measurement noise>``: the same with those changed
@@ -42,7 +42,8 @@ sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))
 from walking_sim import simulate_walk  # noqa: E402
 
 from urts_common.robots import BipedParams  # noqa: E402
-from urts_control.core.controller import JointTrackingController, check_sampled_loop, design_gains  # noqa: E402
+from urts_control.core.controller import JointTrackingController  # noqa: E402
+from urts_control.core.design import check_sampled_loop, design_gains  # noqa: E402
 from urts_control.core.whole_body import ContactConsistentBipedModel  # noqa: E402
 from urts_motion.core.gait import DOUBLE, LEFT_STANCE  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402

@@ -28,8 +28,8 @@ sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))
 
 from walking_sim import simulate_walk  # noqa: E402
 
-from urts_control.core.controller import DesignSpec, check_sampled_loop, design_gains  # noqa: E402
 from urts_control.core.deployment import default_parameters, design_spec  # noqa: E402
+from urts_control.core.design import DesignSpec, check_sampled_loop, design_gains  # noqa: E402
 from urts_control.core.servo_outer_loop import ServoOuterLoop  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_are
 
-from urts_control.core.controller import GainDesign
+from urts_control.core.design import GainDesign
 
 
 def _lqr_gains(aug, q1=None, r=None, observer_weight=1.0, measurement_weight=1e-4) -> GainDesign:

@@ -8,13 +8,8 @@ import pytest
 from urts_common.robots import QuadrotorParams
 from urts_control.core.agents import UavModel, thrust_axis
 from urts_control.core.augmented_system import UnobservableError, agent_error_system
-from urts_control.core.controller import (
-    DesignSpec,
-    JointTrackingController,
-    UavTrackingController,
-    check_sampled_loop,
-    design_gains,
-)
+from urts_control.core.controller import JointTrackingController, UavTrackingController
+from urts_control.core.design import DesignSpec, check_sampled_loop, design_gains
 
 PERIOD = 0.01
 PARAMS = QuadrotorParams()

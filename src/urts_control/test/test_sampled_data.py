@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from urts_control.core.augmented_system import agent_error_system
-from urts_control.core.controller import ObserverPid, design_gains
+from urts_control.core.controller import ObserverPid
+from urts_control.core.design import design_gains
 from urts_control.core.hinf import UnstableSystemError
 from urts_control.core.observer import sampled_loop, zoh
 from urts_control.core.sampled_data import (

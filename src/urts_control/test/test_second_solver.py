@@ -12,8 +12,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from urts_control.core.controller import check_sampled_loop, design_gains
 from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec
+from urts_control.core.design import check_sampled_loop, design_gains
 from urts_control.core.hinf import hinf_norm
 from urts_control.core.synthesis import HINF_RTOL, MARGIN, closed_loop, noise_matrix, synthesize_decomposed
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from urts_control.core.controller import DesignSpec, design_gains
+from urts_control.core.design import DesignSpec, design_gains
 from urts_control.core.servo_outer_loop import ServoedJointModel, ServoOuterLoop
 
 SERVO_ROWS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0))  # y = [int e; e]

@@ -45,8 +45,9 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
-from urts_control.core.controller import design_gains, sample_reference  # noqa: E402
+from urts_control.core.controller import sample_reference  # noqa: E402
 from urts_control.core.deployment import default_parameters, design_spec  # noqa: E402
+from urts_control.core.design import design_gains  # noqa: E402
 from urts_interfaces.msg import ControllerStatus, FaultEstimate  # noqa: E402
 from urts_motion.core.flight import FlightParams, plan_flight  # noqa: E402
 

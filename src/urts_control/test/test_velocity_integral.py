@@ -1,7 +1,6 @@
 """The int x row built from the measured velocity, as the node builds it, in the simulator (issue 14, item 1)."""
 
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,11 +11,11 @@ from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
 from urts_control.conversions import uav_state_from_odometry
 from urts_control.core.agents import UavModel
 from urts_control.core.augmented_system import agent_error_system
+from urts_control.core.control_loops import UavLoop
 from urts_control.core.controller import ObserverPid
 from urts_control.core.observer import sampled_loop, zoh
 from urts_control.core.synthesis import noise_matrix
 from urts_control.core.velocity_integral import VelocityIntegralSensor, velocity_integral_loop
-from urts_control.node import ControllerNode
 from urts_control.simulate import SimulationSpec, SpecError, main, parse_spec, simulate
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"
@@ -44,7 +43,7 @@ def _integrated(times, positions, velocities):
 
 def test_the_simulator_hands_the_controller_the_nodes_velocity_integral(biased_run):
     """The measurements the simulated controller got, sent as the sim's Odometry through the node's own path."""
-    node = SimpleNamespace(integral_sensor=VelocityIntegralSensor())
+    loop = UavLoop(controller=None, mode="ftc", integral_sensor=VelocityIntegralSensor())
     from_node = []
     for t, pose, rates in zip(biased_run["t"], biased_run["x_measured"], biased_run["xd_measured"]):
         orientation = quaternion_from_euler(*pose[3:])
@@ -52,7 +51,7 @@ def test_the_simulator_hands_the_controller_the_nodes_velocity_integral(biased_r
         stamp, measured_pose, measured_rates = uav_state_from_odometry(
             make_odometry(to_time(t), pose[:3], orientation, rates[:3], angular_velocity)
         )
-        from_node.append(ControllerNode._measured_integral(node, stamp, measured_pose, measured_rates).copy())
+        from_node.append(loop.measured_integral(stamp, measured_pose, measured_rates).copy())
     np.testing.assert_allclose(biased_run["int_x_measured"], from_node, rtol=0, atol=1e-9)
 
 

@@ -71,16 +71,8 @@ from urts_common.signals import make_profile, validate_profile
 
 from .core.agents import BIPED_JOINT_NAMES, ROTATIONAL_MODELS, UAV_DOF_NAMES, BipedModel, UavModel
 from .core.augmented_system import sensor_fault_channels
-from .core.controller import (
-    FEEDFORWARDS,
-    MODES,
-    SYNTHESIS_METHODS,
-    DesignSpec,
-    JointTrackingController,
-    UavTrackingController,
-    check_sampled_loop,
-    design_gains,
-)
+from .core.controller import FEEDFORWARDS, JointTrackingController, UavTrackingController
+from .core.design import MODES, SYNTHESIS_METHODS, DesignSpec, check_sampled_loop, design_gains
 from .core.sampled_data import certify_design
 from .core.velocity_integral import (
     DEPLOYED_INTEGRAL_SOURCE,

@@ -24,8 +24,9 @@ import pybullet as pb
 
 from urts_common.robots import QUADROTOR_PRESETS
 from urts_control.core.agents import UavModel
-from urts_control.core.controller import UavTrackingController, check_sampled_loop, design_gains, sample_reference
+from urts_control.core.controller import UavTrackingController, sample_reference
 from urts_control.core.deployment import DEFAULT_WEIGHTS, PARAMETERS, design_spec
+from urts_control.core.design import check_sampled_loop, design_gains
 from urts_sim_bridge.core.quadrotor import Quadrotor
 from urts_sim_bridge.core.world import PhysicsOptions
 

@@ -13,10 +13,13 @@ from dataclasses import dataclass
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 
-from .agents import UAV_DOF_NAMES
+from .agents import UAV_DOF_NAMES, BipedModel, UavModel
 from .augmented_system import sensor_fault_channels
-from .controller import DesignSpec
-from .velocity_integral import DEPLOYED_INTEGRAL_SOURCE
+from .control_loops import ServoLoop, TorqueJointLoop, UavLoop
+from .controller import JointTrackingController, UavTrackingController
+from .design import DesignSpec, GainDesign, check_sampled_loop, design_gains
+from .servo_outer_loop import ServoOuterLoop
+from .velocity_integral import DEPLOYED_INTEGRAL_SOURCE, INTEGRAL_SOURCES, VelocityIntegralSensor
 
 UAV_DEFAULT_SENSOR_FAULTS = ("position.x", "position.y", "position.z")
 
@@ -200,3 +203,48 @@ def scenario_agent(scenario_file: str, namespace: str):
         raise ControllerConfigError(f"scenario_file: {exc}") from exc
     except (KeyError, ValueError) as exc:
         raise ControllerConfigError(f"scenario_file: {path} has no agent {namespace!r}") from exc
+
+
+@dataclass
+class DeployedLoop:
+    """The controller the parameters describe: its per-period loop (core.control_loops), its design (None for a
+    servo biped without the FTC) and the names of its sensor-fault estimates."""
+
+    loop: UavLoop | TorqueJointLoop | ServoLoop
+    design: GainDesign | None = None
+    sensor_channels: tuple = ()
+
+
+def build_loop(kind: str, parameters: dict, agent, period: float, servo: bool, balance=None) -> DeployedLoop:
+    """The deployed loop of ``agent`` (a scenario AgentSpec) from the node's parameter values: the gains solved or
+    loaded from the cache (core.design) and checked at the control ``period``; ``servo``: a biped on position
+    servos, with ``balance`` its stabilizer or None. Raises ControllerConfigError naming the cause."""
+    mode = parameters["mode"]
+    if servo and not parameters["servo_outer_loop"]:
+        return DeployedLoop(ServoLoop(period, mode, balance))
+    if parameters["integral_source"] not in INTEGRAL_SOURCES:
+        raise ControllerConfigError(
+            f"integral_source: must be one of {INTEGRAL_SOURCES}, got {parameters['integral_source']!r}"
+        )
+    integral_sensor = VelocityIntegralSensor() if parameters["integral_source"] == "velocity" else None
+    spec, channels = design_spec(kind, parameters, SERVO_MEASUREMENTS if servo else ALL_MEASUREMENTS)
+    try:
+        design = design_gains(spec)
+        check_sampled_loop(design, period)
+        if kind == "uav":
+            controller = UavTrackingController(
+                UavModel(agent.params, parameters["rotational_model"]),
+                design,
+                period,
+                parameters["feedforward"],
+                float(parameters["attitude_bandwidth"]),
+            )
+            return DeployedLoop(UavLoop(controller, mode, integral_sensor), design, channels)
+        if servo:
+            return DeployedLoop(ServoLoop(period, mode, balance, ServoOuterLoop(design, period)), design, channels)
+        controller = JointTrackingController(
+            BipedModel(agent.params), design, period, agent.params.joint_effort * 2, parameters["feedforward"]
+        )
+        return DeployedLoop(TorqueJointLoop(controller, mode, integral_sensor), design, channels)
+    except (ValueError, RuntimeError) as exc:  # RuntimeError: core.synthesis.SynthesisVerificationError
+        raise ControllerConfigError(f"{agent.namespace}: controller design: {exc}") from exc

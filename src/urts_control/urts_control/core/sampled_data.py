@@ -316,7 +316,7 @@ def certify_sampled_loop(
 
 
 def certify_design(spec, design, period: float) -> SampledDataCertificate:
-    """:func:`certify_sampled_loop` for a controller.DesignSpec and the GainDesign solved from it."""
+    """:func:`certify_sampled_loop` for a design.DesignSpec and the GainDesign solved from it."""
     aug = design.aug
     Q1, Q2, R = spec.weights(aug.n_states)
     return certify_sampled_loop(
