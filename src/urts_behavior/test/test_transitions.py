@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from urts_behavior.core.behaviors import AgentKind, Behavior, Category, Health, TaskKind, behaviors_of
-from urts_behavior.core.machine import AgentPose, BehaviorMachine, MachineConfig, Step
+from urts_behavior.core.machine import EFFECT_HANDLERS, AgentPose, BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.task import TaskSpec
 from urts_behavior.core.transitions import TABLES, Effect, Event, Target
 
@@ -792,6 +792,10 @@ def test_table_is_well_formed(kind):
         assert Event.FALL_DETECTED in events, b.name
         if b != B.LOST_CONTROL:
             assert Event.STREAM_LOST in events, b.name
+
+
+def test_every_effect_has_exactly_one_handler():
+    assert set(EFFECT_HANDLERS) == set(Effect)
 
 
 def test_unsupported_behaviours_are_left_at_once_and_never_rest():

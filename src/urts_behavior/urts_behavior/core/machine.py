@@ -10,6 +10,7 @@ the same inside a node, a test or a notebook.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from enum import Enum
 
@@ -403,58 +404,29 @@ class BehaviorMachine:
             self._step.effects.append(effect)
 
     def _apply(self, effect: Effect, payload) -> None:
-        if effect == Effect.SET_TASK:
-            self._set_task(payload)
-        elif effect == Effect.CLEAR_TASK:
-            self._report_task_id, self._message = (self.task.id if self.task else ""), "task withdrawn"
-            self.task = None
-        elif effect == Effect.SET_PLAN:
-            self._set_plan(payload)
-        elif effect == Effect.CLEAR_PLAN:
-            self._clear_plan()
-        elif effect == Effect.MARK_NO_PATH:
-            self._clear_plan()
-            self._no_path = True
-        elif effect == Effect.ADVANCE_SEGMENT:
-            self._index = min(self._index + 1, len(self._segments))
-        elif effect == Effect.QUEUE_TASK:
-            self._queued_task = payload
-        elif effect == Effect.QUEUE_PLAN:
-            self._queued_plan = payload
-        elif effect == Effect.ADOPT_QUEUED:
-            self._adopt_queued()
-        elif effect == Effect.CLEAR_QUEUE:
-            self._queued_task = self._queued_plan = None
-        elif effect == Effect.MARK_WAYPOINT_VISITED:
-            if self._segment is not None and self._segment.stop_index is not None:
-                self._visited.add(self._stop_waypoints[self._segment.stop_index])
-        elif effect == Effect.LOAD_SUPPLIES:
-            self.payload = self.config.payload_capacity
-        elif effect == Effect.UNLOAD_SUPPLIES:
-            self.payload = max(self.payload - 1, 0)
-        elif effect == Effect.TASK_DONE:
-            self._finish_task(f"task {self.task.id} done" if self.task else "", progress=1.0)
-        elif effect == Effect.ABANDON_TASK:
-            self._finish_task(self._message, progress=self._progress)
-        elif effect == Effect.USE_RECOVERY_ATTEMPT:
-            self._recovery_attempts += 1
-        elif effect == Effect.MARK_AIRBORNE:
-            self._airborne = True
-        elif effect == Effect.MARK_LANDED:
-            self._airborne = False
-        elif effect == Effect.REQUEST_REPLAN:
-            self._last_replan_request = self._now
-        elif effect == Effect.REPORT_NO_PATH:
-            self._report("no path to the task destination; task given back", degraded=True)
-        elif effect == Effect.REPORT_NO_SUPPLIES:
-            self._report("no supplies to deliver; task given back", degraded=True)
-        elif effect == Effect.REPORT_UNSUPPORTED:
-            self._report(f"{self.state.name}: motion not supported yet", degraded=True)
-        elif effect == Effect.REPORT_FAILURE:
-            cause = self._loss.value if self.state == B.LOST_CONTROL and self._loss else "fallen, not recovered"
-            self._report(f"permanent failure: {cause}", degraded=False)
-        else:  # pragma: no cover - every Effect is handled above
-            raise AssertionError(effect)
+        EFFECT_HANDLERS[effect](self, payload)
+
+    def _clear_task(self, _payload=None) -> None:
+        self._report_task_id, self._message = (self.task.id if self.task else ""), "task withdrawn"
+        self.task = None
+
+    def _mark_no_path(self, _payload=None) -> None:
+        self._clear_plan()
+        self._no_path = True
+
+    def _advance_segment(self, _payload=None) -> None:
+        self._index = min(self._index + 1, len(self._segments))
+
+    def _clear_queue(self, _payload=None) -> None:
+        self._queued_task = self._queued_plan = None
+
+    def _mark_waypoint_visited(self, _payload=None) -> None:
+        if self._segment is not None and self._segment.stop_index is not None:
+            self._visited.add(self._stop_waypoints[self._segment.stop_index])
+
+    def _report_failure(self, _payload=None) -> None:
+        cause = self._loss.value if self.state == B.LOST_CONTROL and self._loss else "fallen, not recovered"
+        self._report(f"permanent failure: {cause}", degraded=False)
 
     def _report(self, message: str, degraded: bool) -> None:
         self._message = message
@@ -662,3 +634,40 @@ class BehaviorMachine:
             return  # no plan held: nothing measures progress, keep the last figure
         covered = 1.0 - self._remaining_length() / self._plan_length
         self._progress = max(self._progress, min(max(covered, 0.0), 0.95))
+
+
+def _set(attribute: str, value):
+    """An effect that sets one attribute of the machine to ``value`` (a function of the machine, or a constant)."""
+    return lambda m, _payload: setattr(m, attribute, value(m) if callable(value) else value)
+
+
+#: What each Effect of the transition tables (core.transitions) does to the machine.
+EFFECT_HANDLERS: dict[Effect, Callable[[BehaviorMachine, object], None]] = {
+    Effect.SET_TASK: lambda m, task: m._set_task(task),
+    Effect.CLEAR_TASK: BehaviorMachine._clear_task,
+    Effect.SET_PLAN: lambda m, points: m._set_plan(points),
+    Effect.CLEAR_PLAN: lambda m, _payload: m._clear_plan(),
+    Effect.MARK_NO_PATH: BehaviorMachine._mark_no_path,
+    Effect.ADVANCE_SEGMENT: BehaviorMachine._advance_segment,
+    Effect.QUEUE_TASK: lambda m, task: setattr(m, "_queued_task", task),
+    Effect.QUEUE_PLAN: lambda m, points: setattr(m, "_queued_plan", points),
+    Effect.ADOPT_QUEUED: lambda m, _payload: m._adopt_queued(),
+    Effect.CLEAR_QUEUE: BehaviorMachine._clear_queue,
+    Effect.MARK_WAYPOINT_VISITED: BehaviorMachine._mark_waypoint_visited,
+    Effect.LOAD_SUPPLIES: _set("payload", lambda m: m.config.payload_capacity),
+    Effect.UNLOAD_SUPPLIES: _set("payload", lambda m: max(m.payload - 1, 0)),
+    Effect.TASK_DONE: lambda m, _payload: m._finish_task(f"task {m.task.id} done" if m.task else "", progress=1.0),
+    Effect.ABANDON_TASK: lambda m, _payload: m._finish_task(m._message, progress=m._progress),
+    Effect.USE_RECOVERY_ATTEMPT: _set("_recovery_attempts", lambda m: m._recovery_attempts + 1),
+    Effect.MARK_AIRBORNE: _set("_airborne", True),
+    Effect.MARK_LANDED: _set("_airborne", False),
+    Effect.REQUEST_REPLAN: _set("_last_replan_request", lambda m: m._now),
+    Effect.REPORT_NO_PATH: lambda m, _payload: m._report(
+        "no path to the task destination; task given back", degraded=True
+    ),
+    Effect.REPORT_NO_SUPPLIES: lambda m, _payload: m._report("no supplies to deliver; task given back", degraded=True),
+    Effect.REPORT_UNSUPPORTED: lambda m, _payload: m._report(
+        f"{m.state.name}: motion not supported yet", degraded=True
+    ),
+    Effect.REPORT_FAILURE: BehaviorMachine._report_failure,
+}
