@@ -77,6 +77,13 @@ def test_sensor_fault_in_measurement_only(default_data):
         np.testing.assert_allclose(y[1], truth.position[1], atol=1e-9)
         biped_y = world.measurement(BIPED)
         assert biped_y.shape == (24,)
+        # as the messages carry it: the faulted position, the true attitude and rates
+        measured = world.measured(UAV)
+        np.testing.assert_allclose(measured.position, y[:3], atol=1e-12)
+        assert abs(np.dot(measured.orientation, truth.orientation)) == pytest.approx(1.0, abs=1e-9)
+        np.testing.assert_allclose(measured.angular_velocity, truth.angular_velocity, atol=1e-9)
+        joints = world.measured(BIPED)
+        np.testing.assert_allclose(np.concatenate((joints.position, joints.velocity)), biped_y, atol=1e-12)
 
 
 def test_victim_in_front_of_a_biped_is_reported_once_unless_an_obstacle_hides_it(default_data):

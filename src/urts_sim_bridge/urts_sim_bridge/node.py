@@ -67,7 +67,6 @@ from std_msgs.msg import String
 from tf2_msgs.msg import TFMessage
 
 from urts_common import conversions, topics
-from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
 from urts_common.node_main import run_node
 from urts_common.rejections import InputRejections
 from urts_common.scenario import default_scenario_path, load_scenario
@@ -274,14 +273,13 @@ class SimBridge(Node):
                 self.links[ns].send(stamp_ns * 1e-9, odom)
             for held in self.links[ns].due(stamp_ns * 1e-9):
                 self.throttled_odom_pubs[ns].publish(held)
-            y = world.measurement(ns)
+            y = world.measured(ns)
             if agent.is_uav:
-                q = quaternion_from_euler(*y[3:6])
-                # make_odometry rotates world rates into the body: hand it the body rates y[9:12] in world axes.
-                rotation = rotation_from_quaternion(q)
-                msg = conversions.make_odometry(stamp, y[0:3], q, y[6:9], rotation @ y[9:12], child_frame_id=base)
+                msg = conversions.make_odometry(
+                    stamp, y.position, y.orientation, y.velocity, y.angular_velocity, child_frame_id=base
+                )
             else:
-                msg = conversions.make_joint_state(stamp, agent.command_names, position=y[:12], velocity=y[12:])
+                msg = conversions.make_joint_state(stamp, agent.command_names, position=y.position, velocity=y.velocity)
             self.measurement_pubs[ns].publish(msg)
             if not agent.is_uav:
                 c = world.contact(ns)

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet
 
+from urts_common.frames import quaternion_from_euler, rotation_from_quaternion
 from urts_common.robots import BIPED_JOINT_NAMES, BIPED_MEASUREMENT_NAMES, UAV_COMMAND_NAMES, UAV_MEASUREMENT_NAMES
 from urts_common.urdf import biped_urdf, quadrotor_urdf
 
@@ -67,6 +68,25 @@ RAY_BATCH = 16384
 GROUND_FRICTION = 1.0
 #: A disabled UAV's thrust and torques
 MOTORS_OFF = [0.0, 0.0, 0.0, 0.0]
+
+
+@dataclass(frozen=True)
+class UavMeasurement:
+    """A UAV's y(t_k) in the odometry's terms: world position, orientation (quaternion x y z w), world linear
+    velocity, angular velocity in world axes (the odometry message rotates it into the body)."""
+
+    position: np.ndarray
+    orientation: np.ndarray
+    velocity: np.ndarray
+    angular_velocity: np.ndarray
+
+
+@dataclass(frozen=True)
+class JointMeasurement:
+    """A biped's y(t_k): joint positions and velocities in BIPED_JOINT_NAMES order."""
+
+    position: np.ndarray
+    velocity: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -296,6 +316,16 @@ class SarWorld:
         """Measurement vector y(t_k) for the controller, with sensor faults (eq. (10))."""
         agent = self.agents[namespace]
         return agent.faults.measurement(self.time, agent.body.measurement())
+
+    def measured(self, namespace: str) -> UavMeasurement | JointMeasurement:
+        """y(t_k) (faults included) as its message carries it: a UAV's as an odometry, a biped's joints."""
+        y = self.measurement(namespace)
+        if not self.agents[namespace].is_uav:
+            n = len(BIPED_JOINT_NAMES)
+            return JointMeasurement(y[:n], y[n:])
+        position, euler, velocity, body_rates = np.split(y, 4)  # UAV_MEASUREMENT_NAMES: 3 + 3 + 3 + 3
+        orientation = quaternion_from_euler(*euler)
+        return UavMeasurement(position, orientation, velocity, rotation_from_quaternion(orientation) @ body_rates)
 
     def contact(self, namespace: str) -> FootContact:
         agent = self.agents[namespace]
