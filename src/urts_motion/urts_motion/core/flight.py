@@ -65,9 +65,13 @@ class FlightReference:
         return np.column_stack([self.position, self.yaw])
 
 
+#: Most points of the speed profile's arc-length grid (a 500 m route at its 5 mm spacing; longer ones coarser).
+_PROFILE_POINTS_MAX = 100_001
+
+
 def _speed_profile(path: SmoothPath, params: FlightParams, ds: float):
-    """Arc-length grid and the squared speed w(s) = s'^2 on it (see module doc)."""
-    s = np.linspace(0.0, path.length, max(3, int(np.ceil(path.length / ds)) + 1))
+    """Arc-length grid and the speed s' on it (see module doc)."""
+    s = np.linspace(0.0, path.length, min(max(3, int(np.ceil(path.length / ds)) + 1), _PROFILE_POINTS_MAX))
     u = path.u_at(s)
     d1 = path.spline.derivative(1)(u)
     d2 = path.spline.derivative(2)(u)
@@ -78,13 +82,11 @@ def _speed_profile(path: SmoothPath, params: FlightParams, ds: float):
     k = np.maximum(curvature, 1e-9)
     v = np.minimum.reduce([np.full_like(s, params.max_speed), np.sqrt(a_lat / k), params.max_yaw_rate / k])
     v[0] = v[-1] = 0.0
-    # Forward/backward passes: |d(v^2)/ds| <= 2 a_tan.
-    step = np.diff(s)
-    w = v**2
-    for i in range(1, len(s)):
-        w[i] = min(w[i], w[i - 1] + 2 * a_tan * step[i - 1])
-    for i in range(len(s) - 2, -1, -1):
-        w[i] = min(w[i], w[i + 1] + 2 * a_tan * step[i])
+    # Forward/backward passes, |d(v^2)/ds| <= 2 a_tan: w_i = min(w_i, w_{i-1} + 2 a_tan (s_i - s_{i-1})) unrolled
+    # is min over j <= i of w_j + 2 a_tan (s_i - s_j), a running minimum (and the mirror image backward).
+    slope = 2 * a_tan * s
+    w = np.minimum.accumulate(v**2 - slope) + slope
+    w = np.minimum.accumulate((w + slope)[::-1])[::-1] - slope
     return s, np.sqrt(np.maximum(w, 0.0))
 
 

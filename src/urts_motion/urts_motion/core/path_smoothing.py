@@ -27,6 +27,9 @@ DEGREE = 5
 #: Least rows in the arc-length table used to invert s(u), and its spacing (m).
 _ARC_TABLE = 4001
 _ARC_SPACING = 5e-4
+#: Most rows: 131 m at that spacing (every biped walk, planned over a 10 m horizon); a longer path, a UAV's
+#: search route of kilometres, gets a coarser table rather than hundreds of MiB (docs/decisions.md).
+_ARC_TABLE_MAX = 2**18
 
 
 def drop_repeats(points, tol: float = 1e-9) -> np.ndarray:
@@ -133,7 +136,7 @@ def smooth_path(points, density: int = 10, degree: int = DEGREE) -> SmoothPath:
     knots = np.concatenate([np.zeros(k), inner, np.ones(k)])
     spline = BSpline(knots, control, k)
     polygon_length = float(np.linalg.norm(np.diff(control, axis=0), axis=1).sum())
-    u = np.linspace(0.0, 1.0, max(_ARC_TABLE, int(polygon_length / _ARC_SPACING) + 1))
+    u = np.linspace(0.0, 1.0, min(max(_ARC_TABLE, int(polygon_length / _ARC_SPACING) + 1), _ARC_TABLE_MAX))
     pts = spline(u)
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
     return SmoothPath(control, spline, u, s)
