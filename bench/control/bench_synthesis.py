@@ -31,7 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from urts_control.core.augmented_system import agent_error_system
-from urts_control.core.synthesis import synthesize, synthesize_decomposed
+from urts_control.core.decomposition import synthesize_decomposed
+from urts_control.core.synthesis import synthesize
 from urts_control.simulate import load_spec
 
 SPECS = Path(__file__).resolve().parents[2] / "src" / "urts_control" / "specs"

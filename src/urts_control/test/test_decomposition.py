@@ -4,14 +4,10 @@ import numpy as np
 import pytest
 
 from urts_control.core.augmented_system import agent_error_system
+from urts_control.core.decomposition import dof_blocks, synthesize_decomposed
 from urts_control.core.hinf import hinf_norm_hamiltonian
-from urts_control.core.synthesis import (
-    closed_loop,
-    dof_blocks,
-    noise_matrix,
-    synthesize,
-    synthesize_decomposed,
-)
+from urts_control.core.lmi import closed_loop, noise_matrix
+from urts_control.core.synthesis import synthesize
 
 N_DOF = 2
 Q1_PER_DOF = [np.diag([1.0, 10.0, 1.0]), np.diag([5.0, 50.0, 2.0])]  # Remark 5: each DOF its own weights

@@ -9,6 +9,7 @@ from urts_control.core.augmented_system import agent_error_system
 from urts_control.core.controller import ObserverPid
 from urts_control.core.design import design_gains
 from urts_control.core.hinf import UnstableSystemError
+from urts_control.core.lmi import closed_loop, noise_matrix
 from urts_control.core.observer import sampled_loop, zoh
 from urts_control.core.sampled_data import (
     certify_design,
@@ -18,7 +19,7 @@ from urts_control.core.sampled_data import (
     peak_gain_unit_circle,
     unit_circle_gain,
 )
-from urts_control.core.synthesis import HINF_RTOL, closed_loop, noise_matrix
+from urts_control.core.verification import HINF_RTOL
 from urts_control.simulate import load_spec
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"

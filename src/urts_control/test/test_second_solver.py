@@ -12,10 +12,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from urts_control.core.decomposition import synthesize_decomposed
 from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec
 from urts_control.core.design import check_sampled_loop, design_gains
 from urts_control.core.hinf import hinf_norm
-from urts_control.core.synthesis import HINF_RTOL, MARGIN, closed_loop, noise_matrix, synthesize_decomposed
+from urts_control.core.lmi import MARGIN, closed_loop, noise_matrix
+from urts_control.core.verification import HINF_RTOL
 
 SECOND_SOLVER = "SDPA"
 SOLVERS = ("CLARABEL", SECOND_SOLVER)

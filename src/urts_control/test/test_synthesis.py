@@ -5,14 +5,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from urts_control.core.augmented_system import agent_error_system
-from urts_control.core.synthesis import (
-    MARGIN,
-    InfeasibleSynthesisError,
-    closed_loop,
-    full_closed_loop,
-    noise_matrix,
-    synthesize,
-)
+from urts_control.core.lmi import MARGIN, closed_loop, full_closed_loop, noise_matrix
+from urts_control.core.synthesis import InfeasibleSynthesisError, synthesize
 
 Q1 = np.diag([1.0, 10.0, 1.0])
 R = np.array([[0.1]])

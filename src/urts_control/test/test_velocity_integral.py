@@ -13,8 +13,8 @@ from urts_control.core.agents import UavModel
 from urts_control.core.augmented_system import agent_error_system
 from urts_control.core.control_loops import UavLoop
 from urts_control.core.controller import ObserverPid
+from urts_control.core.lmi import noise_matrix
 from urts_control.core.observer import sampled_loop, zoh
-from urts_control.core.synthesis import noise_matrix
 from urts_control.core.velocity_integral import VelocityIntegralSensor, velocity_integral_loop
 from urts_control.simulate import SimulationSpec, SpecError, main, parse_spec, simulate
 

@@ -246,5 +246,5 @@ def build_loop(kind: str, parameters: dict, agent, period: float, servo: bool, b
             BipedModel(agent.params), design, period, agent.params.joint_effort * 2, parameters["feedforward"]
         )
         return DeployedLoop(TorqueJointLoop(controller, mode, integral_sensor), design, channels)
-    except (ValueError, RuntimeError) as exc:  # RuntimeError: core.synthesis.SynthesisVerificationError
+    except (ValueError, RuntimeError) as exc:  # RuntimeError: core.verification.SynthesisVerificationError
         raise ControllerConfigError(f"{agent.namespace}: controller design: {exc}") from exc

@@ -34,7 +34,7 @@ class DesignSpec:
     values), ``q2`` scales Q2 = q2 I on the estimation error, ``r`` the
     diagonal of R (n values). ``rho`` None means minimise. ``measurement_noise``
     is the scale sigma of the noise channel y = C_bar x_bar + sigma eta that
-    bounds the observer gain (synthesis.noise_matrix); smaller gives faster
+    bounds the observer gain (lmi.noise_matrix); smaller gives faster
     fault estimates and larger L. ``observer_decay_rate`` > 0 bounds every
     observer pole's real part by its negative. Sensor faults are
     named by measurement rows of C = C0 (x) I_n (row a*n + i: C0 row a, DOF i).
@@ -174,7 +174,7 @@ def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cach
     rho = spec.rho
     start = time.perf_counter()
     if spec.method == "decomposed":
-        from .synthesis import synthesize_decomposed
+        from .decomposition import synthesize_decomposed
 
         result = synthesize_decomposed(
             aug,

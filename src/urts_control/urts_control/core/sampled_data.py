@@ -34,8 +34,9 @@ from scipy.linalg import eig
 from scipy.optimize import minimize_scalar
 
 from .hinf import HinfNorm, UnstableSystemError, bisect_norm, cross_checked, hinf_norm, norm_by_parts, transfer_gain
+from .lmi import closed_loop, noise_matrix
 from .observer import sampled_loop
-from .synthesis import HINF_RTOL, closed_loop, noise_matrix
+from .verification import HINF_RTOL
 
 
 def _require_schur_stable(A) -> np.ndarray:

@@ -26,9 +26,9 @@ import numpy as np
 from scipy.linalg import schur
 
 from .hinf import decoupled_parts
+from .lmi import closed_loop, noise_matrix
 from .observer import DiscreteObserver, zoh
 from .sampled_data import discrete_hinf_norm
-from .synthesis import closed_loop, noise_matrix
 
 #: |z| within this of 1 counts as on the unit circle (the structural modes come out at 1 +- 2e-15)
 UNIT_CIRCLE_TOL = 1e-9
