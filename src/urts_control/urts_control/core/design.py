@@ -167,36 +167,28 @@ def design_gains(spec: DesignSpec, cache_dir: Path | str | None = None, use_cach
         if cached is not None:
             return cached
     aug = spec.error_system()
-    from .synthesis import synthesize  # cvxpy is imported only when a solve is needed
+    # cvxpy is imported only when a solve is needed
+    from .decomposition import synthesize_decomposed
+    from .synthesis import SynthesisOptions, synthesize
 
     n = spec.n_dof
     Q1, Q2, R = spec.weights(aug.n_states)
     rho = spec.rho
+    options = SynthesisOptions(
+        solver=spec.solver, measurement_noise=spec.measurement_noise, observer_decay_rate=spec.observer_decay_rate
+    )
     start = time.perf_counter()
     if spec.method == "decomposed":
-        from .decomposition import synthesize_decomposed
-
         result = synthesize_decomposed(
             aug,
             Q1_per_dof=[Q1[np.ix_(own, own)] for own in (np.arange(3) * n + i for i in range(n))],
             Q2_per_dof=[spec.q2] * n,
             R_per_dof=[R[i : i + 1, i : i + 1] for i in range(n)],
             rho_per_dof=None if rho is None else [rho] * n,
-            solver=spec.solver,
-            measurement_noise=spec.measurement_noise,
-            observer_decay_rate=spec.observer_decay_rate,
+            options=options,
         )
     else:
-        result = synthesize(
-            aug,
-            Q1=Q1,
-            Q2=Q2,
-            R=R,
-            rho=rho,
-            solver=spec.solver,
-            measurement_noise=spec.measurement_noise,
-            observer_decay_rate=spec.observer_decay_rate,
-        )
+        result = synthesize(aug, Q1=Q1, Q2=Q2, R=R, rho=rho, options=options)
     design = GainDesign(
         aug,
         result.K,
