@@ -67,6 +67,8 @@ class FlightReference:
 
 #: Most points of the speed profile's arc-length grid (a 500 m route at its 5 mm spacing; longer ones coarser).
 _PROFILE_POINTS_MAX = 100_001
+#: Most samples of the fine time grid on which the speed is smoothed (200 s of flight at dt / 20; longer coarser).
+_FINE_SAMPLES_MAX = 200_000
 
 
 def _speed_profile(path: SmoothPath, params: FlightParams, ds: float):
@@ -103,7 +105,7 @@ def plan_flight(path_points, params: FlightParams = FlightParams(), start_yaw: f
     # Time law of the raw profile on a fine grid, dt_cell = ds / mean speed.
     v_mid = 0.5 * (v_grid[1:] + v_grid[:-1])
     t_grid = np.concatenate([[0.0], np.cumsum(np.diff(s_grid) / np.maximum(v_mid, 1e-3))])
-    fine = params.dt / 20.0
+    fine = max(params.dt / 20.0, t_grid[-1] / _FINE_SAMPLES_MAX)
     v_t = np.interp(np.interp(np.arange(0.0, t_grid[-1], fine), t_grid, s_grid), s_grid, v_grid)
     # Moving average of s'(t) with zero padding (a full convolution): it keeps
     # the area (the path length) exactly, cannot exceed the speed cap or the
