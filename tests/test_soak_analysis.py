@@ -42,3 +42,17 @@ def test_a_growing_process_and_a_slowing_agent_are_reported():
     # the last third's mean comes from the counts: 8 ms, not the running mean's 6-ish
     assert abs(figures["answer_wait"]["/a"]["last_third_ms"] - 8.0) < 0.2, figures["answer_wait"]
     assert any(p.startswith("/a: mean answer wait") for p in figures["problems"]), figures["problems"]
+
+
+def test_a_host_that_slows_down_is_not_read_as_latency_growth():
+    """Every process slower by the same factor as a fixed workload (the host, not the mission): no problem; the
+    same latency rise on a host of unchanged speed is one."""
+    slowed = rows(late_wait_ms=8.0)
+    for i, row in enumerate(slowed):
+        row["host_probe_s"] = 0.002 if i >= 2 * len(slowed) // 3 else 0.001
+    figures = soak.analyse(slowed, warm_up=50.0)
+    assert figures["problems"] == [] and abs(figures["host_slowdown_last_third"] - 2.0) < 1e-9, figures
+    assert abs(figures["answer_wait"]["/a"]["ratio_per_host_speed"] - 0.8) < 0.05, figures["answer_wait"]
+    for row in slowed:
+        row["host_probe_s"] = 0.001
+    assert any(p.startswith("/a: mean answer wait") for p in soak.analyse(slowed, warm_up=50.0)["problems"])

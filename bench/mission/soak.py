@@ -21,7 +21,9 @@ start and the end of the soak window and a least-squares slope (MiB per sim minu
 wait over the first and the last third of the window (from the counts, not an average of averages), and the same
 for the real-time factor and each process's CPU per sim s. The verdict: no process grows by more than
 ``RSS_GROWTH_LIMIT`` (MiB and fraction, whichever is larger), and no agent's latency in the last third exceeds the
-first's by more than ``LATENCY_RATIO_LIMIT``; exit 1 otherwise. Writes ``soak.json`` (every sample) and
+first's by more than ``LATENCY_RATIO_LIMIT`` times the host's slowdown (a fixed pure-Python workload timed in CPU
+seconds every sample, ``host_probe_s``: a host that runs this machine slower, which /proc/stat's steal does not
+always show, slows every process alike); exit 1 otherwise. Writes ``soak.json`` (every sample) and
 ``soak.png`` (RSS, latency and RTF against sim time) to ``--out``.
 
 Not a CI test: half an hour of sim time is about an hour of wall time on a 2-core machine, and the latency depends
@@ -102,6 +104,19 @@ def machine_jiffies() -> tuple[int, int]:
     return fields[7], sum(fields)
 
 
+def host_probe_s(repeats: int = 5) -> float:
+    """CPU seconds of a fixed pure-Python workload (median of ``repeats``): it costs more when the host runs this
+    machine slower (contention the hypervisor does not count as steal, a lower clock), not when this machine's
+    own processes are busy (CPU time, not wall time)."""
+    costs = []
+    for _ in range(repeats):
+        start, total = time.process_time(), 0
+        for i in range(20_000):
+            total += i * i
+        costs.append(time.process_time() - start)
+    return float(np.median(costs))
+
+
 def read_process(pid: int) -> tuple[float, float] | None:
     """(RSS MiB, CPU s) of ``pid``, or None once it is gone."""
     try:
@@ -129,6 +144,7 @@ def sample(launcher_pid: int, labels: dict, lockstep: dict, started: float) -> d
         },
         "processes": processes,
         "steal_total_jiffies": list(machine_jiffies()),
+        "host_probe_s": host_probe_s(),
     }
 
 
@@ -136,6 +152,14 @@ def steal_share(first: dict, last: dict) -> float:
     """The machine's CPU time stolen by the hypervisor between two samples, as a share of all its CPU time."""
     (s0, t0), (s1, t1) = first["steal_total_jiffies"], last["steal_total_jiffies"]
     return (s1 - s0) / (t1 - t0) if t1 > t0 else float("nan")
+
+
+def host_slowdown(window: list, thirds) -> float:
+    """The host probe's median cost in the last third over the first (1.0 where samples lack it)."""
+    costs = [[window[i].get("host_probe_s") for i in part] for part in (thirds[0], thirds[2])]
+    if any(c is None for part in costs for c in part):
+        return 1.0
+    return float(np.median(costs[1]) / np.median(costs[0]))
 
 
 def window_mean_wait(first: dict, last: dict, ns: str) -> float:
@@ -184,13 +208,16 @@ def analyse(rows: list, warm_up: float) -> dict:
         }
         if end - start > max(RSS_GROWTH_LIMIT[0], RSS_GROWTH_LIMIT[1] * start):
             problems.append(f"{label}: RSS {start:.1f} -> {end:.1f} MiB")
+    host = host_slowdown(window, thirds)
     latency = {}
     for ns in window[0]["answer_wait"]:
         first, last = window_mean_wait(a, b, ns), window_mean_wait(c, d, ns)
         latency[ns] = {"first_third_ms": round(first, 3), "last_third_ms": round(last, 3)}
         latency[ns]["ratio"] = round(last / first, 3)
-        if not last <= LATENCY_RATIO_LIMIT * first:
-            problems.append(f"{ns}: mean answer wait {first:.2f} -> {last:.2f} ms")
+        # a host that ran this machine slower in the last third slows every process alike: judged per host speed
+        latency[ns]["ratio_per_host_speed"] = round(last / first / host, 3)
+        if not last <= LATENCY_RATIO_LIMIT * first * max(host, 1.0):
+            problems.append(f"{ns}: mean answer wait {first:.2f} -> {last:.2f} ms (host slowdown {host:.2f}x)")
     rtf = [float(np.median([r["rtf"] for r in window[i[0] : i[-1] + 1]])) for i in (thirds[0], thirds[2])]
     steal = [steal_share(window[i[0]], window[i[-1]]) for i in (thirds[0], thirds[2])]
     return {
@@ -202,6 +229,7 @@ def analyse(rows: list, warm_up: float) -> dict:
         "rtf_last_third": round(rtf[1], 3),
         "steal_first_third": round(steal[0], 3),
         "steal_last_third": round(steal[1], 3),
+        "host_slowdown_last_third": round(host, 3),
         "problems": problems,
     }
 
@@ -302,7 +330,8 @@ def main(argv=None) -> int:
         f"{figures['window_sim_s'][0]:.0f}-{figures['window_sim_s'][1]:.0f} sim s; RTF "
         f"{figures['rtf_first_third']}x first third, {figures['rtf_last_third']}x last; CPU stolen by the "
         f"hypervisor {100 * figures['steal_first_third']:.0f} % first third, {100 * figures['steal_last_third']:.0f} % "
-        "last (a loaded host slows every process: compare CPU shares, not seconds, across runs)"
+        "last (a loaded host slows every process: compare CPU shares, not seconds, across runs); host probe "
+        f"{figures['host_slowdown_last_third']}x slower in the last third than in the first"
     )
     print("\n| process | RSS start MiB | RSS end MiB | slope MiB/sim min | CPU s per sim s, first / last third |")
     print("|---|---|---|---|---|")
@@ -311,16 +340,17 @@ def main(argv=None) -> int:
             f"| {label} | {r['start_mib']} | {r['end_mib']} | {r['slope_mib_per_sim_min']} | "
             f"{r['cpu_s_per_sim_s_first_third']} / {r['cpu_s_per_sim_s_last_third']} |"
         )
-    print("\n| agent | mean answer wait, first third (ms) | last third (ms) | ratio |\n|---|---|---|---|")
+    print("\n| agent | mean answer wait, first third (ms) | last third (ms) | ratio | ratio per host speed |")
+    print("|---|---|---|---|---|")
     for ns, w in figures["answer_wait"].items():
-        print(f"| {ns} | {w['first_third_ms']} | {w['last_third_ms']} | {w['ratio']} |")
+        print(f"| {ns} | {w['first_third_ms']} | {w['last_third_ms']} | {w['ratio']} | {w['ratio_per_host_speed']} |")
     print(f"\nfigures: {args.out / 'soak.json'}, {args.out / 'soak.png'}")
     if figures["problems"]:
         print("GROWTH: " + "; ".join(figures["problems"]))
         return 1
     print(
         f"no growth: every process within {RSS_GROWTH_LIMIT[0]:g} MiB / {100 * RSS_GROWTH_LIMIT[1]:g} %, "
-        f"every agent's latency within x{LATENCY_RATIO_LIMIT}"
+        f"every agent's latency within x{LATENCY_RATIO_LIMIT} (per host speed)"
     )
     return 0
 
