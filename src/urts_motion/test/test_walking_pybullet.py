@@ -186,30 +186,34 @@ def test_biped_turns_on_the_spot_then_walks_when_the_path_starts_sideways(walkin
 
 
 @pytest.mark.parametrize("change", ["same_path", "stop"])
-def test_a_walk_spliced_mid_step_keeps_walking_in_pybullet(walking_model, change):
-    """replan_walk along the very same path, or stop_walk, at 5.21 s (mid-step) of the 3 m walk. The same-path
-    replan used to fall within 2 s: the dynamics filter put the final pass's kept samples in front of an
-    earlier pass's links, and the finite differences spiked at the splice."""
+def test_a_walk_spliced_mid_step_keeps_walking_in_pybullet(walking_model, design, change):
+    """replan_walk along the very same path, or stop_walk, mid-step (5.0 and 5.21 s) of the 3 m walk, under the
+    integrated structure. The same-path replan used to fall within 2 s: the dynamics filter put the final pass's
+    kept samples in front of an earlier pass's links, and the finite differences spiked at the splice; the
+    spliced joint accelerations are held to the unspliced walk's. (Played open loop, a walk spliced at 5.21 s
+    fell 5 s later, at its last steps, on an AVX-512 CPU and not on others: docs/decisions.md, session 14.)"""
     from urts_motion.core.walking import replan_walk, stop_walk
 
     path = np.array(PATHS["straight_3m"])
     walk = plan_walk(walking_model, path)
-    if change == "same_path":
-        spliced = replan_walk(walking_model, walk, path, 5.21)
-    else:
-        spliced = stop_walk(walking_model, walk, 5.21)
-        assert spliced.t[-1] < 8.0 < walk.t[-1]  # standing within a few steps
-    assert spliced.ik.ok, spliced.ik.problems()
-    rec = simulate_walk(spliced, physics_hz=1000.0, implicit=True)
-    print(
-        f"{change}: min base z {rec.base[:, 2].min():.3f} m, max tilt {np.degrees(rec.tilt.max()):.2f} deg, "
-        f"ZMP inside {100 * rec.zmp_inside_fraction():.2f} %, final x {rec.base[-1, 0]:.3f} m"
-    )
-    assert not rec.fell
-    assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 5.0
-    assert rec.zmp_inside_fraction() >= 0.99
-    if change == "same_path":
-        assert np.linalg.norm(rec.base[-1, :2] - path[-1]) < 0.2
+    for at in (5.0, 5.21):
+        if change == "same_path":
+            spliced = replan_walk(walking_model, walk, path, at)
+        else:
+            spliced = stop_walk(walking_model, walk, at)
+            assert spliced.t[-1] < 8.0 < walk.t[-1]  # standing within a few steps
+        assert spliced.ik.ok, spliced.ik.problems()
+        assert np.abs(spliced.qdd).max() <= 1.2 * np.abs(walk.qdd).max()  # no spike at the splice
+        rec = stabilized_hinf_walk(walking_model, design, spliced)
+        print(
+            f"{change} at {at} s: min base z {rec.base[:, 2].min():.3f} m, max tilt {np.degrees(rec.tilt.max()):.2f} "
+            f"deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} %, final x {rec.base[-1, 0]:.3f} m"
+        )
+        assert not rec.fell
+        assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 5.0
+        assert rec.zmp_inside_fraction() >= 0.99
+        if change == "same_path":
+            assert np.linalg.norm(rec.base[-1, :2] - path[-1]) < 0.2
 
 
 def test_a_walk_spliced_onto_a_turned_path_keeps_walking_in_pybullet(walking_model, design):
@@ -312,7 +316,11 @@ def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk
         if not pushes:
             assert stepper.moves == [] and stepper.pattern is pattern
         else:
-            assert stepper.moves and all(i >= 4 and np.linalg.norm(m) >= 0.005 for _, i, m in stepper.moves)
+            # only steps after the push move; below 1 cm of predicted DCM error none does, so the largest is
+            # well above that (a single move's size after the reach clipping is not a margin: three of 4.0-5.2 mm
+            # on an AVX-512 CPU where the others had none, docs/decisions.md)
+            assert stepper.moves and all(i >= 4 for _, i, _ in stepper.moves)
+            assert max(np.linalg.norm(m) for _, _, m in stepper.moves) >= 0.005
 
 
 def test_a_back_walk_steps_backward_to_its_goal_in_pybullet(walking_model, design):
