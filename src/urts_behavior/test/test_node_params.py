@@ -16,7 +16,7 @@ from urts_behavior.core.behaviors import AgentKind  # noqa: E402
 from urts_behavior.core.fall_detection import FallThresholds  # noqa: E402
 from urts_behavior.core.machine import MachineConfig  # noqa: E402
 from urts_behavior.core.segmentation import SegmentationConfig  # noqa: E402
-from urts_behavior.node import FALL_DOCS, MACHINE_DOCS, SEGMENTATION_DOCS, BehaviorNode  # noqa: E402
+from urts_behavior.node import BehaviorNode  # noqa: E402
 from urts_common.scenario import load_scenario  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[2] / "urts_bringup" / "scenarios" / "default.yaml"
@@ -37,10 +37,26 @@ def close(node, context):
     rclpy.shutdown(context=context)
 
 
-def test_every_machine_setting_is_a_documented_parameter():
-    assert set(MACHINE_DOCS) == {f.name for f in fields(MachineConfig)} - {"segmentation", "fall"}
-    assert {attr for _, attr in SEGMENTATION_DOCS.values()} == {f.name for f in fields(SegmentationConfig)}
-    assert set(FALL_DOCS) == {f.name for f in fields(FallThresholds)}
+def test_every_machine_setting_is_a_documented_parameter_with_the_kinds_default():
+    node, context = make_node("/team_1/biped_3")
+    try:
+        expected = MachineConfig.for_kind(AgentKind.BIPED)
+        for config, defaults, prefix in (
+            (MachineConfig, expected, ""),
+            (SegmentationConfig, expected.segmentation, ""),
+            (FallThresholds, expected.fall, "fall."),
+        ):
+            for f in fields(config):
+                if f.name in ("segmentation", "fall"):
+                    continue
+                assert f.metadata.get("doc"), f"{config.__name__}.{f.name} has no doc"
+                assert node.describe_parameter(prefix + f.name).description == f.metadata["doc"]
+                value = getattr(defaults, f.name)
+                declared = node.get_parameter(prefix + f.name).value
+                assert declared == (f.metadata["off"][0] if value is None else value), prefix + f.name
+        assert node.config == expected
+    finally:
+        close(node, context)
 
 
 def test_overrides_reach_the_machine_and_off_values_disable():

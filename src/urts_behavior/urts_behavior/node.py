@@ -14,7 +14,7 @@ motion planner gets the current one), ``status`` and /agent_status
 from __future__ import annotations
 
 import sys
-from dataclasses import fields, replace
+from dataclasses import replace
 
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
@@ -36,6 +36,7 @@ from urts_behavior.core.segmentation import SegmentationConfig
 from urts_common import topics
 from urts_common.conversions import InvalidMessage, check_task, odometry_to_arrays, path_to_array, route_to_array
 from urts_common.node_main import run_node
+from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, BehaviorState, Task
@@ -44,54 +45,6 @@ NODE_PARAMETERS = {
     "scenario_file": ("", "Scenario YAML: the UAV's flight altitude and the biped's leg geometry (empty: defaults)"),
     "tick_period": (0.05, "Period of the timers and watchdogs, sim s"),
     "status_period": (0.5, "Period of the status report to the ground station, sim s"),
-}
-
-MACHINE_DOCS = {
-    "arrival_tolerance": "Distance to a segment's end that counts as arrived, m (horizontal for a biped)",
-    "goal_tolerance": "Horizontal distance to the task destination that counts as there, m (>= arrival_tolerance)",
-    "yaw_tolerance": "Heading error that ends a turn in place, rad",
-    "takeoff_altitude": "UAV take-off altitude when the route gives none, m (scenario: flight_altitude)",
-    "altitude_tolerance": "Altitude error that ends a take-off, m",
-    "landed_height": "Height above ground that counts as touched down, m",
-    "look_around_s": "Duration of a look-around, sim s",
-    "get_supplies_s": "Duration of getting supplies, sim s",
-    "put_supplies_s": "Duration of putting supplies down, sim s",
-    "plan_wait_s": "A task and no plan for this long counts as no path, sim s",
-    "replan_retry_s": "In no-path, ask for a replan this often, sim s",
-    "no_path_escalate_s": "In no-path this long: give the task back to the ground station, sim s",
-    "segment_margin_s": "Walking/turning segment budget = margin + length / min speed, sim s",
-    "min_walk_speed": "Slowest walking that still counts as progress, m/s",
-    "min_yaw_rate": "Slowest turning in place that still counts as progress, rad/s",
-    "fall_settle_s": "Time lying still after a fall before a recovery attempt, sim s",
-    "recovery_timeout_s": "A recovery attempt that does not end upright within this fails, sim s",
-    "max_recovery_attempts": "Recovery attempts before a fall is a permanent failure",
-    "measurement_timeout_s": "Odom silence that counts as lost control, sim s",
-    "reference_timeout_s": "Reference silence while moving that counts as lost control, sim s (0: not checked)",
-    "first_reference_timeout_s": "The same before the first reference ever arrives (start-up discovery), sim s",
-    "lost_control_fail_s": "Lost control this long is a permanent failure, sim s",
-    "land_after_idle_s": "A UAV hovering with nothing to do lands after this, sim s",
-    "initial_payload": "Supply units carried at start",
-    "payload_capacity": "Supply units after getting supplies",
-    "run_priority": "Tasks at least this urgent ask for running (not supported yet: reported, never walked)",
-    "look_around_at_search_waypoints": "Stop and look around at each search waypoint on the path",
-    "plan_from_task": "Follow the task's waypoints directly instead of a planner's plan (UAVs, Assumption 2.4)",
-}
-SEGMENTATION_DOCS = {
-    "turn_threshold": ("Heading change that needs a turn in place, rad (<= 0: never)", "turn_threshold"),
-    "simplify_tolerance": ("Douglas-Peucker tolerance for finding corners, m", "simplify_tolerance"),
-    "max_walk_slope": ("Steepest walkable slope |dz|/dxy; steeper is climbing (<= 0: never)", "max_walk_slope"),
-    "stop_tolerance": ("A search waypoint this close to the path is a look-around stop, m", "stop_tolerance"),
-    "back_walk_max": (
-        "A one-stretch plan at most this long that leaves facing away is walked backward, m (0: never)",
-        "back_walk_max",
-    ),
-}
-FALL_DOCS = {
-    "fallen_tilt": "Base tilt beyond which the agent has fallen, rad",
-    "upright_tilt": "Base tilt under which it is upright again, rad",
-    "fallen_height": "Base height under which a biped has fallen, m (< 0: height not used)",
-    "upright_height": "Base height over which a biped is upright again, m",
-    "confirm_time": "How long a posture change must hold, sim s",
 }
 
 
@@ -143,37 +96,13 @@ class BehaviorNode(Node):
         return replace(config, fall=FallThresholds.biped(nominal_biped_base_height(spec.params)))
 
     def _machine_config(self, base: MachineConfig) -> MachineConfig:
-        values = {
-            f.name: self._declare(f.name, getattr(base, f.name), MACHINE_DOCS[f.name])
-            for f in fields(MachineConfig)
-            if f.name in MACHINE_DOCS
-        }
-        seg = base.segmentation
-        seg_values = {
-            key: self._declare(key, _off_as(getattr(seg, attr), 0.0), text)
-            for key, (text, attr) in SEGMENTATION_DOCS.items()
-        }
-        fall = base.fall
-        fall_values = {
-            key: self._declare(f"fall.{key}", _off_as(getattr(fall, key), -1.0), text)
-            for key, text in FALL_DOCS.items()
-        }
-        segmentation = SegmentationConfig(
-            turn_threshold=seg_values["turn_threshold"] if seg_values["turn_threshold"] > 0.0 else None,
-            simplify_tolerance=seg_values["simplify_tolerance"],
-            max_walk_slope=seg_values["max_walk_slope"] if seg_values["max_walk_slope"] > 0.0 else None,
-            stop_tolerance=seg_values["stop_tolerance"],
-            back_walk_max=seg_values["back_walk_max"],
+        """The machine's settings as parameters, declared from the core dataclasses with ``base``'s values as
+        defaults; the fall thresholds under ``fall.``."""
+        return replace(
+            declare_dataclass(self, MachineConfig, defaults=base),
+            segmentation=declare_dataclass(self, SegmentationConfig, defaults=base.segmentation),
+            fall=declare_dataclass(self, FallThresholds, prefix="fall.", defaults=base.fall),
         )
-        height_used = fall_values["fallen_height"] >= 0.0
-        thresholds = FallThresholds(
-            fallen_tilt=fall_values["fallen_tilt"],
-            upright_tilt=fall_values["upright_tilt"],
-            fallen_height=fall_values["fallen_height"] if height_used else None,
-            upright_height=fall_values["upright_height"] if height_used else None,
-            confirm_time=fall_values["confirm_time"],
-        )
-        return MachineConfig(**values, segmentation=segmentation, fall=thresholds)
 
     # -------------------------------------------------------------- inputs
     def _now(self) -> float:
@@ -255,11 +184,6 @@ def _check(what: str, msg) -> None:
             route_to_array(msg)
     elif what == "odom":
         odometry_to_arrays(msg)
-
-
-def _off_as(value, off):
-    """A disabled (None) threshold as the parameter value that means "off"."""
-    return off if value is None else value
 
 
 def main(args=None) -> int:

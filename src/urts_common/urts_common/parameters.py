@@ -1,17 +1,27 @@
 """Node parameters declared from the core dataclass that owns their defaults (one home per default).
 
 A field documents itself as a parameter with ``field(default=..., metadata={"doc": "..."})``; fields without a
-``doc`` are not parameters. rclpy is imported by the caller's node only.
+``doc`` are not parameters. A field whose None means "off" names how a parameter says so (ROS parameters have no
+None) with ``metadata={"off": OFF_AT_OR_BELOW_ZERO}`` (or ``OFF_BELOW_ZERO``): the value declared for None, and
+which values read back as None. rclpy is imported by the caller's node only.
 """
 
 from __future__ import annotations
 
-from dataclasses import MISSING, fields
+from dataclasses import MISSING, fields, replace
+
+#: "Off" (None) is declared as 0 and read back from any value <= 0 (e.g. a threshold that 0 would disable anyway).
+OFF_AT_OR_BELOW_ZERO = (0.0, lambda value: value <= 0.0)
+#: "Off" (None) is declared as -1 and read back from any negative value (0 is a valid setting).
+OFF_BELOW_ZERO = (-1.0, lambda value: value < 0.0)
 
 
-def declare_dataclass(node, cls, prefix: str = ""):
-    """Declare one read-only parameter per documented field of ``cls`` (default: the field's), and return ``cls``
-    built from their values (overrides from the command line or a launch file included)."""
+def declare_dataclass(node, cls, prefix: str = "", defaults=None):
+    """Declare one read-only parameter per documented field of ``cls`` and return ``cls`` with their values
+    (overrides from the command line or a launch file included).
+
+    The defaults are the fields' own, or those of ``defaults``, an instance of ``cls`` (a kind's or a scenario's
+    values); its undocumented fields are kept as they are."""
     from rcl_interfaces.msg import ParameterDescriptor
 
     values = {}
@@ -19,7 +29,14 @@ def declare_dataclass(node, cls, prefix: str = ""):
         doc = f.metadata.get("doc")
         if doc is None:
             continue
-        default = f.default if f.default is not MISSING else f.default_factory()
+        if defaults is not None:
+            default = getattr(defaults, f.name)
+        else:
+            default = f.default if f.default is not MISSING else f.default_factory()
+        off = f.metadata.get("off")
+        if off is not None and default is None:
+            default = off[0]
         descriptor = ParameterDescriptor(description=doc, read_only=True)
-        values[f.name] = node.declare_parameter(prefix + f.name, default, descriptor).value
-    return cls(**values)
+        value = node.declare_parameter(prefix + f.name, default, descriptor).value
+        values[f.name] = None if off is not None and off[1](value) else value
+    return cls(**values) if defaults is None else replace(defaults, **values)
