@@ -191,10 +191,6 @@ def reseeded(path: str, seed: int, out_dir: Path) -> str:
     return str(copy.resolve())
 
 
-#: Node processes' glibc mmap threshold (see child_env).
-MMAP_THRESHOLD_BYTES = 128 * 1024
-
-
 def child_env(domain_id: int | None) -> dict:
     env = dict(os.environ)
     env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -203,10 +199,6 @@ def child_env(domain_id: int | None) -> dict:
     env.setdefault("ROS_DOMAIN_ID", "0")
     env["PYTHONUNBUFFERED"] = "1"
     env.setdefault("RCUTILS_CONSOLE_OUTPUT_FORMAT", LOG_FORMAT)
-    # glibc's fixed threshold: arrays of 128 KiB and more are mapped and given back when freed. Its default rises
-    # after each large free, after which a plan's transient arrays stay in the heap as resident memory
-    # (docs/decisions.md, "The UAV's memory in the 30-minute soak").
-    env.setdefault("MALLOC_MMAP_THRESHOLD_", str(MMAP_THRESHOLD_BYTES))
     return env
 
 
