@@ -1,7 +1,7 @@
 """Mission soak (issue 13, item 7): a mission that does not end, run for 30 sim minutes; RSS and latency over time.
 
     ./urts exec python bench/mission/soak.py [SCENARIO.yaml] [--duration 1800] [--domain-id 150] [--out out/soak]
-        [--record] [--sample-s 10] [--warm-up 120]
+        [--record] [--sample-s 10] [--warm-up 600]
 
 Runs ``./urts run`` on ``SCENARIO`` (default bench/mission/soak.yaml: one UAV and one biped searching a 140 m x
 140 m area, which neither finishes in 30 sim minutes) to ``--duration`` sim s (Ctrl-C ends it early and judges
@@ -16,7 +16,8 @@ wall seconds it reads:
   (``mean_answer_wait_ms<ns>`` over ``answered_periods<ns>``): the topic latency that paces the lockstep, the
   measurement to the controller and its command back, through DDS and every node the controller waits on.
 
-Figures, after the first ``--warm-up`` sim s (start-up: gains, caches, the first plans): per process, the RSS at the
+Figures, after the first ``--warm-up`` sim s (start-up: gains, caches, the first plans; the biped's process climbs to
+its plateau over its first walks, 10-15 sim minutes in three runs: docs/decisions.md): per process, the RSS at the
 start and the end of the soak window and a least-squares slope (MiB per sim minute); per agent, the mean answer
 wait over the first and the last third of the window (from the counts, not an average of averages), and the same
 for the real-time factor and each process's CPU per sim s. The verdict: no process grows by more than
@@ -59,7 +60,6 @@ SOAK_SCENARIO = HERE / "soak.yaml"
 RSS_GROWTH_LIMIT = (10.0, 0.05)
 #: The mean answer wait over the last third of the window over the first third, at most.
 LATENCY_RATIO_LIMIT = 1.25
-LOCKSTEP_STATUS = "sim_bridge: lockstep"
 
 
 class LockstepProbe(threading.Thread):
@@ -76,6 +76,7 @@ class LockstepProbe(threading.Thread):
         from rclpy.executors import SingleThreadedExecutor
 
         from urts_common import topics
+        from urts_sim_bridge.conversions import LOCKSTEP_STATUS
 
         context = rclpy.Context()
         rclpy.init(context=context, domain_id=self.domain_id)
@@ -270,7 +271,7 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "soak")
     parser.add_argument("--record", action="store_true", help="run the recorder too (off by default)")
     parser.add_argument("--sample-s", type=float, default=10.0, help="wall seconds between samples")
-    parser.add_argument("--warm-up", type=float, default=120.0, help="sim seconds left out of the figures")
+    parser.add_argument("--warm-up", type=float, default=600.0, help="sim seconds left out of the figures")
     args = parser.parse_args(argv)
     cmd = [
         str(ROOT / "urts"),

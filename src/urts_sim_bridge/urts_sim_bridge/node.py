@@ -53,7 +53,7 @@ import time
 import numpy as np
 import rclpy
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import OccupancyGrid, Odometry
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
@@ -70,7 +70,8 @@ from urts_common import conversions, topics
 from urts_common.node_main import run_node
 from urts_common.rejections import InputRejections
 from urts_common.scenario import default_scenario_path, load_scenario
-from urts_interfaces.msg import ActuatorCommand, ContactState, TargetDetection, TargetDetectionArray
+from urts_interfaces.msg import ActuatorCommand, ContactState, TargetDetectionArray
+from urts_sim_bridge import conversions as sim_messages
 from urts_sim_bridge.core.links import DegradedLink
 from urts_sim_bridge.core.lockstep import Lockstep
 from urts_sim_bridge.core.world import SarWorld
@@ -282,36 +283,10 @@ class SimBridge(Node):
                 msg = conversions.make_joint_state(stamp, agent.command_names, position=y.position, velocity=y.velocity)
             self.measurement_pubs[ns].publish(msg)
             if not agent.is_uav:
-                c = world.contact(ns)
-                self.contact_pubs[ns].publish(
-                    ContactState(
-                        header=conversions.make_header(stamp),
-                        left_normal_force=float(c.left_normal_force),
-                        right_normal_force=float(c.right_normal_force),
-                        zmp=conversions.make_point(c.zmp if c.zmp_valid else np.zeros(3)),
-                        zmp_valid=bool(c.zmp_valid),
-                        left_contact=bool(c.left_contact),
-                        right_contact=bool(c.right_contact),
-                    )
-                )
+                self.contact_pubs[ns].publish(sim_messages.contact_state(stamp, world.contact(ns)))
         found = world.detect()
         if found:
-            header = conversions.make_header(stamp)
-            self.detections_pub.publish(
-                TargetDetectionArray(
-                    header=header,
-                    detections=[
-                        TargetDetection(
-                            header=header,
-                            victim_id=d.victim_id,
-                            position=conversions.make_point(d.position),
-                            agent=d.agent,
-                            range=float(d.range),
-                        )
-                        for d in found
-                    ],
-                )
-            )
+            self.detections_pub.publish(sim_messages.detections(stamp, found))
             for d in found:
                 self.get_logger().info(
                     f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m"
@@ -377,35 +352,15 @@ class SimBridge(Node):
         sim_now = self.world.time
         rtf = (sim_now - self._diag_sim) / elapsed
         self._diag_wall, self._diag_sim = wall_now, sim_now
-        misses = self.lockstep.misses
-        level = DiagnosticStatus.OK if self.lockstep.total_misses == 0 else DiagnosticStatus.WARN
-        values = (
-            [
-                KeyValue(key="sim_time", value=f"{sim_now:.3f}"),
-                KeyValue(key="step", value=str(self.world.step_index)),
-                KeyValue(key="real_time_factor", value=f"{rtf:.3f}"),
-                KeyValue(key="lockstep", value=str(self.lockstep_enabled).lower()),
-                KeyValue(key="missed_steps", value=str(self.lockstep.total_misses)),
-                KeyValue(key="best_effort_sent", value=str(sum(link.sent for link in self.links.values()))),
-                KeyValue(key="best_effort_dropped", value=str(sum(link.dropped for link in self.links.values()))),
-            ]
-            + [KeyValue(key=f"missed_steps{ns}", value=str(n)) for ns, n in misses.items()]
-            + [
-                KeyValue(key=f"mean_answer_wait_ms{ns}", value=f"{1e3 * self.lockstep.mean_answer_wait_s(ns):.3f}")
-                for ns in misses
-            ]
-            + [KeyValue(key=f"answered_periods{ns}", value=str(n)) for ns, n in self.lockstep.answers_timed.items()]
-        )
-        status = DiagnosticStatus(
-            level=level,
-            name="sim_bridge: lockstep",
-            hardware_id="urts_sim",
-            message=f"rtf {rtf:.2f}, {self.lockstep.total_misses} missed steps",
-            values=values,
-        )
         self.diagnostics_pub.publish(
-            DiagnosticArray(
-                header=conversions.make_header(_stamp(self.world.step_index * self.period_ns), ""), status=[status]
+            sim_messages.lockstep_status(
+                _stamp(self.world.step_index * self.period_ns),
+                sim_now,
+                self.world.step_index,
+                rtf,
+                self.lockstep_enabled,
+                self.lockstep,
+                self.links.values(),
             )
         )
 
