@@ -498,6 +498,18 @@ def test_the_first_reference_gets_the_start_up_allowance():
     fired(d.wait(1.1), "biped.lost_control")  # once references flowed, the normal timeout applies
 
 
+def test_a_restarted_reference_node_gets_the_start_up_allowance_again():
+    """The launcher starts the motion planner again (its /restarting notice): the new node's references may take
+    seconds of wall time to be discovered, so the first-reference allowance applies from the notice."""
+    d = walking(reference_timeout_s=1.0, first_reference_timeout_s=5.0)
+    d.reference()
+    d.wait(0.5)
+    d.m.on_restart(d._later(0.01))
+    d.wait(4.8)
+    assert d.state == B.WALKING
+    fired(d.wait(0.3), "biped.lost_control")
+
+
 @scenario("biped.control_restored")
 def _():
     d = lost_control()

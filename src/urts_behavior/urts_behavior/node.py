@@ -19,7 +19,7 @@ from dataclasses import replace
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from std_msgs.msg import Empty
+from std_msgs.msg import Empty, String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_behavior.conversions import (
@@ -78,6 +78,13 @@ class BehaviorNode(Node):
         reference_type = MultiDOFJointTrajectory if self.kind == AgentKind.UAV else JointTrajectory
         # Best effort subscribes to reliable and best-effort publishers alike; only arrival times matter.
         self.create_subscription(reference_type, topics.REFERENCE, lambda m: self._input("reference", m), qos["sensor"])
+        # the launcher's notice that it starts one of this agent's nodes again (urts_bringup.monitor)
+        self.create_subscription(
+            String,
+            topics.RESTARTING,
+            lambda m: self._input("restart", m) if m.data == self.agent else None,
+            qos["events"],
+        )
         self.create_timer(p["tick_period"], lambda: self._input("tick", None))
         self.create_timer(p["status_period"], self._publish_status)
 
@@ -138,6 +145,8 @@ class BehaviorNode(Node):
             step = m.on_odom(pose_from_odometry(msg), now)
         elif what == "reference":
             step = m.on_reference(now)
+        elif what == "restart":
+            step = m.on_restart(now)
         else:
             step = m.tick(now)
         self._publish_step(step, now)

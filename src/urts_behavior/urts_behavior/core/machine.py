@@ -240,6 +240,7 @@ class BehaviorMachine:
         self._recovery_attempts = 0
         self._last_odom = self._now
         self._last_reference = -math.inf
+        self._reference_restarted_at = -math.inf  # a node on the reference's path was started again then
         self._loss: StreamLoss | None = None
         self._progress = 0.0
         self._plan_length = 0.0
@@ -305,6 +306,15 @@ class BehaviorMachine:
         self._last_reference = self._now
         if self.state == B.LOST_CONTROL and self._loss == StreamLoss.REFERENCE:
             self._fire(Event.STREAM_RESTORED)
+        return self._end()
+
+    def on_restart(self, now: float) -> Step:
+        """A node on this agent's reference path (motion planner, controller) is being started again: its new
+        reference stream gets the start-up allowance (``first_reference_timeout_s``) from now, as the first did
+        (discovery of the new node can take seconds of wall time while sim time runs)."""
+        self._begin(now)
+        self._last_reference = -math.inf
+        self._reference_restarted_at = self._now
         return self._end()
 
     def tick(self, now: float) -> Step:
@@ -548,7 +558,9 @@ class BehaviorMachine:
             if self._now - self._last_odom > cfg.measurement_timeout_s:
                 self._loss = StreamLoss.MEASUREMENT
                 events.append(Event.STREAM_LOST)
-            elif self._needs_reference() and self._now - max(self._last_reference, self._entered_at) > (
+            elif self._needs_reference() and self._now - max(
+                self._last_reference, self._entered_at, self._reference_restarted_at
+            ) > (
                 cfg.reference_timeout_s
                 if self._last_reference > -math.inf
                 else max(cfg.reference_timeout_s, cfg.first_reference_timeout_s)
