@@ -63,6 +63,16 @@ def _estimate_error(controller) -> float:
     return 0.0 if pid.estimate is None else float(np.linalg.norm(pid.error_estimate))
 
 
+def _effort_answer(controller, integral_sensor, out, mode: str) -> LoopAnswer:
+    """The efforts of ``out``, or zeros and a reset (controller and measured integral) when they are not finite."""
+    if np.isfinite(out.command).all():
+        return LoopAnswer(out.command, mode, out, _estimate_error(controller))
+    controller.reset()
+    if integral_sensor is not None:
+        integral_sensor.reset()
+    return LoopAnswer(np.zeros_like(out.command), mode, out, _estimate_error(controller), NON_FINITE_COMMAND)
+
+
 class UavLoop:
     """The UAV's answer per period (module docstring): hold policy, yaw branch, eq. (9)'s measured integral."""
 
@@ -106,13 +116,10 @@ class UavLoop:
             self.controller.reset()
             return LoopAnswer(np.zeros(4), "hold", tracking_error=_estimate_error(self.controller))
         out = self.controller.step(pose, rates, r[:3], rd[:3], rdd[:3], r[3], rd[3], rdd[3], integral)
-        if np.isfinite(out.command).all():
-            return LoopAnswer(out.command, mode, out, _estimate_error(self.controller))
-        self.controller.reset()
-        if self.integral_sensor is not None:
-            self.integral_sensor.reset()  # restart int x from the next measured pose
-            self.measured_yaw = None  # and the yaw branch with it
-        return LoopAnswer(np.zeros_like(out.command), mode, out, _estimate_error(self.controller), NON_FINITE_COMMAND)
+        answer = _effort_answer(self.controller, self.integral_sensor, out, mode)
+        if answer.warning and self.integral_sensor is not None:
+            self.measured_yaw = None  # int x restarts from the next measured pose, and the yaw branch with it
+        return answer
 
 
 class _JointReference:
@@ -145,12 +152,7 @@ class TorqueJointLoop(_JointReference):
         (r, rd, rdd), mode = self.at(t)
         integral = None if self.integral_sensor is None else self.integral_sensor.update(t, q, qd)
         out = self.controller.step(q, qd, r, rd, rdd, integral)
-        if np.isfinite(out.command).all():
-            return LoopAnswer(out.command, mode, out, _estimate_error(self.controller))
-        self.controller.reset()
-        if self.integral_sensor is not None:
-            self.integral_sensor.reset()
-        return LoopAnswer(np.zeros_like(out.command), mode, out, _estimate_error(self.controller), NON_FINITE_COMMAND)
+        return _effort_answer(self.controller, self.integral_sensor, out, mode)
 
 
 class ServoLoop(_JointReference):
