@@ -3,7 +3,9 @@
 ``load_scenario(path)`` returns a frozen :class:`Scenario` or raises
 :class:`ScenarioError` listing every problem as ``file: field: reason``. The
 launcher turns that into exit code 2 with nothing started; the nodes call the
-same function on the same file, so there is one parser and one schema.
+same function on the same file, so there is one parser and one schema. The
+reading machinery (``FieldReader``, the error's format) is
+``urts_common.validation``, shared with the control simulator's spec.
 
 The annotated default, ``src/urts_bringup/scenarios/default.yaml``, documents
 every field. An optional field left empty (null) takes its default; a required
@@ -34,6 +36,7 @@ from urts_common.robots import (
     with_overrides,
 )
 from urts_common.signals import PROFILE_PARAMS, make_profile, validate_profile
+from urts_common.validation import FieldReader, ValidationError, describe, is_finite, is_number, short
 
 AGENT_KINDS = ("uav", "biped")
 FAULT_TARGETS = ("sensor", "actuator", "coupling", "agent")
@@ -70,14 +73,9 @@ MIN_OBSTACLE_SIZE_M = 0.01
 MAX_PROFILE_DEPTH = 8
 
 
-class ScenarioError(ValueError):
-    """Every problem found in one scenario file."""
-
-    def __init__(self, path: str, problems: list[tuple[str, str]]):
-        self.path = str(path)
-        self.problems = problems
-        lines = [f"{self.path}: {field}: {reason}" if field else f"{self.path}: {reason}" for field, reason in problems]
-        super().__init__("\n".join(lines))
+class ScenarioError(ValidationError):
+    """Every problem found in one scenario file: ``ScenarioError(path, [(field, reason), ...])``, one
+    ``file: field: reason`` line each (urts_common.validation)."""
 
 
 # ------------------------------------------------------------------ the model
@@ -279,153 +277,6 @@ class Scenario:
 
 # ------------------------------------------------------------------ validation
 
-_MISSING = object()
-
-
-class _Reader:
-    """Walks the YAML tree, collecting (field, reason) problems instead of stopping at the first."""
-
-    def __init__(self):
-        self.problems: list[tuple[str, str]] = []
-
-    def problem(self, field: str, reason: str) -> None:
-        self.problems.append((field, reason))
-
-    def mapping(self, node, field: str, allowed: tuple[str, ...]) -> dict | None:
-        if not isinstance(node, dict):
-            self.problem(field, f"must be a mapping, got {_kind(node)}")
-            return None
-        for key in node:
-            if key not in allowed:
-                self.problem(f"{field}.{key}" if field else str(key), f"unknown field (allowed: {', '.join(allowed)})")
-        return node
-
-    def get(self, node: dict | None, key: str, field: str, default=_MISSING):
-        """``node[key]``; an absent or empty (null) optional field is its default, an absent or empty
-        required field a problem."""
-        if node is None:
-            return None
-        if key not in node or node[key] is None:
-            if default is _MISSING:
-                self.problem(
-                    _join(field, key),
-                    "missing required field" if key not in node else "must have a value, got nothing (null)",
-                )
-                return None
-            return default
-        return node[key]
-
-    def number(self, node, key, field, default=_MISSING, positive=False, nonnegative=False):
-        value = self.get(node, key, field, default)
-        if value is None:
-            return None
-        f = _join(field, key)
-        if not _is_number(value):
-            self.problem(f, f"must be a number, got {_kind(value)}")
-            return None
-        if not _is_finite(value):
-            self.problem(f, f"must be finite, got {_kind(value)}")
-            return None
-        if positive and value <= 0:
-            self.problem(f, f"must be positive, got {value}")
-            return None
-        if nonnegative and value < 0:
-            self.problem(f, f"must not be negative, got {value}")
-            return None
-        return float(value)
-
-    def integer(self, node, key, field, default=_MISSING, minimum=None, maximum=None):
-        value = self.get(node, key, field, default)
-        if value is None:
-            return None
-        f = _join(field, key)
-        if isinstance(value, bool) or not isinstance(value, int):
-            self.problem(f, f"must be an integer, got {_kind(value)}")
-            return None
-        if minimum is not None and value < minimum:
-            self.problem(f, f"must be at least {minimum}, got {_short(value)}")
-            return None
-        if maximum is not None and value > maximum:
-            self.problem(f, f"must be at most {maximum}, got {_short(value)}")
-            return None
-        return value
-
-    def string(self, node, key, field, default=_MISSING, choices=None):
-        value = self.get(node, key, field, default)
-        if value is None:
-            return None
-        f = _join(field, key)
-        if not isinstance(value, str):
-            self.problem(f, f"must be a string, got {_kind(value)}")
-            return None
-        if choices is not None and value not in choices:
-            self.problem(f, f"unknown value {value!r} (expected one of {', '.join(choices)})")
-            return None
-        return value
-
-    def vector(self, node, key, field, length, default=_MISSING, positive=False, nonnegative=False):
-        value = self.get(node, key, field, default)
-        if value is None:
-            return None
-        f = _join(field, key)
-        if not isinstance(value, (list, tuple)) or len(value) != length:
-            self.problem(f, f"must be a list of {length} numbers, got {_kind(value)}")
-            return None
-        out = []
-        for i, v in enumerate(value):
-            if not _is_number(v) or not _is_finite(v):
-                self.problem(f"{f}[{i}]", f"must be a finite number, got {_kind(v)}")
-                return None
-            if positive and v <= 0:
-                self.problem(f"{f}[{i}]", f"must be positive, got {v}")
-                return None
-            if nonnegative and v < 0:
-                self.problem(f"{f}[{i}]", f"must not be negative, got {v}")
-                return None
-            out.append(float(v))
-        return tuple(out)
-
-    def sequence(self, node, key, field, default=_MISSING, nonempty=False):
-        value = self.get(node, key, field, default)
-        if value is None:
-            return []
-        f = _join(field, key)
-        if not isinstance(value, list):
-            self.problem(f, f"must be a list, got {_kind(value)}")
-            return []
-        if nonempty and not value:
-            self.problem(f, "must not be empty")
-        return value
-
-
-def _join(field: str, key) -> str:
-    return f"{field}.{key}" if field else str(key)
-
-
-def _kind(value) -> str:
-    if value is None:
-        return "nothing (null)"
-    return f"{type(value).__name__} {_short(value)}" if not isinstance(value, (dict, list)) else type(value).__name__
-
-
-def _short(value, limit: int = 40) -> str:
-    """``repr(value)``, cut to ``limit`` characters (a 400-digit integer, a page of text)."""
-    text = repr(value)
-    return text if len(text) <= limit else f"{text[: limit - 3]}..."
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _is_finite(value) -> bool:
-    """A number that is finite as a float (an integer too large for a float is not)."""
-    try:
-        return math.isfinite(value)
-    except OverflowError:
-        return False
-
-
 TOP_FIELDS = (
     "name",
     "seed",
@@ -482,10 +333,10 @@ def load_scenario(path) -> Scenario:
 
 
 def parse_scenario(data, path: str = "<scenario>") -> Scenario:
-    r = _Reader()
+    r = FieldReader()
     top = r.mapping(data, "", TOP_FIELDS)
     if top is None:
-        raise ScenarioError(path, r.problems)
+        r.raise_problems(ScenarioError, path)
 
     name = r.string(top, "name", "", default="unnamed")
     seed = r.integer(top, "seed", "", default=0, minimum=0)
@@ -510,8 +361,7 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
 
     if area is not None:
         _check_geometry(r, area, teams, obstacles, victims)
-    if r.problems:
-        raise ScenarioError(path, r.problems)
+    r.raise_problems(ScenarioError, path)
     return Scenario(
         path=path,
         name=name,
@@ -530,7 +380,7 @@ def parse_scenario(data, path: str = "<scenario>") -> Scenario:
     )
 
 
-def _links(r: _Reader, top: dict) -> Links:
+def _links(r: FieldReader, top: dict) -> Links:
     node = r.mapping(top.get("links", {}), "links", ("drop", "delay"))
     drop = r.number(node, "drop", "links", default=Links.drop, nonnegative=True)
     if drop is not None and drop >= 1.0:
@@ -543,7 +393,7 @@ def _links(r: _Reader, top: dict) -> Links:
     return Links(drop=Links.drop if drop is None else drop, delay=Links.delay if delay is None else delay)
 
 
-def _area(r: _Reader, top: dict) -> Area | None:
+def _area(r: FieldReader, top: dict) -> Area | None:
     node = r.get(top, "area", "")
     if node is None:
         return None
@@ -575,7 +425,7 @@ def _area(r: _Reader, top: dict) -> Area | None:
     return Area(size_x=size[0], size_y=size[1], map_resolution=res)
 
 
-def _physics(r: _Reader, top: dict) -> Physics:
+def _physics(r: FieldReader, top: dict) -> Physics:
     node = r.mapping(
         top.get("physics", {}), "physics", ("dt", "control_period", "watchdog", "gravity", "solver_iterations")
     )
@@ -598,7 +448,7 @@ def _physics(r: _Reader, top: dict) -> Physics:
     )
 
 
-def _check_steps_per_control(r: _Reader, dt: float, period: float) -> None:
+def _check_steps_per_control(r: FieldReader, dt: float, period: float) -> None:
     """The control period is a whole number (1 .. MAX_STEPS_PER_CONTROL) of physics steps."""
     steps = period / dt  # may overflow to inf (a huge period): compared below, never rounded
     if steps < 1 - 1e-6:
@@ -613,7 +463,7 @@ def _check_steps_per_control(r: _Reader, dt: float, period: float) -> None:
         r.problem("physics.control_period", f"must be a whole multiple of physics.dt ({dt})")
 
 
-def _wind(r: _Reader, top: dict, dt: float) -> Wind:
+def _wind(r: FieldReader, top: dict, dt: float) -> Wind:
     """``dt``: the physics step, at which the sim samples the gusts."""
     node = r.mapping(top.get("wind", {}), "wind", ("mean", "gust_amplitude", "gust_period"))
     period = r.number(node, "gust_period", "wind", default=4.0, positive=True)
@@ -628,14 +478,14 @@ def _wind(r: _Reader, top: dict, dt: float) -> Wind:
     )
 
 
-def _model(r: _Reader, node: dict | None, field: str, kind: str):
+def _model(r: FieldReader, node: dict | None, field: str, kind: str):
     presets = QUADROTOR_PRESETS if kind == "uav" else BIPED_PRESETS
     preset = r.string(node, "model", field, default="default", choices=tuple(presets))
     overrides = r.get(node, "params", field, default={})
     if preset is None:
         return None
     if not isinstance(overrides, dict):
-        r.problem(f"{field}.params", f"must be a mapping of model parameters, got {_kind(overrides)}")
+        r.problem(f"{field}.params", f"must be a mapping of model parameters, got {describe(overrides)}")
         return None
     if kind == "biped" and "joint_armature" in overrides:
         r.problem(
@@ -658,29 +508,29 @@ def _model(r: _Reader, node: dict | None, field: str, kind: str):
     return params
 
 
-def _model_value_ok(r: _Reader, field: str, key: str, value, preset_value) -> bool:
+def _model_value_ok(r: FieldReader, field: str, key: str, value, preset_value) -> bool:
     """One override has the preset's shape (a number, or a list as long as the preset's), and each number
     is finite and, but for the few that may be zero or negative, positive."""
     if isinstance(preset_value, tuple):
         if not isinstance(value, (list, tuple)) or len(value) != len(preset_value):
-            r.problem(field, f"must be a list of {len(preset_value)} numbers, got {_kind(value)}")
+            r.problem(field, f"must be a list of {len(preset_value)} numbers, got {describe(value)}")
             return False
         values = value
     else:
         values = [value]
-    if any(not _is_number(v) for v in values):
-        r.problem(field, f"must be numeric, got {_kind(value)}")
+    if any(not is_number(v) for v in values):
+        r.problem(field, f"must be numeric, got {describe(value)}")
         return False
-    if any(not _is_finite(v) for v in values):
-        r.problem(field, f"must be finite, got {_kind(value)}")
+    if any(not is_finite(v) for v in values):
+        r.problem(field, f"must be finite, got {describe(value)}")
         return False
     if key not in ("joint_lower", "drag_force", "drag_torque", "thrust_min") and any(v <= 0 for v in values):
-        r.problem(field, f"must be positive, got {_short(value)}")
+        r.problem(field, f"must be positive, got {short(value)}")
         return False
     return True
 
 
-def _agent(r: _Reader, node: dict, field: str, kind: str, team: int, index: int) -> AgentSpec | None:
+def _agent(r: FieldReader, node: dict, field: str, kind: str, team: int, index: int) -> AgentSpec | None:
     uav = kind == "uav"
     allowed = ("type", "spawn", "model", "params", "sensor") + (("flight_altitude",) if uav else ())
     node = r.mapping(node, field, allowed)
@@ -723,7 +573,7 @@ def _agent(r: _Reader, node: dict, field: str, kind: str, team: int, index: int)
     )
 
 
-def _teams(r: _Reader, top: dict) -> list[Team]:
+def _teams(r: FieldReader, top: dict) -> list[Team]:
     """Each team is one UAV (agent 1) and M-1 bipeds (agents 2..M), paper Section II."""
     teams = []
     for j, node in enumerate(r.sequence(top, "teams", "", nonempty=True), start=1):
@@ -735,7 +585,7 @@ def _teams(r: _Reader, top: dict) -> list[Team]:
         for k, anode in enumerate(entries):
             afield = f"{field}.agents[{k}]"
             if not isinstance(anode, dict):
-                r.problem(afield, f"must be a mapping, got {_kind(anode)}")
+                r.problem(afield, f"must be a mapping, got {describe(anode)}")
                 continue
             kind = r.string(anode, "type", afield, choices=AGENT_KINDS)
             if kind == "uav":
@@ -754,14 +604,14 @@ def _teams(r: _Reader, top: dict) -> list[Team]:
     return teams
 
 
-def _obstacles(r: _Reader, top: dict) -> list[tuple[str, Obstacle]]:
+def _obstacles(r: FieldReader, top: dict) -> list[tuple[str, Obstacle]]:
     """The valid obstacles, each with the field it was declared in (an invalid one before it shifts the
     list's index)."""
     out = []
     for k, node in enumerate(r.sequence(top, "obstacles", "", default=[])):
         field = f"obstacles[{k}]"
         if not isinstance(node, dict):
-            r.problem(field, f"must be a mapping, got {_kind(node)}")
+            r.problem(field, f"must be a mapping, got {describe(node)}")
             continue
         kind = r.string(node, "type", field, choices=("box", "polygon"))
         if kind == "box":
@@ -784,7 +634,7 @@ def _obstacles(r: _Reader, top: dict) -> list[tuple[str, Obstacle]]:
     return out
 
 
-def _at_least(r: _Reader, value, field: str, minimum: float):
+def _at_least(r: FieldReader, value, field: str, minimum: float):
     """``value`` (a number or a tuple of them, None if already reported) if no part is below ``minimum``."""
     if value is None:
         return None
@@ -796,16 +646,16 @@ def _at_least(r: _Reader, value, field: str, minimum: float):
     return value
 
 
-def _vertices(r: _Reader, raw: list, field: str) -> tuple[tuple[float, float], ...] | None:
+def _vertices(r: FieldReader, raw: list, field: str) -> tuple[tuple[float, float], ...] | None:
     """A polygon's vertices: at least 3 finite [x, y] points, none repeating the one before, enclosing a
     convex area."""
     verts = []
     for i, v in enumerate(raw):
-        if not isinstance(v, list) or len(v) != 2 or not all(_is_number(c) for c in v):
-            r.problem(f"{field}[{i}]", f"must be [x, y], got {_kind(v)}")
+        if not isinstance(v, list) or len(v) != 2 or not all(is_number(c) for c in v):
+            r.problem(f"{field}[{i}]", f"must be [x, y], got {describe(v)}")
             return None
-        if not all(_is_finite(c) for c in v):
-            r.problem(f"{field}[{i}]", f"must be finite, got [{', '.join(_short(c) for c in v)}]")
+        if not all(is_finite(c) for c in v):
+            r.problem(f"{field}[{i}]", f"must be finite, got [{', '.join(short(c) for c in v)}]")
             return None
         point = (float(v[0]), float(v[1]))
         if verts and math.hypot(point[0] - verts[-1][0], point[1] - verts[-1][1]) < 1e-9:
@@ -849,7 +699,7 @@ def _is_convex(pts) -> bool:
     return len(signs) == 1 and abs(abs(turning) - 2 * math.pi) < 1e-6
 
 
-def _victims(r: _Reader, top: dict) -> list[tuple[str, Victim]]:
+def _victims(r: FieldReader, top: dict) -> list[tuple[str, Victim]]:
     """The valid victims, each with the field it was declared in."""
     out, seen = [], set()
     for k, node in enumerate(r.sequence(top, "victims", "", default=[])):
@@ -877,7 +727,7 @@ def fault_channel_names(kind: str, target: str) -> tuple[str, ...]:
 
 
 def _faults(
-    r: _Reader, top: dict, agent_kinds: dict[str, str], teams_valid: bool = True, duration: float = 120.0
+    r: FieldReader, top: dict, agent_kinds: dict[str, str], teams_valid: bool = True, duration: float = 120.0
 ) -> tuple[list[FaultSpec], list[AgentDisable]]:
     """The signal faults and the disabled agents. ``teams_valid``: whether the teams parsed without a problem;
     if not, an agent the fault names may be one that failed to parse, and "no such agent" would only echo that
@@ -904,7 +754,7 @@ def _faults(
             channels = None
         elif len(set(channels)) < len(channels):
             twice = next(c for i, c in enumerate(channels) if c in channels[:i])
-            r.problem(f"{field}.channels", f"channel {_short(twice)} is listed twice")
+            r.problem(f"{field}.channels", f"channel {short(twice)} is listed twice")
             channels = None
         elif agent and target and channels:
             names = fault_channel_names(agent_kinds[agent], target)
@@ -913,7 +763,7 @@ def _faults(
                 vector = "measurement" if target == "sensor" else "command"
                 r.problem(
                     f"{field}.channels",
-                    f"channel {_short(bad[0])} is out of range: a {agent_kinds[agent]}'s "
+                    f"channel {short(bad[0])} is out of range: a {agent_kinds[agent]}'s "
                     f"{vector} has {len(names)} channels "
                     f"(0={names[0]} .. {len(names) - 1}={names[-1]}; docs/sim.md)",
                 )
@@ -925,7 +775,7 @@ def _faults(
 
 
 def _agent_fault(
-    r: _Reader, node: dict, field: str, agent: str | None, duration: float, earlier: list[AgentDisable]
+    r: FieldReader, node: dict, field: str, agent: str | None, duration: float, earlier: list[AgentDisable]
 ) -> AgentDisable | None:
     """A ``target: agent`` fault (its agent already checked, None if it has a problem); None if it has one."""
     kind = r.string(node, "kind", field, choices=AGENT_FAULT_KINDS)
@@ -941,7 +791,7 @@ def _agent_fault(
     return AgentDisable(agent=agent, start=start)
 
 
-def _profile(r: _Reader, profile, field: str, duration: float) -> dict | None:
+def _profile(r: FieldReader, profile, field: str, duration: float) -> dict | None:
     """A fault profile checked by urts_common.signals.validate_profile, and for what that leaves out: field
     names that are strings and nesting it can recurse through (before it), finite numbers (after it; a ramp
     or attack may ``stop: .inf``, never). None if it has a problem."""
@@ -974,19 +824,19 @@ def _profile_problem(spec, field: str, depth: int, finite: bool) -> tuple[str, s
         return field, f"sum profiles may nest at most {MAX_PROFILE_DEPTH} deep"
     kind = spec.get("kind")
     if kind is not None and not isinstance(kind, str):
-        return f"{field}.kind", f"must be a string, got {_kind(kind)}"
+        return f"{field}.kind", f"must be a string, got {describe(kind)}"
     for key, value in spec.items():
         if not isinstance(key, str):
-            return field, f"field names must be strings, got {_kind(key)}"
-        if key in PROFILE_PARAMS.get(kind, {}) and not _is_number(value):
-            return f"{field}.{key}", f"must be a number, got {_kind(value)}"
+            return field, f"field names must be strings, got {describe(key)}"
+        if key in PROFILE_PARAMS.get(kind, {}) and not is_number(value):
+            return f"{field}.{key}", f"must be a number, got {describe(value)}"
         if key == "terms" and kind == "sum" and isinstance(value, list):
             for i, term in enumerate(value):
                 problem = _profile_problem(term, f"{field}.terms[{i}]", depth + 1, finite)
                 if problem is not None:
                     return problem
-        elif finite and _is_number(value) and not _is_finite(value) and not (key == "stop" and value == math.inf):
-            return f"{field}.{key}", f"must be finite, got {_kind(value)}"
+        elif finite and is_number(value) and not is_finite(value) and not (key == "stop" and value == math.inf):
+            return f"{field}.{key}", f"must be finite, got {describe(value)}"
     return None
 
 
@@ -1033,7 +883,7 @@ def _profile_edges(spec: dict):
 
 
 def _check_geometry(
-    r: _Reader,
+    r: FieldReader,
     area: Area,
     teams: list[Team],
     declared_obstacles: list[tuple[str, Obstacle]],
