@@ -203,7 +203,8 @@ class FieldReader:
 
     def _numbers(self, value, f: str, length: int, positive=False, nonnegative=False) -> tuple[float, ...] | None:
         if not isinstance(value, (list, tuple)) or len(value) != length:
-            self.problem(f, f"must be a list of {length} numbers, got {describe(value)}")
+            got = f"{len(value)}" if isinstance(value, (list, tuple)) else describe(value)
+            self.problem(f, f"must be a list of {length} numbers, got {got}")
             return None
         out = []
         for i, v in enumerate(value):

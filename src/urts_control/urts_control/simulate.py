@@ -19,7 +19,9 @@ URDF. ``plant`` parameters may differ from the controller's ``model`` to
 add model error. Sensor faults f2(t) are added to the measured position or
 velocity (eq. (10), y = C x + d2); the measured yaw is wrapped to [-pi, pi).
 
-Spec (YAML; every field checked once, errors name the file and the field):
+Spec (YAML; checked whole before anything runs, by urts_common.validation as
+the mission scenario is: every problem at once, one 'file: field: reason' line
+each, exit code 2):
 
     agent: uav | biped
     duration: 10.0                      # s
@@ -68,6 +70,7 @@ from scipy.integrate import solve_ivp
 from urts_common.frames import rotation_from_euler, wrap_angle
 from urts_common.robots import BIPED_PRESETS, QUADROTOR_PRESETS, with_overrides
 from urts_common.signals import make_profile, validate_profile
+from urts_common.validation import FieldReader, ValidationError, join, short
 
 from .core.agents import BIPED_JOINT_NAMES, ROTATIONAL_MODELS, UAV_DOF_NAMES, BipedModel, UavModel
 from .core.augmented_system import sensor_fault_channels
@@ -87,8 +90,9 @@ SIGNALS = ("position", "velocity")
 INTEGRAL_MEASUREMENTS = INTEGRAL_SOURCES + ("sensor",)
 
 
-class SpecError(ValueError):
-    """A spec problem: ``str()`` is 'file: field: reason'."""
+class SpecError(ValidationError):
+    """Every problem of one spec: ``SpecError(path, [(field, reason), ...])``; ``str()`` is one 'file: field: reason'
+    line each (urts_common.validation)."""
 
 
 # ------------------------------------------------------------------ spec
@@ -130,236 +134,230 @@ def _sensor_fault_labels(faults, dofs) -> list:
     return [f"{signal}.{dofs[dof]}" for signal, dof, _ in faults]
 
 
-def _field(source: str, where: str, reason: str) -> SpecError:
-    return SpecError(f"{source}: {where}: {reason}")
+#: The top-level fields of a spec.
+SPEC_FIELDS = (
+    "agent",
+    "duration",
+    "model",
+    "plant",
+    "controller",
+    "reference",
+    "disturbance",
+    "sensor_faults",
+    "initial_error",
+    "settling_band",
+    "steady_after",
+    "integral_measurement",
+)
+CONTROLLER_FIELDS = (
+    "mode",
+    "period",
+    "feedforward",
+    "rotational_model",
+    "attitude_bandwidth",
+    "fault_model",
+    "synthesis",
+)
+SYNTHESIS_FIELDS = ("method", "solver", "rho", "Q1", "Q2", "R", "measurement_noise", "observer_decay_rate")
+#: Each agent's reference: its fields and their defaults (a biped's per-DOF ones a number for every joint or a list).
+REFERENCE_DEFAULTS = {
+    "uav": {
+        "kind": "helix",
+        "center": [0.0, 0.0, 1.0],
+        "radius": 1.0,
+        "period": 10.0,
+        "climb_rate": 0.1,
+        "yaw0": 0.0,
+        "yaw_rate": 0.3,
+    },
+    "biped": {"kind": "joint_sine", "offset": 0.0, "amplitude": 0.2, "frequency": 0.5, "phase": 0.0},
+}
+IDENTITY_C0 = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
 
 
-def _number(raw, source, where, positive=False):
-    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
-        raise _field(source, where, f"must be a number, got {raw!r}")
-    if positive and raw <= 0:
-        raise _field(source, where, f"must be positive, got {raw!r}")
-    return float(raw)
+def _per_dof(r: FieldReader, node, key: str, field: str, n: int, default: float) -> list | None:
+    """One number for every DOF, or a list of ``n`` (one per DOF)."""
+    if isinstance(r.get(node, key, field, default), list):
+        values = r.vector(node, key, field, n)
+    else:
+        value = r.number(node, key, field, default)
+        values = None if value is None else [value] * n
+    return None if values is None else list(values)
 
 
-def _mapping(raw, source, where, allowed):
-    if raw is None:
-        return {}
-    if not isinstance(raw, dict):
-        raise _field(source, where, "must be a mapping")
-    for key in raw:
-        if key not in allowed:
-            raise _field(source, f"{where}.{key}", f"unknown field (allowed: {', '.join(allowed)})")
-    return raw
-
-
-def _choice(raw, source, where, allowed):
-    if raw not in allowed:
-        raise _field(source, where, f"must be one of {', '.join(allowed)}, got {raw!r}")
-    return raw
-
-
-def _per_dof(raw, n, source, where):
-    if isinstance(raw, list):
-        if len(raw) != n:
-            raise _field(source, where, f"needs {n} values (one per DOF), got {len(raw)}")
-        return [_number(v, source, f"{where}[{i}]") for i, v in enumerate(raw)]
-    return [_number(raw, source, where)] * n
-
-
-def _params(raw, presets, source, where):
-    raw = _mapping(raw, source, where, ("preset", "overrides"))
-    preset = raw.get("preset", "default")
-    if preset not in presets:
-        raise _field(source, f"{where}.preset", f"unknown preset {preset!r} (known: {', '.join(presets)})")
+def _params(r: FieldReader, top: dict, key: str, presets: dict):
+    """``model`` or ``plant``: a robots.py preset with some of its fields overridden."""
+    node = r.section(top, key, "", ("preset", "overrides"), default={})
+    preset = r.string(node, "preset", key, default="default", choices=tuple(presets))
+    if preset is None:
+        return None
+    before = len(r.problems)
+    overrides = r.section(node, "overrides", key, tuple(presets[preset].__dataclass_fields__), default={})
+    if overrides is None or len(r.problems) > before:
+        return None
     try:
-        return with_overrides(
-            presets[preset],
-            _mapping(
-                raw.get("overrides"), source, f"{where}.overrides", [f for f in presets[preset].__dataclass_fields__]
-            ),
-        )
+        return with_overrides(presets[preset], overrides)
     except (TypeError, ValueError) as exc:
-        raise _field(source, f"{where}.overrides", str(exc)) from exc
+        r.problem(f"{key}.overrides", str(exc))
+        return None
 
 
-def _dof_index(name, dofs, source, where):
-    if name not in dofs:
-        raise _field(source, where, f"unknown DOF {name!r} (DOFs: {', '.join(dofs)})")
-    return dofs.index(name)
+def _dof_values(r: FieldReader, top: dict | None, key: str, field: str, dofs: tuple, positive=False) -> dict:
+    """``{dof index: number}`` of a mapping of DOF names to numbers (absent: empty)."""
+    node = r.section(top, key, field, dofs, default={})
+    values = {}
+    for name in node or {}:
+        if name in dofs:
+            value = r.number(node, name, join(field, key), positive=positive)
+            if value is not None:
+                values[dofs.index(name)] = value
+    return values
 
 
-def _profile(raw, source, where):
-    try:
-        validate_profile(raw, where)
-    except ValueError as exc:
-        raise SpecError(f"{source}: {exc}") from exc
-    return raw
-
-
-def _reference(raw, agent, source):
-    if not isinstance(raw, dict) or "kind" not in raw:
-        raise _field(source, "reference", "must be a mapping with a 'kind'")
+def _reference(r: FieldReader, top: dict, agent: str, n: int) -> dict:
+    defaults = REFERENCE_DEFAULTS[agent]
+    node = r.section(top, "reference", "", tuple(defaults))
+    ref = {"kind": r.choice(node, "kind", "reference", (defaults["kind"],))}
     if agent == "uav":
-        defaults = {
-            "kind": "helix",
-            "center": [0.0, 0.0, 1.0],
-            "radius": 1.0,
-            "period": 10.0,
-            "climb_rate": 0.1,
-            "yaw0": 0.0,
-            "yaw_rate": 0.3,
-        }
-        _mapping(raw, source, "reference", tuple(defaults))
-        _choice(raw["kind"], source, "reference.kind", ("helix",))
-        ref = {**defaults, **raw}
-        center = ref["center"]
-        if not isinstance(center, list) or len(center) != 3:
-            raise _field(source, "reference.center", "must be a list of 3 numbers")
-        ref["center"] = [_number(c, source, f"reference.center[{i}]") for i, c in enumerate(center)]
-        for key in ("radius", "climb_rate", "yaw0", "yaw_rate"):
-            ref[key] = _number(ref[key], source, f"reference.{key}")
-        ref["period"] = _number(ref["period"], source, "reference.period", positive=True)
-        return ref
-    defaults = {"kind": "joint_sine", "offset": 0.0, "amplitude": 0.2, "frequency": 0.5, "phase": 0.0}
-    _mapping(raw, source, "reference", tuple(defaults))
-    _choice(raw["kind"], source, "reference.kind", ("joint_sine",))
-    ref = {**defaults, **raw}
-    n = len(BIPED_JOINT_NAMES)
-    return {
-        "kind": "joint_sine",
-        **{k: _per_dof(ref[k], n, source, f"reference.{k}") for k in ("offset", "amplitude", "frequency", "phase")},
-    }
+        center = r.vector(node, "center", "reference", 3, default=defaults["center"])
+        ref["center"] = None if center is None else list(center)
+        for key in ("radius", "period", "climb_rate", "yaw0", "yaw_rate"):
+            ref[key] = r.number(node, key, "reference", default=defaults[key], positive=key == "period")
+    else:
+        for key in ("offset", "amplitude", "frequency", "phase"):
+            ref[key] = _per_dof(r, node, key, "reference", n, defaults[key])
+    return ref
 
 
-def _weights(raw, n, source):
-    raw = _mapping(raw, source, "controller.synthesis.Q1", ("int_e", "e", "de"))
-    diagonal = []
-    for state, default in (("int_e", 1.0), ("e", 1.0), ("de", 1.0)):
-        diagonal += _per_dof(raw.get(state, default), n, source, f"controller.synthesis.Q1.{state}")
-    return tuple(diagonal)
+def _sensor_faults(r: FieldReader, top: dict, dofs: tuple) -> list | None:
+    """(signal, dof index, profile) of each sensor fault; None if one has a problem."""
+    faults, ok = [], True
+    for i, item in enumerate(r.sequence(top, "sensor_faults", "", default=[])):
+        field = f"sensor_faults[{i}]"
+        item = r.mapping(item, field, ("signal", "dof", "profile"))
+        signal = r.choice(item, "signal", field, SIGNALS)
+        dof = r.get(item, "dof", field)
+        if dof is not None and dof not in dofs:
+            r.problem(f"{field}.dof", f"unknown DOF {short(dof)} (DOFs: {', '.join(dofs)})")
+            dof = None
+        profile = r.get(item, "profile", field)
+        if profile is not None and not r.checked(validate_profile, profile, f"{field}.profile"):
+            profile = None
+        if signal is None or dof is None or profile is None:
+            ok = False
+        else:
+            faults.append((signal, dofs.index(dof), profile))
+    return faults if ok else None
 
 
 def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
-    top = (
-        "agent",
-        "duration",
-        "model",
-        "plant",
-        "controller",
-        "reference",
-        "disturbance",
-        "sensor_faults",
-        "initial_error",
-        "settling_band",
-        "steady_after",
-        "integral_measurement",
+    """Validate a parsed spec (module docstring) whole.
+
+    Parameters
+    ----------
+    raw : dict
+        The spec as ``yaml.safe_load`` reads it.
+    source : str
+        The file it came from, the first part of every problem's line.
+
+    Returns
+    -------
+    SimulationSpec
+
+    Raises
+    ------
+    SpecError
+        Listing every problem, one ``file: field: reason`` line each. With an unknown ``agent``, the fields whose
+        meaning depends on it (DOF names, presets, the reference) are not checked.
+    """
+    r = FieldReader()
+    top = r.mapping(raw, "", SPEC_FIELDS)
+    if top is None:
+        r.raise_problems(SpecError, source)
+    agent = r.choice(top, "agent", "", AGENTS)
+    duration = r.number(top, "duration", "", default=10.0, positive=True)
+    steady_after = r.number(top, "steady_after", "", default=2.0)
+    integral_measurement = r.choice(
+        top, "integral_measurement", "", INTEGRAL_MEASUREMENTS, default=SimulationSpec.integral_measurement
     )
-    raw = _mapping(raw, source, "spec", top)
-    agent = _choice(raw.get("agent"), source, "agent", AGENTS)
+
+    ctrl = r.section(top, "controller", "", CONTROLLER_FIELDS, default={})
+    mode = r.choice(ctrl, "mode", "controller", MODES, default="ftc")
+    period = r.number(ctrl, "period", "controller", default=0.01, positive=True)
+    feedforward = r.choice(ctrl, "feedforward", "controller", FEEDFORWARDS, default="estimated")
+    rotational_model = r.choice(ctrl, "rotational_model", "controller", ROTATIONAL_MODELS, default="rigid_body")
+    attitude_bandwidth = r.number(ctrl, "attitude_bandwidth", "controller", default=25.0, positive=True)
+    fm = r.section(ctrl, "fault_model", "controller", ("p1", "p2", "h", "C0"), default={})
+    fm_field = "controller.fault_model"
+    C0 = r.matrix(fm, "C0", fm_field, 3, default=IDENTITY_C0)
+    p1 = r.integer(fm, "p1", fm_field, default=3, minimum=2)
+    p2 = r.integer(fm, "p2", fm_field, default=3, minimum=2)
+    h = r.number(fm, "h", fm_field, default=0.01, positive=True)
+    syn = r.section(ctrl, "synthesis", "controller", SYNTHESIS_FIELDS, default={})
+    syn_field = "controller.synthesis"
+    method = r.choice(syn, "method", syn_field, SYNTHESIS_METHODS, default="full")
+    minimise = r.get(syn, "rho", syn_field, default="minimise") == "minimise"
+    rho = None if minimise else r.number(syn, "rho", syn_field, positive=True)
+    solver = r.string(syn, "solver", syn_field, default="CLARABEL")
+    q2 = r.number(syn, "Q2", syn_field, default=DesignSpec.q2, positive=True)
+    noise = r.number(syn, "measurement_noise", syn_field, default=DesignSpec.measurement_noise, positive=True)
+    decay = r.number(syn, "observer_decay_rate", syn_field, default=DesignSpec.observer_decay_rate, nonnegative=True)
+
+    if agent is None:  # DOF names, presets and the reference mean nothing without an agent
+        r.raise_problems(SpecError, source)
     dofs = UAV_DOF_NAMES if agent == "uav" else BIPED_JOINT_NAMES
     n = len(dofs)
     presets = QUADROTOR_PRESETS if agent == "uav" else BIPED_PRESETS
-    model_params = _params(raw.get("model"), presets, source, "model")
-    plant_params = _params(raw["plant"], presets, source, "plant") if "plant" in raw else model_params
+    model_params = _params(r, top, "model", presets)
+    plant_params = model_params if top.get("plant") is None else _params(r, top, "plant", presets)
+    reference = _reference(r, top, agent, n)
+    q1_node = r.section(syn, "Q1", syn_field, ("int_e", "e", "de"), default={})
+    q1 = [_per_dof(r, q1_node, state, f"{syn_field}.Q1", n, 1.0) for state in ("int_e", "e", "de")]
+    weights_r = _per_dof(r, syn, "R", syn_field, n, 1.0)
 
-    ctrl = _mapping(
-        raw.get("controller"),
-        source,
-        "controller",
-        ("mode", "period", "feedforward", "rotational_model", "attitude_bandwidth", "fault_model", "synthesis"),
-    )
-    mode = _choice(ctrl.get("mode", "ftc"), source, "controller.mode", MODES)
-    period = _number(ctrl.get("period", 0.01), source, "controller.period", positive=True)
-    feedforward = _choice(ctrl.get("feedforward", "estimated"), source, "controller.feedforward", FEEDFORWARDS)
-    rotational_model = _choice(
-        ctrl.get("rotational_model", "rigid_body"), source, "controller.rotational_model", ROTATIONAL_MODELS
-    )
-    attitude_bandwidth = _number(ctrl.get("attitude_bandwidth", 25.0), source, "controller.attitude_bandwidth", True)
-    fm = _mapping(ctrl.get("fault_model"), source, "controller.fault_model", ("p1", "p2", "h", "C0"))
-    C0 = fm.get("C0", [[1, 0, 0], [0, 1, 0], [0, 0, 1]])
-    if not (isinstance(C0, list) and C0 and all(isinstance(row, list) and len(row) == 3 for row in C0)):
-        raise _field(source, "controller.fault_model.C0", "must be a list of rows of 3 numbers")
-    C0 = tuple(
-        tuple(_number(v, source, f"controller.fault_model.C0[{a}][{b}]") for b, v in enumerate(row))
-        for a, row in enumerate(C0)
-    )
-    windows = {}
-    for key in ("p1", "p2"):
-        value = fm.get(key, 3)
-        if isinstance(value, bool) or not isinstance(value, int) or value < 2:
-            raise _field(source, f"controller.fault_model.{key}", f"window must be an integer >= 2, got {value!r}")
-        windows[key] = value
-    h = _number(fm.get("h", 0.01), source, "controller.fault_model.h", positive=True)
-    syn = _mapping(
-        ctrl.get("synthesis"),
-        source,
-        "controller.synthesis",
-        ("method", "solver", "rho", "Q1", "Q2", "R", "measurement_noise", "observer_decay_rate"),
-    )
-    method = _choice(syn.get("method", "full"), source, "controller.synthesis.method", SYNTHESIS_METHODS)
-    rho = syn.get("rho", "minimise")
-    rho = None if rho == "minimise" else _number(rho, source, "controller.synthesis.rho", positive=True)
-    solver = syn.get("solver", "CLARABEL")
-    if not isinstance(solver, str):
-        raise _field(source, "controller.synthesis.solver", "must be a cvxpy solver name")
-
+    disturbance_node = r.section(top, "disturbance", "", dofs, default={})
     disturbance = {}
-    for name, profile in _mapping(raw.get("disturbance"), source, "disturbance", dofs).items():
-        disturbance[dofs.index(name)] = _profile(profile, source, f"disturbance.{name}")
-    faults_raw = raw.get("sensor_faults") or []
-    if not isinstance(faults_raw, list):
-        raise _field(source, "sensor_faults", "must be a list")
-    faults = []
-    for i, item in enumerate(faults_raw):
-        item = _mapping(item, source, f"sensor_faults[{i}]", ("signal", "dof", "profile"))
-        signal = _choice(item.get("signal"), source, f"sensor_faults[{i}].signal", SIGNALS)
-        dof = _dof_index(item.get("dof"), dofs, source, f"sensor_faults[{i}].dof")
-        faults.append((signal, dof, _profile(item.get("profile"), source, f"sensor_faults[{i}].profile")))
-    try:
-        rows, estimates = sensor_fault_channels(_sensor_fault_labels(faults, dofs), dofs, C0)
-    except ValueError as exc:
-        raise _field(source, "sensor_faults", str(exc)) from exc
+    for name, profile in (disturbance_node or {}).items():
+        if name in dofs and r.checked(validate_profile, profile, f"disturbance.{name}"):
+            disturbance[dofs.index(name)] = profile
+    faults = _sensor_faults(r, top, dofs)
+    rows = estimates = ()
+    if faults is not None and C0 is not None:
+        try:
+            rows, estimates = sensor_fault_channels(_sensor_fault_labels(faults, dofs), dofs, C0)
+        except ValueError as exc:
+            r.problem("sensor_faults", str(exc))
+    initial = r.section(top, "initial_error", "", SIGNALS, default={})
+    initial_error = {}
+    for signal in SIGNALS:
+        initial_error[signal] = np.zeros(n)
+        for i, value in _dof_values(r, initial, signal, "initial_error", dofs).items():
+            initial_error[signal][i] = value
+    band = np.full(n, 0.05)
+    for i, value in _dof_values(r, top, "settling_band", "", dofs, positive=True).items():
+        band[i] = value
+    r.raise_problems(SpecError, source)
 
     design = DesignSpec(
         n_dof=n,
         mode=mode,
         C0=C0,
-        p1=windows["p1"],
-        p2=windows["p2"],
+        p1=p1,
+        p2=p2,
         h=h,
         sensor_fault_rows=rows,
-        q1=_weights(syn.get("Q1"), n, source),
-        q2=_number(syn.get("Q2", DesignSpec.q2), source, "controller.synthesis.Q2", positive=True),
-        r=tuple(_per_dof(syn.get("R", 1.0), n, source, "controller.synthesis.R")),
+        q1=tuple(w for state in q1 for w in state),
+        q2=q2,
+        r=tuple(weights_r),
         rho=rho,
         method=method,
         solver=solver,
-        measurement_noise=_number(
-            syn.get("measurement_noise", DesignSpec.measurement_noise),
-            source,
-            "controller.synthesis.measurement_noise",
-            positive=True,
-        ),
-        observer_decay_rate=_number(
-            syn.get("observer_decay_rate", DesignSpec.observer_decay_rate),
-            source,
-            "controller.synthesis.observer_decay_rate",
-        ),
+        measurement_noise=noise,
+        observer_decay_rate=decay,
     )
-    initial = _mapping(raw.get("initial_error"), source, "initial_error", SIGNALS)
-    initial_error = {}
-    for signal in SIGNALS:
-        vector = np.zeros(n)
-        for name, value in _mapping(initial.get(signal), source, f"initial_error.{signal}", dofs).items():
-            vector[dofs.index(name)] = _number(value, source, f"initial_error.{signal}.{name}")
-        initial_error[signal] = vector
-    band = np.full(n, 0.05)
-    for name, value in _mapping(raw.get("settling_band"), source, "settling_band", dofs).items():
-        band[dofs.index(name)] = _number(value, source, f"settling_band.{name}", positive=True)
     return SimulationSpec(
         agent=agent,
-        duration=_number(raw.get("duration", 10.0), source, "duration", positive=True),
+        duration=duration,
         model_params=model_params,
         plant_params=plant_params,
         mode=mode,
@@ -368,31 +366,32 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         rotational_model=rotational_model,
         attitude_bandwidth=attitude_bandwidth,
         design=design,
-        reference=_reference(raw.get("reference"), agent, source),
+        reference=reference,
         disturbance=disturbance,
         sensor_faults=faults,
         sensor_fault_estimates=estimates if mode == "ftc" else (),
         initial_position_error=initial_error["position"],
         initial_velocity_error=initial_error["velocity"],
         settling_band=band,
-        steady_after=_number(raw.get("steady_after", 2.0), source, "steady_after"),
-        integral_measurement=_choice(
-            raw.get("integral_measurement", SimulationSpec.integral_measurement),
-            source,
-            "integral_measurement",
-            INTEGRAL_MEASUREMENTS,
-        ),
+        steady_after=steady_after,
+        integral_measurement=integral_measurement,
     )
 
 
 def load_spec(path: str | Path, mode: str | None = None) -> SimulationSpec:
-    """Read and validate a YAML spec; ``mode`` overrides controller.mode (same faults, other controller)."""
+    """Read and validate a YAML spec; ``mode`` overrides controller.mode (same faults, other controller).
+
+    Raises
+    ------
+    SpecError
+        The file cannot be read or is not YAML, or (parse_spec) every problem of the spec.
+    """
     source = str(path)
     try:
         raw = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise SpecError(f"{source}: cannot read YAML: {exc}") from exc
-    if mode is not None:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise SpecError(source, [("", f"cannot read YAML: {exc}")]) from None
+    if mode is not None and isinstance(raw, dict) and isinstance(raw.get("controller") or {}, dict):
         raw = {**raw, "controller": {**(raw.get("controller") or {}), "mode": mode}}
     return parse_spec(raw, source)
 
@@ -751,8 +750,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         spec = load_spec(args.spec, args.controller)
-    except SpecError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    except SpecError as exc:  # every problem of the spec, one 'file: field: reason' line each
+        print(f"error: invalid spec, nothing simulated:\n{exc}", file=sys.stderr)
         return 2
     try:
         history = simulate(spec, use_cache=not args.no_cache)
