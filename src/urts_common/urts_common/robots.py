@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
 
+from urts_common.validation import FieldReader, describe, is_finite, is_number, short
+
 GRAVITY = 9.81
 
 # ---------------------------------------------------------------- quadrotor
@@ -150,6 +152,55 @@ def with_overrides(base, overrides: dict):
     return replace(base, **clean)
 
 
+#: Parameters that may be zero or negative (the others must be positive), and those that may be zero.
+MAY_BE_NEGATIVE = ("joint_lower", "drag_force", "drag_torque", "thrust_min")
+MAY_BE_ZERO = ("joint_armature",)
+
+
+def override_ok(r: FieldReader, field: str, key: str, value, preset_value) -> bool:
+    """Whether one override of a params dataclass field is sound, a problem recorded in ``r`` if not.
+
+    Parameters
+    ----------
+    r : urts_common.validation.FieldReader
+        Where a problem goes.
+    field : str
+        The override's dotted path in its file.
+    key : str
+        The parameter's name (a field of the params dataclass).
+    value
+        The override as read from YAML.
+    preset_value
+        The preset's value of ``key``: the override has its shape (a number, or a list as long as the preset's).
+
+    Returns
+    -------
+    bool
+        The override has the preset's shape and each number is finite and positive (but for
+        ``MAY_BE_NEGATIVE``, and ``MAY_BE_ZERO``, which may be zero).
+    """
+    if isinstance(preset_value, tuple):
+        if not isinstance(value, (list, tuple)) or len(value) != len(preset_value):
+            r.problem(field, f"must be a list of {len(preset_value)} numbers, got {describe(value)}")
+            return False
+        values = value
+    else:
+        values = [value]
+    if any(not is_number(v) for v in values):
+        r.problem(field, f"must be numeric, got {describe(value)}")
+        return False
+    if any(not is_finite(v) for v in values):
+        r.problem(field, f"must be finite, got {describe(value)}")
+        return False
+    if key in MAY_BE_ZERO and any(v < 0 for v in values):
+        r.problem(field, f"must not be negative, got {short(value)}")
+        return False
+    if key not in MAY_BE_NEGATIVE + MAY_BE_ZERO and any(v <= 0 for v in values):
+        r.problem(field, f"must be positive, got {short(value)}")
+        return False
+    return True
+
+
 __all__ = [
     "GRAVITY",
     "QuadrotorParams",
@@ -160,4 +211,5 @@ __all__ = [
     "BipedParams",
     "BIPED_PRESETS",
     "with_overrides",
+    "override_ok",
 ]

@@ -33,6 +33,7 @@ from urts_common.robots import (
     UAV_MEASUREMENT_NAMES,
     BipedParams,
     QuadrotorParams,
+    override_ok,
     with_overrides,
 )
 from urts_common.signals import PROFILE_PARAMS, make_profile, validate_profile
@@ -503,31 +504,9 @@ def _model(r: FieldReader, node: dict | None, field: str, kind: str):
         r.problem(f"{field}.params", str(exc))
         return None
     for key, value in overrides.items():
-        if not _model_value_ok(r, f"{field}.params.{key}", key, value, getattr(presets[preset], key)):
+        if not override_ok(r, f"{field}.params.{key}", key, value, getattr(presets[preset], key)):
             return None
     return params
-
-
-def _model_value_ok(r: FieldReader, field: str, key: str, value, preset_value) -> bool:
-    """One override has the preset's shape (a number, or a list as long as the preset's), and each number
-    is finite and, but for the few that may be zero or negative, positive."""
-    if isinstance(preset_value, tuple):
-        if not isinstance(value, (list, tuple)) or len(value) != len(preset_value):
-            r.problem(field, f"must be a list of {len(preset_value)} numbers, got {describe(value)}")
-            return False
-        values = value
-    else:
-        values = [value]
-    if any(not is_number(v) for v in values):
-        r.problem(field, f"must be numeric, got {describe(value)}")
-        return False
-    if any(not is_finite(v) for v in values):
-        r.problem(field, f"must be finite, got {describe(value)}")
-        return False
-    if key not in ("joint_lower", "drag_force", "drag_torque", "thrust_min") and any(v <= 0 for v in values):
-        r.problem(field, f"must be positive, got {short(value)}")
-        return False
-    return True
 
 
 def _agent(r: FieldReader, node: dict, field: str, kind: str, team: int, index: int) -> AgentSpec | None:

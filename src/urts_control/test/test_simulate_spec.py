@@ -116,3 +116,18 @@ def test_optional_sections_left_empty_take_their_defaults():
     spec = parse_spec(raw, "u.yaml")
     assert spec.disturbance == {} and spec.sensor_faults == [] and spec.plant_params == spec.model_params
     assert spec.design.p1 == 3 and spec.settling_band.tolist() == [0.05] * 6
+
+
+def test_model_overrides_are_checked_as_the_scenarios_are():
+    raw = shipped("biped_joints")
+    raw["model"]["overrides"]["joint_armature"] = 0  # no rotor inertia: allowed
+    raw["plant"]["overrides"].update(joint_armature=-0.1, joint_damping="x", leg_masses=[1, 2], wheels=4)
+    with pytest.raises(SpecError) as err:
+        parse_spec(raw, "b.yaml")
+    assert [f for f, _ in err.value.problems] == [
+        "plant.overrides.wheels",
+        "plant.overrides.joint_armature",
+        "plant.overrides.joint_damping",
+        "plant.overrides.leg_masses",
+    ]
+    assert err.value.problems[1][1] == "must not be negative, got -0.1"

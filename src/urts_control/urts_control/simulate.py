@@ -68,7 +68,7 @@ import yaml
 from scipy.integrate import solve_ivp
 
 from urts_common.frames import rotation_from_euler, wrap_angle
-from urts_common.robots import BIPED_PRESETS, QUADROTOR_PRESETS, with_overrides
+from urts_common.robots import BIPED_PRESETS, QUADROTOR_PRESETS, override_ok, with_overrides
 from urts_common.signals import make_profile, validate_profile
 from urts_common.validation import FieldReader, ValidationError, join, short
 
@@ -191,15 +191,15 @@ def _params(r: FieldReader, top: dict, key: str, presets: dict):
     preset = r.string(node, "preset", key, default="default", choices=tuple(presets))
     if preset is None:
         return None
+    base = presets[preset]
     before = len(r.problems)
-    overrides = r.section(node, "overrides", key, tuple(presets[preset].__dataclass_fields__), default={})
+    overrides = r.section(node, "overrides", key, tuple(base.__dataclass_fields__), default={})
+    for name, value in (overrides or {}).items():
+        if name in base.__dataclass_fields__:
+            override_ok(r, f"{key}.overrides.{name}", name, value, getattr(base, name))
     if overrides is None or len(r.problems) > before:
         return None
-    try:
-        return with_overrides(presets[preset], overrides)
-    except (TypeError, ValueError) as exc:
-        r.problem(f"{key}.overrides", str(exc))
-        return None
+    return with_overrides(base, overrides)
 
 
 def _dof_values(r: FieldReader, top: dict | None, key: str, field: str, dofs: tuple, positive=False) -> dict:
