@@ -1,5 +1,6 @@
 """One home per default (issue 15): every node parameter declared from a core dataclass has that dataclass's default
-and its documentation as the parameter's description, read back from the running node."""
+and its documentation as the parameter's description (read-only unless the field is dynamic), read back from the
+running node; the scenario, given on the command line, is the one given."""
 
 from dataclasses import MISSING, fields
 from pathlib import Path
@@ -20,6 +21,8 @@ from urts_planning.core.replanning import FollowConfig  # noqa: E402
 from urts_planning.core.search_tasks import SearchConfig  # noqa: E402
 from urts_planning.path_planner_node import PathPlannerNode  # noqa: E402
 from urts_planning.task_allocator_node import TaskAllocatorNode  # noqa: E402
+from urts_sim_bridge.core.config import BridgeConfig  # noqa: E402
+from urts_sim_bridge.node import SimBridge  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[1] / "src" / "urts_bringup" / "scenarios" / "default.yaml"
 
@@ -28,6 +31,7 @@ NODES = [
     (TaskAllocatorNode, "/", [(AllocatorConfig, ""), (LayerConfig, "uav_"), (SearchConfig, "")]),
     (MotionPlanner, "/team_1/biped_2", [(SequencerParams, "")]),
     (MotionPlanner, "/team_1/uav", [(UavReferenceParams, "")]),
+    (SimBridge, "/", [(BridgeConfig, "")]),
 ]
 
 
@@ -49,8 +53,12 @@ def test_every_documented_field_is_a_parameter_with_the_core_default_and_its_des
                 default = f.default if f.default is not MISSING else f.default_factory()
                 name = prefix + f.name
                 value = node.get_parameter(name).value
+                if name == "scenario_file":
+                    default = str(SCENARIO)
                 assert value == (list(default) if isinstance(default, tuple) else default), name
-                assert node.describe_parameter(name).description == doc, name
+                descriptor = node.describe_parameter(name)
+                assert descriptor.description == doc, name
+                assert descriptor.read_only == (not f.metadata.get("dynamic", False)), name
                 checked += 1
         assert checked >= len(configs), "a config without a documented field"
     finally:

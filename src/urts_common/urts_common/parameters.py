@@ -3,7 +3,9 @@
 A field documents itself as a parameter with ``field(default=..., metadata={"doc": "..."})``; fields without a
 ``doc`` are not parameters. A field whose None means "off" names how a parameter says so (ROS parameters have no
 None) with ``metadata={"off": OFF_AT_OR_BELOW_ZERO}`` (or ``OFF_BELOW_ZERO``): the value declared for None, and
-which values read back as None. rclpy is imported by the caller's node only.
+which values read back as None. A field ``metadata={"dynamic": True}`` is a parameter that may be set while the
+node runs (the node's own callback takes the new value); every other one is read-only. rclpy is imported by the
+caller's node only.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ OFF_BELOW_ZERO = (-1.0, lambda value: value < 0.0)
 
 
 def declare_dataclass(node, cls, prefix: str = "", defaults=None):
-    """Declare one read-only parameter per documented field of ``cls`` and return ``cls`` with their values
+    """Declare one parameter per documented field of ``cls`` and return ``cls`` with their values
     (overrides from the command line or a launch file included).
 
     The defaults are the fields' own, or those of ``defaults``, an instance of ``cls`` (a kind's or a scenario's
@@ -36,7 +38,7 @@ def declare_dataclass(node, cls, prefix: str = "", defaults=None):
         off = f.metadata.get("off")
         if off is not None and default is None:
             default = off[0]
-        descriptor = ParameterDescriptor(description=doc, read_only=True)
+        descriptor = ParameterDescriptor(description=doc, read_only=not f.metadata.get("dynamic", False))
         value = node.declare_parameter(prefix + f.name, default, descriptor).value
         values[f.name] = None if off is not None and off[1](value) else value
     return cls(**values) if defaults is None else replace(defaults, **values)

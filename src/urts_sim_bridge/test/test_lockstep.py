@@ -1,8 +1,11 @@
-"""Lockstep bookkeeping: one period per full answer set, misses counted on watchdog expiry."""
+"""Lockstep bookkeeping: one period per full answer set, misses counted on watchdog expiry, periods published again
+for starting and rejoining agents."""
+
+from types import SimpleNamespace
 
 import pytest
 
-from urts_sim_bridge.core.lockstep import Lockstep
+from urts_sim_bridge.core.lockstep import REPUBLISH_PERIOD_S, Lockstep
 
 PERIOD_NS = 10_000_000
 AGENTS = ("/team_1/uav", "/team_1/biped_2")
@@ -130,12 +133,19 @@ def test_a_restarting_agent_is_waited_for_as_at_the_start_until_it_answers_after
     assert ls.ready(wall_now=30.5) and ls.advance() == (biped,)  # back to the watchdog
 
 
-def test_a_restart_that_never_comes_back_costs_one_long_wait():
+def waiting_after_a_restart_notice():
+    """A lockstep whose second period, opened at wall 1 s after a restart notice for AGENTS[1], has AGENTS[0]'s
+    answer only."""
     ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=30.0)
     full_period(ls, 0.0)
     ls.restart(AGENTS[1])
     ls.open(wall_now=1.0)
     ls.answer(AGENTS[0], ls.stamp_ns)
+    return ls
+
+
+def test_a_restart_that_never_comes_back_costs_one_long_wait():
+    ls = waiting_after_a_restart_notice()
     assert not ls.ready(wall_now=30.9) and ls.ready(wall_now=31.0)
     assert ls.advance() == (AGENTS[1],) and not ls.restarting
     ls.open(wall_now=32.0)
@@ -151,3 +161,49 @@ def test_a_restart_is_ignored_without_a_start_up_timeout_or_for_a_retired_agent(
     ls.retire(AGENTS[1])
     ls.restart(AGENTS[1])
     assert not ls.restarting
+
+
+def test_a_starting_period_is_published_again_for_every_missing_agent_each_republish_period():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=0.5, startup_timeout_s=30.0)
+    ls.open(wall_now=0.0)
+    ls.answer(AGENTS[0], 0)
+    assert ls.republish_due(REPUBLISH_PERIOD_S - 0.01) == ()
+    assert ls.republish_due(REPUBLISH_PERIOD_S) == (AGENTS[1],)
+    ls.published(REPUBLISH_PERIOD_S)
+    assert ls.republish_due(REPUBLISH_PERIOD_S + 0.1) == ()  # counted from the last publication
+    ls.answer(AGENTS[1], 0)
+    assert ls.republish_due(10.0) == ()  # nobody missing
+
+
+def test_a_later_period_is_published_again_only_for_a_missing_agent_that_got_a_new_subscriber():
+    ls = Lockstep(AGENTS, PERIOD_NS, watchdog_s=5.0, startup_timeout_s=30.0)
+    for agent in AGENTS:
+        ls.rejoined(agent)  # the controllers subscribing at start-up
+    full_period(ls, 0.0)
+    assert not ls.rejoining  # their answers ended it
+    ls.open(wall_now=1.0)
+    assert ls.republish_due(2.0) == ()  # both missing, neither rejoining: the watchdog alone
+    ls.rejoined(AGENTS[1])  # a respawned node of it subscribed
+    assert ls.republish_due(2.0) == (AGENTS[1],)
+    ls.answer(AGENTS[1], ls.stamp_ns)
+    assert ls.republish_due(2.0) == ()
+    ls.answer(AGENTS[0], ls.stamp_ns)
+    ls.advance()
+    assert not ls.rejoining
+
+
+def test_a_restart_notice_republishes_until_the_agent_answers_and_a_retired_agent_never():
+    ls = waiting_after_a_restart_notice()
+    assert ls.republish_due(1.0 + REPUBLISH_PERIOD_S) == (AGENTS[1],)
+    assert ls.advance() == (AGENTS[1],) and AGENTS[1] in ls.rejoining  # a miss does not end the rejoin
+    ls.retire(AGENTS[1])
+    ls.rejoined(AGENTS[1])
+    ls.restart(AGENTS[1])
+    assert not ls.rejoining and not ls.restarting
+
+
+def test_for_physics_takes_the_scenario_s_period_and_at_least_its_watchdog_at_start_up():
+    physics = SimpleNamespace(control_period=0.01, watchdog_s=5.0)
+    ls = Lockstep.for_physics(AGENTS, physics, startup_timeout_s=1.0)
+    assert ls.control_period_ns == PERIOD_NS and ls.watchdog_s == 5.0 and ls.startup_timeout_s == 5.0
+    assert Lockstep.for_physics(AGENTS, physics, startup_timeout_s=300.0).startup_timeout_s == 300.0

@@ -3,13 +3,64 @@
 from __future__ import annotations
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from urts_common.conversions import make_header, make_point
+from urts_common import topics
+from urts_common.conversions import make_header, make_joint_state, make_odometry, make_point, make_transform_stamped
 from urts_interfaces.msg import ContactState, TargetDetection, TargetDetectionArray
 
 #: The name of the sim's lockstep status on /diagnostics (the launcher and the benches read it by this name).
 LOCKSTEP_STATUS = "sim_bridge: lockstep"
+
+
+def stamp(ns: int) -> Time:
+    """The Time of integer nanoseconds (exact: the lockstep matches stamps)."""
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def odometry(stamp, ns: str, state):
+    """An agent's ground truth (core.rigid.BodyState) as nav_msgs/Odometry of its base frame."""
+    return make_odometry(
+        stamp,
+        state.position,
+        state.orientation,
+        state.linear_velocity,
+        state.angular_velocity,
+        child_frame_id=topics.base_frame(ns),
+    )
+
+
+def measurement(stamp, ns: str, agent, y):
+    """What an agent's sensors read (core.world): a UAV's as nav_msgs/Odometry, a biped's joints as JointState."""
+    if agent.is_uav:
+        return make_odometry(
+            stamp, y.position, y.orientation, y.velocity, y.angular_velocity, child_frame_id=topics.base_frame(ns)
+        )
+    return make_joint_state(stamp, agent.command_names, position=y.position, velocity=y.velocity)
+
+
+def static_frames(stamp, ns: str, root_link: str) -> list:
+    """An agent's fixed frames: map -> its odom (the sim's poses are ground truth) and, when the URDF's root link is
+    not the base frame, base -> root."""
+    frames = [make_transform_stamped(stamp, topics.MAP_FRAME, topics.odom_frame(ns), np.zeros(3))]
+    root = topics.agent_frame(ns, root_link)
+    if root != topics.base_frame(ns):
+        frames.append(make_transform_stamped(stamp, topics.base_frame(ns), root, np.zeros(3)))
+    return frames
+
+
+def moving_frames(stamp, ns: str, state, root_link: str, link_poses) -> list:
+    """An agent's odom -> base at its ground truth (core.rigid.BodyState) and each of its links in its root link's
+    frame (``(link, position, orientation)``)."""
+    root = topics.agent_frame(ns, root_link)
+    base = make_transform_stamped(
+        stamp, topics.odom_frame(ns), topics.base_frame(ns), state.position, state.orientation
+    )
+    return [base] + [
+        make_transform_stamped(stamp, root, topics.agent_frame(ns, link), position, orientation)
+        for link, position, orientation in link_poses
+    ]
 
 
 def contact_state(stamp, contact) -> ContactState:

@@ -21,6 +21,10 @@ node of it has subscribed (:meth:`Lockstep.rejoined`) or misses one even so. Wit
 respawned controller or motion planner that took longer than the watchdog to start (5 s under load) cost a
 held command mid-stride.
 
+A node that subscribes to an agent's lockstep streams may have missed the period in progress (a respawned
+controller or motion planner, or one that joins at the start): until the agent answers, the period is published
+again every ``REPUBLISH_PERIOD_S`` for it (:meth:`Lockstep.republish_due`), at t_0 for every agent missing.
+
 Wall time is passed in by the caller, so this class is deterministic and
 testable without sleeping.
 """
@@ -28,6 +32,10 @@ testable without sleeping.
 from __future__ import annotations
 
 from collections.abc import Iterable
+
+#: Wall s between the publications of a period waiting for a starting or rejoining agent (t_0 for every controller,
+#: a later period for a respawned controller or motion planner).
+REPUBLISH_PERIOD_S = 0.5
 
 
 class Lockstep:
@@ -55,6 +63,16 @@ class Lockstep:
         #: Agents a node of which is starting again: the periods wait for them up to the start-up timeout.
         self.restarting: set = set()
         self._rejoined: set = set()
+        #: Agents whose lockstep streams got a new subscriber and which have not answered a period since.
+        self.rejoining: set = set()
+        self._published_at: float | None = None
+
+    @classmethod
+    def for_physics(cls, agents: Iterable[str], physics, startup_timeout_s: float) -> Lockstep:
+        """The lockstep of a scenario's ``physics`` (urts_common.scenario): its control period and watchdog, and a
+        start-up timeout of at least the watchdog."""
+        period_ns = int(round(physics.control_period * 1e9))
+        return cls(agents, period_ns, physics.watchdog_s, max(startup_timeout_s, physics.watchdog_s))
 
     @property
     def stamp_ns(self) -> int:
@@ -67,7 +85,7 @@ class Lockstep:
 
     def open(self, wall_now: float) -> int:
         """The measurements for t_k are out: start waiting (and the watchdog). Returns t_k in ns."""
-        self._opened_at = wall_now
+        self._opened_at = self._published_at = wall_now
         self._answered.clear()
         return self.stamp_ns
 
@@ -93,15 +111,24 @@ class Lockstep:
         self._answered.discard(agent)
         self.restarting.discard(agent)
         self._rejoined.discard(agent)
+        self.rejoining.discard(agent)
 
     def restart(self, agent: str) -> None:
-        """A node of ``agent`` is starting again: wait for it as for a starting one until it is back."""
-        if agent in self.awaited and self.startup_timeout_s is not None:
+        """A node of ``agent`` is starting again: wait for it as for a starting one until it is back, and publish
+        the periods it misses again for it."""
+        if agent not in self.awaited:
+            return
+        self.rejoining.add(agent)
+        if self.startup_timeout_s is not None:
             self.restarting.add(agent)
             self._rejoined.discard(agent)
 
     def rejoined(self, agent: str) -> None:
-        """A new node of ``agent`` has subscribed to its streams: its next answer ends its restart."""
+        """A new node of ``agent`` has subscribed to its streams: the periods it misses are published again for it,
+        and its next answer ends its restart."""
+        if agent not in self.awaited:
+            return
+        self.rejoining.add(agent)
         if agent in self.restarting:
             self._rejoined.add(agent)
 
@@ -129,6 +156,19 @@ class Lockstep:
         """May the sim step now?"""
         return self.is_open and (self.complete or self.expired(wall_now))
 
+    def republish_due(self, wall_now: float) -> tuple[str, ...]:
+        """The agents the period in progress is due to be published again for (none if it is not due): at t_0 every
+        one missing, later the missing ones that are rejoining; each time ``REPUBLISH_PERIOD_S`` after the last
+        publication (:meth:`open`, :meth:`published`)."""
+        if not self.is_open or wall_now - self._published_at < REPUBLISH_PERIOD_S:
+            return ()
+        missing = self.missing()
+        return missing if self.starting else tuple(sorted(self.rejoining.intersection(missing)))
+
+    def published(self, wall_now: float) -> None:
+        """The period in progress has been published again."""
+        self._published_at = wall_now
+
     def advance(self) -> tuple[str, ...]:
         """Close period k (the sim has stepped); count and return the agents that missed it."""
         if not self.is_open:
@@ -139,6 +179,7 @@ class Lockstep:
         back = {a for a in self._rejoined if a in self._answered}
         self.restarting.difference_update(back | set(missed))
         self._rejoined.difference_update(back | set(missed))
+        self.rejoining.intersection_update(missed)  # an answer ends the rejoin (t_0's: the start-up's)
         self.step += 1
         self._opened_at = None
         self._answered.clear()
