@@ -27,6 +27,9 @@ posture), for runs without controllers.
 A command is ActuatorCommand ``effort`` for every UAV and torque-actuated biped, ``positions`` (joint targets) for
 a servo-actuated biped (scenario ``control.biped_actuation``); one without the field its agent needs is ignored
 with a warning, the last command then held.
+
+The publishers are urts_sim_bridge.streams's; the lockstep's policy is core.lockstep's, the streams' cadence
+core.cadence's.
 """
 
 from __future__ import annotations
@@ -36,33 +39,25 @@ import time
 
 import numpy as np
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
-from nav_msgs.msg import OccupancyGrid, Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-from tf2_msgs.msg import TFMessage
 
 from urts_common import conversions, topics
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.scenario import default_scenario_path, load_scenario
-from urts_interfaces.msg import ActuatorCommand, ContactState, TargetDetectionArray
-from urts_sim_bridge import conversions as sim_messages
+from urts_interfaces.msg import ActuatorCommand
 from urts_sim_bridge.core.cadence import FREE_RUN_SPIN_PERIOD_S, RealTimeFactor, Schedule, Throttle
 from urts_sim_bridge.core.config import BridgeConfig
 from urts_sim_bridge.core.links import DegradedLink
 from urts_sim_bridge.core.lockstep import Lockstep
 from urts_sim_bridge.core.world import SarWorld
-
-_CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+from urts_sim_bridge.streams import WorldStreams
 
 
 class SimBridge(Node):
@@ -78,40 +73,14 @@ class SimBridge(Node):
         physics = self.scenario.physics
         self.lockstep = Lockstep.for_physics(self.world.agents, physics, config.startup_timeout)
         self.schedule = Schedule(self.lockstep.control_period_ns, topics.ODOM_THROTTLED_PERIOD_S)
-
-        qos = topics.qos_profiles()
-        self.clock_pub = self.create_publisher(Clock, topics.CLOCK, _CLOCK_QOS)
-        self.map_pub = self.create_publisher(OccupancyGrid, topics.MAP, qos["map"])
-        self.coverage_pub = self.create_publisher(OccupancyGrid, topics.COVERAGE, qos["map"])
-        self.tf_pub = self.create_publisher(TFMessage, topics.TF, qos["tf"])
-        self.tf_static_pub = self.create_publisher(TFMessage, topics.TF_STATIC, qos["tf_static"])
-        self.description_pubs = {
-            ns: self.create_publisher(String, f"{ns}/{topics.ROBOT_DESCRIPTION}", qos["latched"])
-            for ns in self.world.agents
-        }
-        self.detections_pub = self.create_publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
-        self.diagnostics_pub = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
-        self.odom_pubs, self.throttled_odom_pubs, self.measurement_pubs, self.contact_pubs = {}, {}, {}, {}
         #: The best-effort stream of each agent, through the scenario's links (lossless by default).
-        self.links = {
+        links = {
             ns: DegradedLink(self.scenario.links, self.scenario.seed, stream)
             for stream, ns in enumerate(self.world.agents)
         }
-        for ns, agent in self.world.agents.items():
-            # odom and contact are reliable (best-effort readers still match): a biped controller's balance
-            # stabilizer answers t_k only once it has both of t_k
-            self.odom_pubs[ns] = self.create_publisher(
-                Odometry, f"{ns}/{topics.ODOM}", qos["lockstep"], event_callbacks=self._watch_joins(ns)
-            )
-            self.throttled_odom_pubs[ns] = self.create_publisher(
-                Odometry, f"{ns}/{topics.ODOM_THROTTLED}", qos["sensor"]
-            )
-            kind = Odometry if agent.is_uav else JointState
-            self.measurement_pubs[ns] = self.create_publisher(
-                kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"], event_callbacks=self._watch_joins(ns)
-            )
-            if not agent.is_uav:
-                self.contact_pubs[ns] = self.create_publisher(ContactState, f"{ns}/{topics.CONTACT}", qos["lockstep"])
+        self.streams = WorldStreams(self, self.world, links, self._watch_joins)
+        qos = topics.qos_profiles()
+        for ns in self.world.agents:
             self.create_subscription(
                 ActuatorCommand, f"{ns}/{topics.COMMAND}", lambda msg, ns=ns: self._on_command(ns, msg), qos["lockstep"]
             )
@@ -177,80 +146,23 @@ class SimBridge(Node):
 
     def _publish_period(self, stamp_ns: int) -> None:
         """Everything the world shows at t_k."""
-        stamp = sim_messages.stamp(stamp_ns)
-        world = self.world
-        self.clock_pub.publish(Clock(clock=stamp))
-        for ns, agent in world.agents.items():
-            if world.disabled(ns):
-                continue
-            odom = sim_messages.odometry(stamp, ns, world.odom(ns))
-            self.odom_pubs[ns].publish(odom)
-            if self.schedule.throttled_odom(world.step_index):
-                self.links[ns].send(stamp_ns * 1e-9, odom)
-            for held in self.links[ns].due(stamp_ns * 1e-9):
-                self.throttled_odom_pubs[ns].publish(held)
-            self.measurement_pubs[ns].publish(sim_messages.measurement(stamp, ns, agent, world.measured(ns)))
-            if not agent.is_uav:
-                self.contact_pubs[ns].publish(sim_messages.contact_state(stamp, world.contact(ns)))
-        found = world.detect()
-        if found:
-            self.detections_pub.publish(sim_messages.detections(stamp, found))
-            for d in found:
-                self.get_logger().info(
-                    f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m"
-                )
-
-    def publish_map(self) -> None:
-        grid = self.world.occupancy_grid()
-        self.map_pub.publish(
-            conversions.make_occupancy_grid(sim_messages.stamp(0), grid.data, grid.resolution, grid.origin)
-        )
-
-    def publish_robots(self) -> None:
-        """Once: each agent's URDF and its static frames."""
-        stamp, static = sim_messages.stamp(0), []
-        for ns in self.world.agents:
-            self.description_pubs[ns].publish(String(data=self.world.robot_description(ns)))
-            static += sim_messages.static_frames(stamp, ns, self.world.root_link(ns))
-        self.tf_static_pub.publish(TFMessage(transforms=static))
-
-    def _publish_tf(self, stamp_ns: int) -> None:
-        stamp, world = sim_messages.stamp(stamp_ns), self.world
-        transforms = []
-        for ns in world.agents:
-            transforms += sim_messages.moving_frames(
-                stamp, ns, world.odom(ns), world.root_link(ns), world.link_poses(ns)
-            )
-        self.tf_pub.publish(TFMessage(transforms=transforms))
-
-    def _observe_coverage(self, stamp_ns: int) -> None:
-        """Add the footprints of t_k to the area seen, and publish it when due."""
-        seen = self.world.observe_area()
-        if self.schedule.publish_coverage(self.world.step_index):
-            grid = seen.grid
-            self.coverage_pub.publish(
-                conversions.make_occupancy_grid(
-                    sim_messages.stamp(stamp_ns), seen.grid_values(), grid.resolution, grid.origin
-                )
+        found = self.streams.period(stamp_ns, self.schedule.throttled_odom(self.world.step_index))
+        for d in found:
+            self.get_logger().info(
+                f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m"
             )
 
     def _maybe_publish_diagnostics(self, wall_now: float) -> None:
-        world = self.world
-        rtf = self.rtf.read(wall_now, world.time)
+        rtf = self.rtf.read(wall_now, self.world.time)
         if rtf is not None:
-            stamp = sim_messages.stamp(self.schedule.stamp_ns(world.step_index))
-            self.diagnostics_pub.publish(
-                sim_messages.lockstep_status(
-                    stamp, world.time, world.step_index, rtf, self.lockstep_enabled, self.lockstep, self.links.values()
-                )
-            )
+            stamp_ns = self.schedule.stamp_ns(self.world.step_index)
+            self.streams.status(stamp_ns, rtf, self.lockstep_enabled, self.lockstep)
 
     # ---------------------------------------------------------- main loop
 
     def run(self, executor: SingleThreadedExecutor) -> None:
         """Publish t_k, wait for the answers (or the watchdog), step, repeat."""
-        self.publish_map()
-        self.publish_robots()
+        self.streams.fixed()
         free_run_spin = Throttle(FREE_RUN_SPIN_PERIOD_S)
         while rclpy.ok(context=self.context):
             k = self.world.step_index
@@ -258,9 +170,12 @@ class SimBridge(Node):
             self._retire_disabled(stamp_ns)
             self._publish_period(stamp_ns)
             if self.schedule.observe_coverage(k):
-                self._observe_coverage(stamp_ns)
+                # the footprints of t_k are added to the area seen whether or not it is published now
+                seen = self.world.observe_area()
+                if self.schedule.publish_coverage(k):
+                    self.streams.area_seen(stamp_ns, seen)
             if self.schedule.tf(k):
-                self._publish_tf(stamp_ns)
+                self.streams.frames(stamp_ns)
             if self.lockstep_enabled:
                 self._wait_for_answers(executor, stamp_ns)
             elif free_run_spin.due(time.monotonic()):
