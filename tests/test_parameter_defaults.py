@@ -1,6 +1,7 @@
 """One home per default (issue 15): every node parameter declared from a core dataclass has that dataclass's default
-and its documentation as the parameter's description (read-only unless the field is dynamic), read back from the
-running node; the scenario, given on the command line, is the one given."""
+(or that of the instance the node takes its defaults from) and its documentation as the parameter's description,
+read-only unless the field is dynamic and with the field's range, read back from the running node; the scenario,
+given on the command line, is the one given."""
 
 from dataclasses import MISSING, fields
 from pathlib import Path
@@ -11,6 +12,8 @@ rclpy = pytest.importorskip("rclpy")
 
 from support import free_domain_id  # noqa: E402
 
+from urts_control.core.deployment import ControllerParams, ControllerTarget  # noqa: E402
+from urts_control.node import ControllerNode  # noqa: E402
 from urts_motion.core.uav_reference import UavReferenceParams  # noqa: E402
 from urts_motion.core.walk_sequencer import SequencerParams  # noqa: E402
 from urts_motion.node import MotionPlanner  # noqa: E402
@@ -32,7 +35,18 @@ NODES = [
     (MotionPlanner, "/team_1/biped_2", [(SequencerParams, "")]),
     (MotionPlanner, "/team_1/uav", [(UavReferenceParams, "")]),
     (SimBridge, "/", [(BridgeConfig, "")]),
+    # the controller's defaults are its agent kind's (ControllerParams.for_kind)
+    (ControllerNode, "/team_1/uav", [(ControllerTarget, ""), (ControllerParams, "", ControllerParams.for_kind("uav"))]),
+    (
+        ControllerNode,
+        "/team_1/biped_2",
+        [(ControllerTarget, ""), (ControllerParams, "", ControllerParams.for_kind("biped"))],
+    ),
 ]
+
+
+def _plain(value):
+    return list(value) if isinstance(value, tuple) else value
 
 
 @pytest.mark.parametrize(("node_class", "namespace", "configs"), NODES, ids=lambda v: getattr(v, "__name__", None))
@@ -45,20 +59,30 @@ def test_every_documented_field_is_a_parameter_with_the_core_default_and_its_des
     node = node_class(context=context, cli_args=args)
     try:
         checked = 0
-        for config, prefix in configs:
+        for config, prefix, *instance in configs:
             for f in fields(config):
                 doc = f.metadata.get("doc")
                 if doc is None:
                     continue
-                default = f.default if f.default is not MISSING else f.default_factory()
+                if instance:
+                    default = getattr(instance[0], f.name)
+                else:
+                    default = f.default if f.default is not MISSING else f.default_factory()
                 name = prefix + f.name
                 value = node.get_parameter(name).value
                 if name == "scenario_file":
                     default = str(SCENARIO)
-                assert value == (list(default) if isinstance(default, tuple) else default), name
+                # a sequence reads back as the list or the tuple it was declared from
+                assert _plain(value) == _plain(default), name
                 descriptor = node.describe_parameter(name)
                 assert descriptor.description == doc, name
                 assert descriptor.read_only == (not f.metadata.get("dynamic", False)), name
+                limits = f.metadata.get("range")
+                declared = [*descriptor.integer_range, *descriptor.floating_point_range]
+                assert [(r.from_value, r.to_value) for r in declared] == (
+                    [] if limits is None else [(limits.low, limits.high)]
+                ), name
+                assert (limits is not None and limits.integer) == bool(descriptor.integer_range), name
                 checked += 1
         assert checked >= len(configs), "a config without a documented field"
     finally:

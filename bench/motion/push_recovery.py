@@ -31,10 +31,12 @@ PHASES = (0.0, 0.25, 0.5, 0.75)
 
 
 def servo_design(cache_dir):
-    from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec
+    from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
     from urts_control.core.design import design_gains
 
-    return design_gains(design_spec("biped", default_parameters("biped"), SERVO_MEASUREMENTS)[0], cache_dir=cache_dir)
+    return design_gains(
+        design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)[0], cache_dir=cache_dir
+    )
 
 
 CONFIGS = ("stepping", "stabilized", "open_loop")

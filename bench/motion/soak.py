@@ -58,7 +58,7 @@ import ompl.util as ou  # noqa: E402
 from walking_sim import StabilizedReference, simulate_walk  # noqa: E402
 
 from urts_common.scenario import default_scenario_path, load_scenario  # noqa: E402
-from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec  # noqa: E402
+from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec  # noqa: E402
 from urts_control.core.design import design_gains  # noqa: E402
 from urts_control.core.servo_outer_loop import ServoOuterLoop  # noqa: E402
 from urts_motion.core.footsteps import FootstepPlanningError  # noqa: E402
@@ -98,7 +98,7 @@ def default_map(scenario) -> OccupancyGridMap:
 
 def servo_ftc_design():
     """The controller node's biped design for servo actuation (default weights, y = [int e; e])."""
-    spec, _ = design_spec("biped", default_parameters("biped"), SERVO_MEASUREMENTS)
+    spec, _ = design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)
     return design_gains(spec)
 
 

@@ -36,7 +36,7 @@ from walking_sim import SupportAwareBipedModel, simulate_walk  # noqa: E402
 from urts_common.robots import BipedParams  # noqa: E402
 from urts_control.core.agents import BipedModel  # noqa: E402
 from urts_control.core.controller import JointTrackingController  # noqa: E402
-from urts_control.core.deployment import DEFAULT_WEIGHTS, PARAMETERS, design_spec  # noqa: E402
+from urts_control.core.deployment import ControllerParams, design_spec  # noqa: E402
 from urts_control.core.design import check_sampled_loop, design_gains  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
 
@@ -45,8 +45,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--period", type=float, nargs="+", default=[0.001, 0.01], help="control periods (s)")
     args = ap.parse_args()
-    values = {name: PARAMETERS[name][0] for name in PARAMETERS if name != "agent_kind"}
-    values.update(DEFAULT_WEIGHTS["biped"])
+    values = ControllerParams.for_kind("biped")
     spec, _ = design_spec("biped", values)
     started = time.perf_counter()
     design = design_gains(spec)
@@ -63,7 +62,7 @@ def main():
         radius = check_sampled_loop(design, period)
         for name, make in (("fixed-base", BipedModel), ("support-aware", SupportAwareBipedModel)):
             controller = JointTrackingController(
-                make(robot), design, period, robot.joint_effort * 2, PARAMETERS["feedforward"][0]
+                make(robot), design, period, robot.joint_effort * 2, values.feedforward
             )
             rec = simulate_walk(pattern, robot, physics_hz=1000.0, controller=controller, control_period=period)
             landed = sum(step.t_land <= rec.t[-1] for step in steps)

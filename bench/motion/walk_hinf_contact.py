@@ -53,7 +53,7 @@ MIN_BASE_HEIGHT = 0.25  # test_walking_pybullet.py's threshold (nominal 0.292 m)
 
 
 def design_for(weights: str):
-    from urts_control.core.deployment import DEFAULT_WEIGHTS, PARAMETERS, design_spec
+    from urts_control.core.deployment import ControllerParams, design_spec
     from urts_control.simulate import load_spec
 
     if weights.startswith("stiff"):
@@ -64,9 +64,7 @@ def design_for(weights: str):
             value = (float(value),) * spec.n_dof if key == "r" else float(value)
             spec = dataclasses.replace(spec, **{field: value})
     else:
-        values = {name: PARAMETERS[name][0] for name in PARAMETERS if name != "agent_kind"}
-        values.update(DEFAULT_WEIGHTS["biped"])
-        spec = design_spec("biped", values)[0]
+        spec = design_spec("biped", ControllerParams.for_kind("biped"))[0]
     return design_gains(spec)
 
 

@@ -28,7 +28,7 @@ sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))
 
 from walking_sim import simulate_walk  # noqa: E402
 
-from urts_control.core.deployment import default_parameters, design_spec  # noqa: E402
+from urts_control.core.deployment import ControllerParams, design_spec  # noqa: E402
 from urts_control.core.design import DesignSpec, check_sampled_loop, design_gains  # noqa: E402
 from urts_control.core.servo_outer_loop import ServoOuterLoop  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk  # noqa: E402
@@ -44,7 +44,7 @@ WEIGHTS = {  # node: the controller node's biped defaults; stiff: specs/biped_jo
 
 
 def design_for(mode: str, weights: str) -> DesignSpec:
-    spec, _ = design_spec("biped", dict(default_parameters("biped"), mode=mode))
+    spec, _ = design_spec("biped", ControllerParams.for_kind("biped", mode=mode))
     extra = dict(WEIGHTS[weights])
     if "r" in extra:
         extra["r"] = (extra["r"],) * spec.n_dof

@@ -3,19 +3,40 @@
 A field documents itself as a parameter with ``field(default=..., metadata={"doc": "..."})``; fields without a
 ``doc`` are not parameters. A field whose None means "off" names how a parameter says so (ROS parameters have no
 None) with ``metadata={"off": OFF_AT_OR_BELOW_ZERO}`` (or ``OFF_BELOW_ZERO``): the value declared for None, and
-which values read back as None. A field ``metadata={"dynamic": True}`` is a parameter that may be set while the
-node runs (the node's own callback takes the new value); every other one is read-only. rclpy is imported by the
-caller's node only.
+which values read back as None. A numeric field names the values it may take with
+``metadata={"range": Range(...)}`` (the descriptor's range: ROS refuses any other). A field with
+``metadata={"dynamic": True}`` may be set while the node runs (the node's own callback takes the new value); every
+other one is read-only. rclpy is imported by the caller's node only.
 """
 
 from __future__ import annotations
 
-from dataclasses import MISSING, fields, replace
+from dataclasses import MISSING, dataclass, fields, replace
 
 #: "Off" (None) is declared as 0 and read back from any value <= 0 (e.g. a threshold that 0 would disable anyway).
 OFF_AT_OR_BELOW_ZERO = (0.0, lambda value: value <= 0.0)
 #: "Off" (None) is declared as -1 and read back from any negative value (0 is a valid setting).
 OFF_BELOW_ZERO = (-1.0, lambda value: value < 0.0)
+
+
+@dataclass(frozen=True)
+class Range:
+    """The values a numeric parameter may take (a ROS node declares it as its descriptor's range)."""
+
+    low: float
+    high: float
+    integer: bool = False
+
+
+def _ranges(limits: Range | None) -> dict:
+    """The ParameterDescriptor fields of ``limits`` (none without)."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange
+
+    if limits is None:
+        return {}
+    if limits.integer:
+        return {"integer_range": [IntegerRange(from_value=int(limits.low), to_value=int(limits.high), step=1)]}
+    return {"floating_point_range": [FloatingPointRange(from_value=float(limits.low), to_value=float(limits.high))]}
 
 
 def declare_dataclass(node, cls, prefix: str = "", defaults=None):
@@ -38,7 +59,9 @@ def declare_dataclass(node, cls, prefix: str = "", defaults=None):
         off = f.metadata.get("off")
         if off is not None and default is None:
             default = off[0]
-        descriptor = ParameterDescriptor(description=doc, read_only=not f.metadata.get("dynamic", False))
+        descriptor = ParameterDescriptor(
+            description=doc, read_only=not f.metadata.get("dynamic", False), **_ranges(f.metadata.get("range"))
+        )
         value = node.declare_parameter(prefix + f.name, default, descriptor).value
         values[f.name] = None if off is not None and off[1](value) else value
     return cls(**values) if defaults is None else replace(defaults, **values)

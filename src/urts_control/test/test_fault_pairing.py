@@ -13,7 +13,7 @@ import yaml
 
 from urts_common.signals import make_profile
 from urts_control.core.augmented_system import agent_error_system, sensor_fault_channels
-from urts_control.core.deployment import default_parameters, design_spec
+from urts_control.core.deployment import ControllerParams, design_spec
 from urts_control.simulate import metrics, parse_spec, simulate
 
 SPECS = Path(__file__).resolve().parents[1] / "specs"
@@ -128,7 +128,7 @@ def test_channels_follow_the_error_systems_f2_order_for_any_listing():
 
 
 def test_the_node_names_its_published_channels_in_the_estimates_order():
-    parameters = {**default_parameters("biped"), "sensor_faults": ["position.r_knee", "position.l_hip_pitch"]}
+    parameters = ControllerParams.for_kind("biped", sensor_faults=("position.r_knee", "position.l_hip_pitch"))
     spec, channels = design_spec("biped", parameters)
     assert spec.sensor_fault_rows == (14, 21)
     assert channels == ("position.l_hip_pitch", "position.r_knee")

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from urts_control.core.decomposition import synthesize_decomposed
-from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec
+from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
 from urts_control.core.design import check_sampled_loop, design_gains
 from urts_control.core.hinf import hinf_norm
 from urts_control.core.lmi import MARGIN, closed_loop, noise_matrix
@@ -24,9 +24,7 @@ SOLVERS = ("CLARABEL", SECOND_SOLVER)
 
 
 def servo_spec(solver: str, mode: str = "ftc"):
-    parameters = default_parameters("biped")
-    parameters["mode"] = mode
-    spec, _ = design_spec("biped", parameters, SERVO_MEASUREMENTS)
+    spec, _ = design_spec("biped", ControllerParams.for_kind("biped", mode=mode), SERVO_MEASUREMENTS)
     return replace(spec, solver=solver)
 
 

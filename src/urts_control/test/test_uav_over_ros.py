@@ -46,7 +46,7 @@ from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
 from urts_control.core.controller import sample_reference  # noqa: E402
-from urts_control.core.deployment import default_parameters, design_spec  # noqa: E402
+from urts_control.core.deployment import ControllerParams, design_spec  # noqa: E402
 from urts_control.core.design import design_gains  # noqa: E402
 from urts_interfaces.msg import ControllerStatus, FaultEstimate  # noqa: E402
 from urts_motion.core.flight import FlightParams, plan_flight  # noqa: E402
@@ -201,7 +201,7 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     )
     ros_args = ["--ros-args", "-p", f"scenario_file:={scenario_file}", "-p", "use_sim_time:=true"]
     wall_start = time.monotonic()
-    synthesis = design_gains(design_spec("uav", default_parameters("uav"))[0], tmp_path / "cache" / "gains")
+    synthesis = design_gains(design_spec("uav", ControllerParams.for_kind("uav"))[0], tmp_path / "cache" / "gains")
     sim = subprocess.Popen(
         [sys.executable, "-m", "urts_sim_bridge.node", *ros_args, "-p", "lockstep:=true", "-p", "paused:=true"],
         env=env,

@@ -2,38 +2,30 @@
 
 One per agent, in its namespace (/team_<j>/uav or /team_<j>/biped_<i>):
 
-* subscribes ``reference`` (UAV trajectory_msgs/MultiDOFJointTrajectory,
-  biped trajectory_msgs/JointTrajectory with q, q', q'') and ``measurement``
-  (UAV nav_msgs/Odometry, biped sensor_msgs/JointState; faulted by the sim);
-* answers every measurement at once with ``command``
-  (urts_interfaces/ActuatorCommand) whose header.stamp echoes the
-  measurement's stamp t_k -- the sim steps in lockstep when every controller
-  has answered -- plus ``fault_estimate`` and ``controller_status``.
+* subscribes ``reference`` (UAV trajectory_msgs/MultiDOFJointTrajectory, biped trajectory_msgs/JointTrajectory
+  with q, q', q'') and ``measurement`` (UAV nav_msgs/Odometry, biped sensor_msgs/JointState; faulted by the sim);
+* answers every measurement at once with ``command`` (urts_interfaces/ActuatorCommand) whose header.stamp echoes
+  the measurement's stamp t_k -- the sim steps in lockstep when every controller has answered -- plus
+  ``fault_estimate`` and ``controller_status``.
 
-The agent's model parameters, the control period and the lockstep watchdog
-come from the scenario (parameter ``scenario_file``, the sim's own source),
-so the controller's feedback linearization uses the simulated robot's
-numbers. Gains are synthesised at start-up from the parameters and cached on
-disk by a hash of the design spec ($URTS_CACHE_DIR/gains, default
-~/.cache/urts/gains), so a restart is instant. A spec that cannot work
-(unobservable fault channels, infeasible LMIs, a control period too long for
-the gains, an agent the scenario does not have) is refused at start-up with
+The agent's model parameters, the control period and the lockstep watchdog come from the scenario (parameter
+``scenario_file``, the sim's own source), so the controller's feedback linearization uses the simulated robot's
+numbers. The parameters, their defaults (the agent kind's) and ranges are core.deployment's. Gains are synthesised
+at start-up from the parameters and cached on disk by a hash of the design spec ($URTS_CACHE_DIR/gains, default
+~/.cache/urts/gains), so a restart is instant. A spec that cannot work (unobservable fault channels, infeasible
+LMIs, a control period too long for the gains, an agent the scenario does not have) is refused at start-up with
 the cause on stderr, exit code 2.
 
-What each measurement is answered with (the hold before a reference, the
-safe answer to a value that is not finite) is core.control_loops' policy;
-see docs/control_node.md.
+What each measurement is answered with (the hold before a reference, the safe answer to a value that is not
+finite) is core.control_loops' policy; see docs/control_node.md.
 
-Biped actuation (scenario ``control.biped_actuation``, docs/sim.md): with
-``torque`` the biped runs the H-infinity controller like the UAV and answers
-with joint torques (``effort``). With ``servo`` (the default) each
-measurement t_k is answered with joint position targets for t_k+1
-(``positions``), which the joints' position servos in the sim track: the
-reference q_r(t_k+1) (status mode "servo", no synthesis, no fault
-estimate), or with ``servo_outer_loop:=true`` that plus the correction of
-the H-infinity FTC running as the servos' outer loop (core.servo_outer_loop:
-eq. (21) with M = I, H = 0, y = [int e; e]; status mode ``mode``). The UAV
-always runs the H-infinity controller.
+Biped actuation (scenario ``control.biped_actuation``, docs/sim.md): with ``torque`` the biped runs the H-infinity
+controller like the UAV and answers with joint torques (``effort``). With ``servo`` (the default) each measurement
+t_k is answered with joint position targets for t_k+1 (``positions``), which the joints' position servos in the sim
+track: the reference q_r(t_k+1) (status mode "servo", no synthesis, no fault estimate), or with
+``servo_outer_loop:=true`` that plus the correction of the H-infinity FTC running as the servos' outer loop
+(core.servo_outer_loop: eq. (21) with M = I, H = 0, y = [int e; e]; status mode ``mode``). The UAV always runs
+the H-infinity controller.
 """
 
 from __future__ import annotations
@@ -42,7 +34,6 @@ import sys
 import time
 
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
@@ -50,6 +41,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.node_main import run_node
+from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.robots import BIPED_JOINT_NAMES, UAV_COMMAND_NAMES
 from urts_common.stamp_sync import StampSync
@@ -57,64 +49,35 @@ from urts_interfaces.msg import ActuatorCommand, ContactState, ControllerStatus,
 
 from .conversions import make_controller_status, make_fault_estimate, uav_state_from_odometry
 from .core.control_loops import LoopAnswer
-from .core.deployment import PARAMETERS, ControllerConfigError, build_loop, default_parameters, scenario_agent
+from .core.deployment import ControllerParams, ControllerTarget, build_loop
+from .core.missed_periods import MissedPeriods
 
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
-
-
-def _descriptor(text: str, limits) -> ParameterDescriptor:
-    """A read-only parameter (they fix the gains at start-up) with its range, if it has one."""
-    ranges = {}
-    if limits is not None and limits.integer:
-        ranges["integer_range"] = [IntegerRange(from_value=int(limits.low), to_value=int(limits.high), step=1)]
-    elif limits is not None:
-        ranges["floating_point_range"] = [
-            FloatingPointRange(from_value=float(limits.low), to_value=float(limits.high), step=0.0)
-        ]
-    return ParameterDescriptor(description=text, read_only=True, **ranges)
 
 
 class ControllerNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("controller", **node_kwargs)
-
-        def declare(name, default=None):
-            descriptor = _descriptor(*PARAMETERS[name][1:])
-            return self.declare_parameter(name, PARAMETERS[name][0] if default is None else default, descriptor).value
-
         namespace = self.get_namespace()
-        kind = declare("agent_kind")
-        if not kind:
-            try:
-                kind = topics.parse_namespace(namespace)[2]
-            except ValueError as exc:
-                raise ControllerConfigError(f"agent_kind: empty and {exc}") from exc
-        if kind not in ("uav", "biped"):
-            raise ControllerConfigError(f"agent_kind: must be uav or biped, got {kind!r}")
-        defaults = default_parameters(kind)
-        values = {name: declare(name, defaults[name]) for name in PARAMETERS if name != "agent_kind"}
-        agent, physics, control = scenario_agent(values["scenario_file"], namespace)
-        if agent.kind != kind:
-            raise ControllerConfigError(
-                f"agent_kind: {kind} controller for {namespace}, which the scenario has as a {agent.kind}"
-            )
+        target = declare_dataclass(self, ControllerTarget)
+        kind = target.kind(namespace)
+        values = declare_dataclass(self, ControllerParams, defaults=ControllerParams.for_kind(kind))
+        agent, physics, control = target.scenario_agent(namespace, kind)
         self.kind = kind
         self.period = physics.control_period
-        self.watchdog_s = physics.watchdog_s
-        self.mode = values["mode"]
+        self.mode = values.mode
         # an invalid reference or measurement leaves the reference and the loop's state as they were: the UAV goes on
         # tracking (or hovering at the end of) its last reference, the biped holding its last posture
         self.rejections = InputRejections(self)
         self.servo = kind == "biped" and control.biped_actuation == "servo"
-        self.last_stamp = None
         self.last_command = None
-        self.missed_steps = 0
+        self.missed = MissedPeriods(self.period, physics.watchdog_s)
         qos = topics.qos_profiles()
         self.command_pub = self.create_publisher(ActuatorCommand, topics.COMMAND, qos["lockstep"])
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
-        self.reference_lockstep = self.servo and values["reference_lockstep"]
+        self.reference_lockstep = self.servo and values.reference_lockstep
         self.waiting = None  # reference lockstep: the inputs of a period the reference does not reach yet
-        balance = self._servo_inputs(agent.params, values["stabilizer"], qos) if self.servo else None
+        balance = self._servo_inputs(agent.params, values.stabilizer) if self.servo else None
         started = time.perf_counter()
         deployed = build_loop(kind, values, agent, self.period, self.servo, balance)
         self.loop, self.design, self.sensor_channels = deployed.loop, deployed.design, deployed.sensor_channels
@@ -124,50 +87,28 @@ class ControllerNode(Node):
                 f"{' through the balance stabilizer' if balance else ''}, no H-infinity "
                 f"synthesis, period {self.period * 1e3:g} ms"
             )
-            self.create_subscription(
-                JointTrajectory,
-                topics.REFERENCE,
-                self.rejections.guard(topics.REFERENCE, self._on_joint_reference),
-                qos["lockstep"],
-            )
-            return
-        self.get_logger().info(
-            f"{kind} {self.mode} controller ready: N = {self.design.aug.n_states} states, rho = {self.design.rho:.4g}, "
-            f"verified H-inf norm {self.design.hinf_norm:.4g}, {self.design.method} gains "
-            f"{'from cache' if self.design.from_cache else 'synthesised'} in {time.perf_counter() - started:.2f} s, "
-            f"period {self.period * 1e3:g} ms{', outer loop of the joint servos' if self.servo else ''}"
-        )
-
-        if kind == "uav":
-            self.create_subscription(
-                MultiDOFJointTrajectory,
-                topics.REFERENCE,
-                self.rejections.guard(topics.REFERENCE, self._on_uav_reference),
-                qos["lockstep"],
-            )
-            self.create_subscription(
-                Odometry,
-                topics.MEASUREMENT,
-                self.rejections.guard(topics.MEASUREMENT, self._on_uav_measurement),
-                qos["lockstep"],
-            )
         else:
-            self.create_subscription(
-                JointTrajectory,
-                topics.REFERENCE,
-                self.rejections.guard(topics.REFERENCE, self._on_joint_reference),
-                qos["lockstep"],
+            self.get_logger().info(
+                f"{kind} {self.mode} controller ready: N = {self.design.aug.n_states} states, "
+                f"rho = {self.design.rho:.4g}, verified H-inf norm {self.design.hinf_norm:.4g}, {self.design.method} "
+                f"gains {'from cache' if self.design.from_cache else 'synthesised'} in "
+                f"{time.perf_counter() - started:.2f} s, period {self.period * 1e3:g} ms"
+                f"{', outer loop of the joint servos' if self.servo else ''}"
             )
+            self.fault_pub = self.create_publisher(FaultEstimate, topics.FAULT_ESTIMATE, qos["sensor"])
+        if kind == "uav":
+            self._subscribe(MultiDOFJointTrajectory, topics.REFERENCE, self._on_uav_reference)
+            self._subscribe(Odometry, topics.MEASUREMENT, self._on_uav_measurement)
+        else:
+            self._subscribe(JointTrajectory, topics.REFERENCE, self._on_joint_reference)
             if not self.servo:
-                self.create_subscription(
-                    JointState,
-                    topics.MEASUREMENT,
-                    self.rejections.guard(topics.MEASUREMENT, self._on_joint_measurement),
-                    qos["lockstep"],
-                )
-        self.fault_pub = self.create_publisher(FaultEstimate, topics.FAULT_ESTIMATE, qos["sensor"])
+                self._subscribe(JointState, topics.MEASUREMENT, self._on_joint_measurement)
 
-    def _servo_inputs(self, robot, stabilized: bool, qos):
+    def _subscribe(self, kind, topic: str, handler) -> None:
+        """A lockstep input, whose messages that cannot be read are rejected (logged) before ``handler``."""
+        self.create_subscription(kind, topic, self.rejections.guard(topic, handler), topics.qos_profiles()["lockstep"])
+
+    def _servo_inputs(self, robot, stabilized: bool):
         """A servo biped answers t_k once it has every input stamped t_k: the joints, and for the stabilizer
         the pelvis pose (odom, the sim's ground truth: the paper's Assumption 2.1) and the contact sensor.
         Returns the stabilizer, or None."""
@@ -179,24 +120,9 @@ class ControllerNode(Node):
             from urts_motion.core.walking import WalkingModel
 
             balance = BalanceStabilizer.for_walking(WalkingModel(robot=robot))
-            self.create_subscription(
-                Odometry,
-                topics.ODOM,
-                self.rejections.guard(topics.ODOM, lambda m: self._on_servo_input("odom", m, None)),
-                qos["lockstep"],
-            )
-            self.create_subscription(
-                ContactState,
-                topics.CONTACT,
-                self.rejections.guard(topics.CONTACT, lambda m: self._on_servo_input("contact", m, None)),
-                qos["lockstep"],
-            )
-        self.create_subscription(
-            JointState,
-            topics.MEASUREMENT,
-            self.rejections.guard(topics.MEASUREMENT, lambda m, info: self._on_servo_input("joints", m, info)),
-            qos["lockstep"],
-        )
+            self._subscribe(Odometry, topics.ODOM, lambda m: self._on_servo_input("odom", m, None))
+            self._subscribe(ContactState, topics.CONTACT, lambda m: self._on_servo_input("contact", m, None))
+        self._subscribe(JointState, topics.MEASUREMENT, lambda m, info: self._on_servo_input("joints", m, info))
         return balance
 
     def _on_servo_input(self, stream: str, msg, info) -> None:
@@ -280,8 +206,9 @@ class ControllerNode(Node):
             command = cv.make_command(msg.header.stamp, names, positions=answer.command)
         else:
             command = cv.make_command(msg.header.stamp, names, effort=answer.command)
-        self._publish_command(command)
-        self._count_missed(t, info)
+        self.last_command = command
+        self.command_pub.publish(command)
+        missed_steps = self.missed.answered(t, time.time_ns() - info["source_timestamp"])
         if answer.step is not None:
             actuators = UAV_ACTUATOR_CHANNELS if self.kind == "uav" else BIPED_JOINT_NAMES
             step = answer.step
@@ -300,14 +227,10 @@ class ControllerNode(Node):
                 answer.residual,
                 answer.tracking_error,
                 answer.saturated(len(names)),
-                self.missed_steps,
+                missed_steps,
                 (time.perf_counter() - started) * 1e3,
             )
         )
-
-    def _publish_command(self, command: ActuatorCommand) -> None:
-        self.last_command = command
-        self.command_pub.publish(command)
 
     def _answered_before(self, msg) -> bool:
         """A measurement of a period already answered (the sim re-publishes t_0 until every controller has
@@ -317,15 +240,6 @@ class ControllerNode(Node):
             return False
         self.command_pub.publish(self.last_command)
         return True
-
-    def _count_missed(self, t, info: dict) -> None:
-        """Count the periods this controller did not answer in time: measurements never seen, and answers after
-        the sim's watchdog closed t_k (``info``'s source_timestamp is the wall ns of the sim's publish)."""
-        if self.last_stamp is not None and t - self.last_stamp > 1.5 * self.period:
-            self.missed_steps += int(round((t - self.last_stamp) / self.period)) - 1  # measurements never seen
-        if time.time_ns() - info["source_timestamp"] > self.watchdog_s * 1e9:
-            self.missed_steps += 1  # answered after the sim's watchdog closed t_k
-        self.last_stamp = t
 
 
 def main(args=None) -> int:

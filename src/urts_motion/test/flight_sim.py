@@ -25,7 +25,7 @@ import pybullet as pb
 from urts_common.robots import QUADROTOR_PRESETS
 from urts_control.core.agents import UavModel
 from urts_control.core.controller import UavTrackingController, sample_reference
-from urts_control.core.deployment import DEFAULT_WEIGHTS, PARAMETERS, design_spec
+from urts_control.core.deployment import ControllerParams, design_spec
 from urts_control.core.design import check_sampled_loop, design_gains
 from urts_sim_bridge.core.quadrotor import Quadrotor
 from urts_sim_bridge.core.world import PhysicsOptions
@@ -56,10 +56,7 @@ class FlightRecord:
 
 def node_design(mode: str = "ftc"):
     """The DesignSpec a UAV controller node builds with its default parameters, and its gains."""
-    values = {name: PARAMETERS[name][0] for name in PARAMETERS if name != "agent_kind"}
-    values.update({name: value for name, value in DEFAULT_WEIGHTS["uav"].items()})
-    values["mode"] = mode
-    spec, _ = design_spec("uav", values)
+    spec, _ = design_spec("uav", ControllerParams.for_kind("uav", mode=mode))
     return design_gains(spec)
 
 
@@ -79,12 +76,9 @@ def fly(
     """
     period = physics.dt * physics.steps_per_control
     check_sampled_loop(design, period)
+    node = ControllerParams.for_kind("uav")  # the controller node's defaults
     controller = UavTrackingController(
-        UavModel(params, PARAMETERS["rotational_model"][0]),
-        design,
-        period,
-        PARAMETERS["feedforward"][0],
-        PARAMETERS["attitude_bandwidth"][0],
+        UavModel(params, node.rotational_model), design, period, node.feedforward, node.attitude_bandwidth
     )
     client = pb.connect(pb.DIRECT)
     try:

@@ -37,10 +37,10 @@ PATHS = {
 
 def servo_ftc_design(cache_dir):
     """The controller node's biped design for servo actuation: default weights, y = [int e; e]."""
-    from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec
+    from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
     from urts_control.core.design import design_gains
 
-    spec, _ = design_spec("biped", default_parameters("biped"), SERVO_MEASUREMENTS)
+    spec, _ = design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)
     return design_gains(spec, cache_dir=cache_dir)
 
 
@@ -52,10 +52,10 @@ def design(tmp_path_factory):
 @pytest.fixture(scope="module")
 def second_solver_design(tmp_path_factory):
     """The same design solved by SDPA instead of CLARABEL (urts_control/test/test_second_solver.py verifies it)."""
-    from urts_control.core.deployment import SERVO_MEASUREMENTS, default_parameters, design_spec
+    from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
     from urts_control.core.design import design_gains
 
-    spec, _ = design_spec("biped", default_parameters("biped"), SERVO_MEASUREMENTS)
+    spec, _ = design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)
     design = design_gains(replace(spec, solver="SDPA"), cache_dir=tmp_path_factory.mktemp("gains_sdpa"))
     assert design.solver == "SDPA"  # no fallback to another solver
     return design
