@@ -35,6 +35,8 @@ each, exit code 2):
       attitude_bandwidth: 25.0                   # UAV only (rad/s)
       fault_model: {p1: 3, p2: 3, h: 0.01, C0: [[1,0,0],[0,1,0],[0,0,1]]}
       synthesis: {method: full | decomposed, solver: CLARABEL, rho: minimise | <number>,
+                  weights: given | bandwidth_rule,   # bandwidth_rule: Q1, R, observer_decay_rate from
+                                                     # core/design_rule.py (the model and the period); leave them out
                   Q1: {int_e: w|[w per DOF], e: .., de: ..}, Q2: w, R: w|[w per DOF],
                   measurement_noise: 0.01,       # sigma of the noise channel that bounds L
                   observer_decay_rate: 0}        # beta: every observer pole left of -beta (0: no bound)
@@ -62,6 +64,7 @@ import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import yaml
@@ -76,6 +79,7 @@ from .core.agents import BIPED_JOINT_NAMES, ROTATIONAL_MODELS, UAV_DOF_NAMES, Bi
 from .core.augmented_system import sensor_fault_channels
 from .core.controller import FEEDFORWARDS, JointTrackingController, UavTrackingController
 from .core.design import MODES, SYNTHESIS_METHODS, DesignSpec, check_sampled_loop, design_gains
+from .core.design_rule import bandwidth_weights, model_stiffness
 from .core.sampled_data import certify_design
 from .core.velocity_integral import (
     DEPLOYED_INTEGRAL_SOURCE,
@@ -158,7 +162,13 @@ CONTROLLER_FIELDS = (
     "fault_model",
     "synthesis",
 )
-SYNTHESIS_FIELDS = ("method", "solver", "rho", "Q1", "Q2", "R", "measurement_noise", "observer_decay_rate")
+SYNTHESIS_FIELDS = ("method", "solver", "rho", "weights", "Q1", "Q2", "R", "measurement_noise", "observer_decay_rate")
+#: ``synthesis.weights``: Q1, R and the observer decay rate as given, or from core/design_rule.py's rule
+WEIGHT_SOURCES = ("given", "bandwidth_rule")
+#: The fields the bandwidth rule sets, which a spec using it must leave out
+RULE_FIELDS = ("Q1", "R", "observer_decay_rate")
+#: Per agent, the DOFs that are the outer loop of a cascade (the UAV's position, realised through its attitude)
+OUTER_DOFS = {"uav": (0, 1, 2), "biped": ()}
 #: Each agent's reference: its fields and their defaults (a biped's per-DOF ones a number for every joint or a list).
 REFERENCE_DEFAULTS = {
     "uav": {
@@ -302,6 +312,11 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
     q2 = r.number(syn, "Q2", syn_field, default=DesignSpec.q2, positive=True)
     noise = r.number(syn, "measurement_noise", syn_field, default=DesignSpec.measurement_noise, positive=True)
     decay = r.number(syn, "observer_decay_rate", syn_field, default=DesignSpec.observer_decay_rate, nonnegative=True)
+    weight_source = r.choice(syn, "weights", syn_field, WEIGHT_SOURCES, default=WEIGHT_SOURCES[0])
+    if weight_source == "bandwidth_rule":
+        for key in RULE_FIELDS:
+            if isinstance(syn, dict) and key in syn:
+                r.problem(f"{syn_field}.{key}", "set by weights: bandwidth_rule (core/design_rule.py); leave it out")
 
     if agent is None:  # DOF names, presets and the reference mean nothing without an agent
         r.raise_problems(SpecError, source)
@@ -338,6 +353,11 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         band[i] = value
     r.raise_problems(SpecError, source)
 
+    q1 = tuple(w for state in q1 for w in state)
+    weights_r = tuple(weights_r)
+    if weight_source == "bandwidth_rule":
+        rule = _rule_weights(agent, model_params, reference, period, n)
+        q1, weights_r, decay = rule.q1, rule.r, rule.observer_decay_rate
     design = DesignSpec(
         n_dof=n,
         mode=mode,
@@ -346,9 +366,9 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         p2=p2,
         h=h,
         sensor_fault_rows=rows,
-        q1=tuple(w for state in q1 for w in state),
+        q1=q1,
         q2=q2,
-        r=tuple(weights_r),
+        r=weights_r,
         rho=rho,
         method=method,
         solver=solver,
@@ -376,6 +396,13 @@ def parse_spec(raw: dict, source: str = "<spec>") -> SimulationSpec:
         steady_after=steady_after,
         integral_measurement=integral_measurement,
     )
+
+
+def _rule_weights(agent: str, model_params, reference: dict, period: float, n: int):
+    """core/design_rule.py's weights for this agent: its model's stiffness at the reference's start, its cascade."""
+    model = UavModel(model_params) if agent == "uav" else BipedModel(model_params)
+    x0, _ = _initial_reference(SimpleNamespace(agent=agent, reference=reference))
+    return bandwidth_weights(period, n, OUTER_DOFS[agent], model_stiffness(model, x0))
 
 
 def load_spec(path: str | Path, mode: str | None = None) -> SimulationSpec:
