@@ -18,7 +18,10 @@ import sys
 from collections.abc import Callable, Sequence
 
 import rclpy
+from rclpy.clock_type import ClockType
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.time import Time
+from rclpy.time_source import TimeSource
 
 from urts_common.scenario import ScenarioError
 
@@ -89,7 +92,40 @@ def _node_label(ros_args: list[str]) -> str:
     return f"{remaps.get('__ns', '').rstrip('/')}/{remaps['__node']}"
 
 
+def share_clock(nodes) -> None:
+    """One /clock subscription for all of a process's sim-time nodes: the first's drives every node's clock.
+
+    Each rclpy node has its own TimeSource, and with ``use_sim_time`` each subscribes to /clock, so a process of
+    four nodes takes four /clock callbacks a period, each a rebuild of the executor's wait set (most of a
+    composed agent's CPU is that executor: docs/decisions.md, "One /clock subscription per process"). The other
+    nodes' sources leave their subscriptions (``TimeSource.detach_node``) and their clocks are attached to the
+    first's; ``use_sim_time`` still reads true on each node. rclpy keeps a node's TimeSource in ``_time_source``;
+    a node without one keeps its own subscription."""
+    sources = [getattr(node, "_time_source", None) for node in nodes]
+    carrier = next((s for s in sources if isinstance(s, TimeSource) and s.ros_time_is_active), None)
+    if carrier is None:
+        return
+    for node, source in zip(nodes, sources):
+        if source is carrier or not (isinstance(source, TimeSource) and source.ros_time_is_active):
+            continue
+        source.detach_node()
+        carrier.attach_clock(node.get_clock())
+
+
+def clock_driver(node) -> Callable[[int], None] | None:
+    """For the node that publishes /clock (the sim bridge): its TimeSource leaves /clock, and the returned
+    ``set_time(stamp_ns)`` sets the node's sim time directly (no DDS round trip to itself, no callback a period).
+    None when the node does not run on sim time (its clock stays the system's)."""
+    source = getattr(node, "_time_source", None)
+    if not (isinstance(source, TimeSource) and source.ros_time_is_active):
+        return None
+    source.detach_node()
+    clock = node.get_clock()
+    return lambda stamp_ns: clock.set_ros_time_override(Time(nanoseconds=stamp_ns, clock_type=ClockType.ROS_TIME))
+
+
 def _spin_together(nodes) -> None:
+    share_clock(nodes)
     executor = SingleThreadedExecutor()
     for node in nodes:
         executor.add_node(node)

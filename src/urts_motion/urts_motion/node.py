@@ -7,7 +7,7 @@ core.walk_sequencer. It publishes windows of the reference on ``reference``
 q', q'' in BIPED_JOINT_NAMES order), stamped with the window's first sample
 time:
 
-* UAV: every ``publish_period`` the next ``window`` seconds (sim time).
+* UAV: the next ``window`` seconds (sim time) at each new behaviour and every ``publish_period``.
 * Biped: as the odometry of each period comes in, a window that is final
   (core.walk_sequencer): with the controller's ``reference_lockstep`` the sim
   never passes a reference that is still being planned, and a run depends on
@@ -144,6 +144,7 @@ class MotionPlanner(Node):
                 cv.odometry_yaw(self.odom),
                 self._now(),
             )
+            self._publish_uav_window()
         except (RuntimeError, ValueError) as exc:
             here = cv.odometry_to_arrays(self.odom)[1]
             self.get_logger().error(

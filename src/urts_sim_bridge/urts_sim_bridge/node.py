@@ -47,7 +47,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from urts_common import conversions, topics
-from urts_common.node_main import run_node
+from urts_common.node_main import clock_driver, run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.scenario import default_scenario_path, load_scenario
@@ -87,6 +87,7 @@ class SimBridge(Node):
         self.create_subscription(String, topics.RESTARTING, self._on_restarting, qos["events"])
         self.rejections = InputRejections(self)
         self.rtf = RealTimeFactor(time.monotonic())
+        self.set_sim_time = clock_driver(self)
         self.get_logger().info(
             f"scenario {self.scenario.name!r} ({scenario_file}): {len(self.world.agents)} agents, "
             f"dt {physics.dt * 1e3:g} ms, control period {physics.control_period * 1e3:g} ms, "
@@ -167,6 +168,8 @@ class SimBridge(Node):
         while rclpy.ok(context=self.context):
             k = self.world.step_index
             stamp_ns = self.schedule.stamp_ns(k)
+            if self.set_sim_time is not None:
+                self.set_sim_time(stamp_ns)
             self._retire_disabled(stamp_ns)
             self._publish_period(stamp_ns)
             if self.schedule.observe_coverage(k):

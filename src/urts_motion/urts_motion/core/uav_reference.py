@@ -34,7 +34,12 @@ class UavReferenceParams:
     window: float = field(
         default=4.0, metadata={"doc": "Seconds of reference per published message (a rolling window)"}
     )
-    publish_period: float = field(default=0.1, metadata={"doc": "Period of the reference window, sim s"})
+    #: A window holds 4 s of reference, and each new behaviour's is published at once (the node), so the period only
+    #: refreshes it: at 0.1 s, 40 copies of every sample were built, sent and parsed (a fifth of the composed UAV
+    #: process's CPU, docs/decisions.md "One /clock subscription per process").
+    publish_period: float = field(
+        default=0.5, metadata={"doc": "Period of the reference window, sim s (a new behaviour's is sent at once)"}
+    )
     max_speed: float = field(default=FlightParams.max_speed, metadata={"doc": "Flight speed limit, m/s"})
     max_acceleration: float = field(default=FlightParams.max_acceleration, metadata={"doc": "Bound on |r''|, m/s^2"})
     max_yaw_rate: float = field(
