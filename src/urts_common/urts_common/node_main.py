@@ -101,27 +101,30 @@ def share_clock(nodes) -> None:
     nodes' sources leave their subscriptions (``TimeSource.detach_node``) and their clocks are attached to the
     first's; ``use_sim_time`` still reads true on each node. rclpy keeps a node's TimeSource in ``_time_source``;
     a node without one keeps its own subscription."""
-    sources = [getattr(node, "_time_source", None) for node in nodes]
-    carrier = next((s for s in sources if isinstance(s, TimeSource) and s.ros_time_is_active), None)
-    if carrier is None:
-        return
+    sources = [_sim_time_source(node) for node in nodes]
+    carrier = next((s for s in sources if s is not None), None)
     for node, source in zip(nodes, sources):
-        if source is carrier or not (isinstance(source, TimeSource) and source.ros_time_is_active):
-            continue
-        source.detach_node()
-        carrier.attach_clock(node.get_clock())
+        if source is not None and source is not carrier:
+            source.detach_node()
+            carrier.attach_clock(node.get_clock())
 
 
 def clock_driver(node) -> Callable[[int], None] | None:
     """For the node that publishes /clock (the sim bridge): its TimeSource leaves /clock, and the returned
     ``set_time(stamp_ns)`` sets the node's sim time directly (no DDS round trip to itself, no callback a period).
     None when the node does not run on sim time (its clock stays the system's)."""
-    source = getattr(node, "_time_source", None)
-    if not (isinstance(source, TimeSource) and source.ros_time_is_active):
+    source = _sim_time_source(node)
+    if source is None:
         return None
     source.detach_node()
     clock = node.get_clock()
     return lambda stamp_ns: clock.set_ros_time_override(Time(nanoseconds=stamp_ns, clock_type=ClockType.ROS_TIME))
+
+
+def _sim_time_source(node) -> TimeSource | None:
+    """The node's TimeSource (rclpy's ``Node._time_source``) when it runs on sim time, else None."""
+    source = getattr(node, "_time_source", None)
+    return source if isinstance(source, TimeSource) and source.ros_time_is_active else None
 
 
 def _spin_together(nodes) -> None:
