@@ -196,7 +196,44 @@ def _check_choice(name, value, allowed):
         raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
 
 
-class JointTrackingController:
+class _TrackingController:
+    """What both agents' controllers share: the observer PID, the point the feedforward is taken at (step 3 of
+    the module doc) and the period's :class:`ControlStep`."""
+
+    def __init__(self, model, design: GainDesign, period: float, feedforward: str, anti_windup: bool):
+        _check_choice("feedforward", feedforward, FEEDFORWARDS)
+        self.model = model
+        self.pid = ObserverPid(design, period, anti_windup)
+        self.feedforward = feedforward
+
+    def reset(self) -> None:
+        self.pid.reset()
+
+    def _linearize(self, r: np.ndarray, rd: np.ndarray):
+        """(x_e, x_e', M, H) of eq. (21) for the reference ``r``, ``rd`` once the PID has folded in the period's
+        measurement; M and H at the estimate or at the reference as ``feedforward`` says."""
+        x_e = r + self.pid.error_estimate
+        xd_e = rd + self.pid.error_rate_estimate
+        at, at_rate = (x_e, xd_e) if self.feedforward == "estimated" else (r, rd)
+        return x_e, xd_e, self.model.mass_matrix(at), self.model.bias_forces(at, at_rate)
+
+    def _output(self, r, rd, rdd, x_e, xd_e, mass, **step) -> ControlStep:
+        """The period's ControlStep once the PID has committed it (its fault estimates are the updated ones);
+        ``step``: the agent's own fields (command, virtual input, feedback, saturation ...)."""
+        return ControlStep(
+            reference=r,
+            reference_rate=rd,
+            reference_acceleration=rdd,
+            state_estimate=x_e,
+            rate_estimate=xd_e,
+            actuator_fault=-(mass @ self.pid.actuator_fault),
+            sensor_fault=self.pid.sensor_fault,
+            residual=self.pid.residual,
+            **step,
+        )
+
+
+class JointTrackingController(_TrackingController):
     """Fully actuated agent (the biped's joints): the reference generator is the identity."""
 
     def __init__(
@@ -208,14 +245,8 @@ class JointTrackingController:
         feedforward: str = "estimated",
         anti_windup: bool = True,
     ):
-        _check_choice("feedforward", feedforward, FEEDFORWARDS)
-        self.model = model
-        self.pid = ObserverPid(design, period, anti_windup)
-        self.feedforward = feedforward
+        super().__init__(model, design, period, feedforward, anti_windup)
         self.effort_limit = np.broadcast_to(np.asarray(effort_limit, dtype=float), (model.n_dof,)).copy()
-
-    def reset(self) -> None:
-        self.pid.reset()
 
     def step(
         self, position, velocity, reference, reference_rate, reference_acceleration, position_integral=None
@@ -225,32 +256,18 @@ class JointTrackingController:
         error = np.asarray(position, dtype=float) - r
         error_rate = np.asarray(velocity, dtype=float) - rd
         feedback = self.pid.update(error, error_rate, position_integral, r)
-        x_e = r + self.pid.error_estimate
-        xd_e = rd + self.pid.error_rate_estimate
-        at, at_rate = (x_e, xd_e) if self.feedforward == "estimated" else (r, rd)
-        mass, bias = self.model.mass_matrix(at), self.model.bias_forces(at, at_rate)
+        x_e, xd_e, mass, bias = self._linearize(r, rd)
         torque = feedback_linearization(mass, bias, rdd, feedback)
         command = np.clip(torque, -self.effort_limit, self.effort_limit)
         clipped = command != torque
         realized = realized_feedback(mass, bias, rdd, command) if clipped.any() else feedback
         self.pid.commit(feedback, realized, error, clipped)
-        return ControlStep(
-            command=command,
-            virtual_input=torque,
-            feedback=feedback,
-            reference=r,
-            reference_rate=rd,
-            reference_acceleration=rdd,
-            state_estimate=x_e,
-            rate_estimate=xd_e,
-            actuator_fault=-(mass @ self.pid.actuator_fault),
-            sensor_fault=self.pid.sensor_fault,
-            residual=self.pid.residual,
-            saturated=clipped,
+        return self._output(
+            r, rd, rdd, x_e, xd_e, mass, command=command, virtual_input=torque, feedback=feedback, saturated=clipped
         )
 
 
-class UavTrackingController:
+class UavTrackingController(_TrackingController):
     """Quadrotor: eq. (21) on x = [X; Theta], then Section IV.C to thrust and roll/pitch references.
 
     DOFs [x y z roll pitch yaw]; the reference gives position and yaw with
@@ -268,11 +285,8 @@ class UavTrackingController:
         guard: ThrustGuard | None = None,
         anti_windup: bool = True,
     ):
-        _check_choice("feedforward", feedforward, FEEDFORWARDS)
+        super().__init__(model, design, period, feedforward, anti_windup)
         p = model.params
-        self.model = model
-        self.pid = ObserverPid(design, period, anti_windup)
-        self.feedforward = feedforward
         self.guard = guard or ThrustGuard(min_lift=0.1 * p.mass * p.gravity)
         self.attitude_filter = AttitudeCommandFilter(attitude_bandwidth, period)
         self.lower = np.array([p.thrust_min, *(-np.asarray(p.torque_max))])
@@ -280,7 +294,7 @@ class UavTrackingController:
         self._started = False
 
     def reset(self) -> None:
-        self.pid.reset()
+        super().reset()
         self._started = False
 
     def step(
@@ -312,10 +326,7 @@ class UavTrackingController:
         error_rate = rates - rd
         feedback = self.pid.update(error, error_rate, pose_integral, r)
 
-        x_e = r + self.pid.error_estimate
-        xd_e = rd + self.pid.error_rate_estimate
-        at, at_rate = (x_e, xd_e) if self.feedforward == "estimated" else (r, rd)
-        mass, bias = self.model.mass_matrix(at), self.model.bias_forces(at, at_rate)
+        x_e, xd_e, mass, bias = self._linearize(r, rd)
         force = mass[:3, :3] @ (np.asarray(acceleration_ref) + feedback[:3]) + bias[:3]
         body_z = thrust_axis(x_e[3], x_e[4], x_e[5])
         solved = thrust_and_attitude(force, yaw_ref, self.guard, body_z)
@@ -337,18 +348,16 @@ class UavTrackingController:
         position_clipped = bool(clipped_channels[0] or solved.guarded)
         clipped = np.array([position_clipped] * 3 + list(clipped_channels[1:]))
         self.pid.commit(feedback, realized, error, clipped)
-        return ControlStep(
+        return self._output(
+            r,
+            rd,
+            rdd,
+            x_e,
+            xd_e,
+            mass,
             command=command,
             virtual_input=np.concatenate((force, torque)),
             feedback=feedback,
-            reference=r,
-            reference_rate=rd,
-            reference_acceleration=rdd,
-            state_estimate=x_e,
-            rate_estimate=xd_e,
-            actuator_fault=-(mass @ self.pid.actuator_fault),
-            sensor_fault=self.pid.sensor_fault,
-            residual=self.pid.residual,
             saturated=clipped_channels,
             guarded=solved.guarded,
             extras={"raw_tilt": raw_tilt},
