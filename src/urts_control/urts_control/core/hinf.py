@@ -80,18 +80,27 @@ def peak_gain_sweep(A, B, C, n_points: int = 2000) -> tuple[float, float]:
     low = 1e-3 * (magnitudes.min() if magnitudes.size else 1.0)
     high = 1e3 * (magnitudes.max() if magnitudes.size else 1.0)
     omegas = np.concatenate([[0.0], np.logspace(np.log10(low), np.log10(high), n_points)])
-    gains = frequency_response_gain(A, B, C, omegas)
+    return refined_peak(lambda w: frequency_response_gain(A, B, C, w), omegas, lambda w: 1e-9 * w)
+
+
+def refined_peak(gain, grid: np.ndarray, xatol) -> tuple[float, float]:
+    """(peak, where) of ``gain`` over the increasing ``grid``, the grid's best point refined between its neighbours.
+
+    ``gain(points)`` is an array of gains at ``points``; ``xatol(x)`` the refinement's tolerance at the grid's best
+    point ``x``. A peak at either end of the grid, or a refinement that finds no more, stays the grid's.
+    """
+    gains = gain(grid)
     best = int(np.argmax(gains))
-    if 0 < best < len(omegas) - 1:
+    if 0 < best < len(grid) - 1:
         refined = minimize_scalar(
-            lambda w: -frequency_response_gain(A, B, C, [w])[0],
-            bounds=(omegas[best - 1], omegas[best + 1]),
+            lambda x: -gain([x])[0],
+            bounds=(grid[best - 1], grid[best + 1]),
             method="bounded",
-            options={"xatol": 1e-9 * omegas[best]},
+            options={"xatol": xatol(grid[best])},
         )
         if -refined.fun > gains[best]:
             return float(-refined.fun), float(refined.x)
-    return float(gains[best]), float(omegas[best])
+    return float(gains[best]), float(grid[best])
 
 
 def _below_norm(A, B, C, gamma: float, imag_tol: float) -> bool:

@@ -31,9 +31,17 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import eig
-from scipy.optimize import minimize_scalar
 
-from .hinf import HinfNorm, UnstableSystemError, bisect_norm, cross_checked, hinf_norm, norm_by_parts, transfer_gain
+from .hinf import (
+    HinfNorm,
+    UnstableSystemError,
+    bisect_norm,
+    cross_checked,
+    hinf_norm,
+    norm_by_parts,
+    refined_peak,
+    transfer_gain,
+)
 from .lmi import closed_loop, noise_matrix
 from .observer import sampled_loop
 from .verification import HINF_RTOL
@@ -67,18 +75,7 @@ def peak_gain_unit_circle(A, B, C, n_points: int = 2000) -> tuple[float, float]:
     thetas = np.unique(
         np.concatenate([[0.0, np.pi], np.abs(np.angle(poles)), np.logspace(np.log10(low), np.log10(np.pi), n_points)])
     )
-    gains = unit_circle_gain(A, B, C, thetas)
-    best = int(np.argmax(gains))
-    if 0 < best < len(thetas) - 1:
-        refined = minimize_scalar(
-            lambda theta: -unit_circle_gain(A, B, C, [theta])[0],
-            bounds=(thetas[best - 1], thetas[best + 1]),
-            method="bounded",
-            options={"xatol": 1e-10 * max(thetas[best], 1e-3)},
-        )
-        if -refined.fun > gains[best]:
-            return float(-refined.fun), float(refined.x)
-    return float(gains[best]), float(thetas[best])
+    return refined_peak(lambda theta: unit_circle_gain(A, B, C, theta), thetas, lambda theta: 1e-10 * max(theta, 1e-3))
 
 
 def _below_norm(A, B, C, gamma: float, circle_tol: float) -> bool:
