@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from urts_common.robots import BIPED_JOINT_NAMES, BipedParams, QuadrotorParams
+from urts_common.robots import BIPED_JOINT_NAMES, GRAVITY, BipedParams, QuadrotorParams
 
 UAV_DOF_NAMES = ("x", "y", "z", "roll", "pitch", "yaw")
 ROTATIONAL_MODELS = ("rigid_body", "paper")
@@ -131,6 +131,25 @@ class UavModel:
 class OwnsPybulletClient:
     """A dynamics model with its own pybullet DIRECT client (``_pb``, ``_client``), let go on close or collection."""
 
+    def _load_fixed_base(self, urdf_path: str) -> list[str]:
+        """Open the client (gravity on), load ``urdf_path`` as ``_body`` with its base fixed and the URDF's
+        inertias, and return the names of its joints in pybullet's order."""
+        import pybullet
+
+        self._pb = pybullet
+        self._client = pybullet.connect(pybullet.DIRECT)
+        pybullet.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=self._client)
+        self._body = pybullet.loadURDF(
+            urdf_path,
+            useFixedBase=True,
+            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=self._client,
+        )
+        return [
+            pybullet.getJointInfo(self._body, j, physicsClientId=self._client)[1].decode()
+            for j in range(pybullet.getNumJoints(self._body, physicsClientId=self._client))
+        ]
+
     def close(self) -> None:
         if self._client is not None and self._pb.isConnected(self._client):
             self._pb.disconnect(self._client)
@@ -161,24 +180,10 @@ class BipedModel(OwnsPybulletClient):
     n_dof = len(BIPED_JOINT_NAMES)
 
     def __init__(self, params: BipedParams = BipedParams(), urdf_path: str | None = None):
-        import pybullet
-
         from urts_common.urdf import biped_urdf_file
 
         self.params = params
-        self._pb = pybullet
-        self._client = pybullet.connect(pybullet.DIRECT)
-        pybullet.setGravity(0.0, 0.0, -9.81, physicsClientId=self._client)
-        self._body = pybullet.loadURDF(
-            urdf_path or biped_urdf_file(params),
-            useFixedBase=True,
-            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=self._client,
-        )
-        names = [
-            pybullet.getJointInfo(self._body, j, physicsClientId=self._client)[1].decode()
-            for j in range(pybullet.getNumJoints(self._body, physicsClientId=self._client))
-        ]
+        names = self._load_fixed_base(urdf_path or biped_urdf_file(params))
         movable = [n for n in names if n in BIPED_JOINT_NAMES]
         if tuple(movable) != BIPED_JOINT_NAMES:
             raise ValueError(f"URDF joints {movable} are not BIPED_JOINT_NAMES in order")

@@ -61,7 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
-from urts_common.robots import BIPED_JOINT_NAMES, GRAVITY, BipedParams
+from urts_common.robots import BIPED_JOINT_NAMES, BipedParams
 
 from .agents import OwnsPybulletClient
 
@@ -149,22 +149,8 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
         min_share: float = 1e-3,
         jdot_step: float = 1e-4,
     ):
-        import pybullet
-
         self.params = params
-        self._pb = pybullet
-        self._client = pybullet.connect(pybullet.DIRECT)
-        pybullet.setGravity(0.0, 0.0, -GRAVITY, physicsClientId=self._client)
-        self._body = pybullet.loadURDF(
-            str(floating_base_urdf(params)),
-            useFixedBase=True,
-            flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=self._client,
-        )
-        names = [
-            pybullet.getJointInfo(self._body, j, physicsClientId=self._client)[1].decode()
-            for j in range(pybullet.getNumJoints(self._body, physicsClientId=self._client))
-        ]
+        names = self._load_fixed_base(str(floating_base_urdf(params)))
         movable = [n for n in names if n != "torso_fixed"]
         expected = [v[0] for v in VIRTUAL_JOINTS] + list(BIPED_JOINT_NAMES)
         if movable != expected:
@@ -173,7 +159,7 @@ class ContactConsistentBipedModel(OwnsPybulletClient):
         # calculateJacobian takes the point in the link's inertial frame: the sole centre relative to the foot's CoM
         self._sole_local = {}
         for side, link in self._foot_link.items():
-            com_local = np.array(pybullet.getDynamicsInfo(self._body, link, physicsClientId=self._client)[3])
+            com_local = np.array(self._pb.getDynamicsInfo(self._body, link, physicsClientId=self._client)[3])
             sole = np.array([params.foot_x_offset, 0.0, -params.ankle_to_sole])
             self._sole_local[side] = (sole - com_local).tolist()
         self.n_full = N_BASE + self.n_dof
