@@ -7,6 +7,7 @@ every row of both tables has its scenario.
 """
 
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import pytest
@@ -206,6 +207,20 @@ def uav_fallen(**config) -> Drive:
     d = uav_flying(**config)
     d.hold(0.3, tilt=1.5)
     assert d.state == B.FALLEN
+    return d
+
+
+def uav_recovering() -> Drive:
+    d = uav_fallen(max_recovery_attempts=1)
+    d.hold(1.05, tilt=1.5)
+    assert d.state == B.RECOVERING
+    return d
+
+
+def uav_lost_control() -> Drive:
+    d = uav_flying(measurement_timeout_s=1.0)
+    d.silence(1.5)
+    assert d.state == B.LOST_CONTROL
     return d
 
 
@@ -440,13 +455,6 @@ def _():
     assert d.state == B.STANDING and step.replan_requested and d.m.task.id == "t1"
 
 
-@scenario("biped.fallen.recover")
-def _():
-    d = fallen()
-    fired(d.hold(1.05, tilt=1.2), "biped.fallen.recover")
-    assert d.state == B.RECOVERING
-
-
 @scenario("biped.fallen.fail")
 def _():
     d = fallen(max_recovery_attempts=0)
@@ -566,13 +574,6 @@ def _():
     assert d.state == B.TAKE_OFF and d.m.task.id == "t2"
 
 
-@scenario("uav.task_cleared")
-def _():
-    d = uav_flying()
-    fired(d.end_task(), "uav.task_cleared")
-    assert d.state == B.HOVERING
-
-
 @scenario("uav.grounded.task_cleared")
 def _():
     d = uav_taking_off()
@@ -664,20 +665,6 @@ def _():
     assert d.state == B.HOVERING  # the plan was for the confirmed task: stale
 
 
-@scenario("uav.look_around.plan_empty")
-def _():
-    d = uav_looking_around()
-    fired(d.plan(), "uav.look_around.plan_empty")
-    assert d.state == B.UAV_LOOK_AROUND
-
-
-@scenario("uav.look_around.cancel")
-def _():
-    d = uav_looking_around()
-    fired(d.end_task(), "uav.look_around.cancel")
-    assert d.state == B.HOVERING
-
-
 @scenario("uav.look_around.done")
 def _():
     d = uav_looking_around()
@@ -694,64 +681,11 @@ def _():
         assert d.state == B.FALLEN
 
 
-@scenario("uav.fallen.upright")
-def _():
-    d = uav_fallen()
-    fired(d.hold(0.3, tilt=0.1), "uav.fallen.upright")
-    assert d.state == B.FLYING  # airborne with its task: back on the route
-
-
-@scenario("uav.fallen.recover")
-def _():
-    d = uav_fallen(max_recovery_attempts=1)
-    fired(d.hold(1.05, tilt=1.5), "uav.fallen.recover")
-    assert d.state == B.RECOVERING
-
-
 @scenario("uav.fallen.fail")
 def _():
     d = uav_fallen()  # a UAV gets no recovery attempt by default: a crash is final
     fired(d.hold(1.05, tilt=1.5), "uav.fallen.fail")
     assert d.state == B.FAILED and d.m.status().health == Health.FAILED
-
-
-@scenario("uav.recovered")
-def _():
-    d = uav_fallen(max_recovery_attempts=1)
-    d.hold(1.05, tilt=1.5)
-    fired(d.hold(0.3, tilt=0.1), "uav.recovered")
-    assert d.state == B.FLYING
-
-
-@scenario("uav.recovery_timeout")
-def _():
-    d = uav_fallen(max_recovery_attempts=1)
-    d.hold(1.05, tilt=1.5)
-    fired(d.hold(5.05, tilt=1.5), "uav.recovery_timeout")
-    assert d.state == B.FALLEN
-
-
-@scenario("uav.lost_control")
-def _():
-    d = uav_flying(measurement_timeout_s=1.0)
-    fired(d.silence(1.5), "uav.lost_control")
-    assert d.state == B.LOST_CONTROL
-
-
-@scenario("uav.control_restored")
-def _():
-    d = uav_flying(measurement_timeout_s=1.0)
-    d.silence(1.5)
-    fired(d.odom(), "uav.control_restored")
-    assert d.state == B.FLYING  # rebuilt its route from where it is
-
-
-@scenario("uav.lost_control.fail")
-def _():
-    d = uav_flying(measurement_timeout_s=1.0)
-    d.silence(1.5)
-    fired(d.silence(5.1), "uav.lost_control.fail")
-    assert d.state == B.FAILED
 
 
 @scenario("uav.exception.task")
@@ -766,6 +700,34 @@ def _():
     d = uav_fallen()
     fired(d.end_task(), "uav.exception.task_cleared")
     assert d.state == B.FALLEN and d.m.task is None
+
+
+# --- rows whose whole check is one input from a reached behaviour
+ONE_INPUT: list[tuple[str, Callable[[], Drive], Callable[[Drive], Step], Behavior]] = [
+    # (row, reach, the input, the behaviour it ends in)
+    ("biped.fallen.recover", fallen, lambda d: d.hold(1.05, tilt=1.2), B.RECOVERING),
+    ("uav.task_cleared", uav_flying, Drive.end_task, B.HOVERING),
+    ("uav.look_around.plan_empty", uav_looking_around, Drive.plan, B.UAV_LOOK_AROUND),
+    ("uav.look_around.cancel", uav_looking_around, Drive.end_task, B.HOVERING),
+    # airborne with its task: back on the route
+    ("uav.fallen.upright", uav_fallen, lambda d: d.hold(0.3, tilt=0.1), B.FLYING),
+    ("uav.fallen.recover", lambda: uav_fallen(max_recovery_attempts=1), lambda d: d.hold(1.05, tilt=1.5), B.RECOVERING),
+    ("uav.recovered", uav_recovering, lambda d: d.hold(0.3, tilt=0.1), B.FLYING),
+    ("uav.recovery_timeout", uav_recovering, lambda d: d.hold(5.05, tilt=1.5), B.FALLEN),
+    ("uav.lost_control", lambda: uav_flying(measurement_timeout_s=1.0), lambda d: d.silence(1.5), B.LOST_CONTROL),
+    ("uav.control_restored", uav_lost_control, Drive.odom, B.FLYING),  # its route rebuilt from where it is
+    ("uav.lost_control.fail", uav_lost_control, lambda d: d.silence(5.1), B.FAILED),
+]
+
+
+def one_input(row, reach, act, ends_in):
+    d = reach()
+    fired(act(d), row)
+    assert d.state == ends_in
+
+
+for _row, *_how in ONE_INPUT:
+    scenario(_row)(partial(one_input, _row, *_how))
 
 
 # ---------------------------------------------------------------------------- tests
