@@ -74,7 +74,13 @@ def run_launcher(*args, env=None, timeout=60):
 
 
 class RosProbe:
-    """An rclpy node in its own context on a given domain, for looking at a running graph."""
+    """An rclpy node in its own context on a given domain, for looking at a running graph.
+
+    ``poll_s``: the longest an idle spin waits before the probe looks at the clock (and ``spin_until`` at its
+    condition) again; a subclass whose conditions are not messages (the graph's matched counts) polls more often.
+    """
+
+    poll_s = 0.05
 
     def __init__(self, domain_id: int, name: str = "urts_test_probe"):
         import rclpy
@@ -93,7 +99,16 @@ class RosProbe:
 
         end = time.monotonic() + seconds
         while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
+            self.executor.spin_once(timeout_sec=self.poll_s)
+
+    def spin_until(self, condition, timeout: float) -> bool:
+        """Spin until ``condition()`` or ``timeout`` s; whether it holds."""
+        import time
+
+        end = time.monotonic() + timeout
+        while not condition() and time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=self.poll_s)
+        return condition()
 
     def topic_types(self) -> dict:
         return {name: types for name, types in self.node.get_topic_names_and_types()}

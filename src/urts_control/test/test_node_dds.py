@@ -22,7 +22,7 @@ pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README,
 rclpy = pytest.importorskip("rclpy")
 from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from support import free_domain_id  # noqa: E402
+from support import RosProbe, free_domain_id  # noqa: E402
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory  # noqa: E402
 
 from urts_common import conversions as cv  # noqa: E402
@@ -80,13 +80,18 @@ def stamp_ns(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-class FakeSim:
+def keyed_by_stamp(store: dict):
+    """A subscription callback that keeps each message in ``store`` under its stamp (ns)."""
+    return lambda m: store.__setitem__(stamp_ns(m.header.stamp), m)
+
+
+class FakeSim(RosProbe):
     """Publishes the UAV's measurement stamped t_k and waits for the controller's command stamped t_k."""
 
+    poll_s = 0.01  # wait_for_controller polls the graph, which wakes no spin
+
     def __init__(self, domain_id):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node("fake_sim", context=self.context)
+        super().__init__(domain_id, "fake_sim")
         qos = topics.qos_profiles()
         self.measurement_pub = self.node.create_publisher(Odometry, f"{UAV}/{topics.MEASUREMENT}", qos["lockstep"])
         self.reference_pub = self.node.create_publisher(
@@ -97,28 +102,14 @@ class FakeSim:
             ActuatorCommand, f"{UAV}/{topics.COMMAND}", self._on_command, qos["lockstep"]
         )
         self.node.create_subscription(
-            ControllerStatus,
-            f"{UAV}/{topics.CONTROLLER_STATUS}",
-            lambda m: self.status.__setitem__(stamp_ns(m.header.stamp), m),
-            qos["sensor"],
+            ControllerStatus, f"{UAV}/{topics.CONTROLLER_STATUS}", keyed_by_stamp(self.status), qos["sensor"]
         )
         self.node.create_subscription(
-            FaultEstimate,
-            f"{UAV}/{topics.FAULT_ESTIMATE}",
-            lambda m: self.faults.__setitem__(stamp_ns(m.header.stamp), m),
-            qos["sensor"],
+            FaultEstimate, f"{UAV}/{topics.FAULT_ESTIMATE}", keyed_by_stamp(self.faults), qos["sensor"]
         )
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
 
     def _on_command(self, msg):
         self.commands[stamp_ns(msg.header.stamp)] = (time.monotonic(), msg)
-
-    def spin_until(self, condition, timeout):
-        end = time.monotonic() + timeout
-        while not condition() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.01)
-        return condition()
 
     def wait_for_controller(self, timeout):
         return self.spin_until(
@@ -156,11 +147,6 @@ class FakeSim:
     def status_at(self, k, timeout=2.0):
         self.spin_until(lambda: k * PERIOD_NS in self.status, timeout)
         return self.status.get(k * PERIOD_NS)
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 def climb_reference(t0, position):
@@ -267,17 +253,17 @@ SERVO_SCENARIO = dict(
 )  # control: servo by default
 
 
-class FakeBipedSim:
+class FakeBipedSim(RosProbe):
     """Publishes a biped's joint measurement stamped t_k and waits for the command stamped t_k.
 
     With ``pelvis`` set (position, quaternion) and ``zmp`` (world xy), odom and contact of t_k go out before
     the joints, as the sim publishes them (the balance stabilizer needs them).
     """
 
+    poll_s = FakeSim.poll_s
+
     def __init__(self, domain_id):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node("fake_biped_sim", context=self.context)
+        super().__init__(domain_id, "fake_biped_sim")
         qos = topics.qos_profiles()
         self.measurement_pub = self.node.create_publisher(JointState, f"{BIPED}/{topics.MEASUREMENT}", qos["lockstep"])
         self.reference_pub = self.node.create_publisher(JointTrajectory, f"{BIPED}/{topics.REFERENCE}", qos["lockstep"])
@@ -286,27 +272,17 @@ class FakeBipedSim:
         self.pelvis, self.zmp = None, None
         self.commands, self.status, self.faults = {}, {}, []
         self.command_sub = self.node.create_subscription(
-            ActuatorCommand,
-            f"{BIPED}/{topics.COMMAND}",
-            lambda m: self.commands.__setitem__(stamp_ns(m.header.stamp), m),
-            qos["lockstep"],
+            ActuatorCommand, f"{BIPED}/{topics.COMMAND}", keyed_by_stamp(self.commands), qos["lockstep"]
         )
         self.node.create_subscription(
-            ControllerStatus,
-            f"{BIPED}/{topics.CONTROLLER_STATUS}",
-            lambda m: self.status.__setitem__(stamp_ns(m.header.stamp), m),
-            qos["sensor"],
+            ControllerStatus, f"{BIPED}/{topics.CONTROLLER_STATUS}", keyed_by_stamp(self.status), qos["sensor"]
         )
         self.node.create_subscription(
             FaultEstimate, f"{BIPED}/{topics.FAULT_ESTIMATE}", self.faults.append, qos["sensor"]
         )
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
 
-    spin_until = FakeSim.spin_until
     send_until_answered = FakeSim.send_until_answered
     status_at = FakeSim.status_at
-    close = FakeSim.close
 
     def wait_for_controller(self, timeout):
         return self.spin_until(

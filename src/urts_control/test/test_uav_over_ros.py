@@ -39,7 +39,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.parameter_client import AsyncParameterClient  # noqa: E402
-from support import free_domain_id  # noqa: E402
+from support import RosProbe, free_domain_id  # noqa: E402
 from trajectory_msgs.msg import MultiDOFJointTrajectory  # noqa: E402
 
 from urts_common import conversions as cv  # noqa: E402
@@ -117,13 +117,13 @@ def scenario(attack, duration):
     }
 
 
-class Observer:
+class Observer(RosProbe):
     """The test's node: publishes the reference, records ground truth, fault estimates and the sim's diagnostics."""
 
+    poll_s = 0.02
+
     def __init__(self):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=DOMAIN_ID)
-        self.node = rclpy.create_node("uav_acceptance", context=self.context)
+        super().__init__(DOMAIN_ID, "uav_acceptance")
         qos = topics.qos_profiles()
         # best-effort as published, but a deep reader queue: a probe slowed by a busy CI machine drops nothing
         qos["sensor"].depth = 1000
@@ -142,8 +142,6 @@ class Observer:
             qos["sensor"],
         )
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, qos["events"])
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
 
     def _on_odom(self, msg):
         t, position, *_ = cv.odometry_to_arrays(msg)
@@ -166,17 +164,6 @@ class Observer:
         future = client.set_parameters([Parameter("paused", value=False)])
         self.executor.spin_until_future_complete(future, timeout_sec=30)
         assert future.done() and future.result().results[0].successful, f"the sim did not unpause: {future.result()}"
-
-    def spin_until(self, condition, timeout):
-        end = time.monotonic() + timeout
-        while not condition() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.02)
-        return condition()
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 def stop(proc):

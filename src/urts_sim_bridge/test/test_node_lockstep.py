@@ -22,7 +22,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from nav_msgs.msg import OccupancyGrid, Odometry  # noqa: E402
 from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
-from support import free_domain_id  # noqa: E402
+from support import RosProbe, free_domain_id  # noqa: E402
 
 from urts_common import topics  # noqa: E402
 from urts_common.robots import (  # noqa: E402
@@ -49,13 +49,13 @@ def ns_of(stamp):
     return stamp.sec * 1_000_000_000 + stamp.nanosec
 
 
-class FakeControllers:
+class FakeControllers(RosProbe):
     """Answers each agent's measurement with a zero command stamped t_k, while told to."""
 
+    poll_s = 0.02
+
     def __init__(self, domain_id: int):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, domain_id=domain_id)
-        self.node = rclpy.create_node("fake_controllers", context=self.context)
+        super().__init__(domain_id, "fake_controllers")
         qos = topics.qos_profiles()
         self.answering = set()
         self.effort = 0.0  # what every answer carries in each effort
@@ -86,8 +86,6 @@ class FakeControllers:
         self.node.create_subscription(Clock, topics.CLOCK, lambda m: self.clock.append(ns_of(m.clock)), qos["sensor"])
         self.node.create_subscription(OccupancyGrid, topics.MAP, self.maps.append, qos["map"])
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diagnostics, qos["events"])
-        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
 
     def _on_odom(self, ns, msg):
         self.odom[ns] += 1
@@ -110,17 +108,6 @@ class FakeControllers:
                 misses = {ns: int(values[f"missed_steps{ns}"]) for ns in (UAV, BIPED)}
                 self.diagnostics.append((time.monotonic(), int(values["step"]), misses))
 
-    def spin(self, seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.02)
-
-    def spin_until(self, condition, timeout):
-        end = time.monotonic() + timeout
-        while not condition() and time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.05)
-        return condition()
-
     def start_answering(self, agents):
         self.answering = set(agents)
         for ns in agents:  # the period in progress is waiting for us
@@ -131,11 +118,6 @@ class FakeControllers:
 
     def diagnostics_between(self, t0, t1):
         return [d for d in self.diagnostics if t0 <= d[0] <= t1]
-
-    def close(self):
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.context)
 
 
 @pytest.fixture
