@@ -203,6 +203,15 @@ def _finite_or_none(values):
     return values if all(math.isfinite(v) for v in values) else None
 
 
+def _timing(sim_time: float, wall: float) -> dict:
+    """Sim and wall time of the run and their ratio, as both JSON files give them."""
+    return {
+        "sim_time_s": round(sim_time, 3),
+        "wall_time_s": round(wall, 3),
+        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
+    }
+
+
 def report_dict(
     scenario,
     recording: Recording,
@@ -232,9 +241,7 @@ def report_dict(
         "scenario_file": scenario.path,
         "exit_code": exit_code,
         "crashes": list(crashes),  # ./urts report puts them in summary.json again
-        "sim_time_s": round(sim_time, 3),
-        "wall_time_s": round(wall, 3),
-        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
+        **_timing(sim_time, wall),
         "victims_total": len(scenario.victims),
         "victims_found": len(recording.detections),
         "detections": recording.detections,
@@ -290,9 +297,7 @@ def summary_dict(
         "links": {"drop": scenario.links.drop, "delay_s": scenario.links.delay, **recording.best_effort},
         "lost_agents": recording.lost_agents(),
         "crashes": list(crashes),
-        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
-        "sim_time_s": round(sim_time, 3),
-        "wall_time_s": round(wall, 3),
+        **_timing(sim_time, wall),
     }
 
 
