@@ -5,7 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from urts_behavior.core.behaviors import BEHAVIOR_INFO, AgentKind, Behavior, Category, Health, TaskKind, behaviors_of
+from urts_behavior.core.behaviors import BEHAVIOR_INFO, Behavior, Category, behaviors_of
+from urts_common.msg_enums import AgentKind, Health, TaskKind
 
 MSG_DIR = Path(__file__).resolve().parents[2] / "urts_interfaces" / "msg"
 _CONSTANT = re.compile(r"^\s*uint8\s+([A-Z][A-Z0-9_]*)\s*=\s*(\d+)")

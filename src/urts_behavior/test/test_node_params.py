@@ -12,11 +12,11 @@ rclpy = pytest.importorskip("rclpy")
 
 from support import free_domain_id  # noqa: E402
 
-from urts_behavior.core.behaviors import AgentKind  # noqa: E402
 from urts_behavior.core.fall_detection import FallThresholds  # noqa: E402
 from urts_behavior.core.machine import MachineConfig  # noqa: E402
 from urts_behavior.core.segmentation import SegmentationConfig  # noqa: E402
 from urts_behavior.node import BehaviorNode  # noqa: E402
+from urts_common.msg_enums import AgentKind  # noqa: E402
 from urts_common.scenario import load_scenario  # noqa: E402
 
 SCENARIO = Path(__file__).resolve().parents[2] / "urts_bringup" / "scenarios" / "default.yaml"

@@ -12,20 +12,11 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from urts_behavior.core.behaviors import (
-    AgentKind,
-    Behavior,
-    Category,
-    Health,
-    TaskKind,
-    behaviors_of,
-    category_of,
-    health_of,
-    is_supported,
-)
+from urts_behavior.core.behaviors import Behavior, Category, behaviors_of, category_of, health_of, is_supported
 from urts_behavior.core.machine import AgentPose, BehaviorMachine, MachineConfig
 from urts_behavior.core.task import TaskSpec
 from urts_behavior.core.transitions import EXCEPTIONS, TIMED, Event
+from urts_common.msg_enums import AgentKind, Health, TaskKind
 
 B = Behavior
 TIMED_ACTIONS = {b for b, (_, event) in TIMED.items() if event == Event.ACTION_DONE}

@@ -12,10 +12,11 @@ from functools import partial
 import numpy as np
 import pytest
 
-from urts_behavior.core.behaviors import AgentKind, Behavior, Category, Health, TaskKind, behaviors_of
+from urts_behavior.core.behaviors import Behavior, Category, behaviors_of
 from urts_behavior.core.machine import EFFECT_HANDLERS, AgentPose, BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.task import TaskSpec
 from urts_behavior.core.transitions import TABLES, Effect, Event, Target
+from urts_common.msg_enums import AgentKind, Health, TaskKind
 
 B = Behavior
 BIPED_Z = 0.3  # base height of a standing biped

@@ -10,11 +10,12 @@ from __future__ import annotations
 import numpy as np
 from nav_msgs.msg import Odometry, Path
 
-from urts_behavior.core.behaviors import AgentKind, TaskKind, category_of, is_supported
+from urts_behavior.core.behaviors import category_of, is_supported
 from urts_behavior.core.machine import AgentPose, Snapshot, Status
 from urts_behavior.core.task import TaskSpec
 from urts_common.conversions import make_header, make_path, make_pose, odometry_to_arrays, point_to_array
 from urts_common.frames import euler_from_quaternion, tilt_angle, yaw_quaternion
+from urts_common.msg_enums import AgentKind, TaskKind
 from urts_common.topics import MAP_FRAME
 from urts_interfaces.msg import AgentStatus, BehaviorState, Task
 

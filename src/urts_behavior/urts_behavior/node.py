@@ -29,12 +29,12 @@ from urts_behavior.conversions import (
     pose_from_odometry,
     task_from_msg,
 )
-from urts_behavior.core.behaviors import AgentKind
 from urts_behavior.core.fall_detection import FallThresholds, nominal_biped_base_height
 from urts_behavior.core.machine import BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.segmentation import SegmentationConfig
 from urts_common import topics
 from urts_common.conversions import InvalidMessage, check_task, odometry_to_arrays, path_to_array, route_to_array
+from urts_common.msg_enums import AgentKind
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections

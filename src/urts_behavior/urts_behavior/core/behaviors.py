@@ -1,9 +1,9 @@
 """The behaviour set B of paper eq. (2) and Fig. 2, and the values the messages use.
 
-``Behavior``, ``Category`` and ``Health`` mirror the constants of
-urts_interfaces/msg/BehaviorState.msg and AgentStatus.msg value for value (a
-test parses the .msg files and compares). ``TaskKind`` mirrors Task.msg's
-TYPE_* constants.
+``Behavior`` and ``Category`` mirror the constants of
+urts_interfaces/msg/BehaviorState.msg value for value (a test parses the .msg
+files and compares); ``Health``, ``AgentKind`` and ``TaskKind`` are
+urts_common.msg_enums', shared with the ground station.
 
 The paper splits B into "moving" behaviours (the position changes: walk,
 run, climb, fly) and "actions" (it does not: get or put supplies, rotate to
@@ -17,6 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
+
+from urts_common.msg_enums import AgentKind, Health
 
 
 class Category(IntEnum):
@@ -48,32 +50,6 @@ class Behavior(IntEnum):
     RECOVERING = 31
     FAILED = 32
     LOST_CONTROL = 33
-
-
-class Health(IntEnum):
-    """AgentStatus.msg HEALTH_*."""
-
-    OK = 0
-    DEGRADED = 1
-    FALLEN = 2
-    LOST = 3
-    FAILED = 4
-
-
-class AgentKind(IntEnum):
-    """AgentStatus.msg TYPE_*."""
-
-    UAV = 0
-    BIPED = 1
-
-
-class TaskKind(IntEnum):
-    """Task.msg TYPE_*."""
-
-    SEARCH = 0
-    RESCUE = 1
-    CONFIRM = 2
-    GET_SUPPLIES = 3
 
 
 _UAV = frozenset({AgentKind.UAV})

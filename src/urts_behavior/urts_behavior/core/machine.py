@@ -16,22 +16,13 @@ from enum import Enum
 
 import numpy as np
 
-from urts_behavior.core.behaviors import (
-    AgentKind,
-    Behavior,
-    Category,
-    Health,
-    TaskKind,
-    behaviors_of,
-    category_of,
-    health_of,
-    is_supported,
-)
+from urts_behavior.core.behaviors import Behavior, Category, behaviors_of, category_of, health_of, is_supported
 from urts_behavior.core.fall_detection import FallDetector, FallThresholds, Posture
 from urts_behavior.core.segmentation import Segment, SegmentationConfig, length_ahead, segment_plan
 from urts_behavior.core.task import TaskSpec, final_action
 from urts_behavior.core.transitions import EXCEPTIONS, ON_ENTRY, TIMED, Effect, Event, Guard, Target, find_transition
 from urts_common.frames import wrap_angle
+from urts_common.msg_enums import AgentKind, Health, TaskKind
 
 B = Behavior
 _EMPTY = np.zeros((0, 3))

@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from urts_behavior.core.behaviors import AgentKind, Behavior, TaskKind
+from urts_behavior.core.behaviors import Behavior
+from urts_common.msg_enums import AgentKind, TaskKind
 
 
 @dataclass(frozen=True)

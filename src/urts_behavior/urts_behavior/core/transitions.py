@@ -33,7 +33,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum, auto
 
-from urts_behavior.core.behaviors import AgentKind, Behavior, behaviors_of
+from urts_behavior.core.behaviors import Behavior, behaviors_of
+from urts_common.msg_enums import AgentKind
 
 B = Behavior
 

@@ -1,7 +1,8 @@
 """Tasks and agents as the ground station sees them (Section II.A).
 
 Enum values equal the constants of urts_interfaces/msg/Task.msg and
-AgentStatus.msg, so the node converts by value.
+AgentStatus.msg, so the node converts by value; the agent and task types and
+the health are urts_common.msg_enums', shared with the behaviour planner.
 """
 
 from __future__ import annotations
@@ -11,12 +12,9 @@ from enum import IntEnum
 
 import numpy as np
 
-
-class TaskType(IntEnum):
-    SEARCH = 0
-    RESCUE = 1
-    CONFIRM = 2
-    GET_SUPPLIES = 3
+from urts_common.msg_enums import AgentKind as AgentType
+from urts_common.msg_enums import Health
+from urts_common.msg_enums import TaskKind as TaskType
 
 
 class TaskState(IntEnum):
@@ -30,19 +28,6 @@ class TaskState(IntEnum):
 
 
 TERMINAL_STATES = (TaskState.DONE, TaskState.FAILED, TaskState.CANCELLED)
-
-
-class AgentType(IntEnum):
-    UAV = 0
-    BIPED = 1
-
-
-class Health(IntEnum):
-    OK = 0
-    DEGRADED = 1
-    FALLEN = 2
-    LOST = 3
-    FAILED = 4
 
 
 def _points(values) -> np.ndarray:
