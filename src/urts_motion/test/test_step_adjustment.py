@@ -39,18 +39,25 @@ def test_yaw_to_world_turns_the_pelvis_frame_by_its_yaw():
     np.testing.assert_allclose(yaw_to_world([0.3, -0.4], 0.0), [0.3, -0.4])
 
 
-def test_a_move_that_fits_is_taken_whole(walking_model, walk):
-    step = walk.timeline.steps[5]
-    landing, carried = fitted_landing(
+def fit_sixth_step(walking_model, walk, move, adjustment=StepAdjustmentParams(), following=True):
+    """``fitted_landing`` of the walk's sixth step moved by ``move`` (xy, m), with the step after it unless
+    ``following`` is False."""
+    step, after = walk.timeline.steps[5], walk.timeline.steps[6].swing_to
+    return fitted_landing(
         step.stance,
         step.swing_to,
-        walk.timeline.steps[6].swing_to,
-        [-0.03, 0.005],
-        StepAdjustmentParams(),
+        after if following else None,
+        move,
+        adjustment,
         walking_model.params.footsteps,
         walking_model.robot,
         walking_model.ground,
     )
+
+
+def test_a_move_that_fits_is_taken_whole(walking_model, walk):
+    step = walk.timeline.steps[5]
+    landing, carried = fit_sixth_step(walking_model, walk, [-0.03, 0.005])
     np.testing.assert_allclose(landing.position[:2] - step.swing_to.position[:2], [-0.03, 0.005], atol=1e-12)
     np.testing.assert_allclose(carried, [-0.03, 0.0], atol=1e-12)  # the walk heads along +x
 
@@ -61,16 +68,7 @@ def test_a_move_beyond_the_legs_reach_keeps_what_fits_of_each_component(walking_
     params, steps = walking_model.params.footsteps, walk.timeline.steps
     step, following = steps[5], steps[6].swing_to
     outward = -0.05 if step.swing_to.side == "right" else 0.05
-    landing, carried = fitted_landing(
-        step.stance,
-        step.swing_to,
-        following,
-        [-0.03, outward],
-        StepAdjustmentParams(),
-        params,
-        walking_model.robot,
-        walking_model.ground,
-    )
+    landing, carried = fit_sixth_step(walking_model, walk, [-0.03, outward])
     following = make_foothold(
         following.side, following.position[:2] + carried, following.yaw, following.path_s, walking_model.ground
     )
@@ -84,31 +82,14 @@ def test_a_move_beyond_the_legs_reach_keeps_what_fits_of_each_component(walking_
 def test_an_inward_move_onto_the_stance_foot_finds_none_that_fits(walking_model, walk):
     step = walk.timeline.steps[5]
     inward = 0.2 if step.swing_to.side == "right" else -0.2
-    assert fitted_landing(
-        step.stance,
-        step.swing_to,
-        None,
-        [0.0, inward],
-        StepAdjustmentParams(max_move=0.2, move_resolution=4),
-        walking_model.params.footsteps,
-        walking_model.robot,
-        walking_model.ground,
-    ) == (None, None)
+    adjustment = StepAdjustmentParams(max_move=0.2, move_resolution=4)
+    assert fit_sixth_step(walking_model, walk, [0.0, inward], adjustment, following=False) == (None, None)
 
 
 def test_move_landing_keeps_the_past_lands_on_the_new_foothold_and_stays_smooth(walking_model, walk):
     step = walk.timeline.steps[5]
     t_move = step.t_land - 0.12
-    landing, carried = fitted_landing(
-        step.stance,
-        step.swing_to,
-        walk.timeline.steps[6].swing_to,
-        [-0.02, 0.01],
-        StepAdjustmentParams(),
-        walking_model.params.footsteps,
-        walking_model.robot,
-        walking_model.ground,
-    )
+    landing, carried = fit_sixth_step(walking_model, walk, [-0.02, 0.01])
     moved = move_landing(walking_model, walk, t_move, landing, carried)
     k = walk.index_at(t_move)
     np.testing.assert_array_equal(moved.q[:k], walk.q[:k])
