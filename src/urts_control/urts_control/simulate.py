@@ -713,12 +713,9 @@ def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
         ax.plot(t, history["r"][:, i], "k--", lw=1, label="reference r")
         ax.plot(t, history["x"][:, i], "C0", lw=1.2, label="state x")
         ax.plot(t, history["x_e"][:, i], "C1", lw=0.8, alpha=0.8, label="estimate r + e_hat")
-        ax.set_title(name, fontsize=9)
-        ax.tick_params(labelsize=7)
+        _title(ax, name)
     axes.flat[0].legend(fontsize=7)
-    fig.suptitle(f"{spec.agent} {spec.mode}: reference vs state vs estimate", fontsize=10)
-    fig.tight_layout()
-    written.append(_save(fig, out / "tracking.png"))
+    written.append(_save(fig, f"{spec.agent} {spec.mode}: reference vs state vs estimate", out / "tracking.png"))
 
     ftc = spec.mode == "ftc"
     channels = [
@@ -737,12 +734,9 @@ def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
                 ax.plot(t, lumped, "C7", lw=1, label="lumped (injected + model error)")
             if estimate is not None:
                 ax.plot(t, estimate, "C3--", lw=1, label="estimate")
-            ax.set_title(label, fontsize=9)
-            ax.tick_params(labelsize=7)
+            _title(ax, label)
         axes.flat[0].legend(fontsize=7)
-        fig.suptitle(f"{spec.agent} {spec.mode}: faults vs estimates", fontsize=10)
-        fig.tight_layout()
-        written.append(_save(fig, out / "faults.png"))
+        written.append(_save(fig, f"{spec.agent} {spec.mode}: faults vs estimates", out / "faults.png"))
 
     command = history["command"]
     labels = ("thrust F (N)", "tau_x (N m)", "tau_y (N m)", "tau_z (N m)") if spec.agent == "uav" else names
@@ -751,17 +745,23 @@ def write_plots(spec: SimulationSpec, history: dict, out: Path) -> list:
     fig, axes = plt.subplots(rows, columns, figsize=(4 * columns, 2.2 * rows), sharex=True, squeeze=False)
     for i in range(command.shape[1]):
         axes.flat[i].plot(t, command[:, i], "C2", lw=1)
-        axes.flat[i].set_title(labels[i], fontsize=9)
-        axes.flat[i].tick_params(labelsize=7)
-    fig.suptitle(f"{spec.agent} {spec.mode}: control inputs", fontsize=10)
-    fig.tight_layout()
-    written.append(_save(fig, out / "inputs.png"))
+        _title(axes.flat[i], labels[i])
+    written.append(_save(fig, f"{spec.agent} {spec.mode}: control inputs", out / "inputs.png"))
     return written
 
 
-def _save(fig, path: Path) -> str:
+def _title(ax, title: str) -> None:
+    """One panel's title and tick labels, in the size every plot of the simulator uses."""
+    ax.set_title(title, fontsize=9)
+    ax.tick_params(labelsize=7)
+
+
+def _save(fig, title: str, path: Path) -> str:
+    """Title ``fig``, write it to ``path`` and let it go; the path, as written."""
     import matplotlib.pyplot as plt
 
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
     fig.savefig(path, dpi=72)
     plt.close(fig)
     return str(path)
