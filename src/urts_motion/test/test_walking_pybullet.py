@@ -102,6 +102,18 @@ def assert_walked(rec, pattern, path, walking_model, label):
         assert speed >= MIN_CURVED_SPEED, f"speed {speed:.3f} m/s on a path with a corner"
 
 
+def assert_stood(rec, label: str, max_tilt_deg: float) -> None:
+    """Prints ``label`` with the walk's height, tilt and ZMP figures, and holds it to have stayed up: not fallen,
+    the pelvis above MIN_BASE_HEIGHT, tilted less than ``max_tilt_deg``, the ZMP inside for 99 % of the walk."""
+    print(
+        f"{label}, min base z {rec.base[:, 2].min():.3f} m, max tilt {np.degrees(rec.tilt.max()):.2f} deg, "
+        f"ZMP inside {100 * rec.zmp_inside_fraction():.2f} %"
+    )
+    assert not rec.fell
+    assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < max_tilt_deg
+    assert rec.zmp_inside_fraction() >= 0.99
+
+
 def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams(), pushes=(), stepper=None):
     """The integrated structure's walk; ``stepper`` a step_adjustment.StepAdjuster over ``pattern``, or None."""
     from urts_control.core.servo_outer_loop import ServoOuterLoop
@@ -174,13 +186,7 @@ def test_biped_turns_on_the_spot_then_walks_when_the_path_starts_sideways(walkin
     assert pattern.ik.ok, pattern.ik.problems()
     rec = stabilized_hinf_walk(walking_model, design, pattern)
     error = float(np.linalg.norm(rec.base[-1, :2] - path[-1]))
-    print(
-        f"start {degrees} deg off: final error {error * 100:.1f} cm, min base z {rec.base[:, 2].min():.3f} m, "
-        f"max tilt {np.degrees(rec.tilt.max()):.2f} deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} %"
-    )
-    assert not rec.fell
-    assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 20.0
-    assert rec.zmp_inside_fraction() >= 0.99
+    assert_stood(rec, f"start {degrees} deg off: final error {error * 100:.1f} cm", max_tilt_deg=20.0)
     assert error < 0.2
     assert abs(pattern.footholds[-1].yaw - heading) < 0.05  # it ends facing along the path
 
@@ -205,13 +211,7 @@ def test_a_walk_spliced_mid_step_keeps_walking_in_pybullet(walking_model, design
         assert spliced.ik.ok, spliced.ik.problems()
         assert np.abs(spliced.qdd).max() <= 1.2 * np.abs(walk.qdd).max()  # no spike at the splice
         rec = stabilized_hinf_walk(walking_model, design, spliced)
-        print(
-            f"{change} at {at} s: min base z {rec.base[:, 2].min():.3f} m, max tilt {np.degrees(rec.tilt.max()):.2f} "
-            f"deg, ZMP inside {100 * rec.zmp_inside_fraction():.2f} %, final x {rec.base[-1, 0]:.3f} m"
-        )
-        assert not rec.fell
-        assert rec.base[:, 2].min() > MIN_BASE_HEIGHT and np.degrees(rec.tilt.max()) < 5.0
-        assert rec.zmp_inside_fraction() >= 0.99
+        assert_stood(rec, f"{change} at {at} s: final x {rec.base[-1, 0]:.3f} m", max_tilt_deg=5.0)
         if change == "same_path":
             assert np.linalg.norm(rec.base[-1, :2] - path[-1]) < 0.2
 
