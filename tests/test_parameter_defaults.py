@@ -19,6 +19,7 @@ from urts_motion.core.walk_sequencer import SequencerParams  # noqa: E402
 from urts_motion.node import MotionPlanner  # noqa: E402
 from urts_planning.core.allocator import AllocatorConfig  # noqa: E402
 from urts_planning.core.deconfliction import LayerConfig  # noqa: E402
+from urts_planning.core.peers import PeerConfig  # noqa: E402
 from urts_planning.core.planner import PlannerConfig  # noqa: E402
 from urts_planning.core.replanning import FollowConfig  # noqa: E402
 from urts_planning.core.search_tasks import SearchConfig  # noqa: E402
@@ -30,7 +31,7 @@ from urts_sim_bridge.node import SimBridge  # noqa: E402
 SCENARIO = Path(__file__).resolve().parents[1] / "src" / "urts_bringup" / "scenarios" / "default.yaml"
 
 NODES = [
-    (PathPlannerNode, "/team_1/biped_2", [(PlannerConfig, ""), (FollowConfig, "")]),
+    (PathPlannerNode, "/team_1/biped_2", [(PeerConfig, ""), (PlannerConfig, ""), (FollowConfig, "")]),
     (TaskAllocatorNode, "/", [(AllocatorConfig, ""), (LayerConfig, "uav_"), (SearchConfig, "")]),
     (MotionPlanner, "/team_1/biped_2", [(SequencerParams, "")]),
     (MotionPlanner, "/team_1/uav", [(UavReferenceParams, "")]),

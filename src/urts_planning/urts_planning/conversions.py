@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import OccupancyGrid, Path
 
 from urts_common.conversions import make_header, make_path, make_point, occupancy_grid_to_array, point_to_array
 from urts_common.frames import euler_from_quaternion
 from urts_interfaces.msg import MissionStatus, TaskArray
 from urts_interfaces.msg import Task as TaskMsg
+from urts_planning.core.errors import PlanError
 from urts_planning.core.occupancy import OccupancyGridMap
 from urts_planning.core.tasks import Task, TaskState, TaskType
 
@@ -91,3 +93,27 @@ def poses_to_path(stamp, poses: np.ndarray):
     if len(poses) == 0:
         return Path(header=make_header(stamp))
     return make_path(stamp, poses[:, :2], yaws=poses[:, 2] if len(poses) else None)
+
+
+def pose_xy_yaw(pose) -> np.ndarray:
+    """(3,) x, y, yaw of a geometry_msgs/Pose."""
+    q = pose.orientation
+    yaw = euler_from_quaternion(np.array([q.x, q.y, q.z, q.w]))[2]
+    return np.append(point_to_array(pose.position)[:2], yaw)
+
+
+def plan_diagnostics(stamp, namespace: str, error: PlanError, message: str, task_id: str) -> DiagnosticArray:
+    """A path planner's outcome on /diagnostics: OK for PlanError.NONE, else ERROR with its code."""
+    level = DiagnosticStatus.OK if error == PlanError.NONE else DiagnosticStatus.ERROR
+    status = DiagnosticStatus(
+        level=level,
+        name=f"{namespace}/path_planner",
+        message=message,
+        hardware_id=namespace,
+        values=[
+            KeyValue(key="error_code", value=str(int(error))),
+            KeyValue(key="error", value=error.name),
+            KeyValue(key="task_id", value=task_id),
+        ],
+    )
+    return DiagnosticArray(header=make_header(stamp), status=[status])
