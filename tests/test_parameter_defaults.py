@@ -23,6 +23,7 @@ from urts_planning.core.peers import PeerConfig  # noqa: E402
 from urts_planning.core.planner import PlannerConfig  # noqa: E402
 from urts_planning.core.replanning import FollowConfig  # noqa: E402
 from urts_planning.core.search_tasks import SearchConfig  # noqa: E402
+from urts_planning.core.station import StationConfig  # noqa: E402
 from urts_planning.path_planner_node import PathPlannerNode  # noqa: E402
 from urts_planning.task_allocator_node import TaskAllocatorNode  # noqa: E402
 from urts_sim_bridge.core.config import BridgeConfig  # noqa: E402
@@ -32,7 +33,11 @@ SCENARIO = Path(__file__).resolve().parents[1] / "src" / "urts_bringup" / "scena
 
 NODES = [
     (PathPlannerNode, "/team_1/biped_2", [(PeerConfig, ""), (PlannerConfig, ""), (FollowConfig, "")]),
-    (TaskAllocatorNode, "/", [(AllocatorConfig, ""), (LayerConfig, "uav_"), (SearchConfig, "")]),
+    (
+        TaskAllocatorNode,
+        "/",
+        [(StationConfig, ""), (AllocatorConfig, ""), (LayerConfig, "uav_"), (SearchConfig, "")],
+    ),
     (MotionPlanner, "/team_1/biped_2", [(SequencerParams, "")]),
     (MotionPlanner, "/team_1/uav", [(UavReferenceParams, "")]),
     (SimBridge, "/", [(BridgeConfig, "")]),

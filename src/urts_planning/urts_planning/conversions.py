@@ -10,6 +10,7 @@ from urts_common.conversions import make_header, make_path, make_point, occupanc
 from urts_common.frames import euler_from_quaternion
 from urts_interfaces.msg import MissionStatus, TaskArray
 from urts_interfaces.msg import Task as TaskMsg
+from urts_planning.core.dispatch import Order
 from urts_planning.core.errors import PlanError
 from urts_planning.core.occupancy import OccupancyGridMap
 from urts_planning.core.tasks import Task, TaskState, TaskType
@@ -62,6 +63,13 @@ def task_array_msg(stamp, tasks) -> TaskArray:
 def idle_task_msg(agent: str) -> TaskMsg:
     """What an agent with an empty queue is told: no id, state DONE, nothing to do."""
     return TaskMsg(id="", type=int(TaskType.SEARCH), state=int(TaskState.DONE), agent=agent)
+
+
+def order_msg(order: Order) -> TaskMsg:
+    """The Task an agent is sent for its order (core.dispatch): the idle task when it has none."""
+    if order.task is None:
+        return idle_task_msg(order.agent)
+    return task_to_msg(order.task, waypoints=order.waypoints, goal=order.goal)
 
 
 def mission_msg(stamp, summary: dict, agents: dict) -> MissionStatus:

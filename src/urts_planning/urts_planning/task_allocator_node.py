@@ -5,17 +5,15 @@ Subscribes /map (transient-local), /coverage (the area seen, from the sim),
 /tasks (every task and its state), each agent's current task on
 ``<agent ns>/task`` (latched) and /mission; serves /manage_task (the
 commander's add / cancel / pin). The maths is in core.allocator,
-core.search_tasks and core.deconfliction.
+core.search_tasks and core.deconfliction; who the agents are in core.station,
+what each is sent in core.dispatch.
 """
 
 from __future__ import annotations
 
 import sys
-from dataclasses import replace
 
-import numpy as np
 from nav_msgs.msg import OccupancyGrid
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from urts_common import topics
@@ -24,37 +22,31 @@ from urts_common.coverage_grid import seen_fraction
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
-from urts_common.scenario import load_scenario
 from urts_interfaces.msg import AgentStatus, MissionStatus, TargetDetectionArray, TaskArray
 from urts_interfaces.msg import Task as TaskMsg
 from urts_interfaces.srv import ManageTask
 from urts_planning import conversions
 from urts_planning.core.allocator import AllocatorConfig, TaskAllocator
-from urts_planning.core.deconfliction import LayerConfig, altitude_layers, apply_layers
+from urts_planning.core.deconfliction import LayerConfig
+from urts_planning.core.dispatch import Dispatch
 from urts_planning.core.search_tasks import SearchConfig, make_search_tasks
-from urts_planning.core.tasks import Agent, AgentType, Health, TaskType
-
-
-def _describe(text: str) -> ParameterDescriptor:
-    return ParameterDescriptor(description=text)
+from urts_planning.core.station import StationConfig
+from urts_planning.core.tasks import Health
 
 
 class TaskAllocatorNode(Node):
     def __init__(self, **node_kwargs):
         super().__init__("task_allocator", **node_kwargs)
-        p = self._declare_parameters()
+        station = declare_dataclass(self, StationConfig)
         self.allocator = TaskAllocator(declare_dataclass(self, AllocatorConfig))
-        self.layers = declare_dataclass(self, LayerConfig, prefix="uav_")
-        # the search parameters first: the scenario (in _agent_specs) replaces some of their values
-        self.search = declare_dataclass(self, SearchConfig)
-        specs = list(self._agent_specs(p))
-        self.teams: dict[int, list[str]] = {}
-        for name, kind, position in specs:
-            team, _, _ = topics.parse_namespace(name)
-            self.teams.setdefault(team, []).append(name)
-            speed = p["uav_speed"] if kind == AgentType.UAV else p["biped_speed"]
-            payload = 0 if kind == AgentType.UAV else p["biped_payload"]
-            self.allocator.add_agent(Agent(name, kind, position, speed=speed, payload=payload, team=team))
+        layers = declare_dataclass(self, LayerConfig, prefix="uav_")
+        # the search parameters as declared: the scenario replaces some of their values in the roster
+        roster = station.roster(declare_dataclass(self, SearchConfig))
+        self.search, self.teams = roster.search, roster.teams
+        for agent in roster.agents:
+            self.allocator.add_agent(agent)
+        self.allocator.depots.update(roster.depots)
+        self.dispatch = Dispatch(self.allocator, self.search.uav_altitude, layers)
         self.search_generated = False
         self.dirty = False
 
@@ -65,7 +57,6 @@ class TaskAllocatorNode(Node):
             name: self.create_publisher(TaskMsg, f"{name}/{topics.TASK}", qos["latched"])
             for name in self.allocator.agents
         }
-        self.last_sent: dict[str, tuple] = {}
         self.create_subscription(OccupancyGrid, topics.MAP, self._on_map, qos["map"])
         self.create_subscription(OccupancyGrid, topics.COVERAGE, self._on_coverage, qos["map"])
         # a detection or status that cannot be used is rejected (urts_common.rejections); the tasks stay as they are
@@ -83,54 +74,8 @@ class TaskAllocatorNode(Node):
             qos["events"],
         )
         self.create_service(ManageTask, topics.MANAGE_TASK, self._on_manage)
-        self.create_timer(p["period"], self._on_timer)
+        self.create_timer(station.period, self._on_timer)
         self.get_logger().info(f"ground station for {len(self.allocator.agents)} agents in {len(self.teams)} team(s)")
-
-    # ------------------------------------------------------------ set-up
-    def _declare_parameters(self) -> dict:
-        specs = {
-            "scenario_file": (
-                "",
-                "Scenario YAML: agents, spawn points, sensors, flight altitude (empty: use 'agents')",
-            ),
-            "agents": ([""], "Agent namespaces when no scenario is given, e.g. /team_1/uav, /team_1/biped_2"),
-            "uav_speed": (3.0, "UAV cruise speed for the cost estimate, m/s"),
-            "biped_speed": (0.15, "Biped walking speed for the cost estimate, m/s"),
-            "biped_payload": (1, "Supply units each biped starts with"),
-            "period": (0.25, "Allocation and publishing period, sim s"),
-        }
-        values = {}
-        for name, (default, text) in specs.items():
-            descriptor = _describe(text)
-            value = self.declare_parameter(name, default, descriptor).value
-            values[name] = [a for a in value if a] if name == "agents" else value
-        return values
-
-    def _agent_specs(self, p: dict):
-        """(namespace, type, spawn position) of every agent, from the scenario or the 'agents' list; a scenario's
-        flight altitude and sensors replace the search parameters' values."""
-        if p["scenario_file"]:
-            scenario = load_scenario(p["scenario_file"])
-            for team in scenario.teams:
-                uav = team.uav
-                self.search = replace(
-                    self.search,
-                    uav_altitude=uav.flight_altitude or self.search.uav_altitude,
-                    uav_fov_deg=2.0 * uav.sensor.half_angle_deg,
-                )
-                for biped in team.bipeds:
-                    half = np.radians(min(biped.sensor.fov_deg, 180.0)) / 2.0
-                    self.search = replace(self.search, biped_sensor_range=biped.sensor.range * np.sin(half))
-            for team in scenario.teams:
-                if team.depot is not None:
-                    self.allocator.depots[team.index] = np.array([team.depot[0], team.depot[1], 0.0])
-                for agent in team.agents:
-                    kind = AgentType.UAV if agent.kind == "uav" else AgentType.BIPED
-                    yield agent.namespace, kind, (agent.spawn[0], agent.spawn[1], 0.0)
-            return
-        for name in p["agents"]:
-            _, _, kind = topics.parse_namespace(name)
-            yield name, AgentType.UAV if kind == "uav" else AgentType.BIPED, (0.0, 0.0, 0.0)
 
     # --------------------------------------------------------- callbacks
     def _now(self) -> float:
@@ -228,49 +173,12 @@ class TaskAllocatorNode(Node):
         self.dirty = False
         self._publish()
 
-    def _uav_routes(self) -> dict[str, np.ndarray]:
-        """Each UAV's current route at search altitude, raised by its layer where routes cross."""
-        routes = {}
-        for name, agent in self.allocator.agents.items():
-            task = self.allocator.current_task(name)
-            if agent.type != AgentType.UAV or task is None:
-                continue
-            route = task.issued_waypoints() if len(task.waypoints) else np.vstack([task.goal])
-            route = np.array(route, dtype=float)
-            route[:, 2] = self.search.uav_altitude
-            routes[name] = np.vstack([np.append(agent.position[:2], self.search.uav_altitude), route])
-        layers = altitude_layers(routes, self.layers.min_separation)
-        return {name: route[1:] for name, route in apply_layers(routes, layers, self.layers.layer_spacing).items()}
-
     def _publish(self) -> None:
         stamp = self._now()
         self.tasks_pub.publish(conversions.task_array_msg(stamp, self.allocator.tasks.values()))
         self.mission_pub.publish(conversions.mission_msg(stamp, self.allocator.summary(), self.allocator.agents))
-        uav_routes = self._uav_routes()
-        for name, publisher in self.task_pubs.items():
-            task = self.allocator.current_task(name)
-            if task is None:
-                msg = conversions.idle_task_msg(name)
-            elif name in uav_routes:
-                route = uav_routes[name]
-                goal = route[-1] if task.type != TaskType.SEARCH else task.goal
-                msg = conversions.task_to_msg(
-                    task, waypoints=route if len(task.waypoints) else np.zeros((0, 3)), goal=goal
-                )
-            else:
-                msg = conversions.task_to_msg(task, waypoints=task.issued_waypoints())
-            key = (
-                msg.id,
-                msg.state,
-                len(msg.waypoints),
-                msg.goal.x,
-                msg.goal.y,
-                msg.goal.z,
-                msg.waypoints[0].z if msg.waypoints else 0.0,
-            )
-            if self.last_sent.get(name) != key:  # latched: send changes only
-                publisher.publish(msg)
-                self.last_sent[name] = key
+        for order in self.dispatch.changed():  # latched: send changes only
+            self.task_pubs[order.agent].publish(conversions.order_msg(order))
 
 
 def main(args=None) -> int:

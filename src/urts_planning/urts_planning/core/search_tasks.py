@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -30,6 +30,27 @@ class SearchConfig:
     def uav_fov(self) -> float:
         """rad"""
         return float(np.radians(self.uav_fov_deg))
+
+    def with_scenario(self, scenario) -> SearchConfig:
+        """These values with a scenario's (urts_common.scenario.Scenario) flight altitude, UAV camera and biped
+        sensors; the last team's and the last biped's where there are several.
+
+        The UAV's full field of view is twice its camera's half-angle; its altitude stays when the scenario gives
+        none. A biped's effective radius is R = range * sin(fov / 2), fov at most 180 deg: the half-width of the
+        strip that its forward cone sweeps along a lane (docs/planning.md, "Search tasks").
+        """
+        config = self
+        for team in scenario.teams:
+            uav = team.uav
+            config = replace(
+                config,
+                uav_altitude=uav.flight_altitude or config.uav_altitude,
+                uav_fov_deg=2.0 * uav.sensor.half_angle_deg,
+            )
+            for biped in team.bipeds:
+                half = np.radians(min(biped.sensor.fov_deg, 180.0)) / 2.0
+                config = replace(config, biped_sensor_range=biped.sensor.range * np.sin(half))
+        return config
 
 
 @dataclass(frozen=True)
