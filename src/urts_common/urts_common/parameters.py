@@ -11,7 +11,7 @@ other one is read-only. rclpy is imported by the caller's node only.
 
 from __future__ import annotations
 
-from dataclasses import MISSING, dataclass, fields, replace
+from dataclasses import MISSING, dataclass, field, fields, replace
 
 #: "Off" (None) is declared as 0 and read back from any value <= 0 (e.g. a threshold that 0 would disable anyway).
 OFF_AT_OR_BELOW_ZERO = (0.0, lambda value: value <= 0.0)
@@ -26,6 +26,14 @@ class Range:
     low: float
     high: float
     integer: bool = False
+
+
+def names_field(doc: str):
+    """A dataclass field for a parameter that lists names (namespaces), documented by ``doc``.
+
+    Its default is one empty name, which means none: a ROS parameter cannot tell the type of an empty list. The
+    reader skips empty names."""
+    return field(default=("",), metadata={"doc": doc})
 
 
 def _ranges(limits: Range | None) -> dict:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from urts_common.parameters import names_field
 from urts_common.scenario import load_scenario
 
 from .replanning import AgentPrediction
@@ -21,10 +22,8 @@ class PeerConfig:
         default="",
         metadata={"doc": "Scenario YAML; the other bipeds' namespaces come from it (empty: use 'other_agents')"},
     )
-    # one empty name rather than none: a ROS parameter cannot tell the type of an empty list
-    other_agents: tuple[str, ...] = field(
-        default=("",),
-        metadata={"doc": "Namespaces of the other bipeds to keep separation from, when no scenario is given"},
+    other_agents: tuple[str, ...] = names_field(
+        "Namespaces of the other bipeds to keep separation from, when no scenario is given"
     )
 
     def names(self, me: str) -> list[str]:

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from urts_common.parameters import names_field
 from urts_common.scenario import load_scenario
 from urts_common.topics import parse_namespace
 
@@ -23,10 +24,8 @@ class StationConfig:
         default="",
         metadata={"doc": "Scenario YAML: agents, spawn points, sensors, flight altitude (empty: use 'agents')"},
     )
-    # one empty name rather than none: a ROS parameter cannot tell the type of an empty list
-    agents: tuple[str, ...] = field(
-        default=("",),
-        metadata={"doc": "Agent namespaces when no scenario is given, e.g. /team_1/uav, /team_1/biped_2"},
+    agents: tuple[str, ...] = names_field(
+        "Agent namespaces when no scenario is given, e.g. /team_1/uav, /team_1/biped_2"
     )
     uav_speed: float = field(default=3.0, metadata={"doc": "UAV cruise speed for the cost estimate, m/s"})
     biped_speed: float = field(default=0.15, metadata={"doc": "Biped walking speed for the cost estimate, m/s"})
