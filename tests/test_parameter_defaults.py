@@ -19,9 +19,11 @@ from urts_motion.core.walk_sequencer import SequencerParams  # noqa: E402
 from urts_motion.node import MotionPlanner  # noqa: E402
 from urts_planning.core.allocator import AllocatorConfig  # noqa: E402
 from urts_planning.core.deconfliction import LayerConfig  # noqa: E402
+from urts_planning.core.peers import PeerConfig  # noqa: E402
 from urts_planning.core.planner import PlannerConfig  # noqa: E402
 from urts_planning.core.replanning import FollowConfig  # noqa: E402
 from urts_planning.core.search_tasks import SearchConfig  # noqa: E402
+from urts_planning.core.station import StationConfig  # noqa: E402
 from urts_planning.path_planner_node import PathPlannerNode  # noqa: E402
 from urts_planning.task_allocator_node import TaskAllocatorNode  # noqa: E402
 from urts_sim_bridge.core.config import BridgeConfig  # noqa: E402
@@ -30,8 +32,12 @@ from urts_sim_bridge.node import SimBridge  # noqa: E402
 SCENARIO = Path(__file__).resolve().parents[1] / "src" / "urts_bringup" / "scenarios" / "default.yaml"
 
 NODES = [
-    (PathPlannerNode, "/team_1/biped_2", [(PlannerConfig, ""), (FollowConfig, "")]),
-    (TaskAllocatorNode, "/", [(AllocatorConfig, ""), (LayerConfig, "uav_"), (SearchConfig, "")]),
+    (PathPlannerNode, "/team_1/biped_2", [(PeerConfig, ""), (PlannerConfig, ""), (FollowConfig, "")]),
+    (
+        TaskAllocatorNode,
+        "/",
+        [(StationConfig, ""), (AllocatorConfig, ""), (LayerConfig, "uav_"), (SearchConfig, "")],
+    ),
     (MotionPlanner, "/team_1/biped_2", [(SequencerParams, "")]),
     (MotionPlanner, "/team_1/uav", [(UavReferenceParams, "")]),
     (SimBridge, "/", [(BridgeConfig, "")]),
