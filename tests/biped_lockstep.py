@@ -2,7 +2,7 @@
 
 The real sim_bridge (pybullet), the biped's controller (stabilizer, H-infinity outer loop, reference lockstep)
 and motion planner, and the team's UAV controller (the sim's lockstep waits for it too), as processes over
-DDS. ``run_biped`` publishes the given decisions, each stamped with its sim time and sent once the clock
+DDS. ``run_biped`` publishes the given decisions, each stamped with its sim time and sent once the odometry
 reaches it, as the behaviour node stamps its decisions, and records the footholds and the odometry.
 """
 
@@ -12,7 +12,6 @@ import time
 
 import yaml
 from nav_msgs.msg import Odometry, Path
-from rosgraph_msgs.msg import Clock
 from support import RosProbe, free_domain_id, start_node, stop_node
 
 from urts_common import conversions as cv
@@ -47,7 +46,7 @@ def run_biped(
     points, target yaw). ``hogs`` busy-loop processes run beside it; ``planner_params`` go to the motion planner.
     Returns {"footholds": [(N, 3) per plan],
     "track": {t: (xy, yaw)}, "lift_offs": [sim s of each period a foot is off the ground], "logs": [sim, UAV
-    controller, biped controller, motion planner], "clock": s}."""
+    controller, biped controller, motion planner], "clock": the last odometry's sim s}."""
     scenario_file = workdir / f"{label}.yaml"
     scenario_file.write_text(yaml.safe_dump(world))
     domain = free_domain_id()
@@ -67,14 +66,12 @@ def run_biped(
         qos = topics.qos_profiles()
         behavior_pub = probe.node.create_publisher(BehaviorState, f"{BIPED}/{topics.BEHAVIOR}", qos["latched"])
         probe.node.create_subscription(Path, f"{BIPED}/{topics.FOOTSTEPS}", got["footsteps"].append, qos["latched"])
-        probe.node.create_subscription(
-            Odometry,
-            f"{BIPED}/{topics.ODOM}",
-            lambda m: got["track"].__setitem__(
-                round(cv.seconds(m.header.stamp), 3), (cv.odometry_to_arrays(m)[1], cv.odometry_yaw(m))
-            ),
-            qos["events"],
-        )
+
+        def on_odom(m: Odometry) -> None:
+            got["clock"] = cv.seconds(m.header.stamp)  # every period's, where /clock is every few (sim core.cadence)
+            got["track"][round(got["clock"], 3)] = (cv.odometry_to_arrays(m)[1], cv.odometry_yaw(m))
+
+        probe.node.create_subscription(Odometry, f"{BIPED}/{topics.ODOM}", on_odom, qos["events"])
         probe.node.create_subscription(
             ContactState,
             f"{BIPED}/{topics.CONTACT}",
@@ -83,7 +80,6 @@ def run_biped(
             ),
             qos["events"],
         )
-        probe.node.create_subscription(Clock, topics.CLOCK, lambda m: got.__setitem__("clock", cv.seconds(m.clock)), 10)
         queue = sorted(decisions, key=lambda d: d[0])
         deadline = time.monotonic() + timeout
         while round(until, 3) not in got["track"] and time.monotonic() < deadline:

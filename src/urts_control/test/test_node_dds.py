@@ -30,6 +30,7 @@ from urts_common import topics  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES, QUADROTOR_PRESETS  # noqa: E402
 from urts_common.urdf import QUAD_LANDING_HEIGHT  # noqa: E402
 from urts_control.core.controller import sample_reference  # noqa: E402
+from urts_control.core.deployment import ControllerParams  # noqa: E402
 from urts_interfaces.msg import ActuatorCommand, ContactState, ControllerStatus, FaultEstimate  # noqa: E402
 
 UAV = "/team_1/uav"
@@ -54,8 +55,10 @@ def setup(tmp_path_factory):
 
 
 def start_controller(scenario, env, domain_id, namespace=UAV, **params):
+    """The node with ``params``; a status every period unless ``status_period`` is given (the tests read the
+    status of given periods; test_the_status_comes_every_status_period_by_default holds the default)."""
     args = ["--ros-args", "-r", f"__ns:={namespace}", "-p", f"scenario_file:={scenario}", "-p", "use_sim_time:=true"]
-    for key, value in params.items():
+    for key, value in {"status_period": 0.0, **params}.items():
         args += ["-p", f"{key}:={value}"]
     return subprocess.Popen(
         [sys.executable, "-m", "urts_control.node", *args],
@@ -219,6 +222,25 @@ def test_uav_node_answers_lockstep_holds_tracks_and_restarts_from_cache(setup):
         out = stop(proc)
     loaded = re.search(r"gains from cache in ([\d.]+) s", out)
     assert loaded and float(loaded.group(1)) < 0.5, out
+
+
+def test_the_status_comes_every_status_period_by_default(setup):
+    """controller_status and fault_estimate on the default status period's grid of t_k, the command every t_k."""
+    scenario, env = setup
+    domain_id = free_domain_id()
+    proc = start_controller(scenario, env, domain_id, status_period=ControllerParams.status_period)
+    sim = FakeSim(domain_id)
+    try:
+        assert sim.wait_for_controller(60), f"controller never showed up: {proc.poll()}"
+        for k in range(25):
+            sim.exchange(k, (2.0, 2.0, 1.0))
+        sim.status_at(20)
+        every = round(ControllerParams.status_period * 1e9 / PERIOD_NS)
+        assert sorted(sim.commands) == [k * PERIOD_NS for k in range(25)]
+        assert sorted(sim.status) == sorted(sim.faults) == [k * PERIOD_NS for k in range(0, 25, every)]
+    finally:
+        sim.close()
+        stop(proc)
 
 
 @pytest.mark.parametrize(

@@ -264,7 +264,8 @@ def test_uav_takes_off_hovers_follows_waypoints_and_estimates_the_attack(tmp_pat
     after = faults[faults[:, 0] > attack[1] + edge + 1.0][:, 1]
     in_window = (flight[:, 0] > attack[0]) & (flight[:, 0] < attack[1] + 1.0)
     rms_attack = float(np.sqrt(np.mean(error[in_window] ** 2)))
-    assert len(before) > 20 and len(during) > 20 and len(after) > 20, (
+    per_second = round(1.0 / ControllerParams.status_period)  # fault estimates a sim s (the status period's)
+    assert min(len(before), len(during), len(after)) >= per_second, (
         f"fault estimates missing: {len(before)} before, {len(during)} during, {len(after)} after the attack"
     )
     first_status = probe.status[0][0]  # as the probe saw it: its best-effort stream may match after t_0

@@ -42,6 +42,7 @@ from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
+from urts_common.periods import on_grid
 from urts_common.rejections import InputRejections
 from urts_common.robots import BIPED_JOINT_NAMES, UAV_COMMAND_NAMES
 from urts_common.stamp_sync import StampSync
@@ -65,6 +66,7 @@ class ControllerNode(Node):
         agent, physics, control = target.scenario_agent(namespace, kind)
         self.kind = kind
         self.period = physics.control_period
+        self.period_ns, self.status_period = round(self.period * 1e9), values.status_period
         self.mode = values.mode
         # an invalid reference or measurement leaves the reference and the loop's state as they were: the UAV goes on
         # tracking (or hovering at the end of) its last reference, the biped holding its last posture
@@ -209,6 +211,8 @@ class ControllerNode(Node):
         self.last_command = command
         self.command_pub.publish(command)
         missed_steps = self.missed.answered(t, time.time_ns() - info["source_timestamp"])
+        if not on_grid(cv.stamp_ns(msg.header.stamp), self.period_ns, self.status_period):
+            return
         if answer.step is not None:
             actuators = UAV_ACTUATOR_CHANNELS if self.kind == "uav" else BIPED_JOINT_NAMES
             step = answer.step

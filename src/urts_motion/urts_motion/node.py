@@ -97,7 +97,10 @@ class MotionPlanner(Node):
         self.create_timer(self.uav.params.publish_period, self._publish_uav_window)
 
     def _now(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
+        """Sim s: the latest odometry's, which comes every control period (/clock only every few, sim core.cadence)."""
+        if self.odom is None:
+            return self.get_clock().now().nanoseconds * 1e-9
+        return cv.seconds(self.odom.header.stamp)
 
     def _log(self, level: str, text: str) -> None:
         # one call site per severity: rclpy refuses a call site whose severity changes between calls

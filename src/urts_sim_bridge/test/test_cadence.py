@@ -3,6 +3,7 @@
 import pytest
 
 from urts_sim_bridge.core.cadence import (
+    CLOCK_PERIOD_S,
     COVERAGE_OBSERVE_PERIOD_S,
     COVERAGE_PUBLISH_PERIOD_S,
     DIAGNOSTICS_PERIOD_S,
@@ -23,6 +24,7 @@ def test_a_stream_is_due_every_whole_number_of_periods_and_at_least_every_period
     assert schedule.stamp_ns(7) == 70_000_000
     assert [k for k in range(25) if schedule.throttled_odom(k)] == [0, 10, 20]
     assert [k for k in range(5) if schedule.tf(k)] == [0, 2, 4] and TF_PERIOD_S == 0.02
+    assert [k for k in range(12) if schedule.clock(k)] == [0, 5, 10] and CLOCK_PERIOD_S == 0.05
 
 
 def test_coverage_is_published_on_periods_that_observe_it():

@@ -30,6 +30,7 @@ from urts_common.robots import (  # noqa: E402
     UAV_COMMAND_NAMES,  # noqa: E402
 )
 from urts_interfaces.msg import ActuatorCommand, ContactState  # noqa: E402
+from urts_sim_bridge.core.cadence import CLOCK_PERIOD_S  # noqa: E402
 
 UAV, BIPED = "/team_1/uav", "/team_1/biped_2"
 PERIOD_NS = 10_000_000
@@ -208,8 +209,11 @@ def test_lockstep_answers_and_watchdog(sim_and_controllers):
     assert step1 > step0
     assert miss1[UAV] == miss0[UAV] and miss1[BIPED] - miss0[BIPED] == step1 - step0
 
-    # The rest of the graph: /clock follows t_k, odom and contact flow, /map arrived (latched).
-    assert consecutive(sorted(set(ctl.clock))[-5:])
+    # The rest of the graph: /clock on its own grid of t_k (core.cadence), odom and contact flow, /map arrived
+    # (latched).
+    clock_ns = round(CLOCK_PERIOD_S * 1e9)
+    ticks = sorted(set(ctl.clock))[-5:]
+    assert all(b - a == clock_ns for a, b in zip(ticks, ticks[1:])), ticks
     assert ctl.odom[UAV] > 10 and ctl.odom[BIPED] > 10 and ctl.contact
     period_ns = round(topics.ODOM_THROTTLED_PERIOD_S * 1e9)
     for ns in (UAV, BIPED):  # the throttled odometry: every 0.1 sim s, on that grid

@@ -1,6 +1,7 @@
 """sim_bridge: the rclpy shell around core.world.SarWorld, in lockstep with the controllers.
 
-Owns /clock. Each control period k it publishes, stamped t_k: /clock, per agent ``measurement`` (faulted) and
+Owns /clock, published every ``CLOCK_PERIOD_S`` of sim time (core.cadence). Each control period k it publishes,
+stamped t_k: per agent ``measurement`` (faulted) and
 ``odom`` (ground truth), per biped ``contact``, and /detections when a victim is seen for the first time; /map once
 (transient-local) and /diagnostics about once a wall second. Every ``COVERAGE_OBSERVE_PERIOD_S`` of sim time
 (core.cadence) each agent's sensor footprint is added to the area seen (core.seen_area), published on /coverage
@@ -145,9 +146,10 @@ class SimBridge(Node):
 
     # ---------------------------------------------------------- publishing
 
-    def _publish_period(self, stamp_ns: int) -> None:
-        """Everything the world shows at t_k."""
-        found = self.streams.period(stamp_ns, self.schedule.throttled_odom(self.world.step_index))
+    def _publish_period(self, stamp_ns: int, again: bool = False) -> None:
+        """Everything the world shows at t_k; ``again``: t_k once more, its /clock too, for the nodes that start."""
+        k = self.world.step_index
+        found = self.streams.period(stamp_ns, again or self.schedule.clock(k), self.schedule.throttled_odom(k))
         for d in found:
             self.get_logger().info(
                 f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m"
@@ -201,7 +203,7 @@ class SimBridge(Node):
             if waiting:
                 # a node that has just subscribed, or one whose first answer needs another node's reply to this
                 # period (a biped controller's reference), gets it again until the agent answers
-                self._publish_period(stamp_ns)
+                self._publish_period(stamp_ns, again=True)
                 lockstep.published(time.monotonic())
                 self.get_logger().info(
                     f"t = {stamp_ns * 1e-9:.3f} s published again, waiting for the "

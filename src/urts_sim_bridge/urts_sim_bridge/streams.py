@@ -62,11 +62,12 @@ class WorldStreams:
             if not agent.is_uav:
                 self.contact[ns] = publisher(ContactState, f"{ns}/{topics.CONTACT}", qos["lockstep"])
 
-    def period(self, stamp_ns: int, throttled_odom: bool) -> list:
-        """Everything the world shows at t_k (each agent's throttled odometry too when ``throttled_odom``); returns
-        the victims seen for the first time (core.perception.Detection)."""
+    def period(self, stamp_ns: int, clock: bool, throttled_odom: bool) -> list:
+        """Everything the world shows at t_k (/clock too when ``clock``, each agent's throttled odometry when
+        ``throttled_odom``); returns the victims seen for the first time (core.perception.Detection)."""
         stamp, world = sim_messages.stamp(stamp_ns), self.world
-        self.clock.publish(Clock(clock=stamp))
+        if clock:
+            self.clock.publish(Clock(clock=stamp))
         for ns, agent in world.agents.items():
             if world.disabled(ns):
                 continue

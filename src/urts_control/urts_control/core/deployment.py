@@ -183,6 +183,15 @@ class ControllerParams:
             "the launcher sets this) the sim never runs past a reference still being planned"
         ),
     )
+    status_period: float = field(
+        default=0.1,
+        metadata=_doc(
+            "sim s between the controller_status and fault_estimate messages (the command answers every "
+            "period; a status at every one costs each process it reaches a wake-up per period); at most "
+            "the control period: every period",
+            Range(0.0, 60.0),
+        ),
+    )
     integral_source: str = field(
         default=DEPLOYED_INTEGRAL_SOURCE,
         metadata=_doc(

@@ -7,10 +7,17 @@ caller, so these are deterministic and testable without sleeping.
 
 from __future__ import annotations
 
+from urts_common.periods import periods_in
+
 #: Sim s between footprint observations for /coverage (a UAV at 3 m/s moves 0.75 m of its 5.8 m wide footprint)
 COVERAGE_OBSERVE_PERIOD_S = 0.25
 #: Sim s between /coverage grids (40 kB for the default 20 m x 20 m map at 0.1 m)
 COVERAGE_PUBLISH_PERIOD_S = 1.0
+#: Sim s between /clock messages (20 Hz, as Gazebo's gazebo_ros_init publishes it at a chosen rate rather than every
+#: step): no node needs a finer clock -- the controllers and the bipeds' motion planners run on the stamps of the
+#: lockstep streams, the finest sim-time timer is the behaviour layer's 0.05 s tick -- and every /clock message
+#: wakes every process of the mission (docs/BENCHMARKS.md, "Session 16").
+CLOCK_PERIOD_S = 0.05
 #: Sim s between /tf messages (50 Hz: a viewer interpolates; every period would double the recording)
 TF_PERIOD_S = 0.02
 #: Wall s between the lockstep status messages on /diagnostics
@@ -18,11 +25,6 @@ DIAGNOSTICS_PERIOD_S = 1.0
 #: Free-running, commands and housekeeping (parameters, own clock) are served at most this often
 #: (wall s): an executor pass costs as much as publishing a whole period.
 FREE_RUN_SPIN_PERIOD_S = 0.005
-
-
-def periods_in(seconds: float, period_ns: int) -> int:
-    """Control periods in ``seconds`` of sim time (at least one)."""
-    return max(1, round(seconds * 1e9 / period_ns))
 
 
 class Schedule:
@@ -38,6 +40,7 @@ class Schedule:
 
     def __init__(self, period_ns: int, throttled_odom_period_s: float):
         self.period_ns = int(period_ns)
+        self._clock = periods_in(CLOCK_PERIOD_S, period_ns)
         self._tf = periods_in(TF_PERIOD_S, period_ns)
         self._observe = periods_in(COVERAGE_OBSERVE_PERIOD_S, period_ns)
         self._coverage = periods_in(COVERAGE_PUBLISH_PERIOD_S, period_ns)
@@ -46,6 +49,9 @@ class Schedule:
     def stamp_ns(self, k: int) -> int:
         """t_k, ns."""
         return k * self.period_ns
+
+    def clock(self, k: int) -> bool:
+        return k % self._clock == 0
 
     def tf(self, k: int) -> bool:
         return k % self._tf == 0
