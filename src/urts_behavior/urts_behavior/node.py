@@ -18,7 +18,6 @@ from dataclasses import replace
 
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
 from std_msgs.msg import Empty, String
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
@@ -34,6 +33,7 @@ from urts_behavior.core.machine import BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.segmentation import SegmentationConfig
 from urts_common import topics
 from urts_common.conversions import InvalidMessage, check_task, odometry_to_arrays, path_to_array, route_to_array
+from urts_common.lean_node import LeanNode
 from urts_common.msg_enums import AgentKind
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
@@ -48,7 +48,7 @@ NODE_PARAMETERS = {
 }
 
 
-class BehaviorNode(Node):
+class BehaviorNode(LeanNode):
     def __init__(self, **node_options):
         super().__init__("behavior", **node_options)
         self.agent = self.get_namespace()

@@ -9,7 +9,6 @@ from dataclasses import dataclass
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -17,6 +16,7 @@ from std_msgs.msg import String
 from urts_bringup.run_report import Recording
 from urts_common import topics
 from urts_common.conversions import seconds
+from urts_common.lean_node import LeanNode
 
 #: Wall seconds a supervisor round spends at most on queued messages (the rest of the round watches the children).
 MAX_TAKEN_S = 0.05
@@ -45,7 +45,7 @@ class Monitor:
         from urts_interfaces.msg import BehaviorState, MissionStatus, TargetDetectionArray, TaskArray
 
         rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
-        self.node = Node("urts_launcher")
+        self.node = LeanNode("urts_launcher")
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.taken = 0  # callbacks run: spin_once goes on while the last call ran one

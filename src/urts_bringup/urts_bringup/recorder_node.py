@@ -20,10 +20,10 @@ import importlib
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from urts_bringup.recording import McapRecording
+from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 
 #: Reader queue per topic: a reader this deep keeps every message of a 100 Hz stream through a 10 s stall.
@@ -38,7 +38,7 @@ def message_class(type_name: str):
     return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
-class Recorder(Node):
+class Recorder(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("recorder", **node_kwargs)
         output = self.declare_parameter(
@@ -59,7 +59,7 @@ class Recorder(Node):
         self.wanted = {name.strip() for name in named.split(",") if name.strip()}
         self.recording = McapRecording(open(output, "wb"))
         # its own name: the launcher's `-r __node:=recorder` would otherwise rename it too
-        self.reader = Node("recorder_reader", context=self.context, use_global_arguments=False)
+        self.reader = LeanNode("recorder_reader", context=self.context, use_global_arguments=False)
         self.subscriptions_by_topic = {}
         self._discover()
         self.create_timer(float(period), self._discover)

@@ -16,7 +16,6 @@ import sys
 import numpy as np
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
 from visualization_msgs.msg import Marker, MarkerArray
 
 from urts_bringup import viewer_markers as vm
@@ -24,6 +23,7 @@ from urts_bringup.run_report import Recording
 from urts_common import conversions as cv
 from urts_common import topics
 from urts_common.frames import yaw_quaternion
+from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 from urts_common.robots import BipedParams
 from urts_common.scenario import default_scenario_path, load_scenario
@@ -32,7 +32,7 @@ from urts_planning.conversions import grid_from_msg
 from urts_planning.core.partition import partition_teams
 
 
-class Viewer(Node):
+class Viewer(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("viewer", **node_kwargs)
         scenario_file = self.declare_parameter(

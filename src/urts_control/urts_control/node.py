@@ -34,12 +34,12 @@ import sys
 import time
 
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_common import conversions as cv
 from urts_common import topics
+from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.periods import on_grid
@@ -56,7 +56,7 @@ from .core.missed_periods import MissedPeriods
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
 
 
-class ControllerNode(Node):
+class ControllerNode(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("controller", **node_kwargs)
         namespace = self.get_namespace()

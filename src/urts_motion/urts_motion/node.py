@@ -23,12 +23,12 @@ from __future__ import annotations
 import numpy as np
 from nav_msgs.msg import Odometry, Path
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_common import conversions as cv
 from urts_common import topics
+from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
@@ -50,7 +50,7 @@ UAV_BEHAVIORS = {
 BIPED_DECISIONS = {BehaviorState.WALKING: WALK, BehaviorState.TURNING: TURN}
 
 
-class MotionPlanner(Node):
+class MotionPlanner(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("motion_planner", **node_kwargs)
         self.declare_parameter(

@@ -21,11 +21,11 @@ import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import OccupancyGrid, Odometry, Path
 from rclpy.action import ActionServer
-from rclpy.node import Node
 from std_msgs.msg import Empty
 
 from urts_common import topics
 from urts_common.conversions import check_task, odometry_to_arrays, to_duration
+from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
@@ -40,7 +40,7 @@ from urts_planning.core.route_follower import RouteFollower
 from urts_planning.core.validity import GridValidity
 
 
-class PathPlannerNode(Node):
+class PathPlannerNode(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("path_planner", **node_kwargs)
         peers = declare_dataclass(self, PeerConfig)

@@ -14,11 +14,11 @@ from __future__ import annotations
 import sys
 
 from nav_msgs.msg import OccupancyGrid
-from rclpy.node import Node
 
 from urts_common import topics
 from urts_common.conversions import InvalidMessage, check_task, finite_values, point_to_array
 from urts_common.coverage_grid import seen_fraction
+from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
@@ -34,7 +34,7 @@ from urts_planning.core.station import StationConfig
 from urts_planning.core.tasks import Health
 
 
-class TaskAllocatorNode(Node):
+class TaskAllocatorNode(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("task_allocator", **node_kwargs)
         station = declare_dataclass(self, StationConfig)

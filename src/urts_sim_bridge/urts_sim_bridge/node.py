@@ -43,11 +43,11 @@ import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from urts_common import conversions, topics
+from urts_common.lean_node import LeanNode
 from urts_common.node_main import clock_driver, run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
@@ -61,7 +61,7 @@ from urts_sim_bridge.core.world import SarWorld
 from urts_sim_bridge.streams import WorldStreams
 
 
-class SimBridge(Node):
+class SimBridge(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("sim_bridge", **node_kwargs)
         config = declare_dataclass(self, BridgeConfig)
@@ -104,7 +104,7 @@ class SimBridge(Node):
             if status.current_count_change > 0:
                 self.lockstep.rejoined(ns)
 
-        return PublisherEventCallbacks(matched=matched)
+        return PublisherEventCallbacks(matched=matched, use_default_callbacks=False)
 
     def _on_restarting(self, msg: String) -> None:
         if msg.data in self.world.agents and not self.world.disabled(msg.data):
