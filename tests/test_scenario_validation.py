@@ -455,6 +455,9 @@ def test_missing_file_and_bad_arguments(tmp_path, ros_env):
     assert result.returncode == 2 and "team_1/uav/odom: topic names must be absolute" in result.stderr
     result = run_launcher("--no-record", "--record-topics", "/clock", env=ros_env)
     assert result.returncode == 2 and "exclude each other" in result.stderr
+    result = run_launcher("--only", "ground,team_9", "--out", str(tmp_path / "run"), env=ros_env)
+    assert result.returncode == 2 and "--only: no part team_9 in this scenario" in result.stderr
+    assert "nothing started" in result.stderr and "started" not in result.stdout
     assert not (tmp_path / "run").exists()  # nothing started, nothing written
 
 

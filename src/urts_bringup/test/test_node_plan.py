@@ -4,6 +4,7 @@ its processes (--compose)."""
 import os
 import sys
 import time
+from pathlib import Path
 
 from support import DEFAULT_SCENARIO
 
@@ -63,3 +64,24 @@ def test_compose_puts_an_agents_nodes_or_all_but_the_sim_and_recorder_in_one_pro
         "/team_1/biped_3/motion_planner",
         "/team_1/biped_3/controller",
     ]
+
+
+def test_only_keeps_the_ground_or_a_teams_nodes_and_refuses_a_part_the_scenario_lacks():
+    """--only: the ground (sim, ground station, viewer, recorder) on one host, a team's agents on another."""
+    import pytest
+
+    from urts_bringup.node_plan import GROUND, mission_parts, only_parts
+
+    paper = str(Path(DEFAULT_SCENARIO).with_name("paper.yaml"))
+    scenario = load_scenario(paper)
+    nodes, _ = plan_nodes(scenario, paper, "/tmp/run.mcap")
+    assert mission_parts(scenario) == [GROUND, "team_1", "team_2", "team_3"]
+    ground = only_parts(nodes, scenario, [GROUND])
+    assert [n.label for n in ground] == ["/recorder", "/sim_bridge", "/task_allocator", "/viewer"]
+    team_2 = only_parts(nodes, scenario, ["team_2"])
+    assert team_2 and all(n.namespace.startswith("/team_2/") for n in team_2)
+    assert {n.label for n in only_parts(nodes, scenario, [GROUND, "team_1", "team_3"])} == {n.label for n in nodes} - {
+        n.label for n in team_2
+    }
+    with pytest.raises(ValueError, match="no part team_4 in this scenario"):
+        only_parts(nodes, scenario, ["team_4"])

@@ -44,7 +44,15 @@ from urts_bringup.crash_policy import (
     process_policy,
 )
 from urts_bringup.mission_end import mission_end
-from urts_bringup.node_plan import COMPOSE_AGENT, COMPOSE_MODES, RECORDER, group_nodes, plan_nodes
+from urts_bringup.node_plan import (
+    COMPOSE_AGENT,
+    COMPOSE_MODES,
+    GROUND,
+    RECORDER,
+    group_nodes,
+    only_parts,
+    plan_nodes,
+)
 from urts_bringup.processes import Supervisor, exit_description, python_argv
 from urts_bringup.report import build_report
 from urts_bringup.run_report import write_report
@@ -53,6 +61,9 @@ from urts_common.scenario import ScenarioError, default_scenario_path, load_scen
 
 #: Wall seconds to wait for the sim's first /clock before calling the start failed.
 CLOCK_START_TIMEOUT = 90.0
+#: Wall seconds without /clock after which a run without the ground (--only) takes the ground for gone: longer than
+#: the sim's lockstep watchdog (5 s) and its pauses for a respawned node.
+GROUND_SILENCE_S = 30.0
 EXIT_BAD_INPUT = 2
 #: Wall seconds the monitor keeps reading once the run has ended, before the nodes are stopped
 MONITOR_DRAIN_S = 0.5
@@ -158,7 +169,17 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         "respawned, stopped or let go as a whole, by the strictest of its nodes' policies "
         f"(default: {DEFAULT_COMPOSE})",
     )
+    parser.add_argument(
+        "--only",
+        default="",
+        metavar="PART,PART",
+        help="start only these parts of the mission, to spread it over hosts that share a DDS domain: "
+        f"{GROUND} (the sim bridge, ground station, viewer and recorder) and teams (team_1, ...); the "
+        "other hosts run the rest (README, 'A mission on two hosts'). A run without the ground records "
+        f"nothing and ends when the ground's /clock stops for {GROUND_SILENCE_S:g} wall s (default: every part)",
+    )
     args = parser.parse_args(argv)
+    args.only = [part.strip() for part in args.only.split(",") if part.strip()]
     try:
         args.on_crash = [parse_override(text) for text in args.on_crash]
     except ValueError as exc:
@@ -236,8 +257,15 @@ def main(argv: list[str] | None = None) -> int:
 
     env = child_env(args.domain_id)
     os.environ.update({k: env[k] for k in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_DOMAIN_ID")})
-    record_to = None if args.no_record else str((out_dir / RECORDING_FILE).resolve())
+    ground = not args.only or GROUND in args.only
+    record_to = None if args.no_record or not ground else str((out_dir / RECORDING_FILE).resolve())
     nodes, missing = plan_nodes(scenario, path, record_to, args.record_topics)
+    if args.only:
+        try:
+            nodes = only_parts(nodes, scenario, args.only)
+        except ValueError as exc:
+            print(f"urts run: {exc}; nothing started", file=sys.stderr)
+            return EXIT_BAD_INPUT
     try:
         policies = policies_for(((spec.name, spec.label) for spec in nodes), args.on_crash)
     except ValueError as exc:
@@ -279,7 +307,8 @@ def main(argv: list[str] | None = None) -> int:
             composed = f"; nodes {', '.join(s.label for s in members)}" if len(members) > 1 else ""
             console.line(f"[launcher] started {label} (pid {child.pid}), on crash: {child.policy}{composed}")
         os.nice(args.background_niceness)
-        code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes)
+        silence = None if ground else GROUND_SILENCE_S
+        code = supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes, silence)
         monitor.drain(MONITOR_DRAIN_S)
     finally:
         console.clear()
@@ -323,7 +352,11 @@ def main(argv: list[str] | None = None) -> int:
     return code
 
 
-def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes: list[str]) -> int:
+def supervise(
+    supervisor, monitor, console, stop_reason, duration, agents, wall0, crashes: list[str], silence: float | None
+) -> int:
+    """Watch the children and the mission until the run ends; its exit code. ``silence``: wall s without /clock
+    after which the ground is taken for gone (a run without it, --only), or None."""
     last_report = 0.0
     while True:
         monitor.spin_once(0.1)
@@ -343,6 +376,11 @@ def supervise(supervisor, monitor, console, stop_reason, duration, agents, wall0
             stop_reason["end"] = end.reason
             console.line(f"[launcher] {end.reason}, stopping")
             return end.code
+        quiet = progress.clock_silence(time.monotonic())
+        if silence is not None and quiet is not None and quiet > silence:
+            stop_reason["end"] = f"no /clock from the ground for {silence:g} s: the ground is gone"
+            console.line(f"[launcher] {stop_reason['end']}; stopping")
+            return 1
         if progress.first_clock_wall is None and time.monotonic() - wall0 > CLOCK_START_TIMEOUT:
             stop_reason["end"] = f"no /clock from the sim bridge after {CLOCK_START_TIMEOUT:g} s"
             console.line(f"[launcher] {stop_reason['end']}; stopping")

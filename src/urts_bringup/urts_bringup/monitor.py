@@ -27,7 +27,12 @@ class Progress:
     sim_time: float = 0.0
     first_clock_wall: float | None = None
     first_clock_sim: float = 0.0
+    last_clock_wall: float | None = None
     mission: object | None = None
+
+    def clock_silence(self, wall_now: float) -> float | None:
+        """Wall s since the last /clock, or None before the first."""
+        return None if self.last_clock_wall is None else wall_now - self.last_clock_wall
 
     def real_time_factor(self) -> float:
         if self.first_clock_wall is None:
@@ -79,6 +84,7 @@ class Monitor:
             self.progress.first_clock_wall = time.monotonic()
             self.progress.first_clock_sim = t
         self.progress.sim_time = max(self.progress.sim_time, t)
+        self.progress.last_clock_wall = time.monotonic()
 
     def _on_mission(self, msg) -> None:
         self.progress.mission = msg

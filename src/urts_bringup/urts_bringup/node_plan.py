@@ -4,7 +4,9 @@ The plan mirrors ARCHITECTURE.md: one sim bridge and one ground-station task
 allocator; per agent a behaviour FSM, a motion planner and a controller; per
 biped a path planner (UAVs follow their waypoints directly, Assumption 2.4).
 A node whose package does not provide it yet is left out and reported, never
-faked. ``group_nodes`` puts the nodes into processes (``--compose``).
+faked. ``group_nodes`` puts the nodes into processes (``--compose``); ``only_parts`` keeps the part of the
+mission one host runs (``--only``): the ground (the sim bridge, the ground station, the viewer and the recorder)
+or a team's agents.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import importlib.util
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
+from urts_common import topics
 from urts_common.scenario import Scenario
 
 #: The recorder's node name (the launcher stops it last).
@@ -27,6 +30,8 @@ COMPOSE_MODES = (COMPOSE_NONE, COMPOSE_AGENT, COMPOSE_ALL_BUT_SIM)
 #: Never composed: the sim bridge spins its own lockstep loop, and the recorder drains its subscriptions itself and
 #: is stopped after the others so that it records the end.
 OWN_PROCESS = ("sim_bridge", RECORDER)
+#: --only: the part of the mission without an agent namespace (the sim, the ground station, viewer, recorder).
+GROUND = "ground"
 
 
 @dataclass(frozen=True)
@@ -43,6 +48,13 @@ class NodeSpec:
     @property
     def on_lockstep_path(self) -> bool:
         return self.name in LOCKSTEP_NODES
+
+    @property
+    def part(self) -> str:
+        """The part of the mission this node belongs to (``--only``): GROUND, or its agent's team (``team_1``)."""
+        if not self.namespace:
+            return GROUND
+        return f"team_{topics.parse_namespace(self.namespace)[0]}"
 
     @property
     def label(self) -> str:
@@ -121,3 +133,17 @@ def group_nodes(nodes: Sequence[NodeSpec], compose: str) -> list[tuple[str, list
     for spec in nodes:
         groups.setdefault(key(spec), []).append(spec)
     return [(members[0].label if len(members) == 1 else label, members) for label, members in groups.items()]
+
+
+def mission_parts(scenario: Scenario) -> list[str]:
+    """The parts ``--only`` may name for ``scenario``: GROUND and each team (``team_1``, ...)."""
+    return [GROUND] + sorted({f"team_{topics.parse_namespace(a.namespace)[0]}" for a in scenario.agents()})
+
+
+def only_parts(nodes: Sequence[NodeSpec], scenario: Scenario, parts: Sequence[str]) -> list[NodeSpec]:
+    """The nodes of ``parts`` (``mission_parts``); ValueError naming a part that ``scenario`` does not have."""
+    known = mission_parts(scenario)
+    unknown = [p for p in parts if p not in known]
+    if unknown:
+        raise ValueError(f"--only: no part {', '.join(unknown)} in this scenario (its parts: {', '.join(known)})")
+    return [n for n in nodes if n.part in parts]
