@@ -1,6 +1,6 @@
 """A mission spread over two hosts (issue 12, "Scale"): the ground on one, the team on the other, plain DDS between.
 
-    sudo ./urts exec python bench/mission/two_hosts.py [SCENARIO.yaml] [--duration 120] [--domain-id 190]
+    sudo ./urts exec python bench/mission/two_hosts.py [SCENARIO.yaml] [--duration 120] [--domain-id 90]
         [--out out/two_hosts]
 
 The two hosts are two network namespaces made here (root only), joined by a veth pair and nothing else: "ground"
@@ -67,7 +67,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", nargs="?", default=str(SHORT))
     parser.add_argument("--duration", type=float, default=120.0)
-    parser.add_argument("--domain-id", type=int, default=190)
+    parser.add_argument("--domain-id", type=int, default=90)
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "two_hosts")
     args = parser.parse_args(argv)
     if os.geteuid() != 0:
