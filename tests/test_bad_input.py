@@ -233,15 +233,6 @@ class Rejections:
                     self.counts[key] = max(self.counts.get(key, 0), int(kv.value))
 
 
-def spin_until(probe, predicate, timeout):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        probe.executor.spin_once(timeout_sec=0.05)
-    return predicate()
-
-
 def send_each_and_expect_rejections(probe, rejections, publisher, node, topic, strategy):
     sent = []
 
@@ -251,7 +242,7 @@ def send_each_and_expect_rejections(probe, rejections, publisher, node, topic, s
         before = rejections.counts.get((node, topic), 0)
         publisher.publish(msg)
         sent.append(msg)
-        assert spin_until(probe, lambda: rejections.counts.get((node, topic), 0) > before, REJECTION_TIMEOUT_S), (
+        assert probe.spin_until(lambda: rejections.counts.get((node, topic), 0) > before, REJECTION_TIMEOUT_S), (
             f"{node} did not report rejecting {msg} on {topic}"
         )
 
@@ -267,7 +258,7 @@ def subscribed(probe, topic, node, publisher) -> bool:
 
 
 def call(probe, future, timeout=REJECTION_TIMEOUT_S):
-    assert spin_until(probe, future.done, timeout), "no answer"
+    assert probe.spin_until(future.done, timeout), "no answer"
     return future.result()
 
 
@@ -305,11 +296,11 @@ def test_bad_messages_to_every_node_type_are_rejected_and_the_agents_go_on(ros_e
         clock, plans = [], []
         probe.node.create_subscription(Clock, topics.CLOCK, lambda m: clock.append(cv.seconds(m.clock)), 10)
         probe.node.create_subscription(Path, f"{BIPED}/{topics.PLAN}", plans.append, qos["latched"])
-        assert spin_until(probe, lambda: plans and clock and clock[-1] > 1.0, 120), "the mission never got going"
+        assert probe.spin_until(lambda: plans and clock and clock[-1] > 1.0, 120), "the mission never got going"
         for node, topic, msg_type, profile, strategy in targets:
             publisher = probe.node.create_publisher(msg_type, topic, qos[profile])
             # the node itself, not only another reader of the topic (a controller subscribes once its gains are in)
-            assert spin_until(probe, lambda: subscribed(probe, topic, node, publisher), 120), (
+            assert probe.spin_until(lambda: subscribed(probe, topic, node, publisher), 120), (
                 f"{node} never subscribed to {topic}"
             )
             sent[(node, topic)] = send_each_and_expect_rejections(probe, rejections, publisher, node, topic, strategy)
@@ -348,7 +339,7 @@ def test_bad_messages_to_every_node_type_are_rejected_and_the_agents_go_on(ros_e
         probe.node.create_subscription(
             Odometry, f"{UAV}/{topics.ODOM_THROTTLED}", lambda m: heights.append(m.pose.pose.position.z), qos["sensor"]
         )
-        assert spin_until(probe, lambda: heights and heights[-1] > 2.0, 90), heights[-5:]
+        assert probe.spin_until(lambda: heights and heights[-1] > 2.0, 90), heights[-5:]
         assert launcher.poll() is None, "the mission ended before the barrage did: fewer examples, or a longer mission"
         time.sleep(2.0)  # the rejection statuses again (every second) for the launcher's summary
     except BaseException:
