@@ -5,7 +5,7 @@ import json
 import pytest
 from support import DEFAULT_SCENARIO
 
-from urts_bringup.run_report import TRACK_PERIOD, Recording, write_report
+from urts_bringup.run_report import TRACK_PERIOD, Recording, RunOutcome, write_report
 from urts_common.scenario import load_scenario
 
 
@@ -29,7 +29,7 @@ def test_report_json_and_plot(tmp_path):
         rec.add_odom("/team_1/biped_2", 0.1 * k, (1.0 + 0.02 * k, 2.0, 0.3))
     rec.add_behavior("/team_1/biped_2", 0.0, "WALKING")
     rec.add_detection(2.0, scenario.victims[0].id, "/team_1/uav", (*scenario.victims[0].position, 0.0))
-    written = write_report(tmp_path / "run", scenario, rec, sim_time=5.0, wall=10.0, exit_code=0)
+    written = write_report(tmp_path / "run", RunOutcome(scenario, rec, sim_time=5.0, wall=10.0, exit_code=0))
     report = json.loads(written[1].read_text())
     biped = report["agents"]["/team_1/biped_2"]
     assert biped["distance_travelled_m"] == pytest.approx(0.98, abs=1e-6)
@@ -43,7 +43,7 @@ def test_a_diverged_simulation_gives_valid_json(tmp_path):
     rec = Recording()
     rec.add_odom("/team_1/biped_2", 0.0, (1.0, 2.0, 0.3))
     rec.add_odom("/team_1/biped_2", 0.2, (float("nan"), float("nan"), float("nan")))
-    _, report_path, _ = write_report(tmp_path, scenario, rec, sim_time=1.0, wall=1.0, exit_code=0)
+    _, report_path, _ = write_report(tmp_path, RunOutcome(scenario, rec, sim_time=1.0, wall=1.0, exit_code=0))
     biped = json.loads(report_path.read_text(), parse_constant=lambda c: pytest.fail(f"{c} in report.json"))
     assert biped["agents"]["/team_1/biped_2"]["final_position"] is None
 
@@ -72,13 +72,15 @@ def test_summary_json_has_the_mission_figures_with_victim_times(tmp_path):
     mission = SimpleNamespace(complete=False, coverage=0.5041, tasks_done=4, tasks_active=2, tasks_pending=1)
     written = write_report(
         tmp_path,
-        scenario,
-        rec,
-        sim_time=120.0,
-        wall=400.0,
-        exit_code=3,
-        mission=mission,
-        end_reason="reached 120 sim s before the mission completed",
+        RunOutcome(
+            scenario,
+            rec,
+            sim_time=120.0,
+            wall=400.0,
+            exit_code=3,
+            mission=mission,
+            end_reason="reached 120 sim s before the mission completed",
+        ),
     )
     summary = json.loads(written[0].read_text())
     assert written[0].name == "summary.json"
@@ -173,7 +175,7 @@ def test_summary_lists_each_lost_agent_and_where_its_tasks_went_when(tmp_path):
     ]:
         rec.on_mission(stamped(t, agents=[uav, b2, b3], agent_health=list(health)))
     summary = json.loads(
-        write_report(tmp_path, load_scenario(DEFAULT_SCENARIO), rec, sim_time=8.0, wall=20.0, exit_code=0)[
+        write_report(tmp_path, RunOutcome(load_scenario(DEFAULT_SCENARIO), rec, sim_time=8.0, wall=20.0, exit_code=0))[
             0
         ].read_text()
     )

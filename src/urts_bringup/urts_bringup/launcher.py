@@ -55,7 +55,7 @@ from urts_bringup.node_plan import (
 )
 from urts_bringup.processes import Supervisor, exit_description, python_argv
 from urts_bringup.report import build_report
-from urts_bringup.run_report import write_report
+from urts_bringup.run_report import RunOutcome, write_report
 from urts_common.node_main import composed_args
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 
@@ -320,17 +320,10 @@ def main(argv: list[str] | None = None) -> int:
         progress = monitor.progress
         wall = time.monotonic() - wall0
         console.line(summary(scenario, progress, monitor.recording, wall, stop_reason["end"], crashes))
-        written = write_report(
-            out_dir,
-            scenario,
-            monitor.recording,
-            progress.sim_time,
-            wall,
-            code,
-            progress.mission,
-            stop_reason["end"],
-            crashes,
+        outcome = RunOutcome(
+            scenario, monitor.recording, progress.sim_time, wall, code, progress.mission, stop_reason["end"], crashes
         )
+        written = write_report(out_dir, outcome)
         if record_to and Path(record_to).exists():
             if stop_reason["signal"] is None:
                 console.line("[launcher] building report.html and summary.json from run.mcap ...")

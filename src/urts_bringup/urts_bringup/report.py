@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from urts_bringup.ground_truth import estimate_channel, estimate_series, fault_estimation, true_uav_errors
-from urts_bringup.run_report import Recording, plot_mission, stamp_seconds, summary_dict
+from urts_bringup.run_report import Recording, RunOutcome, plot_mission, stamp_seconds, summary_dict
 from urts_common import topics
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
@@ -412,14 +412,16 @@ def build_report(run_dir: Path, scenario, info: dict) -> list[Path]:
     mission = messages.get(topics.MISSION, [None])[-1]
     sim_time = max((stamp_seconds(m) for m in messages.get(f"{agents[0]}/{topics.ODOM}", [])), default=0.0)
     summary = summary_dict(
-        scenario,
-        recording,
-        sim_time,
-        info.get("wall_time_s", 0.0),
-        info.get("exit_code", 0),
-        info.get("end_reason", ""),
-        mission,
-        info.get("crashes", ()),
+        RunOutcome(
+            scenario,
+            recording,
+            sim_time,
+            info.get("wall_time_s", 0.0),
+            info.get("exit_code", 0),
+            mission,
+            info.get("end_reason", ""),
+            info.get("crashes", ()),
+        )
     )
     summary["tracking_error"] = tracking_errors(scenario, messages)
     summary["fault_estimation"] = fault_estimation(scenario, messages)

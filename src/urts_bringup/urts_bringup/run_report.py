@@ -203,24 +203,34 @@ def _finite_or_none(values):
     return values if all(math.isfinite(v) for v in values) else None
 
 
-def _timing(sim_time: float, wall: float) -> dict:
-    """Sim and wall time of the run and their ratio, as both JSON files give them."""
-    return {
-        "sim_time_s": round(sim_time, 3),
-        "wall_time_s": round(wall, 3),
-        "real_time_factor": round(sim_time / wall, 4) if wall > 0 else 0.0,
-    }
+@dataclass(frozen=True)
+class RunOutcome:
+    """What a run's reports are made of.
+
+    ``mission`` is the last /mission (MissionStatus) or None, ``end_reason`` why the run ended, ``crashes`` the
+    launcher's line for each child that died during the run and what it did about it."""
+
+    scenario: object
+    recording: Recording
+    sim_time: float
+    wall: float
+    exit_code: int
+    mission: object | None = None
+    end_reason: str = ""
+    crashes: Sequence[str] = ()
+
+    def timing(self) -> dict:
+        """Sim and wall time of the run and their ratio, as both JSON files give them."""
+        return {
+            "sim_time_s": round(self.sim_time, 3),
+            "wall_time_s": round(self.wall, 3),
+            "real_time_factor": round(self.sim_time / self.wall, 4) if self.wall > 0 else 0.0,
+        }
 
 
-def report_dict(
-    scenario,
-    recording: Recording,
-    sim_time: float,
-    wall: float,
-    exit_code: int,
-    mission=None,
-    crashes: Sequence[str] = (),
-) -> dict:
+def report_dict(run: RunOutcome) -> dict:
+    """The run, agent by agent (``report.json``)."""
+    scenario, recording, mission = run.scenario, run.recording, run.mission
     agents = {}
     for spec in scenario.agents():
         track = recording.tracks.get(spec.namespace, [])
@@ -239,9 +249,9 @@ def report_dict(
     report = {
         "scenario": scenario.name,
         "scenario_file": scenario.path,
-        "exit_code": exit_code,
-        "crashes": list(crashes),  # ./urts report puts them in summary.json again
-        **_timing(sim_time, wall),
+        "exit_code": run.exit_code,
+        "crashes": list(run.crashes),  # ./urts report puts them in summary.json again
+        **run.timing(),
         "victims_total": len(scenario.victims),
         "victims_found": len(recording.detections),
         "detections": recording.detections,
@@ -257,18 +267,9 @@ def report_dict(
     return report
 
 
-def summary_dict(
-    scenario,
-    recording: Recording,
-    sim_time: float,
-    wall: float,
-    exit_code: int,
-    end_reason: str,
-    mission=None,
-    crashes: Sequence[str] = (),
-) -> dict:
-    """The mission's figures (``summary.json``); ``mission`` is the last /mission (MissionStatus) or None,
-    ``crashes`` the launcher's line for each child that died during the run and what it did about it."""
+def summary_dict(run: RunOutcome) -> dict:
+    """The mission's figures (``summary.json``)."""
+    scenario, recording, mission = run.scenario, run.recording, run.mission
     found, served = recording.found_by_victim, recording.served_by_victim
     victims = [
         {
@@ -284,8 +285,8 @@ def summary_dict(
     return {
         "scenario": scenario.name,
         "complete": bool(mission is not None and mission.complete),
-        "end_reason": end_reason,
-        "exit_code": exit_code,
+        "end_reason": run.end_reason,
+        "exit_code": run.exit_code,
         "coverage": round(float(mission.coverage), 4) if mission is not None else 0.0,
         "victims_total": len(scenario.victims),
         "victims_found": len(found),
@@ -296,8 +297,8 @@ def summary_dict(
         "rejected_inputs": recording.rejected_inputs,
         "links": {"drop": scenario.links.drop, "delay_s": scenario.links.delay, **recording.best_effort},
         "lost_agents": recording.lost_agents(),
-        "crashes": list(crashes),
-        **_timing(sim_time, wall),
+        "crashes": list(run.crashes),
+        **run.timing(),
     }
 
 
@@ -377,26 +378,13 @@ def plot_mission(scenario, recording: Recording, path, footsteps=None) -> None:
     plt.close(fig)
 
 
-def write_report(
-    out_dir: Path,
-    scenario,
-    recording: Recording,
-    sim_time: float,
-    wall: float,
-    exit_code: int,
-    mission=None,
-    end_reason: str = "",
-    crashes: Sequence[str] = (),
-) -> list[Path]:
+def write_report(out_dir: Path, run: RunOutcome) -> list[Path]:
+    """summary.json, report.json and mission.png of ``run`` in ``out_dir``."""
     out_dir.mkdir(parents=True, exist_ok=True)
     summary_path = out_dir / "summary.json"
-    summary_path.write_text(
-        json.dumps(summary_dict(scenario, recording, sim_time, wall, exit_code, end_reason, mission, crashes), indent=2)
-    )
+    summary_path.write_text(json.dumps(summary_dict(run), indent=2))
     report_path = out_dir / "report.json"
-    report_path.write_text(
-        json.dumps(report_dict(scenario, recording, sim_time, wall, exit_code, mission, crashes), indent=2)
-    )
+    report_path.write_text(json.dumps(report_dict(run), indent=2))
     plot_path = out_dir / "mission.png"
-    plot_mission(scenario, recording, plot_path)
+    plot_mission(run.scenario, run.recording, plot_path)
     return [summary_path, report_path, plot_path]

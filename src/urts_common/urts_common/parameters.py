@@ -1,11 +1,10 @@
 """Node parameters declared from the core dataclass that owns their defaults (one home per default).
 
-A field documents itself as a parameter with ``field(default=..., metadata={"doc": "..."})``; fields without a
-``doc`` are not parameters. A field whose None means "off" names how a parameter says so (ROS parameters have no
-None) with ``metadata={"off": OFF_AT_OR_BELOW_ZERO}`` (or ``OFF_BELOW_ZERO``): the value declared for None, and
-which values read back as None. A numeric field names the values it may take with
-``metadata={"range": Range(...)}`` (the descriptor's range: ROS refuses any other). A field with
-``metadata={"dynamic": True}`` may be set while the node runs (the node's own callback takes the new value); every
+A field is a parameter when it is made by :func:`parameter` (its metadata carries a ``doc``); other fields are
+not. A field whose None means "off" names how a parameter says so (ROS parameters have no None) with
+``off=OFF_AT_OR_BELOW_ZERO`` (or ``OFF_BELOW_ZERO``): the value declared for None, and which values read back as
+None. A numeric field names the values it may take with a :class:`Range` (the descriptor's range: ROS refuses any
+other). A ``dynamic`` field may be set while the node runs (the node's own callback takes the new value); every
 other one is read-only. rclpy is imported by the caller's node only.
 """
 
@@ -28,12 +27,40 @@ class Range:
     integer: bool = False
 
 
+def parameter(default=MISSING, doc: str = "", limits: Range | None = None, *, dynamic: bool = False, off=None):
+    """A dataclass field that a node declares as its parameter (:func:`declare_dataclass`).
+
+    Parameters
+    ----------
+    default
+        The field's default (none: the field must be given).
+    doc : str
+        The parameter's description, with its unit.
+    limits : Range, optional
+        The values a number may take.
+    dynamic : bool
+        Settable while the node runs; otherwise read-only.
+    off : tuple, optional
+        How a None ("off") is declared and read back: ``OFF_AT_OR_BELOW_ZERO`` or ``OFF_BELOW_ZERO``.
+    """
+    if not doc:
+        raise ValueError("a parameter needs its doc")
+    metadata = {"doc": doc}
+    if limits is not None:
+        metadata["range"] = limits
+    if dynamic:
+        metadata["dynamic"] = True
+    if off is not None:
+        metadata["off"] = off
+    return field(default=default, metadata=metadata)
+
+
 def names_field(doc: str):
     """A dataclass field for a parameter that lists names (namespaces), documented by ``doc``.
 
     Its default is one empty name, which means none: a ROS parameter cannot tell the type of an empty list. The
     reader skips empty names."""
-    return field(default=("",), metadata={"doc": doc})
+    return parameter(("",), doc)
 
 
 def _ranges(limits: Range | None) -> dict:

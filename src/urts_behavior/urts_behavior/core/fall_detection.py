@@ -11,10 +11,10 @@ flipped.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
-from urts_common.parameters import OFF_BELOW_ZERO
+from urts_common.parameters import OFF_BELOW_ZERO, parameter
 from urts_common.robots import BIPED_PRESETS, BipedParams
 
 _TIME_EPS = 1e-9  # s: stamps are sums of float periods; 0.2 must mean 0.2
@@ -27,21 +27,17 @@ def nominal_biped_base_height(biped: BipedParams = BIPED_PRESETS["default"]) -> 
 
 @dataclass(frozen=True)
 class FallThresholds:
-    fallen_tilt: float = field(metadata={"doc": "Base tilt beyond which the agent has fallen, rad"})
-    upright_tilt: float = field(metadata={"doc": "Base tilt under which it is upright again, rad"})
-    fallen_height: float | None = field(
-        metadata={
-            "doc": "Base height under which a biped has fallen, m (< 0 with upright_height: height not used)",
-            "off": OFF_BELOW_ZERO,
-        }
+    fallen_tilt: float = parameter(doc="Base tilt beyond which the agent has fallen, rad")
+    upright_tilt: float = parameter(doc="Base tilt under which it is upright again, rad")
+    fallen_height: float | None = parameter(
+        doc="Base height under which a biped has fallen, m (< 0 with upright_height: height not used)",
+        off=OFF_BELOW_ZERO,
     )
-    upright_height: float | None = field(
-        metadata={
-            "doc": "Base height over which a biped is upright again, m (< 0 with fallen_height: not used)",
-            "off": OFF_BELOW_ZERO,
-        }
+    upright_height: float | None = parameter(
+        doc="Base height over which a biped is upright again, m (< 0 with fallen_height: not used)",
+        off=OFF_BELOW_ZERO,
     )
-    confirm_time: float = field(default=0.2, metadata={"doc": "How long a posture change must hold, sim s"})
+    confirm_time: float = parameter(0.2, "How long a posture change must hold, sim s")
 
     def __post_init__(self):
         if not 0.0 < self.upright_tilt < self.fallen_tilt:

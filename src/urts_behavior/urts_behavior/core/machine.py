@@ -23,6 +23,7 @@ from urts_behavior.core.task import TaskSpec, final_action
 from urts_behavior.core.transitions import EXCEPTIONS, ON_ENTRY, TIMED, Effect, Event, Guard, Target, find_transition
 from urts_common.frames import wrap_angle
 from urts_common.msg_enums import AgentKind, Health, TaskKind
+from urts_common.parameters import parameter
 
 B = Behavior
 _EMPTY = np.zeros((0, 3))
@@ -32,76 +33,50 @@ _EMPTY = np.zeros((0, 3))
 class MachineConfig:
     """Tolerances, durations and timeouts. Defaults per kind from ``for_kind``."""
 
-    arrival_tolerance: float = field(
-        default=0.15, metadata={"doc": "Distance to a segment's end that counts as arrived, m (horizontal for a biped)"}
+    arrival_tolerance: float = parameter(
+        0.15, "Distance to a segment's end that counts as arrived, m (horizontal for a biped)"
     )
-    goal_tolerance: float = field(
-        default=0.3,
-        metadata={"doc": "Horizontal distance to the task destination that counts as there, m (>= arrival_tolerance)"},
+    goal_tolerance: float = parameter(
+        0.3, "Horizontal distance to the task destination that counts as there, m (>= arrival_tolerance)"
     )
-    yaw_tolerance: float = field(default=0.15, metadata={"doc": "Heading error that ends a turn in place, rad"})
-    takeoff_altitude: float = field(
-        default=2.0, metadata={"doc": "UAV take-off altitude when the route gives none, m (scenario: flight_altitude)"}
+    yaw_tolerance: float = parameter(0.15, "Heading error that ends a turn in place, rad")
+    takeoff_altitude: float = parameter(
+        2.0, "UAV take-off altitude when the route gives none, m (scenario: flight_altitude)"
     )
-    altitude_tolerance: float = field(default=0.15, metadata={"doc": "Altitude error that ends a take-off, m"})
-    landed_height: float = field(default=0.1, metadata={"doc": "Height above ground that counts as touched down, m"})
-    look_around_s: float = field(default=8.0, metadata={"doc": "Duration of a look-around, sim s"})
-    get_supplies_s: float = field(default=3.0, metadata={"doc": "Duration of getting supplies, sim s"})
-    put_supplies_s: float = field(default=3.0, metadata={"doc": "Duration of putting supplies down, sim s"})
-    plan_wait_s: float = field(
-        default=5.0, metadata={"doc": "A task and no plan for this long counts as no path, sim s"}
-    )
-    replan_retry_s: float = field(default=2.0, metadata={"doc": "In no-path, ask for a replan this often, sim s"})
-    no_path_escalate_s: float = field(
-        default=10.0, metadata={"doc": "In no-path this long: give the task back to the ground station, sim s"}
-    )
-    segment_margin_s: float = field(
-        default=10.0, metadata={"doc": "Walking/turning segment budget = margin + length / min speed, sim s"}
-    )
-    min_walk_speed: float = field(default=0.03, metadata={"doc": "Slowest walking that still counts as progress, m/s"})
-    min_yaw_rate: float = field(
-        default=0.1, metadata={"doc": "Slowest turning in place that still counts as progress, rad/s"}
-    )
-    fall_settle_s: float = field(
-        default=1.0, metadata={"doc": "Time lying still after a fall before a recovery attempt, sim s"}
-    )
-    recovery_timeout_s: float = field(
-        default=5.0, metadata={"doc": "A recovery attempt that does not end upright within this fails, sim s"}
-    )
-    max_recovery_attempts: int = field(
-        default=1, metadata={"doc": "Recovery attempts before a fall is a permanent failure"}
-    )
-    measurement_timeout_s: float = field(
-        default=1.0, metadata={"doc": "Odom silence that counts as lost control, sim s"}
-    )
+    altitude_tolerance: float = parameter(0.15, "Altitude error that ends a take-off, m")
+    landed_height: float = parameter(0.1, "Height above ground that counts as touched down, m")
+    look_around_s: float = parameter(8.0, "Duration of a look-around, sim s")
+    get_supplies_s: float = parameter(3.0, "Duration of getting supplies, sim s")
+    put_supplies_s: float = parameter(3.0, "Duration of putting supplies down, sim s")
+    plan_wait_s: float = parameter(5.0, "A task and no plan for this long counts as no path, sim s")
+    replan_retry_s: float = parameter(2.0, "In no-path, ask for a replan this often, sim s")
+    no_path_escalate_s: float = parameter(10.0, "In no-path this long: give the task back to the ground station, sim s")
+    segment_margin_s: float = parameter(10.0, "Walking/turning segment budget = margin + length / min speed, sim s")
+    min_walk_speed: float = parameter(0.03, "Slowest walking that still counts as progress, m/s")
+    min_yaw_rate: float = parameter(0.1, "Slowest turning in place that still counts as progress, rad/s")
+    fall_settle_s: float = parameter(1.0, "Time lying still after a fall before a recovery attempt, sim s")
+    recovery_timeout_s: float = parameter(5.0, "A recovery attempt that does not end upright within this fails, sim s")
+    max_recovery_attempts: int = parameter(1, "Recovery attempts before a fall is a permanent failure")
+    measurement_timeout_s: float = parameter(1.0, "Odom silence that counts as lost control, sim s")
     # The motion planner is not in lockstep: sim time runs on while it computes a new pattern.
-    reference_timeout_s: float = field(
-        default=3.0,
-        metadata={"doc": "Reference silence while moving that counts as lost control, sim s (0: not checked)"},
+    reference_timeout_s: float = parameter(
+        3.0, "Reference silence while moving that counts as lost control, sim s (0: not checked)"
     )
     # Before the very first reference: the motion planner may still be discovering us (DDS discovery takes
     # up to 3 s wall, which is 7 sim s at a real-time factor of 2.5).
-    first_reference_timeout_s: float = field(
-        default=10.0, metadata={"doc": "The same before the first reference ever arrives (start-up discovery), sim s"}
+    first_reference_timeout_s: float = parameter(
+        10.0, "The same before the first reference ever arrives (start-up discovery), sim s"
     )
-    lost_control_fail_s: float = field(
-        default=5.0, metadata={"doc": "Lost control this long is a permanent failure, sim s"}
+    lost_control_fail_s: float = parameter(5.0, "Lost control this long is a permanent failure, sim s")
+    land_after_idle_s: float = parameter(30.0, "A UAV hovering with nothing to do lands after this, sim s")
+    initial_payload: int = parameter(1, "Supply units carried at start")
+    payload_capacity: int = parameter(1, "Supply units after getting supplies")
+    run_priority: float = parameter(
+        math.inf, "Tasks at least this urgent ask for running (not supported yet: reported, never walked)"
     )
-    land_after_idle_s: float = field(
-        default=30.0, metadata={"doc": "A UAV hovering with nothing to do lands after this, sim s"}
-    )
-    initial_payload: int = field(default=1, metadata={"doc": "Supply units carried at start"})
-    payload_capacity: int = field(default=1, metadata={"doc": "Supply units after getting supplies"})
-    run_priority: float = field(
-        default=math.inf,
-        metadata={"doc": "Tasks at least this urgent ask for running (not supported yet: reported, never walked)"},
-    )
-    look_around_at_search_waypoints: bool = field(
-        default=True, metadata={"doc": "Stop and look around at each search waypoint on the path"}
-    )
-    plan_from_task: bool = field(
-        default=False,
-        metadata={"doc": "Follow the task's waypoints directly instead of a planner's plan (UAVs, Assumption 2.4)"},
+    look_around_at_search_waypoints: bool = parameter(True, "Stop and look around at each search waypoint on the path")
+    plan_from_task: bool = parameter(
+        False, "Follow the task's waypoints directly instead of a planner's plan (UAVs, Assumption 2.4)"
     )
     segmentation: SegmentationConfig = SegmentationConfig()
     fall: FallThresholds = field(default_factory=FallThresholds.biped)

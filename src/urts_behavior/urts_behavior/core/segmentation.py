@@ -17,13 +17,13 @@ with sigma_n.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from urts_behavior.core.behaviors import Behavior, Category, category_of
 from urts_common.frames import wrap_angle
-from urts_common.parameters import OFF_AT_OR_BELOW_ZERO
+from urts_common.parameters import OFF_AT_OR_BELOW_ZERO, parameter
 
 _SAME_POINT = 1e-6  # m: consecutive plan points closer than this are one point
 
@@ -33,35 +33,23 @@ class SegmentationConfig:
     #: rad; None: never turn in place (UAV). Up to this heading change the walk turns as it goes (its footstep
     #: plan shortens the steps through a corner, and turns on the spot at a start that faces away): walked through
     #: 90 and 120 deg corners and started 120 and 150 deg off in pybullet (docs/motion.md).
-    turn_threshold: float | None = field(
-        default=2 * np.pi / 3,
-        metadata={"doc": "Heading change that needs a turn in place, rad (<= 0: never)", "off": OFF_AT_OR_BELOW_ZERO},
+    turn_threshold: float | None = parameter(
+        2 * np.pi / 3, "Heading change that needs a turn in place, rad (<= 0: never)", off=OFF_AT_OR_BELOW_ZERO
     )
     #: m; Douglas-Peucker tolerance used to find corners.
-    simplify_tolerance: float = field(
-        default=0.05, metadata={"doc": "Douglas-Peucker tolerance for finding corners, m"}
-    )
+    simplify_tolerance: float = parameter(0.05, "Douglas-Peucker tolerance for finding corners, m")
     #: |dz| / horizontal length above which an edge needs climbing; None: never.
-    max_walk_slope: float | None = field(
-        default=0.15,
-        metadata={
-            "doc": "Steepest walkable slope |dz|/dxy; steeper is climbing (<= 0: never)",
-            "off": OFF_AT_OR_BELOW_ZERO,
-        },
+    max_walk_slope: float | None = parameter(
+        0.15, "Steepest walkable slope |dz|/dxy; steeper is climbing (<= 0: never)", off=OFF_AT_OR_BELOW_ZERO
     )
     #: m; a stop point this close to a path vertex becomes a look-around there.
-    stop_tolerance: float = field(
-        default=0.3, metadata={"doc": "A search waypoint this close to the path is a look-around stop, m"}
-    )
+    stop_tolerance: float = parameter(0.3, "A search waypoint this close to the path is a look-around stop, m")
     #: m; a plan of one stretch no longer than this that leaves more than ``turn_threshold`` off the agent's
     #: heading is walked backward instead of turned for (its target yaw the heading of its last edge + pi: the
     #: motion planner's walk_sequencer.walk_facing); 0: never. Turning round on the spot takes a biped about
     #: 3 s; a 1 m back walk 4 s.
-    back_walk_max: float = field(
-        default=1.0,
-        metadata={
-            "doc": "A one-stretch plan at most this long that leaves facing away is walked backward, m (0: never)"
-        },
+    back_walk_max: float = parameter(
+        1.0, "A one-stretch plan at most this long that leaves facing away is walked backward, m (0: never)"
     )
 
 

@@ -8,9 +8,9 @@ and the solver of the LMIs (25)-(29).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-from urts_common.parameters import Range
+from urts_common.parameters import Range, parameter
 from urts_common.robots import BIPED_JOINT_NAMES
 from urts_common.scenario import ScenarioError, default_scenario_path, load_scenario
 from urts_common.topics import parse_namespace
@@ -38,11 +38,6 @@ DEFAULT_WEIGHTS = {
 }
 
 
-def _doc(text: str, limits: Range | None = None) -> dict:
-    """A parameter's metadata (urts_common.parameters): its description and, for a number, its range."""
-    return {"doc": text} if limits is None else {"doc": text, "range": limits}
-
-
 class ControllerConfigError(ValueError):
     """The parameters describe a controller that cannot work; the message names the parameter and the cause."""
 
@@ -59,13 +54,10 @@ class ControllerTarget:
         uav or biped; empty for the kind the namespace names (:meth:`kind`).
     """
 
-    scenario_file: str = field(
-        default="",
-        metadata=_doc(
-            "scenario YAML the sim runs (model parameters, control period, watchdog); empty: the built-in default"
-        ),
+    scenario_file: str = parameter(
+        "", "scenario YAML the sim runs (model parameters, control period, watchdog); empty: the built-in default"
     )
-    agent_kind: str = field(default="", metadata=_doc("uav | biped; empty: from the namespace"))
+    agent_kind: str = parameter("", "uav | biped; empty: from the namespace")
 
     def kind(self, namespace: str) -> str:
         """The agent's kind: ``agent_kind``, or the namespace's (/team_<j>/uav, /team_<j>/biped_<i>)."""
@@ -105,100 +97,74 @@ class ControllerParams:
     :data:`DEFAULT_WEIGHTS` in :meth:`for_kind`, whose values the node declares.
     """
 
-    mode: str = field(
-        default="ftc",
-        metadata=_doc("ftc (fault-tolerant, eqs. (16)-(18)) | baseline (same controller without F1, F2)"),
+    mode: str = parameter("ftc", "ftc (fault-tolerant, eqs. (16)-(18)) | baseline (same controller without F1, F2)")
+    feedforward: str = parameter("estimated", "M, H of eq. (21) at x_e = r + e_hat (estimated) or at r (reference)")
+    rotational_model: str = parameter(
+        "rigid_body", "UAV attitude dynamics for eq. (21): rigid_body | paper (eq. (3) literally)"
     )
-    feedforward: str = field(
-        default="estimated", metadata=_doc("M, H of eq. (21) at x_e = r + e_hat (estimated) or at r (reference)")
+    attitude_bandwidth: float = parameter(
+        25.0, "rad/s, UAV roll/pitch command filter (Section IV.C)", Range(1.0, 200.0)
     )
-    rotational_model: str = field(
-        default="rigid_body",
-        metadata=_doc("UAV attitude dynamics for eq. (21): rigid_body | paper (eq. (3) literally)"),
+    p1: int = parameter(3, "actuator fault smoothing window, eqs. (12)-(14)", Range(1, 8, integer=True))
+    p2: int = parameter(3, "sensor fault smoothing window", Range(1, 8, integer=True))
+    h: float = parameter(0.01, "s, finite-difference grid of the fault model, eq. (12)", Range(1e-4, 10.0))
+    sensor_faults: tuple[str, ...] = parameter(
+        ("",),
+        "measurement rows with a fault channel, <integral|position|velocity>.<dof>, e.g. "
+        "position.z; ['none'] for none; [''] = the agent's default (UAV: position.x, position.y, "
+        "position.z; biped: none)",
     )
-    attitude_bandwidth: float = field(
-        default=25.0, metadata=_doc("rad/s, UAV roll/pitch command filter (Section IV.C)", Range(1.0, 200.0))
+    q1_int_e: tuple[float, ...] | None = parameter(None, "Q1 weight on int e per DOF (one value: every DOF)")
+    q1_e: tuple[float, ...] | None = parameter(None, "Q1 weight on e per DOF")
+    q1_de: tuple[float, ...] | None = parameter(None, "Q1 weight on e' per DOF")
+    q2: float = parameter(DesignSpec.q2, "Q2 = q2 I on the estimation error", Range(1e-9, 1e9))
+    r: tuple[float, ...] | None = parameter(None, "R weight per input (one value: every input)")
+    rho: float = parameter(0.0, "attenuation level of eq. (20); 0: minimise", Range(0.0, 1e9))
+    measurement_noise: float = parameter(
+        DesignSpec.measurement_noise,
+        "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
+        "smaller: faster fault estimates, larger L",
+        Range(1e-6, 1.0),
     )
-    p1: int = field(
-        default=3, metadata=_doc("actuator fault smoothing window, eqs. (12)-(14)", Range(1, 8, integer=True))
+    observer_decay_rate: float = parameter(
+        DesignSpec.observer_decay_rate,
+        "1/s, every observer pole left of -this (an LMI region); 0: no bound",
+        Range(0.0, 1e3),
     )
-    p2: int = field(default=3, metadata=_doc("sensor fault smoothing window", Range(1, 8, integer=True)))
-    h: float = field(
-        default=0.01, metadata=_doc("s, finite-difference grid of the fault model, eq. (12)", Range(1e-4, 10.0))
+    synthesis_method: str = parameter(
+        "decomposed", "decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the whole system)"
     )
-    sensor_faults: tuple[str, ...] = field(
-        default=("",),
-        metadata=_doc(
-            "measurement rows with a fault channel, <integral|position|velocity>.<dof>, e.g. "
-            "position.z; ['none'] for none; [''] = the agent's default (UAV: position.x, position.y, "
-            "position.z; biped: none)"
-        ),
+    solver: str = parameter("CLARABEL", "cvxpy SDP solver")
+    servo_outer_loop: bool = parameter(
+        True,
+        "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
+        "servos (core.servo_outer_loop) on the stabilized reference; false: send the "
+        "(stabilized) reference itself",
     )
-    q1_int_e: tuple[float, ...] | None = field(
-        default=None, metadata=_doc("Q1 weight on int e per DOF (one value: every DOF)")
+    stabilizer: bool = parameter(
+        True,
+        "servo-actuated biped: balance stabilizer (urts_motion.core.stabilizer: DCM tracking with "
+        "ZMP feedback on the stance ankle) on the reference, from the measured joints, pelvis "
+        "attitude (odom) and centre of pressure (contact)",
     )
-    q1_e: tuple[float, ...] | None = field(default=None, metadata=_doc("Q1 weight on e per DOF"))
-    q1_de: tuple[float, ...] | None = field(default=None, metadata=_doc("Q1 weight on e' per DOF"))
-    q2: float = field(default=DesignSpec.q2, metadata=_doc("Q2 = q2 I on the estimation error", Range(1e-9, 1e9)))
-    r: tuple[float, ...] | None = field(default=None, metadata=_doc("R weight per input (one value: every input)"))
-    rho: float = field(default=0.0, metadata=_doc("attenuation level of eq. (20); 0: minimise", Range(0.0, 1e9)))
-    measurement_noise: float = field(
-        default=DesignSpec.measurement_noise,
-        metadata=_doc(
-            "sigma of the noise channel y = C x + sigma eta that bounds the observer gain; "
-            "smaller: faster fault estimates, larger L",
-            Range(1e-6, 1.0),
-        ),
+    reference_lockstep: bool = parameter(
+        False,
+        "servo-actuated biped: answer t_k only once the latest reference reaches t_k + T. "
+        "With a motion planner whose windows are final (urts_motion.core.walk_sequencer; "
+        "the launcher sets this) the sim never runs past a reference still being planned",
     )
-    observer_decay_rate: float = field(
-        default=DesignSpec.observer_decay_rate,
-        metadata=_doc("1/s, every observer pole left of -this (an LMI region); 0: no bound", Range(0.0, 1e3)),
+    status_period: float = parameter(
+        0.1,
+        "sim s between the controller_status and fault_estimate messages (the command answers every "
+        "period; a status at every one costs each process it reaches a wake-up per period); at most "
+        "the control period: every period",
+        Range(0.0, 60.0),
     )
-    synthesis_method: str = field(
-        default="decomposed",
-        metadata=_doc("decomposed (eq. (29), Remark 5: n small LMIs) | full (one LMI on the whole system)"),
-    )
-    solver: str = field(default="CLARABEL", metadata=_doc("cvxpy SDP solver"))
-    servo_outer_loop: bool = field(
-        default=True,
-        metadata=_doc(
-            "servo-actuated biped: run the H-infinity FTC (mode) as the outer loop of the joint "
-            "servos (core.servo_outer_loop) on the stabilized reference; false: send the "
-            "(stabilized) reference itself"
-        ),
-    )
-    stabilizer: bool = field(
-        default=True,
-        metadata=_doc(
-            "servo-actuated biped: balance stabilizer (urts_motion.core.stabilizer: DCM tracking with "
-            "ZMP feedback on the stance ankle) on the reference, from the measured joints, pelvis "
-            "attitude (odom) and centre of pressure (contact)"
-        ),
-    )
-    reference_lockstep: bool = field(
-        default=False,
-        metadata=_doc(
-            "servo-actuated biped: answer t_k only once the latest reference reaches t_k + T. "
-            "With a motion planner whose windows are final (urts_motion.core.walk_sequencer; "
-            "the launcher sets this) the sim never runs past a reference still being planned"
-        ),
-    )
-    status_period: float = field(
-        default=0.1,
-        metadata=_doc(
-            "sim s between the controller_status and fault_estimate messages (the command answers every "
-            "period; a status at every one costs each process it reaches a wake-up per period); at most "
-            "the control period: every period",
-            Range(0.0, 60.0),
-        ),
-    )
-    integral_source: str = field(
-        default=DEPLOYED_INTEGRAL_SOURCE,
-        metadata=_doc(
-            "the int x row of eq. (9): velocity (twice-integrated velocity measurement, independent of "
-            "position-sensor faults) | position (integrated measured position, a constant position bias "
-            "is then only seen while it changes)"
-        ),
+    integral_source: str = parameter(
+        DEPLOYED_INTEGRAL_SOURCE,
+        "the int x row of eq. (9): velocity (twice-integrated velocity measurement, independent of "
+        "position-sensor faults) | position (integrated measured position, a constant position bias "
+        "is then only seen while it changes)",
     )
 
     @classmethod

@@ -9,11 +9,12 @@ controller holds. The motion planner node streams :meth:`UavReference.window` of
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from urts_common.frames import nearest_branch
+from urts_common.parameters import parameter
 
 from .flight import FlightParams, FlightReference, plan_flight, turn_in_place
 
@@ -31,27 +32,19 @@ class UavReferenceParams:
     #: takes about 0.3 s wall to plan, more under load) the sim and the controller run on, and a window shorter
     #: than that lag runs dry and stops the UAV abruptly (seen: a UAV at 2 m/s crashed). A UAV window is small
     #: (20 ms samples, 4 DOF).
-    window: float = field(
-        default=4.0, metadata={"doc": "Seconds of reference per published message (a rolling window)"}
-    )
+    window: float = parameter(4.0, "Seconds of reference per published message (a rolling window)")
     #: A window holds 4 s of reference, and each new behaviour's is published at once (the node), so the period only
     #: refreshes it: at 0.1 s, 40 copies of every sample were built, sent and parsed (a fifth of the composed UAV
     #: process's CPU, docs/decisions.md "One /clock subscription per process").
-    publish_period: float = field(
-        default=0.5, metadata={"doc": "Period of the reference window, sim s (a new behaviour's is sent at once)"}
-    )
-    max_speed: float = field(default=FlightParams.max_speed, metadata={"doc": "Flight speed limit, m/s"})
-    max_acceleration: float = field(default=FlightParams.max_acceleration, metadata={"doc": "Bound on |r''|, m/s^2"})
-    max_yaw_rate: float = field(
-        default=FlightParams.max_yaw_rate, metadata={"doc": "Yaw-rate limit (heading mode, look-around), rad/s"}
-    )
-    yaw_mode: str = field(
-        default="fixed",
-        metadata={
-            "doc": "Yaw while flying: fixed (hold the heading at the "
-            "segment start: a downward camera does not need to "
-            "face the way) | heading (face the path tangent)"
-        },
+    publish_period: float = parameter(0.5, "Period of the reference window, sim s (a new behaviour's is sent at once)")
+    max_speed: float = parameter(FlightParams.max_speed, "Flight speed limit, m/s")
+    max_acceleration: float = parameter(FlightParams.max_acceleration, "Bound on |r''|, m/s^2")
+    max_yaw_rate: float = parameter(FlightParams.max_yaw_rate, "Yaw-rate limit (heading mode, look-around), rad/s")
+    yaw_mode: str = parameter(
+        "fixed",
+        "Yaw while flying: fixed (hold the heading at the "
+        "segment start: a downward camera does not need to "
+        "face the way) | heading (face the path tangent)",
     )
 
     def __post_init__(self):

@@ -49,9 +49,11 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
+
+from urts_common.parameters import parameter
 
 from .footsteps import FootstepPlanningError, wrap_angle
 from .gait import smoothstep5
@@ -77,67 +79,45 @@ ROUTE_KEPT_BEHIND = 0.5
 class SequencerParams:
     """Timing of the sequenced reference (sim s)."""
 
-    window: float = field(
-        default=0.25, metadata={"doc": "Reference handed out past the latest odometry, final once handed out, sim s"}
+    window: float = parameter(0.25, "Reference handed out past the latest odometry, final once handed out, sim s")
+    publish_every: float = parameter(
+        0.1, "A new window once the stream can grow this much (or reaches a take-over), sim s"
     )
-    publish_every: float = field(
-        default=0.1, metadata={"doc": "A new window once the stream can grow this much (or reaches a take-over), sim s"}
+    decision_lead: float = parameter(
+        0.35, "From a behaviour's stamp to its plan taking over, sim s; more than window + commit_margin"
     )
-    decision_lead: float = field(
-        default=0.35,
-        metadata={"doc": "From a behaviour's stamp to its plan taking over, sim s; more than window + commit_margin"},
-    )
-    handover_lead: float = field(
-        default=0.05, metadata={"doc": "From the end of a pattern to the plan that waited for it taking over, sim s"}
+    handover_lead: float = parameter(
+        0.05, "From the end of a pattern to the plan that waited for it taking over, sim s"
     )
     commit_margin: float = 0.02  # windows end this far before a take-over (a splice recomputes q', q'' before it)
-    splice_margin: float = field(
-        default=0.3,
-        metadata={"doc": "A walk spliced less than this before the running pattern's end waits for the end, sim s"},
+    splice_margin: float = parameter(
+        0.3, "A walk spliced less than this before the running pattern's end waits for the end, sim s"
     )
-    splice_turn: float = field(
-        default=np.pi / 4,
-        metadata={
-            "doc": "A new path that leaves more than this off the "
-            "running walk's heading stops the walk and is "
-            "walked from standing, rad"
-        },
+    splice_turn: float = parameter(
+        np.pi / 4,
+        "A new path that leaves more than this off the "
+        "running walk's heading stops the walk and is "
+        "walked from standing, rad",
     )
-    turn_path: float = field(
-        default=0.05, metadata={"doc": "A turn in place steps onto a path this long in the target heading, m"}
+    turn_path: float = parameter(0.05, "A turn in place steps onto a path this long in the target heading, m")
+    stand_up: float = parameter(1.0, "From the first measured posture to the walking posture, sim s")
+    drift_check_every: float = parameter(
+        1.0, "While walking, how often the measured pelvis pose is compared with the pattern's, sim s; 0: never"
     )
-    stand_up: float = field(
-        default=1.0, metadata={"doc": "From the first measured posture to the walking posture, sim s"}
+    drift_tolerance: float = parameter(0.03, "Pelvis position off its pattern that starts a drift correction, m")
+    drift_yaw_tolerance: float = parameter(0.03, "Pelvis yaw off its pattern that starts a drift correction, rad")
+    plan_horizon: float = parameter(
+        10.0,
+        "A walk is planned over at most this much of its route past the robot, and extended as it "
+        "goes, m; 0: the whole route at once",
     )
-    drift_check_every: float = field(
-        default=1.0,
-        metadata={
-            "doc": "While walking, how often the measured pelvis pose is compared with the pattern's, sim s; 0: never"
-        },
+    extend_within: float = parameter(
+        4.0,
+        "A walk planned short of its route's end is extended once less than this of it is left "
+        "ahead of the pelvis (checked with the drift), m",
     )
-    drift_tolerance: float = field(
-        default=0.03, metadata={"doc": "Pelvis position off its pattern that starts a drift correction, m"}
-    )
-    drift_yaw_tolerance: float = field(
-        default=0.03, metadata={"doc": "Pelvis yaw off its pattern that starts a drift correction, rad"}
-    )
-    plan_horizon: float = field(
-        default=10.0,
-        metadata={
-            "doc": "A walk is planned over at most this much of its route past the robot, and extended as it "
-            "goes, m; 0: the whole route at once"
-        },
-    )
-    extend_within: float = field(
-        default=4.0,
-        metadata={
-            "doc": "A walk planned short of its route's end is extended once less than this of it is left "
-            "ahead of the pelvis (checked with the drift), m"
-        },
-    )
-    splice_history: float = field(
-        default=3.0,
-        metadata={"doc": "Reference kept before a splice (the drift check reads the last gait cycle), sim s"},
+    splice_history: float = parameter(
+        3.0, "Reference kept before a splice (the drift check reads the last gait cycle), sim s"
     )
 
     def __post_init__(self):

@@ -35,6 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from urts_common.parameters import parameter
+
 from .assignment import CostModel, cost_matrix, solve_assignment
 from .tasks import Agent, AgentType, Health, Task, TaskState, TaskType, can_do
 
@@ -49,12 +51,11 @@ class AllocatorConfig:
     victim_merge_radius: float = 2.0  # m: detections closer than this are one victim
     # 3 statuses (0.5 s apart) missed; the largest gap measured between two statuses of a mission is 0.52 s
     # (docs/planning.md)
-    silent_after: float = field(
-        default=1.5,
-        metadata={"doc": "Sim seconds without a status before an agent's tasks go to others (until it reports)"},
+    silent_after: float = parameter(
+        1.5, "Sim seconds without a status before an agent's tasks go to others (until it reports)"
     )
-    status_timeout: float = field(default=3.0, metadata={"doc": "Sim seconds without a status before an agent is lost"})
-    fallen_timeout: float = field(default=5.0, metadata={"doc": "Sim seconds fallen before an agent counts as failed"})
+    status_timeout: float = parameter(3.0, "Sim seconds without a status before an agent is lost")
+    fallen_timeout: float = parameter(5.0, "Sim seconds fallen before an agent counts as failed")
     done_progress: float = 0.999  # reported progress that completes a task
     complete_coverage: float = 0.95  # seen fraction of the free area that, with every found victim served, ends it
 

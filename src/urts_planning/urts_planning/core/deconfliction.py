@@ -10,9 +10,11 @@ altitude (a higher camera sees more, so coverage only grows).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+
+from urts_common.parameters import parameter
 
 from .paths import resample
 
@@ -21,12 +23,8 @@ from .paths import resample
 class LayerConfig:
     """The ground station's deconfliction parameters (declared with the prefix ``uav_``)."""
 
-    layer_spacing: float = field(
-        default=2.0, metadata={"doc": "Height between UAV altitude layers when routes cross, m"}
-    )
-    min_separation: float = field(
-        default=3.0, metadata={"doc": "UAV routes closer than this in the plane are deconflicted, m"}
-    )
+    layer_spacing: float = parameter(2.0, "Height between UAV altitude layers when routes cross, m")
+    min_separation: float = parameter(3.0, "UAV routes closer than this in the plane are deconflicted, m")
 
 
 def routes_conflict(a, b, min_separation: float) -> bool:

@@ -6,9 +6,9 @@ smaller namespace. Each peer is predicted at constant velocity from its last odo
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
-from urts_common.parameters import names_field
+from urts_common.parameters import names_field, parameter
 from urts_common.scenario import load_scenario
 
 from .replanning import AgentPrediction
@@ -18,9 +18,8 @@ from .replanning import AgentPrediction
 class PeerConfig:
     """Where a path planner's peers come from; the documented fields are the path_planner node's parameters."""
 
-    scenario_file: str = field(
-        default="",
-        metadata={"doc": "Scenario YAML; the other bipeds' namespaces come from it (empty: use 'other_agents')"},
+    scenario_file: str = parameter(
+        "", "Scenario YAML; the other bipeds' namespaces come from it (empty: use 'other_agents')"
     )
     other_agents: tuple[str, ...] = names_field(
         "Namespaces of the other bipeds to keep separation from, when no scenario is given"

@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from urts_common.parameters import parameter
+
 from .errors import PlanError
 from .occupancy import OccupancyGridMap
 from .paths import path_length, resample, with_headings
@@ -66,18 +68,11 @@ ob, og = _import_ompl()
 class PlannerConfig:
     """The planner's settings; the documented fields are the path_planner node's parameters."""
 
-    planner_id: str = field(
-        default="RRTConnect", metadata={"doc": "Default OMPL planner: RRTConnect | RRT | RRTstar | PRM"}
-    )
-    space: str = field(
-        default="R2",
-        metadata={"doc": "OMPL state space: R2 | SE2 (the footprint is a disc, so yaw never changes validity)"},
-    )
-    timeout: float = field(
-        default=1.0, metadata={"doc": "Budget of one OMPL solve, s (wall clock; RRTstar uses all of it)"}
-    )
-    robot_radius: float = field(default=0.25, metadata={"doc": "Disc enclosing the biped's footprint, m"})
-    path_resolution: float = field(default=0.1, metadata={"doc": "Spacing of the output poses, m"})
+    planner_id: str = parameter("RRTConnect", "Default OMPL planner: RRTConnect | RRT | RRTstar | PRM")
+    space: str = parameter("R2", "OMPL state space: R2 | SE2 (the footprint is a disc, so yaw never changes validity)")
+    timeout: float = parameter(1.0, "Budget of one OMPL solve, s (wall clock; RRTstar uses all of it)")
+    robot_radius: float = parameter(0.25, "Disc enclosing the biped's footprint, m")
+    path_resolution: float = parameter(0.1, "Spacing of the output poses, m")
     simplify_time: float = 0.1  # s, budget of OMPL's path simplification
     range: float = 0.0  # m, planner step (0: OMPL's default, a fifth of the map's extent)
 

@@ -26,6 +26,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from urts_common.parameters import parameter
+
 from .paths import closest_index, point_at_distance, resample
 from .validity import Disc, GridValidity
 
@@ -35,19 +37,13 @@ class FollowConfig:
     """How a biped's path planner follows its route and keeps clear of the others; the documented fields are the
     path_planner node's parameters."""
 
-    allow_unknown: bool = field(default=True, metadata={"doc": "Plan through unknown (-1) cells"})
-    min_separation: float = field(
-        default=1.0, metadata={"doc": "Minimum centre-to-centre distance to another biped, m"}
-    )
-    horizon: float = field(default=8.0, metadata={"doc": "Prediction horizon for the separation check, s"})
-    speed: float = field(default=0.15, metadata={"doc": "Own walking speed for the prediction, m/s"})
-    waypoint_tolerance: float = field(
-        default=0.3, metadata={"doc": "A waypoint counts as reached within this distance, m"}
-    )
-    check_period: float = field(default=0.5, metadata={"doc": "Period of the conflict check and of retries, sim s"})
-    stale_after: float = field(
-        default=1.0, metadata={"doc": "Another agent's odom older than this (sim s) is predicted standing still"}
-    )
+    allow_unknown: bool = parameter(True, "Plan through unknown (-1) cells")
+    min_separation: float = parameter(1.0, "Minimum centre-to-centre distance to another biped, m")
+    horizon: float = parameter(8.0, "Prediction horizon for the separation check, s")
+    speed: float = parameter(0.15, "Own walking speed for the prediction, m/s")
+    waypoint_tolerance: float = parameter(0.3, "A waypoint counts as reached within this distance, m")
+    check_period: float = parameter(0.5, "Period of the conflict check and of retries, sim s")
+    stale_after: float = parameter(1.0, "Another agent's odom older than this (sim s) is predicted standing still")
 
 
 class ReplanReason(IntEnum):

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
+
+from urts_common.parameters import parameter
 
 from .coverage import biped_route, lawnmower
 from .occupancy import OccupancyGridMap
@@ -19,11 +21,11 @@ class SearchConfig:
     """The search routes' geometry; the documented fields are the ground station's parameters (a scenario's
     flight altitude and sensors replace the first three)."""
 
-    uav_altitude: float = field(default=10.0, metadata={"doc": "Search altitude, m"})
-    uav_fov_deg: float = field(default=60.0, metadata={"doc": "Downward camera full field of view, deg"})
-    biped_sensor_range: float = field(default=2.0, metadata={"doc": "Effective biped sensor radius, m"})
-    overlap: float = field(default=0.2, metadata={"doc": "Fraction of a footprint shared by neighbouring lanes"})
-    robot_radius: float = field(default=0.25, metadata={"doc": "Biped footprint radius for the free routes, m"})
+    uav_altitude: float = parameter(10.0, "Search altitude, m")
+    uav_fov_deg: float = parameter(60.0, "Downward camera full field of view, deg")
+    biped_sensor_range: float = parameter(2.0, "Effective biped sensor radius, m")
+    overlap: float = parameter(0.2, "Fraction of a footprint shared by neighbouring lanes")
+    robot_radius: float = parameter(0.25, "Biped footprint radius for the free routes, m")
     priority: float = 1.0
 
     @property

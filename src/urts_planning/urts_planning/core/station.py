@@ -3,11 +3,11 @@ depots, from the scenario or from a list of namespaces."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-from urts_common.parameters import names_field
+from urts_common.parameters import names_field, parameter
 from urts_common.scenario import load_scenario
 from urts_common.topics import parse_namespace
 
@@ -20,17 +20,16 @@ class StationConfig:
     """Who the ground station allocates to and how often; the documented fields are the task_allocator node's
     parameters."""
 
-    scenario_file: str = field(
-        default="",
-        metadata={"doc": "Scenario YAML: agents, spawn points, sensors, flight altitude (empty: use 'agents')"},
+    scenario_file: str = parameter(
+        "", "Scenario YAML: agents, spawn points, sensors, flight altitude (empty: use 'agents')"
     )
     agents: tuple[str, ...] = names_field(
         "Agent namespaces when no scenario is given, e.g. /team_1/uav, /team_1/biped_2"
     )
-    uav_speed: float = field(default=3.0, metadata={"doc": "UAV cruise speed for the cost estimate, m/s"})
-    biped_speed: float = field(default=0.15, metadata={"doc": "Biped walking speed for the cost estimate, m/s"})
-    biped_payload: int = field(default=1, metadata={"doc": "Supply units each biped starts with"})
-    period: float = field(default=0.25, metadata={"doc": "Allocation and publishing period, sim s"})
+    uav_speed: float = parameter(3.0, "UAV cruise speed for the cost estimate, m/s")
+    biped_speed: float = parameter(0.15, "Biped walking speed for the cost estimate, m/s")
+    biped_payload: int = parameter(1, "Supply units each biped starts with")
+    period: float = parameter(0.25, "Allocation and publishing period, sim s")
 
     def roster(self, search: SearchConfig) -> Roster:
         """The agents of the scenario, or of ``agents`` (spawned at the origin, no depots).

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+
+from urts_common.parameters import parameter
 
 
 @dataclass(frozen=True)
@@ -21,20 +23,11 @@ class BridgeConfig:
         Hold the world before its next physics step; the only parameter that may change while the bridge runs.
     """
 
-    scenario_file: str = field(default="", metadata={"doc": "Scenario YAML to simulate; empty = the built-in default"})
-    lockstep: bool = field(
-        default=False,
-        metadata={
-            "doc": "Wait each control period for every agent's command (true) or free-run with held commands (false)"
-        },
+    scenario_file: str = parameter("", "Scenario YAML to simulate; empty = the built-in default")
+    lockstep: bool = parameter(
+        False, "Wait each control period for every agent's command (true) or free-run with held commands (false)"
     )
-    startup_timeout: float = field(
-        default=300.0,
-        metadata={
-            "doc": "Wall s the first period (t_0) waits for every controller's first command before the watchdog "
-            "applies"
-        },
+    startup_timeout: float = parameter(
+        300.0, "Wall s the first period (t_0) waits for every controller's first command before the watchdog applies"
     )
-    paused: bool = field(
-        default=False, metadata={"doc": "Hold the world before its next physics step while true", "dynamic": True}
-    )
+    paused: bool = parameter(False, "Hold the world before its next physics step while true", dynamic=True)
