@@ -251,11 +251,13 @@ def check_recording_readable(path, label, expect_messages: bool):
 
 
 def check_recording(path, sim_time: float, agents: list):
-    """run.mcap, read back by the mcap_ros2 decoder (not ours): the map once, and every lockstep period of
-    the run in /clock and in each agent's odom and measurement, in order, the first period 0. A period is
-    published more than once only at t_0 (the sim re-publishes it until every controller answers), and the
-    last one or two may be cut short by the stop."""
+    """run.mcap, read back by the mcap_ros2 decoder (not ours): the map once, every lockstep period of the run
+    in each agent's odom and measurement and every CLOCK_PERIOD_S in /clock, in order, the first period 0. A
+    period is published more than once only at t_0 (the sim re-publishes it until every controller answers),
+    and the last one or two may be cut short by the stop."""
     from mcap_ros2.reader import read_ros2_messages
+
+    from urts_sim_bridge.core.cadence import CLOCK_PERIOD_S
 
     stamps = {}
     with open(path, "rb") as stream:
@@ -265,13 +267,16 @@ def check_recording(path, sim_time: float, agents: list):
             stamp = m.ros_msg.clock if m.channel.topic == "/clock" else m.ros_msg.header.stamp
             stamps.setdefault(m.channel.topic, []).append(round(stamp.sec + stamp.nanosec * 1e-9, 3))
     assert len(stamps.pop("/map")) == 1
-    periods = round(sim_time / 0.01)
     for topic, got in stamps.items():
+        period = CLOCK_PERIOD_S if topic == "/clock" else 0.01
+        periods = round(sim_time / period)
         repeats = len(got) - len(set(got))
         unique = sorted(set(got))
         assert got == sorted(got) and unique[0] == 0.0 and got.count(0.0) == repeats + 1, (topic, got[:10])
-        assert unique == [round(0.01 * k, 3) for k in range(len(unique))], f"{topic}: a period is missing"
-        assert periods - 2 <= len(unique) - 1 <= periods + 1, (topic, len(unique), periods)
+        assert unique == [round(period * k, 3) for k in range(len(unique))], f"{topic}: a period is missing"
+        # sim_time is the launcher's, read from /clock: up to a /clock period behind the last odometry
+        late = round(CLOCK_PERIOD_S / period)
+        assert periods - 2 <= len(unique) - 1 <= periods + 1 + late, (topic, len(unique), periods)
     check_rosbags_reads(path, {topic: len(got) for topic, got in stamps.items()}, agents)
 
 

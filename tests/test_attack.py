@@ -19,6 +19,7 @@ import pytest
 from support import SHORT_SCENARIO, check_recording, run_mission
 
 from urts_common.scenario import load_scenario
+from urts_control.core.deployment import ControllerParams
 
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
@@ -29,6 +30,8 @@ ESTIMATE_ERROR_LIMIT = {"x": 0.05, "l_knee": 0.15}
 #: FTC's was about 0.05 over the whole mission, the baseline's 0.10
 TRUE_POSITION_RMS_LIMIT_M = 0.09
 DURATION_S = 20.0
+#: Estimates scored while each fault acts: at least 5 sim s of them, one every status period
+MIN_SCORED = round(5.0 / ControllerParams.status_period)
 
 
 def test_the_ftc_estimates_an_attack_and_a_knee_fault_while_the_victims_are_served(ros_env, tmp_path):
@@ -40,7 +43,7 @@ def test_the_ftc_estimates_an_attack_and_a_knee_fault_while_the_victims_are_serv
     assert summary["victims_served"] == 2 and summary["falls"] == 0, summary
     for channel, limit in ESTIMATE_ERROR_LIMIT.items():
         entry = estimates[channel]
-        assert entry["samples"] > 100, entry
+        assert entry["samples"] >= MIN_SCORED, entry
         assert entry["rms_error"] <= limit * entry["rms_truth"], entry
     assert uav["true_position_rms_after_2s"] <= TRUE_POSITION_RMS_LIMIT_M, uav
 
