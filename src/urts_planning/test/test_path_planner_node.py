@@ -121,7 +121,9 @@ def test_two_bipeds_on_crossing_routes_keep_the_minimum_separation(domain):
         )
         for name in (ME, OTHER)
     ]
-    probe = SimClockProbe(domain)
+    # sim time at most as fast as wall time, as in a mission (0.5-0.85x): uncapped, a planner starved of CPU
+    # woke to a clock seconds ahead, and the robots met before its replan (closest 0.87 m in a fresh clone)
+    probe = SimClockProbe(domain, real_time_factor=1.0)
     try:
         h = Harness(probe, [ME, OTHER])
         h.map_pub.publish(make_occupancy_grid(0.0, np.zeros((120, 120), np.int8), 0.1))
