@@ -86,6 +86,13 @@ class Drive:
     def reference(self) -> Step:
         return self.m.on_reference(self._later(0.01))
 
+    def into(self, behavior: Behavior, feed: Callable[..., Step], *args, **kwargs) -> "Drive":
+        """Feeds one input, ``feed(self, *args, **kwargs)`` (``Drive.hold``, ``Drive.plan``, ...), checks that it
+        brought the machine into ``behavior`` and returns this drive, for the next input."""
+        feed(self, *args, **kwargs)
+        assert self.state == behavior, f"{feed.__name__} should have led to {behavior.name}, not {self.state.name}"
+        return self
+
 
 def merge(steps) -> Step:
     out = Step()
@@ -97,132 +104,90 @@ def merge(steps) -> Step:
 
 
 # ---------------------------------------------------------------- reach a behaviour
+# Each helper reaches its behaviour from an earlier one the way a run would; `Drive.into` checks every
+# behaviour on the way, so a scenario that fails to start says where the route broke.
 def walking(**config) -> Drive:
     d = Drive(**config)
     d.task(goal=(2, 0, 0))
-    d.plan((0, 0, 0), (1, 0, 0), (2, 0, 0))
-    assert d.state == B.WALKING
-    return d
+    return d.into(B.WALKING, Drive.plan, (0, 0, 0), (1, 0, 0), (2, 0, 0))
 
 
 def turning() -> Drive:
     d = Drive()
     d.task(goal=(-2, 0, 0))
-    d.plan((0, 0, 0), (-2, 0, 0))  # leaves at 180 deg while the biped faces 0 (beyond the 120 deg walked)
-    assert d.state == B.TURNING
-    return d
+    # The path leaves at 180 deg while the biped faces 0 (beyond the 120 deg walked).
+    return d.into(B.TURNING, Drive.plan, (0, 0, 0), (-2, 0, 0))
 
 
 def looking_around() -> Drive:
     d = Drive()
     d.task(TaskKind.SEARCH, goal=None, waypoints=[(1, 0, 0), (2, 0, 0)])
     d.plan((0, 0, 0), (1, 0, 0), (2, 0, 0))
-    d.odom(xy=(1.0, 0.0))
-    assert d.state == B.LOOK_AROUND
-    return d
+    return d.into(B.LOOK_AROUND, Drive.odom, xy=(1.0, 0.0))
 
 
 def putting_supplies() -> Drive:
-    d = walking()
-    d.odom(xy=(2.0, 0.0))
-    assert d.state == B.PUT_SUPPLIES
-    return d
+    return walking().into(B.PUT_SUPPLIES, Drive.odom, xy=(2.0, 0.0))
 
 
 def getting_supplies() -> Drive:
-    d = Drive()
-    d.task(TaskKind.GET_SUPPLIES, goal=(0.1, 0, 0))  # the depot is where it stands
-    assert d.state == B.GET_SUPPLIES
-    return d
+    # The depot is where it stands.
+    return Drive().into(B.GET_SUPPLIES, Drive.task, TaskKind.GET_SUPPLIES, goal=(0.1, 0, 0))
 
 
 def no_path() -> Drive:
     d = Drive()
     d.task(goal=(5, 5, 0))
-    d.plan()
-    assert d.state == B.NO_PATH
-    return d
+    return d.into(B.NO_PATH, Drive.plan)
 
 
 def fallen(**config) -> Drive:
-    d = walking(**config)
-    d.hold(0.3, tilt=1.2)
-    assert d.state == B.FALLEN
-    return d
+    return walking(**config).into(B.FALLEN, Drive.hold, 0.3, tilt=1.2)
 
 
 def recovering(**config) -> Drive:
-    d = fallen(**config)
-    d.hold(1.05, tilt=1.2)
-    assert d.state == B.RECOVERING
-    return d
+    return fallen(**config).into(B.RECOVERING, Drive.hold, 1.05, tilt=1.2)
 
 
 def lost_control() -> Drive:
     d = Drive(measurement_timeout_s=1.0)
     d.task(goal=(2, 0, 0))
-    d.silence(1.5)
-    assert d.state == B.LOST_CONTROL
-    return d
+    return d.into(B.LOST_CONTROL, Drive.silence, 1.5)
 
 
 def uav_taking_off(**config) -> Drive:
     d = Drive(AgentKind.UAV, **config)
-    d.task(TaskKind.SEARCH, goal=None, waypoints=[(0, 0, 3), (4, 0, 3)])
-    assert d.state == B.TAKE_OFF
-    return d
+    return d.into(B.TAKE_OFF, Drive.task, TaskKind.SEARCH, goal=None, waypoints=[(0, 0, 3), (4, 0, 3)])
 
 
 def uav_flying(**config) -> Drive:
-    d = uav_taking_off(**config)
-    d.odom(z=3.0)
-    assert d.state == B.FLYING
-    return d
+    return uav_taking_off(**config).into(B.FLYING, Drive.odom, z=3.0)
 
 
 def uav_hovering(**config) -> Drive:
-    d = uav_flying(**config)
-    d.odom(xy=(4.0, 0.0))
-    assert d.state == B.HOVERING
-    return d
+    return uav_flying(**config).into(B.HOVERING, Drive.odom, xy=(4.0, 0.0))
 
 
 def uav_looking_around() -> Drive:
     d = Drive(AgentKind.UAV)
     d.task(TaskKind.CONFIRM, goal=(3, 0, 0))  # a victim on the ground: confirmed from above
-    d.odom(z=2.0)
-    assert d.state == B.FLYING
-    d.odom(xy=(3.0, 0.0))
-    assert d.state == B.UAV_LOOK_AROUND
-    return d
+    return d.into(B.FLYING, Drive.odom, z=2.0).into(B.UAV_LOOK_AROUND, Drive.odom, xy=(3.0, 0.0))
 
 
 def uav_landing() -> Drive:
-    d = uav_hovering(land_after_idle_s=1.0)
-    d.wait(1.1)
-    assert d.state == B.LANDING
-    return d
+    return uav_hovering(land_after_idle_s=1.0).into(B.LANDING, Drive.wait, 1.1)
 
 
 def uav_fallen(**config) -> Drive:
-    d = uav_flying(**config)
-    d.hold(0.3, tilt=1.5)
-    assert d.state == B.FALLEN
-    return d
+    return uav_flying(**config).into(B.FALLEN, Drive.hold, 0.3, tilt=1.5)
 
 
 def uav_recovering() -> Drive:
-    d = uav_fallen(max_recovery_attempts=1)
-    d.hold(1.05, tilt=1.5)
-    assert d.state == B.RECOVERING
-    return d
+    return uav_fallen(max_recovery_attempts=1).into(B.RECOVERING, Drive.hold, 1.05, tilt=1.5)
 
 
 def uav_lost_control() -> Drive:
-    d = uav_flying(measurement_timeout_s=1.0)
-    d.silence(1.5)
-    assert d.state == B.LOST_CONTROL
-    return d
+    return uav_flying(measurement_timeout_s=1.0).into(B.LOST_CONTROL, Drive.silence, 1.5)
 
 
 # ------------------------------------------------------------------------ scenarios
@@ -275,12 +240,8 @@ def _():
     assert d.state in (B.WALKING, B.TURNING)
 
 
-@scenario("biped.plan_empty")
-def _():
-    d = walking()
-    step = d.plan()
-    fired(step, "biped.plan_empty")
-    assert d.state == B.NO_PATH and step.replan_requested
+def test_an_empty_plan_with_no_task_means_stand():
+    """biped.plan_empty from walking is in ONE_INPUT; this is its other case."""
     d = Drive()
     d.plan((0, 0, 0), (2, 0, 0))  # a plan with no task is followed too ...
     fired(d.plan(), "biped.plan_empty")
@@ -363,15 +324,6 @@ def _():
     assert d.m.segments[-1].points[-1][0] == pytest.approx(0.0)
 
 
-@scenario("biped.action.plan_empty")
-def _():
-    d = looking_around()
-    fired(d.plan(), "biped.action.plan_empty")
-    assert d.state == B.LOOK_AROUND
-    d.wait(8.1)
-    assert d.state == B.NO_PATH
-
-
 @scenario("biped.action.cancel")
 def _():
     d = putting_supplies()
@@ -411,14 +363,6 @@ def _():
     status = d.m.status()
     assert d.state == B.STANDING and d.m.payload == 0
     assert (status.task_id, status.task_progress, status.health) == ("t1", 1.0, Health.OK)
-
-
-@scenario("biped.no_path.retry")
-def _():
-    d = no_path()
-    step = d.wait(2.1)
-    fired(step, "biped.no_path.retry")
-    assert d.state == B.NO_PATH and step.replan_requested
 
 
 @scenario("biped.no_path.escalate")
@@ -468,14 +412,6 @@ def _():
     assert d.state == B.FAILED  # failure is permanent
 
 
-@scenario("biped.recovered")
-def _():
-    d = recovering()
-    step = d.hold(0.3, tilt=0.1)
-    fired(step, "biped.recovered")
-    assert d.state == B.STANDING and step.replan_requested
-
-
 @scenario("biped.recovery_timeout")
 def _():
     d = recovering()
@@ -519,12 +455,8 @@ def test_a_restarted_reference_node_gets_the_start_up_allowance_again():
     fired(d.wait(0.3), "biped.lost_control")
 
 
-@scenario("biped.control_restored")
-def _():
-    d = lost_control()
-    step = d.odom()
-    fired(step, "biped.control_restored")
-    assert d.state == B.STANDING and step.replan_requested
+def test_control_lost_to_missing_references_is_restored_by_a_reference():
+    """biped.control_restored from lost odometry is in ONE_INPUT; this is its other case."""
     d = walking(reference_timeout_s=1.0)
     d.wait(1.1)
     assert d.state == B.LOST_CONTROL
@@ -548,13 +480,6 @@ def _():
     assert d.state == B.STANDING and d.m.task.id == "t2"
 
 
-@scenario("biped.exception.task_cleared")
-def _():
-    d = fallen()
-    fired(d.end_task(), "biped.exception.task_cleared")
-    assert d.state == B.FALLEN and d.m.task is None
-
-
 # --- UAV
 @scenario("uav.task")
 def _():
@@ -566,13 +491,6 @@ def _():
     d = uav_hovering()
     fired(d.task(TaskKind.SEARCH, goal=None, waypoints=[(0, 0, 3)], id="t2"), "uav.task")
     assert d.state == B.FLYING
-
-
-@scenario("uav.take_off.task")
-def _():
-    d = uav_taking_off()
-    fired(d.task(TaskKind.CONFIRM, goal=(1, 1, 0), id="t2"), "uav.take_off.task")
-    assert d.state == B.TAKE_OFF and d.m.task.id == "t2"
 
 
 @scenario("uav.grounded.task_cleared")
@@ -648,32 +566,6 @@ def _():
     assert d.state == B.TAKE_OFF  # on the ground again, so it takes off first
 
 
-@scenario("uav.look_around.task")
-def _():
-    d = uav_looking_around()
-    fired(d.task(TaskKind.SEARCH, goal=None, waypoints=[(0, 0, 3)], id="t2"), "uav.look_around.task")
-    assert d.state == B.UAV_LOOK_AROUND
-    d.wait(8.1)
-    assert d.state == B.FLYING and d.m.task.id == "t2"
-
-
-@scenario("uav.look_around.plan")
-def _():
-    d = uav_looking_around()
-    fired(d.plan((3, 0, 2), (3, 3, 2)), "uav.look_around.plan")
-    assert d.state == B.UAV_LOOK_AROUND
-    d.wait(8.1)
-    assert d.state == B.HOVERING  # the plan was for the confirmed task: stale
-
-
-@scenario("uav.look_around.done")
-def _():
-    d = uav_looking_around()
-    step = d.wait(8.1)
-    fired(step, "uav.look_around.done")
-    assert d.state == B.HOVERING and Effect.TASK_DONE in step.effects
-
-
 @scenario("uav.fall")
 def _():
     for reach in (uav_taking_off, uav_flying, uav_hovering, uav_looking_around, uav_landing):
@@ -689,27 +581,50 @@ def _():
     assert d.state == B.FAILED and d.m.status().health == Health.FAILED
 
 
-@scenario("uav.exception.task")
-def _():
-    d = uav_fallen(max_recovery_attempts=1)
-    fired(d.task(TaskKind.CONFIRM, goal=(1, 1, 0), id="t2"), "uav.exception.task")
-    assert d.state == B.FALLEN and d.m.task.id == "t2"
+# --- rows whose whole check is one input from a reached behaviour (and at most one more fact)
+def confirm_t2(d: Drive) -> Step:
+    return d.task(TaskKind.CONFIRM, goal=(1, 1, 0), id="t2")
 
 
-@scenario("uav.exception.task_cleared")
-def _():
-    d = uav_fallen()
-    fired(d.end_task(), "uav.exception.task_cleared")
-    assert d.state == B.FALLEN and d.m.task is None
+def search_t2(d: Drive) -> Step:
+    return d.task(TaskKind.SEARCH, goal=None, waypoints=[(0, 0, 3)], id="t2")
 
 
-# --- rows whose whole check is one input from a reached behaviour
-ONE_INPUT: list[tuple[str, Callable[[], Drive], Callable[[Drive], Step], Behavior]] = [
-    # (row, reach, the input, the behaviour it ends in)
+# What else the input must bring about; each named for what it checks, so that a failure reads "expected that it
+# replans".
+def replans(d: Drive, step: Step) -> bool:
+    return step.replan_requested
+
+
+def drops_its_task(d: Drive, step: Step) -> bool:
+    return d.m.task is None
+
+
+def takes_t2(d: Drive, step: Step) -> bool:
+    return d.m.task.id == "t2"
+
+
+def finishes_its_task(d: Drive, step: Step) -> bool:
+    return Effect.TASK_DONE in step.effects
+
+
+Reach = Callable[[], Drive]
+Input = Callable[[Drive], Step]
+Fact = Callable[[Drive, Step], bool]
+Row = tuple[str, Reach, Input, Behavior] | tuple[str, Reach, Input, Behavior, Fact]
+ONE_INPUT: list[Row] = [
+    # (row, reach, the input, the behaviour it ends in[, what else must hold])
+    ("biped.plan_empty", walking, Drive.plan, B.NO_PATH, replans),
+    ("biped.no_path.retry", no_path, lambda d: d.wait(2.1), B.NO_PATH, replans),
     ("biped.fallen.recover", fallen, lambda d: d.hold(1.05, tilt=1.2), B.RECOVERING),
+    ("biped.recovered", recovering, lambda d: d.hold(0.3, tilt=0.1), B.STANDING, replans),
+    ("biped.control_restored", lost_control, Drive.odom, B.STANDING, replans),
+    ("biped.exception.task_cleared", fallen, Drive.end_task, B.FALLEN, drops_its_task),
+    ("uav.take_off.task", uav_taking_off, confirm_t2, B.TAKE_OFF, takes_t2),
     ("uav.task_cleared", uav_flying, Drive.end_task, B.HOVERING),
     ("uav.look_around.plan_empty", uav_looking_around, Drive.plan, B.UAV_LOOK_AROUND),
     ("uav.look_around.cancel", uav_looking_around, Drive.end_task, B.HOVERING),
+    ("uav.look_around.done", uav_looking_around, lambda d: d.wait(8.1), B.HOVERING, finishes_its_task),
     # airborne with its task: back on the route
     ("uav.fallen.upright", uav_fallen, lambda d: d.hold(0.3, tilt=0.1), B.FLYING),
     ("uav.fallen.recover", lambda: uav_fallen(max_recovery_attempts=1), lambda d: d.hold(1.05, tilt=1.5), B.RECOVERING),
@@ -718,17 +633,48 @@ ONE_INPUT: list[tuple[str, Callable[[], Drive], Callable[[Drive], Step], Behavio
     ("uav.lost_control", lambda: uav_flying(measurement_timeout_s=1.0), lambda d: d.silence(1.5), B.LOST_CONTROL),
     ("uav.control_restored", uav_lost_control, Drive.odom, B.FLYING),  # its route rebuilt from where it is
     ("uav.lost_control.fail", uav_lost_control, lambda d: d.silence(5.1), B.FAILED),
+    ("uav.exception.task", lambda: uav_fallen(max_recovery_attempts=1), confirm_t2, B.FALLEN, takes_t2),
+    ("uav.exception.task_cleared", uav_fallen, Drive.end_task, B.FALLEN, drops_its_task),
 ]
 
 
-def one_input(row, reach, act, ends_in):
+def ended(row: str, d: Drive, step: Step, ends_in: Behavior, fact: Fact | None):
+    assert d.state == ends_in, f"{row} should have led to {ends_in.name}, not {d.state.name}"
+    if fact is not None:
+        assert fact(d, step), f"{row}: expected that it {fact.__name__.replace('_', ' ')}"
+
+
+def one_input(row: str, reach: Reach, feed: Input, ends_in: Behavior, fact: Fact | None = None):
     d = reach()
-    fired(act(d), row)
-    assert d.state == ends_in
+    step = feed(d)
+    fired(step, row)
+    ended(row, d, step, ends_in, fact)
 
 
 for _row, *_how in ONE_INPUT:
     scenario(_row)(partial(one_input, _row, *_how))
+
+
+# --- rows whose input comes during a look-around: it runs its whole 8 s, then the input is answered
+DURING_A_LOOK_AROUND: list[Row] = [
+    # (row, reach, the input, the behaviour after the look-around[, what else must hold])
+    ("biped.action.plan_empty", looking_around, Drive.plan, B.NO_PATH),
+    ("uav.look_around.task", uav_looking_around, search_t2, B.FLYING, takes_t2),
+    # the plan was for the confirmed task: stale
+    ("uav.look_around.plan", uav_looking_around, lambda d: d.plan((3, 0, 2), (3, 3, 2)), B.HOVERING),
+]
+
+
+def during_a_look_around(row: str, reach: Reach, feed: Input, ends_in: Behavior, fact: Fact | None = None):
+    d = reach()
+    looking = d.state
+    fired(feed(d), row)
+    assert d.state == looking, f"{row}: the {looking.name} should run its whole time"
+    ended(row, d, d.wait(8.1), ends_in, fact)
+
+
+for _row, *_how in DURING_A_LOOK_AROUND:
+    scenario(_row)(partial(during_a_look_around, _row, *_how))
 
 
 # ---------------------------------------------------------------------------- tests
