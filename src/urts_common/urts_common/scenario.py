@@ -84,6 +84,16 @@ class ScenarioError(ValidationError):
 
 @dataclass(frozen=True)
 class Area:
+    """The search-and-rescue area (``area``): a rectangle from the map origin, split among the teams.
+
+    Attributes
+    ----------
+    size_x, size_y : float
+        Its extent along x and y, m (``area.size``; each at most ``MAX_AREA_SIDE_M``).
+    map_resolution : float
+        The side of one /map cell, m: at most the area's shorter side, and at most ``MAX_MAP_CELLS`` cells in all.
+    """
+
     size_x: float
     size_y: float
     map_resolution: float
@@ -91,6 +101,24 @@ class Area:
 
 @dataclass(frozen=True)
 class Physics:
+    """The simulation's steps and world (``physics``): the sim bridge steps pybullet ``dt`` at a time and, in
+    lockstep, the controllers once a ``control_period``.
+
+    Attributes
+    ----------
+    dt : float
+        The physics step, s (``MIN_PHYSICS_DT`` .. ``MAX_PHYSICS_DT``).
+    control_period : float
+        The controllers' period, s: a whole number of physics steps, at most ``MAX_STEPS_PER_CONTROL``.
+    watchdog_s : float
+        Wall-clock s the lockstep waits for every controller before it holds the last command
+        (``physics.watchdog``; ``WATCHDOG_S`` by default).
+    gravity : float
+        Gravitational acceleration, m/s^2, along -z.
+    solver_iterations : int
+        pybullet constraint-solver iterations per step (foot contact quality), at most ``MAX_SOLVER_ITERATIONS``.
+    """
+
     dt: float
     control_period: float
     watchdog_s: float
@@ -113,12 +141,34 @@ class Wind:
 
 @dataclass(frozen=True)
 class UavSensor:
+    """A UAV's downward camera (its ``sensor``), fixed to the body: it sees a victim inside a cone about the
+    body's -z axis, which tilts with the UAV, when no obstacle blocks the ray (urts_sim_bridge.core.perception).
+
+    Attributes
+    ----------
+    half_angle_deg : float
+        The cone's half-angle, deg (below 90).
+    max_range : float
+        The longest slant range to a victim it sees, m.
+    """
+
     half_angle_deg: float
     max_range: float
 
 
 @dataclass(frozen=True)
 class BipedSensor:
+    """A biped's forward sensor at its pelvis (its ``sensor``): it sees a victim inside a horizontal sector
+    centred on the pelvis heading.
+
+    Attributes
+    ----------
+    range : float
+        The longest horizontal distance at which it sees a victim, m.
+    fov_deg : float
+        The sector's full angle, deg (at most 360: all around).
+    """
+
     range: float
     fov_deg: float
 
@@ -196,14 +246,40 @@ class Obstacle:
 
 @dataclass(frozen=True)
 class Victim:
+    """A victim to find (``victims``), inside the area and outside every obstacle.
+
+    Attributes
+    ----------
+    id : str
+        Its name in detections and reports (``victim_<n>`` by default, unique in the scenario).
+    position : tuple of float
+        Its x, y in the map frame, m.
+    """
+
     id: str
     position: tuple[float, float]
 
 
 @dataclass(frozen=True)
 class FaultSpec:
+    """A fault or disturbance the sim bridge adds to one agent's signals (paper eqs. (10)-(11)).
+
+    Attributes
+    ----------
+    agent : str
+        The agent's namespace, e.g. ``/team_1/uav``.
+    target : str
+        ``sensor`` (added to its measurement), ``actuator`` (added to its command) or ``coupling``
+        (communication interference, added to its command).
+    channels : tuple of int
+        Indices into that measurement or command vector (``fault_channel_names``), none twice.
+    profile : dict
+        The signal added to each channel over sim time: ``kind`` and its parameters (urts_common.signals),
+        finite over the whole run.
+    """
+
     agent: str
-    target: str  # sensor | actuator | coupling
+    target: str
     channels: tuple[int, ...]
     profile: dict[str, Any]
 
@@ -238,6 +314,18 @@ class Links:
 
 @dataclass(frozen=True)
 class Control:
+    """How the agents are controlled (``control``).
+
+    Attributes
+    ----------
+    mode : str
+        ``ftc`` (the H-infinity observer-based FL-PID fault-tolerant controller), ``baseline`` (the same without
+        the fault states) or ``none`` (zero commands).
+    biped_actuation : str
+        ``servo`` (joint position targets, tracked by position servos at the physics rate) or ``torque`` (joint
+        torques held over the control period): ``BIPED_ACTUATIONS``.
+    """
+
     mode: str
     biped_actuation: str = "servo"
 
