@@ -32,34 +32,24 @@ def test_policies_parse_and_print_back():
 
 
 @pytest.mark.parametrize(
-    "text, reason",
+    "parse, text, reason",
     [
-        ("respawn", "respawn needs a count"),
-        ("respawn:0", "respawn needs a count"),
-        ("respawn:x", "respawn needs a count"),
-        ("respawn:-1", "respawn needs a count"),
-        ("shutdown:2", "only respawn takes a count"),
-        ("restart", "must be respawn:N, shutdown or continue"),
-        ("", "must be respawn:N"),
+        (CrashPolicy.parse, "respawn", "respawn needs a count"),
+        (CrashPolicy.parse, "respawn:0", "respawn needs a count"),
+        (CrashPolicy.parse, "respawn:x", "respawn needs a count"),
+        (CrashPolicy.parse, "respawn:-1", "respawn needs a count"),
+        (CrashPolicy.parse, "shutdown:2", "only respawn takes a count"),
+        (CrashPolicy.parse, "restart", "must be respawn:N, shutdown or continue"),
+        (CrashPolicy.parse, "", "must be respawn:N"),
+        (parse_override, "controller", "expected NODE=POLICY"),
+        (parse_override, "=shutdown", "expected NODE=POLICY"),
+        (parse_override, "planner=shutdown", "no node named 'planner'"),
+        (parse_override, "controller=respawn", "respawn needs a count"),
     ],
 )
-def test_a_bad_policy_names_the_reason(text, reason):
+def test_a_bad_policy_or_override_names_the_reason(parse, text, reason):
     with pytest.raises(ValueError, match=reason):
-        CrashPolicy.parse(text)
-
-
-@pytest.mark.parametrize(
-    "text, reason",
-    [
-        ("controller", "expected NODE=POLICY"),
-        ("=shutdown", "expected NODE=POLICY"),
-        ("planner=shutdown", "no node named 'planner'"),
-        ("controller=respawn", "respawn needs a count"),
-    ],
-)
-def test_a_bad_override_names_the_reason(text, reason):
-    with pytest.raises(ValueError, match=reason):
-        parse_override(text)
+        parse(text)
 
 
 def test_a_bad_override_on_the_command_line_exits_2(capsys):
