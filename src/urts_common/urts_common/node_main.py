@@ -144,7 +144,7 @@ def _run(
     """Build each (program, factory)'s node in order, ``spin(nodes)``, shut down: the exit code (``run_node``)."""
     # Before the spin, not at its end: a Task cut short by a signal in the spin is collected with the interrupt's
     # traceback, before the spin's ``finally`` runs.
-    sys.unraisablehook = quiet_half_built_task
+    sys.unraisablehook = quiet_about_the_stop
     try:
         # The launcher's children end at once on a SIGINT while they import (urts_bringup.processes.python_argv);
         # from here on it is Python's KeyboardInterrupt again, which rclpy's handler chains to.
@@ -185,12 +185,19 @@ def _run(
     return 0
 
 
-def quiet_half_built_task(unraisable) -> None:
-    """``sys.unraisablehook`` of a node process: quiet about the one message of an rclpy Task whose
-    construction the shutdown cut short (its ``__del__`` then lacks ``_exception``: "Exception ignored in
-    Future.__del__", seen once at the end of a composed agent process, tests/test_lost_agent.py); anything else
-    goes to Python's hook."""
+def quiet_about_the_stop(unraisable) -> None:
+    """``sys.unraisablehook`` of a node process, quiet about two messages of a stop and about nothing else:
+
+    * an rclpy Task whose construction the shutdown cut short (its ``__del__`` then lacks ``_exception``:
+      "Exception ignored in Future.__del__", seen once at the end of a composed agent process,
+      tests/test_lost_agent.py);
+    * the stop signal's KeyboardInterrupt raised inside a finalizer that the garbage collector ran at that
+      moment (seen once in the sim bridge, tests/test_attack.py): Python can only drop it there, and the stop
+      goes on without it, since rclpy's signal handler has already shut the context down, which ends the spin.
+    """
     exc = unraisable.exc_value
+    if isinstance(exc, KeyboardInterrupt):
+        return
     where = getattr(unraisable.object, "__qualname__", "")
     if isinstance(exc, AttributeError) and "_exception" in str(exc) and where == "Future.__del__":
         return
