@@ -39,6 +39,11 @@ ODOM = "odom"
 #: latest pose (behaviour, path planner, launcher, viewer), so that they do not wake at the control rate.
 ODOM_THROTTLED = "odom/throttled"
 ODOM_THROTTLED_PERIOD_S = 0.1
+#: The odometry of every ODOM_THROTTLED_PERIOD_S grid point too, but reliable and never degraded: for the motion
+#: planners, which cut their reference windows at its stamps and start walks from it; every message of the
+#: grid arrives, so a run does not depend on which ones a loaded machine would drop, and a planner does not wake
+#: at the control rate.
+ODOM_PLANNING = "odom/planning"
 ROBOT_DESCRIPTION = "robot_description"  # std_msgs/String, latched: the URDF the sim loaded
 MEASUREMENT = "measurement"
 COMMAND = "command"

@@ -19,6 +19,9 @@ from urts_common.frames import euler_from_quaternion  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
 from urts_interfaces.msg import BehaviorState  # noqa: E402
 
+#: Control periods (10 ms) between two planning odometry messages, as the sim publishes them
+PLANNING_ODOM_PERIODS = round(topics.ODOM_THROTTLED_PERIOD_S / 0.01)
+
 
 @pytest.fixture
 def ros_context():
@@ -44,7 +47,7 @@ def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0
         probe.create_subscription(msg_type, topics.REFERENCE, got["reference"].append, qos["lockstep"])
         probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
         pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])  # as the behavior node does
-        odom_pub = probe.create_publisher(Odometry, topics.ODOM, qos["sensor"])
+        odom_pub = probe.create_publisher(Odometry, topics.ODOM_PLANNING, qos["lockstep"])
         odom = cv.make_odometry(0.0, position, [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(planner)
@@ -69,10 +72,10 @@ def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0
 
 
 def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0, seed=0):
-    """A biped motion_planner in a fake lockstep: joints and odometry of t_k go out, and t_k+1 only once the latest
-    reference reaches t_k+1 (as the controller's reference_lockstep holds the sim). ``decisions``: (stamp,
-    BehaviorState), each published once the clock reaches its stamp, ``jitter_s`` of random wall sleep before each
-    period. Returns what the probe got and the last stamp."""
+    """A biped motion_planner in a fake lockstep: joints of t_k go out (its planning odometry too on that grid), and
+    t_k+1 only once the latest reference reaches t_k+1 (as the controller's reference_lockstep holds the sim).
+    ``decisions``: (stamp, BehaviorState), each published once the clock reaches its stamp, ``jitter_s`` of random
+    wall sleep before each period. Returns what the probe got and the last stamp."""
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
@@ -88,7 +91,7 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
         probe.create_subscription(JointTrajectory, topics.REFERENCE, got["reference"].append, qos["lockstep"])
         probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
         behavior_pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])
-        odom_pub = probe.create_publisher(Odometry, topics.ODOM, qos["lockstep"])
+        odom_pub = probe.create_publisher(Odometry, topics.ODOM_PLANNING, qos["lockstep"])
         joints_pub = probe.create_publisher(JointState, topics.MEASUREMENT, qos["lockstep"])
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(planner)
@@ -111,7 +114,10 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
                 if jitter_s:
                     time.sleep(rng.uniform(0.0, jitter_s))
                 joints_pub.publish(cv.make_joint_state(t, BIPED_JOINT_NAMES, position=crouch))
-                odom_pub.publish(cv.make_odometry(t, [*position, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3)))
+                if k % PLANNING_ODOM_PERIODS == 0:  # as the sim publishes it
+                    odom_pub.publish(
+                        cv.make_odometry(t, [*position, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
+                    )
                 sent = k
             executor.spin_once(timeout_sec=0.05)
             if (

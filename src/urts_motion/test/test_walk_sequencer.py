@@ -16,6 +16,8 @@ from urts_motion.core.walk_sequencer import (
 from urts_motion.core.walking import WalkingModel, WalkingPattern
 
 PERIOD = 0.01  # the control period: odometry stamps
+#: Odometry every period, and on the motion planner's 0.1 s grid (its odom/planning)
+ODOMETRY_GRIDS = pytest.mark.parametrize("odometry_every", [1, 10], ids=["every_period", "planning_grid"])
 CROUCH = np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)  # the sim's spawn posture
 
 
@@ -34,20 +36,23 @@ def pelvis_of(seq, t, drift=(0.0, 0.0, 0.0)):
     return from_frame(np.asarray(drift), plan.pelvis[k : k + 1, :2])[0], float(plan.pelvis_yaw[k] + drift[2])
 
 
-def run(model, decisions, until, arrive_after=0.0, params=SequencerParams(), odometry=pelvis_of):
-    """Step a lockstep: odometry every period (``odometry(seq, t)``: by default the pelvis of the reference,
-    tracked exactly), each decision handed in ``arrive_after`` s (sim) after its stamp, and the sim advances only
-    while the latest window reaches t + PERIOD (as the controller node's reference_lockstep). Returns (sequencer,
-    windows, logs)."""
+def run(model, decisions, until, arrive_after=0.0, params=SequencerParams(), odometry=pelvis_of, odometry_every=1):
+    """Step a lockstep: odometry every ``odometry_every`` periods (``odometry(seq, t)``: by default the pelvis of
+    the reference, tracked exactly), each decision handed in ``arrive_after`` s (sim) after its stamp, and the sim
+    advances only while the latest window reaches t + PERIOD (as the controller node's reference_lockstep).
+    Returns (sequencer, windows, logs)."""
     logs = []
-    seq = WalkSequencer(model, params, lambda level, text: logs.append((level, text)))
+    seq = WalkSequencer(
+        model, params, lambda level, text: logs.append((level, text)), odometry_period=odometry_every * PERIOD
+    )
     seq.start(0.0, CROUCH)
     windows, queue = [], sorted(decisions, key=lambda d: d.stamp)
     for k in range(int(round(until / PERIOD)) + 1):
         t = k * PERIOD
         while queue and queue[0].stamp + arrive_after <= t + 1e-9:
             seq.decide(queue.pop(0))
-        seq.add_odometry(t, *odometry(seq, t))
+        if k % odometry_every == 0:
+            seq.add_odometry(t, *odometry(seq, t))
         window = seq.window(t)
         if window is not None:
             windows.append(window)
@@ -75,11 +80,15 @@ def test_stand_up_blends_from_the_measured_posture_to_the_walking_posture_at_res
     assert np.allclose(np.gradient(p.q, 0.005, axis=0)[5:-5], p.qd[5:-5], atol=1e-3)
 
 
-def test_a_walk_takes_over_at_its_stamp_plus_the_lead_and_windows_are_never_changed(model):
+@ODOMETRY_GRIDS
+def test_a_walk_takes_over_at_its_stamp_plus_the_lead_and_windows_are_never_changed(model, odometry_every):
     path = np.array([[0.0, 0.0], [1.5, 0.0]])
     splice = np.array([[0.3, 0.0], [1.3, 0.55]])  # from about where the robot is at its stamp, 29 deg to the left
     seq, windows, logs = run(
-        model, [Decision(1.2, WALK, path, name="walk"), Decision(3.3, WALK, splice, name="turn left")], until=6.0
+        model,
+        [Decision(1.2, WALK, path, name="walk"), Decision(3.3, WALK, splice, name="turn left")],
+        until=6.0,
+        odometry_every=odometry_every,
     )
     got = samples(windows)
     lead = SequencerParams().decision_lead
@@ -91,15 +100,16 @@ def test_a_walk_takes_over_at_its_stamp_plus_the_lead_and_windows_are_never_chan
     assert not [text for level, text in logs if level != "info"]
 
 
-def test_the_reference_depends_on_the_stamps_not_on_when_the_decisions_arrive(model):
+@ODOMETRY_GRIDS
+def test_the_reference_depends_on_the_stamps_not_on_when_the_decisions_arrive(model, odometry_every):
     decisions = [
         Decision(0.5, WALK, np.array([[0.0, 0.0], [0.6, 0.2]]), name="a"),
         Decision(2.6, WALK, np.array([[0.2, 0.0], [0.9, -0.2]]), name="b"),
     ]
-    prompt = samples(run(model, decisions, until=5.0)[1])
+    prompt = samples(run(model, decisions, until=5.0, odometry_every=odometry_every)[1])
     params = SequencerParams()
     slack = params.decision_lead - params.window - params.commit_margin  # how late a decision may come
-    slow = samples(run(model, decisions, until=5.0, arrive_after=0.5 * slack)[1])
+    slow = samples(run(model, decisions, until=5.0, arrive_after=0.5 * slack, odometry_every=odometry_every)[1])
     assert prompt.keys() == slow.keys()
     assert max(np.abs(prompt[k] - slow[k]).max() for k in prompt) == 0.0
 
@@ -114,10 +124,11 @@ def test_a_late_decision_is_reported_and_taken_over_where_the_reference_ends(mod
     assert seq.plan.t[0] > 1.0 + SequencerParams().decision_lead
 
 
-def test_a_turn_stops_the_running_walk_and_starts_from_standing_at_its_end(model):
+@ODOMETRY_GRIDS
+def test_a_turn_stops_the_running_walk_and_starts_from_standing_at_its_end(model, odometry_every):
     walk = Decision(0.5, WALK, np.array([[0.0, 0.0], [3.0, 0.0]]), name="walk")
     turn = Decision(3.0, TURN, np.zeros((0, 2)), target_yaw=1.2, name="turn")
-    seq, windows, logs = run(model, [walk, turn], until=9.0)
+    seq, windows, logs = run(model, [walk, turn], until=9.0, odometry_every=odometry_every)
     samples(windows)
     texts = [text for _, text in logs]
     stopped = [t for t in texts if "stopped" in t]
@@ -127,11 +138,12 @@ def test_a_turn_stops_the_running_walk_and_starts_from_standing_at_its_end(model
     assert feet_yaw[-1] == pytest.approx(1.2, abs=0.05)
 
 
-def test_a_path_that_leaves_far_off_the_walks_heading_stops_the_walk_and_is_walked_from_standing(model):
+@ODOMETRY_GRIDS
+def test_a_path_that_leaves_far_off_the_walks_heading_stops_the_walk_and_is_walked_from_standing(model, odometry_every):
     """No separate turn: the walk from standing turns on the spot in its first steps."""
     walk = Decision(0.5, WALK, np.array([[0.0, 0.0], [3.0, 0.0]]), name="walk")
     away = Decision(3.0, WALK, np.array([[0.6, 0.0], [0.6, 1.5]]), name="left")  # 90 deg off
-    seq, windows, logs = run(model, [walk, away], until=10.0)
+    seq, windows, logs = run(model, [walk, away], until=10.0, odometry_every=odometry_every)
     samples(windows)
     texts = [text for _, text in logs]
     assert any("leaves 90 deg off" in t for t in texts), texts
@@ -151,7 +163,8 @@ def test_frames_map_points_there_and_back():
     np.testing.assert_allclose(from_frame(frame, [[0.0, 0.0]]), [[0.4, -0.2]])
 
 
-def test_a_walk_whose_robot_drifts_is_spliced_back_onto_its_route(model):
+@ODOMETRY_GRIDS
+def test_a_walk_whose_robot_drifts_is_spliced_back_onto_its_route(model, odometry_every):
     """The robot walks its pattern turned by 4 deg about the start (its heading drifted): the sequencer splices
     the same route again, in the frame that puts the pattern where the robot is, and the new pattern leads the
     robot back to the route's end."""
@@ -166,7 +179,9 @@ def test_a_walk_whose_robot_drifts_is_spliced_back_onto_its_route(model):
             frames.setdefault("first", plan)
         return pelvis_of(seq, t, drift if "first" in frames else (0.0, 0.0, 0.0))
 
-    seq, windows, logs = run(model, [Decision(1.0, WALK, route, name="walk")], until=6.0, odometry=drifting)
+    seq, windows, logs = run(
+        model, [Decision(1.0, WALK, route, name="walk")], until=6.0, odometry=drifting, odometry_every=odometry_every
+    )
     samples(windows)
     corrections = [text for level, text in logs if "spliced" in text and "pattern frame" in text]
     assert corrections, logs

@@ -1,4 +1,4 @@
-"""motion_planner: behaviour + odom in, rolling reference window out (one per agent).
+"""motion_planner: behaviour + odometry (``odom/planning``, every 0.1 sim s) in, rolling reference window out.
 
 Thin rclpy shell over urts_motion.core: the UAV's flying reference
 (core.flight) or the biped's walking pattern (core.walking), sequenced by
@@ -8,7 +8,7 @@ q', q'' in BIPED_JOINT_NAMES order), stamped with the window's first sample
 time:
 
 * UAV: the next ``window`` seconds (sim time) at each new behaviour and every ``publish_period``.
-* Biped: as the odometry of each period comes in, a window that is final
+* Biped: as each planning odometry comes in, a window that is final
   (core.walk_sequencer): with the controller's ``reference_lockstep`` the sim
   never passes a reference that is still being planned, and a run depends on
   the decisions' stamps, not on how long planning took. The first window is a
@@ -78,10 +78,19 @@ class MotionPlanner(LeanNode):
         self.odom = None
         if kind == "biped":
             self.last_window = None
-            self.sequencer = WalkSequencer(WalkingModel(), declare_dataclass(self, SequencerParams), self._log)
-            # every period's odometry, in order: windows are cut at its stamps and walks start from it
+            self.sequencer = WalkSequencer(
+                WalkingModel(),
+                declare_dataclass(self, SequencerParams),
+                self._log,
+                odometry_period=topics.ODOM_THROTTLED_PERIOD_S,
+            )
+            # every message of the planning odometry's grid, in order: windows are cut at its stamps and walks
+            # start from it
             self.create_subscription(
-                Odometry, topics.ODOM, self.rejections.guard(topics.ODOM, self._on_biped_odom), qos["events"]
+                Odometry,
+                topics.ODOM_PLANNING,
+                self.rejections.guard(topics.ODOM_PLANNING, self._on_biped_odom),
+                qos["lockstep"],
             )
             self.posture_sub = self.create_subscription(
                 JointState,
@@ -91,13 +100,17 @@ class MotionPlanner(LeanNode):
             )
             return
         self.create_subscription(
-            Odometry, topics.ODOM, self.rejections.guard(topics.ODOM, self._on_uav_odom), qos["sensor"]
+            Odometry,
+            topics.ODOM_PLANNING,
+            self.rejections.guard(topics.ODOM_PLANNING, self._on_uav_odom),
+            qos["lockstep"],
         )
         self.pending = None  # a behaviour that arrived before the first odometry
         self.create_timer(self.uav.params.publish_period, self._publish_uav_window)
 
     def _now(self) -> float:
-        """Sim s: the latest odometry's, which comes every control period (/clock only every few, sim core.cadence)."""
+        """Sim s: the latest odometry's (the planning odometry's grid; /clock comes only every few periods too,
+        sim core.cadence)."""
         if self.odom is None:
             return self.get_clock().now().nanoseconds * 1e-9
         return cv.seconds(self.odom.header.stamp)

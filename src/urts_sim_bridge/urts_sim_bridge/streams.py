@@ -49,12 +49,14 @@ class WorldStreams:
         self.detections = publisher(TargetDetectionArray, topics.DETECTIONS, qos["detections"])
         self.diagnostics = publisher(DiagnosticArray, topics.DIAGNOSTICS, qos["events"])
         self.descriptions, self.odom, self.throttled_odom, self.measurement, self.contact = {}, {}, {}, {}, {}
+        self.planning_odom = {}
         for ns, agent in world.agents.items():
             self.descriptions[ns] = publisher(String, f"{ns}/{topics.ROBOT_DESCRIPTION}", qos["latched"])
             # odom and contact are reliable (best-effort readers still match): a biped controller's balance
             # stabilizer answers t_k only once it has both of t_k
             self.odom[ns] = publisher(Odometry, f"{ns}/{topics.ODOM}", qos["lockstep"], event_callbacks=joins(ns))
             self.throttled_odom[ns] = publisher(Odometry, f"{ns}/{topics.ODOM_THROTTLED}", qos["sensor"])
+            self.planning_odom[ns] = publisher(Odometry, f"{ns}/{topics.ODOM_PLANNING}", qos["lockstep"])
             kind = Odometry if agent.is_uav else JointState
             self.measurement[ns] = publisher(
                 kind, f"{ns}/{topics.MEASUREMENT}", qos["lockstep"], event_callbacks=joins(ns)
@@ -63,8 +65,8 @@ class WorldStreams:
                 self.contact[ns] = publisher(ContactState, f"{ns}/{topics.CONTACT}", qos["lockstep"])
 
     def period(self, stamp_ns: int, clock: bool, throttled_odom: bool) -> list:
-        """Everything the world shows at t_k (/clock too when ``clock``, each agent's throttled odometry when
-        ``throttled_odom``); returns the victims seen for the first time (core.perception.Detection)."""
+        """Everything the world shows at t_k (/clock too when ``clock``, each agent's throttled and planning
+        odometry when ``throttled_odom``); returns the victims seen for the first time (core.perception.Detection)."""
         stamp, world = sim_messages.stamp(stamp_ns), self.world
         if clock:
             self.clock.publish(Clock(clock=stamp))
@@ -74,6 +76,7 @@ class WorldStreams:
             odom = sim_messages.odometry(stamp, ns, world.odom(ns))
             self.odom[ns].publish(odom)
             if throttled_odom:
+                self.planning_odom[ns].publish(odom)
                 self.links[ns].send(stamp_ns * 1e-9, odom)
             for held in self.links[ns].due(stamp_ns * 1e-9):
                 self.throttled_odom[ns].publish(held)

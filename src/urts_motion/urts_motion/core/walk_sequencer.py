@@ -17,7 +17,8 @@ decisions, their stamps and the measured state at those stamps:
   clock already past that) takes over at the end of the committed stream and
   is reported: it stays safe, though no longer reproducible.
 * A walk from standing starts from the feet at the odometry of t_d (the latest
-  odometry at or before t_d, once odometry of t_d or later has arrived).
+  odometry at or before t_d, once that is known: odometry of t_d or later has
+  arrived, or on the odometry's grid, odometry less than a grid period before).
 * A turn, or a walk after a turn, waits for the running pattern to end (a
   running walk is first cut short by core.walking.stop_walk) and then plans
   from standing at that end, taking over ``handover_lead`` later.
@@ -209,7 +210,11 @@ def _smoothstep5_acc(tau):
 class WalkSequencer:
     """Decisions and odometry in, final reference windows out (see the module docstring).
 
-    ``log(level, text)`` gets one line per plan, deferral, failure and late decision.
+    ``log(level, text)`` gets one line per plan, deferral, failure and late decision. ``odometry_period``: the
+    grid the odometry comes on, sim s, every message of it (the motion planner's ``odom/planning``); 0 for
+    odometry of every control period. On a grid, the latest odometry is the one at or before every time up to a
+    grid period after it, so a decision is taken over as soon as that odometry is in: waiting for the next one
+    could wait past where the windows stop (a handover decided at a pattern's end takes over 0.05 s later).
     """
 
     def __init__(
@@ -217,10 +222,12 @@ class WalkSequencer:
         model: WalkingModel,
         params: SequencerParams = SequencerParams(),
         log: Callable[[str, str], None] = lambda level, text: None,
+        odometry_period: float = 0.0,
     ):
         self.model = model
         self.params = params
         self.log = log
+        self.odometry_period = float(odometry_period)
         #: References in time order (Posture or WalkingPattern, absolute times); each runs until the next starts.
         self.segments: list = []
         self.plan_kind = None  # of the last segment: WALK, TURN or POSTURE
@@ -366,8 +373,12 @@ class WalkSequencer:
         return Window(*(np.concatenate([piece[j] for piece in pieces]) for j in range(4)))
 
     def _odometry_at(self, t: float):
-        """(xy, yaw) of the latest odometry at or before ``t``, or None until odometry of ``t`` or later is in."""
-        if not self.odometry or self.odometry[-1][0] < t - 1e-9:
+        """(xy, yaw) of the latest odometry at or before ``t``, or None until that is known: odometry of ``t`` or
+        later is in, or, on a grid (``odometry_period``), odometry less than a grid period before ``t``."""
+        if not self.odometry:
+            return None
+        latest = self.odometry[-1][0]
+        if latest < t - 1e-9 and not t < latest + self.odometry_period - 1e-9:
             return None
         before = [o for o in self.odometry if o[0] <= t + 1e-9]
         return (before[-1] if before else self.odometry[0])[1:]
