@@ -139,6 +139,19 @@ def test_a_turn_stops_the_running_walk_and_starts_from_standing_at_its_end(model
 
 
 @ODOMETRY_GRIDS
+@pytest.mark.parametrize("stamp", [0.5, 0.8, 1.4])
+def test_a_walk_after_a_turn_takes_over_without_the_reference_stopping(model, odometry_every, stamp):
+    """The walk waits for the turn's end and takes over ``handover_lead`` after it, off the odometry's grid: on
+    the planning grid, the odometry before that end already tells the pose there (the stream stopped short of the
+    take-over at 26 of 34 stamps when the sequencer waited for odometry at or after it)."""
+    turn = Decision(stamp, TURN, np.zeros((0, 2)), target_yaw=1.0, name="turn")
+    walk = Decision(stamp + 0.2, WALK, np.array([[0.0, 0.0], [0.5, 0.9]]), name="walk after the turn")
+    seq, windows, logs = run(model, [turn, walk], until=stamp + 8.0, odometry_every=odometry_every)
+    samples(windows)
+    assert seq.plan.path.length > 0.5 and not [text for level, text in logs if level != "info"]
+
+
+@ODOMETRY_GRIDS
 def test_a_path_that_leaves_far_off_the_walks_heading_stops_the_walk_and_is_walked_from_standing(model, odometry_every):
     """No separate turn: the walk from standing turns on the spot in its first steps."""
     walk = Decision(0.5, WALK, np.array([[0.0, 0.0], [3.0, 0.0]]), name="walk")
