@@ -2,10 +2,11 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from urts_common.frames import rotation_from_euler
 from urts_common.robots import BIPED_JOINT_NAMES, BipedParams
 from urts_common.urdf import biped_urdf_file
 from urts_motion.core.kinematics import biped_ik, joint_limits, leg_fk, leg_ik, rot_z
-from urts_motion.core.mass_model import MassModel, com_of_links, link_positions
+from urts_motion.core.mass_model import MassModel, PostureModel, com_of_links, link_positions, posture
 
 ROBOT = BipedParams()
 
@@ -142,3 +143,25 @@ def test_link_coms_match_pybullet():
             assert np.allclose(com_of_links(model, links[k]), whole, atol=1e-9)
     finally:
         pb.disconnect(client)
+
+
+def test_single_posture_matches_the_batched_com_and_fk():
+    """mass_model.posture (one posture on floats, the stabilizer's) against the batched link_positions CoM and
+    leg_fk, for postures across the workspace and pelvis tilts up to 30 deg."""
+    model = MassModel.from_params(ROBOT)
+    fast = PostureModel.from_mass_model(model)
+    q = np.concatenate([_workspace_samples(2000, seed=9), _workspace_samples(2000, seed=10)], axis=1)
+    tilts = np.random.default_rng(11).uniform(-0.5, 0.5, size=(len(q), 2))
+    rot = np.array([rotation_from_euler(roll, pitch, 0.0) for roll, pitch in tilts])
+    origin = np.zeros((len(q), 3))
+    com = com_of_links(model, link_positions(model, origin, rot, q))
+    frames = {
+        "left": leg_fk(ROBOT, "left", q[:, :6], origin, rot),
+        "right": leg_fk(ROBOT, "right", q[:, 6:], origin, rot),
+    }
+    for i, (roll, pitch) in enumerate(tilts):
+        one_com, ankles, feet = posture(fast, q[i].tolist(), roll, pitch)
+        np.testing.assert_allclose(one_com, com[i], rtol=0.0, atol=1e-12)
+        for side, f in frames.items():
+            np.testing.assert_allclose(ankles[side], f.ankle[i], rtol=0.0, atol=1e-12)
+            np.testing.assert_allclose(feet[side], f.foot_rotation[i], rtol=0.0, atol=1e-12)

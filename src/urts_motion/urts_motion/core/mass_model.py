@@ -9,6 +9,7 @@ link chain of ``kinematics.leg_fk``.
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
@@ -152,6 +153,111 @@ def link_positions(model: MassModel, pelvis_pos, pelvis_rot, q) -> np.ndarray:
         out[..., :n_body, i] = origin + row[0] * body[0] + row[1] * body[1] + row[2] * body[2]
         out[..., n_body:, i] = origin + row[0] * in_pelvis[0] + row[1] * in_pelvis[1] + row[2] * in_pelvis[2]
     return out
+
+
+@dataclass(frozen=True)
+class PostureModel:
+    """What :func:`posture` needs that does not depend on the joints, as Python floats.
+
+    The CoM is sum m_i p_i / M, and a joint of the chain (``kinematics.leg_fk``) turns every link below it
+    alike, so each link's mass moment (kg m) is carried with the masses of the links below it put at the next
+    joint: the thigh's is m_thigh c_thigh plus (m_shank + m_ankle + m_foot) at the knee, the shank's m_shank
+    c_shank plus (m_ankle + m_foot) at the ankle. ``legs[side]``: those six moments in LEG_JOINTS order, each
+    in its own link's frame. ``body_moment``: the body links' plus each leg's whole mass at its hip, in the
+    pelvis frame. ``hips[side]``: the hip centre in the pelvis frame.
+    """
+
+    params: BipedParams
+    total_mass: float
+    body_moment: tuple
+    hips: dict
+    legs: dict
+
+    @staticmethod
+    def from_mass_model(model: MassModel) -> PostureModel:
+        params, masses = model.params, model.leg_masses
+        hips = {side: hip_offset(params, side) for side in ("left", "right")}
+        body_moment = model.body_masses @ model.body_offsets + masses.sum() * (hips["left"] + hips["right"])
+        below = masses[::-1].cumsum()[::-1]  # mass of each leg link and of those below it
+        legs = {}
+        for side in ("left", "right"):
+            moments = masses[:, None] * model.leg_offsets[side]
+            moments[2, 2] -= below[3] * params.thigh
+            moments[3, 2] -= below[4] * params.shank
+            legs[side] = tuple(map(tuple, moments.tolist()))
+        return PostureModel(
+            params,
+            model.total_mass,
+            tuple(body_moment.tolist()),
+            {side: tuple(hip.tolist()) for side, hip in hips.items()},
+            legs,
+        )
+
+
+_UNIT_AXES = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+def _sum(*vectors) -> tuple:
+    return tuple(map(sum, zip(*vectors)))
+
+
+def _leg_in_pelvis(model: PostureModel, side: str, q) -> tuple:
+    """One leg at joints ``q`` (six floats, LEG_JOINTS order) in the pelvis frame, on Python floats.
+
+    Returns the mass moment of its links about its hip (the :class:`PostureModel` moments turned into place),
+    the ankle, and the foot rotation's three columns. The chain of ``kinematics.leg_fk``: at the hip, yaw (z)
+    then roll (x); the thigh, shank and ankle-pitch link are the roll link turned about the shared y axis by
+    the running sums of the pitch angles; the foot is the ankle-pitch link turned by the ankle roll (x).
+    Everything below the hip roll is built in the roll link's frame and turned out through roll and yaw once.
+    """
+    params, moments = model.params, model.legs[side]
+    yaw, roll, hip_pitch, knee, ankle_pitch, ankle_roll = q
+    shank_angle = hip_pitch + knee
+    ankle_angle = shank_angle + ankle_pitch
+    # (cos, sin) of each link's turn from the roll link (thigh, shank, ankle-pitch link) or its parent (foot)
+    thigh = math.cos(hip_pitch), math.sin(hip_pitch)
+    shank = math.cos(shank_angle), math.sin(shank_angle)
+    ankle_link = math.cos(ankle_angle), math.sin(ankle_angle)
+    foot = math.cos(ankle_roll), math.sin(ankle_roll)
+    ankle = _sum(_rot_y(*thigh, (0.0, 0.0, -params.thigh)), _rot_y(*shank, (0.0, 0.0, -params.shank)))
+    foot_columns = [_rot_y(*ankle_link, _rot_x(*foot, axis)) for axis in _UNIT_AXES]
+    below_roll = _sum(
+        moments[1],
+        _rot_y(*thigh, moments[2]),
+        _rot_y(*shank, moments[3]),
+        _rot_y(*ankle_link, _sum(moments[4], _rot_x(*foot, moments[5]))),
+    )
+    yaw_cs, roll_cs = (math.cos(yaw), math.sin(yaw)), (math.cos(roll), math.sin(roll))
+
+    def out_of_roll_link(v):
+        return _rot_z(*yaw_cs, _rot_x(*roll_cs, v))
+
+    moment = _rot_z(*yaw_cs, _sum(moments[0], _rot_x(*roll_cs, below_roll)))
+    return moment, _sum(model.hips[side], out_of_roll_link(ankle)), [out_of_roll_link(c) for c in foot_columns]
+
+
+def posture(model: PostureModel, q, roll: float, pitch: float) -> tuple:
+    """Whole-body CoM, ankles and foot rotations of one posture, on Python floats.
+
+    The pelvis is at the origin, turned by R = Ry(pitch) Rx(roll) (``urts_common.frames.rotation_from_euler``
+    without yaw), ``q`` twelve floats in BIPED_JOINT_NAMES order. The single-sample counterpart of
+    :meth:`MassModel.com` and ``kinematics.leg_fk``: the balance stabilizer evaluates two postures a period,
+    where numpy's per-call overhead on those tiny arrays was most of the cost. Since the pelvis is at the
+    origin, the posture is built in the pelvis frame and only turned by R. Returns ``(com, {side: ankle},
+    {side: foot rotation})``, the rotations as rows (``rot[i][j]``).
+    """
+    cos_roll, sin_roll, cos_pitch, sin_pitch = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+
+    def tilted(v):
+        return _rot_y(cos_pitch, sin_pitch, _rot_x(cos_roll, sin_roll, v))
+
+    moment, ankles, feet = model.body_moment, {}, {}
+    for side, joints in (("left", q[:6]), ("right", q[6:])):
+        leg_moment, ankle, foot_columns = _leg_in_pelvis(model, side, joints)
+        moment = _sum(moment, leg_moment)
+        ankles[side] = tilted(ankle)
+        feet[side] = tuple(zip(*map(tilted, foot_columns)))
+    return tilted([m / model.total_mass for m in moment]), ankles, feet
 
 
 def com_of_links(model: MassModel, links: np.ndarray) -> np.ndarray:

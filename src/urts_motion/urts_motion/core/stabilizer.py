@@ -44,14 +44,16 @@ the motion planner's job (not done yet: docs/STATUS.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
-from urts_common.frames import rotation_from_euler
 from urts_common.robots import GRAVITY, BipedParams
 
-from .kinematics import biped_ik, leg_fk
+from .kinematics import biped_ik
+from .mass_model import MassModel, PostureModel, posture
 
 #: Joint indices (BIPED_JOINT_NAMES order) of the ankle pitch and roll of each leg.
 ANKLE_PITCH = {"left": 4, "right": 10}
@@ -95,15 +97,30 @@ def desired_zmp(zmp_ref, dcm_error, omega: float, gain: float, integral=0.0, int
     )
 
 
+def contains(polygon: np.ndarray, point) -> bool:
+    """Whether ``point`` is inside the convex CCW ``polygon`` (N, 2), its edges included.
+
+    On Python floats (a period tests one point against a polygon of four to eight corners, where numpy's
+    per-call overhead was most of the cost), with the arithmetic of the inward edge normals that
+    :func:`clip_to_polygon` projects on.
+    """
+    x, y = float(point[0]), float(point[1])
+    corners = polygon.tolist()
+    for (ax, ay), (bx, by) in zip(corners, corners[1:] + corners[:1]):
+        ex, ey = bx - ax, by - ay
+        length = math.sqrt(ex * ex + ey * ey)
+        if not (x - ax) * (-ey / length) + (y - ay) * (ex / length) >= 0.0:
+            return False
+    return True
+
+
 def clip_to_polygon(point, polygon: np.ndarray) -> np.ndarray:
     """The point of the convex CCW ``polygon`` (N, 2) nearest to ``point`` (itself when inside)."""
     p = np.asarray(point, float)
-    edges = np.roll(polygon, -1, axis=0) - polygon
-    normals = np.column_stack([-edges[:, 1], edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]  # inward
-    if np.all(np.einsum("ij,ij->i", p - polygon, normals) >= 0.0):
+    if contains(polygon, p):
         return p
     best, best_d = p, np.inf
-    for a, e in zip(polygon, edges):
+    for a, e in zip(polygon, np.roll(polygon, -1, axis=0) - polygon):
         s = float(np.clip(np.dot(p - a, e) / np.dot(e, e), 0.0, 1.0))
         c = a + s * e
         d = float(np.dot(p - c, p - c))
@@ -154,8 +171,9 @@ class BodyState:
     ankles: dict
     foot_rotations: dict
 
-    @property
+    @cached_property
     def foot_yaw(self) -> dict:
+        """Each foot's yaw (rad) from its rotation, once per state (the support point and polygon read it)."""
         return {side: float(np.arctan2(r[1, 0], r[0, 0])) for side, r in self.foot_rotations.items()}
 
 
@@ -163,31 +181,21 @@ class BodyModel:
     """CoM and ankles from joint angles and the pelvis attitude (the mass model of the URDF, leg FK)."""
 
     def __init__(self, robot: BipedParams = BipedParams()):
-        from .mass_model import MassModel
-
         self.robot = robot
-        self.mass = MassModel.from_params(robot)
+        self.posture_model = PostureModel.from_mass_model(MassModel.from_params(robot))
 
     def state(self, q, roll: float = 0.0, pitch: float = 0.0) -> BodyState:
         """The body at joints ``q`` with the pelvis turned by ``roll`` and ``pitch`` (yaw-aligned frame)."""
-        return self.states([q], [(roll, pitch)])[0]
+        com, ankles, feet = posture(self.posture_model, np.asarray(q, float).tolist(), float(roll), float(pitch))
+        return BodyState(
+            np.array(com),
+            {side: np.array(a) for side, a in ankles.items()},
+            {side: np.array(r) for side, r in feet.items()},
+        )
 
     def states(self, qs, tilts) -> list:
-        """:meth:`state` of several (q, (roll, pitch)) at once (one batched FK: a period needs two)."""
-        q = np.asarray(qs, float)
-        rot = np.array([rotation_from_euler(roll, pitch, 0.0) for roll, pitch in tilts])
-        origin = np.zeros((len(q), 3))
-        com = self.mass.com(origin, rot, q)
-        frames = {
-            side: leg_fk(self.robot, side, q[:, offset : offset + 6], origin, rot)
-            for side, offset in (("left", 0), ("right", 6))
-        }
-        return [
-            BodyState(
-                com[i], {s: f.ankle[i] for s, f in frames.items()}, {s: f.foot_rotation[i] for s, f in frames.items()}
-            )
-            for i in range(len(q))
-        ]
+        """:meth:`state` of several (q, (roll, pitch)) (a period needs two)."""
+        return [self.state(q, roll, pitch) for q, (roll, pitch) in zip(qs, tilts)]
 
 
 def relative_to_pelvis(point_xy, pelvis_xy, pelvis_yaw: float) -> np.ndarray:
@@ -293,8 +301,9 @@ class BalanceStabilizer:
         self.dcm_integral = self.dcm_integral + dt * xi_error
         wanted = desired_zmp(np.zeros(2), xi_error, omega, p.dcm_gain, self.dcm_integral, p.dcm_integral_gain)
         polygon = support_polygon(reference, support, robot, p.zmp_margin) - s_ref
-        p_d = clip_to_polygon(wanted, polygon)
-        capturable = bool(np.allclose(p_d, wanted))
+        inside = contains(polygon, wanted)
+        p_d = wanted if inside else clip_to_polygon(wanted, polygon)
+        capturable = inside or bool(np.allclose(p_d, wanted))
         zmp_error = np.zeros(2) if measured_zmp is None else p_d - (np.asarray(measured_zmp, float)[:2] - s_meas)
         self._ankle_strategy(support, zmp_error)
         self._com_admittance(zmp_error)
