@@ -23,7 +23,7 @@ def test_a_stream_is_due_every_whole_number_of_periods_and_at_least_every_period
     schedule = Schedule(PERIOD_NS, throttled_odom_period_s=0.1)
     assert schedule.stamp_ns(7) == 70_000_000
     assert [k for k in range(25) if schedule.throttled_odom(k)] == [0, 10, 20]
-    assert [k for k in range(5) if schedule.tf(k)] == [0, 2, 4] and TF_PERIOD_S == 0.02
+    assert [k for k in range(12) if schedule.tf(k)] == [0, 5, 10] and TF_PERIOD_S == 0.05
     assert [k for k in range(12) if schedule.clock(k)] == [0, 5, 10] and CLOCK_PERIOD_S == 0.05
 
 

@@ -18,8 +18,9 @@ COVERAGE_PUBLISH_PERIOD_S = 1.0
 #: lockstep streams, the finest sim-time timer is the behaviour layer's 0.05 s tick -- and every /clock message
 #: wakes every process of the mission (docs/BENCHMARKS.md, "Session 16").
 CLOCK_PERIOD_S = 0.05
-#: Sim s between /tf messages (50 Hz: a viewer interpolates; every period would double the recording)
-TF_PERIOD_S = 0.02
+#: Sim s between /tf messages (20 Hz, robot_state_publisher's default rate: a viewer interpolates, tf2 looks
+#: transforms up between messages; the 29 moving frames of the default mission are the largest stream but the map)
+TF_PERIOD_S = 0.05
 #: Wall s between the lockstep status messages on /diagnostics
 DIAGNOSTICS_PERIOD_S = 1.0
 #: Free-running, commands and housekeeping (parameters, own clock) are served at most this often
