@@ -369,3 +369,11 @@ def model_plan_over(model, length: float) -> WalkingPattern:
     from urts_motion.core.walking import plan_walk
 
     return plan_walk(model, np.array([[0.0, 0.0], [length, 0.0]]))
+
+
+def test_on_a_grid_the_latest_odometry_stands_for_the_grid_period_after_it_and_off_the_grid_only_for_itself(model):
+    seq = WalkSequencer(model, odometry_period=0.1)
+    seq.add_odometry(6.2, (1.0, 0.0), 0.0)
+    assert seq._odometry_at(6.29) is not None and seq._odometry_at(6.3) is None  # the grid's next one is due
+    seq.add_odometry(6.25, (1.1, 0.0), 0.0)  # t_k published again for a planner that started between grid points
+    assert seq._odometry_at(6.25)[0][0] == 1.1 and seq._odometry_at(6.26) is None

@@ -147,9 +147,11 @@ class SimBridge(LeanNode):
     # ---------------------------------------------------------- publishing
 
     def _publish_period(self, stamp_ns: int, again: bool = False) -> None:
-        """Everything the world shows at t_k; ``again``: t_k once more, its /clock too, for the nodes that start."""
+        """Everything the world shows at t_k; ``again``: t_k once more, its /clock and planning odometry too, for
+        the nodes that start (a motion planner that starts between two grid points plans from t_k's)."""
         k = self.world.step_index
-        found = self.streams.period(stamp_ns, again or self.schedule.clock(k), self.schedule.throttled_odom(k))
+        grid = self.schedule.throttled_odom(k)
+        found = self.streams.period(stamp_ns, again or self.schedule.clock(k), grid, again or grid)
         for d in found:
             self.get_logger().info(
                 f"{d.agent} found {d.victim_id} at ({d.position[0]:.1f}, {d.position[1]:.1f}), {d.range:.1f} m"

@@ -64,9 +64,10 @@ class WorldStreams:
             if not agent.is_uav:
                 self.contact[ns] = publisher(ContactState, f"{ns}/{topics.CONTACT}", qos["lockstep"])
 
-    def period(self, stamp_ns: int, clock: bool, throttled_odom: bool) -> list:
-        """Everything the world shows at t_k (/clock too when ``clock``, each agent's throttled and planning
-        odometry when ``throttled_odom``); returns the victims seen for the first time (core.perception.Detection)."""
+    def period(self, stamp_ns: int, clock: bool, throttled_odom: bool, planning_odom: bool) -> list:
+        """Everything the world shows at t_k (/clock too when ``clock``, each agent's throttled odometry when
+        ``throttled_odom``, its planning odometry when ``planning_odom``); returns the victims seen for the first
+        time (core.perception.Detection)."""
         stamp, world = sim_messages.stamp(stamp_ns), self.world
         if clock:
             self.clock.publish(Clock(clock=stamp))
@@ -75,8 +76,9 @@ class WorldStreams:
                 continue
             odom = sim_messages.odometry(stamp, ns, world.odom(ns))
             self.odom[ns].publish(odom)
-            if throttled_odom:
+            if planning_odom:
                 self.planning_odom[ns].publish(odom)
+            if throttled_odom:
                 self.links[ns].send(stamp_ns * 1e-9, odom)
             for held in self.links[ns].due(stamp_ns * 1e-9):
                 self.throttled_odom[ns].publish(held)

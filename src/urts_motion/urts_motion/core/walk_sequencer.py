@@ -215,6 +215,7 @@ class WalkSequencer:
     odometry of every control period. On a grid, the latest odometry is the one at or before every time up to a
     grid period after it, so a decision is taken over as soon as that odometry is in: waiting for the next one
     could wait past where the windows stop (a handover decided at a pattern's end takes over 0.05 s later).
+    Odometry off the grid (a period published again for a starting node) counts for its own time only.
     """
 
     def __init__(
@@ -378,10 +379,16 @@ class WalkSequencer:
         if not self.odometry:
             return None
         latest = self.odometry[-1][0]
-        if latest < t - 1e-9 and not t < latest + self.odometry_period - 1e-9:
+        if latest < t - 1e-9 and not (self._on_odometry_grid(latest) and t < latest + self.odometry_period - 1e-9):
             return None
         before = [o for o in self.odometry if o[0] <= t + 1e-9]
         return (before[-1] if before else self.odometry[0])[1:]
+
+    def _on_odometry_grid(self, t: float) -> bool:
+        """Whether odometry of ``t`` is on the grid: one off it (the sim publishes a period again for a planner
+        that starts between two grid points) says nothing of the times after it."""
+        period = self.odometry_period
+        return period > 0.0 and abs(t / period - round(t / period)) < 1e-6
 
     def _process(self) -> None:
         if self.started_at is None:
