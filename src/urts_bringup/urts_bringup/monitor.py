@@ -8,7 +8,6 @@ import time
 from dataclasses import dataclass
 
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
@@ -16,6 +15,7 @@ from std_msgs.msg import String
 from urts_bringup.run_report import Recording
 from urts_common import topics
 from urts_common.conversions import seconds
+from urts_common.lean_executor import LeanExecutor
 from urts_common.lean_node import LeanNode
 
 #: Wall seconds a supervisor round spends at most on queued messages (the rest of the round watches the children).
@@ -51,7 +51,7 @@ class Monitor:
 
         rclpy.init(args=None, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         self.node = LeanNode("urts_launcher")
-        self.executor = SingleThreadedExecutor()
+        self.executor = LeanExecutor()
         self.executor.add_node(self.node)
         self.taken = 0  # callbacks run: spin_once goes on while the last call ran one
         self.progress = Progress()

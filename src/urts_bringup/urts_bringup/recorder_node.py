@@ -19,10 +19,10 @@ import importlib
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from urts_bringup.recording import McapRecording
+from urts_common.lean_executor import LeanExecutor
 from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 
@@ -118,7 +118,7 @@ def _never_called(_data) -> None:
 
 def spin_draining(node: Recorder) -> None:
     """Serve the recorder's timer and services, and drain its subscriptions every DRAIN_PERIOD_S."""
-    executor = SingleThreadedExecutor()
+    executor = LeanExecutor()
     executor.add_node(node)
     try:
         while rclpy.ok(context=node.context):

@@ -19,10 +19,11 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.clock_type import ClockType
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException
 from rclpy.time import Time
 from rclpy.time_source import TimeSource
 
+from urts_common.lean_executor import LeanExecutor
 from urts_common.scenario import ScenarioError
 
 EXIT_BAD_INPUT = 2
@@ -49,9 +50,11 @@ def run_node(
 ) -> int:
     """Exit code of a node process: 0 after a normal shutdown, 2 when ``factory()`` refused its configuration.
 
-    ``spin(node)`` replaces ``rclpy.spin(node)`` for nodes with their own loop (the sim bridge).
+    ``spin(node)`` replaces the LeanExecutor's spin (``_spin_together`` of the one node) for nodes with their own
+    loop (the sim bridge).
     """
-    return _run([(program, factory)], args, lambda nodes: (spin or rclpy.spin)(nodes[0]), config_errors)
+    spin_nodes = _spin_together if spin is None else lambda nodes: spin(nodes[0])
+    return _run([(program, factory)], args, spin_nodes, config_errors)
 
 
 #: Ends the ROS arguments of one node in ``run_composed``'s command line (rcl's own terminator).
@@ -65,7 +68,7 @@ def composed_args(nodes: Sequence[tuple[str, list[str]]]) -> list[str]:
 
 def run_composed(argv: Sequence[str] | None = None) -> int:
     """Exit code of a process of several nodes (``composed_args``; default: ``sys.argv[1:]``), spun by one
-    SingleThreadedExecutor. A node's ``NodeClass`` must pass its keyword arguments on to ``Node.__init__``.
+    LeanExecutor. A node's ``NodeClass`` must pass its keyword arguments on to ``Node.__init__``.
 
     The process is the unit: an exception in any node's callback ends them all (the launcher's crash policy then
     applies to the process). A node refusing its configuration exits the process with code 2, naming it."""
@@ -96,8 +99,8 @@ def share_clock(nodes) -> None:
     """One /clock subscription for all of a process's sim-time nodes: the first's drives every node's clock.
 
     Each rclpy node has its own TimeSource, and with ``use_sim_time`` each subscribes to /clock, so a process of
-    four nodes takes four /clock callbacks a period, each a rebuild of the executor's wait set (most of a
-    composed agent's CPU is that executor: docs/decisions.md, "One /clock subscription per process"). The other
+    four nodes takes four /clock callbacks a period, each a pass of the executor (with rclpy's own executor, a
+    rebuild of its wait set: docs/decisions.md, "One /clock subscription per process"). The other
     nodes' sources leave their subscriptions (``TimeSource.detach_node``) and their clocks are attached to the
     first's; ``use_sim_time`` still reads true on each node. rclpy keeps a node's TimeSource in ``_time_source``;
     a node without one keeps its own subscription."""
@@ -128,11 +131,16 @@ def _sim_time_source(node) -> TimeSource | None:
 
 
 def _spin_together(nodes) -> None:
+    """Spin ``nodes`` on one LeanExecutor (urts_common.lean_executor: rclpy's SingleThreadedExecutor spent about a
+    third of a composed agent's CPU in its own machinery) until the context is shut down."""
     share_clock(nodes)
-    executor = SingleThreadedExecutor()
+    executor = LeanExecutor()
     for node in nodes:
         executor.add_node(node)
-    executor.spin()
+    try:
+        executor.spin()
+    finally:
+        executor.shutdown()
 
 
 def _run(

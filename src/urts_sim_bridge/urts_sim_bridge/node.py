@@ -42,11 +42,11 @@ import numpy as np
 import rclpy
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import PublisherEventCallbacks
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from urts_common import conversions, topics
+from urts_common.lean_executor import LeanExecutor
 from urts_common.lean_node import LeanNode
 from urts_common.node_main import clock_driver, run_node
 from urts_common.parameters import declare_dataclass
@@ -163,7 +163,7 @@ class SimBridge(LeanNode):
 
     # ---------------------------------------------------------- main loop
 
-    def run(self, executor: SingleThreadedExecutor) -> None:
+    def run(self, executor: LeanExecutor) -> None:
         """Publish t_k, wait for the answers (or the watchdog), step, repeat."""
         self.streams.fixed()
         free_run_spin = Throttle(FREE_RUN_SPIN_PERIOD_S)
@@ -192,7 +192,7 @@ class SimBridge(LeanNode):
             self.world.step()
             self._maybe_publish_diagnostics(time.monotonic())
 
-    def _wait_for_answers(self, executor: SingleThreadedExecutor, stamp_ns: int) -> None:
+    def _wait_for_answers(self, executor: LeanExecutor, stamp_ns: int) -> None:
         """Serve the commands until period t_k may step (core.lockstep), publishing it again when due."""
         lockstep = self.lockstep
         lockstep.open(time.monotonic())
@@ -233,7 +233,7 @@ class SimBridge(LeanNode):
 
 
 def _spin_in_lockstep(node: SimBridge) -> None:
-    executor = SingleThreadedExecutor()
+    executor = LeanExecutor()
     executor.add_node(node)
     try:
         node.run(executor)
