@@ -22,8 +22,8 @@ def open_quiet_world(namespace: str, tries: int = 6, listen: float = 1.5, **kwar
 
 
 class AgentWorld(SimClockProbe):
-    """Owns /clock and one agent's odom (and its throttled copy): ``advance`` steps sim time and publishes the pose
-    each step."""
+    """Owns /clock and one agent's odometry (planning and throttled): ``advance`` steps sim time and publishes the
+    pose each step."""
 
     def __init__(self, domain_id: int, namespace: str, position=(0.0, 0.0, 0.3), name="urts_behavior_probe"):
         super().__init__(domain_id, name)
@@ -35,9 +35,11 @@ class AgentWorld(SimClockProbe):
         self.odom_on = True
         self.extra_step = None  # called each step with the sim time (e.g. to stream references)
         qos = topics.qos_profiles()
-        # as the sim publishes them: reliable odom, its throttled copy (here every step), and a biped's joints (its
-        # motion planner stands up from them)
-        self.odom_pub = self.node.create_publisher(Odometry, f"{namespace}/{topics.ODOM}", qos["lockstep"])
+        # as the sim publishes them: the motion planner's reliable planning odometry and the throttled copy (here
+        # both every step), and a biped's joints (its motion planner stands up from them)
+        self.planning_odom_pub = self.node.create_publisher(
+            Odometry, f"{namespace}/{topics.ODOM_PLANNING}", qos["lockstep"]
+        )
         self.throttled_odom_pub = self.node.create_publisher(
             Odometry, f"{namespace}/{topics.ODOM_THROTTLED}", qos["sensor"]
         )
@@ -60,7 +62,7 @@ class AgentWorld(SimClockProbe):
                 np.zeros(3),
                 child_frame_id=topics.base_frame(self.namespace),
             )
-            self.odom_pub.publish(odom)
+            self.planning_odom_pub.publish(odom)
             self.throttled_odom_pub.publish(odom)
         if self.joints_pub is not None:
             self.joints_pub.publish(

@@ -91,7 +91,7 @@ def test_task_walking_arrival_put_supplies_standing(graph):
     up = lambda: (
         names()
         and w.task_pub.get_subscription_count() >= 2  # noqa: E731
-        and w.odom_pub.get_subscription_count() >= 1
+        and w.planning_odom_pub.get_subscription_count() >= 1
         and w.throttled_odom_pub.get_subscription_count() >= 2
         and w.map_pub.get_subscription_count() >= 1
         and w.node.count_publishers(plan_topic) >= 1
