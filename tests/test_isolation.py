@@ -109,7 +109,10 @@ def test_two_missions_on_two_domains_do_not_see_each_other(tmp_path):
             if all(newest is not None for _, _, newest in seen):
                 break
         else:
-            raise AssertionError(f"the two sims did not both publish /clock: {seen}")
+            for p in launchers:
+                p.kill()
+            tails = [p.communicate(timeout=30)[0][-2000:] for p in launchers]
+            raise AssertionError(f"the two sims did not both publish /clock: {seen}; the launchers said: {tails}")
         for domain, (names, clock_publishers, _) in zip(domains, seen):
             # the other mission's nodes have the same names: seen, each would be there twice
             assert names.count("/sim_bridge") == 1 and clock_publishers == 1, (domain, sorted(names))
