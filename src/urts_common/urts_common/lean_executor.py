@@ -208,17 +208,22 @@ class LeanExecutor(SingleThreadedExecutor):
         def by_rclpy(take):
             return partial(self._run_handler, take=take)
 
+        in_place = {"timer": self._call_timer, "subscription": self._call_subscription}
         for node in self.get_nodes():
-            for kind, entities, found, call in (
-                ("timer", node.timers, plan.timers, self._call_timer),
-                ("subscription", node.subscriptions, plan.subscriptions, self._call_subscription),
-                ("guard_condition", node.guards, plan.guards, by_rclpy(self._take_guard_condition)),
-                ("client", node.clients, plan.clients, by_rclpy(self._take_client)),
-                ("service", node.services, plan.services, by_rclpy(self._take_service)),
+            for kind, entities, found, take in (
+                ("timer", node.timers, plan.timers, self._take_timer),
+                ("subscription", node.subscriptions, plan.subscriptions, self._take_subscription),
+                ("guard_condition", node.guards, plan.guards, self._take_guard_condition),
+                ("client", node.clients, plan.clients, self._take_client),
+                ("service", node.services, plan.services, self._take_service),
             ):
                 for entity in entities:
                     if self._enter(entity.handle):
                         handles[kind].append(entity.handle)
+                        # a coroutine callback goes to rclpy's Task; decided once per build, not per call
+                        call = in_place.get(kind)
+                        if call is None or inspect.iscoroutinefunction(entity.callback):
+                            call = by_rclpy(take)
                         found[entity.handle.pointer] = (call, entity, node)
             for waitable in node.waitables:
                 if self._enter(waitable):
@@ -261,7 +266,7 @@ class LeanExecutor(SingleThreadedExecutor):
     # ------------------------------------------------------------------ callbacks
 
     def _call_subscription(self, subscription, node) -> None:
-        self._call(subscription, node, _message, self._take_subscription)
+        self._call(subscription, _message)
 
     def _call_timer(self, timer, node) -> None:
         # rclpy checks a ready timer again before it takes it (rcl reports cancelled timers ready)
@@ -272,14 +277,11 @@ class LeanExecutor(SingleThreadedExecutor):
             self._stale = True
             return
         if ready:
-            self._call(timer, node, _tick, self._take_timer)
+            self._call(timer, _tick)
 
-    def _call(self, entity, node, take, rclpy_take) -> None:
+    def _call(self, entity, take) -> None:
         """``entity.callback(*take(entity))`` inside its callback group's execution, as rclpy's handler runs it
-        (``take`` returns None: nothing to do); a coroutine callback goes to rclpy's Task (``rclpy_take``)."""
-        if inspect.iscoroutinefunction(entity.callback):
-            self._run_handler(entity, node, take=rclpy_take)
-            return
+        (``take`` returns None: nothing to do)."""
         group = entity.callback_group
         if not group.beginning_execution(entity):
             return
