@@ -7,6 +7,8 @@ packet that leaves by it is counted in the namespace's /proc/net/dev. The same c
 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET shows that the check sees DDS traffic when there is some.
 """
 
+import collections
+import contextlib
 import os
 import shlex
 import subprocess
@@ -77,52 +79,64 @@ def test_a_mission_sends_nothing_off_loopback_while_a_subnet_node_does(tmp_path)
     assert sent == 0, f"the mission sent {sent} packets off loopback"
 
 
-def graph_of(domain_id: int, seconds: float) -> tuple:
-    """(full node names, /clock publishers, newest /clock second) seen on ``domain_id`` over ``seconds``."""
-    from rclpy.qos import qos_profile_sensor_data
-    from rosgraph_msgs.msg import Clock
+class GraphWatch(RosProbe):
+    """A probe kept on one domain for a whole test: the newest /clock it got, and the most copies of each node name
+    and the most /clock publishers it saw in the graph at one time.
 
-    with RosProbe(domain_id, "isolation_probe") as probe:
-        clock = []
-        probe.node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec), qos_profile_sensor_data)
-        probe.spin(seconds)
-        names = [
-            f"{ns.rstrip('/')}/{n}" for n, ns in probe.node.get_node_names_and_namespaces() if n != "isolation_probe"
-        ]
-        return names, probe.node.count_publishers("/clock"), max(clock, default=None)
+    One probe lives as long as the missions: a fresh probe every few seconds starts its discovery over, and on a
+    loaded 2-core host two missions' ~30 participants and their node lists (transient-local) may take longer to
+    reach it than a short probe lives (decisions.md, session 18)."""
+
+    def __init__(self, domain_id: int):
+        from rclpy.qos import qos_profile_sensor_data
+        from rosgraph_msgs.msg import Clock
+
+        super().__init__(domain_id, "isolation_probe")
+        self.newest_clock = None
+        self.most_copies = collections.Counter()
+        self.most_clock_publishers = 0
+        self.node.create_subscription(Clock, "/clock", self._on_clock, qos_profile_sensor_data)
+
+    def _on_clock(self, msg) -> None:
+        self.newest_clock = msg.clock.sec
+
+    def look(self, seconds: float) -> None:
+        self.spin(seconds)
+        names = collections.Counter(
+            f"{ns.rstrip('/')}/{n}" for n, ns in self.node.get_node_names_and_namespaces() if n != "isolation_probe"
+        )
+        self.most_copies |= names  # the larger count of each name
+        self.most_clock_publishers = max(self.most_clock_publishers, self.node.count_publishers("/clock"))
 
 
 def test_two_missions_on_two_domains_do_not_see_each_other(tmp_path):
     domains = (free_domain_id(), free_domain_id(1))
     assert domains[0] != domains[1]
     launchers = []
-    try:
-        for k, domain in enumerate(domains):
-            env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain))
-            cmd = launcher_cmd(SHORT_SCENARIO, "--out", tmp_path / f"run{k}", "--duration", "3", "--no-record")
-            launchers.append(
-                subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-            )
-        deadline = time.monotonic() + 180
-        while time.monotonic() < deadline:  # until both sims run
-            seen = [graph_of(domain, 2.0) for domain in domains]
-            if all(newest is not None for _, _, newest in seen):
-                break
-        else:
+    with contextlib.ExitStack() as probes_open:
+        watches = [probes_open.enter_context(GraphWatch(domain)) for domain in domains]
+        try:
+            for k, domain in enumerate(domains):
+                env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=str(domain))
+                cmd = launcher_cmd(SHORT_SCENARIO, "--out", tmp_path / f"run{k}", "--duration", "3", "--no-record")
+                launchers.append(
+                    subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                )
+            deadline = time.monotonic() + 240
+            while any(p.poll() is None for p in launchers) and time.monotonic() < deadline:  # both missions, whole
+                for watch in watches:
+                    watch.look(0.1)
+            outputs = [p.communicate(timeout=30)[0] for p in launchers]
+        finally:
             for p in launchers:
-                p.kill()
-            tails = [p.communicate(timeout=30)[0][-2000:] for p in launchers]
-            raise AssertionError(f"the two sims did not both publish /clock: {seen}; the launchers said: {tails}")
-        for domain, (names, clock_publishers, _) in zip(domains, seen):
-            # the other mission's nodes have the same names: seen, each would be there twice
-            assert names.count("/sim_bridge") == 1 and clock_publishers == 1, (domain, sorted(names))
-            assert len(names) == len(set(names)), (domain, sorted(names))
-        outputs = [p.communicate(timeout=240)[0] for p in launchers]
-    finally:
-        for p in launchers:
-            if p.poll() is None:
-                p.kill()
-                p.wait()
+                if p.poll() is None:
+                    p.kill()
+                    p.wait()
+    for domain, watch, out in zip(domains, watches, outputs):
+        seen = (domain, watch.newest_clock, watch.most_copies)
+        assert watch.newest_clock is not None and watch.most_copies["/sim_bridge"] > 0, (seen, out[-3000:])
+        # the other mission's nodes have the same names: seen, each would be there twice
+        assert max(watch.most_copies.values()) == 1 and watch.most_clock_publishers == 1, seen
     for p, out in zip(launchers, outputs):
         assert p.returncode == 3, out[-3000:]
         assert "lockstep misses 0" in out, out[-3000:]
