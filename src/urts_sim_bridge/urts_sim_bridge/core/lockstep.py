@@ -113,23 +113,25 @@ class Lockstep:
         self._rejoined.discard(agent)
         self.rejoining.discard(agent)
 
+    def _publish_missed_periods_again(self, agent: str) -> bool:
+        """From now on the periods ``agent`` misses are published again for it; False (and nothing changed) when
+        no period waits for it."""
+        if agent not in self.awaited:
+            return False
+        self.rejoining.add(agent)
+        return True
+
     def restart(self, agent: str) -> None:
         """A node of ``agent`` is starting again: wait for it as for a starting one until it is back, and publish
         the periods it misses again for it."""
-        if agent not in self.awaited:
-            return
-        self.rejoining.add(agent)
-        if self.startup_timeout_s is not None:
+        if self._publish_missed_periods_again(agent) and self.startup_timeout_s is not None:
             self.restarting.add(agent)
             self._rejoined.discard(agent)
 
     def rejoined(self, agent: str) -> None:
         """A new node of ``agent`` has subscribed to its streams: the periods it misses are published again for it,
         and its next answer ends its restart."""
-        if agent not in self.awaited:
-            return
-        self.rejoining.add(agent)
-        if agent in self.restarting:
+        if self._publish_missed_periods_again(agent) and agent in self.restarting:
             self._rejoined.add(agent)
 
     def answered(self, agent: str) -> bool:
