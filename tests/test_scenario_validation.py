@@ -563,3 +563,17 @@ def test_multi_team_numbering():
     data["teams"].append(team2)
     s = parse_scenario(data)
     assert [a.namespace for a in s.teams[1].agents] == ["/team_2/uav", "/team_2/biped_2"]
+
+
+def test_a_second_launcher_on_a_domain_in_use_exits_2_and_starts_nothing(tmp_path, ros_env):
+    from urts_bringup.domain_lock import lock_domain, release
+
+    held = lock_domain(ros_env["ROS_DOMAIN_ID"], ["team_1"])  # as a launcher running the team would
+    try:
+        result = run_launcher("--out", str(tmp_path / "run"), env=ros_env)
+    finally:
+        release(held)
+    assert result.returncode == 2, result.stdout + result.stderr
+    assert f"ROS_DOMAIN_ID={ros_env['ROS_DOMAIN_ID']} already runs the team_1 part" in result.stderr
+    assert "--domain-id" in result.stderr and "nothing started" in result.stderr and "started" not in result.stdout
+    assert not (tmp_path / "run").exists()

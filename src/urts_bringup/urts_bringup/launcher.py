@@ -19,9 +19,10 @@ crash policy: the strictest of its nodes' (``crash_policy.process_policy``).
 
 Exit codes: 0 the mission completed; 3 it did not (the duration ran out
 first, or no agent could finish it; summary.json says which);
-2 a bad scenario or bad arguments (nothing started); 1 a child died and its
-policy (or its respawn limit) stopped the run; 130 / 143 interrupted by
-SIGINT / SIGTERM.
+2 a bad scenario, bad arguments, or a part of the mission already running
+on this domain and host (``domain_lock``): nothing started; 1 a child died
+and its policy (or its respawn limit) stopped the run; 130 / 143
+interrupted by SIGINT / SIGTERM.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ from urts_bringup.crash_policy import (
     policies_for,
     process_policy,
 )
+from urts_bringup.domain_lock import DomainInUse, lock_domain, release
 from urts_bringup.mission_end import mission_end
 from urts_bringup.node_plan import (
     COMPOSE_AGENT,
@@ -271,6 +273,11 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"urts run: {exc}; nothing started", file=sys.stderr)
         return EXIT_BAD_INPUT
+    try:
+        domain_locks = lock_domain(env["ROS_DOMAIN_ID"], (spec.part for spec in nodes))
+    except DomainInUse as exc:
+        print(f"urts run: {exc}; nothing started", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if record_to:
         out_dir.mkdir(parents=True, exist_ok=True)
     console = Console()
@@ -317,6 +324,7 @@ def main(argv: list[str] | None = None) -> int:
         for line in report:
             console.line(f"[launcher] {line}")
         console.line(f"[launcher] every node stopped {time.monotonic() - stopping_since:.2f} s after the stop began")
+        release(domain_locks)  # the domain is free for another run while this one writes its report
         progress = monitor.progress
         wall = time.monotonic() - wall0
         console.line(summary(scenario, progress, monitor.recording, wall, stop_reason["end"], crashes))
