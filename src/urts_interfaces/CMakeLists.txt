@@ -21,6 +21,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/MissionStatus.msg"
   "msg/ContactState.msg"
   "msg/ActuatorCommand.msg"
+  "msg/MotionFailure.msg"
   "srv/ManageTask.srv"
   "action/ComputePathToPose.action"
   DEPENDENCIES builtin_interfaces std_msgs geometry_msgs nav_msgs action_msgs

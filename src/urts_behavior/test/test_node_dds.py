@@ -9,8 +9,8 @@ from std_msgs.msg import Empty
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from urts_common import topics
-from urts_common.conversions import make_path, make_point, path_to_array
-from urts_interfaces.msg import AgentStatus, BehaviorState, Task
+from urts_common.conversions import make_motion_failure, make_path, make_point, path_to_array, seconds
+from urts_interfaces.msg import AgentStatus, BehaviorState, MotionFailure, Task
 
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
@@ -95,6 +95,34 @@ def test_rescue_walk_turn_deliver_then_no_path_and_lost_control(world):
     assert w.advance_until(lambda: names(w)[-1] == "LOST_CONTROL", 3.0) < 3.0, names(w)
     w.advance(0.6)
     assert w.status_all[-1].health == AgentStatus.HEALTH_LOST
+
+
+def test_a_motion_failure_of_the_running_walk_drops_its_plan_and_asks_for_another_at_once(world):
+    """The motion planner's report (urts_interfaces/MotionFailure) of the decision the node stamped: NO_PATH and a
+    replan within a sim second, not after the segment's 10 s + budget; a report of an older decision is stale."""
+    w = world
+    assert w.advance_until(lambda: names(w), 30.0) < 30.0, "no behaviour from the node"
+    failure_pub = w.node.create_publisher(
+        MotionFailure, f"{NS}/{topics.MOTION_FAILURE}", topics.qos_profiles()["events"]
+    )
+    assert w.wait_matched(w.plan_pub) and w.wait_matched(failure_pub)
+    w.task_pub.publish(
+        Task(id="r1", type=Task.TYPE_RESCUE, state=Task.STATE_ASSIGNED, agent=NS, goal=make_point([3.0, 0.0, 0.0]))
+    )
+    w.plan_pub.publish(make_path(w.sim_time, np.array([[0, 0], [1.5, 0], [3, 0]], float)))
+    assert w.advance_until(lambda: "WALKING" in names(w), 10.0) < 10.0, names(w)
+    walk = latest(w, "WALKING")
+
+    def report(decided_at):
+        failure_pub.publish(
+            make_motion_failure(w.sim_time, decided_at, "WALKING", MotionFailure.NO_SAFE_FOOTHOLD, "no safe foothold")
+        )
+
+    report(seconds(walk.header.stamp) - 0.5)  # an older decision's
+    w.advance(1.0)
+    assert names(w)[-1] == "WALKING" and not w.replans, names(w)
+    report(seconds(walk.header.stamp))
+    assert w.advance_until(lambda: names(w)[-1] == "NO_PATH" and w.replans, 1.0) < 1.0, names(w)
 
 
 def test_uav_takes_off_flies_its_search_route_and_hovers():

@@ -86,6 +86,12 @@ class Drive:
     def reference(self) -> Step:
         return self.m.on_reference(self._later(0.01))
 
+    def motion_failure(self, decided_at: float | None = None) -> Step:
+        """The motion planner's report that the decision stamped ``decided_at`` (default: the running one, as its
+        BehaviorState carried it, in integer nanoseconds) could not be moved."""
+        stamp = self.m.snapshot().since if decided_at is None else decided_at
+        return self.m.on_motion_failure(round(stamp * 1e9) * 1e-9, self._later(0.01))
+
     def into(self, behavior: Behavior, feed: Callable[..., Step], *args, **kwargs) -> "Drive":
         """Feeds one input, ``feed(self, *args, **kwargs)`` (``Drive.hold``, ``Drive.plan``, ...), checks that it
         brought the machine into ``behavior`` and returns this drive, for the next input."""
@@ -282,6 +288,17 @@ def _():
     assert d.state == B.WALKING
     fired(d.wait(0.2), "biped.segment_timeout")
     assert d.state == B.NO_PATH
+
+
+@scenario("biped.motion_failed")
+def _():
+    d = walking()
+    decided_at = d.m.snapshot().since
+    d.wait(1.0)
+    assert not d.motion_failure(decided_at - 0.5).rows and d.state == B.WALKING  # an older decision's: stale
+    step = d.motion_failure()
+    fired(step, "biped.motion_failed")
+    assert d.state == B.NO_PATH and step.replan_requested  # at once, not after the segment's budget
 
 
 @scenario("biped.unsupported")

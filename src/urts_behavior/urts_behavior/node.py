@@ -3,7 +3,9 @@
 Subscribes ``task`` (urts_interfaces/Task), ``plan`` (nav_msgs/Path),
 ``odom`` (nav_msgs/Odometry) and ``reference`` (trajectory_msgs/
 JointTrajectory for a biped, MultiDOFJointTrajectory for a UAV: only its
-arrival matters, to detect lost control). Publishes ``behavior``
+arrival matters, to detect lost control) and ``motion_failure``
+(urts_interfaces/MotionFailure: a decision the motion planner could not
+move is dropped at once and a new plan asked for). Publishes ``behavior``
 (urts_interfaces/BehaviorState with the segment beta_n, latched so a late
 motion planner gets the current one), ``status`` and /agent_status
 (urts_interfaces/AgentStatus for the ground station) and ``replan``
@@ -32,14 +34,21 @@ from urts_behavior.core.fall_detection import FallThresholds, nominal_biped_base
 from urts_behavior.core.machine import BehaviorMachine, MachineConfig, Step
 from urts_behavior.core.segmentation import SegmentationConfig
 from urts_common import topics
-from urts_common.conversions import InvalidMessage, check_task, odometry_to_arrays, path_to_array, route_to_array
+from urts_common.conversions import (
+    InvalidMessage,
+    check_task,
+    odometry_to_arrays,
+    path_to_array,
+    route_to_array,
+    seconds,
+)
 from urts_common.lean_node import LeanNode
 from urts_common.msg_enums import AgentKind
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.scenario import load_scenario
-from urts_interfaces.msg import AgentStatus, BehaviorState, Task
+from urts_interfaces.msg import AgentStatus, BehaviorState, MotionFailure, Task
 
 NODE_PARAMETERS = {
     "scenario_file": ("", "Scenario YAML: the UAV's flight altitude and the biped's leg geometry (empty: defaults)"),
@@ -78,6 +87,9 @@ class BehaviorNode(LeanNode):
         reference_type = MultiDOFJointTrajectory if self.kind == AgentKind.UAV else JointTrajectory
         # Best effort subscribes to reliable and best-effort publishers alike; only arrival times matter.
         self.create_subscription(reference_type, topics.REFERENCE, lambda m: self._input("reference", m), qos["sensor"])
+        self.create_subscription(
+            MotionFailure, topics.MOTION_FAILURE, lambda m: self._input("motion_failure", m), qos["events"]
+        )
         # the launcher's notice that it starts one of this agent's nodes again (urts_bringup.monitor)
         self.create_subscription(
             String,
@@ -147,6 +159,8 @@ class BehaviorNode(LeanNode):
             step = m.on_reference(now)
         elif what == "restart":
             step = m.on_restart(now)
+        elif what == "motion_failure":
+            step = m.on_motion_failure(seconds(msg.decided_at), now)
         else:
             step = m.tick(now)
         self._publish_step(step, now)

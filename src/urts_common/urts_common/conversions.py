@@ -467,6 +467,16 @@ def make_command(stamp, names, effort=(), positions=()):
     )
 
 
+def make_motion_failure(stamp, decided_at: float, behavior: str, code: int, reason: str):
+    """urts_interfaces/MotionFailure: the decision of ``behavior`` stamped ``decided_at`` (sim s) could not be
+    moved, found at ``stamp``; ``code`` a MotionFailure code (the footstep planner's FootstepErrorCode or OTHER)."""
+    from urts_interfaces.msg import MotionFailure
+
+    return MotionFailure(
+        header=make_header(stamp, ""), decided_at=to_time(decided_at), behavior=behavior, code=code, reason=reason
+    )
+
+
 def command_to_array(msg, names: Sequence[str], field: str = "effort") -> np.ndarray:
     """``field`` (effort | positions) reordered to ``names``; raises InvalidMessage naming a missing or repeated
     channel or a count that does not match (values that are not finite come back as they are: the sim answers

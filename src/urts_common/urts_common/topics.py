@@ -60,6 +60,7 @@ ZMP_REFERENCE = "zmp_reference"
 COM_PATH = "com_path"
 COMPUTE_PATH = "compute_path"  # urts_interfaces/action/ComputePathToPose
 REPLAN = "replan"  # std_msgs/Empty: the behaviour layer asks for a new plan
+MOTION_FAILURE = "motion_failure"  # urts_interfaces/MotionFailure: a decision the motion planner could not move
 
 # Services on the ground station.
 MANAGE_TASK = "/manage_task"  # urts_interfaces/srv/ManageTask

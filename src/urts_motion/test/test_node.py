@@ -17,7 +17,7 @@ from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.frames import euler_from_quaternion  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
-from urts_interfaces.msg import BehaviorState  # noqa: E402
+from urts_interfaces.msg import BehaviorState, MotionFailure  # noqa: E402
 
 #: Control periods (10 ms) between two planning odometry messages, as the sim publishes them
 PLANNING_ODOM_PERIODS = round(topics.ODOM_THROTTLED_PERIOD_S / 0.01)
@@ -86,9 +86,10 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
     try:
         planner = MotionPlanner(context=context, namespace="/team_1/biped_2")
         probe = rclpy.create_node("probe", namespace="/team_1/biped_2", context=context)
-        got = {"reference": [], "footsteps": []}
+        got = {"reference": [], "footsteps": [], "failures": []}
         qos = topics.qos_profiles()
         probe.create_subscription(JointTrajectory, topics.REFERENCE, got["reference"].append, qos["lockstep"])
+        probe.create_subscription(MotionFailure, topics.MOTION_FAILURE, got["failures"].append, qos["events"])
         probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
         behavior_pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])
         odom_pub = probe.create_publisher(Odometry, topics.ODOM_PLANNING, qos["lockstep"])
@@ -260,3 +261,16 @@ def test_biped_turning_in_place_gets_a_stepping_reference(ros_context):
     assert len(feet) >= 6 and np.abs(feet[:, :2] - [1.0, 1.0]).max() < 0.2  # stepping on the spot
     last_yaw = euler_from_quaternion(cv.quaternion_to_array(footsteps.poses[-1].pose.orientation))[2]
     assert last_yaw == pytest.approx(np.pi / 2, abs=0.05)  # and ending turned to the target heading
+
+
+def test_a_decision_without_a_footstep_plan_is_reported_to_the_behaviour_layer(ros_context):
+    """A walk onto a path 3 m beside the feet has no safe first step: the planner says so on ``motion_failure``
+    with the decision's stamp and the footstep planner's code (the behaviour layer drops the plan at once), and
+    the robot goes on standing (the lockstep never stalls)."""
+    far = _walk([[0.0, 3.0]])
+    got, reached = _lockstep_biped(ros_context, [(0.5, far)], until=1.5)
+    assert reached >= 1.5
+    assert len(got["failures"]) == 1, got["failures"]
+    failure = got["failures"][0]
+    assert cv.seconds(failure.decided_at) == pytest.approx(0.5, abs=1e-9) and failure.behavior == "test"
+    assert failure.code == MotionFailure.NO_SAFE_FOOTHOLD and "no safe foothold" in failure.reason

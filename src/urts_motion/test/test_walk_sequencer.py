@@ -3,12 +3,15 @@
 import numpy as np
 import pytest
 
+from urts_motion.core.footsteps import FootstepErrorCode
 from urts_motion.core.walk_sequencer import (
+    OTHER_FAILURE,
     TURN,
     WALK,
     Decision,
     SequencerParams,
     WalkSequencer,
+    failed_decision,
     from_frame,
     stand_up,
     to_frame,
@@ -377,3 +380,28 @@ def test_on_a_grid_the_latest_odometry_stands_for_the_grid_period_after_it_and_o
     assert seq._odometry_at(6.29) is not None and seq._odometry_at(6.3) is None  # the grid's next one is due
     seq.add_odometry(6.25, (1.1, 0.0), 0.0)  # t_k published again for a planner that started between grid points
     assert seq._odometry_at(6.25)[0][0] == 1.1 and seq._odometry_at(6.26) is None
+
+
+def test_a_decision_that_cannot_be_walked_is_reported_once_with_its_stamp_and_code(model):
+    """Kept for the behaviour layer (take_failures, once), besides the log; the robot keeps standing."""
+    far = Decision(1.0, WALK, np.array([[0.0, 3.0]]), name="WALKING")  # no safe first step 3 m beside the feet
+    seq, windows, logs = run(model, [far], until=2.0)
+    failures = seq.take_failures()
+    assert [(f.decided_at, f.name, f.code) for f in failures] == [(1.0, "WALKING", FootstepErrorCode.NO_SAFE_FOOTHOLD)]
+    assert "no safe foothold" in failures[0].reason and not seq.take_failures()
+    assert [level for level, _ in logs].count("error") == 1
+    assert np.allclose(samples(windows)[int(round(2.0 / 0.005))], model.standing_q, atol=1e-9)
+    good, _, _ = run(model, [Decision(1.0, WALK, np.array([[0.0, 0.0], [0.5, 0.0]]), name="WALKING")], until=2.0)
+    assert not good.take_failures()
+
+
+def test_a_failure_that_is_not_the_footstep_planners_has_code_other():
+    assert failed_decision(2.0, "WALKING", ValueError("the legs do not reach the footholds")).code == OTHER_FAILURE
+
+
+def test_the_failure_codes_are_the_motion_failure_messages():
+    msg = pytest.importorskip("urts_interfaces.msg", reason="urts_interfaces not built (./urts setup)")
+    assert {code.name: getattr(msg.MotionFailure, code.name) for code in FootstepErrorCode} == {
+        code.name: code.value for code in FootstepErrorCode
+    }
+    assert msg.MotionFailure.OTHER == OTHER_FAILURE

@@ -15,7 +15,8 @@ time:
   stand-up from the first measured joints.
 
 Footholds, the ZMP reference and the CoM path go out once per plan as
-nav_msgs/Path for viewing.
+nav_msgs/Path for viewing; a decision that cannot be moved (no footstep plan)
+goes out on ``motion_failure`` for the behaviour layer.
 """
 
 from __future__ import annotations
@@ -33,9 +34,18 @@ from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.robots import BIPED_JOINT_NAMES
-from urts_interfaces.msg import BehaviorState
+from urts_interfaces.msg import BehaviorState, MotionFailure
 from urts_motion.core.uav_reference import FLY, HOVER, LOOK_AROUND, VERTICAL, UavReference, UavReferenceParams
-from urts_motion.core.walk_sequencer import TURN, WALK, Decision, SequencerParams, WalkSequencer, walk_facing
+from urts_motion.core.walk_sequencer import (
+    TURN,
+    WALK,
+    Decision,
+    FailedDecision,
+    SequencerParams,
+    WalkSequencer,
+    failed_decision,
+    walk_facing,
+)
 from urts_motion.core.walking import WalkingModel
 
 #: UAV behaviours that get a reference, and as what (core.uav_reference); the others (LANDED, the exceptions) none.
@@ -71,6 +81,7 @@ class MotionPlanner(LeanNode):
         )
         msg_type = MultiDOFJointTrajectory if kind == "uav" else JointTrajectory
         self.reference_pub = self.create_publisher(msg_type, topics.REFERENCE, qos["lockstep"])
+        self.failure_pub = self.create_publisher(MotionFailure, topics.MOTION_FAILURE, qos["events"])
         self.view_pubs = {
             name: self.create_publisher(Path, name, qos["latched"])
             for name in (topics.FOOTSTEPS, topics.ZMP_REFERENCE, topics.COM_PATH)
@@ -167,6 +178,12 @@ class MotionPlanner(LeanNode):
                 f"no motion for behaviour {msg.name!r}: {exc} (robot at {np.round(here, 3).tolist()}, yaw "
                 f"{cv.odometry_yaw(self.odom):.3f}; segment {np.round(points, 3).tolist()})"
             )
+            self._report(failed_decision(cv.seconds(msg.header.stamp), msg.name, exc))
+
+    def _report(self, failed: FailedDecision) -> None:
+        self.failure_pub.publish(
+            cv.make_motion_failure(self._now(), failed.decided_at, failed.name, failed.code, failed.reason)
+        )
 
     # ------------------------------------------------------------------ biped
     def _on_first_posture(self, msg: JointState):
@@ -195,6 +212,8 @@ class MotionPlanner(LeanNode):
         t = cv.stamp_ns(self.odom.header.stamp) * 1e-9
         for plan in self.sequencer.take_new_plans():
             self._publish_views(plan, t)
+        for failed in self.sequencer.take_failures():
+            self._report(failed)
         window = self.sequencer.window(t)
         if window is not None:
             self.last_window = cv.make_joint_trajectory(

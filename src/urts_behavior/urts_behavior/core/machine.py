@@ -27,6 +27,8 @@ from urts_common.parameters import parameter
 
 B = Behavior
 _EMPTY = np.zeros((0, 3))
+#: A decision's stamp read back from a message (integer nanoseconds) against the machine's float seconds, s
+DECISION_STAMP_TOLERANCE_S = 1e-6
 
 
 @dataclass(frozen=True)
@@ -272,6 +274,15 @@ class BehaviorMachine:
         self._last_reference = self._now
         if self.state == B.LOST_CONTROL and self._loss == StreamLoss.REFERENCE:
             self._fire(Event.STREAM_RESTORED)
+        return self._end()
+
+    def on_motion_failure(self, decided_at: float, now: float) -> Step:
+        """The motion planner could not turn the decision stamped ``decided_at`` into motion (a footstep plan that
+        failed, urts_interfaces/MotionFailure). If it is the running one, its plan is dropped and another asked
+        for at once, as when its time budget runs out, seconds sooner; a failure of an older decision is stale."""
+        self._begin(now)
+        if decided_at >= self._entered_at - DECISION_STAMP_TOLERANCE_S:
+            self._fire(Event.MOTION_FAILED)
         return self._end()
 
     def on_restart(self, now: float) -> Step:

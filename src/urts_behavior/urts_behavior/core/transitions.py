@@ -47,6 +47,8 @@ class Event(Enum):
     PLAN_RECEIVED = auto()  # a new or replanned sigma_n
     PLAN_EMPTY = auto()  # the planner found no path
     PLAN_TIMEOUT = auto()  # a task and no plan for plan_wait_s
+    # motion (from the motion planner)
+    MOTION_FAILED = auto()  # the running decision could not be turned into motion (no footstep plan)
     # odom
     ARRIVED = auto()  # at the end of the moving segment, within tolerance
     HEADING_REACHED = auto()
@@ -147,6 +149,7 @@ BIPED_ROWS = (
     _row("biped.arrived", B.WALKING, E.ARRIVED, CONTINUE, F.ADVANCE_SEGMENT),
     _row("biped.turned", B.TURNING, E.HEADING_REACHED, CONTINUE, F.ADVANCE_SEGMENT),
     _row("biped.segment_timeout", {B.WALKING, B.TURNING}, E.SEGMENT_TIMEOUT, CONTINUE, F.MARK_NO_PATH),
+    _row("biped.motion_failed", {B.WALKING, B.TURNING}, E.MOTION_FAILED, CONTINUE, F.MARK_NO_PATH),
     _row("biped.unsupported", {B.RUNNING, B.CLIMBING}, E.UNSUPPORTED, CONTINUE, F.REPORT_UNSUPPORTED, F.MARK_NO_PATH),
     _row("biped.action.task", _B_TIMED, E.TASK_ASSIGNED, STAY, F.QUEUE_TASK),
     _row("biped.action.plan", _B_TIMED, E.PLAN_RECEIVED, STAY, F.QUEUE_PLAN),

@@ -149,6 +149,26 @@ class Decision:
     facing: float = 0.0
 
 
+@dataclass(frozen=True)
+class FailedDecision:
+    """A decision that could not be turned into motion, for the behaviour layer (topics.MOTION_FAILURE), which
+    drops the plan and asks for another at once instead of waiting out the segment's time budget."""
+
+    decided_at: float  #: sim s, the decision's stamp
+    name: str  #: the decision's behaviour
+    code: int  #: a footsteps.FootstepErrorCode, or OTHER_FAILURE (the legs do not reach the footholds, ...)
+    reason: str
+
+
+#: FailedDecision.code of a failure that is not the footstep planner's (urts_interfaces/MotionFailure.OTHER)
+OTHER_FAILURE = 0
+
+
+def failed_decision(decided_at: float, name: str, exc: Exception) -> FailedDecision:
+    code = int(exc.code) if isinstance(exc, FootstepPlanningError) else OTHER_FAILURE
+    return FailedDecision(float(decided_at), name, code, str(exc))
+
+
 def walk_facing(points, target_yaw: float) -> float:
     """The facing of a walk along ``points`` (N, 2|3) that the behaviour layer wants to end at ``target_yaw``: its
     difference from the path's last edge heading, snapped to 0, +-pi/2 (side steps) or pi (back steps).
@@ -238,6 +258,7 @@ class WalkSequencer:
         self.pending: deque[_Pending] = deque()
         self.odometry: deque[tuple[float, np.ndarray, float]] = deque(maxlen=400)
         self.new_plans: list[WalkingPattern] = []  # planned since the last take_new_plans()
+        self.failures: list[FailedDecision] = []  # since the last take_failures()
         #: The running walk's route (world xy) and its pattern frame: world = frame(pattern), (x, y, yaw).
         self.route: np.ndarray | None = None
         self.frame = np.zeros(3)
@@ -344,6 +365,10 @@ class WalkSequencer:
         plans, self.new_plans = self.new_plans, []
         return plans
 
+    def take_failures(self) -> list[FailedDecision]:
+        failures, self.failures = self.failures, []
+        return failures
+
     # ------------------------------------------------------------------ internals
     def _on_time_effect(self, stamp: float) -> float:
         """When a decision of ``stamp`` takes over if it came in time."""
@@ -404,6 +429,7 @@ class WalkSequencer:
             try:
                 self._apply(item)
             except (RuntimeError, ValueError) as exc:
+                self.failures.append(failed_decision(item.decision.stamp, item.decision.name, exc))
                 self.log(
                     "error",
                     f"no motion for behaviour {item.decision.name!r}: {exc} (decided at "
