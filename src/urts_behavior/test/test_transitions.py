@@ -545,6 +545,14 @@ def _():
     assert d.state == B.HOVERING and d.m.task is None and d.m.status().health == Health.DEGRADED
 
 
+@scenario("uav.motion_failed")
+def _():
+    d = uav_flying()
+    step = d.motion_failure()
+    fired(step, "uav.motion_failed")  # a flight that cannot be planned: hover and give the task back
+    assert d.state == B.HOVERING and d.m.task is None and d.m.status().health == Health.DEGRADED
+
+
 @scenario("uav.took_off")
 def _():
     d = uav_taking_off()

@@ -193,6 +193,7 @@ UAV_ROWS = (
     _row("uav.plan", _U_FOLLOW, E.PLAN_RECEIVED, CONTINUE, F.SET_PLAN),
     _row("uav.take_off.plan", B.TAKE_OFF, E.PLAN_RECEIVED, STAY, F.SET_PLAN),
     _row("uav.plan_empty", {B.HOVERING, B.FLYING}, E.PLAN_EMPTY, CONTINUE, F.MARK_NO_PATH),
+    _row("uav.motion_failed", B.FLYING, E.MOTION_FAILED, CONTINUE, F.MARK_NO_PATH),
     _row("uav.took_off", B.TAKE_OFF, E.ALTITUDE_REACHED, CONTINUE, F.MARK_AIRBORNE),
     _row("uav.arrived", B.FLYING, E.ARRIVED, CONTINUE, F.ADVANCE_SEGMENT),
     _row("uav.idle_land", B.HOVERING, E.IDLE_TIMEOUT, B.LANDING),
