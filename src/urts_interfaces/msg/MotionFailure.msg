@@ -9,7 +9,8 @@ uint8 NO_SAFE_FOOTHOLD=2  # no safe step from where the feet stand onto the path
 uint8 STEP_LIMIT=3        # the footsteps did not reach the path's end within the step cap: another path
 
 std_msgs/Header header                # stamp: sim time the failure was found
-builtin_interfaces/Time decided_at    # the stamp of the BehaviorState (the decision) that failed
-string behavior                       # that decision's behaviour (BehaviorState.name)
+builtin_interfaces/Time decided_at    # the failed decision's stamp (its BehaviorState's, or the continuation's)
+string behavior                       # its BehaviorState.name, or the planner's own continuation of that walk
+                                      # ("drift correction ...", "route extension ...")
 uint8 code
 string reason                         # the planner's message, for logs
