@@ -54,3 +54,14 @@ def test_children_do_not_inherit_the_lock(tmp_path):
     finally:
         child.kill()
         child.wait()
+
+
+def test_the_refusal_names_the_first_domain_free_of_every_part(tmp_path):
+    held = lock_domain("0", ["ground"], tmp_path) + lock_domain("1", ["team_1"], tmp_path)
+    try:
+        with pytest.raises(DomainInUse, match=r"\(--domain-id 2 is free\)") as refused:
+            lock_domain("0", ["ground", "team_1"], tmp_path)
+        assert refused.value.free == 2
+        release(lock_domain("2", ["ground", "team_1"], tmp_path))  # and it is
+    finally:
+        release(held)

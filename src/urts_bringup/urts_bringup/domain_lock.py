@@ -24,13 +24,19 @@ from pathlib import Path
 class DomainInUse(Exception):
     """Another process holds the lock of a (domain, part) this launcher was to start."""
 
-    def __init__(self, domain_id: str, part: str, holder: str):
-        self.domain_id, self.part, self.holder = domain_id, part, holder
+    def __init__(self, domain_id: str, part: str, holder: str, free: int | None = None):
+        self.domain_id, self.part, self.holder, self.free = domain_id, part, holder, free
+        another = f"--domain-id {free} is free" if free is not None else "--domain-id N"
         super().__init__(
             f"ROS_DOMAIN_ID={domain_id} already runs the {part} part of a URTS mission on this host "
             f"({holder}); two missions on one domain would take each other's messages. Stop it, or give this one "
-            f"another domain (--domain-id N)"
+            f"another domain ({another})"
         )
+
+
+#: Domains a free one is looked for in: ROS 2's range on Linux, where every participant's ports stay out of the
+#: ephemeral port range (docs.ros.org, "The ROS_DOMAIN_ID")
+SAFE_DOMAINS = range(0, 102)
 
 
 def lock_path(domain_id: str, part: str, directory: Path | None = None) -> Path:
@@ -54,9 +60,29 @@ def _holder(fd: int) -> str:
 
 def lock_domain(domain_id: str, parts, directory: Path | None = None) -> list[int]:
     """Lock every part of ``parts`` on ``domain_id`` for as long as this process lives (or until the returned
-    descriptors are closed: ``release``). Raises DomainInUse, holding nothing, if any is taken."""
+    descriptors are closed: ``release``). Raises DomainInUse, holding nothing and naming a free domain, if any
+    part is taken."""
+    parts = sorted(set(parts))
+    try:
+        return _lock(domain_id, parts, directory)
+    except DomainInUse as taken:
+        raise DomainInUse(taken.domain_id, taken.part, taken.holder, free_domain(parts, directory)) from None
+
+
+def free_domain(parts, directory: Path | None = None) -> int | None:
+    """The first of SAFE_DOMAINS where no launcher runs any of ``parts`` on this host now (None: none is)."""
+    for domain_id in SAFE_DOMAINS:
+        try:
+            release(_lock(str(domain_id), parts, directory))
+        except DomainInUse:
+            continue
+        return domain_id
+    return None
+
+
+def _lock(domain_id: str, parts, directory: Path | None) -> list[int]:
     held: list[int] = []
-    for part in sorted(set(parts)):
+    for part in parts:
         fd, writable = _open(lock_path(domain_id, part, directory))
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
