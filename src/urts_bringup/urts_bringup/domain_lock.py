@@ -73,14 +73,16 @@ def free_domain(parts, directory: Path | None = None) -> int | None:
     """The first of SAFE_DOMAINS where no launcher runs any of ``parts`` on this host now (None: none is)."""
     for domain_id in SAFE_DOMAINS:
         try:
-            release(_lock(str(domain_id), parts, directory))
+            release(_lock(str(domain_id), parts, directory, record_holder=False))
         except DomainInUse:
             continue
         return domain_id
     return None
 
 
-def _lock(domain_id: str, parts, directory: Path | None) -> list[int]:
+def _lock(domain_id: str, parts, directory: Path | None, record_holder: bool = True) -> list[int]:
+    """Lock every part or none; ``record_holder``: write this process's pid into each file (a lock only tried, to
+    find a free domain, leaves the files as they were)."""
     held: list[int] = []
     for part in parts:
         fd, writable = _open(lock_path(domain_id, part, directory))
@@ -90,7 +92,7 @@ def _lock(domain_id: str, parts, directory: Path | None) -> list[int]:
             holder = _holder(fd)
             release(held + [fd])
             raise DomainInUse(domain_id, part, holder) from None
-        if writable:
+        if writable and record_holder:
             os.ftruncate(fd, 0)
             os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
         held.append(fd)
