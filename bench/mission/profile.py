@@ -9,8 +9,8 @@ Runs ``./urts run`` once (recording on, as users run it) and reports:
   launcher (the last reading before a process exits; the launcher itself included), each named as the launcher
   names it (a node's label, an agent's namespace or ``all-but-sim`` for a composed process, ``--compose``);
 * per topic: messages and bytes per sim second, from the run's ``run.mcap`` (every topic is recorded), and the
-  nodes that subscribe, read from the ROS graph by a probe node in this process half-way through the run (the
-  recorder, which subscribes to everything, is left out);
+  nodes that subscribe, read from the ROS graph by a probe node in this process every 5 s while the run goes on
+  (the last look is kept; the recorder, which subscribes to everything, is left out);
 * per agent: the mean wall time the sim waited for its controller's answer in a lockstep period (the sim
   bridge's ``mean_answer_wait_ms<namespace>`` diagnostics, t_0 excluded) and its missed periods.
 
@@ -97,30 +97,36 @@ class CpuSampler(threading.Thread):
         return dict(totals)
 
 
-def subscribers_by_topic(domain_id: int, wait_s: float) -> dict:
-    """{topic: [subscriber node names]} of the graph on ``domain_id`` after ``wait_s`` wall seconds."""
+def subscribers_by_topic(domain_id: int, stop: threading.Event, graph: dict, every_s: float = 5.0) -> None:
+    """Fill ``graph`` with {topic: [subscriber node names]} of the graph on ``domain_id``, looked up by a new probe
+    node every ``every_s`` wall seconds until ``stop``; the last look at a running mission is kept. (One look at
+    60 s missed a short run, and one probe node started with the run kept seeing only the launcher's
+    subscriptions.)"""
     os.environ["ROS_DOMAIN_ID"] = str(domain_id)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
 
-    rclpy.init()
-    node = rclpy.create_node("urts_profile_probe")
-    try:
-        end = time.monotonic() + wait_s
-        while time.monotonic() < end:
-            rclpy.spin_once(node, timeout_sec=0.2)
-        graph = {}
-        for topic, _ in node.get_topic_names_and_types():
-            names = sorted(
-                f"{i.node_namespace.rstrip('/')}/{i.node_name}"
-                for i in node.get_subscriptions_info_by_topic(topic)
-                if i.node_name not in ("recorder", "urts_profile_probe")
-            )
-            graph[topic] = names
-        return graph
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    while not stop.wait(every_s):
+        rclpy.init()
+        node = rclpy.create_node("urts_profile_probe")
+        try:
+            end = time.monotonic() + 3.0  # discovery of the mission's participants
+            while time.monotonic() < end and not stop.is_set():
+                rclpy.spin_once(node, timeout_sec=0.2)
+            seen = {
+                topic: sorted(
+                    f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                    for i in node.get_subscriptions_info_by_topic(topic)
+                    if i.node_name not in ("recorder", "recorder_reader", "urts_profile_probe")
+                )
+                for topic, _ in node.get_topic_names_and_types()
+            }
+        finally:
+            node.destroy_node()
+            rclpy.try_shutdown()
+        if not stop.is_set() and sum(map(len, seen.values())) > sum(map(len, graph.values())):
+            graph.clear()
+            graph.update(seen)
 
 
 def read_recording(mcap_path: Path, sim_seconds: float):
@@ -178,8 +184,8 @@ def main(argv=None) -> int:
     launcher = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     sampler = CpuSampler(launcher.pid)
     sampler.start()
-    graph = {}
-    probe = threading.Thread(target=lambda: graph.update(subscribers_by_topic(args.domain_id, 60.0)), daemon=True)
+    graph, stop_probe = {}, threading.Event()
+    probe = threading.Thread(target=subscribers_by_topic, args=(args.domain_id, stop_probe, graph), daemon=True)
     probe.start()
     tail = []
     for line in launcher.stdout:
@@ -189,6 +195,7 @@ def main(argv=None) -> int:
         if "summary:" in line or "progress" in line.lower():
             print(line.rstrip(), flush=True)
     code = launcher.wait()
+    stop_probe.set()
     sampler.done.set()
     sampler.join()
     probe.join(timeout=30)

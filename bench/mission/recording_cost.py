@@ -26,7 +26,8 @@ def run_once(duration: float, domain: int, out: Path, record: bool) -> float:
         cmd.append("--no-record")
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
     found = re.search(r"real-time factor ([0-9.]+)x", result.stdout)
-    if result.returncode != 0 or not found:
+    # 3: the duration ran out before the mission completed, as a short run's does (README)
+    if result.returncode not in (0, 3) or not found:
         sys.exit(f"run failed (exit {result.returncode}):\n{result.stdout[-3000:]}{result.stderr[-2000:]}")
     return float(found.group(1))
 
