@@ -12,6 +12,7 @@ rclpy = pytest.importorskip("rclpy")
 
 from support import free_domain_id  # noqa: E402
 
+from urts_common.scenario import load_scenario  # noqa: E402
 from urts_control.core.deployment import ControllerParams, ControllerTarget  # noqa: E402
 from urts_control.node import ControllerNode  # noqa: E402
 from urts_motion.core.uav_reference import UavReferenceParams  # noqa: E402
@@ -32,7 +33,16 @@ from urts_sim_bridge.node import SimBridge  # noqa: E402
 SCENARIO = Path(__file__).resolve().parents[1] / "src" / "urts_bringup" / "scenarios" / "default.yaml"
 
 NODES = [
-    (PathPlannerNode, "/team_1/biped_2", [(PeerConfig, ""), (PlannerConfig, ""), (FollowConfig, "")]),
+    # the path planner's seed is its scenario's (PlannerConfig.with_scenario)
+    (
+        PathPlannerNode,
+        "/team_1/biped_2",
+        [
+            (PeerConfig, ""),
+            (PlannerConfig, "", PlannerConfig().with_scenario(load_scenario(SCENARIO))),
+            (FollowConfig, ""),
+        ],
+    ),
     (
         TaskAllocatorNode,
         "/",

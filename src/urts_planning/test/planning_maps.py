@@ -2,6 +2,7 @@
 
 import numpy as np
 
+from urts_planning.core.errors import PlanError
 from urts_planning.core.occupancy import OccupancyGridMap
 
 
@@ -46,3 +47,13 @@ def densify(points, step=0.02):
     from urts_planning.core.paths import resample
 
     return resample(np.asarray(points, float)[:, :2], step)
+
+
+def assert_valid_path(grid, result, start, goal, radius=0.25, resolution=0.1):
+    """``result`` joins ``start`` to ``goal``, resampled at ``resolution``, and keeps a disc of ``radius`` clear."""
+    assert result.error == PlanError.NONE, result.message
+    poses = result.poses
+    assert np.allclose(poses[0, :2], start[:2]) and np.allclose(poses[-1, :2], goal[:2])
+    steps = np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)
+    assert steps.max() <= resolution + 1e-9  # resampled at the configured resolution
+    assert true_clearance(grid, densify(poses)).min() >= radius  # the whole path keeps the footprint clear

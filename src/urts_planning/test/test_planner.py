@@ -4,21 +4,12 @@ import time
 
 import numpy as np
 import pytest
-from planning_maps import densify, empty_map, true_clearance, wall_map
+from planning_maps import assert_valid_path, densify, empty_map, true_clearance, wall_map
 
 from urts_planning.core.errors import PlanError
 from urts_planning.core.planner import PLANNER_IDS, GridPlanner, PlannerConfig, plan_path
 
 CONFIG = PlannerConfig(robot_radius=0.25, timeout=2.0, path_resolution=0.1)
-
-
-def assert_valid_path(grid, result, start, goal, radius=CONFIG.robot_radius):
-    assert result.error == PlanError.NONE, result.message
-    poses = result.poses
-    assert np.allclose(poses[0, :2], start[:2]) and np.allclose(poses[-1, :2], goal[:2])
-    steps = np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1)
-    assert steps.max() <= CONFIG.path_resolution + 1e-9  # resampled at the configured resolution
-    assert true_clearance(grid, densify(poses)).min() >= radius  # the whole path keeps the footprint clear
 
 
 def test_open_map_gives_the_straight_line(open_map):

@@ -11,6 +11,8 @@ outcome is reported on /diagnostics with its PlanError code; a failure
 publishes an empty plan (stop) and is retried every ``check_period``. Before
 the first map and odometry it only reports: a planner that the launcher
 respawned mid-run takes its task (latched) again and plans once it can.
+Given ``scenario_file``, it plans with the scenario's ``seed`` (the same query
+gives the same path in every run: core.planner).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from urts_common.lean_node import LeanNode
 from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
+from urts_common.scenario import load_scenario
 from urts_interfaces.action import ComputePathToPose
 from urts_interfaces.msg import Task as TaskMsg
 from urts_planning import conversions
@@ -44,7 +47,11 @@ class PathPlannerNode(LeanNode):
     def __init__(self, **node_kwargs):
         super().__init__("path_planner", **node_kwargs)
         peers = declare_dataclass(self, PeerConfig)
-        self.config = declare_dataclass(self, PlannerConfig)
+        # a mission's planners sample from its scenario's seed (the seed parameter, when given, still wins)
+        defaults = PlannerConfig()
+        if peers.scenario_file:
+            defaults = defaults.with_scenario(load_scenario(peers.scenario_file))
+        self.config = declare_dataclass(self, PlannerConfig, defaults=defaults)
         self.follow = declare_dataclass(self, FollowConfig)
         self.me = self.get_namespace()
         self.log = ReplanLog()

@@ -19,7 +19,9 @@ class PeerConfig:
     """Where a path planner's peers come from; the documented fields are the path_planner node's parameters."""
 
     scenario_file: str = parameter(
-        "", "Scenario YAML; the other bipeds' namespaces come from it (empty: use 'other_agents')"
+        "",
+        "Scenario YAML; the other bipeds' namespaces and the planner's seed come from it "
+        "(empty: use 'other_agents' and the 'seed' parameter)",
     )
     other_agents: tuple[str, ...] = names_field(
         "Namespaces of the other bipeds to keep separation from, when no scenario is given"

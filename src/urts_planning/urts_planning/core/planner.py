@@ -7,6 +7,17 @@ by default; RRT, RRTstar and PRM by name), in R2 (default: the footprint is a
 disc, so yaw never changes validity) or SE2. The solution is simplified by
 OMPL, checked again, and resampled at a fixed spacing.
 
+Reproducible: a query's path is a function of the map, start, goal, planner
+and ``PlannerConfig.seed``, not of the CPU's speed nor of the queries asked
+before it (RRTConnect, RRT, and RRTstar within its timeout; PRM is not: see
+``GridPlanner``). OMPL draws the seed of every random generator it creates
+from one process-global seed generator; each query re-seeds that generator
+with a seed derived from the config's seed and the query
+(``query_seed``), then creates everything that samples (the SimpleSetup,
+whose setup makes the path simplifier, and the planner, whose solve makes
+the state sampler) afresh. Simplification stops on a count of steps, not on
+a wall clock. docs/planning.md, "Reproducible plans".
+
 Failures come back as a ``PlanError`` in the result, never as an exception:
 checks that need no search (map, bounds, occupied start or goal, start and
 goal in different connected components of C_free) answer at once, and the
@@ -16,14 +27,16 @@ search itself is bounded by ``timeout``.
 from __future__ import annotations
 
 import atexit
+import hashlib
 import os
+import threading
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from urts_common.parameters import parameter
+from urts_common.parameters import Range, parameter
 
 from .errors import PlanError
 from .occupancy import OccupancyGridMap
@@ -57,11 +70,68 @@ def _import_ompl():
     import ompl.util as ou
 
     ou.setLogLevel(ou.LOG_WARN)
-    return ob, og
+    return ob, og, ou
 
 
 _hide_nanobind_exit_report()
-ob, og = _import_ompl()
+ob, og, ou = _import_ompl()
+
+#: OMPL's seed generator is one per process: a query holds it from its seeding to its last sample, so that two
+#: planners in two threads cannot interleave their draws.
+_OMPL_SEEDING = threading.Lock()
+
+
+def query_seed(seed: int, planner_id: str, start: np.ndarray, goal: np.ndarray) -> int:
+    """The seed of one query's random generators: a function of the config's seed and of the query alone.
+
+    Parameters
+    ----------
+    seed : int
+        ``PlannerConfig.seed``.
+    planner_id : str
+        The OMPL planner of the query.
+    start, goal : numpy.ndarray
+        The query's endpoints, as given (x, y[, yaw]).
+
+    Returns
+    -------
+    int
+        In [1, 2**31 - 1]: OMPL refuses 0, and 31 bits pass every binding's integer type.
+    """
+    digest = hashlib.blake2b(f"{seed}/{planner_id}".encode(), digest_size=8)
+    for point in (start, goal):
+        digest.update(b"/" + np.asarray(point, dtype=float).tobytes())
+    return 1 + int.from_bytes(digest.digest(), "little") % (2**31 - 1)
+
+
+def _seed_ompl(seed: int) -> None:
+    """Re-seed OMPL's process-global seed generator: every random generator created after this draws from ``seed``.
+
+    OMPL logs an error when the generator is re-seeded after its first draw, because the generators that exist
+    already keep their state; a query makes all of its own afterwards, so the message is silenced.
+    """
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
+        ou.RNG.setSeed(seed)
+    finally:
+        ou.setLogLevel(level)
+
+
+class _StepBudget:
+    """An OMPL termination condition's function that says stop after ``steps`` evaluations.
+
+    RRTstar evaluates its condition once per iteration and the path simplifier between its steps (shortcuts,
+    smoothing, vertex reductions), in the calling thread when the condition has no period: a budget in
+    evaluations does the same work on any CPU, where a wall-clock budget does more on a fast one.
+    """
+
+    def __init__(self, steps: int):
+        self.left = steps
+
+    def __call__(self) -> bool:
+        self.left -= 1
+        return self.left < 0
 
 
 @dataclass(frozen=True)
@@ -70,11 +140,34 @@ class PlannerConfig:
 
     planner_id: str = parameter("RRTConnect", "Default OMPL planner: RRTConnect | RRT | RRTstar | PRM")
     space: str = parameter("R2", "OMPL state space: R2 | SE2 (the footprint is a disc, so yaw never changes validity)")
-    timeout: float = parameter(1.0, "Budget of one OMPL solve, s (wall clock; RRTstar uses all of it)")
+    timeout: float = parameter(
+        1.0,
+        "Wall-clock bound of one OMPL solve, s (RRTConnect, RRT and PRM stop at their first path, RRTstar after "
+        "rrtstar_iterations)",
+    )
     robot_radius: float = parameter(0.25, "Disc enclosing the biped's footprint, m")
     path_resolution: float = parameter(0.1, "Spacing of the output poses, m")
-    simplify_time: float = 0.1  # s, budget of OMPL's path simplification
+    seed: int = parameter(
+        0,
+        "Seed of the sampling planners: a path is a function of map, start, goal, planner and seed "
+        "(with scenario_file: the scenario's seed)",
+        Range(0, 2**63 - 1, integer=True),
+    )
+    rrtstar_iterations: int = parameter(
+        1000,
+        "RRTstar's budget, iterations: counted, so that its path does not depend on the CPU's speed "
+        "(timeout still bounds it)",
+        Range(1, 10**7, integer=True),
+    )
+    # Evaluations of the simplifier's termination condition (between its steps): it converges in under 100 on the
+    # default and the benchmark maps, so this bounds a pathological path only; 0: no simplification.
+    simplify_steps: int = 1000
     range: float = 0.0  # m, planner step (0: OMPL's default, a fifth of the map's extent)
+
+    def with_scenario(self, scenario) -> PlannerConfig:
+        """These settings with a scenario's (urts_common.scenario.Scenario) seed: every biped of a mission plans
+        with it (their queries differ, so their samples do too)."""
+        return replace(self, seed=scenario.seed)
 
 
 @dataclass
@@ -113,14 +206,22 @@ class _SE2SegmentValidator(_SegmentValidator):
 
 
 class GridPlanner:
-    """One map, one robot: plans any number of queries (PRM keeps its roadmap between them)."""
+    """One map, one robot: plans any number of queries.
+
+    Every query but PRM's gets a new OMPL SimpleSetup and planner, made after its seeding (``query_seed``), so
+    that its answer does not depend on the queries before it. PRM keeps its roadmap between queries on the map
+    (the multi-query planner): its answer depends on the roadmap so far, and on timing even in a fresh process
+    (OMPL's PRM grows the roadmap until a second thread, polling every millisecond, finds a path), so PRM is
+    not reproducible.
+    """
 
     def __init__(self, validity: GridValidity, config: PlannerConfig = PlannerConfig()):
         if config.space not in SPACES:
             raise ValueError(f"space must be one of {SPACES}, got {config.space!r}")
         self.validity = validity
         self.config = config
-        self._setups: dict[str, object] = {}
+        self._ompl_space = None  # (space information, state space), made on the first search
+        self._roadmap = None  # PRM's planner, kept between queries
         self._keep_alive = []  # OMPL holds raw pointers to these Python objects
 
     @classmethod
@@ -130,9 +231,10 @@ class GridPlanner:
         return cls(GridValidity(grid, config.robot_radius, discs), config)
 
     # ----------------------------------------------------------------- OMPL
-    def _setup(self, planner_id: str):
-        if planner_id in self._setups:
-            return self._setups[planner_id]
+    def _space_information(self):
+        """(SpaceInformation, state space) of this map and robot: made once, shared by every query's setup."""
+        if self._ompl_space is not None:
+            return self._ompl_space
         x0, x1, y0, y1 = self.validity.grid.bounds
         bounds = ob.RealVectorBounds(2)
         bounds.setLow(0, x0)
@@ -144,22 +246,29 @@ class GridPlanner:
         else:
             space = ob.RealVectorStateSpace(2)
         space.setBounds(bounds)
-        ss = og.SimpleSetup(space)
-        si = ss.getSpaceInformation()
+        si = ob.SpaceInformation(space)
         validity = self.validity
         if self.config.space == "SE2":
-            ss.setStateValidityChecker(lambda s: validity.point_valid(s.getX(), s.getY()))
+            si.setStateValidityChecker(lambda s: validity.point_valid(s.getX(), s.getY()))
         else:
-            ss.setStateValidityChecker(lambda s: validity.point_valid(s[0], s[1]))
+            si.setStateValidityChecker(lambda s: validity.point_valid(s[0], s[1]))
         motion = _SegmentValidator(si, validity) if self.config.space == "R2" else _SE2SegmentValidator(si, validity)
         si.setMotionValidator(motion)
+        si.setup()
+        self._keep_alive += [space, motion]
+        self._ompl_space = (si, space)
+        return self._ompl_space
+
+    def _planner(self, planner_id: str, si):
+        """The query's planner: a new one (its random generators drawn from this query's seed), PRM's kept one."""
+        if planner_id == "PRM" and self._roadmap is not None:
+            return self._roadmap  # a new problem definition clears its query and keeps the roadmap
         planner = getattr(og, planner_id)(si)
         if self.config.range > 0 and hasattr(planner, "setRange"):
             planner.setRange(self.config.range)
-        ss.setPlanner(planner)
-        self._keep_alive += [space, motion, planner]
-        self._setups[planner_id] = (ss, space, planner)
-        return self._setups[planner_id]
+        if planner_id == "PRM":
+            self._roadmap = planner
+        return planner
 
     def _state(self, space, xy_yaw):
         state = space.allocState()
@@ -236,22 +345,34 @@ class GridPlanner:
         final_yaw = goal[2] if len(goal) > 2 else None
         if self.validity.segment_valid(start, goal):
             return PlanResult(PlanError.NONE, "straight line", self._finish(np.stack([start[:2], goal[:2]]), final_yaw))
-        ss, space, planner = self._setup(planner_id)
-        if planner_id == "PRM":
-            planner.clearQuery()  # keep the roadmap: PRM is the multi-query planner
-        else:
-            planner.clear()
+        with _OMPL_SEEDING:
+            return self._search(start, goal, planner_id, timeout, final_yaw)
+
+    def _search(self, start, goal, planner_id: str, timeout: float, final_yaw) -> PlanResult:
+        """The OMPL search of one query, seeded by it, and its simplification; the caller holds the seeding."""
+        si, space = self._space_information()
+        _seed_ompl(query_seed(self.config.seed, planner_id, start, goal))
+        ss = og.SimpleSetup(si)  # its setup makes the path simplifier, from this query's seed
+        ss.setPlanner(self._planner(planner_id, si))
         ss.setStartAndGoalStates(self._state(space, start), self._state(space, goal))
-        status = ss.solve(max(timeout, 0.0))
+        bound = f"{timeout:.3f} s"
+        if planner_id == "RRTstar":  # anytime: it would refine until the wall clock stops it
+            budget = ob.PlannerTerminationCondition(_StepBudget(self.config.rrtstar_iterations))
+            clock = ob.timedPlannerTerminationCondition(max(timeout, 0.0))
+            status = ss.solve(ob.plannerOrTerminationCondition(budget, clock))
+            bound = f"{self.config.rrtstar_iterations} iterations or {bound}"
+        else:
+            status = ss.solve(max(timeout, 0.0))
         if not ss.haveExactSolutionPath():
-            return PlanResult(PlanError.TIMEOUT, f"{planner_id} found no path within {timeout:.3f} s ({status})")
-        raw = self._solution_points(ss)
-        if self.config.simplify_time > 0:
-            ss.simplifySolution(self.config.simplify_time)
+            return PlanResult(PlanError.TIMEOUT, f"{planner_id} found no path within {bound} ({status})")
+        points = self._solution_points(ss)
+        if self.config.simplify_steps > 0:
+            ss.simplifySolution(ob.PlannerTerminationCondition(_StepBudget(self.config.simplify_steps)))
             simplified = self._solution_points(ss)
+            # the simplifier only warns when its B-spline smoothing leaves a path it could not repair: keep the raw one
             if self.validity.polyline_valid(simplified).all():
-                raw = simplified
-        return PlanResult(PlanError.NONE, planner_id, self._finish(raw, final_yaw))
+                points = simplified
+        return PlanResult(PlanError.NONE, planner_id, self._finish(points, final_yaw))
 
     def _finish(self, points: np.ndarray, final_yaw) -> np.ndarray:
         return with_headings(resample(points, self.config.path_resolution), final_yaw)
