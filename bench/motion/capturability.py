@@ -35,11 +35,12 @@ PHASES = (0.0, 0.25, 0.5, 0.75)
 TEST_IMPULSE = 6.0
 
 
-def support_edges(feet, axis: int, sign: float, robot) -> float:
-    """The support polygon's extent along ``sign`` on ``axis``: the farthest sole edge of the feet on the ground."""
+def support_edges(feet, axis: int, sign: float, robot, margin: float = 0.0) -> float:
+    """The support polygon's extent along ``sign`` on ``axis``: the farthest sole edge of the feet on the ground,
+    ``margin`` inside it."""
     from urts_motion.core.footsteps import sole_corners
 
-    return max(float((sign * sole_corners(f, robot)[:, axis]).max()) for f in feet)
+    return max(float((sign * sole_corners(f, robot)[:, axis]).max()) for f in feet) - margin
 
 
 def farthest_landing(stance, planned, axis: int, sign: float, params, robot, ground, most: float = 0.3):
@@ -64,7 +65,7 @@ def farthest_landing(stance, planned, axis: int, sign: float, params, robot, gro
     return best
 
 
-def survives(pattern, model, step_index, phase, axis, sign, impulse, duration, stepping) -> bool:
+def survives(pattern, model, step_index, phase, axis, sign, impulse, duration, stepping, margin=0.0) -> bool:
     """Whether the bang-bang controller brings the DCM error of a push back to 0 (module docstring)."""
     robot, params, ground = model.robot, model.params.footsteps, model.ground
     steps = pattern.timeline.steps
@@ -97,7 +98,7 @@ def survives(pattern, model, step_index, phase, axis, sign, impulse, duration, s
                 landed[i] = farthest_landing(foot_of(i, "stance"), steps[i].swing_to, axis, sign, params, robot, ground)
             feet = [foot_of(i, "stance")]
         k = min(pattern.index_at(t), len(pattern.zmp_ref) - 1)
-        dp = support_edges(feet, axis, sign, robot) - sign * pattern.zmp_ref[k][axis]
+        dp = support_edges(feet, axis, sign, robot, margin) - sign * pattern.zmp_ref[k][axis]
         push = force / (mass * omega) if t < t_push + duration else 0.0
         e += dt * (omega * (e - dp) + push)
         if e <= 0.0 and t >= t_push + duration:
@@ -108,13 +109,13 @@ def survives(pattern, model, step_index, phase, axis, sign, impulse, duration, s
     return False
 
 
-def largest_survived(pattern, model, step_index, phase, axis, sign, duration, stepping, top=30.0) -> float:
+def largest_survived(pattern, model, step_index, phase, axis, sign, duration, stepping, margin, top=30.0) -> float:
     lo, hi = 0.0, top
-    if survives(pattern, model, step_index, phase, axis, sign, hi, duration, stepping):
+    if survives(pattern, model, step_index, phase, axis, sign, hi, duration, stepping, margin):
         return hi
     for _ in range(30):
         mid = 0.5 * (lo + hi)
-        if survives(pattern, model, step_index, phase, axis, sign, mid, duration, stepping):
+        if survives(pattern, model, step_index, phase, axis, sign, mid, duration, stepping, margin):
             lo = mid
         else:
             hi = mid
@@ -129,6 +130,12 @@ def main(argv=None) -> int:
     parser.add_argument("--step", type=int, default=4, help="the pushed step (the test's fifth: 4)")
     parser.add_argument("--push-duration", type=float, default=0.1, help="s over which the impulse is spread")
     parser.add_argument("--max-lateral", type=float, default=None, help="FootstepParams.max_lateral to try, m")
+    parser.add_argument(
+        "--sole-margin",
+        type=float,
+        default=0.0,
+        help="m of each sole's edge the CoP may not use (the stabilizer: 0.01)",
+    )
     args = parser.parse_args(argv)
     params = WalkingParams()
     if args.max_lateral is not None:
@@ -145,8 +152,12 @@ def main(argv=None) -> int:
     print("\n| direction | phase | CoP only (N s) | CoP + stepping (N s) | the test's 6 N s |\n|---|---|---|---|---|")
     for name, (axis, sign) in DIRECTIONS.items():
         for phase in PHASES:
-            cop = largest_survived(pattern, model, args.step, phase, axis, sign, args.push_duration, False)
-            stepped = largest_survived(pattern, model, args.step, phase, axis, sign, args.push_duration, True)
+            cop = largest_survived(
+                pattern, model, args.step, phase, axis, sign, args.push_duration, False, args.sole_margin
+            )
+            stepped = largest_survived(
+                pattern, model, args.step, phase, axis, sign, args.push_duration, True, args.sole_margin
+            )
             verdict = (
                 "within both" if cop >= TEST_IMPULSE else ("stepping only" if stepped >= TEST_IMPULSE else "NEITHER")
             )

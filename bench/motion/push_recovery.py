@@ -8,6 +8,10 @@ as their outer loop, on the stabilized reference with step adjustment (``steppin
 (``stabilized``) or on the pattern itself (``open_loop``).
 
     ./urts exec python bench/motion/push_recovery.py --impulses 3 4 5 6 [--configs stepping,stabilized,open_loop]
+        [--directions forward,backward,left,right] [--stabilizer FIELD=VALUE ...]
+
+``--stabilizer`` changes fields of urts_motion.core.stabilizer.StabilizerParams for a sweep (e.g.
+``dcm_gain=5.5``).
 
 Prints one line per push (fell or not, max tilt) and, per configuration and direction, the largest impulse
 survived at all four phases. Every push is a fresh pybullet world; about 5 s wall each.
@@ -42,14 +46,19 @@ def servo_design(cache_dir):
 CONFIGS = ("stepping", "stabilized", "open_loop")
 
 
-def pushed_walk(model, pattern, design, config: str, impulse: float, direction: str, phase: float):
+def pushed_walk(
+    model, pattern, design, config: str, impulse: float, direction: str, phase: float, stabilizer_params=None
+):
     from urts_control.core.servo_outer_loop import ServoOuterLoop
     from urts_motion.core.stabilizer import BalanceStabilizer
     from urts_motion.core.step_adjustment import StepAdjuster
 
     step = pattern.timeline.steps[4]
     push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(impulse * np.array(DIRECTIONS[direction])))
-    stabilizer = StabilizedReference(BalanceStabilizer.for_walking(model)) if config != "open_loop" else None
+    from urts_motion.core.stabilizer import StabilizerParams
+
+    balance = BalanceStabilizer.for_walking(model, stabilizer_params or StabilizerParams())
+    stabilizer = StabilizedReference(balance) if config != "open_loop" else None
     stepper = StepAdjuster(model, pattern, stabilizer.stabilizer.omega) if config == "stepping" else None
     return simulate_walk(
         pattern,
@@ -70,7 +79,21 @@ def main(argv=None) -> int:
     parser.add_argument("--impulses", type=float, nargs="+", default=[3.0, 4.0, 5.0, 6.0])
     parser.add_argument("--configs", default=",".join(CONFIGS))
     parser.add_argument("--directions", default=",".join(DIRECTIONS))
+    parser.add_argument(
+        "--stabilizer",
+        nargs="*",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="StabilizerParams fields to change, e.g. foot_force_gain=5e-4",
+    )
     args = parser.parse_args(argv)
+    from dataclasses import replace
+
+    from urts_motion.core.stabilizer import StabilizerParams
+
+    stabilizer_params = replace(
+        StabilizerParams(), **{k: float(v) for k, v in (item.split("=", 1) for item in args.stabilizer)}
+    )
     model = WalkingModel()
     pattern = plan_walk(model, np.array([[0.0, 0.0], [1.2, 0.0]]))
     design = servo_design(Path(tempfile.gettempdir()) / "urts_push_gains")
@@ -80,7 +103,7 @@ def main(argv=None) -> int:
             for impulse in sorted(args.impulses):
                 falls = 0
                 for phase in PHASES:
-                    rec = pushed_walk(model, pattern, design, config, impulse, direction, phase)
+                    rec = pushed_walk(model, pattern, design, config, impulse, direction, phase, stabilizer_params)
                     falls += rec.fell
                     print(
                         f"{config:10s} {direction:8s} {impulse:4.1f} N s phase {phase:.2f}: "
