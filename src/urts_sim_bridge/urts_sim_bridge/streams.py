@@ -69,22 +69,27 @@ class WorldStreams:
         ``throttled_odom``, its planning odometry when ``planning_odom``); returns the victims seen for the first
         time (core.perception.Detection)."""
         stamp, world = sim_messages.stamp(stamp_ns), self.world
+        # What a controller answers t_k with goes out first, the bipeds' (the slowest answers) before the UAVs':
+        # each publish wakes its readers, and on two busy cores the last controller to get its inputs is the one
+        # the lockstep waits for. The grid's streams, which no answer of t_k waits for, follow.
+        live = [(ns, agent) for ns, agent in world.agents.items() if not world.disabled(ns)]
+        odometry = {ns: sim_messages.odometry(stamp, ns, world.odom(ns)) for ns, _ in live}
+        for ns, agent in sorted(live, key=lambda item: item[1].is_uav):
+            if not agent.is_uav:
+                self.odom[ns].publish(odometry[ns])
+                self.contact[ns].publish(sim_messages.contact_state(stamp, world.contact(ns)))
+            self.measurement[ns].publish(sim_messages.measurement(stamp, ns, agent, world.measured(ns)))
         if clock:
             self.clock.publish(Clock(clock=stamp))
-        for ns, agent in world.agents.items():
-            if world.disabled(ns):
-                continue
-            odom = sim_messages.odometry(stamp, ns, world.odom(ns))
-            self.odom[ns].publish(odom)
+        for ns, agent in live:
+            if agent.is_uav:
+                self.odom[ns].publish(odometry[ns])
             if planning_odom:
-                self.planning_odom[ns].publish(odom)
+                self.planning_odom[ns].publish(odometry[ns])
             if throttled_odom:
-                self.links[ns].send(stamp_ns * 1e-9, odom)
+                self.links[ns].send(stamp_ns * 1e-9, odometry[ns])
             for held in self.links[ns].due(stamp_ns * 1e-9):
                 self.throttled_odom[ns].publish(held)
-            self.measurement[ns].publish(sim_messages.measurement(stamp, ns, agent, world.measured(ns)))
-            if not agent.is_uav:
-                self.contact[ns].publish(sim_messages.contact_state(stamp, world.contact(ns)))
         found = world.detect()
         if found:
             self.detections.publish(sim_messages.detections(stamp, found))
