@@ -17,6 +17,7 @@ e comes back to 0; the largest such impulse is found by bisection. It is an uppe
 usable, a landing may be decided at any time, the legs' kinematics and the servos' lag are not modelled.
 
     ./urts exec python bench/motion/capturability.py [--walk 1.2] [--step 4] [--push-duration 0.1]
+        [--sole-margin 0.01] [--plot docs/img/motion/capturability.png]
 
 Prints, per direction and phase, the bound with the centre of pressure only (the test's stabilized walk keeps
 its footholds) and with stepping, beside the test's 6 N s.
@@ -27,6 +28,7 @@ from __future__ import annotations
 import argparse
 import sys
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 
@@ -136,6 +138,7 @@ def main(argv=None) -> int:
         default=0.0,
         help="m of each sole's edge the CoP may not use (the stabilizer: 0.01)",
     )
+    parser.add_argument("--plot", type=Path, default=None, help="PNG of the bounds beside the test's impulse")
     args = parser.parse_args(argv)
     params = WalkingParams()
     if args.max_lateral is not None:
@@ -150,6 +153,7 @@ def main(argv=None) -> int:
         f"{step.t_start:.3f}-{step.t_lift:.3f} s, landing {step.t_land:.3f} s"
     )
     print("\n| direction | phase | CoP only (N s) | CoP + stepping (N s) | the test's 6 N s |\n|---|---|---|---|---|")
+    rows = []
     for name, (axis, sign) in DIRECTIONS.items():
         for phase in PHASES:
             cop = largest_survived(
@@ -162,7 +166,32 @@ def main(argv=None) -> int:
                 "within both" if cop >= TEST_IMPULSE else ("stepping only" if stepped >= TEST_IMPULSE else "NEITHER")
             )
             print(f"| {name} | {phase:.2f} | {cop:.1f} | {stepped:.1f} | {verdict} |", flush=True)
+            rows.append((f"{name}\n{phase:.2f}", cop, stepped))
+    if args.plot:
+        plot(rows, args.plot, f"{step.stance.side} foot in stance, sole margin {args.sole_margin * 100:g} cm")
     return 0
+
+
+def plot(rows, path: Path, note: str) -> None:
+    """Bars of the two bounds per push, and the test's impulse as a line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = np.arange(len(rows))
+    fig, ax = plt.subplots(figsize=(11, 4))
+    ax.bar(x - 0.2, [r[1] for r in rows], 0.4, label="centre of pressure only")
+    ax.bar(x + 0.2, [r[2] for r in rows], 0.4, label="with stepping")
+    ax.axhline(TEST_IMPULSE, color="k", linestyle="--", label=f"the push test's {TEST_IMPULSE:g} N s")
+    ax.set_xticks(x, [r[0] for r in rows], fontsize=8)
+    ax.set_ylabel("largest impulse survived, N s (LIPM bound)")
+    ax.set_title(f"Push test, pushed step: what an ideal controller survives ({note})")
+    ax.legend(loc="upper right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    print(f"plot: {path}")
 
 
 if __name__ == "__main__":
