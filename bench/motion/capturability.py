@@ -31,10 +31,19 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from push_recovery import DIRECTIONS, PHASES  # the pushes this bound is for (bench/motion, beside this file)
 
-DIRECTIONS = {"forward": (0, 1.0), "backward": (0, -1.0), "left": (1, 1.0), "right": (1, -1.0)}
-PHASES = (0.0, 0.25, 0.5, 0.75)
+from urts_common.robots import GRAVITY
+
+#: N s, the push test's impulse (test_walking_pybullet.PUSH_IMPULSE)
 TEST_IMPULSE = 6.0
+
+
+def axis_and_sign(direction: str) -> tuple[int, float]:
+    """A push direction of push_recovery.DIRECTIONS (a unit vector along x or y) as (axis, sign)."""
+    unit = np.asarray(DIRECTIONS[direction], float)
+    axis = int(np.argmax(np.abs(unit)))
+    return axis, float(np.sign(unit[axis]))
 
 
 def support_edges(feet, axis: int, sign: float, robot, margin: float = 0.0) -> float:
@@ -47,23 +56,17 @@ def support_edges(feet, axis: int, sign: float, robot, margin: float = 0.0) -> f
 
 def farthest_landing(stance, planned, axis: int, sign: float, params, robot, ground, most: float = 0.3):
     """``planned`` moved along ``sign`` on ``axis`` as far as the footstep rules allow beside ``stance`` (1 mm
-    resolution); the planned landing itself when even it breaks them (the nominal walk's own steps)."""
+    resolution); the planned landing itself when no move fits."""
     from urts_motion.core.footsteps import make_foothold, step_is_safe, within_stride
 
-    def fits(shift):
+    best = planned
+    for shift in np.arange(0.001, most, 0.001):
         xy = planned.position[:2].copy()
         xy[axis] += sign * shift
         foot = make_foothold(planned.side, xy, planned.yaw, planned.path_s, ground)
-        ok = step_is_safe(stance, foot, params, robot) and within_stride(stance, foot, params, robot)
-        return ok, foot
-
-    best = planned
-    for shift in np.arange(0.0, most, 0.001):
-        ok, foot = fits(shift)
-        if not ok and shift > 0.0:
+        if not (step_is_safe(stance, foot, params, robot) and within_stride(stance, foot, params, robot)):
             break
-        if ok:
-            best = foot
+        best = foot
     return best
 
 
@@ -73,7 +76,7 @@ def survives(pattern, model, step_index, phase, axis, sign, impulse, duration, s
     steps = pattern.timeline.steps
     step = steps[step_index]
     t_push = step.t_start + phase * (step.t_land - step.t_start)
-    omega = np.sqrt(9.81 / model.com_height)
+    omega = np.sqrt(GRAVITY / model.com_height)
     mass = model.mass.params.total_mass
     force = impulse / duration
     landed = {}  # step index -> the landing moved by the stepping
@@ -146,7 +149,7 @@ def main(argv=None) -> int:
     model = WalkingModel(params)
     pattern = plan_walk(model, np.array([[0.0, 0.0], [args.walk, 0.0]]))
     step = pattern.timeline.steps[args.step]
-    omega = np.sqrt(9.81 / model.com_height)
+    omega = np.sqrt(GRAVITY / model.com_height)
     print(
         f"z_c {model.com_height:.3f} m, omega {omega:.2f} 1/s, mass {model.mass.params.total_mass:.1f} kg; pushed "
         f"step {args.step}: {step.stance.side} foot in stance, {step.swing_to.side} swinging, double support "
@@ -154,7 +157,8 @@ def main(argv=None) -> int:
     )
     print("\n| direction | phase | CoP only (N s) | CoP + stepping (N s) | the test's 6 N s |\n|---|---|---|---|---|")
     rows = []
-    for name, (axis, sign) in DIRECTIONS.items():
+    for name in DIRECTIONS:
+        axis, sign = axis_and_sign(name)
         for phase in PHASES:
             cop = largest_survived(
                 pattern, model, args.step, phase, axis, sign, args.push_duration, False, args.sole_margin

@@ -50,13 +50,11 @@ def pushed_walk(
     model, pattern, design, config: str, impulse: float, direction: str, phase: float, stabilizer_params=None
 ):
     from urts_control.core.servo_outer_loop import ServoOuterLoop
-    from urts_motion.core.stabilizer import BalanceStabilizer
+    from urts_motion.core.stabilizer import BalanceStabilizer, StabilizerParams
     from urts_motion.core.step_adjustment import StepAdjuster
 
     step = pattern.timeline.steps[4]
     push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(impulse * np.array(DIRECTIONS[direction])))
-    from urts_motion.core.stabilizer import StabilizerParams
-
     balance = BalanceStabilizer.for_walking(model, stabilizer_params or StabilizerParams())
     stabilizer = StabilizedReference(balance) if config != "open_loop" else None
     stepper = StepAdjuster(model, pattern, stabilizer.stabilizer.omega) if config == "stepping" else None
@@ -84,16 +82,18 @@ def main(argv=None) -> int:
         nargs="*",
         default=[],
         metavar="FIELD=VALUE",
-        help="StabilizerParams fields to change, e.g. foot_force_gain=5e-4",
+        help="StabilizerParams fields to change, e.g. dcm_gain=5.5",
     )
     args = parser.parse_args(argv)
-    from dataclasses import replace
+    from dataclasses import fields, replace
 
     from urts_motion.core.stabilizer import StabilizerParams
 
-    stabilizer_params = replace(
-        StabilizerParams(), **{k: float(v) for k, v in (item.split("=", 1) for item in args.stabilizer)}
-    )
+    changes = dict(item.split("=", 1) for item in args.stabilizer if "=" in item)
+    unknown = sorted(set(changes) - {f.name for f in fields(StabilizerParams)})
+    if unknown or len(changes) != len(args.stabilizer):
+        parser.error(f"--stabilizer takes FIELD=VALUE of StabilizerParams; not one: {unknown or args.stabilizer}")
+    stabilizer_params = replace(StabilizerParams(), **{k: float(v) for k, v in changes.items()})
     model = WalkingModel()
     pattern = plan_walk(model, np.array([[0.0, 0.0], [1.2, 0.0]]))
     design = servo_design(Path(tempfile.gettempdir()) / "urts_push_gains")
