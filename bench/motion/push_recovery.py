@@ -8,10 +8,12 @@ as their outer loop, on the stabilized reference with step adjustment (``steppin
 (``stabilized``) or on the pattern itself (``open_loop``).
 
     ./urts exec python bench/motion/push_recovery.py --impulses 3 4 5 6 [--configs stepping,stabilized,open_loop]
-        [--directions forward,backward,left,right] [--stabilizer FIELD=VALUE ...]
+        [--directions forward,backward,left,right] [--variants nominal,gains_x0.8,mass_x1.1]
+        [--stabilizer FIELD=VALUE ...]
 
 ``--stabilizer`` changes fields of urts_motion.core.stabilizer.StabilizerParams for a sweep (e.g.
-``dcm_gain=5.5``).
+``dcm_gain=5.5``); ``--variants`` repeats every push with the FTC gains or the simulated robot's masses scaled
+(the margin variants of test_walking_pybullet.py).
 
 Prints one line per push (fell or not, max tilt) and, per configuration and direction, the largest impulse
 survived at all four phases. Every push is a fresh pybullet world; about 5 s wall each.
@@ -28,7 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src" / "urts_motion" / "test"))
 
-from walking_sim import Push, StabilizedReference, simulate_walk  # noqa: E402
+from walking_sim import Push, StabilizedReference, perturbed, simulate_walk  # noqa: E402
 
 DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
 PHASES = (0.0, 0.25, 0.5, 0.75)
@@ -47,12 +49,21 @@ CONFIGS = ("stepping", "stabilized", "open_loop")
 
 
 def pushed_walk(
-    model, pattern, design, config: str, impulse: float, direction: str, phase: float, stabilizer_params=None
+    model,
+    pattern,
+    design,
+    config: str,
+    impulse: float,
+    direction: str,
+    phase: float,
+    stabilizer_params=None,
+    variant: str = "nominal",
 ):
     from urts_control.core.servo_outer_loop import ServoOuterLoop
     from urts_motion.core.stabilizer import BalanceStabilizer, StabilizerParams
     from urts_motion.core.step_adjustment import StepAdjuster
 
+    design, robot = perturbed(design, variant)
     step = pattern.timeline.steps[4]
     push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(impulse * np.array(DIRECTIONS[direction])))
     balance = BalanceStabilizer.for_walking(model, stabilizer_params or StabilizerParams())
@@ -60,6 +71,7 @@ def pushed_walk(
     stepper = StepAdjuster(model, pattern, stabilizer.stabilizer.omega) if config == "stepping" else None
     return simulate_walk(
         pattern,
+        robot=robot,
         physics_hz=1000.0,
         implicit=True,
         outer_loop=ServoOuterLoop(design, 0.01),
@@ -77,6 +89,11 @@ def main(argv=None) -> int:
     parser.add_argument("--impulses", type=float, nargs="+", default=[3.0, 4.0, 5.0, 6.0])
     parser.add_argument("--configs", default=",".join(CONFIGS))
     parser.add_argument("--directions", default=",".join(DIRECTIONS))
+    parser.add_argument(
+        "--variants",
+        default="nominal",
+        help="comma-separated margin variants: nominal, gains_xS (FTC gains times S), mass_xS (robot masses times S)",
+    )
     parser.add_argument(
         "--stabilizer",
         nargs="*",
@@ -97,25 +114,37 @@ def main(argv=None) -> int:
     model = WalkingModel()
     pattern = plan_walk(model, np.array([[0.0, 0.0], [1.2, 0.0]]))
     design = servo_design(Path(tempfile.gettempdir()) / "urts_push_gains")
-    survived = {}
-    for config in args.configs.split(","):
-        for direction in args.directions.split(","):
-            for impulse in sorted(args.impulses):
-                falls = 0
-                for phase in PHASES:
-                    rec = pushed_walk(model, pattern, design, config, impulse, direction, phase, stabilizer_params)
-                    falls += rec.fell
-                    print(
-                        f"{config:10s} {direction:8s} {impulse:4.1f} N s phase {phase:.2f}: "
-                        f"{'FELL' if rec.fell else 'up  '} max tilt {np.degrees(rec.tilt.max()):5.1f} deg",
-                        flush=True,
-                    )
-                if falls == 0:
-                    survived[config, direction] = impulse
-    print("\nlargest impulse survived at all four phases (N s; '-' none of those tried):")
-    for config in args.configs.split(","):
-        row = ", ".join(f"{d} {survived.get((config, d), '-')}" for d in args.directions.split(","))
-        print(f"  {config}: {row}")
+    variants = args.variants.split(",")
+    for variant in variants:
+        try:
+            perturbed(design, variant)
+        except ValueError as error:
+            parser.error(f"--variants: {error}")
+    survived, falls_of = {}, {}
+    for variant in variants:
+        for config in args.configs.split(","):
+            for direction in args.directions.split(","):
+                for impulse in sorted(args.impulses):
+                    falls = 0
+                    for phase in PHASES:
+                        rec = pushed_walk(
+                            model, pattern, design, config, impulse, direction, phase, stabilizer_params, variant
+                        )
+                        falls += rec.fell
+                        print(
+                            f"{variant:10s} {config:10s} {direction:8s} {impulse:4.1f} N s phase {phase:.2f}: "
+                            f"{'FELL' if rec.fell else 'up  '} max tilt {np.degrees(rec.tilt.max()):5.1f} deg",
+                            flush=True,
+                        )
+                    falls_of[variant, config] = falls_of.get((variant, config), 0) + falls
+                    if falls == 0:
+                        survived[variant, config, direction] = impulse
+    print("\nlargest impulse survived at all four phases (N s; '-' none of those tried), and the falls of all pushes:")
+    pushes = len(args.directions.split(",")) * len(args.impulses) * len(PHASES)
+    for variant in variants:
+        for config in args.configs.split(","):
+            row = ", ".join(f"{d} {survived.get((variant, config, d), '-')}" for d in args.directions.split(","))
+            print(f"  {variant} {config}: {row}; {falls_of[variant, config]} falls of {pushes}")
     return 0
 
 

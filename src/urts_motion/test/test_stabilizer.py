@@ -6,10 +6,12 @@ import pytest
 from urts_motion.core.stabilizer import (
     BalanceStabilizer,
     BodyModel,
+    apply_ankle_offset,
     clip_to_polygon,
     dcm,
     desired_zmp,
     shift_pelvis,
+    sole_attitude_error,
     support_of,
     support_point,
 )
@@ -88,7 +90,8 @@ def test_a_com_ahead_of_the_reference_asks_the_zmp_forward_and_the_stance_ankle_
 ):
     """Right stance, the robot tipped forward by 0.02 rad about the stance foot: the CoM is ahead, so the DCM
     error and the desired ZMP point forward; with the measured ZMP at the sole centre, the stance ankle's pitch
-    offset grows (toes pressed down: foot damping control) and the swing ankle gets none."""
+    offset grows (toes pressed down: foot damping control); the swing ankle's only levels its sole (pitched back,
+    no roll)."""
     pattern, k = standing
     stabilizer = BalanceStabilizer.for_walking(walking_model)
     params = stabilizer.params
@@ -102,7 +105,7 @@ def test_a_com_ahead_of_the_reference_asks_the_zmp_forward_and_the_stance_ankle_
     assert out.dcm_error[0] > 0.003
     assert out.desired_zmp[0] == pytest.approx((1 + params.dcm_gain / stabilizer.omega) * out.dcm_error[0], rel=1e-6)
     assert out.ankle_offset["right"][0] > 0.0 and abs(out.ankle_offset["right"][1]) < 1e-6
-    np.testing.assert_array_equal(out.ankle_offset["left"], [0.0, 0.0])
+    assert out.ankle_offset["left"][0] < 0.0 and abs(out.ankle_offset["left"][1]) < 1e-6
     assert out.q[10] > q[10]  # r_ankle_pitch
 
 
@@ -114,3 +117,52 @@ def test_a_dcm_error_beyond_the_sole_is_reported_not_capturable(standing, walkin
     assert not out.capturable
     half_width = walking_model.robot.foot_width / 2 - stabilizer.params.zmp_margin
     assert out.desired_zmp[1] == pytest.approx(-half_width, abs=1e-9)
+
+
+def test_an_ankle_offset_turns_its_sole_about_the_same_axis(standing, walking_model):
+    """sole_attitude_error's (pitch, roll) are in the ankle offsets' order and units: an offset of 0.01 rad turns
+    the sole by 0.01 rad about its own axis, to within the cosine of the other ankle joint's angle."""
+    pattern, k = standing
+    body = BodyModel(walking_model.robot)
+    q = pattern.q[k]
+    for side, (pitch, roll) in (("left", (0.01, 0.0)), ("right", (0.0, -0.01))):
+        turned = apply_ankle_offset(q, {side: np.array([pitch, roll])})
+        error = sole_attitude_error(body.state(q).foot_rotations[side], body.state(turned).foot_rotations[side])
+        np.testing.assert_allclose(error, [pitch, roll], atol=1e-3)
+
+
+def test_a_swing_sole_tilted_with_the_pelvis_is_turned_level_in_the_world(standing, walking_model):
+    """Right stance, the pelvis rolled 0.03 rad and pitched -0.02 rad: the swing (left) sole, held by its joints,
+    is tilted with it. The swing ankle's offset turns it back to level in the world (each period's measured joints
+    are the last command, as a servo that tracks), at the law's rate; the stance ankle gets none of it."""
+    pattern, k = standing
+    stabilizer = BalanceStabilizer.for_walking(walking_model)
+    params = stabilizer.params
+    body = BodyModel(walking_model.robot)
+    q_ref, tilt = pattern.q[k], (0.03, -0.02)
+    level = body.state(q_ref).foot_rotations["left"]
+
+    def sole_tilt(q):
+        return sole_attitude_error(level, body.state(q, *tilt).foot_rotations["left"])
+
+    q = q_ref
+    before = sole_tilt(q)
+    np.testing.assert_allclose(before, [-0.02, 0.03], atol=1e-3)
+    out = stabilizer.step(q_ref, q, tilt)
+    np.testing.assert_allclose(out.ankle_offset["left"], -params.period * params.swing_level_gain * before)
+    for _ in range(50):  # 0.5 s: the tilt decays as (1 - period * gain)^n
+        q = out.q
+        out = stabilizer.step(q_ref, q, tilt)
+    assert out.support == "right"
+    assert np.abs(sole_tilt(out.q)).max() < 1e-4
+    np.testing.assert_allclose(out.ankle_offset["left"], [0.02, -0.03], atol=2e-3)  # about the tilt, undone
+    np.testing.assert_array_equal(out.ankle_offset["right"], [0.0, 0.0])
+
+
+def test_in_double_support_a_tilted_pelvis_levels_no_sole(standing, walking_model):
+    pattern, _ = standing
+    stabilizer = BalanceStabilizer.for_walking(walking_model)
+    out = stabilizer.step(pattern.q[0], pattern.q[0], (0.03, -0.02))
+    assert out.support == "double"
+    for side in ("left", "right"):
+        np.testing.assert_array_equal(out.ankle_offset[side], [0.0, 0.0])

@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from walking_sim import Push, StabilizedReference, simulate_walk
+from walking_sim import Push, StabilizedReference, perturbed, simulate_walk
 
 from urts_common.robots import BipedParams
 from urts_motion.core.stabilizer import BalanceStabilizer
@@ -59,13 +59,6 @@ def second_solver_design(tmp_path_factory):
     design = design_gains(replace(spec, solver="SDPA"), cache_dir=tmp_path_factory.mktemp("gains_sdpa"))
     assert design.solver == "SDPA"  # no fallback to another solver
     return design
-
-
-def scaled_robot(mass_scale: float) -> BipedParams:
-    robot = BipedParams()
-    return replace(
-        robot, torso_mass=robot.torso_mass * mass_scale, leg_masses=tuple(m * mass_scale for m in robot.leg_masses)
-    )
 
 
 def steady_speed(rec, pattern) -> float:
@@ -146,12 +139,7 @@ def test_biped_walks_the_path_open_loop_under_its_servos(walking_model, name):
 def test_biped_walks_the_path_stabilized_under_the_hinf_outer_loop_with_margin(walking_model, design, name, variant):
     path = np.array(PATHS[name])
     pattern = plan_walk(walking_model, path)
-    robot = BipedParams()
-    kind, _, value = variant.partition("_")
-    if kind == "gains":
-        design = replace(design, K=design.K * float(value[1:]))
-    elif kind == "mass":
-        robot = scaled_robot(float(value[1:]))
+    design, robot = perturbed(design, variant)
     rec = stabilized_hinf_walk(walking_model, design, pattern, robot)
     assert_walked(rec, pattern, path, walking_model, f"{name} (stabilized, H-infinity outer loop, {variant})")
 
@@ -238,12 +226,11 @@ def test_a_walk_spliced_onto_a_turned_path_keeps_walking_in_pybullet(walking_mod
 PUSH_IMPULSE = 6.0
 PUSH_DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
 PUSH_PHASES = (0.0, 0.25, 0.5, 0.75)  # of the pushed step, from its double support's start to its landing
-#: Falls allowed with the stabilizer, and needed without it, of the 16 pushes. Not 0: at the 0.30 m/s gait
-#: 2 with it (left at phase 0.25, right at 0.75; the 0.09 m gait: 0 to 1, session 7: a step adjustment would
-#: be needed, and is not done), 6 or more without. One walk's outcome flips with the last bits of its inputs
-#: (the 4 N s push to the right at phase 0.75 fell where 5 and 6 N s did not), so the test compares counts
-#: with margin, not single walks.
-MAX_FALLS_STABILIZED = 3
+#: Falls allowed with the stabilizer, and needed without it, of the 16 pushes. With the swing sole levelled
+#: (session 20) the nominal robot falls 0 times here, but one walk's outcome flips with the last bits of its
+#: inputs: with the FTC gains x0.8/x1.2 or the robot's masses x0.9/x1.1 the same pushes fell it 0-2 times
+#: (docs/motion.md, "Levelling the swing sole"), so the test allows one, not the three of before.
+MAX_FALLS_STABILIZED = 1
 MIN_FALLS_OPEN_LOOP = 6
 
 

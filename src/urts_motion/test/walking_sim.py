@@ -164,6 +164,25 @@ def _hermite(pattern, t):
     return q, qd
 
 
+def perturbed(design, variant: str):
+    """``(design, robot)`` of a margin variant: "nominal", "gains_xS" (the FTC gains K times S) or "mass_xS" (the
+    simulated robot's link masses times S; the controller's model keeps the nominal ones)."""
+    from dataclasses import replace
+
+    robot = BipedParams()
+    kind, _, value = variant.partition("_")
+    if kind == "gains":
+        return replace(design, K=design.K * float(value[1:])), robot
+    if kind == "mass":
+        scale = float(value[1:])
+        return design, replace(
+            robot, torso_mass=robot.torso_mass * scale, leg_masses=tuple(m * scale for m in robot.leg_masses)
+        )
+    if variant != "nominal":
+        raise ValueError(f"variant {variant!r}: not nominal, gains_xS or mass_xS")
+    return design, robot
+
+
 @dataclass(frozen=True)
 class Push:
     """An impulse (N s, world xy) on the pelvis, spread evenly over ``duration`` seconds from ``t``."""

@@ -25,7 +25,9 @@ Per period, with omega = sqrt(g / z_c) of the 3D-LIPM (paper eq. (6)):
 4. Ankle strategy, foot damping control (Kajita 2010): the stance ankle's
    pitch and roll offsets move at ``ankle_zmp_gain`` times the error between
    p_d and the measured centre of pressure, so the contact torque is what is
-   regulated. Unloaded (swing, double support) ankles return to the pattern.
+   regulated. A swing ankle's offset turns its sole level in the world (the
+   pelvis' measured tilt would otherwise land it on an edge); in double support
+   both return to the pattern.
 5. CoM admittance (Kajita 2010's ZMP feedback on the CoM): a leaky CoM offset
    d accelerated by ``-com_admittance (p_d - p_m)``, reaching the joints
    through :func:`shift_pelvis` (the pelvis moved by d / (dCoM/dpelvis) with
@@ -74,6 +76,7 @@ class StabilizerParams:
     ankle_zmp_gain: float = 5.0  # rad/s of ankle offset rate per metre of ZMP error (foot damping control)
     ankle_leak: float = 2.0  # 1/s: the stance ankle's offset relaxes to the pattern at this rate
     unloaded_ankle_leak: float = 15.0  # 1/s: and a swing or double-support ankle's at this one
+    swing_level_gain: float = 20.0  # 1/s: a swing ankle's offset turns its sole level in the world at this rate
     max_ankle_offset: float = 0.15  # rad
     com_admittance: float = 0.0  # 1/s^2: CoM offset acceleration per metre of ZMP error (Kajita 2010)
     offset_leak: float = 2.0  # 1/s: the CoM offset relaxes to the pattern at this rate
@@ -305,7 +308,7 @@ class BalanceStabilizer:
         p_d = wanted if inside else clip_to_polygon(wanted, polygon)
         capturable = inside or bool(np.allclose(p_d, wanted))
         zmp_error = np.zeros(2) if measured_zmp is None else p_d - (np.asarray(measured_zmp, float)[:2] - s_meas)
-        self._ankle_strategy(support, zmp_error)
+        self._ankle_strategy(support, zmp_error, reference, measured)
         self._com_admittance(zmp_error)
         # With no CoM offset (com_admittance 0, the default) the shift is the identity: skip its leg IK (15 % of a
         # step).
@@ -324,18 +327,24 @@ class BalanceStabilizer:
             capturable,
         )
 
-    def _ankle_strategy(self, support: str, zmp_error: np.ndarray) -> None:
+    def _ankle_strategy(self, support: str, zmp_error: np.ndarray, reference: BodyState, measured: BodyState):
         """Foot damping control on the stance foot: a ZMP behind the desired one gets more ankle pitch (toes
         pressed down), one to the left of it more ankle roll (the sole's right edge pressed down).
 
-        Each foot keeps its own offset; off the ground, and in double support (where the same offset on both
-        ankles would only strain the closed chain: the measured ZMP is the pair's, not a foot's), it returns
-        to the pattern fast, so that a foot lands flat.
+        Each foot keeps its own offset. A swing foot's offset turns its measured sole (joints and pelvis tilt)
+        towards the pattern's attitude in the world, the ground's, so that a foot swung by a tilted body lands
+        flat instead of on an edge (``swing_level_gain``; the offset integrates the sole's tilt, so the law
+        converges to a level sole whatever the pelvis does). In double support (where the same offset on both
+        ankles would only strain the closed chain: the measured ZMP is the pair's, not a foot's) both return to
+        the pattern.
         """
         p = self.params
         for side in ("left", "right"):
             if side == support:
                 rate = p.ankle_zmp_gain * np.array([zmp_error[0], -zmp_error[1]]) - p.ankle_leak * self.ankle[side]
+            elif support != "double" and p.swing_level_gain > 0.0:
+                tilt = sole_attitude_error(reference.foot_rotations[side], measured.foot_rotations[side])
+                rate = -p.swing_level_gain * tilt
             else:
                 rate = -p.unloaded_ankle_leak * self.ankle[side]
             self.ankle[side] = np.clip(self.ankle[side] + p.period * rate, -p.max_ankle_offset, p.max_ankle_offset)
@@ -350,6 +359,13 @@ class BalanceStabilizer:
         if norm > p.max_offset:
             self.offset *= p.max_offset / norm
             self.offset_rate[:] = 0.0
+
+
+def sole_attitude_error(reference_rotation, measured_rotation) -> np.ndarray:
+    """(pitch, roll) of the measured sole relative to the reference one (rad, small angles), in the ankle offsets'
+    order: an ankle pitch or roll offset of d turns its sole by about d about the same axis."""
+    e = np.asarray(reference_rotation).T @ np.asarray(measured_rotation)
+    return np.array([e[0, 2], e[2, 1]])
 
 
 def _switches_anchor(previous, support) -> bool:
