@@ -30,19 +30,17 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src" / "urts_motion" / "test"))
 
-from walking_sim import Push, StabilizedReference, perturbed, simulate_walk  # noqa: E402
+from walking_sim import (  # noqa: E402
+    Push,
+    StabilizedReference,
+    parse_variant,
+    perturbed,
+    servo_ftc_design,
+    simulate_walk,
+)
 
 DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
 PHASES = (0.0, 0.25, 0.5, 0.75)
-
-
-def servo_design(cache_dir):
-    from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
-    from urts_control.core.design import design_gains
-
-    return design_gains(
-        design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)[0], cache_dir=cache_dir
-    )
 
 
 CONFIGS = ("stepping", "stabilized", "open_loop")
@@ -111,15 +109,15 @@ def main(argv=None) -> int:
     if unknown or len(changes) != len(args.stabilizer):
         parser.error(f"--stabilizer takes FIELD=VALUE of StabilizerParams; not one: {unknown or args.stabilizer}")
     stabilizer_params = replace(StabilizerParams(), **{k: float(v) for k, v in changes.items()})
-    model = WalkingModel()
-    pattern = plan_walk(model, np.array([[0.0, 0.0], [1.2, 0.0]]))
-    design = servo_design(Path(tempfile.gettempdir()) / "urts_push_gains")
     variants = args.variants.split(",")
     for variant in variants:
         try:
-            perturbed(design, variant)
+            parse_variant(variant)
         except ValueError as error:
             parser.error(f"--variants: {error}")
+    model = WalkingModel()
+    pattern = plan_walk(model, np.array([[0.0, 0.0], [1.2, 0.0]]))
+    design = servo_ftc_design(Path(tempfile.gettempdir()) / "urts_push_gains")
     survived, falls_of = {}, {}
     for variant in variants:
         for config in args.configs.split(","):

@@ -55,11 +55,9 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))  # the walking harness
 
 import ompl.util as ou  # noqa: E402
-from walking_sim import StabilizedReference, simulate_walk  # noqa: E402
+from walking_sim import StabilizedReference, servo_ftc_design, simulate_walk  # noqa: E402
 
 from urts_common.scenario import default_scenario_path, load_scenario  # noqa: E402
-from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec  # noqa: E402
-from urts_control.core.design import design_gains  # noqa: E402
 from urts_control.core.servo_outer_loop import ServoOuterLoop  # noqa: E402
 from urts_motion.core.footsteps import FootstepPlanningError  # noqa: E402
 from urts_motion.core.stabilizer import BalanceStabilizer  # noqa: E402
@@ -94,12 +92,6 @@ def default_map(scenario) -> OccupancyGridMap:
     area = scenario.area
     grid = rasterize(area.size_x, area.size_y, area.map_resolution, [ob.footprint() for ob in scenario.obstacles])
     return OccupancyGridMap(grid.data, grid.resolution, grid.origin)
-
-
-def servo_ftc_design():
-    """The controller node's biped design for servo actuation (default weights, y = [int e; e])."""
-    spec, _ = design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)
-    return design_gains(spec)
 
 
 def draw_goal(planner: GridPlanner, rng, start) -> np.ndarray:

@@ -13,11 +13,9 @@ speed >= 0.24 m/s on a straight path and >= 0.19 m/s over a whole walk
 with a corner.
 """
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
-from walking_sim import Push, StabilizedReference, perturbed, simulate_walk
+from walking_sim import Push, StabilizedReference, perturbed, servo_ftc_design, simulate_walk
 
 from urts_common.robots import BipedParams
 from urts_motion.core.stabilizer import BalanceStabilizer
@@ -35,15 +33,6 @@ PATHS = {
 }
 
 
-def servo_ftc_design(cache_dir):
-    """The controller node's biped design for servo actuation: default weights, y = [int e; e]."""
-    from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
-    from urts_control.core.design import design_gains
-
-    spec, _ = design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)
-    return design_gains(spec, cache_dir=cache_dir)
-
-
 @pytest.fixture(scope="module")
 def design(tmp_path_factory):
     return servo_ftc_design(tmp_path_factory.mktemp("gains"))
@@ -52,11 +41,7 @@ def design(tmp_path_factory):
 @pytest.fixture(scope="module")
 def second_solver_design(tmp_path_factory):
     """The same design solved by SDPA instead of CLARABEL (urts_control/test/test_second_solver.py verifies it)."""
-    from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
-    from urts_control.core.design import design_gains
-
-    spec, _ = design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)
-    design = design_gains(replace(spec, solver="SDPA"), cache_dir=tmp_path_factory.mktemp("gains_sdpa"))
+    design = servo_ftc_design(tmp_path_factory.mktemp("gains_sdpa"), solver="SDPA")
     assert design.solver == "SDPA"  # no fallback to another solver
     return design
 

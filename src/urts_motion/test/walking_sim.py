@@ -164,22 +164,45 @@ def _hermite(pattern, t):
     return q, qd
 
 
-def perturbed(design, variant: str):
-    """``(design, robot)`` of a margin variant: "nominal", "gains_xS" (the FTC gains K times S) or "mass_xS" (the
-    simulated robot's link masses times S; the controller's model keeps the nominal ones)."""
+def servo_ftc_design(cache_dir=None, solver: str | None = None):
+    """The controller node's biped design for servo actuation (default weights, y = [int e; e]); ``cache_dir``:
+    where its gains are kept (None: the design cache's default); ``solver``: another SDP solver than the spec's."""
     from dataclasses import replace
 
+    from urts_control.core.deployment import SERVO_MEASUREMENTS, ControllerParams, design_spec
+    from urts_control.core.design import design_gains
+
+    spec, _ = design_spec("biped", ControllerParams.for_kind("biped"), SERVO_MEASUREMENTS)
+    return design_gains(replace(spec, solver=solver) if solver else spec, cache_dir=cache_dir)
+
+
+def parse_variant(variant: str) -> tuple[str, float]:
+    """("nominal", 1.0), ("gains", S) or ("mass", S) from "nominal", "gains_xS" or "mass_xS"; ValueError otherwise."""
+    kind, _, value = variant.partition("_x")
+    try:
+        scale = float(value) if kind in ("gains", "mass") else None
+    except ValueError:
+        scale = None
+    if variant == "nominal":
+        return "nominal", 1.0
+    if scale is None or scale <= 0.0:
+        raise ValueError(f"variant {variant!r}: not nominal, gains_xS or mass_xS (S > 0)")
+    return kind, scale
+
+
+def perturbed(design, variant: str):
+    """``(design, robot)`` of a margin variant (:func:`parse_variant`): the FTC gains K times S, or the simulated
+    robot's link masses times S (the controller's model keeps the nominal ones)."""
+    from dataclasses import replace
+
+    kind, scale = parse_variant(variant)
     robot = BipedParams()
-    kind, _, value = variant.partition("_")
     if kind == "gains":
-        return replace(design, K=design.K * float(value[1:])), robot
+        return replace(design, K=design.K * scale), robot
     if kind == "mass":
-        scale = float(value[1:])
-        return design, replace(
+        robot = replace(
             robot, torso_mass=robot.torso_mass * scale, leg_masses=tuple(m * scale for m in robot.leg_masses)
         )
-    if variant != "nominal":
-        raise ValueError(f"variant {variant!r}: not nominal, gains_xS or mass_xS")
     return design, robot
 
 
