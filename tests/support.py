@@ -215,6 +215,25 @@ def run_mission(scenario, out_dir, env, *args, timeout: float = 600, exit_code: 
     return out, json.loads((Path(out_dir) / "summary.json").read_text())
 
 
+#: s from the signal to the last child's exit (the launcher's "every node stopped" line): the issue's promise
+STOP_LIMIT_S = 5.0
+#: s from the signal to the launcher's own exit: the nodes' stop, then the summary, report.json and mission.png
+#: written (under a loaded host, 35-40 % of its CPU stolen, that took a run 5.8 s in all)
+EXIT_LIMIT_S = 10.0
+
+
+def assert_stopped_in_time(launcher_output: str, exited_in: float, label: str = "") -> None:
+    """The nodes stopped within STOP_LIMIT_S of the signal (the launcher's own count) and the launcher exited
+    within EXIT_LIMIT_S (``exited_in``, measured by the caller)."""
+    import re
+
+    nodes_stopped = re.search(r"every node stopped (\d+\.\d+) s after the stop began", launcher_output)
+    tail = launcher_output[-3000:]
+    assert nodes_stopped, f"{label}: no stop time reported\n{tail}"
+    assert float(nodes_stopped.group(1)) < STOP_LIMIT_S, f"{label}: the nodes took {nodes_stopped.group(1)} s\n{tail}"
+    assert exited_in < EXIT_LIMIT_S, f"{label}: the launcher exited {exited_in:.1f} s after the signal\n{tail}"
+
+
 def child_pids(launcher_output: str) -> list:
     """The pids the launcher reported as started ("started <label> (pid N)")."""
     import re

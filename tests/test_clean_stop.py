@@ -4,25 +4,25 @@ arrival to the last exit; the launcher itself exits once it has written the run'
 
 import json
 import random
-import re
 import signal
 import subprocess
 import time
 
 import pytest
-from support import SHORT_SCENARIO, check_recording_readable, child_pids, launcher_cmd, pid_alive
+from support import (
+    SHORT_SCENARIO,
+    assert_stopped_in_time,
+    check_recording_readable,
+    child_pids,
+    launcher_cmd,
+    pid_alive,
+)
 
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
 RUNS = 10
 #: Wall seconds after the start at which a run is stopped: from the nodes starting up to the mission running.
 STOP_AFTER = (1.0, 14.0)
-#: s from the signal to the last child's exit (the launcher's "every node stopped" line): the issue's promise
-STOP_LIMIT_S = 5.0
-#: s from the signal to the launcher's own exit: the nodes' stop, then the summary, report.json and mission.png
-#: written (under a loaded host, 35-40 % of its CPU stolen, that took a run 5.8 s in all)
-EXIT_LIMIT_S = 10.0
-STOPPED = re.compile(r"every node stopped (\d+\.\d+) s after the stop began")
 
 
 def stop_plan(seed: int = 13):
@@ -51,12 +51,7 @@ def test_a_signal_at_a_random_moment_stops_everything_cleanly(ros_env, tmp_path,
     (tmp_path / "launcher.log").write_text(out)
     print(f"{label}: exit {launcher.returncode}, stopped in {stopped_in:.2f} s")
     assert launcher.returncode == 128 + sig, f"{label}: exit {launcher.returncode}\n{out[-3000:]}"
-    nodes_stopped = STOPPED.search(out)
-    assert nodes_stopped, f"{label}: no stop time reported\n{out[-3000:]}"
-    assert float(nodes_stopped.group(1)) < STOP_LIMIT_S, (
-        f"{label}: the nodes took {nodes_stopped.group(1)} s\n{out[-3000:]}"
-    )
-    assert stopped_in < EXIT_LIMIT_S, f"{label}: the launcher exited {stopped_in:.1f} s after the signal\n{out[-3000:]}"
+    assert_stopped_in_time(out, stopped_in, label)
     assert "Traceback" not in out, f"{label}:\n{out[-5000:]}"
     assert "SIGKILL sent" not in out, f"{label}: a child needed SIGKILL\n{out[-3000:]}"
     pids = child_pids(out)

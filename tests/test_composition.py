@@ -7,7 +7,7 @@ import subprocess
 import time
 
 import pytest
-from support import SHORT_SCENARIO, RosProbe, child_pids, launcher_cmd, pid_alive
+from support import SHORT_SCENARIO, RosProbe, assert_stopped_in_time, child_pids, launcher_cmd, pid_alive
 
 from urts_bringup.node_plan import COMPOSE_ALL_BUT_SIM, plan_nodes
 from urts_common.scenario import load_scenario
@@ -16,7 +16,6 @@ pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README,
 
 #: Nodes on the graph that the plan does not list: the recorder's reader and the launcher's monitor.
 HELPER_NODES = {"/recorder_reader", "/urts_launcher"}
-STOP_LIMIT_S = 5.0
 
 
 def test_a_composed_launch_keeps_every_node_on_the_graph_with_its_parameters_and_stops_cleanly(
@@ -52,7 +51,7 @@ def test_a_composed_launch_keeps_every_node_on_the_graph_with_its_parameters_and
     (tmp_path / "launcher.log").write_text(out)
     assert f"started {COMPOSE_ALL_BUT_SIM} (pid" in out, out[-3000:]
     assert launcher.returncode == 128 + signal.SIGINT, out[-3000:]
-    assert stopped_in < STOP_LIMIT_S, f"the stop took {stopped_in:.1f} s\n{out[-3000:]}"
+    assert_stopped_in_time(out, stopped_in)
     assert "Traceback" not in out and "SIGKILL sent" not in out, out[-5000:]
     pids = child_pids(out)
     assert len(pids) == 3 and not [p for p in pids if pid_alive(p)], "orphan child processes"

@@ -6,7 +6,7 @@ import subprocess
 import time
 
 import pytest
-from support import DEFAULT_SCENARIO, RosProbe, child_pids, launcher_cmd, pid_alive
+from support import DEFAULT_SCENARIO, RosProbe, assert_stopped_in_time, child_pids, launcher_cmd, pid_alive
 
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
@@ -60,7 +60,7 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
         out, _ = launcher.communicate(timeout=30)
         stopped_in = time.monotonic() - t0
     assert launcher.returncode == 128 + signal.SIGINT, out
-    assert stopped_in < 5.0, f"stop took {stopped_in:.1f} s"
+    assert_stopped_in_time(out, stopped_in)
     pids = child_pids(out)
     assert pids, out
     assert not [p for p in pids if pid_alive(p)], "orphan child processes"

@@ -19,7 +19,15 @@ import threading
 import time
 
 import pytest
-from support import SHORT_SCENARIO, RosProbe, check_recording_readable, child_pids, launcher_cmd, pid_alive
+from support import (
+    SHORT_SCENARIO,
+    STOP_LIMIT_S,
+    RosProbe,
+    check_recording_readable,
+    child_pids,
+    launcher_cmd,
+    pid_alive,
+)
 
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
@@ -30,7 +38,6 @@ KILLED = (("path_planner", "plan", 3.0), ("motion_planner", "reference", 6.0), (
 #: Sim time of the kill in the shutdown run: the biped's first steps.
 SHUTDOWN_KILL_AT = 1.5
 DETECT_LIMIT_S = 1.0
-STOP_LIMIT_S = 5.0
 #: Sim seconds of the respawn run: biped_2 serves its victim at about 13.8 s, 14.2-16.2 s after the kills.
 RESPAWN_RUN_S = 20.0
 #: Wall seconds for the respawn run (about 1.5 min on a 2-core machine).

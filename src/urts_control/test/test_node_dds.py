@@ -421,7 +421,8 @@ def test_servo_biped_node_runs_the_ftc_as_the_servos_outer_loop_and_takes_up_a_s
 def test_servo_biped_node_stabilizes_the_reference_from_odom_and_contact_of_the_same_stamp(setup, tmp_path):
     """The balance stabilizer (the default, here without the outer loop): t_k is answered only once the joints,
     odom and contact of t_k are all in; a robot that stands as its reference gets the reference; one whose
-    pelvis pitches forward over its stance foot gets its stance ankle pitched up (the toes pressed down)."""
+    pelvis pitches forward 0.02 rad over its stance foot gets its stance ankle pitched up (the toes pressed down)
+    and its swing ankle pitched back (the swing sole levelled), nothing else."""
     from urts_motion.core.gait import RIGHT_STANCE
     from urts_motion.core.stabilizer import BodyModel, support_point
     from urts_motion.core.walking import WalkingModel, plan_walk
@@ -470,9 +471,12 @@ def test_servo_biped_node_stabilizes_the_reference_from_odom_and_contact_of_the_
         sim.pelvis = (pelvis, pitched)
         for k in range(7, 20):
             msg = sim.exchange(k, q_stance)
-        ankle = BIPED_JOINT_NAMES.index("r_ankle_pitch")
+        ankle, swing_ankle = BIPED_JOINT_NAMES.index("r_ankle_pitch"), BIPED_JOINT_NAMES.index("l_ankle_pitch")
         assert msg.positions[ankle] - q_stance[ankle] > 1e-3
-        np.testing.assert_allclose(np.delete(msg.positions, ankle), np.delete(q_stance, ankle), atol=2e-3)
+        # the swing sole turned toward level: pitched back (integrating, since these joints never follow it)
+        assert msg.positions[swing_ankle] - q_stance[swing_ankle] < -0.01
+        moved = [ankle, swing_ankle]
+        np.testing.assert_allclose(np.delete(msg.positions, moved), np.delete(q_stance, moved), atol=2e-3)
         assert sim.status_at(19).missed_steps == 1  # t_6, answered after the scenario's 0.5 s watchdog
     finally:
         sim.close()
