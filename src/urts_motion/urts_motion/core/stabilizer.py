@@ -75,7 +75,7 @@ class StabilizerParams:
     velocity_time_constant: float = 0.02  # s, low-pass of the differentiated CoM error
     ankle_zmp_gain: float = 5.0  # rad/s of ankle offset rate per metre of ZMP error (foot damping control)
     ankle_leak: float = 2.0  # 1/s: the stance ankle's offset relaxes to the pattern at this rate
-    unloaded_ankle_leak: float = 15.0  # 1/s: and a swing or double-support ankle's at this one
+    unloaded_ankle_leak: float = 15.0  # 1/s: and a double-support ankle's (a swing one's with swing_level_gain 0)
     swing_level_gain: float = 20.0  # 1/s: a swing ankle's offset turns its sole level in the world at this rate
     max_ankle_offset: float = 0.15  # rad
     com_admittance: float = 0.0  # 1/s^2: CoM offset acceleration per metre of ZMP error (Kajita 2010)
@@ -327,7 +327,7 @@ class BalanceStabilizer:
             capturable,
         )
 
-    def _ankle_strategy(self, support: str, zmp_error: np.ndarray, reference: BodyState, measured: BodyState):
+    def _ankle_strategy(self, support: str, zmp_error: np.ndarray, reference: BodyState, measured: BodyState) -> None:
         """Foot damping control on the stance foot: a ZMP behind the desired one gets more ankle pitch (toes
         pressed down), one to the left of it more ankle roll (the sole's right edge pressed down).
 
