@@ -222,6 +222,15 @@ STOP_LIMIT_S = 5.0
 EXIT_LIMIT_S = 10.0
 
 
+def signal_and_wait(launcher, sig=signal.SIGINT, timeout: float = 60.0) -> tuple:
+    """Send ``sig`` to a launcher started with its output piped; ``(output, seconds from the signal to its
+    exit)``."""
+    t0 = time.monotonic()
+    launcher.send_signal(sig)
+    out, _ = launcher.communicate(timeout=timeout)
+    return out, time.monotonic() - t0
+
+
 def assert_stopped_in_time(launcher_output: str, exited_in: float, label: str = "") -> None:
     """The nodes stopped within STOP_LIMIT_S of the signal (the launcher's own count) and the launcher exited
     within EXIT_LIMIT_S (``exited_in``, measured by the caller)."""

@@ -16,6 +16,7 @@ from support import (
     child_pids,
     launcher_cmd,
     pid_alive,
+    signal_and_wait,
 )
 
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
@@ -43,10 +44,7 @@ def test_a_signal_at_a_random_moment_stops_everything_cleanly(ros_env, tmp_path,
         text=True,
     )
     time.sleep(after)
-    t0 = time.monotonic()
-    launcher.send_signal(sig)
-    out, _ = launcher.communicate(timeout=60)
-    stopped_in = time.monotonic() - t0
+    out, stopped_in = signal_and_wait(launcher, sig)
     label = f"{sig.name} after {after} s"
     (tmp_path / "launcher.log").write_text(out)
     print(f"{label}: exit {launcher.returncode}, stopped in {stopped_in:.2f} s")

@@ -7,7 +7,15 @@ import subprocess
 import time
 
 import pytest
-from support import SHORT_SCENARIO, RosProbe, assert_stopped_in_time, child_pids, launcher_cmd, pid_alive
+from support import (
+    SHORT_SCENARIO,
+    RosProbe,
+    assert_stopped_in_time,
+    child_pids,
+    launcher_cmd,
+    pid_alive,
+    signal_and_wait,
+)
 
 from urts_bringup.node_plan import COMPOSE_ALL_BUT_SIM, plan_nodes
 from urts_common.scenario import load_scenario
@@ -44,10 +52,7 @@ def test_a_composed_launch_keeps_every_node_on_the_graph_with_its_parameters_and
             assert lockstep == {"/team_1/uav": False, "/team_1/biped_2": True}, lockstep
             assert probe.wait_for_message(Clock, "/clock", qos_profile_sensor_data, timeout=60) is not None
     finally:
-        t0 = time.monotonic()
-        launcher.send_signal(signal.SIGINT)
-        out, _ = launcher.communicate(timeout=60)
-        stopped_in = time.monotonic() - t0
+        out, stopped_in = signal_and_wait(launcher)
     (tmp_path / "launcher.log").write_text(out)
     assert f"started {COMPOSE_ALL_BUT_SIM} (pid" in out, out[-3000:]
     assert launcher.returncode == 128 + signal.SIGINT, out[-3000:]

@@ -6,7 +6,15 @@ import subprocess
 import time
 
 import pytest
-from support import DEFAULT_SCENARIO, RosProbe, assert_stopped_in_time, child_pids, launcher_cmd, pid_alive
+from support import (
+    DEFAULT_SCENARIO,
+    RosProbe,
+    assert_stopped_in_time,
+    child_pids,
+    launcher_cmd,
+    pid_alive,
+    signal_and_wait,
+)
 
 pytestmark = pytest.mark.system  # processes and DDS: run one at a time (README, Tests)
 
@@ -55,10 +63,7 @@ def test_topic_graph_map_latched_and_sigint_stops_everything(ros_env, domain_id)
             assert any(v == 100 for v in grid.data), "obstacles are not on the map"
             check_viewer_topics(probe, latched)
     finally:
-        t0 = time.monotonic()
-        launcher.send_signal(signal.SIGINT)
-        out, _ = launcher.communicate(timeout=30)
-        stopped_in = time.monotonic() - t0
+        out, stopped_in = signal_and_wait(launcher, timeout=30)
     assert launcher.returncode == 128 + signal.SIGINT, out
     assert_stopped_in_time(out, stopped_in)
     pids = child_pids(out)

@@ -109,7 +109,7 @@ def main(argv=None) -> int:
     if unknown or len(changes) != len(args.stabilizer):
         parser.error(f"--stabilizer takes FIELD=VALUE of StabilizerParams; not one: {unknown or args.stabilizer}")
     stabilizer_params = replace(StabilizerParams(), **{k: float(v) for k, v in changes.items()})
-    variants = args.variants.split(",")
+    variants, configs, directions = args.variants.split(","), args.configs.split(","), args.directions.split(",")
     for variant in variants:
         try:
             parse_variant(variant)
@@ -120,8 +120,8 @@ def main(argv=None) -> int:
     design = servo_ftc_design(Path(tempfile.gettempdir()) / "urts_push_gains")
     survived, falls_of = {}, {}
     for variant in variants:
-        for config in args.configs.split(","):
-            for direction in args.directions.split(","):
+        for config in configs:
+            for direction in directions:
                 for impulse in sorted(args.impulses):
                     falls = 0
                     for phase in PHASES:
@@ -138,10 +138,10 @@ def main(argv=None) -> int:
                     if falls == 0:
                         survived[variant, config, direction] = impulse
     print("\nlargest impulse survived at all four phases (N s; '-' none of those tried), and the falls of all pushes:")
-    pushes = len(args.directions.split(",")) * len(args.impulses) * len(PHASES)
+    pushes = len(directions) * len(args.impulses) * len(PHASES)
     for variant in variants:
-        for config in args.configs.split(","):
-            row = ", ".join(f"{d} {survived.get((variant, config, d), '-')}" for d in args.directions.split(","))
+        for config in configs:
+            row = ", ".join(f"{d} {survived.get((variant, config, d), '-')}" for d in directions)
             print(f"  {variant} {config}: {row}; {falls_of[variant, config]} falls of {pushes}")
     return 0
 

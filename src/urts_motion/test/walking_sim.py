@@ -178,14 +178,14 @@ def servo_ftc_design(cache_dir=None, solver: str | None = None):
 
 def parse_variant(variant: str) -> tuple[str, float]:
     """("nominal", 1.0), ("gains", S) or ("mass", S) from "nominal", "gains_xS" or "mass_xS"; ValueError otherwise."""
-    kind, _, value = variant.partition("_x")
-    try:
-        scale = float(value) if kind in ("gains", "mass") else None
-    except ValueError:
-        scale = None
     if variant == "nominal":
         return "nominal", 1.0
-    if scale is None or scale <= 0.0:
+    kind, _, value = variant.partition("_x")
+    try:
+        scale = float(value)
+    except ValueError:
+        scale = 0.0
+    if kind not in ("gains", "mass") or not scale > 0.0:
         raise ValueError(f"variant {variant!r}: not nominal, gains_xS or mass_xS (S > 0)")
     return kind, scale
 
