@@ -30,14 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "src" / "urts_motion" / "test"))
 
-from walking_sim import (  # noqa: E402
-    Push,
-    StabilizedReference,
-    parse_variant,
-    perturbed,
-    servo_ftc_design,
-    simulate_walk,
-)
+from walking_sim import Push, hinf_outer_loop_walk, parse_variant, perturbed, servo_ftc_design  # noqa: E402
 
 DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
 PHASES = (0.0, 0.25, 0.5, 0.75)
@@ -57,27 +50,12 @@ def pushed_walk(
     stabilizer_params=None,
     variant: str = "nominal",
 ):
-    from urts_control.core.servo_outer_loop import ServoOuterLoop
-    from urts_motion.core.stabilizer import BalanceStabilizer, StabilizerParams
-    from urts_motion.core.step_adjustment import StepAdjuster
-
     design, robot = perturbed(design, variant)
     step = pattern.timeline.steps[4]
     push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(impulse * np.array(DIRECTIONS[direction])))
-    balance = BalanceStabilizer.for_walking(model, stabilizer_params or StabilizerParams())
-    stabilizer = StabilizedReference(balance) if config != "open_loop" else None
-    stepper = StepAdjuster(model, pattern, stabilizer.stabilizer.omega) if config == "stepping" else None
-    return simulate_walk(
-        pattern,
-        robot=robot,
-        physics_hz=1000.0,
-        implicit=True,
-        outer_loop=ServoOuterLoop(design, 0.01),
-        control_period=0.01,
-        stabilizer=stabilizer,
-        pushes=(push,),
-        stepper=stepper,
-    )
+    stabilized, stepping = config != "open_loop", config == "stepping"
+    record, _ = hinf_outer_loop_walk(model, design, pattern, robot, (push,), stabilized, stepping, stabilizer_params)
+    return record
 
 
 def main(argv=None) -> int:

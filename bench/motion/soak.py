@@ -23,9 +23,10 @@ this soaks the walking (long sequences of random paths, turns and starts), not t
 a disturbed stance) from one route to the next.
 
 Configurations (``--configs``):
-  stabilized  the integrated default: the balance stabilizer (urts_motion.core.stabilizer, default params) on
-              the reference and the H-infinity FTC (the controller node's biped servo design) as the servos'
-              outer loop;
+  stabilized  the integrated default: the balance stabilizer (urts_motion.core.stabilizer, default params) with
+              its step adjustment (urts_motion.core.step_adjustment, a move applied one control period after
+              its decision) on the reference and the H-infinity FTC (the controller node's biped servo design)
+              as the servos' outer loop;
   open_loop   the same H-infinity outer loop without the stabilizer; the stabilizer still runs, observe-only
               (its output is discarded), so the DCM error is measured the same way.
 
@@ -55,12 +56,13 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "src" / "urts_motion" / "test"))  # the walking harness
 
 import ompl.util as ou  # noqa: E402
-from walking_sim import StabilizedReference, servo_ftc_design, simulate_walk  # noqa: E402
+from walking_sim import CONTROL_PERIOD, StabilizedReference, servo_ftc_design, simulate_walk  # noqa: E402
 
 from urts_common.scenario import default_scenario_path, load_scenario  # noqa: E402
 from urts_control.core.servo_outer_loop import ServoOuterLoop  # noqa: E402
 from urts_motion.core.footsteps import FootstepPlanningError  # noqa: E402
 from urts_motion.core.stabilizer import BalanceStabilizer  # noqa: E402
+from urts_motion.core.step_adjustment import StepAdjuster  # noqa: E402
 from urts_motion.core.walking import WalkingModel, plan_walk, standing_feet  # noqa: E402
 from urts_planning.core.occupancy import OccupancyGridMap  # noqa: E402
 from urts_planning.core.planner import GridPlanner, PlannerConfig  # noqa: E402
@@ -70,7 +72,7 @@ CONFIGS = ("stabilized", "open_loop")
 #: The path planner node's defaults (robot radius 0.25 m, poses every 0.1 m).
 PLANNER = PlannerConfig(robot_radius=0.25, path_resolution=0.1)
 GOAL_RANGE = (2.0, 10.0)  # m, straight line from the route's start
-PHYSICS_HZ, CONTROL_PERIOD = 1000.0, 0.01
+PHYSICS_HZ = 1000.0
 TRACK_EVERY = 100  # physics steps between the pelvis samples kept in the JSON (10 Hz)
 FALL_HEIGHT = 0.18  # m, the harness's default fall test (with tilt > 45 deg)
 COLOURS = {"stabilized": "tab:blue", "open_loop": "tab:orange"}
@@ -150,6 +152,8 @@ def walk_route(route, config: str, design, model, robot) -> dict:
     pattern = route["pattern"]
     observer = StabilizedReference if config == "stabilized" else ObservedReference
     stabilizer = observer(BalanceStabilizer.for_walking(model))
+    omega = stabilizer.stabilizer.omega
+    stepper = StepAdjuster(model, pattern, omega, delay=CONTROL_PERIOD) if config == "stabilized" else None
     started = time.perf_counter()
     rec = simulate_walk(
         pattern,
@@ -160,6 +164,7 @@ def walk_route(route, config: str, design, model, robot) -> dict:
         control_period=CONTROL_PERIOD,
         stabilizer=stabilizer,
         min_base_height=FALL_HEIGHT,
+        stepper=stepper,
     )
     wall = time.perf_counter() - started
     steps = pattern.timeline.steps
@@ -171,6 +176,7 @@ def walk_route(route, config: str, design, model, robot) -> dict:
     ss = rec.single_support
     return {
         "config": config,
+        "landings_moved": len(stepper.moves) if stepper is not None else 0,
         "start": route["start"],
         "goal": route["goal"],
         "path": route["points"].tolist(),
@@ -228,6 +234,7 @@ def summarize(records: list) -> dict:
         "walking_s": walking,
         "mean_speed_mps": distance / walking if walking > 0 else float("nan"),
         "falls": sum(r["fell"] for r in records),
+        "landings_moved": sum(r["landings_moved"] for r in records),
         "ik_problems": sum(not r["ik_ok"] for r in records),
         "zmp_inside_pct": 100.0 * sum(r["zmp_inside_samples"] for r in records) / ss if ss else float("nan"),
         "max_dcm_error_mm": max(dcm, default=float("nan")),
@@ -251,7 +258,7 @@ def _json_safe(value):
 def print_tables(summaries: dict) -> None:
     head = (
         f"{'':9s} {'routes':>6s} {'dist m':>8s} {'sim s':>7s} {'walk s':>7s} {'m/s':>6s} {'falls':>5s} "
-        f"{'ZMP in %':>8s} {'max|DCM| mm':>11s} {'(no fall)':>9s} {'end cm':>7s} {'wall s':>7s}"
+        f"{'ZMP in %':>8s} {'max|DCM| mm':>11s} {'(no fall)':>9s} {'end cm':>7s} {'moved':>5s} {'wall s':>7s}"
     )
     for config, rows in summaries.items():
         print(
@@ -259,7 +266,7 @@ def print_tables(summaries: dict) -> None:
             + (
                 " (stabilizer observe-only for the DCM error)"
                 if config == "open_loop"
-                else " (stabilizer + H-infinity outer loop)"
+                else " (stabilizer with step adjustment + H-infinity outer loop)"
             )
         )
         print(head)
@@ -267,7 +274,8 @@ def print_tables(summaries: dict) -> None:
             print(
                 f"{name:9s} {s['routes']:6d} {s['distance_m']:8.1f} {s['sim_s']:7.1f} {s['walking_s']:7.1f} "
                 f"{s['mean_speed_mps']:6.3f} {s['falls']:5d} {s['zmp_inside_pct']:8.2f} {s['max_dcm_error_mm']:11.1f} "
-                f"{s['max_dcm_error_no_fall_mm']:9.1f} {s['max_end_error_cm']:7.1f} {s['wall_s']:7.0f}"
+                f"{s['max_dcm_error_no_fall_mm']:9.1f} {s['max_end_error_cm']:7.1f} {s['landings_moved']:5d} "
+                f"{s['wall_s']:7.0f}"
             )
 
 

@@ -7,6 +7,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(nav_msgs REQUIRED)
+find_package(trajectory_msgs REQUIRED)
 find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
@@ -22,9 +23,11 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ContactState.msg"
   "msg/ActuatorCommand.msg"
   "msg/MotionFailure.msg"
+  "msg/StepAdjustment.msg"
+  "msg/StepAdjustmentResult.msg"
   "srv/ManageTask.srv"
   "action/ComputePathToPose.action"
-  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs nav_msgs action_msgs
+  DEPENDENCIES builtin_interfaces std_msgs geometry_msgs nav_msgs trajectory_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -477,6 +477,34 @@ def make_motion_failure(stamp, decided_at: float, behavior: str, code: int, reas
     )
 
 
+def make_step_adjustment(stamp, landing_time: float, takes_over: float, move):
+    """urts_interfaces/StepAdjustment: the landing at ``landing_time`` should move by ``move`` (xy, m, the pelvis'
+    yaw-aligned frame), decided at ``stamp``, the reference changed from ``takes_over`` on (sim s)."""
+    from urts_interfaces.msg import StepAdjustment
+
+    return StepAdjustment(
+        header=make_header(stamp, ""),
+        landing_time=float(landing_time),
+        takes_over=float(takes_over),
+        move=make_vector3([*np.asarray(move, float)[:2], 0.0]),
+    )
+
+
+def make_step_adjustment_result(stamp, move=None, reason: str = "", reference: JointTrajectory | None = None):
+    """urts_interfaces/StepAdjustmentResult to the request of ``stamp``: moved by ``move`` with the new
+    ``reference`` window, or (``move`` None) not moved, and why."""
+    from urts_interfaces.msg import StepAdjustmentResult
+
+    moved = move is not None
+    return StepAdjustmentResult(
+        header=make_header(stamp, ""),
+        moved=moved,
+        move=make_vector3([*np.asarray(move, float)[:2], 0.0] if moved else [0.0, 0.0, 0.0]),
+        reason=reason,
+        reference=reference if reference is not None else JointTrajectory(),
+    )
+
+
 def command_to_array(msg, names: Sequence[str], field: str = "effort") -> np.ndarray:
     """``field`` (effort | positions) reordered to ``names``; raises InvalidMessage naming a missing or repeated
     channel or a count that does not match (values that are not finite come back as they are: the sim answers

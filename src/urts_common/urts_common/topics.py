@@ -61,6 +61,9 @@ COM_PATH = "com_path"
 COMPUTE_PATH = "compute_path"  # urts_interfaces/action/ComputePathToPose
 REPLAN = "replan"  # std_msgs/Empty: the behaviour layer asks for a new plan
 MOTION_FAILURE = "motion_failure"  # urts_interfaces/MotionFailure: a decision the motion planner could not move
+#: urts_interfaces/StepAdjustment (controller -> motion planner) and StepAdjustmentResult (back): a landing moved
+STEP_ADJUSTMENT_REQUEST = "step_adjustment/request"
+STEP_ADJUSTMENT_RESULT = "step_adjustment/result"
 
 # Services on the ground station.
 MANAGE_TASK = "/manage_task"  # urts_interfaces/srv/ManageTask

@@ -46,11 +46,19 @@ from urts_common.periods import on_grid
 from urts_common.rejections import InputRejections
 from urts_common.robots import BIPED_JOINT_NAMES, UAV_COMMAND_NAMES
 from urts_common.stamp_sync import StampSync
-from urts_interfaces.msg import ActuatorCommand, ContactState, ControllerStatus, FaultEstimate
+from urts_interfaces.msg import (
+    ActuatorCommand,
+    ContactState,
+    ControllerStatus,
+    FaultEstimate,
+    StepAdjustment,
+    StepAdjustmentResult,
+)
 
 from .conversions import make_controller_status, make_fault_estimate, uav_state_from_odometry
 from .core.control_loops import LoopAnswer
 from .core.deployment import ControllerParams, ControllerTarget, build_loop
+from .core.landing_exchange import LandingExchange
 from .core.missed_periods import MissedPeriods
 
 UAV_ACTUATOR_CHANNELS = ("force_x", "force_y", "force_z", "torque_x", "torque_y", "torque_z")
@@ -79,9 +87,10 @@ class ControllerNode(LeanNode):
         self.status_pub = self.create_publisher(ControllerStatus, topics.CONTROLLER_STATUS, qos["sensor"])
         self.reference_lockstep = self.servo and values.reference_lockstep
         self.waiting = None  # reference lockstep: the inputs of a period the reference does not reach yet
-        balance = self._servo_inputs(agent.params, values.stabilizer) if self.servo else None
+        self.landings = self.request_pub = None  # a servo biped's step adjustment (core.landing_exchange)
+        balance, watch = self._servo_inputs(agent.params, values) if self.servo else (None, None)
         started = time.perf_counter()
-        deployed = build_loop(kind, values, agent, self.period, self.servo, balance)
+        deployed = build_loop(kind, values, agent, self.period, self.servo, balance, watch)
         self.loop, self.design, self.sensor_channels = deployed.loop, deployed.design, deployed.sensor_channels
         if self.design is None:
             self.get_logger().info(
@@ -110,22 +119,29 @@ class ControllerNode(LeanNode):
         """A lockstep input, whose messages that cannot be read are rejected (logged) before ``handler``."""
         self.create_subscription(kind, topic, self.rejections.guard(topic, handler), topics.qos_profiles()["lockstep"])
 
-    def _servo_inputs(self, robot, stabilized: bool):
+    def _servo_inputs(self, robot, values: ControllerParams):
         """A servo biped answers t_k once it has every input stamped t_k: the joints, and for the stabilizer
         the pelvis pose (odom, the sim's ground truth: the paper's Assumption 2.1) and the contact sensor.
-        Returns the stabilizer, or None."""
-        streams = ("joints", "odom", "contact") if stabilized else ("joints",)
-        self.servo_sync = StampSync(streams)
-        balance = None
+        Returns (the stabilizer or None, its step adjustment's LandingWatch or None)."""
+        stabilized = values.stabilizer
+        self.servo_sync = StampSync(("joints", "odom", "contact") if stabilized else ("joints",))
+        balance = watch = None
         if stabilized:
             from urts_motion.core.stabilizer import BalanceStabilizer
+            from urts_motion.core.step_adjustment import LandingWatch
             from urts_motion.core.walking import WalkingModel
 
             balance = BalanceStabilizer.for_walking(WalkingModel(robot=robot))
             self._subscribe(Odometry, topics.ODOM, lambda m: self._on_servo_input("odom", m, None))
             self._subscribe(ContactState, topics.CONTACT, lambda m: self._on_servo_input("contact", m, None))
+            if values.step_adjustment:
+                watch = LandingWatch(balance.body, balance.omega)
+                self.landings = LandingExchange()
+                qos = topics.qos_profiles()["lockstep"]
+                self.request_pub = self.create_publisher(StepAdjustment, topics.STEP_ADJUSTMENT_REQUEST, qos)
+                self._subscribe(StepAdjustmentResult, topics.STEP_ADJUSTMENT_RESULT, self._on_landing_reply)
         self._subscribe(JointState, topics.MEASUREMENT, lambda m, info: self._on_servo_input("joints", m, info))
-        return balance
+        return balance, watch
 
     def _on_servo_input(self, stream: str, msg, info) -> None:
         inputs = self.servo_sync.add(stream, cv.stamp_ns(msg.header.stamp), (msg, info))
@@ -135,9 +151,16 @@ class ControllerNode(LeanNode):
         self._answer_when_referenced()
 
     def _answer_when_referenced(self) -> None:
-        """Answer the waiting period, unless the reference lockstep wants a reference that reaches t_k + T."""
+        """Answer the waiting period, unless the reference lockstep wants a reference that reaches t_k + T, or a
+        step adjustment's reply has not come (core.landing_exchange)."""
         if self.waiting is None:
             return
+        if self.landings is not None:
+            blocked, warning = self.landings.waiting(time.monotonic())
+            if warning:
+                self.get_logger().warning(warning)
+            if blocked:
+                return
         if self.reference_lockstep and not self.loop.reaches(
             cv.stamp_ns(self.waiting["joints"][0].header.stamp) * 1e-9
         ):
@@ -153,9 +176,20 @@ class ControllerNode(LeanNode):
         self.loop.set_reference(*cv.uav_trajectory_to_arrays(msg))
 
     def _on_joint_reference(self, msg: JointTrajectory) -> None:
-        self.loop.reference = cv.joint_trajectory_to_arrays(msg, BIPED_JOINT_NAMES)
+        reference = cv.joint_trajectory_to_arrays(msg, BIPED_JOINT_NAMES)
+        if self.servo and self.landings is not None and self.landings.stale(float(reference[0][-1])):
+            return
+        self.loop.reference = reference
         if self.servo:
             self._answer_when_referenced()
+
+    def _on_landing_reply(self, msg: StepAdjustmentResult) -> None:
+        reference = cv.joint_trajectory_to_arrays(msg.reference, BIPED_JOINT_NAMES) if msg.moved else None
+        if not self.landings.replied(cv.stamp_ns(msg.header.stamp), None if reference is None else reference[0][-1]):
+            return
+        if reference is not None:
+            self.loop.reference = reference
+        self._answer_when_referenced()
 
     # ---------------------------------------------------------- measurements -> command
 
@@ -210,6 +244,12 @@ class ControllerNode(LeanNode):
             command = cv.make_command(msg.header.stamp, names, effort=answer.command)
         self.last_command = command
         self.command_pub.publish(command)
+        request = answer.landing_request
+        if request is not None and self.request_pub.get_subscription_count() > 0:
+            self.landings.sent(cv.stamp_ns(msg.header.stamp), time.monotonic())
+            self.request_pub.publish(
+                cv.make_step_adjustment(msg.header.stamp, request.landing_time, t + self.period, request.move)
+            )
         missed_steps = self.missed.answered(t, time.time_ns() - info["source_timestamp"])
         if not on_grid(cv.stamp_ns(msg.header.stamp), self.period_ns, self.status_period):
             return

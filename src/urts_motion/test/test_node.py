@@ -17,7 +17,7 @@ from urts_common import conversions as cv  # noqa: E402
 from urts_common import topics  # noqa: E402
 from urts_common.frames import euler_from_quaternion  # noqa: E402
 from urts_common.robots import BIPED_JOINT_NAMES  # noqa: E402
-from urts_interfaces.msg import BehaviorState, MotionFailure  # noqa: E402
+from urts_interfaces.msg import BehaviorState, MotionFailure, StepAdjustment, StepAdjustmentResult  # noqa: E402
 
 #: Control periods (10 ms) between two planning odometry messages, as the sim publishes them
 PLANNING_ODOM_PERIODS = round(topics.ODOM_THROTTLED_PERIOD_S / 0.01)
@@ -71,11 +71,12 @@ def _run(context, namespace, behavior, points, msg_type, until, position=(0.0, 0
         rclpy.shutdown(context=context)
 
 
-def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0, seed=0):
+def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0, seed=0, requests=()):
     """A biped motion_planner in a fake lockstep: joints of t_k go out (its planning odometry too on that grid), and
     t_k+1 only once the latest reference reaches t_k+1 (as the controller's reference_lockstep holds the sim).
     ``decisions``: (stamp, BehaviorState), each published once the clock reaches its stamp, ``jitter_s`` of random
-    wall sleep before each period. Returns what the probe got and the last stamp."""
+    wall sleep before each period. ``requests``: (stamp, move xy) step adjustments, sent at their stamp, and the
+    clock held until their reply (as the controller does). Returns what the probe got and the last stamp."""
     from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
@@ -86,9 +87,14 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
     try:
         planner = MotionPlanner(context=context, namespace="/team_1/biped_2")
         probe = rclpy.create_node("probe", namespace="/team_1/biped_2", context=context)
-        got = {"reference": [], "footsteps": [], "failures": []}
+        got = {"reference": [], "footsteps": [], "failures": [], "results": []}
         qos = topics.qos_profiles()
         probe.create_subscription(JointTrajectory, topics.REFERENCE, got["reference"].append, qos["lockstep"])
+        probe.create_subscription(
+            StepAdjustmentResult, topics.STEP_ADJUSTMENT_RESULT, got["results"].append, qos["lockstep"]
+        )
+        request_pub = probe.create_publisher(StepAdjustment, topics.STEP_ADJUSTMENT_REQUEST, qos["lockstep"])
+        requests = sorted(requests)
         probe.create_subscription(MotionFailure, topics.MOTION_FAILURE, got["failures"].append, qos["events"])
         probe.create_subscription(Path, topics.FOOTSTEPS, got["footsteps"].append, qos["latched"])
         behavior_pub = probe.create_publisher(BehaviorState, topics.BEHAVIOR, qos["latched"])
@@ -103,7 +109,7 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
         ) and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)
         queue = sorted(decisions, key=lambda d: d[0])
-        k, sent = 0, -1
+        k, sent, asked = 0, -1, None
         crouch = np.tile([0.0, 0.0, -0.3, 0.6, -0.3, 0.0], 2)
         while k * 0.01 <= until + 1e-9 and time.monotonic() < deadline:
             t = k * 0.01
@@ -119,10 +125,15 @@ def _lockstep_biped(context, decisions, until, position=(0.0, 0.0), jitter_s=0.0
                     odom_pub.publish(
                         cv.make_odometry(t, [*position, 0.3], [0.0, 0.0, 0.0, 1.0], np.zeros(3), np.zeros(3))
                     )
+                if requests and requests[0][0] <= t + 1e-9:
+                    request_pub.publish(cv.make_step_adjustment(t, t + 0.1, t + 0.01, requests.pop(0)[1]))
+                    asked = t
                 sent = k
             executor.spin_once(timeout_sec=0.05)
+            replied = asked is None or any(abs(cv.seconds(r.header.stamp) - asked) < 1e-6 for r in got["results"])
             if (
-                got["reference"]
+                replied
+                and got["reference"]
                 and got["reference"][-1].points
                 and cv.joint_trajectory_to_arrays(got["reference"][-1])[0][-1] >= t + 0.01 - 1e-9
             ):
@@ -180,6 +191,31 @@ def test_biped_reference_is_the_same_however_late_the_inputs_come(ros_context):
     slow, _ = _lockstep_biped(rclpy.context.Context(), decisions(), until=4.0, jitter_s=0.02, seed=3)
     a, b = _samples(prompt["reference"]), _samples(slow["reference"])
     assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_a_step_adjustment_moves_the_reference_from_its_take_over_and_each_request_is_answered(ros_context):
+    """The controller's requests (core.step_adjustment) over DDS: each gets a reply; one in a step's swing moves
+    that landing once, and its window, in the reply and on ``reference``, keeps every sample handed out before its
+    take-over (one period after the request) and changes the swing after it."""
+    requests = [(round(1.5 + 0.05 * i, 2), (-0.02, 0.0)) for i in range(8)]
+    got, reached = _lockstep_biped(ros_context, [(0.3, _walk([[0.0, 0.0], [1.5, 0.0]]))], until=2.5, requests=requests)
+    assert reached >= 2.5, "the lockstep stalled"
+    results = {round(cv.seconds(r.header.stamp), 2): r for r in got["results"]}
+    assert sorted(results) == [stamp for stamp, _ in requests]
+    moved = [r for r in results.values() if r.moved]
+    assert moved and all(
+        "in swing" in r.reason or "moved already" in r.reason for r in results.values() if not r.moved
+    ), {stamp: r.reason for stamp, r in results.items()}
+    first = min(moved, key=lambda r: cv.seconds(r.header.stamp))
+    np.testing.assert_allclose(cv.vector3_to_array(first.move), [-0.02, 0.0, 0.0], atol=1e-9)
+    times, q, _, _ = cv.joint_trajectory_to_arrays(first.reference)
+    takes_over = cv.seconds(first.header.stamp) + 0.01
+    assert times[0] == pytest.approx(takes_over)
+    index = next(i for i, m in enumerate(got["reference"]) if m == first.reference)  # the same window on reference
+    before = _samples(got["reference"][:index])
+    keys = [int(round(t / 0.005)) for t in times]
+    assert np.array_equal(before[keys[0]], q[0])  # continuous at the take-over
+    assert any(not np.allclose(before[k], row) for k, row in zip(keys, q) if k in before)  # the swing goes elsewhere
 
 
 def test_uav_streams_a_flying_reference(ros_context):

@@ -5,11 +5,14 @@ import pytest
 
 from urts_motion.core.footsteps import make_foothold, step_is_safe, within_stride
 from urts_motion.core.gait import ankle_of
-from urts_motion.core.stabilizer import StabilizerOutput
+from urts_motion.core.stabilizer import BodyModel, StabilizerOutput
 from urts_motion.core.step_adjustment import (
+    LandingWatch,
     StepAdjuster,
     StepAdjustmentParams,
+    adjust_landing,
     fitted_landing,
+    landing_ahead,
     predicted_dcm_error,
     yaw_to_world,
 )
@@ -120,13 +123,60 @@ def test_the_adjuster_decides_each_landing_once_and_only_past_the_deadband(walki
     support = "left" if step.swing_to.side == "right" else "right"
     t = step.t_land - StepAdjustmentParams().decision_lead + 0.001
     quiet = StepAdjuster(walking_model, walk, omega=6.9)
-    assert quiet.update(t - 0.05, _output([0.02, 0.0], support), 0.0) is None  # before the decision time
-    assert quiet.update(t, _output([0.0005, 0.0], support), 0.0) is None  # under the deadband: nothing moves
-    assert quiet.update(t + 0.01, _output([-0.02, 0.0], support), 0.0) is None  # decided already
+    assert quiet.update(t - 0.05, _output([0.02, 0.0], support)) is None  # before the decision time
+    assert quiet.update(t, _output([0.0005, 0.0], support)) is None  # under the deadband: nothing moves
+    assert quiet.update(t + 0.01, _output([-0.02, 0.0], support)) is None  # decided already
     assert quiet.pattern is walk and quiet.moves == []
     pushed = StepAdjuster(walking_model, walk, omega=6.9)
-    adjusted = pushed.update(t, _output([-0.008, 0.0], support), 0.0)
+    adjusted = pushed.update(t, _output([-0.008, 0.0], support))
     ((t_move, index, move),) = pushed.moves
     assert index == 5 and adjusted is pushed.pattern
-    expected = predicted_dcm_error([-0.008, 0.0], [0.0, 0.0], 6.9, step.t_land - t)
+    expected = predicted_dcm_error([-0.008, 0.0], [0.0, 0.0], 6.9, pushed.watch.decided - t)  # the landing in q
     np.testing.assert_allclose(move, expected, atol=1e-9)  # backward by the predicted error, within reach
+
+
+def _support_during(step):
+    return "left" if step.swing_to.side == "right" else "right"
+
+
+def test_the_landing_is_found_in_a_joint_reference_within_the_lead_only(walking_model, walk):
+    """landing_ahead reads the landing off the joints (the controller has no timeline): the first sample at
+    which the swing ankle is down again: within 10 ms of the timeline's t_land (the ankle's
+    last 0.1 mm come slowly)."""
+    body, step = BodyModel(walking_model.robot), walk.timeline.steps[5]
+    support, lead = _support_during(step), StepAdjustmentParams().decision_lead
+    landed = landing_ahead(body, walk.t, walk.q, step.t_land - 0.1, support, lead)
+    assert step.t_land - 0.01 < landed <= step.t_land + 1e-9
+    assert landing_ahead(body, walk.t, walk.q, step.t_land - lead - 0.05, support, lead) is None  # beyond the lead
+    assert landing_ahead(body, walk.t, walk.q, step.t_land - 0.1, "double", lead) is None
+    # a reference that ends before the landing does not find one
+    k = walk.index_at(step.t_land - 0.08)
+    assert landing_ahead(body, walk.t[:k], walk.q[:k], step.t_land - 0.1, support, lead) is None
+
+
+def test_the_watch_asks_once_per_landing_for_the_predicted_error(walking_model, walk):
+    body, step = BodyModel(walking_model.robot), walk.timeline.steps[5]
+    support = _support_during(step)
+    watch = LandingWatch(body, omega=6.9)
+    t = step.t_land - 0.11
+    request = watch.update(t, _output([-0.008, 0.002], support), walk.t, walk.q)
+    assert request is not None and request.t == t
+    expected = predicted_dcm_error([-0.008, 0.002], [0.0, 0.0], 6.9, request.landing_time - t)
+    np.testing.assert_allclose(request.move, expected)
+    assert watch.update(t + 0.01, _output([-0.02, 0.0], support), walk.t, walk.q) is None  # decided already
+    assert LandingWatch(body, 6.9).update(t, _output([0.001, 0.0], support), walk.t, walk.q) is None  # deadband
+
+
+def test_adjust_landing_moves_the_step_in_swing_in_the_pelvis_frame(walking_model):
+    """The move comes in the pelvis' yaw-aligned frame: on a walk heading +y, "back" is -y in the pattern."""
+    north = plan_walk(walking_model, np.array([[0.0, 0.0], [0.0, 1.2]]))
+    step = north.timeline.steps[5]
+    t_from = step.t_land - 0.1
+    moved, applied, why = adjust_landing(walking_model, north, t_from, [-0.02, 0.0])
+    assert why == "" and applied == pytest.approx([-0.02, 0.0], abs=1e-9)
+    np.testing.assert_allclose(
+        moved.timeline.steps[5].swing_to.position[:2] - step.swing_to.position[:2], [0.0, -0.02], atol=1e-9
+    )
+    np.testing.assert_array_equal(moved.q[: north.index_at(t_from)], north.q[: north.index_at(t_from)])
+    assert adjust_landing(walking_model, moved, t_from + 0.02, [-0.02, 0.0])[2].endswith("moved already")
+    assert adjust_landing(walking_model, north, step.t_start + 0.01, [-0.02, 0.0])[0] is None  # double support

@@ -405,3 +405,30 @@ def test_the_failure_codes_are_the_motion_failure_messages():
         code.name: code.value for code in FootstepErrorCode
     }
     assert msg.MotionFailure.OTHER == OTHER_FAILURE
+
+
+def test_an_amended_landing_replaces_the_reference_from_its_time_and_only_a_walk_in_swing_takes_one(model):
+    """Step adjustment in the stream (amend_landing): the window of the moved landing starts at its time, agrees
+    with what was handed out before it, reaches the committed end, and the walk goes on from the moved foot."""
+    path = np.array([[0.0, 0.0], [1.5, 0.0]])
+    seq, windows, _ = run(model, [Decision(1.2, WALK, path, name="walk")], until=3.0, odometry_every=10)
+    walk = seq.plan
+    step = next(s for s in walk.timeline.steps if s.t_lift > 3.0)
+    t_from = round(step.t_land - 0.1, 2)  # a control period's
+    assert seq.amend_landing(step.t_start + 0.01, [-0.02, 0.0])[0] is None  # double support: nothing in swing
+    assert "past the reference" in seq.amend_landing(seq.committed_end + 0.5, [-0.02, 0.0])[2]
+    t = round(3.0 + PERIOD, 2)
+    while seq.committed_end < t_from:  # the stream handed out past the landing's decision, as in a run
+        seq.add_odometry(t, *pelvis_of(seq, t))
+        seq.window(t)
+        t = round(t + 10 * PERIOD, 2)
+    committed = seq.committed_end
+    window, applied, why = seq.amend_landing(t_from, [-0.02, 0.0])
+    assert why == "" and applied == pytest.approx([-0.02, 0.0], abs=1e-9)
+    assert window.t[0] == pytest.approx(t_from) and window.t[-1] == pytest.approx(committed)
+    moved = seq.plan
+    assert moved is not walk and moved.timeline.steps[walk.timeline.steps.index(step)].planned_to is step.swing_to
+    k = walk.index_at(t_from)
+    np.testing.assert_array_equal(moved.q[:k], walk.q[:k])
+    assert not np.allclose(window.q[-1], walk.q[walk.index_at(committed)])  # the swing goes elsewhere
+    assert "moved already" in seq.amend_landing(t_from + 0.02, [-0.02, 0.0])[2]

@@ -15,10 +15,9 @@ with a corner.
 
 import numpy as np
 import pytest
-from walking_sim import Push, StabilizedReference, perturbed, servo_ftc_design, simulate_walk
+from walking_sim import Push, hinf_outer_loop_walk, perturbed, servo_ftc_design, simulate_walk
 
 from urts_common.robots import BipedParams
-from urts_motion.core.stabilizer import BalanceStabilizer
 from urts_motion.core.walking import plan_walk
 
 MIN_BASE_HEIGHT = 0.25
@@ -92,22 +91,9 @@ def assert_stood(rec, label: str, max_tilt_deg: float) -> None:
     assert rec.zmp_inside_fraction() >= 0.99
 
 
-def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams(), pushes=(), stepper=None):
-    """The integrated structure's walk; ``stepper`` a step_adjustment.StepAdjuster over ``pattern``, or None."""
-    from urts_control.core.servo_outer_loop import ServoOuterLoop
-
-    stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model))
-    return simulate_walk(
-        pattern,
-        robot=robot,
-        physics_hz=1000.0,
-        implicit=True,
-        outer_loop=ServoOuterLoop(design, 0.01),
-        control_period=0.01,
-        stabilizer=stabilizer,
-        pushes=pushes,
-        stepper=stepper,
-    )
+def stabilized_hinf_walk(walking_model, design, pattern, robot=BipedParams()):
+    """The integrated structure's walk (stabilizer + H-infinity outer loop), without step adjustment."""
+    return hinf_outer_loop_walk(walking_model, design, pattern, robot)[0]
 
 
 @pytest.mark.parametrize("name", sorted(PATHS))
@@ -211,59 +197,64 @@ def test_a_walk_spliced_onto_a_turned_path_keeps_walking_in_pybullet(walking_mod
 PUSH_IMPULSE = 6.0
 PUSH_DIRECTIONS = {"forward": (1.0, 0.0), "backward": (-1.0, 0.0), "left": (0.0, 1.0), "right": (0.0, -1.0)}
 PUSH_PHASES = (0.0, 0.25, 0.5, 0.75)  # of the pushed step, from its double support's start to its landing
-#: Falls allowed with the stabilizer, and needed without it, of the 16 pushes. With the swing sole levelled
-#: (session 20) the nominal robot falls 0 times here, but one walk's outcome flips with the last bits of its
-#: inputs: with the FTC gains x0.8/x1.2 or the robot's masses x0.9/x1.1 the same pushes fell it 0-2 times
-#: (docs/motion.md, "Levelling the swing sole"), so the test allows one, not the three of before.
-MAX_FALLS_STABILIZED = 1
+#: Falls needed without the stabilizer, of the 16 pushes (the pushes are not too soft). With it and its step
+#: adjustment, the integrated run's law, none is allowed: 0 of 80 over the nominal robot and the margin variants
+#: (FTC gains x0.8/x1.2, masses x0.9/x1.1; docs/motion.md, "Step adjustment in the mission"), where the stabilizer
+#: alone fell 3 of 80.
 MIN_FALLS_OPEN_LOOP = 6
 
 
-def pushed_walks(walking_model, design, stabilized):
-    """(direction, phase, WalkRecord) of a 1.2 m walk pushed during its fifth step."""
-    from urts_control.core.servo_outer_loop import ServoOuterLoop
-
+def pushed_walks(walking_model, design, config, variant="nominal", pushes=None):
+    """(direction, phase, WalkRecord) of a 1.2 m walk pushed during its fifth step: ``config`` "integrated" (the
+    stabilizer with step adjustment, the move applied one control period after its decision as in the integrated
+    run) or "open_loop" (the H-infinity outer loop on the pattern itself); ``variant`` walking_sim.perturbed's;
+    ``pushes`` (direction, phase) pairs, by default every direction at every phase."""
+    design, robot = perturbed(design, variant)
     path = np.array([[0.0, 0.0], [1.2, 0.0]])
     pattern = plan_walk(walking_model, path)
     step = pattern.timeline.steps[4]
-    for direction, unit in PUSH_DIRECTIONS.items():
-        for phase in PUSH_PHASES:
-            push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(PUSH_IMPULSE * np.array(unit)))
-            stabilizer = StabilizedReference(BalanceStabilizer.for_walking(walking_model)) if stabilized else None
-            rec = simulate_walk(
-                pattern,
-                physics_hz=1000.0,
-                implicit=True,
-                outer_loop=ServoOuterLoop(design, 0.01),
-                control_period=0.01,
-                stabilizer=stabilizer,
-                pushes=(push,),
-            )
-            yield direction, phase, rec
+    integrated = config == "integrated"
+    for direction, phase in pushes or [(d, phase) for d in PUSH_DIRECTIONS for phase in PUSH_PHASES]:
+        unit = np.array(PUSH_DIRECTIONS[direction])
+        push = Push(step.t_start + phase * (step.t_land - step.t_start), tuple(PUSH_IMPULSE * unit))
+        rec, _ = hinf_outer_loop_walk(
+            walking_model, design, pattern, robot, (push,), stabilized=integrated, stepping=integrated
+        )
+        yield direction, phase, rec
 
 
 @pytest.mark.heavy
-@pytest.mark.parametrize("stabilized", [True, False], ids=["stabilized", "open_loop"])
-def test_pushes_during_walking_fell_the_robot_far_less_often_with_the_stabilizer(walking_model, design, stabilized):
-    """The integrated structure (stabilizer + H-infinity outer loop) against the outer loop alone, under the same
-    16 pushes: forward, backward and sideways at four phases of a step. Each structure's count is held to its
-    own bound, so the two halves are two tests (the parallel unit tests run them side by side)."""
-    label = "stabilized" if stabilized else "open loop"
+@pytest.mark.parametrize("config", ["integrated", "open_loop"])
+def test_pushes_during_walking_fell_the_robot_only_without_the_stabilizer(walking_model, design, config):
+    """The integrated structure (stabilizer with step adjustment + H-infinity outer loop) against the outer loop
+    alone, under the same 16 pushes of 6 N s: forward, backward and sideways at four phases of a step."""
     falls = []
-    for direction, phase, rec in pushed_walks(walking_model, design, stabilized):
+    for direction, phase, rec in pushed_walks(walking_model, design, config):
         print(
-            f"{label}, {PUSH_IMPULSE} N s {direction} at phase {phase}: {'FELL' if rec.fell else 'up'}, "
+            f"{config}, {PUSH_IMPULSE} N s {direction} at phase {phase}: {'FELL' if rec.fell else 'up'}, "
             f"max tilt {np.degrees(rec.tilt.max()):.1f} deg"
         )
         if rec.fell:
             falls.append((direction, phase))
-        if not stabilized and len(falls) >= MIN_FALLS_OPEN_LOOP:
+        if config == "open_loop" and len(falls) >= MIN_FALLS_OPEN_LOOP:
             break  # enough to show the pushes are not too soft
-    print(f"{label}: {len(falls)} falls {falls}")
-    if stabilized:
-        assert len(falls) <= MAX_FALLS_STABILIZED, falls
+    print(f"{config}: {len(falls)} falls {falls}")
+    if config == "integrated":
+        assert falls == []
     else:
         assert len(falls) >= MIN_FALLS_OPEN_LOOP, falls
+
+
+#: The pushes of 6 N s that the stabilizer without step adjustment lost on a margin variant (session 20), and the
+#: variant (the whole 16 x 4 variants is the bench's: 0 falls of 64, docs/BENCHMARKS.md, "Session 21").
+MARGIN_PUSHES = {"mass_x0.9": [("backward", 0.5), ("right", 0.75)], "gains_x1.2": [("left", 0.75)]}
+
+
+@pytest.mark.parametrize("variant", sorted(MARGIN_PUSHES))
+def test_the_pushes_the_stabilizer_alone_lost_on_the_margin_variants_are_survived(walking_model, design, variant):
+    walks = pushed_walks(walking_model, design, "integrated", variant, MARGIN_PUSHES[variant])
+    falls = [(direction, phase) for direction, phase, rec in walks if rec.fell]
+    assert falls == []
 
 
 def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk_alone(walking_model, design):
@@ -272,14 +263,10 @@ def test_step_adjustment_moves_landings_after_a_push_and_leaves_an_unpushed_walk
     sway that the next steps take: about 14 mm inward on every other step); the same walk unpushed moves
     nothing, so it is the stabilized walk. (Backward at phase 0.5 stood at every decision lead tried, 0.10 to
     0.16 s, and fell without step adjustment; single pushes elsewhere flip with the lead: docs/motion.md.)"""
-    from urts_motion.core.step_adjustment import StepAdjuster
-
     pattern = plan_walk(walking_model, np.array([[0.0, 0.0], [1.2, 0.0]]))
     step = pattern.timeline.steps[4]
-    omega = BalanceStabilizer.for_walking(walking_model).omega
     for pushes in ((), (Push(step.t_start + 0.5 * (step.t_land - step.t_start), (-PUSH_IMPULSE, 0.0)),)):
-        stepper = StepAdjuster(walking_model, pattern, omega)
-        rec = stabilized_hinf_walk(walking_model, design, pattern, pushes=pushes, stepper=stepper)
+        rec, stepper = hinf_outer_loop_walk(walking_model, design, pattern, pushes=pushes, stepping=True)
         print(
             f"pushes {len(pushes)}: {'FELL' if rec.fell else 'up'}, max tilt {np.degrees(rec.tilt.max()):.1f} deg, "
             f"moves {[(round(t, 2), i, np.round(1000 * m, 1).tolist()) for t, i, m in stepper.moves]}"

@@ -215,6 +215,42 @@ class Push:
     duration: float = 0.1
 
 
+#: The integrated run's control period (s): the stabilizer, the FTC and a step adjustment's delay
+CONTROL_PERIOD = 0.01
+
+
+def hinf_outer_loop_walk(
+    model, design, pattern, robot=BipedParams(), pushes=(), stabilized=True, stepping=False, stabilizer_params=None
+):
+    """``(WalkRecord, StepAdjuster or None)`` of ``pattern`` closed as in the integrated run: pybullet's position
+    servos (1 kHz physics) with urts_control's H-infinity FTC (``design``) as their outer loop every
+    CONTROL_PERIOD, on the reference of the balance stabilizer (``stabilized``; StabilizerParams
+    ``stabilizer_params``, or the defaults) or on the pattern itself; with ``stepping`` the stabilizer's step
+    adjustment too, each move applied one control period after its decision, as the motion planner applies the
+    controller's request."""
+    from urts_control.core.servo_outer_loop import ServoOuterLoop
+    from urts_motion.core.stabilizer import BalanceStabilizer, StabilizerParams
+    from urts_motion.core.step_adjustment import StepAdjuster
+
+    stabilizer = stepper = None
+    if stabilized:
+        stabilizer = StabilizedReference(BalanceStabilizer.for_walking(model, stabilizer_params or StabilizerParams()))
+        if stepping:
+            stepper = StepAdjuster(model, pattern, stabilizer.stabilizer.omega, delay=CONTROL_PERIOD)
+    record = simulate_walk(
+        pattern,
+        robot=robot,
+        physics_hz=1000.0,
+        implicit=True,
+        outer_loop=ServoOuterLoop(design, CONTROL_PERIOD),
+        control_period=CONTROL_PERIOD,
+        stabilizer=stabilizer,
+        pushes=pushes,
+        stepper=stepper,
+    )
+    return record, stepper
+
+
 class StabilizedReference:
     """The harness side of urts_motion.core.stabilizer.BalanceStabilizer: the measured body from pybullet.
 
@@ -315,7 +351,7 @@ def simulate_walk(
                     pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
                     stabilizing = stabilizer.targets(q_ref, q, orn, pos, last_zmp) - q_ref
                     if stepper is not None:
-                        adjusted = stepper.update(t, stabilizer.outputs[-1], pb.getEulerFromQuaternion(orn)[2])
+                        adjusted = stepper.update(t, stabilizer.outputs[-1])
                         if adjusted is not None:
                             pattern = adjusted
                             q_ref, qd_ref = _hermite(pattern, min(t, pattern.t[-1]))

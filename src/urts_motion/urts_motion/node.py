@@ -34,7 +34,7 @@ from urts_common.node_main import run_node
 from urts_common.parameters import declare_dataclass
 from urts_common.rejections import InputRejections
 from urts_common.robots import BIPED_JOINT_NAMES
-from urts_interfaces.msg import BehaviorState, MotionFailure
+from urts_interfaces.msg import BehaviorState, MotionFailure, StepAdjustment, StepAdjustmentResult
 from urts_motion.core.uav_reference import FLY, HOVER, LOOK_AROUND, VERTICAL, UavReference, UavReferenceParams
 from urts_motion.core.walk_sequencer import (
     TURN,
@@ -107,6 +107,15 @@ class MotionPlanner(LeanNode):
                 JointState,
                 topics.MEASUREMENT,
                 self.rejections.guard(topics.MEASUREMENT, self._on_first_posture),
+                qos["lockstep"],
+            )
+            self.landing_pub = self.create_publisher(
+                StepAdjustmentResult, topics.STEP_ADJUSTMENT_RESULT, qos["lockstep"]
+            )
+            self.create_subscription(
+                StepAdjustment,
+                topics.STEP_ADJUSTMENT_REQUEST,
+                self.rejections.guard(topics.STEP_ADJUSTMENT_REQUEST, self._on_landing_request),
                 qos["lockstep"],
             )
             return
@@ -205,6 +214,22 @@ class MotionPlanner(LeanNode):
             return
         self.sequencer.add_odometry(cv.stamp_ns(msg.header.stamp) * 1e-9, position[:2], cv.odometry_yaw(msg))
         self._publish_biped()
+
+    def _on_landing_request(self, msg: StepAdjustment):
+        """A landing move (core.walk_sequencer.amend_landing): the moved window goes out on ``reference`` and in
+        the reply, which the controller waits for."""
+        move = cv.vector3_to_array(msg.move)[:2]
+        window, applied, why = self.sequencer.amend_landing(float(msg.takes_over), move)
+        reference = None
+        if window is not None:
+            reference = cv.make_joint_trajectory(
+                float(window.t[0]), BIPED_JOINT_NAMES, window.t, window.q, window.qd, window.qdd
+            )
+            self.last_window = reference
+            self.reference_pub.publish(reference)
+            for plan in self.sequencer.take_new_plans():
+                self._publish_views(plan, float(msg.takes_over))
+        self.landing_pub.publish(cv.make_step_adjustment_result(msg.header.stamp, applied, why, reference))
 
     def _publish_biped(self):
         if self.odom is None:

@@ -45,6 +45,8 @@ class LoopAnswer:
     step: ControlStep | None = None
     tracking_error: float = 0.0
     warning: str | None = None
+    #: a servo biped's step adjustment: the landing move its stabilizer needs (urts_motion.core.step_adjustment)
+    landing_request: object | None = None
 
     @property
     def residual(self) -> float:
@@ -161,16 +163,19 @@ class ServoLoop(_JointReference):
     The sim ramps each servo's target from the last command to this one over the period, so the answer is where
     the target must be at its end: q_r(t_k + T) shifted by the balance stabilizer (computed at t_k, from the
     measurement and q_r(t_k); the shift applies to the reference of both instants alike), plus the outer loop's
-    correction c(t_k + T) when the FTC runs. Before any reference: the first measured posture. A measurement or
+    correction c(t_k + T) when the FTC runs. With a ``landing_watch`` the answer carries the landing move the
+    stabilizer needs once per step (step adjustment: the motion planner moves the reference from t_k + T on).
+    Before any reference: the first measured posture. A measurement or
     reference that is not finite is not passed on: the last targets are sent again and the outer loop and the
     stabilizer restart.
     """
 
-    def __init__(self, period: float, mode: str = "servo", balance=None, outer_loop=None):
+    def __init__(self, period: float, mode: str = "servo", balance=None, outer_loop=None, landing_watch=None):
         super().__init__(mode)
         self.period = period
         self.balance = balance  # urts_motion.core.stabilizer.BalanceStabilizer, or None
         self.outer_loop = outer_loop  # core.servo_outer_loop.ServoOuterLoop, or None
+        self.landing_watch = landing_watch  # urts_motion.core.step_adjustment.LandingWatch (with balance), or None
         self.targets = None
 
     def reaches(self, t: float) -> bool:
@@ -187,11 +192,15 @@ class ServoLoop(_JointReference):
             self.targets = self.hold
         (r, rd, rdd), mode = self.at(t)
         ahead = self.at(t + self.period)[0][0]
+        request = None
         if self.balance is not None and mode != "hold" and np.isfinite(np.concatenate((q, r, ahead))).all():
             # the stabilizer compares the measured body of t_k with the reference of t_k: given q_r(t_k + T)
             # instead, it read the next 10 ms of planned motion as an error (docs/decisions.md)
-            shift = self._balanced(r, q, pelvis, zmp) - r
+            balanced = self._balanced(r, q, pelvis, zmp)
+            shift = balanced.q - r
             ahead, r = ahead + shift, r + shift
+            if self.landing_watch is not None:
+                request = self.landing_watch.update(t, balanced, self.reference[0], self.reference[1])
         out, target = None, ahead
         if self.outer_loop is not None and np.isfinite(np.concatenate((q, qd, r, rd, rdd))).all():
             out = self.outer_loop.step(q, qd, r, rd, rdd)
@@ -199,7 +208,7 @@ class ServoLoop(_JointReference):
         warning = None
         if not np.isfinite(target).all():
             warning = "non-finite measurement or reference: holding the last targets"
-            target, out = self.targets, None
+            target, out, request = self.targets, None, None
             if self.outer_loop is not None:
                 self.outer_loop.reset()
             if self.balance is not None:
@@ -208,16 +217,16 @@ class ServoLoop(_JointReference):
         if out is None:
             error = target - q
             tracking = float(np.linalg.norm(error)) if np.isfinite(error).all() else float("nan")
-            return LoopAnswer(target, "servo", None, tracking, warning)
+            return LoopAnswer(target, "servo", None, tracking, warning, request)
         # the actuator channels are the servo targets (rad): the estimate of an offset on them is the correction
         # the loop has absorbed, not f1 (rad/s^2, nonzero only while it moves; core.servo_outer_loop)
         out = replace(out, actuator_fault=self.outer_loop.target_offset_estimate())
-        return LoopAnswer(target, mode, out, _estimate_error(self.outer_loop.controller), warning)
+        return LoopAnswer(target, mode, out, _estimate_error(self.outer_loop.controller), warning, request)
 
-    def _balanced(self, q_ref, q, pelvis, zmp) -> np.ndarray:
+    def _balanced(self, q_ref, q, pelvis, zmp):
         from urts_motion.core.stabilizer import relative_to_pelvis
 
         position, orientation = pelvis
         roll, pitch, yaw = euler_from_quaternion(orientation)
         local_zmp = None if zmp is None else relative_to_pelvis(zmp, position, yaw)
-        return self.balance.step(q_ref, q, (roll, pitch), local_zmp).q
+        return self.balance.step(q_ref, q, (roll, pitch), local_zmp)

@@ -147,6 +147,12 @@ class ControllerParams:
         "ZMP feedback on the stance ankle) on the reference, from the measured joints, pelvis "
         "attitude (odom) and centre of pressure (contact)",
     )
+    step_adjustment: bool = parameter(
+        True,
+        "servo-actuated biped with the stabilizer: ask the motion planner to move a landing when the DCM "
+        "error predicted at it is more than the stance sole absorbs (urts_motion.core.step_adjustment), "
+        "and answer no later period before its reply",
+    )
     reference_lockstep: bool = parameter(
         False,
         "servo-actuated biped: answer t_k only once the latest reference reaches t_k + T. "
@@ -239,14 +245,15 @@ class DeployedLoop:
 
 
 def build_loop(
-    kind: str, parameters: ControllerParams, agent, period: float, servo: bool, balance=None
+    kind: str, parameters: ControllerParams, agent, period: float, servo: bool, balance=None, landing_watch=None
 ) -> DeployedLoop:
     """The deployed loop of ``agent`` (a scenario AgentSpec) from the node's parameter values: the gains solved or
     loaded from the cache (core.design) and checked at the control ``period``; ``servo``: a biped on position
-    servos, with ``balance`` its stabilizer or None. Raises ControllerConfigError naming the cause."""
+    servos, with ``balance`` its stabilizer or None and ``landing_watch`` its step adjustment or None. Raises
+    ControllerConfigError naming the cause."""
     mode = parameters.mode
     if servo and not parameters.servo_outer_loop:
-        return DeployedLoop(ServoLoop(period, mode, balance))
+        return DeployedLoop(ServoLoop(period, mode, balance, landing_watch=landing_watch))
     if parameters.integral_source not in INTEGRAL_SOURCES:
         raise ControllerConfigError(
             f"integral_source: must be one of {INTEGRAL_SOURCES}, got {parameters.integral_source!r}"
@@ -266,7 +273,8 @@ def build_loop(
             )
             return DeployedLoop(UavLoop(controller, mode, integral_sensor), design, channels)
         if servo:
-            return DeployedLoop(ServoLoop(period, mode, balance, ServoOuterLoop(design, period)), design, channels)
+            loop = ServoLoop(period, mode, balance, ServoOuterLoop(design, period), landing_watch)
+            return DeployedLoop(loop, design, channels)
         controller = JointTrackingController(
             BipedModel(agent.params), design, period, agent.params.joint_effort * 2, parameters.feedforward
         )

@@ -40,8 +40,8 @@ crosses over near omega with that resonance inside it and was unstable
 (docs/motion.md, "Balance stabilizer").
 
 Step adjustment (when |xi_e| is more than the polygon can absorb) is
-reported by :attr:`StabilizerOutput.capturable`; moving the next foothold is
-the motion planner's job (not done yet: docs/STATUS.md).
+step_adjustment.py's: the controller decides from this law's output, the
+motion planner moves the landing.
 """
 
 from __future__ import annotations

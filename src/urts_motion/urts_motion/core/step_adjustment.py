@@ -16,6 +16,11 @@ reach, for this step and the next); errors under ``deadband`` move nothing, so a
 one. The timing stays (walking.move_landing); the later footholds take the move's part along the walk (a step
 back costs the walk that much ground: the stride is near its limit, no later step can catch up) and not its
 sideways part (the next step goes back to the path).
+
+Two halves, for the two nodes of the integrated run: :class:`LandingWatch` decides (the controller's, which has the
+measured state and a joint reference only: it finds the landing in the joints), :func:`adjust_landing` applies (the
+motion planner's, which has the footholds; core.walk_sequencer.amend_landing). :class:`StepAdjuster` runs both over
+one pattern for the pybullet harness.
 """
 
 from __future__ import annotations
@@ -102,57 +107,137 @@ def fitted_landing(
     return None, None
 
 
+@dataclass(frozen=True)
+class LandingRequest:
+    """A landing move the stabilizer needs: decided at ``t`` for the step landing at ``landing_time``, ``move``
+    (m) in the pelvis' yaw-aligned frame (the stabilizer's)."""
+
+    t: float
+    landing_time: float
+    move: np.ndarray
+
+
+class LandingWatch:
+    """The deciding half of step adjustment (the controller's, which has the measured state): once per step,
+    ``decision_lead`` before its landing, the DCM error predicted at the landing; a request when that is more than
+    ``deadband``. ``body`` (a stabilizer.BodyModel) finds the landing in a joint reference (:meth:`update`)."""
+
+    def __init__(self, body, omega: float, params: StepAdjustmentParams = StepAdjustmentParams()):
+        self.body = body
+        self.omega = omega
+        self.params = params
+        self.decided = -np.inf  # landing time of the last step decided
+
+    def update(self, t: float, stabilized, times, q) -> LandingRequest | None:
+        """:meth:`decide` with the landing found in the reference ``times``, ``q`` (landing_ahead)."""
+        lead = self.params.decision_lead
+        return self.decide(t, stabilized, landing_ahead(self.body, times, q, t, stabilized.support, lead))
+
+    def decide(self, t: float, stabilized, landing_time: float | None) -> LandingRequest | None:
+        """The request of the period ``t`` (``stabilized``: its stabilizer.StabilizerOutput), for the swing that
+        lands at ``landing_time`` (None: no landing within the lead), or None."""
+        if landing_time is None or stabilized.support == "double" or not t < landing_time:
+            return None
+        if t < landing_time - self.params.decision_lead - 1e-9 or abs(landing_time - self.decided) < 1e-6:
+            return None
+        self.decided = landing_time
+        error = predicted_dcm_error(stabilized.dcm_error, stabilized.desired_zmp, self.omega, landing_time - t)
+        move = self.params.gain * error
+        if np.linalg.norm(move) < self.params.deadband:
+            return None
+        return LandingRequest(t, landing_time, move)
+
+
+#: A swing ankle this close (m) to the stance ankle's height has landed (stabilizer.SWING_CLEARANCE, 2 mm, already
+#: counts a swing ending 33 ms before its planned landing as double support)
+LANDED_CLEARANCE = 1e-4
+
+
+def landing_ahead(body, times, q, t: float, support: str, lead: float) -> float | None:
+    """The first time of the joint reference (``times``, ``q``) after ``t`` at which the swing under way at ``t``
+    (``support``: the stance side) has landed, if that is within ``lead``; else None. A bisection over the
+    reference's samples (a few leg FKs, once per step)."""
+    if support == "double":
+        return None
+    swing = "left" if support == "right" else "right"
+
+    def swinging(k: int) -> bool:
+        ankles = body.state(q[k]).ankles
+        return ankles[swing][2] - ankles[support][2] > LANDED_CLEARANCE
+
+    times = np.asarray(times, float)
+    lo = int(np.searchsorted(times, t + 1e-9)) - 1
+    hi = min(int(np.searchsorted(times, t + lead + 1e-9)), len(times)) - 1
+    if hi <= lo or swinging(hi):
+        return None
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if swinging(mid):
+            lo = mid
+        else:
+            hi = mid
+    return float(times[hi])
+
+
+def adjust_landing(model, pattern, t_from: float, move, params: StepAdjustmentParams = StepAdjustmentParams()):
+    """(pattern, applied move, "") with the landing of the step in swing at ``t_from`` moved as near to ``move``
+    (m, the pelvis' yaw-aligned frame at ``t_from``) as the footstep rules allow, from ``t_from`` on
+    (walking.move_landing), or (None, None, why not). The applying half of step adjustment (the motion
+    planner's, which has the footholds)."""
+    from .walking import move_landing
+
+    k = pattern.index_at(t_from)
+    steps = pattern.timeline.steps
+    i = int(pattern.gait.step_index[k])
+    if not (0 <= i < len(steps) and steps[i].t_lift <= float(pattern.t[k]) < steps[i].t_land):
+        return None, None, f"no step is in swing at {t_from:.3f} s"
+    if steps[i].planned_to is not None:
+        return None, None, f"the landing of the step in swing at {t_from:.3f} s was moved already"
+    step, yaw = steps[i], float(pattern.pelvis_yaw[k])
+    following = steps[i + 1].swing_to if i + 1 < len(steps) else None
+    footsteps, robot, ground = model.params.footsteps, model.robot, model.ground
+    landing, carried = fitted_landing(
+        step.stance, step.swing_to, following, yaw_to_world(move, yaw), params, footsteps, robot, ground
+    )
+    if landing is None:
+        return None, None, "no landing toward the move fits the footstep rules"
+    moved = move_landing(model, pattern, t_from, landing, carried)
+    return moved, yaw_to_world(landing.position[:2] - step.swing_to.position[:2], -yaw), ""
+
+
 class StepAdjuster:
-    """Decides each step's landing once, from the stabilizer's output, and keeps the walk it gives.
+    """Both halves over one pattern (the pybullet harness), as in the integrated run: each period's stabilizer
+    output and the pattern's joints decide (:class:`LandingWatch`), and a move applies ``delay`` later (the
+    controller's request at t_k moves the reference from t_k + T on).
 
     ``pattern`` is the walk being played; :meth:`update` returns the adjusted one when it moved a landing.
     """
 
-    def __init__(self, model, pattern, omega: float, params: StepAdjustmentParams = StepAdjustmentParams()):
+    def __init__(
+        self, model, pattern, omega: float, params: StepAdjustmentParams = StepAdjustmentParams(), delay: float = 0.0
+    ):
+        from .stabilizer import BodyModel
+
         self.model = model
         self.pattern = pattern
-        self.omega = omega
         self.params = params
-        self.decided = set()  # (t_land of) steps whose landing was decided
-        self.moves = []  # (t, step index, world xy move) of the landings moved
+        self.delay = delay
+        self.watch = LandingWatch(BodyModel(model.robot), omega, params)
+        self.moves = []  # (t, step index, pattern-frame xy move) of the landings moved
 
-    def update(self, t: float, stabilized, pelvis_yaw: float):
+    def update(self, t: float, stabilized):
         """The walk after this control period at time ``t``: a new pattern if a landing moved, else None.
-
-        ``stabilized``: the stabilizer's StabilizerOutput of this period; ``pelvis_yaw``: the measured yaw that
-        turns its yaw-aligned frame into the world's.
-        """
-        from .walking import move_landing
-
+        ``stabilized``: the stabilizer's StabilizerOutput of this period."""
         pattern = self.pattern
-        k = pattern.index_at(t)
-        i = int(pattern.gait.step_index[k])
-        if not 0 <= i < len(pattern.timeline.steps):
+        request = self.watch.update(t, stabilized, pattern.t, pattern.q)
+        if request is None:
             return None
-        step = pattern.timeline.steps[i]
-        if stabilized.support == "double" or not step.t_lift <= t < step.t_land or step.t_land in self.decided:
+        moved, _, _ = adjust_landing(self.model, pattern, t + self.delay, request.move, self.params)
+        if moved is None:
             return None
-        if t < step.t_land - self.params.decision_lead:
-            return None
-        self.decided.add(step.t_land)
-        error = predicted_dcm_error(stabilized.dcm_error, stabilized.desired_zmp, self.omega, step.t_land - t)
-        move = self.params.gain * yaw_to_world(error, pelvis_yaw)
-        if np.linalg.norm(move) < self.params.deadband:
-            return None
-        steps = pattern.timeline.steps
-        following = steps[i + 1].swing_to if i + 1 < len(steps) else None
-        landing, carried = fitted_landing(
-            step.stance,
-            step.swing_to,
-            following,
-            move,
-            self.params,
-            self.model.params.footsteps,
-            self.model.robot,
-            self.model.ground,
+        self.pattern = moved
+        i = int(pattern.gait.step_index[pattern.index_at(t)])
+        self.moves.append(
+            (t, i, moved.timeline.steps[i].swing_to.position[:2] - pattern.timeline.steps[i].swing_to.position[:2])
         )
-        if landing is None:
-            return None
-        self.pattern = move_landing(self.model, pattern, t, landing, carried)
-        self.moves.append((t, i, landing.position[:2] - step.swing_to.position[:2]))
-        return self.pattern
+        return moved

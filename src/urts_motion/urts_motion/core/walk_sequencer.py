@@ -59,6 +59,7 @@ from urts_common.parameters import parameter
 from .footsteps import FootstepPlanningError, wrap_angle
 from .gait import smoothstep5
 from .kinematics import rot_z
+from .step_adjustment import StepAdjustmentParams, adjust_landing
 from .walking import (
     WalkingModel,
     WalkingPattern,
@@ -336,6 +337,30 @@ class WalkSequencer:
             self.log("info", f"{why}: walk stopped at {effect:.2f} s, standing at {self.plan.t[-1]:.2f} s")
 
     # ------------------------------------------------------------------ output
+    def amend_landing(self, t_from: float, move, params: StepAdjustmentParams = StepAdjustmentParams()):
+        """(window, applied move, "") with the landing of the step in swing at ``t_from`` moved by ``move`` (m, the
+        pelvis' yaw-aligned frame; core.step_adjustment.adjust_landing), or (None, None, why not).
+
+        The one change to a reference already handed out: the controller that asked holds its answers from
+        ``t_from`` on until this one's window, which starts at ``t_from`` and reaches the committed end, comes. A
+        take-over already applied after ``t_from`` (a splice planned from the old landing) refuses the move; a
+        decision applied later is planned from the moved one.
+        """
+        plan = self.plan
+        if self.plan_kind != WALK or plan is None or not float(plan.t[0]) <= t_from < float(plan.t[-1]):
+            return None, None, f"no walk runs at {t_from:.3f} s"
+        if self.last_effect > t_from + 1e-9:
+            return None, None, f"a plan taking over at {self.last_effect:.3f} s is spliced in already"
+        if t_from > self.committed_end + 1e-9:
+            return None, None, f"{t_from:.3f} s is past the reference handed out ({self.committed_end:.3f} s)"
+        moved, applied, why = adjust_landing(self.model, plan, t_from, move, params)
+        if moved is None:
+            return None, None, why
+        self.segments[-1] = moved
+        self.new_plans.append(moved)
+        self.log("info", f"landing moved by {np.round(1000 * applied, 1).tolist()} mm from {t_from:.3f} s")
+        return self._samples(t_from, max(self.committed_end, t_from)), applied, ""
+
     def window(self, t: float) -> Window | None:
         """The reference from ``t`` (the latest odometry) on, or None when the committed stream need not grow."""
         if self.plan is None:
