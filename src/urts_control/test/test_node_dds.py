@@ -484,6 +484,82 @@ def test_servo_biped_node_stabilizes_the_reference_from_odom_and_contact_of_the_
     assert "through the balance stabilizer" in out, out
 
 
+def test_a_servo_biped_pushed_near_a_landing_asks_for_a_step_and_answers_no_later_period_before_the_reply(
+    setup, tmp_path
+):
+    """Step adjustment's exchange (core.landing_exchange): a robot rolled 0.2 rad toward its swing foot 0.12 s
+    before the landing of a walking reference sends one StepAdjustment (the move sideways, toward the roll) and
+    answers the next period only once the motion planner's reply has come; the moved window in the reply is what
+    it then tracks."""
+    from urts_interfaces.msg import StepAdjustment, StepAdjustmentResult
+    from urts_motion.core.walking import WalkingModel, plan_walk
+
+    _, env = setup
+    scenario = tmp_path / "servo.yaml"
+    scenario.write_text(yaml.safe_dump(SERVO_SCENARIO))
+    model = WalkingModel()
+    pattern = plan_walk(model, np.array([[0.0, 0.0], [1.2, 0.0]]))
+    step = pattern.timeline.steps[5]
+    keep = (pattern.t >= step.t_land - 0.2) & (pattern.t <= step.t_land + 0.6)
+    times = pattern.t[keep] - (step.t_land - 0.2)  # the landing at 0.2 s
+    q_ref = pattern.q[keep]
+    stance_right = step.swing_to.side == "left"
+    roll = -0.2 if stance_right else 0.2  # a positive roll tips the body to its right
+    half = 0.5 * roll
+    domain_id = free_domain_id()
+    proc = start_controller(scenario, env, domain_id, namespace=BIPED, servo_outer_loop="false")
+    sim = FakeBipedSim(domain_id)
+    qos = topics.qos_profiles()["lockstep"]
+    requests = []
+    sim.node.create_subscription(StepAdjustment, f"{BIPED}/{topics.STEP_ADJUSTMENT_REQUEST}", requests.append, qos)
+    reply_pub = sim.node.create_publisher(StepAdjustmentResult, f"{BIPED}/{topics.STEP_ADJUSTMENT_RESULT}", qos)
+    try:
+        assert sim.wait_for_controller(30), f"controller never showed up: {proc.poll()}"
+        assert sim.spin_until(
+            lambda: sim.odom_pub.get_subscription_count() > 0 and reply_pub.get_subscription_count() > 0, 10
+        )
+        sim.pelvis = (np.array([4.0, 2.0, model.pelvis_height]), np.array([np.sin(half), 0.0, 0.0, np.cos(half)]))
+        sim.zmp = np.array([4.0, 2.0])
+        sim.reference_pub.publish(
+            cv.make_joint_trajectory(
+                cv.to_time(0.0), BIPED_JOINT_NAMES, times, q_ref, np.zeros_like(q_ref), np.zeros_like(q_ref)
+            )
+        )
+        sim.spin_until(lambda: False, 0.3)
+        k = 0
+        while not requests and k < 15:
+            sim.exchange(k, q_ref[np.searchsorted(times, k * 0.01)])
+            sim.spin_until(lambda: bool(requests), 0.3)  # it follows the command
+            k += 1
+        assert len(requests) == 1, "no step adjustment request"
+        request = requests[0]
+        t_d = cv.seconds(request.header.stamp)
+        assert t_d == pytest.approx((k - 1) * 0.01) and 0.2 - 0.12 - 1e-9 <= t_d < 0.2
+        assert request.takes_over == pytest.approx(t_d + 0.01) and request.landing_time <= 0.2 + 1e-9
+        move = cv.vector3_to_array(request.move)
+        assert np.sign(move[1]) == -np.sign(roll) and abs(move[1]) > 0.01  # toward where the body rolls
+        # the next period is not answered before the reply, and at once after it
+        stamp = cv.to_time(k * 0.01)
+        sim.publish_pelvis_and_contact(stamp)
+        sim.measurement_pub.publish(
+            cv.make_joint_state(stamp, BIPED_JOINT_NAMES, position=q_ref[k], velocity=np.zeros(12))
+        )
+        assert not sim.spin_until(lambda: k * PERIOD_NS in sim.commands, 1.0)
+        moved_q = q_ref.copy()
+        moved_q[:, 0] += 0.05  # a recognisable "moved" reference: the left hip yaw turned
+        after = times >= request.takes_over - 1e-9
+        window = cv.make_joint_trajectory(
+            cv.to_time(request.takes_over), BIPED_JOINT_NAMES, times[after], moved_q[after], None, None
+        )
+        reply_pub.publish(cv.make_step_adjustment_result(request.header.stamp, move, "", window))
+        assert sim.spin_until(lambda: k * PERIOD_NS in sim.commands, 5.0), "not answered after the reply"
+        command = sim.exchange(k + 1, q_ref[k + 1])
+        assert command.positions[0] == pytest.approx(q_ref[k + 2, 0] + 0.05, abs=0.02)  # tracks the moved window
+    finally:
+        sim.close()
+        stop(proc)
+
+
 def test_servo_biped_node_in_reference_lockstep_answers_t_k_only_once_the_reference_reaches_t_k_plus_t(setup, tmp_path):
     """reference_lockstep:=true: no answer to t_k (at start-up included) until the latest reference reaches
     t_k + T; the reference that arrives then is answered at once, and the targets are sampled from it."""
