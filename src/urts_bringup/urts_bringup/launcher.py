@@ -349,7 +349,11 @@ def main(argv: list[str] | None = None) -> int:
                 console.line(f"[launcher] interrupted: report.html not built; ./urts report {out_dir} builds it")
             written.append(Path(record_to))
         console.line(f"[launcher] report: {', '.join(str(p) for p in written)}")
-        monitor.close()
+        if not monitor.close():
+            console.line("[launcher] the launcher's own DDS teardown did not end; exiting without it")
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
     return code
 
 

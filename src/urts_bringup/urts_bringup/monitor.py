@@ -4,6 +4,8 @@ and records for the run report each agent's odometry and behaviour, the victims 
 
 from __future__ import annotations
 
+import faulthandler
+import threading
 import time
 from dataclasses import dataclass
 
@@ -39,6 +41,10 @@ class Progress:
             return 0.0
         wall = time.monotonic() - self.first_clock_wall
         return (self.sim_time - self.first_clock_sim) / wall if wall > 0 else 0.0
+
+
+#: Wall s the launcher's own DDS teardown may take at the end of a run (Monitor.close)
+CLOSE_TIMEOUT_S = 5.0
 
 
 class Monitor:
@@ -120,7 +126,23 @@ class Monitor:
         while time.monotonic() < end:
             self.executor.spin_once(timeout_sec=0.02)
 
-    def close(self) -> None:
-        self.executor.shutdown()
-        self.node.destroy_node()
-        rclpy.try_shutdown()
+    def close(self, timeout: float = CLOSE_TIMEOUT_S) -> bool:
+        """Tear the launcher's node and context down; False when that did not end within ``timeout`` wall s (it
+        goes on in a daemon thread, and the caller exits without it). A Fast DDS 2.14 writer's deletion once never
+        returned here, after every child had stopped and the report was written (docs/decisions.md, session 21):
+        a run's end must not hang on its last DDS call. Should the stuck call hold the GIL, the C-level
+        faulthandler watchdog ends the process (exit 1, with a traceback) ``timeout`` s later."""
+
+        def teardown():
+            self.executor.shutdown()
+            self.node.destroy_node()
+            rclpy.try_shutdown()
+
+        faulthandler.dump_traceback_later(2 * timeout, exit=True)
+        worker = threading.Thread(target=teardown, name="dds-teardown", daemon=True)
+        worker.start()
+        worker.join(timeout)
+        if worker.is_alive():
+            return False
+        faulthandler.cancel_dump_traceback_later()
+        return True
